@@ -1,0 +1,15 @@
+//! The scene description language: lexing, parsing, semantic resolution,
+//! and the resolved scene model it produces.
+
+pub mod ast;
+pub mod color;
+pub mod error;
+pub mod lexer;
+pub mod model;
+pub mod parse;
+pub mod resolve;
+pub mod source;
+
+pub use error::{SceneError, SourceLocation};
+pub use model::*;
+pub use resolve::{compile_file, compile_text};

@@ -1,0 +1,225 @@
+//! The resolved scene: what the compiler produces and the `.csd` holds.
+//! Classes are expanded, every material is complete and every primitive
+//! carries its transforms and bounds.
+
+use std::path::PathBuf;
+
+use crate::geometry::{Affine3, Bounds3, Vector3};
+
+/// A linear RGB colour with Rec.709 primaries (conventions, "Colours").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Color {
+    pub red: f64,
+    pub green: f64,
+    pub blue: f64,
+}
+
+impl Color {
+    pub const WHITE: Color = Color { red: 1.0, green: 1.0, blue: 1.0 };
+    pub const BLACK: Color = Color { red: 0.0, green: 0.0, blue: 0.0 };
+
+    pub fn to_array(self) -> [f64; 3] {
+        [self.red, self.green, self.blue]
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    pub position: Vector3,
+    pub target: Vector3,
+    /// Millimetres of a 35 mm camera whose image's longer side spans 36 mm.
+    pub focal_length: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ambient {
+    pub intensity: f64,
+    pub color: Color,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fog {
+    /// The distance through air that halves a ray's contrast.
+    pub distance: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    Point,
+    Beam { toward: Vector3 },
+    Spot { toward: Vector3, concentration: f64, angle_degrees: f64 },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    pub kind: LightKind,
+    /// Fill lights cast no shadows.
+    pub fill: bool,
+    pub intensity: f64,
+    pub color: Color,
+    pub position: Vector3,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transparency {
+    /// GCS distance that halves light travelling inside the body.
+    pub half_distance: f64,
+    pub refractive_index: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// K_S, the specular fraction.
+    pub specular: f64,
+    /// K_D, the diffuse fraction (also scales the ambient term).
+    pub diffuse: f64,
+    /// Beckmann slope parameter m.
+    pub roughness: f64,
+    /// Pure materials colour their highlights.
+    pub pure: bool,
+    pub color: Color,
+    pub transparency: Option<Transparency>,
+}
+
+impl Material {
+    /// Whether the surface also gets a traced mirror reflection (`smoothest`).
+    pub fn is_mirror(&self) -> bool {
+        self.roughness <= crate::scene::color::SMOOTHEST_ROUGHNESS
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Shape {
+    Sphere,
+    Cylinder,
+    Cone,
+    Block,
+}
+
+impl Shape {
+    pub const ALL: [Shape; 4] = [Shape::Sphere, Shape::Cylinder, Shape::Cone, Shape::Block];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Shape::Sphere => "sphere",
+            Shape::Cylinder => "cylinder",
+            Shape::Cone => "cone",
+            Shape::Block => "block",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Shape> {
+        Shape::ALL.into_iter().find(|shape| shape.name() == name)
+    }
+
+    /// The tight world box of this shape placed by `world_from_object`.
+    pub fn bounds(self, world_from_object: &Affine3) -> Bounds3 {
+        let origin = world_from_object.offset();
+        let axis = |index| world_from_object.axis(index);
+        match self {
+            Shape::Sphere => {
+                let (x, y, z) = (axis(0), axis(1), axis(2));
+                let half = Vector3::new(
+                    Vector3::new(x.x, y.x, z.x).length(),
+                    Vector3::new(x.y, y.y, z.y).length(),
+                    Vector3::new(x.z, y.z, z.z).length(),
+                );
+                Bounds3::new(origin - half, origin + half)
+            }
+            Shape::Cylinder => Bounds3::of_disc(origin, axis(1), axis(2))
+                .union(&Bounds3::of_disc(origin + axis(0), axis(1), axis(2))),
+            Shape::Cone => Bounds3::from_point(origin)
+                .union(&Bounds3::of_disc(origin + axis(0), axis(1), axis(2))),
+            Shape::Block => Bounds3::of_transformed_cube(world_from_object),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Primitive {
+    pub shape: Shape,
+    /// Index into `Scene::materials`.
+    pub material: usize,
+    pub world_from_object: Affine3,
+    pub object_from_world: Affine3,
+    pub bounds: Bounds3,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CsgOperator {
+    Union,
+    Intersection,
+    Difference,
+}
+
+impl CsgOperator {
+    pub fn symbol(self) -> char {
+        match self {
+            CsgOperator::Union => '+',
+            CsgOperator::Intersection => '&',
+            CsgOperator::Difference => '-',
+        }
+    }
+
+    /// The box of the combination given the children's boxes.
+    pub fn combine_bounds(self, left: &Bounds3, right: &Bounds3) -> Bounds3 {
+        match self {
+            CsgOperator::Union => left.union(right),
+            CsgOperator::Intersection => left.intersection(right),
+            CsgOperator::Difference => *left,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum CsgNode {
+    Leaf(Primitive),
+    Branch { operator: CsgOperator, left: Box<CsgNode>, right: Box<CsgNode>, bounds: Bounds3 },
+}
+
+impl CsgNode {
+    pub fn bounds(&self) -> Bounds3 {
+        match self {
+            CsgNode::Leaf(primitive) => primitive.bounds,
+            CsgNode::Branch { bounds, .. } => *bounds,
+        }
+    }
+
+    pub fn leaf_count(&self) -> usize {
+        match self {
+            CsgNode::Leaf(_) => 1,
+            CsgNode::Branch { left, right, .. } => left.leaf_count() + right.leaf_count(),
+        }
+    }
+
+    /// The expression with shapes for leaves, e.g. `(cone + cylinder)`.
+    pub fn structure(&self) -> String {
+        match self {
+            CsgNode::Leaf(primitive) => primitive.shape.name().to_string(),
+            CsgNode::Branch { operator, left, right, .. } => {
+                format!("({} {} {})", left.structure(), operator.symbol(), right.structure())
+            }
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub camera: Camera,
+    pub ambient: Ambient,
+    pub background: Color,
+    pub fog: Option<Fog>,
+    pub lights: Vec<Light>,
+    pub materials: Vec<Material>,
+    pub objects: Vec<CsgNode>,
+    /// The main scene file, if the scene came from one.
+    pub source: Option<PathBuf>,
+    /// Every file included, directly or not, in the order first read.
+    pub includes: Vec<PathBuf>,
+}
+
+impl Scene {
+    pub fn primitive_count(&self) -> usize {
+        self.objects.iter().map(CsgNode::leaf_count).sum()
+    }
+}

@@ -1,0 +1,252 @@
+//! Parsing one source file into statements, and turning the parser's
+//! complaints into messages a person can act on.
+
+use lalrpop_util::ParseError;
+
+use super::ast::Statement;
+use super::error::SceneError;
+use super::lexer::{keywords, spanned_tokens, LexError, LexErrorKind, Token, MAX_STRING_BYTES, MAX_TOKEN_BYTES};
+use super::source::SourceFile;
+
+lalrpop_util::lalrpop_mod!(
+    #[allow(clippy::all, clippy::pedantic, unused_qualifications, dead_code, unused_imports)]
+    grammar,
+    "/scene/grammar.rs"
+);
+
+pub fn parse_statements(source: &SourceFile) -> Result<Vec<Statement>, SceneError> {
+    grammar::StatementsParser::new()
+        .parse(spanned_tokens(&source.text))
+        .map_err(|error| describe_parse_error(source, error))
+}
+
+fn describe_parse_error(
+    source: &SourceFile,
+    error: ParseError<usize, Token<'_>, LexError>,
+) -> SceneError {
+    match error {
+        ParseError::User { error } => describe_lex_error(source, error),
+        ParseError::UnrecognizedEof { location, expected } => {
+            let mut message = format!("found the end of the file, expected {}", describe_expected(&expected));
+            add_unclosed_parenthesis_note(source, source.text.len(), &expected, &mut message);
+            SceneError::new(source.location(location), message)
+        }
+        ParseError::UnrecognizedToken { token: (start, token, _), expected } => {
+            let mut message = format!("found {}, expected {}", token.describe(), describe_expected(&expected));
+            add_notes(source, start, &token, &expected, &mut message);
+            SceneError::new(source.location(start), message)
+        }
+        ParseError::ExtraToken { token: (start, token, _) } => {
+            SceneError::new(source.location(start), format!("found {}, expected nothing more", token.describe()))
+        }
+        ParseError::InvalidToken { location } => {
+            SceneError::new(source.location(location), "found a character that starts no token")
+        }
+    }
+}
+
+fn describe_lex_error(source: &SourceFile, error: LexError) -> SceneError {
+    let location = source.location_of(error.span);
+    let text = source.slice(error.span);
+    let message = match error.kind {
+        LexErrorKind::UnexpectedCharacter => {
+            let character = text.chars().next().unwrap_or('?');
+            format!(
+                "found the character {}, expected a token (a keyword, class name, number, string, \
+                 or one of + - & ( ) ,)",
+                describe_character(character)
+            )
+        }
+        LexErrorKind::NonFiniteNumber => format!(
+            "found the number {}, which is too large for a 64-bit float; expected a finite number",
+            super::lexer::abbreviate(text)
+        ),
+        LexErrorKind::UnclosedComment => "found a comment '/*' that is never closed, expected '*/'".into(),
+        LexErrorKind::UnclosedString => {
+            "found a string that is never closed, expected a closing '\"'".into()
+        }
+        LexErrorKind::TokenTooLong => {
+            let limit = if text.starts_with('"') { MAX_STRING_BYTES } else { MAX_TOKEN_BYTES };
+            format!(
+                "found a token of {} bytes starting '{}', expected a token of at most {limit} bytes",
+                text.len(),
+                super::lexer::abbreviate(text)
+            )
+        }
+    };
+    SceneError::new(location, message)
+}
+
+fn describe_character(character: char) -> String {
+    if character.is_ascii_graphic() || (!character.is_control() && !character.is_whitespace()) {
+        format!("'{character}'")
+    } else {
+        format!("U+{:04X} (a control or non-printing character)", character as u32)
+    }
+}
+
+/// Names of terminals as the parser reports them, e.g. `"\"camera\""`.
+fn terminal(name: &str) -> &str {
+    name.trim_matches('"')
+}
+
+const STATEMENTS: [&str; 10] =
+    ["include", "background", "target", "camera", "focal", "ambient", "light", "fog", "object", "class"];
+const HUES: [&str; 10] =
+    ["red", "orange", "brown", "yellow", "green", "blue", "purple", "gray", "black", "white"];
+const SATURATIONS: [&str; 4] = ["vivid", "strong", "moderate", "grayish"];
+const VALUES: [&str; 4] = ["very", "light", "medium", "dark"];
+
+/// Collapses the expected terminals into phrases: the full list of hue
+/// words reads as "a hue name (...)", and so on.
+fn describe_expected(expected: &[String]) -> String {
+    let mut remaining: Vec<&str> = expected.iter().map(|name| terminal(name)).collect();
+    let mut phrases: Vec<String> = Vec::new();
+    let colour: Vec<&str> = ["hsv"].into_iter().chain(VALUES).chain(SATURATIONS).chain(HUES).collect();
+    let attribute: Vec<&str> =
+        ["shininess", "smoothness", "pure", "trans"].into_iter().chain(colour.iter().copied()).collect();
+    let saturation_or_hue: Vec<&str> = SATURATIONS.into_iter().chain(HUES).collect();
+    let groups: [(&[&str], String); 5] = [
+        (&attribute, "an attribute (a shininess or smoothness word, 'pure', 'trans(...)' or a colour)".into()),
+        (&colour, "a colour (hsv(h, s, v) or a colour name such as 'light moderate blue')".into()),
+        (&saturation_or_hue, format!("a saturation name ({}) or a hue name ({})", SATURATIONS.join(", "), HUES.join(", "))),
+        (&HUES, format!("a hue name ({})", HUES.join(", "))),
+        (&STATEMENTS, "a statement (include, background, target, camera, focal length, ambient, light, fog, object or class)".into()),
+    ];
+    for (members, phrase) in groups {
+        if members.iter().all(|member| remaining.contains(member)) {
+            remaining.retain(|name| !members.contains(name));
+            phrases.push(phrase);
+        }
+    }
+    for name in remaining {
+        phrases.push(match name {
+            "number" => "a number".into(),
+            "identifier" => "a class name".into(),
+            "string" => "a file name in double quotes".into(),
+            "shininess" => "a shininess word (shiniest, shinier, shiny, dull, duller, dullest)".into(),
+            "smoothness" => {
+                "a smoothness word (smoothest, smoother, smooth, rough, rougher, roughest)".into()
+            }
+            other => format!("'{other}'"),
+        });
+    }
+    match phrases.len() {
+        0 => "nothing more".into(),
+        1 => phrases.remove(0),
+        _ => {
+            let last = phrases.pop().unwrap_or_default();
+            format!("{} or {last}", phrases.join(", "))
+        }
+    }
+}
+
+fn add_notes(source: &SourceFile, start: usize, token: &Token<'_>, expected: &[String], message: &mut String) {
+    let expects = |name: &str| expected.iter().any(|candidate| terminal(candidate) == name);
+    if let Some(keyword) = token.keyword() {
+        if expects("identifier") {
+            message.push_str(&format!("; '{keyword}' is a keyword, and keywords cannot be class names"));
+        }
+    }
+    if let Token::Identifier(name) = token {
+        if let Some(suggestion) = closest_keyword(name) {
+            message.push_str(&format!("; did you mean '{suggestion}'?"));
+        }
+    }
+    if matches!(token, Token::Plus | Token::Minus | Token::Ampersand) && !expects("+") {
+        message.push_str(
+            "; a solid joins at most two primitives, so write deeper expressions with parentheses, \
+             e.g. (a + b) + c",
+        );
+    }
+    add_unclosed_parenthesis_note(source, start, expected, message);
+}
+
+fn add_unclosed_parenthesis_note(source: &SourceFile, end: usize, expected: &[String], message: &mut String) {
+    if !expected.iter().any(|candidate| terminal(candidate) == ")") {
+        return;
+    }
+    let mut open: Vec<usize> = Vec::new();
+    for (start, token, _) in spanned_tokens(&source.text).map_while(Result::ok) {
+        if start >= end {
+            break;
+        }
+        match token {
+            Token::LeftParen => open.push(start),
+            Token::RightParen => {
+                open.pop();
+            }
+            _ => {}
+        }
+    }
+    if let Some(&unclosed) = open.last() {
+        let (line, column) = source.line_column(unclosed);
+        message.push_str(&format!("; the '(' at line {line}, column {column} is not closed"));
+    }
+}
+
+/// The keyword an identifier was probably meant to be, if any is close.
+pub fn closest_keyword(word: &str) -> Option<&'static str> {
+    let lower = word.to_ascii_lowercase();
+    if lower.len() < 3 {
+        return None;
+    }
+    keywords()
+        .map(|keyword| (edit_distance(&lower, keyword), keyword))
+        .filter(|&(distance, keyword)| distance > 0 && distance <= 1 + keyword.len() / 6)
+        .min_by_key(|&(distance, _)| distance)
+        .map(|(_, keyword)| keyword)
+}
+
+/// Levenshtein distance between two short ASCII words.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b_bytes = b.as_bytes();
+    let mut previous: Vec<usize> = (0..=b_bytes.len()).collect();
+    for (i, a_byte) in a.bytes().enumerate() {
+        let mut current = vec![i + 1];
+        for (j, b_byte) in b_bytes.iter().enumerate() {
+            let substitution = previous[j] + usize::from(a_byte != *b_byte);
+            current.push(substitution.min(previous[j + 1] + 1).min(current[j] + 1));
+        }
+        previous = current;
+    }
+    previous[b_bytes.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn error_of(text: &str) -> String {
+        let source = SourceFile::from_text("t.scn", Path::new("."), text.to_string());
+        parse_statements(&source).expect_err("must fail").to_string()
+    }
+
+    #[test]
+    fn keyword_as_class_name_is_named() {
+        let message = error_of("class red is sphere at (0,0,0)");
+        assert!(message.starts_with("t.scn:1:7: found the keyword 'red', expected a class name"), "{message}");
+        assert!(message.contains("keywords cannot be class names"), "{message}");
+    }
+
+    #[test]
+    fn colour_words_out_of_order() {
+        let message = error_of("background vivid very light red");
+        assert!(message.starts_with("t.scn:1:18: found the keyword 'very', expected a hue name"), "{message}");
+    }
+
+    #[test]
+    fn unclosed_parenthesis_points_at_the_opening() {
+        let message = error_of("object is (sphere at (0,0,0) + cone at (1,1,1)\n");
+        assert!(message.contains("found the end of the file, expected"), "{message}");
+        assert!(message.contains("the '(' at line 1, column 11 is not closed"), "{message}");
+    }
+
+    #[test]
+    fn edit_distance_counts_edits() {
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(closest_keyword("camrea"), Some("camera"));
+        assert_eq!(closest_keyword("zebra"), None);
+    }
+}

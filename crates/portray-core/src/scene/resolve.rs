@@ -1,0 +1,614 @@
+//! Semantic analysis: statements of a file and its includes become a
+//! resolved `Scene`. Classes are expanded, attributes resolved with their
+//! defaults, transforms composed and inverted, bounds computed.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use super::ast::{
+    Attribute, ColorSyntax, Instance, LightKindSyntax, LightSyntax, Number, PointSyntax, Solid, Span,
+    Statement,
+};
+use super::color::{hsv_to_rgb, roughness_of_word, specular_of_word, HueName, SMOOTHEST_ROUGHNESS};
+use super::error::{SceneError, SourceLocation};
+use super::model::{
+    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive, Scene,
+    Shape, Transparency,
+};
+use super::parse::parse_statements;
+use super::source::{ReadProblem, SourceFile};
+use crate::geometry::{Affine3, Vector3};
+
+/// Includes may nest four deep below the main file (report 5.3.1).
+pub const MAX_INCLUDE_DEPTH: usize = 4;
+/// Class names compare on their first ten characters (report 5.1.1).
+pub const SIGNIFICANT_NAME_CHARACTERS: usize = 10;
+
+pub const DEFAULT_CAMERA: [f64; 3] = [0.0, 0.0, 5000.0];
+pub const DEFAULT_TARGET: [f64; 3] = [0.0, 0.0, 0.0];
+pub const DEFAULT_FOCAL_LENGTH: f64 = 50.0;
+pub const DEFAULT_AMBIENT_INTENSITY: f64 = 0.30;
+
+/// Compiles the scene file at `path`; `display` is how messages name it.
+pub fn compile_file(path: &Path, display: &str) -> Result<Scene, SceneError> {
+    let source = SourceFile::read(path, display).map_err(|problem| {
+        let location = SourceLocation { file: display.to_string(), line: 1, column: 1 };
+        SceneError::new(location, describe_read_problem(&problem, "scene file"))
+    })?;
+    let mut resolver = Resolver::default();
+    resolver.main_source = source.canonical.clone();
+    resolver.resolve_file(&source, &mut Vec::new())?;
+    resolver.finish(&source)
+}
+
+/// Compiles scene text held in memory; includes resolve from `directory`.
+pub fn compile_text(text: &str, display: &str, directory: &Path) -> Result<Scene, SceneError> {
+    let source = SourceFile::from_text(display, directory, text.to_string());
+    let mut resolver = Resolver::default();
+    resolver.resolve_file(&source, &mut Vec::new())?;
+    resolver.finish(&source)
+}
+
+fn describe_read_problem(problem: &ReadProblem, what: &str) -> String {
+    match problem {
+        ReadProblem::Io(error) => format!("cannot read the {what}: {}", io_reason(error)),
+        ReadProblem::NotText { line, column, byte } => format!(
+            "the {what} is not text: byte 0x{byte:02X} at line {line}, column {column} is not UTF-8; \
+             expected a scene description in plain text"
+        ),
+    }
+}
+
+fn io_reason(error: &std::io::Error) -> String {
+    match error.kind() {
+        std::io::ErrorKind::NotFound => "no such file".into(),
+        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
+        _ => error.to_string(),
+    }
+}
+
+/// Attributes as far as they are known; unset ones come from an enclosing
+/// instance or, at the end, from the defaults.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct PartialMaterial {
+    specular: Option<f64>,
+    roughness: Option<f64>,
+    pure: Option<bool>,
+    surface: Option<(Color, Option<Transparency>)>,
+}
+
+impl PartialMaterial {
+    /// `self` (an instance's attributes) overrides `inner` (the class's).
+    fn over(&self, inner: &PartialMaterial) -> PartialMaterial {
+        PartialMaterial {
+            specular: self.specular.or(inner.specular),
+            roughness: self.roughness.or(inner.roughness),
+            pure: self.pure.or(inner.pure),
+            surface: self.surface.or(inner.surface),
+        }
+    }
+
+    /// Built-in primitives are smoothest, dullest, composite, opaque, white.
+    fn complete(&self) -> Material {
+        let specular = self.specular.unwrap_or(0.0);
+        let (color, transparency) = self.surface.unwrap_or((Color::WHITE, None));
+        Material {
+            specular,
+            diffuse: 1.0 - specular,
+            roughness: self.roughness.unwrap_or(SMOOTHEST_ROUGHNESS),
+            pure: self.pure.unwrap_or(false),
+            color,
+            transparency,
+        }
+    }
+}
+
+/// A class body: a CSG tree whose leaves are placed in the class's LCS.
+#[derive(Clone, Debug)]
+enum Template {
+    Leaf { shape: Shape, material: PartialMaterial, transform: Affine3 },
+    Branch { operator: CsgOperator, left: Box<Template>, right: Box<Template> },
+}
+
+impl Template {
+    fn instanced(&self, transform: &Affine3, material: &PartialMaterial) -> Template {
+        match self {
+            Template::Leaf { shape, material: inner, transform: local } => Template::Leaf {
+                shape: *shape,
+                material: material.over(inner),
+                transform: transform.then_after(local),
+            },
+            Template::Branch { operator, left, right } => Template::Branch {
+                operator: *operator,
+                left: Box::new(left.instanced(transform, material)),
+                right: Box::new(right.instanced(transform, material)),
+            },
+        }
+    }
+}
+
+struct ClassDefinition {
+    name: String,
+    location: SourceLocation,
+    body: Template,
+}
+
+/// A singleton statement's value and where it was given.
+type Given<T> = Option<(T, SourceLocation)>;
+
+#[derive(Default)]
+struct Resolver {
+    main_source: Option<PathBuf>,
+    classes: HashMap<String, ClassDefinition>,
+    camera: Given<Vector3>,
+    target: Given<Vector3>,
+    focal_length: Given<f64>,
+    ambient: Given<Ambient>,
+    background: Given<Color>,
+    fog: Given<Fog>,
+    lights: Vec<Light>,
+    materials: Vec<Material>,
+    material_index: HashMap<[u64; 10], usize>,
+    objects: Vec<CsgNode>,
+    includes: Vec<PathBuf>,
+}
+
+/// One open file of the include chain: the file and the include statement
+/// that opened the next one.
+struct OpenFile {
+    canonical: Option<PathBuf>,
+    display: String,
+}
+
+impl Resolver {
+    fn resolve_file(&mut self, source: &SourceFile, chain: &mut Vec<(OpenFile, SourceLocation)>) -> Result<(), SceneError> {
+        let statements = parse_statements(source).map_err(|error| with_chain(error, chain))?;
+        for statement in statements {
+            if let Statement::Include { path, span } = &statement {
+                self.include(source, path, *span, chain)?;
+            } else {
+                self.statement(source, statement).map_err(|error| with_chain(error, chain))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn include(
+        &mut self,
+        source: &SourceFile,
+        path: &str,
+        span: Span,
+        chain: &mut Vec<(OpenFile, SourceLocation)>,
+    ) -> Result<(), SceneError> {
+        let here = source.location_of(span);
+        let fail = |message: String, chain: &Vec<(OpenFile, SourceLocation)>| {
+            with_chain(SceneError::new(here.clone(), message), chain)
+        };
+        let relative = Path::new(path);
+        let full = source.directory.join(relative);
+        let display = display_path(source, relative);
+        let mut names: Vec<String> = chain.iter().map(|(file, _)| file.display.clone()).collect();
+        names.push(source.display.clone());
+        names.push(display.clone());
+        if chain.len() + 1 > MAX_INCLUDE_DEPTH {
+            return Err(fail(
+                format!(
+                    "includes nest too deep: at most {MAX_INCLUDE_DEPTH} levels below the main file, \
+                     and this would be level {} ({})",
+                    chain.len() + 1,
+                    names.join(" -> ")
+                ),
+                chain,
+            ));
+        }
+        let canonical = std::fs::canonicalize(&full).ok();
+        let open_files = chain.iter().map(|(file, _)| &file.canonical).chain(std::iter::once(&source.canonical));
+        if canonical.is_some() && open_files.into_iter().any(|open| *open == canonical) {
+            return Err(fail(format!("include cycle: {}", names.join(" -> ")), chain));
+        }
+        let included = SourceFile::read(&full, &display).map_err(|problem| {
+            let what = format!("include file \"{path}\" (looked for {})", full.display());
+            fail(describe_read_problem(&problem, &what), chain)
+        })?;
+        if let Some(canonical) = &included.canonical {
+            if !self.includes.contains(canonical) && Some(canonical) != self.main_source.as_ref() {
+                self.includes.push(canonical.clone());
+            }
+        }
+        chain.push((OpenFile { canonical: source.canonical.clone(), display: source.display.clone() }, here));
+        let result = self.resolve_file(&included, chain);
+        chain.pop();
+        result
+    }
+
+    fn statement(&mut self, source: &SourceFile, statement: Statement) -> Result<(), SceneError> {
+        match statement {
+            Statement::Include { .. } => Ok(()),
+            Statement::Background { color, span } => {
+                let color = self.color(source, &color, false)?;
+                set_once(&mut self.background, color, source.location_of(span), "background")
+            }
+            Statement::Target { point, span } => {
+                let target = Vector3::from_array(point.values());
+                set_once(&mut self.target, target, source.location_of(span), "target")
+            }
+            Statement::Camera { point, span } => {
+                let camera = Vector3::from_array(point.values());
+                set_once(&mut self.camera, camera, source.location_of(span), "camera")
+            }
+            Statement::FocalLength { value, span } => {
+                positive(source, value, "the focal length")?;
+                set_once(&mut self.focal_length, value.value, source.location_of(span), "focal length")
+            }
+            Statement::Ambient { intensity, color, span } => {
+                let ambient = Ambient { intensity: intensity.value, color: self.color(source, &color, false)? };
+                set_once(&mut self.ambient, ambient, source.location_of(span), "ambient")
+            }
+            Statement::Light(light) => {
+                let light = self.light(source, &light)?;
+                self.lights.push(light);
+                Ok(())
+            }
+            Statement::Fog { distance, span } => {
+                positive(source, distance, "the fog distance")?;
+                set_once(&mut self.fog, Fog { distance: distance.value }, source.location_of(span), "fog")
+            }
+            Statement::Object { solid, span } => {
+                let template = self.solid(source, &solid)?;
+                let object = self.realise(&template).ok_or_else(|| {
+                    SceneError::new(
+                        source.location_of(span),
+                        "a primitive of this object has a transform that is singular or too large \
+                         for 64-bit floats; expected scale factors and positions that keep it finite",
+                    )
+                })?;
+                self.objects.push(object);
+                Ok(())
+            }
+            Statement::Class { name, solid, .. } => {
+                let location = source.location_of(name.span);
+                let key = class_key(&name.text);
+                if let Some(shape) = Shape::from_name(&key) {
+                    return Err(SceneError::new(
+                        location,
+                        format!("found the class name '{}', which is the built-in primitive '{}'; expected a new class name", name.text, shape.name()),
+                    ));
+                }
+                if let Some(previous) = self.classes.get(&key) {
+                    return Err(SceneError::new(
+                        location,
+                        format!(
+                            "class '{}' is already defined at {} as '{}' (class names compare on their first {SIGNIFICANT_NAME_CHARACTERS} characters, ignoring case); expected a new class name",
+                            name.text, previous.location, previous.name
+                        ),
+                    ));
+                }
+                let body = self.solid(source, &solid)?;
+                self.classes.insert(key, ClassDefinition { name: name.text, location, body });
+                Ok(())
+            }
+        }
+    }
+
+    fn light(&self, source: &SourceFile, light: &LightSyntax) -> Result<Light, SceneError> {
+        // The value of a light's colour is forced to 1 (report 5.3.7).
+        let color = self.color(source, &light.color, true)?;
+        let position = Vector3::from_array(light.position.values());
+        let toward = |kind_name: &str| -> Result<Vector3, SceneError> {
+            let toward = light.toward.ok_or_else(|| {
+                SceneError::new(
+                    source.location(light.span.end),
+                    format!("a {kind_name} light needs a direction: expected 'toward (x, y, z)' after its 'at' point"),
+                )
+            })?;
+            let point = Vector3::from_array(toward.values());
+            if point == position {
+                return Err(SceneError::new(
+                    source.location_of(toward.span),
+                    format!("the {kind_name} light points toward its own position; expected a 'toward' point different from 'at'"),
+                ));
+            }
+            Ok(point)
+        };
+        let kind = match light.kind {
+            LightKindSyntax::Point => {
+                if let Some(toward) = light.toward {
+                    return Err(SceneError::new(
+                        source.location_of(toward.span),
+                        "a point light shines in all directions and takes no 'toward'; expected the end of the light statement",
+                    ));
+                }
+                LightKind::Point
+            }
+            LightKindSyntax::Beam => LightKind::Beam { toward: toward("beam")? },
+            LightKindSyntax::Spot { concentration, angle } => {
+                if !(1.0..=89.0).contains(&angle.value) {
+                    return Err(SceneError::new(
+                        source.location_of(angle.span),
+                        format!("found the spot angle {}, expected an angle from 1 to 89 degrees", angle.value),
+                    ));
+                }
+                LightKind::Spot {
+                    toward: toward("spot")?,
+                    concentration: concentration.value,
+                    angle_degrees: angle.value,
+                }
+            }
+        };
+        Ok(Light { kind, fill: light.fill, intensity: light.intensity.value, color, position })
+    }
+
+    fn color(&self, source: &SourceFile, color: &ColorSyntax, force_value_one: bool) -> Result<Color, SceneError> {
+        let [hue, saturation, value] = match color {
+            ColorSyntax::Hsv { components, .. } => {
+                for (component, name) in components.iter().zip(["hue", "saturation", "value"]) {
+                    if component.value > 1.0 {
+                        return Err(SceneError::new(
+                            source.location_of(component.span),
+                            format!("found the {name} {}, expected a number from 0 to 1", component.value),
+                        ));
+                    }
+                }
+                components.map(|component| component.value)
+            }
+            ColorSyntax::Named { value, saturation, hue: (hue, hue_span), .. } => {
+                let hue_word = hue.word();
+                if matches!(hue, HueName::Black | HueName::White) {
+                    let modifier = value.map(|(_, span)| span).or(saturation.map(|(_, span)| span));
+                    if let Some(span) = modifier {
+                        return Err(SceneError::new(
+                            source.location_of(span),
+                            format!("found '{}' before '{hue_word}', but {hue_word} takes no value or saturation name; expected '{hue_word}' alone", source.slice(span)),
+                        ));
+                    }
+                }
+                if *hue == HueName::Gray {
+                    if let Some((_, span)) = saturation {
+                        return Err(SceneError::new(
+                            source.location_of(*span),
+                            format!("found the saturation name '{}' before 'gray', but gray has no saturation; expected a value name or 'gray' alone", source.slice(*span)),
+                        ));
+                    }
+                }
+                let _ = hue_span;
+                hue.hsv(value.map(|(name, _)| name), saturation.map(|(name, _)| name))
+            }
+        };
+        let value = if force_value_one { 1.0 } else { value };
+        Ok(hsv_to_rgb(hue, saturation, value))
+    }
+
+    fn solid(&self, source: &SourceFile, solid: &Solid) -> Result<Template, SceneError> {
+        match solid {
+            Solid::Instance(instance) => self.instance(source, instance),
+            Solid::Binary { operator, left, right } => Ok(Template::Branch {
+                operator: *operator,
+                left: Box::new(self.solid(source, left)?),
+                right: Box::new(self.solid(source, right)?),
+            }),
+        }
+    }
+
+    fn instance(&self, source: &SourceFile, instance: &Instance) -> Result<Template, SceneError> {
+        let material = self.attributes(source, &instance.attributes)?;
+        let scale = match &instance.scale {
+            Some(scale) => {
+                for number in &scale.coordinates {
+                    positive(source, *number, "a scale factor")?;
+                }
+                Vector3::from_array(scale.values())
+            }
+            None => Vector3::new(1.0, 1.0, 1.0),
+        };
+        let rotate = instance.rotate.as_ref().map_or(Vector3::ZERO, |rotate: &PointSyntax| Vector3::from_array(rotate.values()));
+        let transform = Affine3::instance(Vector3::from_array(instance.at.values()), scale, rotate);
+        let key = class_key(&instance.class.text);
+        if let Some(shape) = Shape::from_name(&key) {
+            return Ok(Template::Leaf { shape, material, transform });
+        }
+        match self.classes.get(&key) {
+            Some(class) => Ok(class.body.instanced(&transform, &material)),
+            None => {
+                let mut known: Vec<&str> = Shape::ALL.iter().map(|shape| shape.name()).collect();
+                known.extend(self.classes.values().map(|class| class.name.as_str()));
+                let suggestion = known
+                    .iter()
+                    .map(|name| (super::parse::edit_distance(&key, &class_key(name)), *name))
+                    .filter(|&(distance, _)| distance <= 2)
+                    .min_by_key(|&(distance, _)| distance)
+                    .map(|(_, name)| format!("; did you mean '{name}'?"))
+                    .unwrap_or_default();
+                Err(SceneError::new(
+                    source.location_of(instance.class.span),
+                    format!(
+                        "found the unknown class '{}', expected a built-in primitive (sphere, cylinder, cone, block) or a class defined earlier{suggestion}",
+                        instance.class.text
+                    ),
+                ))
+            }
+        }
+    }
+
+    fn attributes(&self, source: &SourceFile, attributes: &[Attribute]) -> Result<PartialMaterial, SceneError> {
+        let mut material = PartialMaterial::default();
+        let mut seen: Vec<&Attribute> = Vec::new();
+        for attribute in attributes {
+            if let Some(first) = seen.iter().find(|earlier| earlier.kind_name() == attribute.kind_name()) {
+                let (line, column) = source.line_column(first.span().start);
+                return Err(SceneError::new(
+                    source.location_of(attribute.span()),
+                    format!(
+                        "found a second {} attribute '{}' (the first, '{}', is at line {line}, column {column}); expected each kind of attribute at most once",
+                        attribute.kind_name(),
+                        source.slice(attribute.span()),
+                        source.slice(first.span())
+                    ),
+                ));
+            }
+            seen.push(attribute);
+            match attribute {
+                Attribute::Shininess { word, .. } => material.specular = specular_of_word(word),
+                Attribute::Smoothness { word, .. } => material.roughness = roughness_of_word(word),
+                Attribute::Pure { .. } => material.pure = Some(true),
+                Attribute::ColorTrans { trans, color, .. } => {
+                    let transparency = match trans {
+                        Some(trans) => {
+                            positive(source, trans.half_distance, "the half-distance of 'trans'")?;
+                            if trans.refractive_index.value < 1.0 {
+                                return Err(SceneError::new(
+                                    source.location_of(trans.refractive_index.span),
+                                    format!("found the refractive index {}, expected an index of at least 1", trans.refractive_index.value),
+                                ));
+                            }
+                            Some(Transparency {
+                                half_distance: trans.half_distance.value,
+                                refractive_index: trans.refractive_index.value,
+                            })
+                        }
+                        None => None,
+                    };
+                    material.surface = Some((self.color(source, color, false)?, transparency));
+                }
+            }
+        }
+        Ok(material)
+    }
+
+    /// Turns a placed template into primitives with materials and bounds;
+    /// `None` if a transform cannot be inverted in f64.
+    fn realise(&mut self, template: &Template) -> Option<CsgNode> {
+        match template {
+            Template::Leaf { shape, material, transform } => {
+                let object_from_world = transform.inverse()?;
+                let bounds = shape.bounds(transform);
+                if !transform.is_finite() || !bounds.min.is_finite() || !bounds.max.is_finite() {
+                    return None;
+                }
+                let material = self.material_id(material.complete());
+                Some(CsgNode::Leaf(Primitive {
+                    shape: *shape,
+                    material,
+                    world_from_object: *transform,
+                    object_from_world,
+                    bounds,
+                }))
+            }
+            Template::Branch { operator, left, right } => {
+                let left = self.realise(left)?;
+                let right = self.realise(right)?;
+                let bounds = operator.combine_bounds(&left.bounds(), &right.bounds());
+                Some(CsgNode::Branch { operator: *operator, left: Box::new(left), right: Box::new(right), bounds })
+            }
+        }
+    }
+
+    fn material_id(&mut self, material: Material) -> usize {
+        let (half_distance, index) =
+            material.transparency.map_or((-1.0, -1.0), |t| (t.half_distance, t.refractive_index));
+        let key = [
+            material.specular.to_bits(),
+            material.diffuse.to_bits(),
+            material.roughness.to_bits(),
+            u64::from(material.pure),
+            material.color.red.to_bits(),
+            material.color.green.to_bits(),
+            material.color.blue.to_bits(),
+            half_distance.to_bits(),
+            index.to_bits(),
+            0,
+        ];
+        *self.material_index.entry(key).or_insert_with(|| {
+            self.materials.push(material);
+            self.materials.len() - 1
+        })
+    }
+
+    fn finish(self, main: &SourceFile) -> Result<Scene, SceneError> {
+        let camera = self.camera.as_ref().map_or(Vector3::from_array(DEFAULT_CAMERA), |(point, _)| *point);
+        let target = self.target.as_ref().map_or(Vector3::from_array(DEFAULT_TARGET), |(point, _)| *point);
+        if camera == target {
+            // Blame the statement that made them equal: the later one given.
+            let location = match (&self.camera, &self.target) {
+                (Some((_, a)), Some((_, b))) => later(a, b).clone(),
+                (Some((_, location)), None) | (None, Some((_, location))) => location.clone(),
+                (None, None) => main.location(0),
+            };
+            return Err(SceneError::new(
+                location,
+                format!(
+                    "the camera and the target are both at ({}, {}, {}), so the camera has no direction; expected a target different from the camera",
+                    camera.x, camera.y, camera.z
+                ),
+            ));
+        }
+        Ok(Scene {
+            camera: Camera {
+                position: camera,
+                target,
+                focal_length: self.focal_length.map_or(DEFAULT_FOCAL_LENGTH, |(value, _)| value),
+            },
+            ambient: self
+                .ambient
+                .map_or(Ambient { intensity: DEFAULT_AMBIENT_INTENSITY, color: Color::WHITE }, |(ambient, _)| ambient),
+            background: self.background.map_or(Color::BLACK, |(color, _)| color),
+            fog: self.fog.map(|(fog, _)| fog),
+            lights: self.lights,
+            materials: self.materials,
+            objects: self.objects,
+            source: main.canonical.clone(),
+            includes: self.includes,
+        })
+    }
+}
+
+/// Of two locations, the one later in reading order, approximately: the
+/// same file compares by position, otherwise the second given wins.
+fn later<'a>(a: &'a SourceLocation, b: &'a SourceLocation) -> &'a SourceLocation {
+    if a.file == b.file && (a.line, a.column) > (b.line, b.column) {
+        a
+    } else {
+        b
+    }
+}
+
+fn set_once<T>(slot: &mut Given<T>, value: T, location: SourceLocation, statement: &str) -> Result<(), SceneError> {
+    if let Some((_, first)) = slot {
+        return Err(SceneError::new(
+            location,
+            format!("found a second {statement} statement (the first is at {first}); expected at most one per scene"),
+        ));
+    }
+    *slot = Some((value, location));
+    Ok(())
+}
+
+fn positive(source: &SourceFile, number: Number, what: &str) -> Result<(), SceneError> {
+    if number.value > 0.0 {
+        Ok(())
+    } else {
+        Err(SceneError::new(
+            source.location_of(number.span),
+            format!("found {} for {what}, expected a number greater than 0", source.slice(number.span)),
+        ))
+    }
+}
+
+/// The key a class name is compared by: lower case, first ten characters.
+pub fn class_key(name: &str) -> String {
+    name.to_ascii_lowercase().chars().take(SIGNIFICANT_NAME_CHARACTERS).collect()
+}
+
+fn display_path(source: &SourceFile, relative: &Path) -> String {
+    if relative.is_absolute() {
+        return relative.display().to_string();
+    }
+    let parent = Path::new(&source.display).parent().unwrap_or(Path::new(""));
+    parent.join(relative).display().to_string()
+}
+
+fn with_chain(mut error: SceneError, chain: &[(OpenFile, SourceLocation)]) -> SceneError {
+    if error.included_from.is_empty() {
+        error.included_from = chain.iter().rev().map(|(_, location)| location.clone()).collect();
+    }
+    error
+}
