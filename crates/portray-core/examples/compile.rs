@@ -6,7 +6,10 @@ fn main() {
         std::process::exit(2);
     };
     match portray_core::scene::compile_file(std::path::Path::new(&path), &path) {
-        Ok(scene) => print!("{}", portray_core::csd::write_csd(&scene, std::env::current_dir().ok().as_deref())),
+        Ok(scene) => print!(
+            "{}",
+            portray_core::csd::write_csd(&scene, std::env::current_dir().ok().as_deref())
+        ),
         Err(error) => {
             eprintln!("{error}");
             std::process::exit(1);

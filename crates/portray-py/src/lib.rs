@@ -1,12 +1,100 @@
 //! `portray._core`: the only place where Rust meets Python. It converts
-//! arguments, releases the interpreter lock around long work and maps core
-//! errors to Python exceptions; the computing itself stays in `portray-core`.
+//! arguments and results, releases the interpreter lock around long work
+//! and maps core errors to the Python exceptions of `portray.errors`; the
+//! computing itself stays in `portray-core`.
 #![forbid(unsafe_code)]
 
+mod convert;
+mod errors;
+
+use std::path::{Path, PathBuf};
+
+use portray_core::csd;
+use portray_core::scene::{self, Scene};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// A compiled scene held in Rust; Python sees it through `to_dict` and
+/// `to_csd`, and later the renderer takes it without copying.
+#[pyclass(frozen, module = "portray._core")]
+struct CompiledScene {
+    scene: Scene,
+}
+
+#[pymethods]
+impl CompiledScene {
+    /// The scene as plain Python values (see `portray.scene.model`).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        convert::scene_to_dict(py, &self.scene)
+    }
+
+    /// The `.csd` text, with source paths relative to `directory`.
+    #[pyo3(signature = (directory=None))]
+    fn to_csd(&self, py: Python<'_>, directory: Option<PathBuf>) -> String {
+        py.allow_threads(|| csd::write_csd(&self.scene, directory.as_deref()))
+    }
+
+    #[getter]
+    fn primitive_count(&self) -> usize {
+        self.scene.primitive_count()
+    }
+
+    /// Each object's CSG structure with shape names for leaves.
+    fn structures(&self) -> Vec<String> {
+        self.scene
+            .objects
+            .iter()
+            .map(|object| object.structure())
+            .collect()
+    }
+}
+
+/// Compiles the scene file at `path`; messages name it `display`.
+#[pyfunction]
+fn compile_file(py: Python<'_>, path: PathBuf, display: String) -> PyResult<CompiledScene> {
+    let result = py.allow_threads(|| scene::compile_file(&path, &display));
+    result
+        .map(|scene| CompiledScene { scene })
+        .map_err(|error| errors::scene_error(py, &error))
+}
+
+/// Compiles scene text; relative includes start from `directory`.
+#[pyfunction]
+fn compile_text(
+    py: Python<'_>,
+    text: String,
+    display: String,
+    directory: PathBuf,
+) -> PyResult<CompiledScene> {
+    let result = py.allow_threads(|| scene::compile_text(&text, &display, &directory));
+    result
+        .map(|scene| CompiledScene { scene })
+        .map_err(|error| errors::scene_error(py, &error))
+}
+
+/// Reads `.csd` text; relative source paths start from `directory`.
+#[pyfunction]
+#[pyo3(signature = (text, display, directory=None))]
+fn read_csd(
+    py: Python<'_>,
+    text: String,
+    display: String,
+    directory: Option<PathBuf>,
+) -> PyResult<CompiledScene> {
+    let result =
+        py.allow_threads(|| csd::read_csd(&text, &display, directory.as_deref().map(Path::new)));
+    result
+        .map(|scene| CompiledScene { scene })
+        .map_err(|error| errors::csd_error(py, &error))
+}
 
 #[pymodule]
 fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add("__version__", portray_core::VERSION)?;
+    module.add("CSD_FORMAT_VERSION", csd::FORMAT_VERSION)?;
+    module.add_class::<CompiledScene>()?;
+    module.add_function(wrap_pyfunction!(compile_file, module)?)?;
+    module.add_function(wrap_pyfunction!(compile_text, module)?)?;
+    module.add_function(wrap_pyfunction!(read_csd, module)?)?;
     Ok(())
 }

@@ -5,7 +5,11 @@ use std::path::{Component, Path, PathBuf};
 pub fn relative_to(base: &Path, target: &Path) -> PathBuf {
     let base_parts: Vec<Component> = base.components().collect();
     let target_parts: Vec<Component> = target.components().collect();
-    let common = base_parts.iter().zip(&target_parts).take_while(|(a, b)| a == b).count();
+    let common = base_parts
+        .iter()
+        .zip(&target_parts)
+        .take_while(|(a, b)| a == b)
+        .count();
     if common <= 1 {
         return target.to_path_buf();
     }
@@ -34,8 +38,17 @@ mod tests {
 
     #[test]
     fn relative_paths_climb_and_descend() {
-        assert_eq!(relative_to(Path::new("/a/b/c"), Path::new("/a/b/c/x.scn")), PathBuf::from("x.scn"));
-        assert_eq!(relative_to(Path::new("/a/b/out"), Path::new("/a/b/scenes/x.scn")), PathBuf::from("../scenes/x.scn"));
-        assert_eq!(relative_to(Path::new("/x"), Path::new("/y/z.scn")), PathBuf::from("/y/z.scn"));
+        assert_eq!(
+            relative_to(Path::new("/a/b/c"), Path::new("/a/b/c/x.scn")),
+            PathBuf::from("x.scn")
+        );
+        assert_eq!(
+            relative_to(Path::new("/a/b/out"), Path::new("/a/b/scenes/x.scn")),
+            PathBuf::from("../scenes/x.scn")
+        );
+        assert_eq!(
+            relative_to(Path::new("/x"), Path::new("/y/z.scn")),
+            PathBuf::from("/y/z.scn")
+        );
     }
 }

@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 use super::{FORMAT_VERSION, MAGIC};
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::scene::model::{
-    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive, Scene,
-    Shape, Transparency,
+    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
+    Scene, Shape, Transparency,
 };
 
 /// A malformed `.csd`: which line and what is wrong with it.
@@ -31,7 +31,11 @@ impl std::error::Error for CsdError {}
 /// ranges, that each inverse matrix inverts its matrix, and that every
 /// bounding box holds its geometry (a larger box is allowed).
 pub fn read_csd(text: &str, display: &str, directory: Option<&Path>) -> Result<Scene, CsdError> {
-    let mut reader = Reader { display, directory, line: 0 };
+    let mut reader = Reader {
+        display,
+        directory,
+        line: 0,
+    };
     reader.read(text)
 }
 
@@ -43,7 +47,11 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn error(&self, message: impl Into<String>) -> CsdError {
-        CsdError { file: self.display.to_string(), line: self.line, message: message.into() }
+        CsdError {
+            file: self.display.to_string(),
+            line: self.line,
+            message: message.into(),
+        }
     }
 
     fn read(&mut self, text: &str) -> Result<Scene, CsdError> {
@@ -66,7 +74,9 @@ impl Reader<'_> {
         for (index, line) in lines {
             self.line = index + 1;
             let line = line.strip_suffix('\r').unwrap_or(line);
-            let Some(kind) = line.chars().next() else { continue };
+            let Some(kind) = line.chars().next() else {
+                continue;
+            };
             let rest = &line[kind.len_utf8()..];
             match kind {
                 '#' => {}
@@ -141,7 +151,10 @@ impl Reader<'_> {
         }
         self.line += 1;
         if !stack.is_empty() {
-            return Err(self.error(format!("the file ends with {} CSG node(s) not closed by an O line", stack.len())));
+            return Err(self.error(format!(
+                "the file ends with {} CSG node(s) not closed by an O line",
+                stack.len()
+            )));
         }
         let missing = |what: &str| self.error(format!("the file has no {what} line"));
         Ok(Scene {
@@ -190,15 +203,23 @@ impl Reader<'_> {
     }
 
     fn number(&self, field: &str) -> Result<f64, CsdError> {
-        field.parse::<f64>().map_err(|_| self.error(format!("found '{field}', expected a number")))
+        field
+            .parse::<f64>()
+            .map_err(|_| self.error(format!("found '{field}', expected a number")))
     }
 
     fn numbers(&self, rest: &str, count: usize, meaning: &str) -> Result<Vec<f64>, CsdError> {
         let fields = self.fields(rest);
         if fields.len() != count {
-            return Err(self.error(format!("found {} fields, expected {count} ({meaning})", fields.len())));
+            return Err(self.error(format!(
+                "found {} fields, expected {count} ({meaning})",
+                fields.len()
+            )));
         }
-        let values = fields.iter().map(|field| self.number(field)).collect::<Result<Vec<_>, _>>()?;
+        let values = fields
+            .iter()
+            .map(|field| self.number(field))
+            .collect::<Result<Vec<_>, _>>()?;
         if let Some(bad) = values.iter().find(|value| !value.is_finite()) {
             return Err(self.error(format!("found {bad}, expected a finite number")));
         }
@@ -209,7 +230,9 @@ impl Reader<'_> {
         if value > 0.0 {
             Ok(value)
         } else {
-            Err(self.error(format!("found {value} for the {what}, expected a number greater than 0")))
+            Err(self.error(format!(
+                "found {value} for the {what}, expected a number greater than 0"
+            )))
         }
     }
 
@@ -217,7 +240,9 @@ impl Reader<'_> {
         if value >= 0.0 {
             Ok(value)
         } else {
-            Err(self.error(format!("found {value} for the {what}, expected a number of at least 0")))
+            Err(self.error(format!(
+                "found {value} for the {what}, expected a number of at least 0"
+            )))
         }
     }
 
@@ -225,7 +250,11 @@ impl Reader<'_> {
         for value in values {
             self.non_negative(*value, "colour component")?;
         }
-        Ok(Color { red: values[0], green: values[1], blue: values[2] })
+        Ok(Color {
+            red: values[0],
+            green: values[1],
+            blue: values[2],
+        })
     }
 
     fn flag(&self, field: &str) -> Result<bool, CsdError> {
@@ -250,7 +279,10 @@ impl Reader<'_> {
             }
         };
         if fields.len() != count {
-            return Err(self.error(format!("a {kind} light has {count} fields after 'L', found {}", fields.len())));
+            return Err(self.error(format!(
+                "a {kind} light has {count} fields after 'L', found {}",
+                fields.len()
+            )));
         }
         let fill = self.flag(fields[1])?;
         let values = self.numbers(&fields[2..].join(" "), count - 2, "light numbers")?;
@@ -269,9 +301,15 @@ impl Reader<'_> {
             _ => {
                 let angle = values[11];
                 if !(1.0..=89.0).contains(&angle) {
-                    return Err(self.error(format!("found the spot angle {angle}, expected 1 to 89 degrees")));
+                    return Err(self.error(format!(
+                        "found the spot angle {angle}, expected 1 to 89 degrees"
+                    )));
                 }
-                LightKind::Spot { toward: toward()?, concentration: self.non_negative(values[10], "spot concentration")?, angle_degrees: angle }
+                LightKind::Spot {
+                    toward: toward()?,
+                    concentration: self.non_negative(values[10], "spot concentration")?,
+                    angle_degrees: angle,
+                }
             }
         };
         Ok(Light {
@@ -297,16 +335,26 @@ impl Reader<'_> {
         };
         let count = if transparent { 10 } else { 8 };
         if fields.len() != count {
-            return Err(self.error(format!("an {} material has {count} fields after 'M', found {}", fields[0], fields.len())));
+            return Err(self.error(format!(
+                "an {} material has {count} fields after 'M', found {}",
+                fields[0],
+                fields.len()
+            )));
         }
         let head = self.numbers(&fields[1..4].join(" "), 3, "K_S, K_D, roughness")?;
         let pure = self.flag(fields[4])?;
         let tail = self.numbers(&fields[5..].join(" "), count - 5, "colour and transparency")?;
         let transparency = if transparent {
             if tail[4] < 1.0 {
-                return Err(self.error(format!("found the refractive index {}, expected at least 1", tail[4])));
+                return Err(self.error(format!(
+                    "found the refractive index {}, expected at least 1",
+                    tail[4]
+                )));
             }
-            Some(Transparency { half_distance: self.positive(tail[3], "half-distance")?, refractive_index: tail[4] })
+            Some(Transparency {
+                half_distance: self.positive(tail[3], "half-distance")?,
+                refractive_index: tail[4],
+            })
         } else {
             None
         };
@@ -329,9 +377,14 @@ impl Reader<'_> {
             )));
         }
         let shape = Shape::from_name(fields[0]).ok_or_else(|| {
-            self.error(format!("found the shape '{}', expected sphere, cylinder, cone or block", fields[0]))
+            self.error(format!(
+                "found the shape '{}', expected sphere, cylinder, cone or block",
+                fields[0]
+            ))
         })?;
-        let material: usize = fields[1].parse().map_err(|_| self.error(format!("found '{}', expected a material number", fields[1])))?;
+        let material: usize = fields[1].parse().map_err(|_| {
+            self.error(format!("found '{}', expected a material number", fields[1]))
+        })?;
         if material >= material_count {
             return Err(self.error(format!(
                 "the primitive uses material {material}, but only {material_count} M line(s) come before it"
@@ -347,16 +400,30 @@ impl Reader<'_> {
         self.check_inverse(&world_from_object, &object_from_world)?;
         let bounds = self.bounds(&fields[26..].join(" "))?;
         self.check_bounds(&bounds, &shape.bounds(&world_from_object))?;
-        Ok(CsgNode::Leaf(Primitive { shape, material, world_from_object, object_from_world, bounds }))
+        Ok(CsgNode::Leaf(Primitive {
+            shape,
+            material,
+            world_from_object,
+            object_from_world,
+            bounds,
+        }))
     }
 
     fn bounds(&self, rest: &str) -> Result<Bounds3, CsdError> {
         let fields = self.fields(rest);
         if fields.len() != 6 {
-            return Err(self.error(format!("found {} box fields, expected 6 (min x y z, max x y z)", fields.len())));
+            return Err(self.error(format!(
+                "found {} box fields, expected 6 (min x y z, max x y z)",
+                fields.len()
+            )));
         }
-        let values = fields.iter().map(|field| self.number(field)).collect::<Result<Vec<_>, _>>()?;
-        let bounds = Bounds3::from_array([values[0], values[1], values[2], values[3], values[4], values[5]]);
+        let values = fields
+            .iter()
+            .map(|field| self.number(field))
+            .collect::<Result<Vec<_>, _>>()?;
+        let bounds = Bounds3::from_array([
+            values[0], values[1], values[2], values[3], values[4], values[5],
+        ]);
         if bounds.is_empty() {
             return Ok(Bounds3::EMPTY);
         }

@@ -12,7 +12,10 @@ use crate::scene::model::{Color, CsgNode, LightKind, Scene};
 pub fn write_csd(scene: &Scene, directory: Option<&Path>) -> String {
     let mut out = String::with_capacity(256 + scene.primitive_count() * 420);
     let _ = writeln!(out, "V {MAGIC} {FORMAT_VERSION}");
-    let _ = writeln!(out, "# compiled scene description; docs/csd-format.md describes every line");
+    let _ = writeln!(
+        out,
+        "# compiled scene description; docs/csd-format.md describes every line"
+    );
     if let Some(source) = &scene.source {
         let _ = writeln!(out, "S {}", written_path(directory, source));
     }
@@ -54,7 +57,11 @@ pub fn write_csd(scene: &Scene, directory: Option<&Path>) -> String {
         match light.kind {
             LightKind::Point => {}
             LightKind::Beam { toward } => push_vector(&mut out, toward),
-            LightKind::Spot { toward, concentration, angle_degrees } => {
+            LightKind::Spot {
+                toward,
+                concentration,
+                angle_degrees,
+            } => {
                 push_vector(&mut out, toward);
                 push_numbers(&mut out, &[concentration, angle_degrees]);
             }
@@ -64,13 +71,23 @@ pub fn write_csd(scene: &Scene, directory: Option<&Path>) -> String {
 
     // Materials, numbered from 0 in order.
     for material in &scene.materials {
-        let kind = if material.transparency.is_some() { "transparent" } else { "opaque" };
+        let kind = if material.transparency.is_some() {
+            "transparent"
+        } else {
+            "opaque"
+        };
         let _ = write!(out, "M {kind}");
-        push_numbers(&mut out, &[material.specular, material.diffuse, material.roughness]);
+        push_numbers(
+            &mut out,
+            &[material.specular, material.diffuse, material.roughness],
+        );
         let _ = write!(out, " {}", u8::from(material.pure));
         push_color(&mut out, material.color);
         if let Some(transparency) = material.transparency {
-            push_numbers(&mut out, &[transparency.half_distance, transparency.refractive_index]);
+            push_numbers(
+                &mut out,
+                &[transparency.half_distance, transparency.refractive_index],
+            );
         }
         out.push('\n');
     }
@@ -94,7 +111,12 @@ fn push_node(out: &mut String, node: &CsgNode) {
             push_bounds(out, &primitive.bounds);
             out.push('\n');
         }
-        CsgNode::Branch { operator, left, right, bounds } => {
+        CsgNode::Branch {
+            operator,
+            left,
+            right,
+            bounds,
+        } => {
             push_node(out, left);
             push_node(out, right);
             out.push(operator.symbol());

@@ -18,7 +18,10 @@ impl Bounds3 {
     }
 
     pub fn from_point(point: Vector3) -> Self {
-        Self { min: point, max: point }
+        Self {
+            min: point,
+            max: point,
+        }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -70,7 +73,9 @@ impl Bounds3 {
     }
 
     pub fn to_array(&self) -> [f64; 6] {
-        [self.min.x, self.min.y, self.min.z, self.max.x, self.max.y, self.max.z]
+        [
+            self.min.x, self.min.y, self.min.z, self.max.x, self.max.y, self.max.z,
+        ]
     }
 
     pub fn from_array(values: [f64; 6]) -> Self {
@@ -82,11 +87,7 @@ impl Bounds3 {
 
     /// The box of an ellipse-shaped disc `centre + cos(a) u + sin(a) v`.
     pub fn of_disc(centre: Vector3, u: Vector3, v: Vector3) -> Bounds3 {
-        let half = Vector3::new(
-            u.x.hypot(v.x),
-            u.y.hypot(v.y),
-            u.z.hypot(v.z),
-        );
+        let half = Vector3::new(u.x.hypot(v.x), u.y.hypot(v.y), u.z.hypot(v.z));
         Bounds3::new(centre - half, centre + half)
     }
 
@@ -117,7 +118,11 @@ mod tests {
 
     #[test]
     fn disc_box_is_tight() {
-        let bounds = Bounds3::of_disc(Vector3::ZERO, Vector3::new(0.0, 3.0, 0.0), Vector3::new(0.0, 0.0, 4.0));
+        let bounds = Bounds3::of_disc(
+            Vector3::ZERO,
+            Vector3::new(0.0, 3.0, 0.0),
+            Vector3::new(0.0, 0.0, 4.0),
+        );
         assert_eq!(bounds.to_array(), [0.0, -3.0, -4.0, 0.0, 3.0, 4.0]);
     }
 }

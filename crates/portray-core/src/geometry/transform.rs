@@ -11,7 +11,11 @@ pub struct Affine3 {
 
 impl Affine3 {
     pub const IDENTITY: Affine3 = Affine3 {
-        rows: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
+        rows: [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+        ],
     };
 
     pub fn from_row_major(values: [f64; 12]) -> Self {
@@ -49,19 +53,37 @@ impl Affine3 {
     /// Right-handed rotation about the X axis by `degrees`.
     pub fn rotation_x(degrees: f64) -> Self {
         let (sine, cosine) = sin_cos_degrees(degrees);
-        Self { rows: [[1.0, 0.0, 0.0, 0.0], [0.0, cosine, -sine, 0.0], [0.0, sine, cosine, 0.0]] }
+        Self {
+            rows: [
+                [1.0, 0.0, 0.0, 0.0],
+                [0.0, cosine, -sine, 0.0],
+                [0.0, sine, cosine, 0.0],
+            ],
+        }
     }
 
     /// Right-handed rotation about the Y axis by `degrees`.
     pub fn rotation_y(degrees: f64) -> Self {
         let (sine, cosine) = sin_cos_degrees(degrees);
-        Self { rows: [[cosine, 0.0, sine, 0.0], [0.0, 1.0, 0.0, 0.0], [-sine, 0.0, cosine, 0.0]] }
+        Self {
+            rows: [
+                [cosine, 0.0, sine, 0.0],
+                [0.0, 1.0, 0.0, 0.0],
+                [-sine, 0.0, cosine, 0.0],
+            ],
+        }
     }
 
     /// Right-handed rotation about the Z axis by `degrees`.
     pub fn rotation_z(degrees: f64) -> Self {
         let (sine, cosine) = sin_cos_degrees(degrees);
-        Self { rows: [[cosine, -sine, 0.0, 0.0], [sine, cosine, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]] }
+        Self {
+            rows: [
+                [cosine, -sine, 0.0, 0.0],
+                [sine, cosine, 0.0, 0.0],
+                [0.0, 0.0, 1.0, 0.0],
+            ],
+        }
     }
 
     /// The instance transform of the scene language:
@@ -78,12 +100,12 @@ impl Affine3 {
     pub fn then_after(&self, inner: &Affine3) -> Affine3 {
         let mut rows = [[0.0; 4]; 3];
         for (row, out) in rows.iter_mut().enumerate() {
-            for column in 0..4 {
+            for (column, entry) in out.iter_mut().enumerate() {
                 let mut sum = if column == 3 { self.rows[row][3] } else { 0.0 };
                 for k in 0..3 {
                     sum += self.rows[row][k] * inner.rows[k][column];
                 }
-                out[column] = sum;
+                *entry = sum;
             }
         }
         Affine3 { rows }
@@ -109,7 +131,11 @@ impl Affine3 {
 
     /// Column `index` of the linear part: the image of a unit axis vector.
     pub fn axis(&self, index: usize) -> Vector3 {
-        Vector3::new(self.rows[0][index], self.rows[1][index], self.rows[2][index])
+        Vector3::new(
+            self.rows[0][index],
+            self.rows[1][index],
+            self.rows[2][index],
+        )
     }
 
     pub fn offset(&self) -> Vector3 {
@@ -131,11 +157,24 @@ impl Affine3 {
         if determinant == 0.0 || !determinant.is_finite() {
             return None;
         }
-        let cofactor = |a: usize, b: usize, c: usize, d: usize| r[a][b] * r[c][d] - r[a][d] * r[c][b];
+        let cofactor =
+            |a: usize, b: usize, c: usize, d: usize| r[a][b] * r[c][d] - r[a][d] * r[c][b];
         let linear = [
-            [cofactor(1, 1, 2, 2), -cofactor(0, 1, 2, 2), cofactor(0, 1, 1, 2)],
-            [-cofactor(1, 0, 2, 2), cofactor(0, 0, 2, 2), -cofactor(0, 0, 1, 2)],
-            [cofactor(1, 0, 2, 1), -cofactor(0, 0, 2, 1), cofactor(0, 0, 1, 1)],
+            [
+                cofactor(1, 1, 2, 2),
+                -cofactor(0, 1, 2, 2),
+                cofactor(0, 1, 1, 2),
+            ],
+            [
+                -cofactor(1, 0, 2, 2),
+                cofactor(0, 0, 2, 2),
+                -cofactor(0, 0, 1, 2),
+            ],
+            [
+                cofactor(1, 0, 2, 1),
+                -cofactor(0, 0, 2, 1),
+                cofactor(0, 0, 1, 1),
+            ],
         ];
         let mut rows = [[0.0; 4]; 3];
         for row in 0..3 {
@@ -178,7 +217,10 @@ mod tests {
     use super::*;
 
     fn assert_close(a: Vector3, b: Vector3) {
-        assert!((a - b).length() <= 1e-12 * (1.0 + b.length()), "{a:?} != {b:?}");
+        assert!(
+            (a - b).length() <= 1e-12 * (1.0 + b.length()),
+            "{a:?} != {b:?}"
+        );
     }
 
     #[test]
@@ -200,9 +242,15 @@ mod tests {
             Vector3::new(90.0, 0.0, 90.0),
         );
         // (1,0,0) -> scale (2,0,0) -> Rx keeps it -> Rz gives (0,2,0) -> translate.
-        assert_close(transform.apply_point(Vector3::new(1.0, 0.0, 0.0)), Vector3::new(10.0, 22.0, 30.0));
+        assert_close(
+            transform.apply_point(Vector3::new(1.0, 0.0, 0.0)),
+            Vector3::new(10.0, 22.0, 30.0),
+        );
         // (0,1,0) -> (0,3,0) -> Rx (0,0,3) -> Rz keeps it -> translate.
-        assert_close(transform.apply_point(Vector3::new(0.0, 1.0, 0.0)), Vector3::new(10.0, 20.0, 33.0));
+        assert_close(
+            transform.apply_point(Vector3::new(0.0, 1.0, 0.0)),
+            Vector3::new(10.0, 20.0, 33.0),
+        );
     }
 
     #[test]
@@ -213,13 +261,22 @@ mod tests {
             Vector3::new(12.0, -40.0, 77.0),
         );
         let inverse = transform.inverse().expect("invertible");
+        // Round-off in world space (~1e6 * eps) grows by the condition
+        // number (1/1e-3) on the way back to object space.
         let point = Vector3::new(0.25, -4.0, 9.0);
-        assert_close(inverse.apply_point(transform.apply_point(point)), point);
-        assert_close(transform.then_after(&inverse).apply_point(point), point);
+        let back = inverse.apply_point(transform.apply_point(point));
+        assert!(
+            (back - point).length() <= 1e6 / 1e-3 * f64::EPSILON * 4.0,
+            "{back:?}"
+        );
+        let world = Vector3::new(3.0, 1e6 + 2.0, -8.0);
+        assert_close(transform.apply_point(inverse.apply_point(world)), world);
     }
 
     #[test]
     fn singular_maps_have_no_inverse() {
-        assert!(Affine3::scaling(Vector3::new(1.0, 0.0, 1.0)).inverse().is_none());
+        assert!(Affine3::scaling(Vector3::new(1.0, 0.0, 1.0))
+            .inverse()
+            .is_none());
     }
 }

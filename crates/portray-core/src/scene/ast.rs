@@ -31,7 +31,10 @@ impl PointSyntax {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ColorSyntax {
-    Hsv { components: [Number; 3], span: Span },
+    Hsv {
+        components: [Number; 3],
+        span: Span,
+    },
     Named {
         value: Option<(ValueName, Span)>,
         saturation: Option<(SaturationName, Span)>,
@@ -52,7 +55,10 @@ impl ColorSyntax {
 pub enum LightKindSyntax {
     Point,
     Beam,
-    Spot { concentration: Number, angle: Number },
+    Spot {
+        concentration: Number,
+        angle: Number,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -76,10 +82,22 @@ pub struct TransSyntax {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Attribute {
-    Shininess { word: &'static str, span: Span },
-    Smoothness { word: &'static str, span: Span },
-    Pure { span: Span },
-    ColorTrans { trans: Option<TransSyntax>, color: ColorSyntax, span: Span },
+    Shininess {
+        word: &'static str,
+        span: Span,
+    },
+    Smoothness {
+        word: &'static str,
+        span: Span,
+    },
+    Pure {
+        span: Span,
+    },
+    ColorTrans {
+        trans: Option<TransSyntax>,
+        color: ColorSyntax,
+        span: Span,
+    },
 }
 
 impl Attribute {
@@ -121,20 +139,53 @@ pub struct Instance {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Solid {
-    Instance(Instance),
-    Binary { operator: CsgOperator, left: Box<Solid>, right: Box<Solid> },
+    Instance(Box<Instance>),
+    Binary {
+        operator: CsgOperator,
+        left: Box<Solid>,
+        right: Box<Solid>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Statement {
-    Include { path: String, span: Span },
-    Background { color: ColorSyntax, span: Span },
-    Target { point: PointSyntax, span: Span },
-    Camera { point: PointSyntax, span: Span },
-    FocalLength { value: Number, span: Span },
-    Ambient { intensity: Number, color: ColorSyntax, span: Span },
-    Light(LightSyntax),
-    Fog { distance: Number, span: Span },
-    Object { solid: Solid, span: Span },
-    Class { name: Name, solid: Solid, span: Span },
+    Include {
+        path: String,
+        span: Span,
+    },
+    Background {
+        color: ColorSyntax,
+        span: Span,
+    },
+    Target {
+        point: PointSyntax,
+        span: Span,
+    },
+    Camera {
+        point: PointSyntax,
+        span: Span,
+    },
+    FocalLength {
+        value: Number,
+        span: Span,
+    },
+    Ambient {
+        intensity: Number,
+        color: ColorSyntax,
+        span: Span,
+    },
+    Light(Box<LightSyntax>),
+    Fog {
+        distance: Number,
+        span: Span,
+    },
+    Object {
+        solid: Solid,
+        span: Span,
+    },
+    Class {
+        name: Name,
+        solid: Solid,
+        span: Span,
+    },
 }

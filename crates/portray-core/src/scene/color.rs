@@ -101,7 +101,11 @@ impl HueName {
 /// Smith's hexcone (1978): HSV in [0, 1]^3 to linear RGB.
 pub fn hsv_to_rgb(hue: f64, saturation: f64, value: f64) -> Color {
     if saturation == 0.0 {
-        return Color { red: value, green: value, blue: value };
+        return Color {
+            red: value,
+            green: value,
+            blue: value,
+        };
     }
     let sector_position = (hue.rem_euclid(1.0)) * 6.0;
     let sector = sector_position.floor();
@@ -152,7 +156,14 @@ mod tests {
 
     #[test]
     fn hexcone_primaries_and_secondaries() {
-        assert_eq!(hsv_to_rgb(0.0, 1.0, 1.0), Color { red: 1.0, green: 0.0, blue: 0.0 });
+        assert_eq!(
+            hsv_to_rgb(0.0, 1.0, 1.0),
+            Color {
+                red: 1.0,
+                green: 0.0,
+                blue: 0.0
+            }
+        );
         assert_eq!(hsv_to_rgb(1.0 / 3.0, 1.0, 1.0).to_array(), [0.0, 1.0, 0.0]);
         assert_eq!(hsv_to_rgb(2.0 / 3.0, 1.0, 1.0).to_array(), [0.0, 0.0, 1.0]);
         assert_eq!(hsv_to_rgb(0.5, 1.0, 0.5).to_array(), [0.0, 0.5, 0.5]);
@@ -162,7 +173,8 @@ mod tests {
     #[test]
     fn plain_red_is_medium_vivid() {
         assert_eq!(HueName::Red.hsv(None, None), [0.0, 1.0, 0.6]);
-        let dark_grayish_blue = HueName::Blue.hsv(Some(ValueName::Dark), Some(SaturationName::Grayish));
+        let dark_grayish_blue =
+            HueName::Blue.hsv(Some(ValueName::Dark), Some(SaturationName::Grayish));
         assert_eq!(dark_grayish_blue, [2.0 / 3.0, 0.3, 0.4]);
     }
 }

@@ -12,7 +12,12 @@ pub struct SourceLocation {
 
 impl fmt::Display for SourceLocation {
     fn fmt(&self, formatter: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(formatter, "{}:{}:{}", self.file, self.line, self.column)
+        // Line 0 stands for the file as a whole (it could not be read).
+        if self.line == 0 {
+            write!(formatter, "{}", self.file)
+        } else {
+            write!(formatter, "{}:{}:{}", self.file, self.line, self.column)
+        }
     }
 }
 
@@ -26,7 +31,11 @@ pub struct SceneError {
 
 impl SceneError {
     pub fn new(location: SourceLocation, message: impl Into<String>) -> Self {
-        Self { location, message: message.into(), included_from: Vec::new() }
+        Self {
+            location,
+            message: message.into(),
+            included_from: Vec::new(),
+        }
     }
 }
 

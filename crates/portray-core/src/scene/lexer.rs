@@ -159,11 +159,19 @@ pub struct ShininessWord(pub &'static str);
 pub struct SmoothnessWord(pub &'static str);
 
 const SHININESS_WORDS: [&str; 6] = ["shiniest", "shinier", "shiny", "dull", "duller", "dullest"];
-const SMOOTHNESS_WORDS: [&str; 6] =
-    ["smoothest", "smoother", "smooth", "rough", "rougher", "roughest"];
+const SMOOTHNESS_WORDS: [&str; 6] = [
+    "smoothest",
+    "smoother",
+    "smooth",
+    "rough",
+    "rougher",
+    "roughest",
+];
 
 /// Comments are `/* ... */`, not nested (conventions, "Language").
-fn skip_comment<'source>(lexer: &mut logos::Lexer<'source, Token<'source>>) -> logos::FilterResult<(), LexErrorKind> {
+fn skip_comment<'source>(
+    lexer: &mut logos::Lexer<'source, Token<'source>>,
+) -> logos::FilterResult<(), LexErrorKind> {
     match lexer.remainder().find("*/") {
         Some(end) => {
             lexer.bump(end + 2);
@@ -173,10 +181,15 @@ fn skip_comment<'source>(lexer: &mut logos::Lexer<'source, Token<'source>>) -> l
     }
 }
 
-fn parse_number<'source>(lexer: &mut logos::Lexer<'source, Token<'source>>) -> Result<f64, LexErrorKind> {
+fn parse_number<'source>(
+    lexer: &mut logos::Lexer<'source, Token<'source>>,
+) -> Result<f64, LexErrorKind> {
     // The regex only admits valid float syntax, so parsing cannot fail;
     // overflow gives infinity, which the language does not allow.
-    let value: f64 = lexer.slice().parse().map_err(|_| LexErrorKind::UnexpectedCharacter)?;
+    let value: f64 = lexer
+        .slice()
+        .parse()
+        .map_err(|_| LexErrorKind::UnexpectedCharacter)?;
     if value.is_finite() {
         Ok(value)
     } else {
@@ -257,13 +270,52 @@ impl Token<'_> {
 /// Every keyword of the language, for "did you mean" suggestions.
 pub fn keywords() -> impl Iterator<Item = &'static str> {
     const OTHERS: [&str; 41] = [
-        "include", "background", "target", "camera", "focal", "length", "ambient", "intensity",
-        "light", "fill", "point", "beam", "spot", "toward", "at", "fog", "object", "is", "class",
-        "scale", "rotate", "trans", "pure", "hsv", "very", "medium", "dark", "vivid", "strong",
-        "moderate", "grayish", "red", "orange", "brown", "yellow", "green", "blue", "purple",
-        "gray", "black", "white",
+        "include",
+        "background",
+        "target",
+        "camera",
+        "focal",
+        "length",
+        "ambient",
+        "intensity",
+        "light",
+        "fill",
+        "point",
+        "beam",
+        "spot",
+        "toward",
+        "at",
+        "fog",
+        "object",
+        "is",
+        "class",
+        "scale",
+        "rotate",
+        "trans",
+        "pure",
+        "hsv",
+        "very",
+        "medium",
+        "dark",
+        "vivid",
+        "strong",
+        "moderate",
+        "grayish",
+        "red",
+        "orange",
+        "brown",
+        "yellow",
+        "green",
+        "blue",
+        "purple",
+        "gray",
+        "black",
+        "white",
     ];
-    OTHERS.into_iter().chain(SHININESS_WORDS).chain(SMOOTHNESS_WORDS)
+    OTHERS
+        .into_iter()
+        .chain(SHININESS_WORDS)
+        .chain(SMOOTHNESS_WORDS)
 }
 
 /// Shortens a long token for display.
@@ -283,11 +335,24 @@ pub fn spanned_tokens(
     text: &str,
 ) -> impl Iterator<Item = Result<(usize, Token<'_>, usize), LexError>> + '_ {
     Token::lexer(text).spanned().map(move |(result, range)| {
-        let span = crate::scene::ast::Span { start: range.start, end: range.end };
-        let token = result.map_err(|kind| LexError { kind: refine(text, span.start, kind), span })?;
-        let limit = if matches!(token, Token::String(_)) { MAX_STRING_BYTES } else { MAX_TOKEN_BYTES };
+        let span = crate::scene::ast::Span {
+            start: range.start,
+            end: range.end,
+        };
+        let token = result.map_err(|kind| LexError {
+            kind: refine(text, span.start, kind),
+            span,
+        })?;
+        let limit = if matches!(token, Token::String(_)) {
+            MAX_STRING_BYTES
+        } else {
+            MAX_TOKEN_BYTES
+        };
         if range.len() > limit {
-            return Err(LexError { kind: LexErrorKind::TokenTooLong, span });
+            return Err(LexError {
+                kind: LexErrorKind::TokenTooLong,
+                span,
+            });
         }
         Ok((range.start, token, range.end))
     })

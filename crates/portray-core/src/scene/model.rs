@@ -15,8 +15,16 @@ pub struct Color {
 }
 
 impl Color {
-    pub const WHITE: Color = Color { red: 1.0, green: 1.0, blue: 1.0 };
-    pub const BLACK: Color = Color { red: 0.0, green: 0.0, blue: 0.0 };
+    pub const WHITE: Color = Color {
+        red: 1.0,
+        green: 1.0,
+        blue: 1.0,
+    };
+    pub const BLACK: Color = Color {
+        red: 0.0,
+        green: 0.0,
+        blue: 0.0,
+    };
 
     pub fn to_array(self) -> [f64; 3] {
         [self.red, self.green, self.blue]
@@ -46,8 +54,14 @@ pub struct Fog {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LightKind {
     Point,
-    Beam { toward: Vector3 },
-    Spot { toward: Vector3, concentration: f64, angle_degrees: f64 },
+    Beam {
+        toward: Vector3,
+    },
+    Spot {
+        toward: Vector3,
+        concentration: f64,
+        angle_degrees: f64,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -126,10 +140,16 @@ impl Shape {
                 );
                 Bounds3::new(origin - half, origin + half)
             }
-            Shape::Cylinder => Bounds3::of_disc(origin, axis(1), axis(2))
-                .union(&Bounds3::of_disc(origin + axis(0), axis(1), axis(2))),
-            Shape::Cone => Bounds3::from_point(origin)
-                .union(&Bounds3::of_disc(origin + axis(0), axis(1), axis(2))),
+            Shape::Cylinder => Bounds3::of_disc(origin, axis(1), axis(2)).union(&Bounds3::of_disc(
+                origin + axis(0),
+                axis(1),
+                axis(2),
+            )),
+            Shape::Cone => Bounds3::from_point(origin).union(&Bounds3::of_disc(
+                origin + axis(0),
+                axis(1),
+                axis(2),
+            )),
             Shape::Block => Bounds3::of_transformed_cube(world_from_object),
         }
     }
@@ -174,7 +194,12 @@ impl CsgOperator {
 #[derive(Clone, Debug, PartialEq)]
 pub enum CsgNode {
     Leaf(Primitive),
-    Branch { operator: CsgOperator, left: Box<CsgNode>, right: Box<CsgNode>, bounds: Bounds3 },
+    Branch {
+        operator: CsgOperator,
+        left: Box<CsgNode>,
+        right: Box<CsgNode>,
+        bounds: Bounds3,
+    },
 }
 
 impl CsgNode {
@@ -196,8 +221,18 @@ impl CsgNode {
     pub fn structure(&self) -> String {
         match self {
             CsgNode::Leaf(primitive) => primitive.shape.name().to_string(),
-            CsgNode::Branch { operator, left, right, .. } => {
-                format!("({} {} {})", left.structure(), operator.symbol(), right.structure())
+            CsgNode::Branch {
+                operator,
+                left,
+                right,
+                ..
+            } => {
+                format!(
+                    "({} {} {})",
+                    left.structure(),
+                    operator.symbol(),
+                    right.structure()
+                )
             }
         }
     }

@@ -5,11 +5,19 @@ use lalrpop_util::ParseError;
 
 use super::ast::Statement;
 use super::error::SceneError;
-use super::lexer::{keywords, spanned_tokens, LexError, LexErrorKind, Token, MAX_STRING_BYTES, MAX_TOKEN_BYTES};
+use super::lexer::{
+    keywords, spanned_tokens, LexError, LexErrorKind, Token, MAX_STRING_BYTES, MAX_TOKEN_BYTES,
+};
 use super::source::SourceFile;
 
 lalrpop_util::lalrpop_mod!(
-    #[allow(clippy::all, clippy::pedantic, unused_qualifications, dead_code, unused_imports)]
+    #[allow(
+        clippy::all,
+        clippy::pedantic,
+        unused_qualifications,
+        dead_code,
+        unused_imports
+    )]
     grammar,
     "/scene/grammar.rs"
 );
@@ -27,21 +35,35 @@ fn describe_parse_error(
     match error {
         ParseError::User { error } => describe_lex_error(source, error),
         ParseError::UnrecognizedEof { location, expected } => {
-            let mut message = format!("found the end of the file, expected {}", describe_expected(&expected));
+            let mut message = format!(
+                "found the end of the file, expected {}",
+                describe_expected(&expected)
+            );
             add_unclosed_parenthesis_note(source, source.text.len(), &expected, &mut message);
             SceneError::new(source.location(location), message)
         }
-        ParseError::UnrecognizedToken { token: (start, token, _), expected } => {
-            let mut message = format!("found {}, expected {}", token.describe(), describe_expected(&expected));
+        ParseError::UnrecognizedToken {
+            token: (start, token, _),
+            expected,
+        } => {
+            let mut message = format!(
+                "found {}, expected {}",
+                token.describe(),
+                describe_expected(&expected)
+            );
             add_notes(source, start, &token, &expected, &mut message);
             SceneError::new(source.location(start), message)
         }
-        ParseError::ExtraToken { token: (start, token, _) } => {
-            SceneError::new(source.location(start), format!("found {}, expected nothing more", token.describe()))
-        }
-        ParseError::InvalidToken { location } => {
-            SceneError::new(source.location(location), "found a character that starts no token")
-        }
+        ParseError::ExtraToken {
+            token: (start, token, _),
+        } => SceneError::new(
+            source.location(start),
+            format!("found {}, expected nothing more", token.describe()),
+        ),
+        ParseError::InvalidToken { location } => SceneError::new(
+            source.location(location),
+            "found a character that starts no token",
+        ),
     }
 }
 
@@ -61,12 +83,18 @@ fn describe_lex_error(source: &SourceFile, error: LexError) -> SceneError {
             "found the number {}, which is too large for a 64-bit float; expected a finite number",
             super::lexer::abbreviate(text)
         ),
-        LexErrorKind::UnclosedComment => "found a comment '/*' that is never closed, expected '*/'".into(),
+        LexErrorKind::UnclosedComment => {
+            "found a comment '/*' that is never closed, expected '*/'".into()
+        }
         LexErrorKind::UnclosedString => {
             "found a string that is never closed, expected a closing '\"'".into()
         }
         LexErrorKind::TokenTooLong => {
-            let limit = if text.starts_with('"') { MAX_STRING_BYTES } else { MAX_TOKEN_BYTES };
+            let limit = if text.starts_with('"') {
+                MAX_STRING_BYTES
+            } else {
+                MAX_TOKEN_BYTES
+            };
             format!(
                 "found a token of {} bytes starting '{}', expected a token of at most {limit} bytes",
                 text.len(),
@@ -81,7 +109,10 @@ fn describe_character(character: char) -> String {
     if character.is_ascii_graphic() || (!character.is_control() && !character.is_whitespace()) {
         format!("'{character}'")
     } else {
-        format!("U+{:04X} (a control or non-printing character)", character as u32)
+        format!(
+            "U+{:04X} (a control or non-printing character)",
+            character as u32
+        )
     }
 }
 
@@ -90,10 +121,21 @@ fn terminal(name: &str) -> &str {
     name.trim_matches('"')
 }
 
-const STATEMENTS: [&str; 10] =
-    ["include", "background", "target", "camera", "focal", "ambient", "light", "fog", "object", "class"];
-const HUES: [&str; 10] =
-    ["red", "orange", "brown", "yellow", "green", "blue", "purple", "gray", "black", "white"];
+const STATEMENTS: [&str; 10] = [
+    "include",
+    "background",
+    "target",
+    "camera",
+    "focal",
+    "ambient",
+    "light",
+    "fog",
+    "object",
+    "class",
+];
+const HUES: [&str; 10] = [
+    "red", "orange", "brown", "yellow", "green", "blue", "purple", "gray", "black", "white",
+];
 const SATURATIONS: [&str; 4] = ["vivid", "strong", "moderate", "grayish"];
 const VALUES: [&str; 4] = ["very", "light", "medium", "dark"];
 
@@ -102,9 +144,16 @@ const VALUES: [&str; 4] = ["very", "light", "medium", "dark"];
 fn describe_expected(expected: &[String]) -> String {
     let mut remaining: Vec<&str> = expected.iter().map(|name| terminal(name)).collect();
     let mut phrases: Vec<String> = Vec::new();
-    let colour: Vec<&str> = ["hsv"].into_iter().chain(VALUES).chain(SATURATIONS).chain(HUES).collect();
-    let attribute: Vec<&str> =
-        ["shininess", "smoothness", "pure", "trans"].into_iter().chain(colour.iter().copied()).collect();
+    let colour: Vec<&str> = ["hsv"]
+        .into_iter()
+        .chain(VALUES)
+        .chain(SATURATIONS)
+        .chain(HUES)
+        .collect();
+    let attribute: Vec<&str> = ["shininess", "smoothness", "pure", "trans"]
+        .into_iter()
+        .chain(colour.iter().copied())
+        .collect();
     let saturation_or_hue: Vec<&str> = SATURATIONS.into_iter().chain(HUES).collect();
     let groups: [(&[&str], String); 5] = [
         (&attribute, "an attribute (a shininess or smoothness word, 'pure', 'trans(...)' or a colour)".into()),
@@ -124,7 +173,9 @@ fn describe_expected(expected: &[String]) -> String {
             "number" => "a number".into(),
             "identifier" => "a class name".into(),
             "string" => "a file name in double quotes".into(),
-            "shininess" => "a shininess word (shiniest, shinier, shiny, dull, duller, dullest)".into(),
+            "shininess" => {
+                "a shininess word (shiniest, shinier, shiny, dull, duller, dullest)".into()
+            }
             "smoothness" => {
                 "a smoothness word (smoothest, smoother, smooth, rough, rougher, roughest)".into()
             }
@@ -141,11 +192,19 @@ fn describe_expected(expected: &[String]) -> String {
     }
 }
 
-fn add_notes(source: &SourceFile, start: usize, token: &Token<'_>, expected: &[String], message: &mut String) {
+fn add_notes(
+    source: &SourceFile,
+    start: usize,
+    token: &Token<'_>,
+    expected: &[String],
+    message: &mut String,
+) {
     let expects = |name: &str| expected.iter().any(|candidate| terminal(candidate) == name);
     if let Some(keyword) = token.keyword() {
         if expects("identifier") {
-            message.push_str(&format!("; '{keyword}' is a keyword, and keywords cannot be class names"));
+            message.push_str(&format!(
+                "; '{keyword}' is a keyword, and keywords cannot be class names"
+            ));
         }
     }
     if let Token::Identifier(name) = token {
@@ -162,7 +221,12 @@ fn add_notes(source: &SourceFile, start: usize, token: &Token<'_>, expected: &[S
     add_unclosed_parenthesis_note(source, start, expected, message);
 }
 
-fn add_unclosed_parenthesis_note(source: &SourceFile, end: usize, expected: &[String], message: &mut String) {
+fn add_unclosed_parenthesis_note(
+    source: &SourceFile,
+    end: usize,
+    expected: &[String],
+    message: &mut String,
+) {
     if !expected.iter().any(|candidate| terminal(candidate) == ")") {
         return;
     }
@@ -181,7 +245,9 @@ fn add_unclosed_parenthesis_note(source: &SourceFile, end: usize, expected: &[St
     }
     if let Some(&unclosed) = open.last() {
         let (line, column) = source.line_column(unclosed);
-        message.push_str(&format!("; the '(' at line {line}, column {column} is not closed"));
+        message.push_str(&format!(
+            "; the '(' at line {line}, column {column} is not closed"
+        ));
     }
 }
 
@@ -220,27 +286,44 @@ mod tests {
 
     fn error_of(text: &str) -> String {
         let source = SourceFile::from_text("t.scn", Path::new("."), text.to_string());
-        parse_statements(&source).expect_err("must fail").to_string()
+        parse_statements(&source)
+            .expect_err("must fail")
+            .to_string()
     }
 
     #[test]
     fn keyword_as_class_name_is_named() {
         let message = error_of("class red is sphere at (0,0,0)");
-        assert!(message.starts_with("t.scn:1:7: found the keyword 'red', expected a class name"), "{message}");
-        assert!(message.contains("keywords cannot be class names"), "{message}");
+        assert!(
+            message.starts_with("t.scn:1:7: found the keyword 'red', expected a class name"),
+            "{message}"
+        );
+        assert!(
+            message.contains("keywords cannot be class names"),
+            "{message}"
+        );
     }
 
     #[test]
     fn colour_words_out_of_order() {
         let message = error_of("background vivid very light red");
-        assert!(message.starts_with("t.scn:1:18: found the keyword 'very', expected a hue name"), "{message}");
+        assert!(
+            message.starts_with("t.scn:1:18: found the keyword 'very', expected a hue name"),
+            "{message}"
+        );
     }
 
     #[test]
     fn unclosed_parenthesis_points_at_the_opening() {
         let message = error_of("object is (sphere at (0,0,0) + cone at (1,1,1)\n");
-        assert!(message.contains("found the end of the file, expected"), "{message}");
-        assert!(message.contains("the '(' at line 1, column 11 is not closed"), "{message}");
+        assert!(
+            message.contains("found the end of the file, expected"),
+            "{message}"
+        );
+        assert!(
+            message.contains("the '(' at line 1, column 11 is not closed"),
+            "{message}"
+        );
     }
 
     #[test]

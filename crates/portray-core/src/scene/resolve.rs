@@ -6,14 +6,14 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use super::ast::{
-    Attribute, ColorSyntax, Instance, LightKindSyntax, LightSyntax, Number, PointSyntax, Solid, Span,
-    Statement,
+    Attribute, ColorSyntax, Instance, LightKindSyntax, LightSyntax, Number, PointSyntax, Solid,
+    Span, Statement,
 };
 use super::color::{hsv_to_rgb, roughness_of_word, specular_of_word, HueName, SMOOTHEST_ROUGHNESS};
 use super::error::{SceneError, SourceLocation};
 use super::model::{
-    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive, Scene,
-    Shape, Transparency,
+    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
+    Scene, Shape, Transparency,
 };
 use super::parse::parse_statements;
 use super::source::{ReadProblem, SourceFile};
@@ -31,12 +31,12 @@ pub const DEFAULT_AMBIENT_INTENSITY: f64 = 0.30;
 
 /// Compiles the scene file at `path`; `display` is how messages name it.
 pub fn compile_file(path: &Path, display: &str) -> Result<Scene, SceneError> {
-    let source = SourceFile::read(path, display).map_err(|problem| {
-        let location = SourceLocation { file: display.to_string(), line: 1, column: 1 };
-        SceneError::new(location, describe_read_problem(&problem, "scene file"))
-    })?;
-    let mut resolver = Resolver::default();
-    resolver.main_source = source.canonical.clone();
+    let source = SourceFile::read(path, display)
+        .map_err(|problem| read_error(display, &problem, "scene file"))?;
+    let mut resolver = Resolver {
+        main_source: source.canonical.clone(),
+        ..Resolver::default()
+    };
     resolver.resolve_file(&source, &mut Vec::new())?;
     resolver.finish(&source)
 }
@@ -49,12 +49,20 @@ pub fn compile_text(text: &str, display: &str, directory: &Path) -> Result<Scene
     resolver.finish(&source)
 }
 
-fn describe_read_problem(problem: &ReadProblem, what: &str) -> String {
+/// The error for a file that cannot be read: located at the bad byte when
+/// the file is not text, at the file as a whole (line 0) otherwise.
+fn read_error(display: &str, problem: &ReadProblem, what: &str) -> SceneError {
     match problem {
-        ReadProblem::Io(error) => format!("cannot read the {what}: {}", io_reason(error)),
-        ReadProblem::NotText { line, column, byte } => format!(
-            "the {what} is not text: byte 0x{byte:02X} at line {line}, column {column} is not UTF-8; \
-             expected a scene description in plain text"
+        ReadProblem::Io(error) => SceneError::new(
+            SourceLocation { file: display.to_string(), line: 0, column: 0 },
+            format!("cannot read the {what}: {}", io_reason(error)),
+        ),
+        ReadProblem::NotText { line, column, byte } => SceneError::new(
+            SourceLocation { file: display.to_string(), line: *line, column: *column },
+            format!(
+                "found the byte 0x{byte:02X}, which is not UTF-8 text; expected a scene description \
+                 in plain text (is this a binary file?)"
+            ),
         ),
     }
 }
@@ -106,19 +114,35 @@ impl PartialMaterial {
 /// A class body: a CSG tree whose leaves are placed in the class's LCS.
 #[derive(Clone, Debug)]
 enum Template {
-    Leaf { shape: Shape, material: PartialMaterial, transform: Affine3 },
-    Branch { operator: CsgOperator, left: Box<Template>, right: Box<Template> },
+    Leaf {
+        shape: Shape,
+        material: PartialMaterial,
+        transform: Affine3,
+    },
+    Branch {
+        operator: CsgOperator,
+        left: Box<Template>,
+        right: Box<Template>,
+    },
 }
 
 impl Template {
     fn instanced(&self, transform: &Affine3, material: &PartialMaterial) -> Template {
         match self {
-            Template::Leaf { shape, material: inner, transform: local } => Template::Leaf {
+            Template::Leaf {
+                shape,
+                material: inner,
+                transform: local,
+            } => Template::Leaf {
                 shape: *shape,
                 material: material.over(inner),
                 transform: transform.then_after(local),
             },
-            Template::Branch { operator, left, right } => Template::Branch {
+            Template::Branch {
+                operator,
+                left,
+                right,
+            } => Template::Branch {
                 operator: *operator,
                 left: Box::new(left.instanced(transform, material)),
                 right: Box::new(right.instanced(transform, material)),
@@ -161,13 +185,18 @@ struct OpenFile {
 }
 
 impl Resolver {
-    fn resolve_file(&mut self, source: &SourceFile, chain: &mut Vec<(OpenFile, SourceLocation)>) -> Result<(), SceneError> {
+    fn resolve_file(
+        &mut self,
+        source: &SourceFile,
+        chain: &mut Vec<(OpenFile, SourceLocation)>,
+    ) -> Result<(), SceneError> {
         let statements = parse_statements(source).map_err(|error| with_chain(error, chain))?;
         for statement in statements {
             if let Statement::Include { path, span } = &statement {
                 self.include(source, path, *span, chain)?;
             } else {
-                self.statement(source, statement).map_err(|error| with_chain(error, chain))?;
+                self.statement(source, statement)
+                    .map_err(|error| with_chain(error, chain))?;
             }
         }
         Ok(())
@@ -202,20 +231,45 @@ impl Resolver {
             ));
         }
         let canonical = std::fs::canonicalize(&full).ok();
-        let open_files = chain.iter().map(|(file, _)| &file.canonical).chain(std::iter::once(&source.canonical));
+        let open_files = chain
+            .iter()
+            .map(|(file, _)| &file.canonical)
+            .chain(std::iter::once(&source.canonical));
         if canonical.is_some() && open_files.into_iter().any(|open| *open == canonical) {
-            return Err(fail(format!("include cycle: {}", names.join(" -> ")), chain));
+            return Err(fail(
+                format!("include cycle: {}", names.join(" -> ")),
+                chain,
+            ));
         }
-        let included = SourceFile::read(&full, &display).map_err(|problem| {
-            let what = format!("include file \"{path}\" (looked for {})", full.display());
-            fail(describe_read_problem(&problem, &what), chain)
+        let included = SourceFile::read(&full, &display).map_err(|problem| match problem {
+            ReadProblem::Io(error) => fail(
+                format!(
+                    "cannot read the include file \"{path}\" (looked for {}): {}",
+                    full.display(),
+                    io_reason(&error)
+                ),
+                chain,
+            ),
+            not_text => {
+                let mut error = read_error(&display, &not_text, "include file");
+                error.included_from = std::iter::once(here.clone())
+                    .chain(chain.iter().rev().map(|(_, location)| location.clone()))
+                    .collect();
+                error
+            }
         })?;
         if let Some(canonical) = &included.canonical {
             if !self.includes.contains(canonical) && Some(canonical) != self.main_source.as_ref() {
                 self.includes.push(canonical.clone());
             }
         }
-        chain.push((OpenFile { canonical: source.canonical.clone(), display: source.display.clone() }, here));
+        chain.push((
+            OpenFile {
+                canonical: source.canonical.clone(),
+                display: source.display.clone(),
+            },
+            here,
+        ));
         let result = self.resolve_file(&included, chain);
         chain.pop();
         result
@@ -226,7 +280,12 @@ impl Resolver {
             Statement::Include { .. } => Ok(()),
             Statement::Background { color, span } => {
                 let color = self.color(source, &color, false)?;
-                set_once(&mut self.background, color, source.location_of(span), "background")
+                set_once(
+                    &mut self.background,
+                    color,
+                    source.location_of(span),
+                    "background",
+                )
             }
             Statement::Target { point, span } => {
                 let target = Vector3::from_array(point.values());
@@ -238,11 +297,28 @@ impl Resolver {
             }
             Statement::FocalLength { value, span } => {
                 positive(source, value, "the focal length")?;
-                set_once(&mut self.focal_length, value.value, source.location_of(span), "focal length")
+                set_once(
+                    &mut self.focal_length,
+                    value.value,
+                    source.location_of(span),
+                    "focal length",
+                )
             }
-            Statement::Ambient { intensity, color, span } => {
-                let ambient = Ambient { intensity: intensity.value, color: self.color(source, &color, false)? };
-                set_once(&mut self.ambient, ambient, source.location_of(span), "ambient")
+            Statement::Ambient {
+                intensity,
+                color,
+                span,
+            } => {
+                let ambient = Ambient {
+                    intensity: intensity.value,
+                    color: self.color(source, &color, false)?,
+                };
+                set_once(
+                    &mut self.ambient,
+                    ambient,
+                    source.location_of(span),
+                    "ambient",
+                )
             }
             Statement::Light(light) => {
                 let light = self.light(source, &light)?;
@@ -251,7 +327,14 @@ impl Resolver {
             }
             Statement::Fog { distance, span } => {
                 positive(source, distance, "the fog distance")?;
-                set_once(&mut self.fog, Fog { distance: distance.value }, source.location_of(span), "fog")
+                set_once(
+                    &mut self.fog,
+                    Fog {
+                        distance: distance.value,
+                    },
+                    source.location_of(span),
+                    "fog",
+                )
             }
             Statement::Object { solid, span } => {
                 let template = self.solid(source, &solid)?;
@@ -284,7 +367,14 @@ impl Resolver {
                     ));
                 }
                 let body = self.solid(source, &solid)?;
-                self.classes.insert(key, ClassDefinition { name: name.text, location, body });
+                self.classes.insert(
+                    key,
+                    ClassDefinition {
+                        name: name.text,
+                        location,
+                        body,
+                    },
+                );
                 Ok(())
             }
         }
@@ -320,12 +410,20 @@ impl Resolver {
                 }
                 LightKind::Point
             }
-            LightKindSyntax::Beam => LightKind::Beam { toward: toward("beam")? },
-            LightKindSyntax::Spot { concentration, angle } => {
+            LightKindSyntax::Beam => LightKind::Beam {
+                toward: toward("beam")?,
+            },
+            LightKindSyntax::Spot {
+                concentration,
+                angle,
+            } => {
                 if !(1.0..=89.0).contains(&angle.value) {
                     return Err(SceneError::new(
                         source.location_of(angle.span),
-                        format!("found the spot angle {}, expected an angle from 1 to 89 degrees", angle.value),
+                        format!(
+                            "found the spot angle {}, expected an angle from 1 to 89 degrees",
+                            angle.value
+                        ),
                     ));
                 }
                 LightKind::Spot {
@@ -335,26 +433,47 @@ impl Resolver {
                 }
             }
         };
-        Ok(Light { kind, fill: light.fill, intensity: light.intensity.value, color, position })
+        Ok(Light {
+            kind,
+            fill: light.fill,
+            intensity: light.intensity.value,
+            color,
+            position,
+        })
     }
 
-    fn color(&self, source: &SourceFile, color: &ColorSyntax, force_value_one: bool) -> Result<Color, SceneError> {
+    fn color(
+        &self,
+        source: &SourceFile,
+        color: &ColorSyntax,
+        force_value_one: bool,
+    ) -> Result<Color, SceneError> {
         let [hue, saturation, value] = match color {
             ColorSyntax::Hsv { components, .. } => {
                 for (component, name) in components.iter().zip(["hue", "saturation", "value"]) {
                     if component.value > 1.0 {
                         return Err(SceneError::new(
                             source.location_of(component.span),
-                            format!("found the {name} {}, expected a number from 0 to 1", component.value),
+                            format!(
+                                "found the {name} {}, expected a number from 0 to 1",
+                                component.value
+                            ),
                         ));
                     }
                 }
                 components.map(|component| component.value)
             }
-            ColorSyntax::Named { value, saturation, hue: (hue, hue_span), .. } => {
+            ColorSyntax::Named {
+                value,
+                saturation,
+                hue: (hue, hue_span),
+                ..
+            } => {
                 let hue_word = hue.word();
                 if matches!(hue, HueName::Black | HueName::White) {
-                    let modifier = value.map(|(_, span)| span).or(saturation.map(|(_, span)| span));
+                    let modifier = value
+                        .map(|(_, span)| span)
+                        .or(saturation.map(|(_, span)| span));
                     if let Some(span) = modifier {
                         return Err(SceneError::new(
                             source.location_of(span),
@@ -371,7 +490,10 @@ impl Resolver {
                     }
                 }
                 let _ = hue_span;
-                hue.hsv(value.map(|(name, _)| name), saturation.map(|(name, _)| name))
+                hue.hsv(
+                    value.map(|(name, _)| name),
+                    saturation.map(|(name, _)| name),
+                )
             }
         };
         let value = if force_value_one { 1.0 } else { value };
@@ -381,7 +503,11 @@ impl Resolver {
     fn solid(&self, source: &SourceFile, solid: &Solid) -> Result<Template, SceneError> {
         match solid {
             Solid::Instance(instance) => self.instance(source, instance),
-            Solid::Binary { operator, left, right } => Ok(Template::Branch {
+            Solid::Binary {
+                operator,
+                left,
+                right,
+            } => Ok(Template::Branch {
                 operator: *operator,
                 left: Box::new(self.solid(source, left)?),
                 right: Box::new(self.solid(source, right)?),
@@ -400,11 +526,20 @@ impl Resolver {
             }
             None => Vector3::new(1.0, 1.0, 1.0),
         };
-        let rotate = instance.rotate.as_ref().map_or(Vector3::ZERO, |rotate: &PointSyntax| Vector3::from_array(rotate.values()));
+        let rotate = instance
+            .rotate
+            .as_ref()
+            .map_or(Vector3::ZERO, |rotate: &PointSyntax| {
+                Vector3::from_array(rotate.values())
+            });
         let transform = Affine3::instance(Vector3::from_array(instance.at.values()), scale, rotate);
         let key = class_key(&instance.class.text);
         if let Some(shape) = Shape::from_name(&key) {
-            return Ok(Template::Leaf { shape, material, transform });
+            return Ok(Template::Leaf {
+                shape,
+                material,
+                transform,
+            });
         }
         match self.classes.get(&key) {
             Some(class) => Ok(class.body.instanced(&transform, &material)),
@@ -429,11 +564,18 @@ impl Resolver {
         }
     }
 
-    fn attributes(&self, source: &SourceFile, attributes: &[Attribute]) -> Result<PartialMaterial, SceneError> {
+    fn attributes(
+        &self,
+        source: &SourceFile,
+        attributes: &[Attribute],
+    ) -> Result<PartialMaterial, SceneError> {
         let mut material = PartialMaterial::default();
         let mut seen: Vec<&Attribute> = Vec::new();
         for attribute in attributes {
-            if let Some(first) = seen.iter().find(|earlier| earlier.kind_name() == attribute.kind_name()) {
+            if let Some(first) = seen
+                .iter()
+                .find(|earlier| earlier.kind_name() == attribute.kind_name())
+            {
                 let (line, column) = source.line_column(first.span().start);
                 return Err(SceneError::new(
                     source.location_of(attribute.span()),
@@ -478,7 +620,11 @@ impl Resolver {
     /// `None` if a transform cannot be inverted in f64.
     fn realise(&mut self, template: &Template) -> Option<CsgNode> {
         match template {
-            Template::Leaf { shape, material, transform } => {
+            Template::Leaf {
+                shape,
+                material,
+                transform,
+            } => {
                 let object_from_world = transform.inverse()?;
                 let bounds = shape.bounds(transform);
                 if !transform.is_finite() || !bounds.min.is_finite() || !bounds.max.is_finite() {
@@ -493,18 +639,28 @@ impl Resolver {
                     bounds,
                 }))
             }
-            Template::Branch { operator, left, right } => {
+            Template::Branch {
+                operator,
+                left,
+                right,
+            } => {
                 let left = self.realise(left)?;
                 let right = self.realise(right)?;
                 let bounds = operator.combine_bounds(&left.bounds(), &right.bounds());
-                Some(CsgNode::Branch { operator: *operator, left: Box::new(left), right: Box::new(right), bounds })
+                Some(CsgNode::Branch {
+                    operator: *operator,
+                    left: Box::new(left),
+                    right: Box::new(right),
+                    bounds,
+                })
             }
         }
     }
 
     fn material_id(&mut self, material: Material) -> usize {
-        let (half_distance, index) =
-            material.transparency.map_or((-1.0, -1.0), |t| (t.half_distance, t.refractive_index));
+        let (half_distance, index) = material
+            .transparency
+            .map_or((-1.0, -1.0), |t| (t.half_distance, t.refractive_index));
         let key = [
             material.specular.to_bits(),
             material.diffuse.to_bits(),
@@ -524,8 +680,14 @@ impl Resolver {
     }
 
     fn finish(self, main: &SourceFile) -> Result<Scene, SceneError> {
-        let camera = self.camera.as_ref().map_or(Vector3::from_array(DEFAULT_CAMERA), |(point, _)| *point);
-        let target = self.target.as_ref().map_or(Vector3::from_array(DEFAULT_TARGET), |(point, _)| *point);
+        let camera = self
+            .camera
+            .as_ref()
+            .map_or(Vector3::from_array(DEFAULT_CAMERA), |(point, _)| *point);
+        let target = self
+            .target
+            .as_ref()
+            .map_or(Vector3::from_array(DEFAULT_TARGET), |(point, _)| *point);
         if camera == target {
             // Blame the statement that made them equal: the later one given.
             let location = match (&self.camera, &self.target) {
@@ -545,11 +707,17 @@ impl Resolver {
             camera: Camera {
                 position: camera,
                 target,
-                focal_length: self.focal_length.map_or(DEFAULT_FOCAL_LENGTH, |(value, _)| value),
+                focal_length: self
+                    .focal_length
+                    .map_or(DEFAULT_FOCAL_LENGTH, |(value, _)| value),
             },
-            ambient: self
-                .ambient
-                .map_or(Ambient { intensity: DEFAULT_AMBIENT_INTENSITY, color: Color::WHITE }, |(ambient, _)| ambient),
+            ambient: self.ambient.map_or(
+                Ambient {
+                    intensity: DEFAULT_AMBIENT_INTENSITY,
+                    color: Color::WHITE,
+                },
+                |(ambient, _)| ambient,
+            ),
             background: self.background.map_or(Color::BLACK, |(color, _)| color),
             fog: self.fog.map(|(fog, _)| fog),
             lights: self.lights,
@@ -571,7 +739,12 @@ fn later<'a>(a: &'a SourceLocation, b: &'a SourceLocation) -> &'a SourceLocation
     }
 }
 
-fn set_once<T>(slot: &mut Given<T>, value: T, location: SourceLocation, statement: &str) -> Result<(), SceneError> {
+fn set_once<T>(
+    slot: &mut Given<T>,
+    value: T,
+    location: SourceLocation,
+    statement: &str,
+) -> Result<(), SceneError> {
     if let Some((_, first)) = slot {
         return Err(SceneError::new(
             location,
@@ -588,14 +761,20 @@ fn positive(source: &SourceFile, number: Number, what: &str) -> Result<(), Scene
     } else {
         Err(SceneError::new(
             source.location_of(number.span),
-            format!("found {} for {what}, expected a number greater than 0", source.slice(number.span)),
+            format!(
+                "found {} for {what}, expected a number greater than 0",
+                source.slice(number.span)
+            ),
         ))
     }
 }
 
 /// The key a class name is compared by: lower case, first ten characters.
 pub fn class_key(name: &str) -> String {
-    name.to_ascii_lowercase().chars().take(SIGNIFICANT_NAME_CHARACTERS).collect()
+    name.to_ascii_lowercase()
+        .chars()
+        .take(SIGNIFICANT_NAME_CHARACTERS)
+        .collect()
 }
 
 fn display_path(source: &SourceFile, relative: &Path) -> String {
@@ -608,7 +787,11 @@ fn display_path(source: &SourceFile, relative: &Path) -> String {
 
 fn with_chain(mut error: SceneError, chain: &[(OpenFile, SourceLocation)]) -> SceneError {
     if error.included_from.is_empty() {
-        error.included_from = chain.iter().rev().map(|(_, location)| location.clone()).collect();
+        error.included_from = chain
+            .iter()
+            .rev()
+            .map(|(_, location)| location.clone())
+            .collect();
     }
     error
 }

@@ -23,7 +23,11 @@ pub struct SourceFile {
 pub enum ReadProblem {
     Io(std::io::Error),
     /// Not UTF-8: the line, column and value of the first bad byte.
-    NotText { line: usize, column: usize, byte: u8 },
+    NotText {
+        line: usize,
+        column: usize,
+        byte: u8,
+    },
 }
 
 impl SourceFile {
@@ -42,7 +46,10 @@ impl SourceFile {
     pub fn read(path: &Path, display: &str) -> Result<Self, ReadProblem> {
         let bytes = std::fs::read(path).map_err(ReadProblem::Io)?;
         let canonical = std::fs::canonicalize(path).map_err(ReadProblem::Io)?;
-        let directory = canonical.parent().map(Path::to_path_buf).unwrap_or_default();
+        let directory = canonical
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
         let text = match String::from_utf8(bytes) {
             Ok(text) => text,
             Err(error) => {
@@ -50,8 +57,18 @@ impl SourceFile {
                 let valid = error.utf8_error().valid_up_to();
                 let prefix = std::str::from_utf8(&bytes[..valid]).unwrap_or_default();
                 let line = prefix.matches('\n').count() + 1;
-                let column = prefix.rsplit('\n').next().unwrap_or_default().chars().count() + 1;
-                return Err(ReadProblem::NotText { line, column, byte: bytes[valid] });
+                let column = prefix
+                    .rsplit('\n')
+                    .next()
+                    .unwrap_or_default()
+                    .chars()
+                    .count()
+                    + 1;
+                return Err(ReadProblem::NotText {
+                    line,
+                    column,
+                    byte: bytes[valid],
+                });
             }
         };
         let mut source = Self::from_text(display, &directory, text);
@@ -70,7 +87,11 @@ impl SourceFile {
 
     pub fn location(&self, offset: usize) -> SourceLocation {
         let (line, column) = self.line_column(offset);
-        SourceLocation { file: self.display.clone(), line, column }
+        SourceLocation {
+            file: self.display.clone(),
+            line,
+            column,
+        }
     }
 
     pub fn location_of(&self, span: Span) -> SourceLocation {

@@ -1,0 +1,1 @@
+"""Calibration targets, photograph measurement, fitting and profiles."""

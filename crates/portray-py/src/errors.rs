@@ -1,0 +1,48 @@
+//! Core errors become the exception classes of `portray.errors`, here and
+//! nowhere else.
+
+use portray_core::csd::CsdError;
+use portray_core::scene::SceneError;
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+fn raise(py: Python<'_>, class: &str, message: &str, fields: PyResult<Bound<'_, PyDict>>) -> PyErr {
+    let build = || -> PyResult<PyErr> {
+        let module = py.import("portray.errors")?;
+        let instance = module.getattr(class)?.call((message,), Some(&fields?))?;
+        Ok(PyErr::from_value(instance))
+    };
+    build().unwrap_or_else(|error| {
+        PyRuntimeError::new_err(format!("{message} (and portray.errors failed: {error})"))
+    })
+}
+
+pub fn scene_error(py: Python<'_>, error: &SceneError) -> PyErr {
+    let fields = (|| {
+        let fields = PyDict::new(py);
+        fields.set_item("file", &error.location.file)?;
+        fields.set_item("line", error.location.line)?;
+        fields.set_item("column", error.location.column)?;
+        fields.set_item("problem", &error.message)?;
+        let chain: Vec<(String, usize, usize)> = error
+            .included_from
+            .iter()
+            .map(|location| (location.file.clone(), location.line, location.column))
+            .collect();
+        fields.set_item("included_from", chain)?;
+        Ok(fields)
+    })();
+    raise(py, "SceneError", &error.to_string(), fields)
+}
+
+pub fn csd_error(py: Python<'_>, error: &CsdError) -> PyErr {
+    let fields = (|| {
+        let fields = PyDict::new(py);
+        fields.set_item("file", &error.file)?;
+        fields.set_item("line", error.line)?;
+        fields.set_item("problem", &error.message)?;
+        Ok(fields)
+    })();
+    raise(py, "CsdError", &error.to_string(), fields)
+}

@@ -1,0 +1,1 @@
+"""Simulated frame buffers and recorders that speak the real protocols."""

@@ -1,0 +1,30 @@
+"""PORTRAY: image synthesis and film output, after Peachey's 1984 report.
+
+The package compiles scene descriptions (``.scn``) into compiled scenes
+(``.csd``); later stages ray-trace them into CIE XYZ images and send them
+to frame buffers and film recorders.
+
+Examples
+--------
+>>> import portray
+>>> scene = portray.loads("object is red sphere at (0, 0, 0)")
+>>> scene.materials[0].color.hsv
+(0.0, 1.0, 0.6)
+"""
+
+from portray._core import __version__
+from portray.compiler import compile_scene
+from portray.errors import CsdError, PortrayError, SceneError
+from portray.scene import Scene, load, loads, read_csd
+
+__all__ = [
+    "CsdError",
+    "PortrayError",
+    "Scene",
+    "SceneError",
+    "__version__",
+    "compile_scene",
+    "load",
+    "loads",
+    "read_csd",
+]

@@ -1,0 +1,3 @@
+from portray.cli import main
+
+main()

@@ -1,0 +1,94 @@
+"""Reading scenes: ``.scn`` text through the compiler, or a ``.csd``."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from portray import _core
+from portray.errors import CsdError, PortrayError
+from portray.scene.model import Scene
+
+
+def compiled_from_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
+    """Compiles a ``.scn`` file in the core, keeping the result in Rust."""
+    return _core.compile_file(os.fspath(path), os.fspath(path))
+
+
+def compiled_from_csd(path: str | os.PathLike[str]) -> _core.CompiledScene:
+    """Reads a ``.csd`` file in the core, keeping the result in Rust."""
+    text = _read_text(Path(path), "compiled scene description")
+    directory = Path(path).resolve().parent
+    return _core.read_csd(text, os.fspath(path), os.fspath(directory))
+
+
+def load(path: str | os.PathLike[str]) -> Scene:
+    """Loads a scene from a ``.scn`` description or a compiled ``.csd``.
+
+    Parameters
+    ----------
+    path
+        A scene description (compiled afresh, nothing is written) or a
+        ``.csd`` file (read as it is).
+
+    Raises
+    ------
+    SceneError
+        The description is malformed; the error names file, line, column.
+    CsdError
+        The ``.csd`` is malformed.
+
+    Examples
+    --------
+    >>> scene = load("scenes/glass8.scn")  # doctest: +SKIP
+    >>> scene.camera.position  # doctest: +SKIP
+    (0.0, 1500.0, 4000.0)
+    """
+    if Path(path).suffix.lower() == ".csd":
+        return Scene.from_dict(compiled_from_csd(path).to_dict())
+    return Scene.from_dict(compiled_from_file(path).to_dict())
+
+
+def loads(text: str, *, name: str = "<string>", directory: str | os.PathLike[str] = ".") -> Scene:
+    """Compiles scene description text.
+
+    Parameters
+    ----------
+    text
+        The scene description.
+    name
+        How error messages name the text.
+    directory
+        Where relative ``include`` paths start.
+
+    Examples
+    --------
+    >>> loads("object is dark grayish blue sphere at (0, 0, 0)").materials[0].color.hsv
+    (0.6666666666666666, 0.3, 0.4)
+    """
+    compiled = _core.compile_text(text, name, os.fspath(Path(directory).resolve()))
+    return Scene.from_dict(compiled.to_dict())
+
+
+def read_csd(path: str | os.PathLike[str]) -> Scene:
+    """Reads a compiled scene description."""
+    return Scene.from_dict(compiled_from_csd(path).to_dict())
+
+
+def _read_text(path: Path, what: str) -> str:
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise PortrayError(f"{path}: cannot read the {what}: no such file") from None
+    except OSError as error:
+        raise PortrayError(f"{path}: cannot read the {what}: {error.strerror}") from None
+    try:
+        return data.decode("ascii")
+    except UnicodeDecodeError as error:
+        line = data.count(b"\n", 0, error.start) + 1
+        raise CsdError(
+            f"{path}:{line}: the {what} is not ASCII text (byte 0x{data[error.start]:02X})",
+            file=str(path),
+            line=line,
+            problem="not ASCII text",
+        ) from None

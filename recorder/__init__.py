@@ -1,0 +1,1 @@
+"""Film-recorder drivers, exposure sequencing and shoot jobs."""
