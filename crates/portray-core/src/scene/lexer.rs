@@ -184,6 +184,9 @@ fn skip_comment<'source>(
 fn parse_number<'source>(
     lexer: &mut logos::Lexer<'source, Token<'source>>,
 ) -> Result<f64, LexErrorKind> {
+    if lexer.slice().len() > MAX_TOKEN_BYTES {
+        return Err(LexErrorKind::TokenTooLong);
+    }
     // The regex only admits valid float syntax, so parsing cannot fail;
     // overflow gives infinity, which the language does not allow.
     let value: f64 = lexer
