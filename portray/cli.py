@@ -28,9 +28,7 @@ def _version() -> str:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="portray",
-        description=(
-            "PORTRAY: ray-traced image synthesis and film output, after Peachey (1984)."
-        ),
+        description=("PORTRAY: ray-traced image synthesis and film output, after Peachey (1984)."),
     )
     parser.add_argument("--version", action="version", version=f"portray {_version()}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)

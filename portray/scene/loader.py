@@ -63,8 +63,9 @@ def loads(text: str, *, name: str = "<string>", directory: str | os.PathLike[str
 
     Examples
     --------
-    >>> loads("object is dark grayish blue sphere at (0, 0, 0)").materials[0].color.hsv
-    (0.6666666666666666, 0.3, 0.4)
+    >>> color = loads("object is dark grayish blue sphere at (0, 0, 0)").materials[0].color
+    >>> [round(component, 6) for component in color.hsv]
+    [0.666667, 0.3, 0.4]
     """
     compiled = _core.compile_text(text, name, os.fspath(Path(directory).resolve()))
     return Scene.from_dict(compiled.to_dict())

@@ -189,14 +189,16 @@ class Scene:
                     material=materials[item["material"]],
                     world_from_object=tuple(item["world_from_object"]),
                     object_from_world=tuple(item["object_from_world"]),
-                    bounds=bounds,  # type: ignore[arg-type]
+                    bounds=bounds,
                 )
-            return CsgBranch(item["operator"], node(item["left"]), node(item["right"]), bounds)  # type: ignore[arg-type]
+            return CsgBranch(item["operator"], node(item["left"]), node(item["right"]), bounds)
 
         camera = data["camera"]
         ambient = data["ambient"]
         return cls(
-            camera=Camera(tuple(camera["position"]), tuple(camera["target"]), camera["focal_length"]),  # type: ignore[arg-type]
+            camera=Camera(
+                tuple(camera["position"]), tuple(camera["target"]), camera["focal_length"]
+            ),
             ambient=Ambient(ambient["intensity"], Color(*ambient["color"])),
             background=Color(*data["background"]),
             fog=data["fog"],
@@ -206,8 +208,8 @@ class Scene:
                     fill=item["fill"],
                     intensity=item["intensity"],
                     color=Color(*item["color"]),
-                    position=tuple(item["position"]),  # type: ignore[arg-type]
-                    toward=tuple(item["toward"]) if item["toward"] else None,  # type: ignore[arg-type]
+                    position=tuple(item["position"]),
+                    toward=tuple(item["toward"]) if item["toward"] else None,
                     concentration=item["concentration"],
                     angle=item["angle"],
                 )

@@ -83,7 +83,14 @@ def test_hexcone_matches_smith() -> None:
 
 # --- attributes (report 5.2) ----------------------------------------------
 
-SHININESS = {"shiniest": 1.0, "shinier": 0.8, "shiny": 0.6, "dull": 0.4, "duller": 0.2, "dullest": 0.0}
+SHININESS = {
+    "shiniest": 1.0,
+    "shinier": 0.8,
+    "shiny": 0.6,
+    "dull": 0.4,
+    "duller": 0.2,
+    "dullest": 0.0,
+}
 SMOOTHNESS = {
     "smoothest": 0.05,
     "smoother": 0.1,
@@ -187,7 +194,12 @@ def test_lights_of_every_kind() -> None:
         "light spot(2.5, 89) intensity 1 blue at (0, 0, 1) toward (0, 0, 0)"
     )
     point, beam, spot, narrow, wide = scene.lights
-    assert (point.kind, point.fill, point.intensity, point.position) == ("point", False, 2, (1, 2, 3))
+    assert (point.kind, point.fill, point.intensity, point.position) == (
+        "point",
+        False,
+        2,
+        (1, 2, 3),
+    )
     assert point.toward is None
     # Light colours have their value forced to 1.
     assert point.color.hsv == pytest.approx((0, 1, 1))
@@ -203,9 +215,7 @@ def test_more_than_sixteen_lights() -> None:
 
 
 def test_numbers_of_the_report() -> None:
-    scene = portray.loads(
-        "camera at (9.80, 345, 6e-8) target at (.50, 45.E41, -1000) fog 1.0e3"
-    )
+    scene = portray.loads("camera at (9.80, 345, 6e-8) target at (.50, 45.E41, -1000) fog 1.0e3")
     assert scene.camera.position == (9.8, 345.0, 6e-8)
     assert scene.camera.target == (0.5, 4.5e42, -1000.0)
     assert scene.fog == 1000.0
@@ -225,9 +235,7 @@ def test_comments_and_whitespace_are_insignificant() -> None:
 
 
 def test_instance_transform_order() -> None:
-    scene = portray.loads(
-        "object is sphere at (10, 20, 30) scale (2, 3, 4) rotate (90, 0, 90)"
-    )
+    scene = portray.loads("object is sphere at (10, 20, 30) scale (2, 3, 4) rotate (90, 0, 90)")
     (primitive,) = scene.objects
     assert isinstance(primitive, Primitive)
     m = primitive.world_from_object
@@ -261,7 +269,8 @@ def test_class_names_are_case_insensitive_on_ten_characters() -> None:
 
 def test_classes_expand_into_their_leaves() -> None:
     scene = portray.loads(
-        "class tube is cylinder at (0,0,0) scale (1,1,1) - cylinder at (-0.1,0,0) scale (1.2,0.8,0.8)\n"
+        "class tube is cylinder at (0,0,0) scale (1,1,1) -"
+        " cylinder at (-0.1,0,0) scale (1.2,0.8,0.8)\n"
         "class pair is tube at (0,0,0) + tube at (0,5,0)\n"
         "object is red pair at (100, 0, 0) scale (10, 10, 10)"
     )
