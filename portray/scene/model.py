@@ -182,7 +182,7 @@ class Scene:
         ]
 
         def node(item: dict[str, Any]) -> CsgNode:
-            bounds = tuple(item["bounds"]) if item["bounds"] is not None else None
+            bounds: Any = tuple(item["bounds"]) if item["bounds"] is not None else None
             if "shape" in item:
                 return Primitive(
                     shape=item["shape"],
