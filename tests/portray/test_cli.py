@@ -14,7 +14,9 @@ SCENES = Path(__file__).resolve().parents[2] / "scenes"
 
 def run(*arguments: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "portray", *arguments],
+        # Isolated mode (-I): the checkout's own portray/ folder, which has no
+        # compiled extension, must not shadow the installed package.
+        [sys.executable, "-I", "-m", "portray", *arguments],
         capture_output=True,
         text=True,
         check=False,

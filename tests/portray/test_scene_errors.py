@@ -366,7 +366,12 @@ def test_include_relative_to_the_including_file(tmp_path: Path) -> None:
 
 def portray_cli(*arguments: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "portray", *arguments], capture_output=True, text=True, check=False
+        # Isolated mode (-I): the checkout's own portray/ folder, which has no
+        # compiled extension, must not shadow the installed package.
+        [sys.executable, "-I", "-m", "portray", *arguments],
+        capture_output=True,
+        text=True,
+        check=False,
     )
 
 
