@@ -4,6 +4,7 @@
 
 pub mod csd;
 pub mod geometry;
+pub mod paths;
 pub mod scene;
 
 /// The version of the core crate, which the Python binding reports so that a

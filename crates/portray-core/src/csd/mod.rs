@@ -3,7 +3,6 @@
 //! `docs/csd-format.md` is the full specification.
 
 mod number;
-mod paths;
 mod read;
 mod write;
 

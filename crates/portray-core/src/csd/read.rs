@@ -193,7 +193,9 @@ impl Reader<'_> {
         }
         let path = PathBuf::from(written);
         Ok(match self.directory {
-            Some(directory) if path.is_relative() => normalise(&directory.join(path)),
+            Some(directory) if path.is_relative() => {
+                crate::paths::lexically_normal(&directory.join(path))
+            }
             _ => path,
         })
     }
@@ -470,19 +472,4 @@ fn once(reader: &Reader<'_>, seen: bool, kind: char) -> Result<(), CsdError> {
     } else {
         Ok(())
     }
-}
-
-/// Removes `.` and `name/..` pairs without touching the file system.
-fn normalise(path: &Path) -> PathBuf {
-    let mut result = PathBuf::new();
-    for component in path.components() {
-        match component {
-            std::path::Component::CurDir => {}
-            std::path::Component::ParentDir if result.file_name().is_some() => {
-                result.pop();
-            }
-            other => result.push(other.as_os_str()),
-        }
-    }
-    result
 }

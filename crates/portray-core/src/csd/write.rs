@@ -2,9 +2,9 @@ use std::fmt::Write;
 use std::path::Path;
 
 use super::number::format_number;
-use super::paths::written_path;
 use super::{FORMAT_VERSION, MAGIC};
 use crate::geometry::{Affine3, Bounds3, Vector3};
+use crate::paths::written_path;
 use crate::scene::model::{Color, CsgNode, LightKind, Scene};
 
 /// Writes `scene` as `.csd` text. Paths of the sources are written relative

@@ -782,25 +782,9 @@ fn display_path(source: &SourceFile, relative: &Path) -> String {
         return relative.display().to_string();
     }
     let parent = Path::new(&source.display).parent().unwrap_or(Path::new(""));
-    lexically_normal(&parent.join(relative)).display().to_string()
-}
-
-/// Drops `.` and folds `name/..` so that messages show `a.inc`, not
-/// `sub/../a.inc`; leading `..` stay.
-fn lexically_normal(path: &Path) -> PathBuf {
-    let mut result = PathBuf::new();
-    for component in path.components() {
-        match component {
-            std::path::Component::CurDir => {}
-            std::path::Component::ParentDir
-                if result.file_name().is_some() && !result.ends_with("..") =>
-            {
-                result.pop();
-            }
-            other => result.push(other.as_os_str()),
-        }
-    }
-    result
+    crate::paths::lexically_normal(&parent.join(relative))
+        .display()
+        .to_string()
 }
 
 fn with_chain(mut error: SceneError, chain: &[(OpenFile, SourceLocation)]) -> SceneError {

@@ -1,3 +1,5 @@
+//! Path arithmetic without touching the file system.
+
 use std::path::{Component, Path, PathBuf};
 
 /// `target` relative to `base` when they share more than the root, else
@@ -32,6 +34,22 @@ pub fn written_path(directory: Option<&Path>, path: &Path) -> String {
     shown.to_string_lossy().replace('\\', "/")
 }
 
+/// Drops `.` and folds `name/..`, so that `sub/../a.inc` reads `a.inc`;
+/// leading `..` stay.
+pub fn lexically_normal(path: &Path) -> PathBuf {
+    let mut result = PathBuf::new();
+    for component in path.components() {
+        match component {
+            Component::CurDir => {}
+            Component::ParentDir if result.file_name().is_some() => {
+                result.pop();
+            }
+            other => result.push(other.as_os_str()),
+        }
+    }
+    result
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -50,5 +68,12 @@ mod tests {
             relative_to(Path::new("/x"), Path::new("/y/z.scn")),
             PathBuf::from("/y/z.scn")
         );
+    }
+
+    #[test]
+    fn normal_paths_fold_parent_steps() {
+        assert_eq!(lexically_normal(Path::new("a/./sub/../b.inc")), PathBuf::from("a/b.inc"));
+        assert_eq!(lexically_normal(Path::new("../../x")), PathBuf::from("../../x"));
+        assert_eq!(lexically_normal(Path::new("/a/b/../../c")), PathBuf::from("/c"));
     }
 }
