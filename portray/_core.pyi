@@ -1,5 +1,6 @@
 """Type stub of the Rust extension module ``portray._core``."""
 
+from collections.abc import Callable
 from typing import Any
 
 __version__: str
@@ -13,7 +14,29 @@ class CompiledScene:
     def to_dict(self) -> dict[str, Any]: ...
     def to_csd(self, directory: str | None = None) -> str: ...
     def structures(self) -> list[str]: ...
+    def colors(self) -> dict[str, Any]: ...
 
 def compile_file(path: str, display: str) -> CompiledScene: ...
 def compile_text(text: str, display: str, directory: str) -> CompiledScene: ...
 def read_csd(text: str, display: str, directory: str | None = None) -> CompiledScene: ...
+
+MAX_BANDS: int
+
+def render(
+    scene: CompiledScene,
+    *,
+    xyz_weights: list[list[float]],
+    materials: list[list[float]],
+    lights: list[list[float]],
+    ambient: list[float],
+    background: list[float],
+    width: int,
+    height: int,
+    aa_threshold: float | None,
+    aa_depth: int,
+    max_depth: int,
+    depth_threshold: float,
+    threads: int,
+    tile_size: int,
+    progress: Callable[[int, int], object] | None = None,
+) -> tuple[bytes, dict[str, int]]: ...

@@ -53,7 +53,179 @@ def build_parser() -> argparse.ArgumentParser:
         "-q", "--quiet", action="store_true", help="print nothing on success"
     )
     compile_parser.set_defaults(handler=_compile)
+
+    render_parser = commands.add_parser(
+        "render",
+        help="ray-trace a scene into a CIE XYZ image (.exr) or an sRGB preview (.png)",
+        description=(
+            "Ray-trace a scene (.scn, compiled first if needed, or .csd). An .exr output "
+            "holds float CIE XYZ (OpenEXR chromaticities set for XYZ); a .png output is an "
+            "sRGB preview (Bradford adaptation from illuminant E to D65, clipped)."
+        ),
+    )
+    render_parser.add_argument("scene", help="a scene description (.scn) or compiled scene (.csd)")
+    render_parser.add_argument(
+        "-o", "--output", required=True, metavar="IMAGE", help="the image to write: .exr or .png"
+    )
+    render_parser.add_argument(
+        "--size", type=_size, default=(512, 512), metavar="WxH", help="image size (default 512x512)"
+    )
+    render_parser.add_argument(
+        "--bands",
+        type=_positive_int,
+        default=8,
+        metavar="N",
+        help="equal spectral bands over 380-780 nm (default 8, the report's 50 nm bands)",
+    )
+    sampling = render_parser.add_mutually_exclusive_group()
+    sampling.add_argument(
+        "--aa-threshold",
+        type=_non_negative_float,
+        default=None,
+        metavar="T",
+        help="refine a pixel when a corner's X, Y or Z strays from the mean by more than T "
+        "(default 0.04; white has Y = 1)",
+    )
+    sampling.add_argument(
+        "--no-aa", action="store_true", help="no supersampling: one ray through each pixel centre"
+    )
+    render_parser.add_argument(
+        "--aa-depth",
+        type=_positive_int,
+        default=1,
+        metavar="D",
+        help="levels of recursive refinement (default 1: the report's 3x3 grid)",
+    )
+    render_parser.add_argument(
+        "--max-depth",
+        type=_non_negative_int,
+        default=10,
+        metavar="N",
+        help="ray depth limit (default 10)",
+    )
+    render_parser.add_argument(
+        "--depth-threshold",
+        type=_non_negative_float,
+        default=1 / 512,
+        metavar="W",
+        help="adaptive depth control: skip rays that could contribute less than W (default 1/512)",
+    )
+    render_parser.add_argument(
+        "--threads",
+        type=_non_negative_int,
+        default=0,
+        metavar="N",
+        help="worker threads (default: all cores)",
+    )
+    render_parser.add_argument(
+        "-q", "--quiet", action="store_true", help="print nothing on success"
+    )
+    render_parser.set_defaults(handler=_render)
     return parser
+
+
+def _positive_int(text: str) -> int:
+    value = _integer(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, not {text!r}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    value = _integer(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number of at least 0, not {text!r}")
+    return value
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+
+
+def _non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, not {text!r}") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number of at least 0, not {text!r}")
+    return value
+
+
+def _size(text: str) -> tuple[int, int]:
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(part.isdigit() for part in parts):
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 512x512, not {text!r}")
+    width, height = int(parts[0]), int(parts[1])
+    if not (1 <= width <= 65536 and 1 <= height <= 65536):
+        raise argparse.ArgumentTypeError(f"each side must be 1 to 65536 pixels, not {text!r}")
+    return width, height
+
+
+OUTPUT_KINDS = {".exr": "XYZ", ".png": "sRGB preview"}
+
+
+def _render(arguments: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    output = Path(arguments.output)
+    if output.suffix.lower() not in OUTPUT_KINDS:
+        print(
+            f"portray render: error: cannot write {output.name!r}: expected an output ending in "
+            + " or ".join(OUTPUT_KINDS),
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+
+    from portray.errors import PortrayError
+    from portray.imageio import write_image, write_xyz_exr
+    from portray.preview import srgb_preview
+    from portray.progress import ProgressBar
+    from portray.render import DEFAULT_AA_THRESHOLD, RenderSettings, render
+    from portray.spectral import BandLayout
+
+    if arguments.bands > 512:
+        raise PortrayError(f"at most 512 bands, not {arguments.bands}")
+    threshold = (
+        None
+        if arguments.no_aa
+        else (DEFAULT_AA_THRESHOLD if arguments.aa_threshold is None else arguments.aa_threshold)
+    )
+    settings = RenderSettings(
+        width=arguments.size[0],
+        height=arguments.size[1],
+        bands=BandLayout.equal(arguments.bands),
+        aa_threshold=threshold,
+        aa_depth=arguments.aa_depth,
+        max_depth=arguments.max_depth,
+        depth_threshold=arguments.depth_threshold,
+        threads=arguments.threads,
+    )
+    bar = ProgressBar(f"rendering {Path(arguments.scene).name}")
+    try:
+        result = render(arguments.scene, settings, progress=bar)
+    finally:
+        bar.close()
+    attributes = {
+        "Software": f"portray {_version()}",
+        "portray:scene": str(arguments.scene),
+        "portray:settings": settings.describe(),
+    }
+    if output.suffix.lower() == ".exr":
+        write_xyz_exr(output, result.xyz, attributes)
+    else:
+        write_image(output, srgb_preview(result.xyz, result.white), attributes)
+    if not arguments.quiet:
+        counters = result.counters
+        print(
+            f"wrote {output} ({OUTPUT_KINDS[output.suffix.lower()]}, {settings.width}x{settings.height}): "
+            f"{result.seconds:.2f} s, {counters['primary_rays']} primary rays, "
+            f"{counters['refined_pixels']} pixels refined"
+        )
+    return EXIT_OK
 
 
 def _compile(arguments: argparse.Namespace) -> int:

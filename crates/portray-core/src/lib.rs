@@ -5,6 +5,7 @@
 pub mod csd;
 pub mod geometry;
 pub mod paths;
+pub mod render;
 pub mod scene;
 
 /// The version of the core crate, which the Python binding reports so that a

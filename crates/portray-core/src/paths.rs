@@ -72,8 +72,17 @@ mod tests {
 
     #[test]
     fn normal_paths_fold_parent_steps() {
-        assert_eq!(lexically_normal(Path::new("a/./sub/../b.inc")), PathBuf::from("a/b.inc"));
-        assert_eq!(lexically_normal(Path::new("../../x")), PathBuf::from("../../x"));
-        assert_eq!(lexically_normal(Path::new("/a/b/../../c")), PathBuf::from("/c"));
+        assert_eq!(
+            lexically_normal(Path::new("a/./sub/../b.inc")),
+            PathBuf::from("a/b.inc")
+        );
+        assert_eq!(
+            lexically_normal(Path::new("../../x")),
+            PathBuf::from("../../x")
+        );
+        assert_eq!(
+            lexically_normal(Path::new("/a/b/../../c")),
+            PathBuf::from("/c")
+        );
     }
 }

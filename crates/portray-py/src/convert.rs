@@ -126,3 +126,22 @@ fn node_to_dict<'py>(py: Python<'py>, node: &CsgNode) -> PyResult<Bound<'py, PyD
     }
     Ok(item)
 }
+
+pub fn colors_to_dict<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyDict>> {
+    let result = PyDict::new(py);
+    let materials: Vec<(f64, f64, f64)> = scene
+        .materials
+        .iter()
+        .map(|material| color(material.color))
+        .collect();
+    let lights: Vec<(f64, f64, f64)> = scene
+        .lights
+        .iter()
+        .map(|light| color(light.color))
+        .collect();
+    result.set_item("materials", materials)?;
+    result.set_item("lights", lights)?;
+    result.set_item("ambient", color(scene.ambient.color))?;
+    result.set_item("background", color(scene.background))?;
+    Ok(result)
+}

@@ -6,6 +6,7 @@
 
 mod convert;
 mod errors;
+mod rendering;
 
 use std::path::{Path, PathBuf};
 
@@ -17,8 +18,8 @@ use pyo3::types::PyDict;
 /// A compiled scene held in Rust; Python sees it through `to_dict` and
 /// `to_csd`, and later the renderer takes it without copying.
 #[pyclass(frozen, module = "portray._core")]
-struct CompiledScene {
-    scene: Scene,
+pub struct CompiledScene {
+    pub scene: Scene,
 }
 
 #[pymethods]
@@ -37,6 +38,12 @@ impl CompiledScene {
     #[getter]
     fn primitive_count(&self) -> usize {
         self.scene.primitive_count()
+    }
+
+    /// The colours the spectra are made from: linear RGB of each material,
+    /// each light, the ambient light and the background.
+    fn colors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        convert::colors_to_dict(py, &self.scene)
     }
 
     /// Each object's CSG structure with shape names for leaves.
@@ -96,5 +103,7 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(compile_file, module)?)?;
     module.add_function(wrap_pyfunction!(compile_text, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd, module)?)?;
+    module.add_function(wrap_pyfunction!(rendering::render, module)?)?;
+    module.add("MAX_BANDS", portray_core::render::MAX_BANDS)?;
     Ok(())
 }

@@ -1,0 +1,101 @@
+//! The pinhole camera of the conventions: aimed at the target, image
+//! vertical as near GCS +Y as possible, a 35 mm film whose longer side
+//! spans 36 mm behind a lens of the given focal length.
+
+use super::ray::Ray;
+use crate::geometry::Vector3;
+use crate::scene::Camera;
+
+pub struct PinholeCamera {
+    position: Vector3,
+    forward: Vector3,
+    right: Vector3,
+    up: Vector3,
+    /// Film size in millimetres, and the image size in pixels.
+    film_width: f64,
+    film_height: f64,
+    focal_length: f64,
+    width: f64,
+    height: f64,
+}
+
+impl PinholeCamera {
+    pub fn new(camera: &Camera, width: u32, height: u32) -> Self {
+        let forward = normalize(camera.target - camera.position);
+        let mut right = forward.cross(Vector3::new(0.0, 1.0, 0.0));
+        if right.length() <= 1e-12 {
+            // Straight up or down: the image horizontal is GCS +X.
+            right = Vector3::new(1.0, 0.0, 0.0);
+        }
+        let right = normalize(right);
+        let up = right.cross(forward);
+        let longer = f64::from(width.max(height));
+        PinholeCamera {
+            position: camera.position,
+            forward,
+            right,
+            up,
+            film_width: 36.0 * f64::from(width) / longer,
+            film_height: 36.0 * f64::from(height) / longer,
+            focal_length: camera.focal_length,
+            width: f64::from(width),
+            height: f64::from(height),
+        }
+    }
+
+    /// The ray through image position `(x, y)` in pixels, from the top-left
+    /// corner of the image (`x` right, `y` down; pixel centres at +0.5).
+    pub fn ray(&self, x: f64, y: f64) -> Ray {
+        let film_x = (x / self.width - 0.5) * self.film_width;
+        let film_y = (0.5 - y / self.height) * self.film_height;
+        let direction = self.forward * self.focal_length + self.right * film_x + self.up * film_y;
+        Ray::new(self.position, normalize(direction))
+    }
+
+    pub fn position(&self) -> Vector3 {
+        self.position
+    }
+}
+
+fn normalize(vector: Vector3) -> Vector3 {
+    vector * (1.0 / vector.length())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn looks_at_the_target_with_y_up() {
+        let camera = Camera {
+            position: Vector3::new(0.0, 0.0, 10.0),
+            target: Vector3::ZERO,
+            focal_length: 50.0,
+        };
+        let pinhole = PinholeCamera::new(&camera, 100, 100);
+        let centre = pinhole.ray(50.0, 50.0);
+        assert!((centre.direction - Vector3::new(0.0, 0.0, -1.0)).length() < 1e-15);
+        assert!(
+            pinhole.ray(50.0, 0.0).direction.y > 0.0,
+            "top of the image is +Y"
+        );
+        assert!(
+            pinhole.ray(100.0, 50.0).direction.x > 0.0,
+            "right of the image is +X"
+        );
+        // Horizontal field of view 2 atan(18 / f).
+        let edge = pinhole.ray(100.0, 50.0).direction;
+        assert!((edge.x / -edge.z - 18.0 / 50.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn straight_down_keeps_x_horizontal() {
+        let camera = Camera {
+            position: Vector3::new(0.0, 10.0, 0.0),
+            target: Vector3::ZERO,
+            focal_length: 50.0,
+        };
+        let pinhole = PinholeCamera::new(&camera, 64, 64);
+        assert!(pinhole.ray(64.0, 32.0).direction.x > 0.0);
+    }
+}

@@ -1,0 +1,371 @@
+//! Whitted's recursive ray tracing with the optical model of report 4.3:
+//! `I = K_D (I_A + I_D) + I_S + I_R + I_T` per band (see docs/optics.md).
+
+use smallvec::SmallVec;
+
+use super::csg::Crossing;
+use super::materials::{LightShape, Lighting, RenderMaterial};
+use super::optics::{cook_torrance_geometry, fresnel_dielectric, fresnel_from_normal_reflectance};
+use super::ray::Ray;
+use super::spectrum::Spectrum;
+use super::statistics::Counters;
+use super::world::World;
+use crate::geometry::Vector3;
+
+/// Transparent bodies the ray is inside: (object, material), innermost last.
+pub type Media = SmallVec<[(u32, u32); 4]>;
+
+/// Epsilons are this fraction of the size of the numbers involved.
+const RELATIVE_EPSILON: f64 = 1e-10;
+/// Crossings of different objects within this many epsilons of each other
+/// are one interface (coincident surfaces, like glass8's liquid and glass).
+const CLUSTER_FACTOR: f64 = 10.0;
+
+pub struct Integrator<'a, const N: usize> {
+    pub world: &'a World,
+    pub lighting: &'a Lighting<N>,
+    pub max_depth: u32,
+    /// Adaptive depth control: rays whose largest possible contribution to
+    /// the pixel is below this are not traced.
+    pub depth_threshold: f64,
+}
+
+impl<const N: usize> Integrator<'_, N> {
+    fn epsilon(&self, point: Vector3) -> f64 {
+        let size = point.x.abs().max(point.y.abs()).max(point.z.abs());
+        RELATIVE_EPSILON * (self.world.magnitude + size)
+    }
+
+    /// The transparent bodies that contain `point`.
+    pub fn media_at(&self, point: Vector3) -> Media {
+        let mut media = Media::new();
+        for object in 0..self.world.object_count() as u32 {
+            if !self.world.object_bounds[object as usize]
+                .contains(&crate::geometry::Bounds3::from_point(point), 0.0)
+            {
+                continue;
+            }
+            if self.world.contains(object, point) {
+                if let Some(material) = self.transparent_material_of(object, point) {
+                    media.push((object, material));
+                }
+            }
+        }
+        media
+    }
+
+    fn transparent_material_of(&self, object: u32, point: Vector3) -> Option<u32> {
+        // The material of the surface one would cross leaving the body.
+        let ray = Ray::new(point, Vector3::new(0.0, 1.0, 0.0));
+        let spans = self.world.object_spans(object, &ray, 0.0, f64::INFINITY);
+        let exit = spans.first()?.exit;
+        let material = self.world.primitives.get(exit.primitive as usize)?.material;
+        self.lighting.materials[material as usize]
+            .transparency
+            .as_ref()
+            .map(|_| material)
+    }
+
+    fn refractive_index(&self, media: &Media) -> f64 {
+        media.last().map_or(1.0, |&(_, material)| {
+            self.lighting.materials[material as usize]
+                .transparency
+                .as_ref()
+                .map_or(1.0, |t| t.refractive_index)
+        })
+    }
+
+    /// The radiance arriving along `-ray.direction` at the ray's origin.
+    pub fn radiance(
+        &self,
+        ray: &Ray,
+        media: &Media,
+        depth: u32,
+        weight: f64,
+        counters: &mut Counters,
+    ) -> Spectrum<N> {
+        let lighting = self.lighting;
+        let epsilon = self.epsilon(ray.origin);
+        let hits =
+            self.world
+                .closest_crossings(ray, epsilon, f64::INFINITY, epsilon * CLUSTER_FACTOR);
+        let Some(first) = hits.first() else {
+            return lighting.background;
+        };
+        let t = first.crossing.t;
+        let t_last = hits.last().map_or(t, |hit| hit.crossing.t);
+
+        // The media beyond the interface: every crossing of the cluster applies.
+        let mut after = media.clone();
+        for hit in &hits {
+            if hit.entering {
+                let material = self.world.primitives[hit.crossing.primitive as usize].material;
+                if lighting.materials[material as usize].transparency.is_some() {
+                    after.push((hit.object, material));
+                }
+            } else {
+                after.retain(|(object, _)| *object != hit.object);
+            }
+        }
+        let surface = hits.iter().find(|hit| hit.entering).unwrap_or(first);
+        let material_index = self.world.primitives[surface.crossing.primitive as usize].material;
+        let material = &lighting.materials[material_index as usize];
+        let point = ray.at(t);
+        let outward = self.world.normal(ray, &first.crossing);
+        let facing = if outward.dot(ray.direction) > 0.0 {
+            -outward
+        } else {
+            outward
+        };
+
+        let enters_body = surface.entering && material.transparency.is_some();
+        let local = self.shade(
+            ray,
+            point,
+            facing,
+            material,
+            media,
+            &after,
+            enters_body,
+            t_last - t,
+            depth,
+            weight,
+            counters,
+        );
+
+        // The segment from the ray's origin to the surface.
+        if media.is_empty() {
+            match lighting.fog_distance {
+                Some(distance) => {
+                    let keep = (-t / distance).exp2();
+                    local * keep + lighting.background * (1.0 - keep)
+                }
+                None => local,
+            }
+        } else {
+            let (_, inside) = *media.last().unwrap_or(&(0, 0));
+            match &lighting.materials[inside as usize].transparency {
+                Some(transparent) => local * (-transparent.absorption * t).exp(),
+                None => local,
+            }
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn shade(
+        &self,
+        ray: &Ray,
+        point: Vector3,
+        normal: Vector3,
+        material: &RenderMaterial<N>,
+        before: &Media,
+        after: &Media,
+        enters_body: bool,
+        cluster_depth: f64,
+        depth: u32,
+        weight: f64,
+        counters: &mut Counters,
+    ) -> Spectrum<N> {
+        let lighting = self.lighting;
+        let view = -ray.direction;
+        let cos_view = normal.dot(view).clamp(0.0, 1.0);
+        let n_before = self.refractive_index(before);
+        let n_after = self.refractive_index(after);
+        let transparent = material.transparency.is_some();
+        let eta = n_after / n_before;
+
+        // The specular reflectance at incidence cosine c, per band.
+        let reflectance = |cos_incident: f64| -> Spectrum<N> {
+            if transparent {
+                let fresnel = fresnel_dielectric(cos_incident, eta).0;
+                if material.pure {
+                    // Coloured at normal incidence, white toward grazing.
+                    let normal_fresnel = fresnel_dielectric(1.0, eta).0;
+                    let toward_white =
+                        ((fresnel - normal_fresnel) / (1.0 - normal_fresnel)).clamp(0.0, 1.0);
+                    material
+                        .color
+                        .map(|c| material.specular * fresnel * (c + (1.0 - c) * toward_white))
+                } else {
+                    Spectrum::splat(material.specular * fresnel)
+                }
+            } else if material.pure {
+                material
+                    .normal_reflectance
+                    .map(|s| fresnel_from_normal_reflectance(cos_incident, s))
+            } else {
+                Spectrum::splat(fresnel_from_normal_reflectance(
+                    cos_incident,
+                    material.specular,
+                ))
+            }
+        };
+
+        let mut result = Spectrum::ZERO;
+        let spawn = self.epsilon(point) + cluster_depth;
+
+        // Direct light: diffuse and Cook-Torrance highlights.
+        let mut diffuse_light = lighting.ambient;
+        for light in &lighting.lights {
+            let (to_light, distance, mut irradiance) = match light.shape {
+                LightShape::Beam => (-light.axis, f64::INFINITY, light.emission),
+                LightShape::Point | LightShape::Spot { .. } => {
+                    let offset = light.position - point;
+                    let distance = offset.length();
+                    if distance == 0.0 {
+                        continue;
+                    }
+                    let direction = offset * (1.0 / distance);
+                    let mut emission = light.emission * (1.0 / (distance * distance));
+                    if let LightShape::Spot {
+                        cos_cutoff,
+                        concentration,
+                    } = light.shape
+                    {
+                        let cos_axis = -direction.dot(light.axis);
+                        if cos_axis < cos_cutoff {
+                            continue;
+                        }
+                        emission *= cos_axis.powf(concentration);
+                    }
+                    (direction, distance, emission)
+                }
+            };
+            let cos_light = normal.dot(to_light);
+            if cos_light <= 0.0 {
+                continue;
+            }
+            if !light.fill {
+                counters.shadow_rays += 1;
+                let shadow = Ray::new(point, to_light);
+                let end = if distance.is_finite() {
+                    distance - self.epsilon(light.position)
+                } else {
+                    f64::INFINITY
+                };
+                match self.transmittance(&shadow, spawn, end) {
+                    Some(transmittance) => irradiance = irradiance * transmittance,
+                    None => continue,
+                }
+            }
+            diffuse_light += irradiance * cos_light;
+            let half_sum = to_light + view;
+            let half_length = half_sum.length();
+            if material.specular > 0.0 && half_length > 0.0 {
+                let half = half_sum * (1.0 / half_length);
+                let geometry = cook_torrance_geometry(
+                    normal.dot(half),
+                    cos_view,
+                    cos_light,
+                    view.dot(half),
+                    material.roughness,
+                );
+                if geometry > 0.0 {
+                    result += irradiance * reflectance(view.dot(half)) * geometry;
+                }
+            }
+        }
+        if material.diffuse > 0.0 {
+            result += diffuse_light * material.color * material.diffuse;
+        }
+
+        // Refraction, and reflection for smoothest surfaces and under TIR.
+        let mut reflect_weight: Option<Spectrum<N>> =
+            material.mirror.then(|| reflectance(cos_view));
+        if transparent && depth < self.max_depth {
+            let (fresnel, cos_transmitted) = fresnel_dielectric(cos_view, eta);
+            match cos_transmitted {
+                Some(cos_t) => {
+                    let transmission = material.specular * (1.0 - fresnel);
+                    // Light passing into the body is filtered by its colour.
+                    let filter = if enters_body {
+                        material.color
+                    } else {
+                        Spectrum::splat(1.0)
+                    };
+                    let child_weight = weight * transmission * filter.max_value();
+                    if child_weight >= self.depth_threshold {
+                        let ratio = 1.0 / eta;
+                        let direction = ray.direction * ratio + normal * (ratio * cos_view - cos_t);
+                        let refracted = Ray::new(point, normalize(direction));
+                        counters.refraction_rays += 1;
+                        let moved = Ray::new(refracted.at(spawn), refracted.direction);
+                        result += self.radiance(&moved, after, depth + 1, child_weight, counters)
+                            * filter
+                            * transmission;
+                    } else {
+                        counters.depth_culled += 1;
+                    }
+                }
+                None => reflect_weight = Some(Spectrum::splat(material.specular)),
+            }
+        }
+        if let Some(weights) = reflect_weight {
+            let child_weight = weight * weights.max_value();
+            if depth < self.max_depth && child_weight >= self.depth_threshold {
+                let direction = ray.direction + normal * (2.0 * cos_view);
+                let reflected = Ray::new(point, normalize(direction));
+                counters.reflection_rays += 1;
+                let moved = Ray::new(reflected.at(spawn), reflected.direction);
+                result +=
+                    self.radiance(&moved, before, depth + 1, child_weight, counters) * weights;
+            } else if child_weight > 0.0 {
+                counters.depth_culled += 1;
+            }
+        }
+        result
+    }
+
+    /// How much light gets from the ray's origin to `t_max` along it: `None`
+    /// when an opaque surface blocks it. Transparent bodies pass light
+    /// straight through (no refraction), attenuated by Fresnel transmission
+    /// at their surfaces and by absorption inside.
+    pub fn transmittance(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<Spectrum<N>> {
+        let lighting = self.lighting;
+        let mut result = Spectrum::splat(1.0);
+        let mut blocked = false;
+        self.world
+            .for_each_object_spans(ray, t_min, t_max, |_, spans| {
+                for span in spans {
+                    let material_of = |crossing: &Crossing| {
+                        crossing
+                            .is_surface()
+                            .then(|| self.world.primitives[crossing.primitive as usize].material)
+                    };
+                    let Some(material_index) =
+                        material_of(&span.enter).or_else(|| material_of(&span.exit))
+                    else {
+                        // Inside a body over the whole segment (a light inside a
+                        // transparent body): no surface says which, so no loss.
+                        continue;
+                    };
+                    let material = &lighting.materials[material_index as usize];
+                    let Some(transparent) = &material.transparency else {
+                        blocked = true;
+                        return false;
+                    };
+                    for crossing in [&span.enter, &span.exit] {
+                        if crossing.is_surface() {
+                            let normal = self.world.normal(ray, crossing);
+                            let cos = normal.dot(ray.direction).abs();
+                            let fresnel = fresnel_dielectric(cos, transparent.refractive_index).0;
+                            result *= 1.0 - material.specular * fresnel;
+                        }
+                    }
+                    let length = span.exit.t - span.enter.t;
+                    result = result * material.color * (-transparent.absorption * length).exp();
+                }
+                true
+            });
+        (!blocked).then_some(result)
+    }
+}
+
+fn normalize(vector: Vector3) -> Vector3 {
+    let length = vector.length();
+    if length > 0.0 {
+        vector * (1.0 / length)
+    } else {
+        vector
+    }
+}

@@ -1,0 +1,177 @@
+//! Materials, lights and global light in the form the integrator uses:
+//! spectra per band and the derived constants.
+
+use super::spectrum::Spectrum;
+use crate::geometry::Vector3;
+use crate::scene::{LightKind, Material, Scene};
+
+/// The spectral inputs of a render, made in Python from the scene's
+/// colours: one row of band values per material and per light.
+#[derive(Clone, Debug)]
+pub struct SpectralInput {
+    /// Band-integrated CIE 1931 matching functions, rows X, Y, Z, scaled so
+    /// that a flat spectrum of 1 has Y = 1.
+    pub xyz_weights: [Vec<f64>; 3],
+    pub materials: Vec<Vec<f64>>,
+    pub lights: Vec<Vec<f64>>,
+    pub ambient: Vec<f64>,
+    pub background: Vec<f64>,
+}
+
+impl SpectralInput {
+    pub fn bands(&self) -> usize {
+        self.xyz_weights[1].len()
+    }
+}
+
+pub struct RenderMaterial<const N: usize> {
+    pub specular: f64,
+    pub diffuse: f64,
+    pub roughness: f64,
+    pub pure: bool,
+    pub mirror: bool,
+    pub color: Spectrum<N>,
+    /// `K_S` times the colour for pure materials, else `K_S`: the specular
+    /// reflectance at normal incidence of an opaque surface.
+    pub normal_reflectance: Spectrum<N>,
+    pub transparency: Option<Transparent>,
+}
+
+pub struct Transparent {
+    pub refractive_index: f64,
+    /// Attenuation per unit length, `ln 2 / half_distance`: light inside the
+    /// body halves every half-distance. The body's colour filters light
+    /// once as it passes into the body.
+    pub absorption: f64,
+}
+
+impl<const N: usize> RenderMaterial<N> {
+    pub fn new(material: &Material, color: Spectrum<N>, bands: usize) -> Self {
+        let normal_reflectance = if material.pure {
+            color * material.specular
+        } else {
+            Spectrum::from_slice(&vec![material.specular; bands])
+        };
+        let transparency = material.transparency.map(|transparency| Transparent {
+            refractive_index: transparency.refractive_index,
+            absorption: std::f64::consts::LN_2 / transparency.half_distance,
+        });
+        RenderMaterial {
+            specular: material.specular,
+            diffuse: material.diffuse,
+            roughness: material.roughness,
+            pure: material.pure,
+            mirror: material.is_mirror(),
+            color,
+            normal_reflectance,
+            transparency,
+        }
+    }
+}
+
+pub enum LightShape {
+    /// Radiates from `position`, falling off with the inverse square.
+    Point,
+    /// Parallel light travelling along `axis`.
+    Beam,
+    /// A point light limited to a cone about `axis`.
+    Spot { cos_cutoff: f64, concentration: f64 },
+}
+
+pub struct RenderLight<const N: usize> {
+    pub shape: LightShape,
+    pub fill: bool,
+    pub position: Vector3,
+    /// Unit direction the light points (beams, spots).
+    pub axis: Vector3,
+    /// Intensity times the colour's spectrum.
+    pub emission: Spectrum<N>,
+}
+
+pub struct Lighting<const N: usize> {
+    pub materials: Vec<RenderMaterial<N>>,
+    pub lights: Vec<RenderLight<N>>,
+    /// Ambient intensity times its colour.
+    pub ambient: Spectrum<N>,
+    pub background: Spectrum<N>,
+    pub fog_distance: Option<f64>,
+    pub xyz_weights: [Spectrum<N>; 3],
+}
+
+impl<const N: usize> Lighting<N> {
+    pub fn new(scene: &Scene, input: &SpectralInput) -> Self {
+        let bands = input.bands();
+        let spectrum = |values: &[f64]| Spectrum::<N>::from_slice(values);
+        let materials = scene
+            .materials
+            .iter()
+            .zip(&input.materials)
+            .map(|(material, values)| RenderMaterial::new(material, spectrum(values), bands))
+            .collect();
+        let lights = scene
+            .lights
+            .iter()
+            .zip(&input.lights)
+            .map(|(light, values)| {
+                let toward = match light.kind {
+                    LightKind::Point => light.position,
+                    LightKind::Beam { toward } | LightKind::Spot { toward, .. } => toward,
+                };
+                let difference = toward - light.position;
+                let length = difference.length();
+                let axis = if length > 0.0 {
+                    difference * (1.0 / length)
+                } else {
+                    Vector3::new(0.0, -1.0, 0.0)
+                };
+                let shape = match light.kind {
+                    LightKind::Point => LightShape::Point,
+                    LightKind::Beam { .. } => LightShape::Beam,
+                    LightKind::Spot {
+                        concentration,
+                        angle_degrees,
+                        ..
+                    } => LightShape::Spot {
+                        cos_cutoff: angle_degrees.to_radians().cos(),
+                        concentration,
+                    },
+                };
+                RenderLight {
+                    shape,
+                    fill: light.fill,
+                    position: light.position,
+                    axis,
+                    emission: spectrum(values) * light.intensity,
+                }
+            })
+            .collect();
+        Lighting {
+            materials,
+            lights,
+            ambient: spectrum(&input.ambient) * scene.ambient.intensity,
+            background: spectrum(&input.background),
+            fog_distance: scene.fog.map(|fog| fog.distance),
+            xyz_weights: [
+                spectrum(&input.xyz_weights[0]),
+                spectrum(&input.xyz_weights[1]),
+                spectrum(&input.xyz_weights[2]),
+            ],
+        }
+    }
+
+    pub fn to_xyz(&self, spectrum: &Spectrum<N>) -> [f64; 3] {
+        let dot = |weights: &Spectrum<N>| {
+            weights
+                .0
+                .iter()
+                .zip(&spectrum.0)
+                .map(|(w, s)| w * s)
+                .sum::<f64>()
+        };
+        [
+            dot(&self.xyz_weights[0]),
+            dot(&self.xyz_weights[1]),
+            dot(&self.xyz_weights[2]),
+        ]
+    }
+}

@@ -1,0 +1,434 @@
+//! The renderer: PORTRAY's `scan` and `raytrace` (report 6.2.2). Tiles of
+//! the image are traced in parallel (rayon); each pixel's four corner rays
+//! are shared with its neighbours and adaptive supersampling refines the
+//! pixels whose corners disagree. Every ray depends only on its position in
+//! the image, so the result is the same for any thread count or tile size.
+
+mod bvh;
+mod camera;
+mod csg;
+mod integrator;
+mod materials;
+mod optics;
+mod ray;
+mod shapes;
+mod spectrum;
+mod statistics;
+mod world;
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+pub use csg::{combine, Crossing, Face, Span, Spans};
+pub use materials::SpectralInput;
+pub use optics::{beckmann, effective_index, fresnel_dielectric, geometric_attenuation};
+pub use ray::Ray;
+pub use shapes::shape_spans;
+pub use statistics::Counters;
+pub use world::World;
+
+use camera::PinholeCamera;
+use integrator::{Integrator, Media};
+use materials::Lighting;
+use spectrum::Spectrum;
+
+use crate::scene::Scene;
+
+/// The largest number of spectral bands a render takes.
+pub const MAX_BANDS: usize = 512;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AntiAliasing {
+    /// Refine a square when a corner's X, Y or Z differs from the corners'
+    /// mean by more than this (white has Y = 1).
+    pub threshold: f64,
+    /// Levels of refinement: 1 is the report's 3 x 3 grid.
+    pub depth: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    pub antialiasing: Option<AntiAliasing>,
+    pub max_depth: u32,
+    pub depth_threshold: f64,
+    /// Worker threads; 0 lets rayon choose.
+    pub threads: usize,
+    pub tile_size: u32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 512,
+            height: 512,
+            antialiasing: Some(AntiAliasing {
+                threshold: 0.04,
+                depth: 1,
+            }),
+            max_depth: 10,
+            depth_threshold: 1.0 / 512.0,
+            threads: 0,
+            tile_size: 16,
+        }
+    }
+}
+
+/// Shared between the render and whoever watches it.
+#[derive(Debug, Default)]
+pub struct RenderControl {
+    pub tiles_done: AtomicUsize,
+    pub tiles_total: AtomicUsize,
+    pub cancel: AtomicBool,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum RenderError {
+    Cancelled,
+    Invalid(String),
+}
+
+impl std::fmt::Display for RenderError {
+    fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RenderError::Cancelled => write!(formatter, "the render was cancelled"),
+            RenderError::Invalid(message) => write!(formatter, "{message}"),
+        }
+    }
+}
+
+impl std::error::Error for RenderError {}
+
+/// A CIE XYZ image, rows from the top, three floats per pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub xyz: Vec<f32>,
+    pub counters: Counters,
+}
+
+pub fn render(
+    scene: &Scene,
+    input: &SpectralInput,
+    settings: &RenderSettings,
+    control: &RenderControl,
+) -> Result<Image, RenderError> {
+    validate(scene, input, settings)?;
+    let bands = input.bands();
+    macro_rules! dispatch {
+        ($($capacity:literal),*) => {
+            $(if bands <= $capacity { return render_with::<$capacity>(scene, input, settings, control); })*
+        };
+    }
+    dispatch!(1, 3, 4, 8, 16, 32, 64, 128, 512);
+    Err(RenderError::Invalid(format!(
+        "at most {MAX_BANDS} bands, not {bands}"
+    )))
+}
+
+fn validate(
+    scene: &Scene,
+    input: &SpectralInput,
+    settings: &RenderSettings,
+) -> Result<(), RenderError> {
+    let bands = input.bands();
+    let invalid = |message: String| Err(RenderError::Invalid(message));
+    if bands == 0 || bands > MAX_BANDS {
+        return invalid(format!(
+            "the number of bands must be 1 to {MAX_BANDS}, not {bands}"
+        ));
+    }
+    if input.xyz_weights.iter().any(|row| row.len() != bands)
+        || input.materials.len() != scene.materials.len()
+        || input.lights.len() != scene.lights.len()
+        || input
+            .materials
+            .iter()
+            .chain(&input.lights)
+            .any(|row| row.len() != bands)
+        || input.ambient.len() != bands
+        || input.background.len() != bands
+    {
+        return invalid("the spectral input does not match the scene or the band count".into());
+    }
+    let all = input
+        .xyz_weights
+        .iter()
+        .chain(&input.materials)
+        .chain(&input.lights);
+    if all
+        .flatten()
+        .chain(&input.ambient)
+        .chain(&input.background)
+        .any(|v| !v.is_finite() || *v < 0.0)
+    {
+        return invalid("spectral values must be finite and not negative".into());
+    }
+    if settings.width == 0 || settings.height == 0 {
+        return invalid(format!(
+            "the image size must be at least 1 x 1, not {} x {}",
+            settings.width, settings.height
+        ));
+    }
+    if settings.tile_size == 0 {
+        return invalid("the tile size must be at least 1".into());
+    }
+    if let Some(aa) = settings.antialiasing {
+        if aa.threshold.is_nan() || aa.threshold < 0.0 || aa.depth == 0 || aa.depth > 6 {
+            return invalid("anti-aliasing needs a threshold >= 0 and a depth of 1 to 6".into());
+        }
+    }
+    Ok(())
+}
+
+struct Tile {
+    x: u32,
+    y: u32,
+    width: u32,
+    height: u32,
+}
+
+fn render_with<const N: usize>(
+    scene: &Scene,
+    input: &SpectralInput,
+    settings: &RenderSettings,
+    control: &RenderControl,
+) -> Result<Image, RenderError> {
+    let world = World::new(scene);
+    let lighting = Lighting::<N>::new(scene, input);
+    let camera = PinholeCamera::new(&scene.camera, settings.width, settings.height);
+    let integrator = Integrator {
+        world: &world,
+        lighting: &lighting,
+        max_depth: settings.max_depth,
+        depth_threshold: settings.depth_threshold,
+    };
+    let media = integrator.media_at(camera.position());
+
+    let size = settings.tile_size;
+    let mut tiles = Vec::new();
+    for y in (0..settings.height).step_by(size as usize) {
+        for x in (0..settings.width).step_by(size as usize) {
+            tiles.push(Tile {
+                x,
+                y,
+                width: size.min(settings.width - x),
+                height: size.min(settings.height - y),
+            });
+        }
+    }
+    control.tiles_total.store(tiles.len(), Ordering::Relaxed);
+    control.tiles_done.store(0, Ordering::Relaxed);
+    let sampler = Sampler {
+        integrator: &integrator,
+        camera: &camera,
+        media: &media,
+        antialiasing: settings.antialiasing,
+    };
+
+    let work = || {
+        tiles
+            .par_iter()
+            .map(|tile| {
+                if control.cancel.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let result = sampler.tile(tile);
+                control.tiles_done.fetch_add(1, Ordering::Relaxed);
+                Some(result)
+            })
+            .collect::<Vec<_>>()
+    };
+    let results = if settings.threads == 0 {
+        work()
+    } else {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(settings.threads)
+            .build()
+            .map_err(|error| {
+                RenderError::Invalid(format!(
+                    "cannot start {} threads: {error}",
+                    settings.threads
+                ))
+            })?;
+        pool.install(work)
+    };
+
+    let mut image = Image {
+        width: settings.width,
+        height: settings.height,
+        xyz: vec![0.0; settings.width as usize * settings.height as usize * 3],
+        counters: Counters::default(),
+    };
+    for (tile, result) in tiles.iter().zip(results) {
+        let (pixels, counters) = result.ok_or(RenderError::Cancelled)?;
+        image.counters += counters;
+        for row in 0..tile.height {
+            let start = (((tile.y + row) * settings.width + tile.x) * 3) as usize;
+            let source = (row * tile.width * 3) as usize;
+            image.xyz[start..start + (tile.width * 3) as usize]
+                .copy_from_slice(&pixels[source..source + (tile.width * 3) as usize]);
+        }
+    }
+    Ok(image)
+}
+
+type Xyz = [f64; 3];
+
+struct Sampler<'a, const N: usize> {
+    integrator: &'a Integrator<'a, N>,
+    camera: &'a PinholeCamera,
+    media: &'a Media,
+    antialiasing: Option<AntiAliasing>,
+}
+
+impl<const N: usize> Sampler<'_, N> {
+    fn sample(&self, x: f64, y: f64, counters: &mut Counters) -> Xyz {
+        counters.primary_rays += 1;
+        let ray = self.camera.ray(x, y);
+        let spectrum: Spectrum<N> = self.integrator.radiance(&ray, self.media, 0, 1.0, counters);
+        let xyz = self.integrator.lighting.to_xyz(&spectrum);
+        if xyz.iter().all(|value| value.is_finite()) {
+            xyz
+        } else {
+            counters.non_finite_samples += 1;
+            [0.0; 3]
+        }
+    }
+
+    fn tile(&self, tile: &Tile) -> (Vec<f32>, Counters) {
+        let mut counters = Counters::default();
+        let mut pixels = Vec::with_capacity((tile.width * tile.height * 3) as usize);
+        match self.antialiasing {
+            None => {
+                for row in 0..tile.height {
+                    for column in 0..tile.width {
+                        let xyz = self.sample(
+                            f64::from(tile.x + column) + 0.5,
+                            f64::from(tile.y + row) + 0.5,
+                            &mut counters,
+                        );
+                        pixels.extend(xyz.map(|v| v as f32));
+                    }
+                }
+            }
+            Some(antialiasing) => {
+                // The corner rays, shared between neighbouring pixels.
+                let corners_wide = (tile.width + 1) as usize;
+                let mut corners = Vec::with_capacity(corners_wide * (tile.height + 1) as usize);
+                for row in 0..=tile.height {
+                    for column in 0..=tile.width {
+                        corners.push(self.sample(
+                            f64::from(tile.x + column),
+                            f64::from(tile.y + row),
+                            &mut counters,
+                        ));
+                    }
+                }
+                for row in 0..tile.height as usize {
+                    for column in 0..tile.width as usize {
+                        let at = |r: usize, c: usize| corners[r * corners_wide + c];
+                        let square = [
+                            at(row, column),
+                            at(row, column + 1),
+                            at(row + 1, column),
+                            at(row + 1, column + 1),
+                        ];
+                        let x = f64::from(tile.x) + column as f64;
+                        let y = f64::from(tile.y) + row as f64;
+                        let xyz = self.refine(x, y, 1.0, square, 1, antialiasing, &mut counters);
+                        pixels.extend(xyz.map(|v| v as f32));
+                    }
+                }
+            }
+        }
+        (pixels, counters)
+    }
+
+    /// The value of the square at `(x, y)` of side `size` whose corner
+    /// samples are `[top-left, top-right, bottom-left, bottom-right]`: their
+    /// mean, or, when a corner strays from it by more than the threshold,
+    /// the mean of the four quarter squares (report 6.2.2: five more rays
+    /// make a 3 x 3 grid; one level of this is its 1-2-1 Bartlett filter).
+    #[allow(clippy::too_many_arguments)]
+    fn refine(
+        &self,
+        x: f64,
+        y: f64,
+        size: f64,
+        square: [Xyz; 4],
+        level: u32,
+        antialiasing: AntiAliasing,
+        counters: &mut Counters,
+    ) -> Xyz {
+        let mean = average(&square);
+        let strays = square
+            .iter()
+            .any(|corner| (0..3).any(|k| (corner[k] - mean[k]).abs() > antialiasing.threshold));
+        if !strays || level > antialiasing.depth {
+            return mean;
+        }
+        if level == 1 {
+            counters.refined_pixels += 1;
+        }
+        let half = size * 0.5;
+        let top = self.sample(x + half, y, counters);
+        let left = self.sample(x, y + half, counters);
+        let centre = self.sample(x + half, y + half, counters);
+        let right = self.sample(x + size, y + half, counters);
+        let bottom = self.sample(x + half, y + size, counters);
+        let [top_left, top_right, bottom_left, bottom_right] = square;
+        let quarters = [
+            self.refine(
+                x,
+                y,
+                half,
+                [top_left, top, left, centre],
+                level + 1,
+                antialiasing,
+                counters,
+            ),
+            self.refine(
+                x + half,
+                y,
+                half,
+                [top, top_right, centre, right],
+                level + 1,
+                antialiasing,
+                counters,
+            ),
+            self.refine(
+                x,
+                y + half,
+                half,
+                [left, centre, bottom_left, bottom],
+                level + 1,
+                antialiasing,
+                counters,
+            ),
+            self.refine(
+                x + half,
+                y + half,
+                half,
+                [centre, right, bottom, bottom_right],
+                level + 1,
+                antialiasing,
+                counters,
+            ),
+        ];
+        average(&quarters)
+    }
+}
+
+fn average(values: &[Xyz; 4]) -> Xyz {
+    let mut sum = [0.0; 3];
+    for value in values {
+        for k in 0..3 {
+            sum[k] += value[k];
+        }
+    }
+    sum.map(|v| v * 0.25)
+}

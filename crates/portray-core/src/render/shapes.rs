@@ -1,0 +1,222 @@
+//! Ray intersection with the four primitive solids in their local
+//! coordinates (conventions, "Geometry"), as spans of the whole line.
+
+use smallvec::SmallVec;
+
+use super::csg::{Crossing, Face, Span, Spans};
+use crate::geometry::Vector3;
+use crate::scene::Shape;
+
+/// The spans of the line `origin + t direction` (LCS; `direction` need not
+/// be a unit vector, and `t` is the world ray's parameter) inside `shape`.
+pub fn shape_spans(shape: Shape, primitive: u32, origin: Vector3, direction: Vector3) -> Spans {
+    let crossing = |t: f64, face: Face| Crossing {
+        t,
+        primitive,
+        face,
+        flipped: false,
+    };
+    let mut spans: Spans = SmallVec::new();
+    let mut push = |enter: (f64, Face), exit: (f64, Face)| {
+        if enter.0 < exit.0 {
+            spans.push(Span {
+                enter: crossing(enter.0, enter.1),
+                exit: crossing(exit.0, exit.1),
+            });
+        }
+    };
+    match shape {
+        Shape::Sphere => {
+            if let Some((t0, t1)) = round_interval(
+                [origin.x, origin.y, origin.z],
+                [direction.x, direction.y, direction.z],
+            ) {
+                push((t0, Face::Quadric), (t1, Face::Quadric));
+            }
+        }
+        Shape::Cylinder => {
+            let Some(slab) = slab(origin.x, direction.x, 0.0, 1.0, Face::CapLow, Face::CapHigh)
+            else {
+                return spans;
+            };
+            let side = if direction.y == 0.0 && direction.z == 0.0 {
+                if origin.y * origin.y + origin.z * origin.z <= 1.0 {
+                    Some((f64::NEG_INFINITY, f64::INFINITY))
+                } else {
+                    None
+                }
+            } else {
+                round_interval([origin.y, origin.z], [direction.y, direction.z])
+            };
+            if let Some((t0, t1)) = side {
+                let enter = max_crossing((t0, Face::Quadric), slab.0);
+                let exit = min_crossing((t1, Face::Quadric), slab.1);
+                push(enter, exit);
+            }
+        }
+        Shape::Cone => {
+            let Some(slab) = slab(origin.x, direction.x, 0.0, 1.0, Face::CapLow, Face::CapHigh)
+            else {
+                return spans;
+            };
+            for (t0, t1) in cone_intervals(origin, direction) {
+                let enter = max_crossing((t0, Face::Quadric), slab.0);
+                let exit = min_crossing((t1, Face::Quadric), slab.1);
+                // The solid is the nappe with x >= 0; the other nappe meets
+                // the slab only at the apex.
+                if enter.0 < exit.0 {
+                    let middle = midpoint(enter.0, exit.0);
+                    if origin.x + middle * direction.x > 0.0 {
+                        push(enter, exit);
+                    }
+                }
+            }
+        }
+        Shape::Block => {
+            let faces = [
+                (origin.x, direction.x, Face::BlockLowX, Face::BlockHighX),
+                (origin.y, direction.y, Face::BlockLowY, Face::BlockHighY),
+                (origin.z, direction.z, Face::BlockLowZ, Face::BlockHighZ),
+            ];
+            let mut enter = (f64::NEG_INFINITY, Face::Open);
+            let mut exit = (f64::INFINITY, Face::Open);
+            for (o, d, low, high) in faces {
+                let Some((near, far)) = slab(o, d, -1.0, 1.0, low, high) else {
+                    return spans;
+                };
+                enter = max_crossing(enter, near);
+                exit = min_crossing(exit, far);
+            }
+            push(enter, exit);
+        }
+    }
+    spans
+}
+
+/// Where the line is within the unit ball (2 or 3 dimensions), found from
+/// the point of closest approach so that no `|o|^2 - 1` cancels.
+fn round_interval<const D: usize>(origin: [f64; D], direction: [f64; D]) -> Option<(f64, f64)> {
+    let dot = |a: &[f64; D], b: &[f64; D]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let a = dot(&direction, &direction);
+    if a == 0.0 {
+        return None;
+    }
+    let t_closest = -dot(&origin, &direction) / a;
+    let mut foot = origin;
+    for (value, step) in foot.iter_mut().zip(direction) {
+        *value += t_closest * step;
+    }
+    let half_squared = (1.0 - dot(&foot, &foot)) / a;
+    if half_squared <= 0.0 {
+        return None;
+    }
+    let half = half_squared.sqrt();
+    Some((t_closest - half, t_closest + half))
+}
+
+/// The parts of the line where `y^2 + z^2 <= x^2` (both nappes).
+fn cone_intervals(origin: Vector3, direction: Vector3) -> SmallVec<[(f64, f64); 2]> {
+    let mut result = SmallVec::new();
+    let a = direction.y * direction.y + direction.z * direction.z - direction.x * direction.x;
+    let b = origin.y * direction.y + origin.z * direction.z - origin.x * direction.x;
+    let c = origin.y * origin.y + origin.z * origin.z - origin.x * origin.x;
+    let scale = direction.dot(direction);
+    if a.abs() <= 1e-12 * scale {
+        // Parallel to a generating line: 2 b t + c <= 0 is a half-line.
+        if b > 0.0 {
+            result.push((f64::NEG_INFINITY, -c / (2.0 * b)));
+        } else if b < 0.0 {
+            result.push((-c / (2.0 * b), f64::INFINITY));
+        } else if c <= 0.0 {
+            result.push((f64::NEG_INFINITY, f64::INFINITY));
+        }
+        return result;
+    }
+    let discriminant = b * b - a * c;
+    if discriminant < 0.0 {
+        if a < 0.0 {
+            result.push((f64::NEG_INFINITY, f64::INFINITY));
+        }
+        return result;
+    }
+    // Stable roots of a t^2 + 2 b t + c.
+    let root = discriminant.sqrt();
+    let q = -(b + root.copysign(b));
+    let (mut t0, mut t1) = if q == 0.0 { (0.0, 0.0) } else { (q / a, c / q) };
+    if t0 > t1 {
+        std::mem::swap(&mut t0, &mut t1);
+    }
+    if a > 0.0 {
+        result.push((t0, t1));
+    } else {
+        result.push((f64::NEG_INFINITY, t0));
+        result.push((t1, f64::INFINITY));
+    }
+    result
+}
+
+/// Where `low <= origin + t direction <= high`, with the face at each end.
+fn slab(
+    origin: f64,
+    direction: f64,
+    low: f64,
+    high: f64,
+    low_face: Face,
+    high_face: Face,
+) -> Option<((f64, Face), (f64, Face))> {
+    if direction == 0.0 {
+        return (low <= origin && origin <= high)
+            .then_some(((f64::NEG_INFINITY, Face::Open), (f64::INFINITY, Face::Open)));
+    }
+    let t_low = (low - origin) / direction;
+    let t_high = (high - origin) / direction;
+    Some(if direction > 0.0 {
+        ((t_low, low_face), (t_high, high_face))
+    } else {
+        ((t_high, high_face), (t_low, low_face))
+    })
+}
+
+fn max_crossing(a: (f64, Face), b: (f64, Face)) -> (f64, Face) {
+    if b.0 > a.0 {
+        b
+    } else {
+        a
+    }
+}
+
+fn min_crossing(a: (f64, Face), b: (f64, Face)) -> (f64, Face) {
+    if b.0 < a.0 {
+        b
+    } else {
+        a
+    }
+}
+
+fn midpoint(a: f64, b: f64) -> f64 {
+    match (a.is_finite(), b.is_finite()) {
+        (true, true) => 0.5 * a + 0.5 * b,
+        (true, false) => a + 1.0,
+        (false, true) => b - 1.0,
+        (false, false) => 0.0,
+    }
+}
+
+/// The outward normal of `face` of `shape` at the local point `point`.
+pub fn local_normal(shape: Shape, face: Face, point: Vector3) -> Vector3 {
+    match face {
+        Face::Quadric => match shape {
+            Shape::Sphere => point,
+            Shape::Cylinder => Vector3::new(0.0, point.y, point.z),
+            Shape::Cone => Vector3::new(-point.x, point.y, point.z),
+            Shape::Block => Vector3::new(1.0, 0.0, 0.0),
+        },
+        Face::CapLow | Face::BlockLowX => Vector3::new(-1.0, 0.0, 0.0),
+        Face::CapHigh | Face::BlockHighX => Vector3::new(1.0, 0.0, 0.0),
+        Face::BlockLowY => Vector3::new(0.0, -1.0, 0.0),
+        Face::BlockHighY => Vector3::new(0.0, 1.0, 0.0),
+        Face::BlockLowZ => Vector3::new(0.0, 0.0, -1.0),
+        Face::BlockHighZ => Vector3::new(0.0, 0.0, 1.0),
+        Face::Open => Vector3::new(1.0, 0.0, 0.0),
+    }
+}

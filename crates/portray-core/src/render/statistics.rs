@@ -1,0 +1,30 @@
+//! Counts of the work a render did, summed over tiles.
+
+use std::ops::AddAssign;
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    pub primary_rays: u64,
+    pub reflection_rays: u64,
+    pub refraction_rays: u64,
+    pub shadow_rays: u64,
+    /// Secondary rays not traced because adaptive depth control or the
+    /// depth limit stopped them.
+    pub depth_culled: u64,
+    /// Pixels the adaptive supersampling subdivided.
+    pub refined_pixels: u64,
+    /// Samples whose value was not finite and was replaced by zero.
+    pub non_finite_samples: u64,
+}
+
+impl AddAssign for Counters {
+    fn add_assign(&mut self, other: Self) {
+        self.primary_rays += other.primary_rays;
+        self.reflection_rays += other.reflection_rays;
+        self.refraction_rays += other.refraction_rays;
+        self.shadow_rays += other.shadow_rays;
+        self.depth_culled += other.depth_culled;
+        self.refined_pixels += other.refined_pixels;
+        self.non_finite_samples += other.non_finite_samples;
+    }
+}

@@ -1,0 +1,267 @@
+//! The scene's geometry flattened for tracing: primitives, CSG nodes in an
+//! arena, objects, and a BVH over the objects.
+
+use smallvec::SmallVec;
+
+use super::bvh::Bvh;
+use super::csg::{clip, combine, Crossing, Span, Spans};
+use super::ray::Ray;
+use super::shapes::{local_normal, shape_spans};
+use crate::geometry::{Affine3, Bounds3, Vector3};
+use crate::scene::{CsgNode, CsgOperator, Scene, Shape};
+
+pub struct WorldPrimitive {
+    pub shape: Shape,
+    pub material: u32,
+    pub object_from_world: Affine3,
+}
+
+enum Node {
+    Leaf(u32),
+    Branch {
+        operator: CsgOperator,
+        left: u32,
+        right: u32,
+    },
+}
+
+pub struct World {
+    pub primitives: Vec<WorldPrimitive>,
+    nodes: Vec<Node>,
+    node_bounds: Vec<Bounds3>,
+    /// Root node of each object.
+    roots: Vec<u32>,
+    pub object_bounds: Vec<Bounds3>,
+    bvh: Bvh,
+    /// The size of the numbers in the scene: the largest coordinate of any
+    /// object box or of the camera. Epsilons are relative to it.
+    pub magnitude: f64,
+}
+
+/// The first surface an object's solid presents along a ray.
+#[derive(Clone, Copy, Debug)]
+pub struct ObjectCrossing {
+    pub object: u32,
+    pub crossing: Crossing,
+    /// Whether the ray enters the solid there (else it leaves).
+    pub entering: bool,
+}
+
+impl World {
+    pub fn new(scene: &Scene) -> World {
+        let mut world = World {
+            primitives: Vec::with_capacity(scene.primitive_count()),
+            nodes: Vec::new(),
+            node_bounds: Vec::new(),
+            roots: Vec::with_capacity(scene.objects.len()),
+            object_bounds: Vec::with_capacity(scene.objects.len()),
+            bvh: Bvh::default(),
+            magnitude: 0.0,
+        };
+        for object in &scene.objects {
+            let root = world.add_node(object);
+            world.roots.push(root);
+            world.object_bounds.push(object.bounds());
+        }
+        world.bvh = Bvh::build(&world.object_bounds);
+        let mut magnitude = scene
+            .camera
+            .position
+            .to_array()
+            .into_iter()
+            .map(f64::abs)
+            .fold(0.0, f64::max);
+        for bounds in &world.object_bounds {
+            magnitude = magnitude.max(bounds.magnitude());
+        }
+        world.magnitude = magnitude.max(f64::MIN_POSITIVE);
+        world
+    }
+
+    fn add_node(&mut self, node: &CsgNode) -> u32 {
+        let index = self.nodes.len() as u32;
+        self.node_bounds.push(node.bounds());
+        match node {
+            CsgNode::Leaf(primitive) => {
+                let primitive_index = self.primitives.len() as u32;
+                self.primitives.push(WorldPrimitive {
+                    shape: primitive.shape,
+                    material: primitive.material as u32,
+                    object_from_world: primitive.object_from_world,
+                });
+                self.nodes.push(Node::Leaf(primitive_index));
+            }
+            CsgNode::Branch {
+                operator,
+                left,
+                right,
+                ..
+            } => {
+                self.nodes.push(Node::Branch {
+                    operator: *operator,
+                    left: 0,
+                    right: 0,
+                });
+                let left_index = self.add_node(left);
+                let right_index = self.add_node(right);
+                self.nodes[index as usize] = Node::Branch {
+                    operator: *operator,
+                    left: left_index,
+                    right: right_index,
+                };
+            }
+        }
+        index
+    }
+
+    pub fn object_count(&self) -> usize {
+        self.roots.len()
+    }
+
+    /// The spans of the ray inside `object` within `[t_min, t_max]`.
+    pub fn object_spans(&self, object: u32, ray: &Ray, t_min: f64, t_max: f64) -> Spans {
+        self.node_spans(self.roots[object as usize], ray, t_min, t_max)
+    }
+
+    fn node_spans(&self, node: u32, ray: &Ray, t_min: f64, t_max: f64) -> Spans {
+        if ray
+            .clip_to_box(&self.node_bounds[node as usize], t_min, t_max)
+            .is_none()
+        {
+            return Spans::new();
+        }
+        match &self.nodes[node as usize] {
+            Node::Leaf(primitive) => {
+                let primitive_data = &self.primitives[*primitive as usize];
+                let transform = &primitive_data.object_from_world;
+                let origin = transform.apply_point(ray.origin);
+                let direction = transform.apply_vector(ray.direction);
+                let mut spans = shape_spans(primitive_data.shape, *primitive, origin, direction);
+                clip(&mut spans, t_min, t_max);
+                spans
+            }
+            Node::Branch {
+                operator,
+                left,
+                right,
+            } => {
+                let left_spans = self.node_spans(*left, ray, t_min, t_max);
+                if left_spans.is_empty() && *operator != CsgOperator::Union {
+                    return left_spans;
+                }
+                let right_spans = self.node_spans(*right, ray, t_min, t_max);
+                if right_spans.is_empty() && *operator != CsgOperator::Intersection {
+                    return left_spans;
+                }
+                combine(*operator, &left_spans, &right_spans)
+            }
+        }
+    }
+
+    /// The nearest surface crossings in `(t_min, t_max]`: the nearest one
+    /// and every other object's crossing within `cluster` of it (coincident
+    /// surfaces of different objects form one interface).
+    pub fn closest_crossings(
+        &self,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        cluster: f64,
+    ) -> SmallVec<[ObjectCrossing; 2]> {
+        let mut found: SmallVec<[ObjectCrossing; 2]> = SmallVec::new();
+        let mut nearest = t_max;
+        self.bvh.traverse(ray, t_min, t_max, |object, far| {
+            let spans = self.object_spans(object, ray, t_min, far);
+            if let Some(crossing) = first_crossing(object, &spans) {
+                if crossing.crossing.t <= nearest + cluster {
+                    nearest = nearest.min(crossing.crossing.t);
+                    found.push(crossing);
+                    found.retain(|kept| kept.crossing.t <= nearest + cluster);
+                }
+            }
+            Some((nearest + cluster).min(t_max))
+        });
+        found.sort_by(|a, b| a.crossing.t.total_cmp(&b.crossing.t));
+        found
+    }
+
+    /// Calls `visit(object, spans)` for every object the ray passes within
+    /// `[t_min, t_max]`, until `visit` returns false.
+    pub fn for_each_object_spans(
+        &self,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        mut visit: impl FnMut(u32, &Spans) -> bool,
+    ) {
+        self.bvh.traverse(ray, t_min, t_max, |object, far| {
+            let spans = self.object_spans(object, ray, t_min, far);
+            if spans.is_empty() || visit(object, &spans) {
+                Some(far)
+            } else {
+                None
+            }
+        });
+    }
+
+    /// The unit outward normal of the solid at a crossing, in world space.
+    pub fn normal(&self, ray: &Ray, crossing: &Crossing) -> Vector3 {
+        let primitive = &self.primitives[crossing.primitive as usize];
+        let transform = &primitive.object_from_world;
+        let local = transform.apply_point(ray.at(crossing.t));
+        let n = local_normal(primitive.shape, crossing.face, local);
+        // Normals transform by the transpose of the inverse matrix.
+        let r = &transform.rows;
+        let world = Vector3::new(
+            r[0][0] * n.x + r[1][0] * n.y + r[2][0] * n.z,
+            r[0][1] * n.x + r[1][1] * n.y + r[2][1] * n.z,
+            r[0][2] * n.x + r[1][2] * n.y + r[2][2] * n.z,
+        );
+        let length = world.length();
+        let unit = if length > 0.0 && length.is_finite() {
+            world * (1.0 / length)
+        } else {
+            -ray.direction
+        };
+        if crossing.flipped {
+            -unit
+        } else {
+            unit
+        }
+    }
+
+    /// Whether `point` lies inside the solid of `object`.
+    pub fn contains(&self, object: u32, point: Vector3) -> bool {
+        let ray = Ray::new(
+            point,
+            Vector3::new(
+                0.577_350_269_189_625_8,
+                0.577_350_269_189_625_8,
+                0.577_350_269_189_625_8,
+            ),
+        );
+        let spans = self.object_spans(object, &ray, 0.0, f64::INFINITY);
+        spans
+            .first()
+            .is_some_and(|span: &Span| !span.enter.is_surface())
+    }
+}
+
+fn first_crossing(object: u32, spans: &Spans) -> Option<ObjectCrossing> {
+    let span = spans.first()?;
+    if span.enter.is_surface() {
+        Some(ObjectCrossing {
+            object,
+            crossing: span.enter,
+            entering: true,
+        })
+    } else if span.exit.is_surface() {
+        Some(ObjectCrossing {
+            object,
+            crossing: span.exit,
+            entering: false,
+        })
+    } else {
+        None
+    }
+}

@@ -1,0 +1,143 @@
+//! `render`: runs the core renderer on a worker thread while this thread,
+//! holding the interpreter lock only briefly, reports progress and watches
+//! for Ctrl-C, which cancels the render within a tile's time.
+
+use std::time::Duration;
+
+use portray_core::render::{
+    self as core_render, AntiAliasing, RenderControl, RenderError, RenderSettings, SpectralInput,
+};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+
+use crate::CompiledScene;
+
+/// Renders `scene`; returns the XYZ image as little-endian float32 bytes
+/// (rows from the top, X Y Z per pixel) and a dict of work counters.
+#[pyfunction]
+#[pyo3(signature = (
+    scene, *, xyz_weights, materials, lights, ambient, background,
+    width, height, aa_threshold, aa_depth, max_depth, depth_threshold, threads, tile_size,
+    progress=None,
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn render<'py>(
+    py: Python<'py>,
+    scene: &Bound<'py, CompiledScene>,
+    xyz_weights: [Vec<f64>; 3],
+    materials: Vec<Vec<f64>>,
+    lights: Vec<Vec<f64>>,
+    ambient: Vec<f64>,
+    background: Vec<f64>,
+    width: u32,
+    height: u32,
+    aa_threshold: Option<f64>,
+    aa_depth: u32,
+    max_depth: u32,
+    depth_threshold: f64,
+    threads: usize,
+    tile_size: u32,
+    progress: Option<PyObject>,
+) -> PyResult<(Bound<'py, PyBytes>, Bound<'py, PyDict>)> {
+    let input = SpectralInput {
+        xyz_weights,
+        materials,
+        lights,
+        ambient,
+        background,
+    };
+    let settings = RenderSettings {
+        width,
+        height,
+        antialiasing: aa_threshold.map(|threshold| AntiAliasing {
+            threshold,
+            depth: aa_depth,
+        }),
+        max_depth,
+        depth_threshold,
+        threads,
+        tile_size,
+    };
+    let compiled = scene.get();
+    let control = RenderControl::default();
+    let outcome: PyResult<core_render::Image> = std::thread::scope(|scope| {
+        let worker =
+            scope.spawn(|| core_render::render(&compiled.scene, &input, &settings, &control));
+        let stop = |error: PyErr| {
+            control
+                .cancel
+                .store(true, std::sync::atomic::Ordering::Relaxed);
+            error
+        };
+        loop {
+            let finished = py.allow_threads(|| {
+                for _ in 0..10 {
+                    if worker.is_finished() {
+                        return true;
+                    }
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+                worker.is_finished()
+            });
+            if finished {
+                break;
+            }
+            if let Err(error) = py.check_signals() {
+                let _ = py.allow_threads(|| worker.join());
+                return Err(stop(error));
+            }
+            if let Some(callback) = &progress {
+                let done = control
+                    .tiles_done
+                    .load(std::sync::atomic::Ordering::Relaxed);
+                let total = control
+                    .tiles_total
+                    .load(std::sync::atomic::Ordering::Relaxed);
+                if let Err(error) = callback.call1(py, (done, total)) {
+                    control
+                        .cancel
+                        .store(true, std::sync::atomic::Ordering::Relaxed);
+                    let _ = py.allow_threads(|| worker.join());
+                    return Err(error);
+                }
+            }
+        }
+        match py.allow_threads(|| worker.join()) {
+            Ok(Ok(image)) => Ok(image),
+            Ok(Err(RenderError::Cancelled)) => {
+                Err(PyKeyboardInterrupt::new_err("render cancelled"))
+            }
+            Ok(Err(RenderError::Invalid(message))) => Err(PyValueError::new_err(message)),
+            Err(_) => Err(pyo3::exceptions::PyRuntimeError::new_err(
+                "the renderer panicked",
+            )),
+        }
+    });
+    let image = outcome?;
+    if let Some(callback) = &progress {
+        let total = control
+            .tiles_total
+            .load(std::sync::atomic::Ordering::Relaxed);
+        callback.call1(py, (total, total))?;
+    }
+    let bytes: Vec<u8> = image
+        .xyz
+        .iter()
+        .flat_map(|value| value.to_le_bytes())
+        .collect();
+    let counters = PyDict::new(py);
+    let c = image.counters;
+    for (name, value) in [
+        ("primary_rays", c.primary_rays),
+        ("reflection_rays", c.reflection_rays),
+        ("refraction_rays", c.refraction_rays),
+        ("shadow_rays", c.shadow_rays),
+        ("depth_culled", c.depth_culled),
+        ("refined_pixels", c.refined_pixels),
+        ("non_finite_samples", c.non_finite_samples),
+    ] {
+        counters.set_item(name, value)?;
+    }
+    Ok((PyBytes::new(py, &bytes), counters))
+}

@@ -1,0 +1,99 @@
+"""Writing images through OpenImageIO, atomically: a failed or interrupted
+write leaves nothing behind and any earlier file untouched."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from portray.errors import PortrayError
+
+# OpenEXR's convention for CIE XYZ data in R, G, B: these "primaries" and
+# equal-energy white (OpenEXR, "Technical Introduction", chromaticities).
+XYZ_CHROMATICITIES = (1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1 / 3, 1 / 3)
+
+
+def _oiio() -> Any:
+    try:
+        import OpenImageIO
+    except ImportError as error:  # pragma: no cover - a dependency
+        raise PortrayError(
+            f"writing images needs OpenImageIO (pip install OpenImageIO): {error}"
+        ) from None
+    return OpenImageIO
+
+
+@contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` (same extension), renamed onto it
+    when the block succeeds and removed when it fails."""
+    directory = path.resolve().parent
+    if not directory.is_dir():
+        raise PortrayError(f"{path}: cannot write: the folder {directory} does not exist")
+    descriptor, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=directory)
+    os.close(descriptor)
+    temporary = Path(name)
+    try:
+        yield temporary
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(temporary, 0o666 & ~mask)
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
+
+
+def write_image(path: Path, pixels: np.ndarray, attributes: dict[str, Any] | None = None) -> None:
+    """Writes ``(height, width, channels)`` pixels; the extension picks the format."""
+    oiio = _oiio()
+    height, width, channels = pixels.shape
+    type_name = {
+        np.dtype("float32"): "float",
+        np.dtype("uint8"): "uint8",
+        np.dtype("uint16"): "uint16",
+    }
+    spec = oiio.ImageSpec(width, height, channels, type_name[pixels.dtype])
+    for name, value in (attributes or {}).items():
+        if isinstance(value, tuple):
+            spec.attribute(name, oiio.TypeDesc(f"float[{len(value)}]"), value)
+        else:
+            spec.attribute(name, value)
+    with atomic_path(path) as temporary:
+        output = oiio.ImageOutput.create(str(temporary))
+        if output is None:
+            raise PortrayError(f"{path}: cannot write this format: {oiio.geterror()}")
+        ok = output.open(str(temporary), spec) and output.write_image(np.ascontiguousarray(pixels))
+        error = output.geterror()
+        output.close()
+        if not ok:
+            raise PortrayError(f"{path}: cannot write: {error}")
+
+
+def read_image(path: Path) -> tuple[np.ndarray, dict[str, Any]]:
+    """Pixels as float32 ``(height, width, channels)`` and the metadata."""
+    oiio = _oiio()
+    image = oiio.ImageInput.open(str(path))
+    if image is None:
+        raise PortrayError(f"{path}: cannot read the image: {oiio.geterror()}")
+    try:
+        spec = image.spec()
+        pixels = image.read_image("float")
+        attributes = {attribute.name: attribute.value for attribute in spec.extra_attribs}
+    finally:
+        image.close()
+    if pixels is None:
+        raise PortrayError(f"{path}: cannot read the image")
+    return np.asarray(pixels, dtype=np.float32).reshape(
+        spec.height, spec.width, spec.nchannels
+    ), attributes
+
+
+def write_xyz_exr(path: Path, xyz: np.ndarray, attributes: dict[str, Any]) -> None:
+    """Float XYZ in the R, G, B channels, marked by the chromaticities attribute."""
+    write_image(path, xyz.astype(np.float32), {"chromaticities": XYZ_CHROMATICITIES, **attributes})

@@ -1,0 +1,154 @@
+"""Rendering a scene to a CIE XYZ image.
+
+The core (Rust) traces rays; this module makes the spectral inputs from the
+scene's colours (:mod:`portray.spectral`), passes the settings, and wraps
+the result as a numpy array.
+
+Examples
+--------
+>>> import portray
+>>> result = portray.render_text(
+...     "camera at (0, 0, 10) object is white sphere at (0, 0, 0)",
+...     settings=portray.RenderSettings(width=8, height=8, aa_threshold=None),
+... )
+>>> result.xyz.shape, result.xyz.dtype.name
+((8, 8, 3), 'float32')
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from portray import _core
+from portray.spectral import BandLayout, SpectralBands
+
+DEFAULT_AA_THRESHOLD = 0.04
+"""Refine a pixel when a corner's X, Y or Z differs from the mean by more."""
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """What a render is asked to do (report 6.2.2 and the conventions)."""
+
+    width: int = 512
+    height: int = 512
+    bands: BandLayout = field(default_factory=lambda: BandLayout.equal(8))
+    aa_threshold: float | None = DEFAULT_AA_THRESHOLD
+    """``None`` turns adaptive supersampling off (one ray per pixel centre)."""
+    aa_depth: int = 1
+    """Levels of refinement; 1 is the report's 3 x 3 grid."""
+    max_depth: int = 10
+    depth_threshold: float = 1 / 512
+    """Adaptive depth control: secondary rays that could contribute less
+    than this to the pixel are not traced."""
+    threads: int = 0
+    """0: one per core."""
+    tile_size: int = 16
+
+    def __post_init__(self) -> None:
+        if self.width < 1 or self.height < 1:
+            raise ValueError(
+                f"the image size must be at least 1 x 1, not {self.width} x {self.height}"
+            )
+        if self.bands.count > _core.MAX_BANDS:
+            raise ValueError(f"at most {_core.MAX_BANDS} bands, not {self.bands.count}")
+        if self.aa_threshold is not None and not self.aa_threshold >= 0:
+            raise ValueError(f"the anti-aliasing threshold must be >= 0, not {self.aa_threshold}")
+        if not 1 <= self.aa_depth <= 6:
+            raise ValueError(f"the anti-aliasing depth must be 1 to 6, not {self.aa_depth}")
+        if self.max_depth < 0:
+            raise ValueError(f"the depth limit must be >= 0, not {self.max_depth}")
+        if self.threads < 0:
+            raise ValueError(f"the thread count must be >= 0, not {self.threads}")
+        if self.tile_size < 1:
+            raise ValueError(f"the tile size must be >= 1, not {self.tile_size}")
+
+    def describe(self) -> str:
+        aa = (
+            "off"
+            if self.aa_threshold is None
+            else f"threshold {self.aa_threshold:g}, depth {self.aa_depth}"
+        )
+        return (
+            f"{self.width}x{self.height}, {self.bands.count} bands "
+            f"{self.bands.edges[0]:g}-{self.bands.edges[-1]:g} nm, anti-aliasing {aa}, "
+            f"depth limit {self.max_depth}, depth threshold {self.depth_threshold:g}"
+        )
+
+
+@dataclass(frozen=True)
+class RenderResult:
+    xyz: np.ndarray
+    """``(height, width, 3)`` float32 CIE XYZ; a flat spectrum of 1 has Y = 1."""
+    white: np.ndarray
+    """XYZ of the scene white (a flat spectrum of 1: illuminant E)."""
+    counters: dict[str, int]
+    settings: RenderSettings
+    seconds: float
+
+
+def render_compiled(
+    compiled: _core.CompiledScene,
+    settings: RenderSettings | None = None,
+    progress: Callable[[int, int], object] | None = None,
+) -> RenderResult:
+    """Renders a compiled scene; releases the interpreter lock meanwhile."""
+    settings = settings or RenderSettings()
+    bands = SpectralBands(settings.bands)
+    colors = compiled.colors()
+
+    def spectrum(rgb: tuple[float, float, float]) -> list[float]:
+        return [float(v) for v in np.clip(bands.spectrum_of_rgb(rgb), 0.0, None)]
+
+    started = time.perf_counter()
+    data, counters = _core.render(
+        compiled,
+        xyz_weights=[list(map(float, row)) for row in bands.xyz_weights],
+        materials=[spectrum(rgb) for rgb in colors["materials"]],
+        lights=[spectrum(rgb) for rgb in colors["lights"]],
+        ambient=spectrum(colors["ambient"]),
+        background=spectrum(colors["background"]),
+        width=settings.width,
+        height=settings.height,
+        aa_threshold=settings.aa_threshold,
+        aa_depth=settings.aa_depth,
+        max_depth=settings.max_depth,
+        depth_threshold=settings.depth_threshold,
+        threads=settings.threads,
+        tile_size=settings.tile_size,
+        progress=progress,
+    )
+    seconds = time.perf_counter() - started
+    xyz = np.frombuffer(data, dtype="<f4").reshape(settings.height, settings.width, 3).copy()
+    return RenderResult(xyz, bands.white_xyz, counters, settings, seconds)
+
+
+def render(
+    path: str | os.PathLike[str],
+    settings: RenderSettings | None = None,
+    progress: Callable[[int, int], object] | None = None,
+) -> RenderResult:
+    """Renders a ``.scn`` (compiled first if its ``.csd`` is stale) or a ``.csd``."""
+    from portray.compiler import compile_scene
+    from portray.scene.loader import compiled_from_csd
+
+    path = Path(path)
+    csd = path if path.suffix.lower() == ".csd" else compile_scene(path).csd
+    return render_compiled(compiled_from_csd(csd), settings, progress)
+
+
+def render_text(
+    text: str, settings: RenderSettings | None = None, **kwargs: object
+) -> RenderResult:
+    """Renders scene description text (nothing is written)."""
+    compiled = _core.compile_text(text, "<string>", os.fspath(Path(".").resolve()))
+    return render_compiled(compiled, settings, **kwargs)  # type: ignore[arg-type]
+
+
+__all__ = ["RenderResult", "RenderSettings", "render", "render_compiled", "render_text"]
