@@ -17,7 +17,30 @@ from portray.compiler import compile_scene
 from portray.errors import CsdError, PortrayError, SceneError
 from portray.scene import Scene, load, loads, read_csd
 
+_LAZY = {
+    "RenderResult": "portray.rendering",
+    "RenderSettings": "portray.rendering",
+    "render": "portray.rendering",
+    "render_text": "portray.rendering",
+    "spectral": "portray.spectral",
+}
+
+
+def __getattr__(name: str) -> object:
+    # Rendering needs numpy; compiling does not, so it is imported on use.
+    if name in _LAZY:
+        import importlib
+
+        module = importlib.import_module(_LAZY[name])
+        value = module if name == module.__name__.rsplit(".", 1)[1] else getattr(module, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'portray' has no attribute {name!r}")
+
+
 __all__ = [
+    "RenderResult",
+    "RenderSettings",
     "CsdError",
     "PortrayError",
     "Scene",
@@ -27,4 +50,6 @@ __all__ = [
     "load",
     "loads",
     "read_csd",
+    "render",
+    "render_text",
 ]

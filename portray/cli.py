@@ -184,7 +184,7 @@ def _render(arguments: argparse.Namespace) -> int:
     from portray.imageio import write_image, write_xyz_exr
     from portray.preview import srgb_preview
     from portray.progress import ProgressBar
-    from portray.render import DEFAULT_AA_THRESHOLD, RenderSettings, render
+    from portray.rendering import DEFAULT_AA_THRESHOLD, RenderSettings, render
     from portray.spectral import BandLayout
 
     if arguments.bands > 512:
