@@ -39,10 +39,10 @@ def __getattr__(name: str) -> object:
 
 
 __all__ = [
-    "RenderResult",
-    "RenderSettings",
     "CsdError",
     "PortrayError",
+    "RenderResult",
+    "RenderSettings",
     "Scene",
     "SceneError",
     "__version__",

@@ -221,7 +221,8 @@ def _render(arguments: argparse.Namespace) -> int:
     if not arguments.quiet:
         counters = result.counters
         print(
-            f"wrote {output} ({OUTPUT_KINDS[output.suffix.lower()]}, {settings.width}x{settings.height}): "
+            f"wrote {output} ({OUTPUT_KINDS[output.suffix.lower()]}, "
+            f"{settings.width}x{settings.height}): "
             f"{result.seconds:.2f} s, {counters['primary_rays']} primary rays, "
             f"{counters['refined_pixels']} pixels refined"
         )

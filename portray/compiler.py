@@ -8,6 +8,7 @@ any file the ``.scn`` includes; otherwise the ``.csd`` is reused.
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,9 +40,14 @@ def csd_path_for(scene: str | os.PathLike[str]) -> Path:
 def staleness(scene: Path, csd: Path) -> str | None:
     """Why ``csd`` must be recompiled from ``scene``, or ``None`` if fresh."""
     try:
-        csd_time = csd.stat().st_mtime_ns
+        status = csd.stat()
     except FileNotFoundError:
         return f"{csd} does not exist"
+    except OSError as error:
+        return f"{csd} cannot be read ({error.strerror})"
+    if not stat.S_ISREG(status.st_mode):
+        return f"{csd} is not a regular file"
+    csd_time = status.st_mtime_ns
     try:
         head = _read_head(csd)
     except (OSError, UnicodeDecodeError):
@@ -79,17 +85,15 @@ def compile_scene(
     SceneError
         The description is malformed; nothing is written.
     """
-    scene = Path(scene)
+    scene = checked_scene_path(scene)
     csd = Path(output) if output is not None else csd_path_for(scene)
-    if csd.resolve() == scene.resolve():
-        raise PortrayError(f"{csd}: the output would overwrite the scene description itself")
-    reason = "--force was given" if force else staleness(scene, csd)
+    target = _writable_csd_path(csd, scene)
+    reason = "--force was given" if force else staleness(scene, target)
     if reason is None:
         return CompileResult(csd, compiled=False, reason=f"{csd} is up to date")
     compiled = compiled_from_file(scene)
-    directory = csd.resolve().parent
-    text = compiled.to_csd(os.fspath(directory))
-    write_atomically(csd, text)
+    text = compiled.to_csd(os.fspath(target.parent))
+    write_atomically(target, text)
     return CompileResult(
         csd,
         compiled=True,
@@ -97,6 +101,47 @@ def compile_scene(
         primitives=compiled.primitive_count,
         objects=len(compiled.structures()),
     )
+
+
+def checked_scene_path(path: str | os.PathLike[str]) -> Path:
+    """The scene path, or a clear error if it cannot be one."""
+    text = os.fspath(path)
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        raise PortrayError(f"{text!r}: the file name is not valid UTF-8; rename the file") from None
+    scene = Path(text)
+    if text == "" or scene.name in ("", ".", ".."):
+        raise PortrayError(f"{text!r}: expected the name of a scene description file")
+    try:
+        scene.resolve(strict=False)
+    except (OSError, RuntimeError) as error:
+        raise PortrayError(f"{scene}: cannot follow the path: {error}") from None
+    if scene.is_dir():
+        raise PortrayError(f"{scene}: cannot read the scene file: it is a directory")
+    return scene
+
+
+def _writable_csd_path(csd: Path, scene: Path) -> Path:
+    """Where to write: through symbolic links to their target, and never
+    over a file that is not a compiled scene description."""
+    try:
+        target = Path(os.path.realpath(csd))
+    except (OSError, RuntimeError) as error:
+        raise PortrayError(f"{csd}: cannot follow the path: {error}") from None
+    if target == Path(os.path.realpath(scene)):
+        raise PortrayError(f"{csd}: the output would overwrite the scene description itself")
+    if target.exists():
+        if not target.is_file():
+            raise PortrayError(f"{csd}: cannot write there: it is not a regular file")
+        with target.open("rb") as handle:
+            first = handle.readline(64)
+        if first.rstrip(b"\r\n") and not first.startswith(b"V " + CSD_MAGIC.encode()):
+            raise PortrayError(
+                f"{csd}: refusing to overwrite it: it exists and is not a compiled scene "
+                "description (.csd)"
+            )
+    return target
 
 
 def write_atomically(path: Path, text: str) -> None:
@@ -107,7 +152,7 @@ def write_atomically(path: Path, text: str) -> None:
     except OSError as error:
         raise PortrayError(f"{path}: cannot write: {error.strerror}") from None
     try:
-        with os.fdopen(descriptor, "w", encoding="ascii", newline="\n") as handle:
+        with os.fdopen(descriptor, "w", encoding="utf-8", newline="\n") as handle:
             handle.write(text)
         os.chmod(temporary, 0o666 & ~_umask())
         os.replace(temporary, path)
@@ -127,12 +172,18 @@ def _umask() -> int:
 
 
 def _read_head(csd: Path) -> list[str]:
-    """The version, comment, source and include lines at the top of a ``.csd``."""
+    """The version, comment, source and include lines at the top of a
+    ``.csd`` (the format puts S and I lines before all others)."""
     head: list[str] = []
-    with csd.open(encoding="ascii", newline="\n") as handle:
-        for line in handle:
-            line = line.rstrip("\n")
-            if not line or line[0] not in "VS#I":
+    with csd.open(encoding="utf-8", newline="\n") as handle:
+        while True:
+            line = handle.readline(1 << 16)
+            if not line:
+                break
+            line = line.rstrip("\r\n")
+            if not line.strip():
+                continue
+            if line[0] not in "VS#I":
                 break
             head.append(line)
     return head

@@ -29,7 +29,8 @@ def bradford_matrix(source_white: np.ndarray, target_white: np.ndarray = D65_XYZ
     """The von Kries-type adaptation in the Bradford cone space."""
     source_cone = BRADFORD @ np.asarray(source_white, dtype=float)
     target_cone = BRADFORD @ np.asarray(target_white, dtype=float)
-    return np.linalg.inv(BRADFORD) @ np.diag(target_cone / source_cone) @ BRADFORD
+    matrix: np.ndarray = np.linalg.inv(BRADFORD) @ np.diag(target_cone / source_cone) @ BRADFORD
+    return matrix
 
 
 def srgb_encode(linear: np.ndarray) -> np.ndarray:
@@ -44,7 +45,8 @@ def srgb_encode(linear: np.ndarray) -> np.ndarray:
 def xyz_to_srgb_linear(xyz: np.ndarray, white: np.ndarray) -> np.ndarray:
     """Linear sRGB (unclipped) of XYZ whose white is ``white``."""
     matrix = XYZ_TO_SRGB @ bradford_matrix(white)
-    return np.asarray(xyz, dtype=float) @ matrix.T
+    linear: np.ndarray = np.asarray(xyz, dtype=float) @ matrix.T
+    return linear
 
 
 def srgb_preview(xyz: np.ndarray, white: np.ndarray) -> np.ndarray:

@@ -71,7 +71,8 @@ class BandLayout:
 
     @property
     def centres(self) -> np.ndarray:
-        return (self.edges[:-1] + self.edges[1:]) / 2
+        centres: np.ndarray = (self.edges[:-1] + self.edges[1:]) / 2
+        return centres
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, BandLayout) and np.array_equal(self.edges, other.edges)
@@ -117,9 +118,11 @@ class SpectralBands:
 
     def spectrum_of_rgb(self, rgb: tuple[float, float, float]) -> np.ndarray:
         """The band values of a linear Rec.709 colour."""
-        return np.asarray(rgb, dtype=float) @ self.basis
+        spectrum: np.ndarray = np.asarray(rgb, dtype=float) @ self.basis
+        return spectrum
 
     @property
     def white_xyz(self) -> np.ndarray:
         """XYZ of a flat spectrum of 1: the scene white (illuminant E)."""
-        return self.xyz_weights.sum(axis=1)
+        white: np.ndarray = self.xyz_weights.sum(axis=1)
+        return white

@@ -12,11 +12,16 @@ from portray.scene.model import Scene
 
 def compiled_from_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
     """Compiles a ``.scn`` file in the core, keeping the result in Rust."""
-    return _core.compile_file(os.fspath(path), os.fspath(path))
+    from portray.compiler import checked_scene_path
+
+    scene = checked_scene_path(path)
+    return _core.compile_file(os.fspath(scene), os.fspath(scene))
 
 
 def compiled_from_csd(path: str | os.PathLike[str]) -> _core.CompiledScene:
     """Reads a ``.csd`` file in the core, keeping the result in Rust."""
+    if Path(path).is_dir():
+        raise PortrayError(f"{path}: cannot read the compiled scene description: it is a directory")
     text = _read_text(Path(path), "compiled scene description")
     directory = Path(path).resolve().parent
     return _core.read_csd(text, os.fspath(path), os.fspath(directory))
@@ -84,12 +89,12 @@ def _read_text(path: Path, what: str) -> str:
     except OSError as error:
         raise PortrayError(f"{path}: cannot read the {what}: {error.strerror}") from None
     try:
-        return data.decode("ascii")
+        return data.decode("utf-8")
     except UnicodeDecodeError as error:
         line = data.count(b"\n", 0, error.start) + 1
         raise CsdError(
-            f"{path}:{line}: the {what} is not ASCII text (byte 0x{data[error.start]:02X})",
+            f"{path}:{line}: the {what} is not UTF-8 text (byte 0x{data[error.start]:02X})",
             file=str(path),
             line=line,
-            problem="not ASCII text",
+            problem="not UTF-8 text",
         ) from None

@@ -65,7 +65,14 @@ def glass_text(tmp_path: Path) -> str:
         (r"^V portray-csd 1", "hello", "not a compiled scene description"),
         (r"^C .*$", "C 0 1 2", "found 3 fields, expected 7"),
         (r"^C 0 1500", "C zero 1500", "found 'zero', expected a number"),
-        (r"^B .*$", "B 0.8 nan 0.8", "expected a finite number"),
+        (r"^B .*$", "B 0.8 nan 0.8", "found 'nan', expected a number"),
+        (r"^B .*$", "B 0.8 1e400 0.8", "expected a finite number"),
+        (r"^B .*$", "B 0.8 +0.5 0.8", "found '\\+0.5', expected a number"),
+        (
+            r"^C .*$\n",
+            "C 0 1500 4000 0 400 0 50\nI extra.inc\n",
+            "S and I lines come right after the V line",
+        ),
         (r"^L beam 0", "L laser 0", "expected point, beam or spot"),
         (r"^M opaque", "M shiny", "expected opaque or transparent"),
         (r"^P cone 0", "P torus 0", "expected sphere, cylinder, cone or block"),
@@ -114,5 +121,5 @@ def test_missing_and_non_ascii_files(tmp_path: Path) -> None:
     with pytest.raises(portray.PortrayError, match="no such file"):
         portray.read_csd(tmp_path / "none.csd")
     (tmp_path / "bin.csd").write_bytes(b"V portray-csd 1\n\xff\n")
-    with pytest.raises(portray.CsdError, match=":2: the compiled scene description is not ASCII"):
+    with pytest.raises(portray.CsdError, match=":2: the compiled scene description is not UTF-8"):
         portray.read_csd(tmp_path / "bin.csd")

@@ -3,6 +3,7 @@ documented SceneError with a location inside the text; nothing else."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from hypothesis import HealthCheck, given, settings
@@ -58,7 +59,7 @@ def check(text: str) -> None:
         assert error.file.endswith((".scn", ".inc"))
         assert error.line >= 0 and error.column >= 0
         if error.file == "fuzz.scn":
-            assert 1 <= error.line <= text.count("\n") + 1
+            assert 1 <= error.line <= len(re.split(r"\r\n|\r|\n", text))
         assert error.problem and str(error).startswith(error.file)
 
 

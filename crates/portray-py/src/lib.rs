@@ -49,16 +49,28 @@ impl CompiledScene {
     /// The same scene moved by a similarity transform, camera and lights
     /// with it (see `Scene::transformed`); for invariance tests.
     #[pyo3(signature = (scale=1.0, rotate=(0.0, 0.0, 0.0), translate=(0.0, 0.0, 0.0)))]
-    fn transformed(&self, scale: f64, rotate: (f64, f64, f64), translate: (f64, f64, f64)) -> PyResult<CompiledScene> {
+    fn transformed(
+        &self,
+        scale: f64,
+        rotate: (f64, f64, f64),
+        translate: (f64, f64, f64),
+    ) -> PyResult<CompiledScene> {
         let rotation = portray_core::geometry::Vector3::new(rotate.0, rotate.1, rotate.2);
-        let translation = portray_core::geometry::Vector3::new(translate.0, translate.1, translate.2);
+        let translation =
+            portray_core::geometry::Vector3::new(translate.0, translate.1, translate.2);
         if !(scale > 0.0 && scale.is_finite()) {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!("the scale must be positive and finite, not {scale}")));
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "the scale must be positive and finite, not {scale}"
+            )));
         }
         self.scene
             .transformed(scale, rotation, translation)
             .map(|scene| CompiledScene { scene })
-            .ok_or_else(|| pyo3::exceptions::PyValueError::new_err("the transformed scene does not fit in 64-bit floats"))
+            .ok_or_else(|| {
+                pyo3::exceptions::PyValueError::new_err(
+                    "the transformed scene does not fit in 64-bit floats",
+                )
+            })
     }
 
     /// Each object's CSG structure with shape names for leaves.

@@ -71,13 +71,27 @@ impl Reader<'_> {
         let mut objects = Vec::new();
         let mut stack: Vec<CsgNode> = Vec::new();
 
+        // S and I lines come before all others, so that the freshness check
+        // can stop reading at the first other line.
+        let mut past_head = false;
         for (index, line) in lines {
             self.line = index + 1;
             let line = line.strip_suffix('\r').unwrap_or(line);
+            if line.trim().is_empty() {
+                continue;
+            }
             let Some(kind) = line.chars().next() else {
                 continue;
             };
             let rest = &line[kind.len_utf8()..];
+            if matches!(kind, 'S' | 'I') && past_head {
+                return Err(self.error(format!(
+                    "an '{kind}' line after other lines; S and I lines come right after the V line"
+                )));
+            }
+            if !matches!(kind, 'S' | 'I' | '#') {
+                past_head = true;
+            }
             match kind {
                 '#' => {}
                 'S' => {
@@ -204,7 +218,12 @@ impl Reader<'_> {
         rest.split_whitespace().collect()
     }
 
+    /// Numbers follow `[-]digits[.digits][(e|E)[+|-]digits]`, or `inf` and
+    /// `-inf` (in boxes); nothing else that Rust or C would also read.
     fn number(&self, field: &str) -> Result<f64, CsdError> {
+        if !is_number_syntax(field) {
+            return Err(self.error(format!("found '{field}', expected a number")));
+        }
         field
             .parse::<f64>()
             .map_err(|_| self.error(format!("found '{field}', expected a number")))
@@ -464,6 +483,25 @@ impl Reader<'_> {
         }
         Ok(())
     }
+}
+
+fn is_number_syntax(field: &str) -> bool {
+    let unsigned = field.strip_prefix('-').unwrap_or(field);
+    if unsigned == "inf" {
+        return true;
+    }
+    let (mantissa, exponent) = match unsigned.find(['e', 'E']) {
+        Some(at) => (&unsigned[..at], Some(&unsigned[at + 1..])),
+        None => (unsigned, None),
+    };
+    let digits = |text: &str| !text.is_empty() && text.bytes().all(|byte| byte.is_ascii_digit());
+    let mantissa_ok = match mantissa.split_once('.') {
+        Some((whole, fraction)) => digits(whole) && digits(fraction),
+        None => digits(mantissa),
+    };
+    let exponent_ok =
+        exponent.is_none_or(|text| digits(text.strip_prefix(['+', '-']).unwrap_or(text)));
+    mantissa_ok && exponent_ok
 }
 
 fn once(reader: &Reader<'_>, seen: bool, kind: char) -> Result<(), CsdError> {

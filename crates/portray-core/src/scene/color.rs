@@ -137,6 +137,17 @@ pub fn specular_of_word(word: &str) -> Option<f64> {
     })
 }
 
+/// K_D = 1 - K_S, exact in decimal for the table's tenths (0.8 gives 0.2,
+/// not 0.19999999999999996).
+pub fn diffuse_of_specular(specular: f64) -> f64 {
+    let tenths = specular * 10.0;
+    if tenths == tenths.round() {
+        (10.0 - tenths) / 10.0
+    } else {
+        1.0 - specular
+    }
+}
+
 /// Smoothness words: Beckmann m from smoothest 0.05 to roughest 0.5.
 pub fn roughness_of_word(word: &str) -> Option<f64> {
     Some(match word {

@@ -265,8 +265,17 @@ impl Scene {
     /// `scale`, and point and spot intensities, given at distance 1, by
     /// `scale^2`, so that the image stays the same. `None` if a transform
     /// stops being invertible in f64.
-    pub fn transformed(&self, scale: f64, rotation_degrees: Vector3, translation: Vector3) -> Option<Scene> {
-        let map = Affine3::instance(translation, Vector3::new(scale, scale, scale), rotation_degrees);
+    pub fn transformed(
+        &self,
+        scale: f64,
+        rotation_degrees: Vector3,
+        translation: Vector3,
+    ) -> Option<Scene> {
+        let map = Affine3::instance(
+            translation,
+            Vector3::new(scale, scale, scale),
+            rotation_degrees,
+        );
         let point = |p: Vector3| map.apply_point(p);
         fn node(tree: &CsgNode, map: &Affine3) -> Option<CsgNode> {
             Some(match tree {
@@ -281,41 +290,82 @@ impl Scene {
                         bounds: primitive.shape.bounds(&world_from_object),
                     })
                 }
-                CsgNode::Branch { operator, left, right, .. } => {
+                CsgNode::Branch {
+                    operator,
+                    left,
+                    right,
+                    ..
+                } => {
                     let left = node(left, map)?;
                     let right = node(right, map)?;
                     let bounds = operator.combine_bounds(&left.bounds(), &right.bounds());
-                    CsgNode::Branch { operator: *operator, left: Box::new(left), right: Box::new(right), bounds }
+                    CsgNode::Branch {
+                        operator: *operator,
+                        left: Box::new(left),
+                        right: Box::new(right),
+                        bounds,
+                    }
                 }
             })
         }
-        let objects = self.objects.iter().map(|tree| node(tree, &map)).collect::<Option<Vec<_>>>()?;
+        let objects = self
+            .objects
+            .iter()
+            .map(|tree| node(tree, &map))
+            .collect::<Option<Vec<_>>>()?;
         let lights = self
             .lights
             .iter()
             .map(|light| {
                 let (kind, intensity) = match light.kind {
                     LightKind::Point => (LightKind::Point, light.intensity * scale * scale),
-                    LightKind::Beam { toward } => (LightKind::Beam { toward: point(toward) }, light.intensity),
-                    LightKind::Spot { toward, concentration, angle_degrees } => (
-                        LightKind::Spot { toward: point(toward), concentration, angle_degrees },
+                    LightKind::Beam { toward } => (
+                        LightKind::Beam {
+                            toward: point(toward),
+                        },
+                        light.intensity,
+                    ),
+                    LightKind::Spot {
+                        toward,
+                        concentration,
+                        angle_degrees,
+                    } => (
+                        LightKind::Spot {
+                            toward: point(toward),
+                            concentration,
+                            angle_degrees,
+                        },
                         light.intensity * scale * scale,
                     ),
                 };
-                Light { kind, intensity, position: point(light.position), ..*light }
+                Light {
+                    kind,
+                    intensity,
+                    position: point(light.position),
+                    ..*light
+                }
             })
             .collect();
         let materials = self
             .materials
             .iter()
             .map(|material| Material {
-                transparency: material.transparency.map(|t| Transparency { half_distance: t.half_distance * scale, ..t }),
+                transparency: material.transparency.map(|t| Transparency {
+                    half_distance: t.half_distance * scale,
+                    ..t
+                }),
                 ..*material
             })
             .collect();
         Some(Scene {
-            camera: Camera { position: point(self.camera.position), target: point(self.camera.target), ..self.camera },
-            fog: self.fog.map(|fog| Fog { distance: fog.distance * scale }),
+            camera: Camera {
+                position: point(self.camera.position),
+                target: point(self.camera.target),
+                ..self.camera
+            },
+            fog: self.fog.map(|fog| Fog {
+                distance: fog.distance * scale,
+            }),
             lights,
             materials,
             objects,

@@ -22,10 +22,35 @@ lalrpop_util::lalrpop_mod!(
     "/scene/grammar.rs"
 );
 
+/// Parentheses may nest this deep; deeper text is surely not a scene, and
+/// every later stage walks trees recursively.
+pub const MAX_NESTING: usize = 200;
+
 pub fn parse_statements(source: &SourceFile) -> Result<Vec<Statement>, SceneError> {
+    check_nesting(source)?;
     grammar::StatementsParser::new()
         .parse(spanned_tokens(&source.text))
         .map_err(|error| describe_parse_error(source, error))
+}
+
+fn check_nesting(source: &SourceFile) -> Result<(), SceneError> {
+    let mut depth = 0usize;
+    for (start, token, _) in spanned_tokens(&source.text).map_while(Result::ok) {
+        match token {
+            Token::LeftParen => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Err(SceneError::new(
+                        source.location(start),
+                        format!("found a '(' nested {depth} deep, expected at most {MAX_NESTING} levels of parentheses"),
+                    ));
+                }
+            }
+            Token::RightParen => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 fn describe_parse_error(
@@ -106,14 +131,26 @@ fn describe_lex_error(source: &SourceFile, error: LexError) -> SceneError {
 }
 
 fn describe_character(character: char) -> String {
-    if character.is_ascii_graphic() || (!character.is_control() && !character.is_whitespace()) {
+    if character.is_ascii_graphic() {
         format!("'{character}'")
-    } else {
+    } else if character.is_control() || character.is_whitespace() || is_invisible(character) {
         format!(
             "U+{:04X} (a control or non-printing character)",
             character as u32
         )
+    } else {
+        format!("'{character}' (U+{:04X})", character as u32)
     }
+}
+
+/// Format characters that print as nothing (zero-width spaces, joiners,
+/// direction marks, byte-order marks, variation selectors).
+fn is_invisible(character: char) -> bool {
+    matches!(
+        character as u32,
+        0x00AD | 0x034F | 0x061C | 0x180B..=0x180E | 0x200B..=0x200F | 0x202A..=0x202E
+            | 0x2060..=0x206F | 0xFE00..=0xFE0F | 0xFEFF | 0xFFF0..=0xFFFB
+    )
 }
 
 /// Names of terminals as the parser reports them, e.g. `"\"camera\""`.
@@ -212,7 +249,14 @@ fn add_notes(
             message.push_str(&format!("; did you mean '{suggestion}'?"));
         }
     }
-    if matches!(token, Token::Plus | Token::Minus | Token::Ampersand) && !expects("+") {
+    if matches!(token, Token::Minus) && expects("number") {
+        message.push_str("; a negative number is not allowed here");
+    } else if matches!(token, Token::Plus) && expects("number") {
+        message.push_str("; numbers take no '+' sign");
+    } else if matches!(token, Token::Plus | Token::Minus | Token::Ampersand)
+        && !expects("+")
+        && expects("object")
+    {
         message.push_str(
             "; a solid joins at most two primitives, so write deeper expressions with parentheses, \
              e.g. (a + b) + c",

@@ -9,7 +9,10 @@ use super::ast::{
     Attribute, ColorSyntax, Instance, LightKindSyntax, LightSyntax, Number, PointSyntax, Solid,
     Span, Statement,
 };
-use super::color::{hsv_to_rgb, roughness_of_word, specular_of_word, HueName, SMOOTHEST_ROUGHNESS};
+use super::color::{
+    diffuse_of_specular, hsv_to_rgb, roughness_of_word, specular_of_word, HueName,
+    SMOOTHEST_ROUGHNESS,
+};
 use super::error::{SceneError, SourceLocation};
 use super::model::{
     Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
@@ -57,6 +60,10 @@ fn read_error(display: &str, problem: &ReadProblem, what: &str) -> SceneError {
             SourceLocation { file: display.to_string(), line: 0, column: 0 },
             format!("cannot read the {what}: {}", io_reason(error)),
         ),
+        ReadProblem::NotAFile(reason) => SceneError::new(
+            SourceLocation { file: display.to_string(), line: 0, column: 0 },
+            format!("cannot read the {what}: {reason}"),
+        ),
         ReadProblem::NotText { line, column, byte } => SceneError::new(
             SourceLocation { file: display.to_string(), line: *line, column: *column },
             format!(
@@ -71,6 +78,7 @@ fn io_reason(error: &std::io::Error) -> String {
     match error.kind() {
         std::io::ErrorKind::NotFound => "no such file".into(),
         std::io::ErrorKind::PermissionDenied => "permission denied".into(),
+        std::io::ErrorKind::IsADirectory => "it is a directory".into(),
         _ => error.to_string(),
     }
 }
@@ -102,7 +110,7 @@ impl PartialMaterial {
         let (color, transparency) = self.surface.unwrap_or((Color::WHITE, None));
         Material {
             specular,
-            diffuse: 1.0 - specular,
+            diffuse: diffuse_of_specular(specular),
             roughness: self.roughness.unwrap_or(SMOOTHEST_ROUGHNESS),
             pure: self.pure.unwrap_or(false),
             color,
@@ -123,10 +131,46 @@ enum Template {
         operator: CsgOperator,
         left: Box<Template>,
         right: Box<Template>,
+        depth: usize,
+        leaves: usize,
     },
 }
 
+/// CSG trees may be this deep (parentheses and class nesting together).
+pub const MAX_CSG_DEPTH: usize = 256;
+/// A scene may hold this many primitives after classes are expanded.
+pub const MAX_PRIMITIVES: usize = 10_000_000;
+/// One object or class may hold this many; the check comes before a class
+/// is copied, so a doubling chain of classes stops before memory runs out.
+pub const MAX_SOLID_PRIMITIVES: usize = 2_000_000;
+
 impl Template {
+    fn depth(&self) -> usize {
+        match self {
+            Template::Leaf { .. } => 1,
+            Template::Branch { depth, .. } => *depth,
+        }
+    }
+
+    fn leaves(&self) -> usize {
+        match self {
+            Template::Leaf { .. } => 1,
+            Template::Branch { leaves, .. } => *leaves,
+        }
+    }
+
+    fn branch(operator: CsgOperator, left: Template, right: Template) -> Template {
+        let depth = 1 + left.depth().max(right.depth());
+        let leaves = left.leaves().saturating_add(right.leaves());
+        Template::Branch {
+            operator,
+            left: Box::new(left),
+            right: Box::new(right),
+            depth,
+            leaves,
+        }
+    }
+
     fn instanced(&self, transform: &Affine3, material: &PartialMaterial) -> Template {
         match self {
             Template::Leaf {
@@ -142,10 +186,14 @@ impl Template {
                 operator,
                 left,
                 right,
+                depth,
+                leaves,
             } => Template::Branch {
                 operator: *operator,
                 left: Box::new(left.instanced(transform, material)),
                 right: Box::new(right.instanced(transform, material)),
+                depth: *depth,
+                leaves: *leaves,
             },
         }
     }
@@ -174,6 +222,7 @@ struct Resolver {
     materials: Vec<Material>,
     material_index: HashMap<[u64; 10], usize>,
     objects: Vec<CsgNode>,
+    primitive_count: usize,
     includes: Vec<PathBuf>,
 }
 
@@ -213,6 +262,18 @@ impl Resolver {
         let fail = |message: String, chain: &Vec<(OpenFile, SourceLocation)>| {
             with_chain(SceneError::new(here.clone(), message), chain)
         };
+        if let Some(bad) = path.chars().find(|character| character.is_control()) {
+            return Err(fail(
+                format!("the include file name contains U+{:04X}, a control character; expected a file name without control characters", bad as u32),
+                chain,
+            ));
+        }
+        if path.is_empty() {
+            return Err(fail(
+                "found an empty include file name, expected a file name".into(),
+                chain,
+            ));
+        }
         let relative = Path::new(path);
         let full = source.directory.join(relative);
         let display = display_path(source, relative);
@@ -338,6 +399,14 @@ impl Resolver {
             }
             Statement::Object { solid, span } => {
                 let template = self.solid(source, &solid)?;
+                let total = self.primitive_count.saturating_add(template.leaves());
+                if total > MAX_PRIMITIVES {
+                    return Err(SceneError::new(
+                        source.location_of(span),
+                        format!("with this object the scene would hold {total} primitives; expected at most {MAX_PRIMITIVES}"),
+                    ));
+                }
+                self.primitive_count = total;
                 let object = self.realise(&template).ok_or_else(|| {
                     SceneError::new(
                         source.location_of(span),
@@ -381,7 +450,18 @@ impl Resolver {
     }
 
     fn light(&self, source: &SourceFile, light: &LightSyntax) -> Result<Light, SceneError> {
-        // The value of a light's colour is forced to 1 (report 5.3.7).
+        // The value of a light's colour is forced to 1 (report 5.3.7), which
+        // would turn black into white: refuse it rather than surprise.
+        if let ColorSyntax::Named {
+            hue: (HueName::Black, span),
+            ..
+        } = &light.color
+        {
+            return Err(SceneError::new(
+                source.location_of(*span),
+                "found the light colour 'black', but a light's colour has its value forced to 1 and black would become white; expected another colour (use intensity 0 for a dark light)",
+            ));
+        }
         let color = self.color(source, &light.color, true)?;
         let position = Vector3::from_array(light.position.values());
         let toward = |kind_name: &str| -> Result<Vector3, SceneError> {
@@ -507,11 +587,52 @@ impl Resolver {
                 operator,
                 left,
                 right,
-            } => Ok(Template::Branch {
-                operator: *operator,
-                left: Box::new(self.solid(source, left)?),
-                right: Box::new(self.solid(source, right)?),
-            }),
+            } => {
+                let location = || source.location_of(first_instance_span(left));
+                // Count before copying any class: a doubling chain of classes
+                // must fail here, not after filling the memory.
+                let estimated = self
+                    .count_leaves(left)
+                    .saturating_add(self.count_leaves(right));
+                if estimated > MAX_SOLID_PRIMITIVES {
+                    return Err(SceneError::new(
+                        location(),
+                        format!("this CSG expression expands to {estimated} primitives; expected at most {MAX_SOLID_PRIMITIVES} in one object or class"),
+                    ));
+                }
+                let template = Template::branch(
+                    *operator,
+                    self.solid(source, left)?,
+                    self.solid(source, right)?,
+                );
+                if template.depth() > MAX_CSG_DEPTH {
+                    return Err(SceneError::new(
+                        location(),
+                        format!("this CSG expression, with its classes expanded, is {} levels deep; expected at most {MAX_CSG_DEPTH}", template.depth()),
+                    ));
+                }
+                if template.leaves() > MAX_SOLID_PRIMITIVES {
+                    return Err(SceneError::new(
+                        location(),
+                        format!("this CSG expression expands to {} primitives; expected at most {MAX_SOLID_PRIMITIVES} in one object or class", template.leaves()),
+                    ));
+                }
+                Ok(template)
+            }
+        }
+    }
+
+    /// The primitives `solid` will expand to (unknown classes count 1; they
+    /// are reported when the solid is built).
+    fn count_leaves(&self, solid: &Solid) -> usize {
+        match solid {
+            Solid::Instance(instance) => self
+                .classes
+                .get(&class_key(&instance.class.text))
+                .map_or(1, |class| class.body.leaves()),
+            Solid::Binary { left, right, .. } => self
+                .count_leaves(left)
+                .saturating_add(self.count_leaves(right)),
         }
     }
 
@@ -533,6 +654,18 @@ impl Resolver {
                 Vector3::from_array(rotate.values())
             });
         let transform = Affine3::instance(Vector3::from_array(instance.at.values()), scale, rotate);
+        // The unit cube holds every primitive's local shape: its box must be finite.
+        let reach = crate::geometry::Bounds3::of_transformed_cube(&transform);
+        if !transform.is_finite()
+            || transform.inverse().is_none()
+            || !(reach.min.is_finite() && reach.max.is_finite())
+        {
+            let span = instance.scale.map_or(instance.at.span, |scale| scale.span);
+            return Err(SceneError::new(
+                source.location_of(span),
+                "this placement is too large or too small for 64-bit floats (its transform overflows or cannot be inverted); expected smaller or larger numbers",
+            ));
+        }
         let key = class_key(&instance.class.text);
         if let Some(shape) = Shape::from_name(&key) {
             return Ok(Template::Leaf {
@@ -643,6 +776,7 @@ impl Resolver {
                 operator,
                 left,
                 right,
+                ..
             } => {
                 let left = self.realise(left)?;
                 let right = self.realise(right)?;
@@ -775,6 +909,13 @@ pub fn class_key(name: &str) -> String {
         .chars()
         .take(SIGNIFICANT_NAME_CHARACTERS)
         .collect()
+}
+
+fn first_instance_span(solid: &Solid) -> Span {
+    match solid {
+        Solid::Instance(instance) => instance.span,
+        Solid::Binary { left, .. } => first_instance_span(left),
+    }
 }
 
 fn display_path(source: &SourceFile, relative: &Path) -> String {

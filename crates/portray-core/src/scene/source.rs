@@ -18,10 +18,15 @@ pub struct SourceFile {
     line_starts: Vec<usize>,
 }
 
+/// Scene files larger than this are refused rather than read.
+pub const MAX_SOURCE_BYTES: u64 = 1 << 30;
+
 /// Why a file could not become a `SourceFile`.
 #[derive(Debug)]
 pub enum ReadProblem {
     Io(std::io::Error),
+    /// A directory, device, pipe or an oversized file: the reason.
+    NotAFile(&'static str),
     /// Not UTF-8: the line, column and value of the first bad byte.
     NotText {
         line: usize,
@@ -32,8 +37,21 @@ pub enum ReadProblem {
 
 impl SourceFile {
     pub fn from_text(display: &str, directory: &Path, text: String) -> Self {
+        // A byte-order mark is an encoding signature, not content.
+        let text = match text.strip_prefix('\u{FEFF}') {
+            Some(rest) => rest.to_string(),
+            None => text,
+        };
+        // Lines end at LF, CR LF, or a lone CR (old Macintosh files).
+        let bytes = text.as_bytes();
         let mut line_starts = vec![0];
-        line_starts.extend(text.match_indices('\n').map(|(index, _)| index + 1));
+        for (index, byte) in bytes.iter().enumerate() {
+            let ends_line =
+                *byte == b'\n' || (*byte == b'\r' && bytes.get(index + 1) != Some(&b'\n'));
+            if ends_line {
+                line_starts.push(index + 1);
+            }
+        }
         Self {
             display: display.to_string(),
             canonical: None,
@@ -44,6 +62,18 @@ impl SourceFile {
     }
 
     pub fn read(path: &Path, display: &str) -> Result<Self, ReadProblem> {
+        let metadata = std::fs::metadata(path).map_err(ReadProblem::Io)?;
+        if metadata.is_dir() {
+            return Err(ReadProblem::NotAFile("it is a directory"));
+        }
+        if !metadata.is_file() {
+            return Err(ReadProblem::NotAFile(
+                "it is not a regular file (a device, pipe or socket)",
+            ));
+        }
+        if metadata.len() > MAX_SOURCE_BYTES {
+            return Err(ReadProblem::NotAFile("it is larger than 1 GiB"));
+        }
         let bytes = std::fs::read(path).map_err(ReadProblem::Io)?;
         let canonical = std::fs::canonicalize(path).map_err(ReadProblem::Io)?;
         let directory = canonical
