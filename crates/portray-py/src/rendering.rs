@@ -83,9 +83,11 @@ pub fn render<'py>(
             if finished {
                 break;
             }
+            // Cancel first, then wait: the worker stops within a tile.
             if let Err(error) = py.check_signals() {
+                let error = stop(error);
                 let _ = py.allow_threads(|| worker.join());
-                return Err(stop(error));
+                return Err(error);
             }
             if let Some(callback) = &progress {
                 let done = control
@@ -95,9 +97,7 @@ pub fn render<'py>(
                     .tiles_total
                     .load(std::sync::atomic::Ordering::Relaxed);
                 if let Err(error) = callback.call1(py, (done, total)) {
-                    control
-                        .cancel
-                        .store(true, std::sync::atomic::Ordering::Relaxed);
+                    let error = stop(error);
                     let _ = py.allow_threads(|| worker.join());
                     return Err(error);
                 }

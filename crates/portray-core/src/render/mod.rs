@@ -24,7 +24,7 @@ pub use csg::{combine, Crossing, Face, Span, Spans};
 pub use materials::SpectralInput;
 pub use optics::{beckmann, effective_index, fresnel_dielectric, geometric_attenuation};
 pub use ray::Ray;
-pub use shapes::shape_spans;
+pub use shapes::{outward_normal, shape_spans};
 pub use statistics::Counters;
 pub use world::World;
 

@@ -220,3 +220,22 @@ pub fn local_normal(shape: Shape, face: Face, point: Vector3) -> Vector3 {
         Face::Open => Vector3::new(1.0, 0.0, 0.0),
     }
 }
+
+/// The unit outward normal in world space at `local_point` on `face`:
+/// the local gradient taken to world space by the transpose of the
+/// world-to-object matrix (exact under non-uniform scale).
+pub fn outward_normal(
+    shape: Shape,
+    face: Face,
+    local_point: Vector3,
+    object_from_world: &crate::geometry::Affine3,
+) -> Vector3 {
+    let n = local_normal(shape, face, local_point);
+    let r = &object_from_world.rows;
+    let world = Vector3::new(
+        r[0][0] * n.x + r[1][0] * n.y + r[2][0] * n.z,
+        r[0][1] * n.x + r[1][1] * n.y + r[2][1] * n.z,
+        r[0][2] * n.x + r[1][2] * n.y + r[2][2] * n.z,
+    );
+    world * (1.0 / world.length())
+}

@@ -6,7 +6,7 @@ use smallvec::SmallVec;
 use super::bvh::Bvh;
 use super::csg::{clip, combine, Crossing, Span, Spans};
 use super::ray::Ray;
-use super::shapes::{local_normal, shape_spans};
+use super::shapes::{outward_normal, shape_spans};
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::scene::{CsgNode, CsgOperator, Scene, Shape};
 
@@ -209,17 +209,10 @@ impl World {
         let primitive = &self.primitives[crossing.primitive as usize];
         let transform = &primitive.object_from_world;
         let local = transform.apply_point(ray.at(crossing.t));
-        let n = local_normal(primitive.shape, crossing.face, local);
-        // Normals transform by the transpose of the inverse matrix.
-        let r = &transform.rows;
-        let world = Vector3::new(
-            r[0][0] * n.x + r[1][0] * n.y + r[2][0] * n.z,
-            r[0][1] * n.x + r[1][1] * n.y + r[2][1] * n.z,
-            r[0][2] * n.x + r[1][2] * n.y + r[2][2] * n.z,
-        );
-        let length = world.length();
-        let unit = if length > 0.0 && length.is_finite() {
-            world * (1.0 / length)
+        let unit = outward_normal(primitive.shape, crossing.face, local, transform);
+        // The apex of a cone has no normal: face the ray.
+        let unit = if unit.is_finite() {
+            unit
         } else {
             -ray.direction
         };

@@ -1,0 +1,263 @@
+//! Robust intersection: analytic hits, CSG on real primitives, and
+//! pbrt-style re-intersection tests over random primitives and transforms
+//! with coordinates from 1e-6 to 1e6.
+
+use portray_core::geometry::{Affine3, Vector3};
+use portray_core::render::{shape_spans, Ray, World};
+use portray_core::scene::{compile_text, Shape};
+
+/// A small deterministic generator (SplitMix64), so failures reproduce.
+struct Random(u64);
+
+impl Random {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn uniform(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn range(&mut self, low: f64, high: f64) -> f64 {
+        low + (high - low) * self.uniform()
+    }
+
+    fn log_range(&mut self, low: f64, high: f64) -> f64 {
+        (self.range(low.ln(), high.ln())).exp()
+    }
+
+    fn direction(&mut self) -> Vector3 {
+        loop {
+            let v = Vector3::new(
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+            );
+            let length = v.length();
+            if length > 1e-3 && length <= 1.0 {
+                return v * (1.0 / length);
+            }
+        }
+    }
+}
+
+#[test]
+fn unit_sphere_hits_at_known_distances() {
+    let spans = shape_spans(
+        Shape::Sphere,
+        0,
+        Vector3::new(0.0, 0.0, 5.0),
+        Vector3::new(0.0, 0.0, -1.0),
+    );
+    assert_eq!(spans.len(), 1);
+    assert_eq!((spans[0].enter.t, spans[0].exit.t), (4.0, 6.0));
+    let tangent = shape_spans(
+        Shape::Sphere,
+        0,
+        Vector3::new(1.0, 0.0, 5.0),
+        Vector3::new(0.0, 0.0, -1.0),
+    );
+    assert!(
+        tangent.is_empty(),
+        "a tangent ray touches but does not enter"
+    );
+}
+
+#[test]
+fn cylinder_cone_and_block_spans() {
+    let along = |shape, origin, direction| {
+        shape_spans(shape, 0, origin, direction)
+            .iter()
+            .map(|s| (s.enter.t, s.exit.t))
+            .collect::<Vec<_>>()
+    };
+    // Along the axis: through both caps.
+    assert_eq!(
+        along(
+            Shape::Cylinder,
+            Vector3::new(-1.0, 0.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0)
+        ),
+        vec![(1.0, 2.0)]
+    );
+    // Across: through the side at x = 0.5.
+    assert_eq!(
+        along(
+            Shape::Cylinder,
+            Vector3::new(0.5, 0.0, -3.0),
+            Vector3::new(0.0, 0.0, 1.0)
+        ),
+        vec![(2.0, 4.0)]
+    );
+    // The cone at x = 0.5 has radius 0.5.
+    assert_eq!(
+        along(
+            Shape::Cone,
+            Vector3::new(0.5, 0.0, -3.0),
+            Vector3::new(0.0, 0.0, 1.0)
+        ),
+        vec![(2.5, 3.5)]
+    );
+    // Along the cone's axis from behind the apex: apex to base cap.
+    assert_eq!(
+        along(
+            Shape::Cone,
+            Vector3::new(-2.0, 0.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0)
+        ),
+        vec![(2.0, 3.0)]
+    );
+    // The other nappe (x < 0) is not part of the solid.
+    assert!(along(
+        Shape::Cone,
+        Vector3::new(-0.5, 0.0, -3.0),
+        Vector3::new(0.0, 0.0, 1.0)
+    )
+    .is_empty());
+    assert_eq!(
+        along(
+            Shape::Block,
+            Vector3::new(0.5, 0.5, -3.0),
+            Vector3::new(0.0, 0.0, 1.0)
+        ),
+        vec![(2.0, 4.0)]
+    );
+}
+
+fn world_of(text: &str) -> World {
+    World::new(&compile_text(text, "t.scn", std::path::Path::new(".")).expect("compiles"))
+}
+
+fn object_ts(world: &World, origin: Vector3, direction: Vector3) -> Vec<(f64, f64)> {
+    let ray = Ray::new(origin, direction);
+    world
+        .object_spans(0, &ray, 0.0, f64::INFINITY)
+        .iter()
+        .map(|s| (s.enter.t, s.exit.t))
+        .collect()
+}
+
+#[test]
+fn csg_truth_tables_on_real_primitives() {
+    // Two unit-radius spheres centred at x = 0 and x = 1, seen along x from x = -5.
+    let origin = Vector3::new(-5.0, 0.0, 0.0);
+    let x = Vector3::new(1.0, 0.0, 0.0);
+    let union = world_of("object is sphere at (0,0,0) + sphere at (1,0,0)");
+    assert_eq!(object_ts(&union, origin, x), vec![(4.0, 7.0)]);
+    let intersection = world_of("object is sphere at (0,0,0) & sphere at (1,0,0)");
+    assert_eq!(object_ts(&intersection, origin, x), vec![(5.0, 6.0)]);
+    let difference = world_of("object is sphere at (0,0,0) - sphere at (1,0,0)");
+    assert_eq!(object_ts(&difference, origin, x), vec![(4.0, 5.0)]);
+    let reversed = world_of("object is sphere at (1,0,0) - sphere at (0,0,0)");
+    assert_eq!(object_ts(&reversed, origin, x), vec![(6.0, 7.0)]);
+    // A ray that misses one operand.
+    let above = Vector3::new(-5.0, 0.0, 0.0) + Vector3::new(0.0, 0.0, 0.0);
+    let disjoint = world_of("object is sphere at (0,0,0) & sphere at (0,5,0)");
+    assert!(object_ts(&disjoint, above, x).is_empty());
+    // Difference flips the normal of the subtracted surface: at t = 5 the
+    // exit is the second sphere's surface, whose solid normal points -x.
+    let ray = Ray::new(origin, x);
+    let spans = difference.object_spans(0, &ray, 0.0, f64::INFINITY);
+    let normal = difference.normal(&ray, &spans[0].exit);
+    assert!(
+        (normal - Vector3::new(1.0, 0.0, 0.0)).length() < 1e-12,
+        "{normal:?}"
+    );
+}
+
+fn random_transform(random: &mut Random) -> Affine3 {
+    let magnitude = random.log_range(1e-6, 1e6);
+    let at = Vector3::new(
+        random.range(-1.0, 1.0),
+        random.range(-1.0, 1.0),
+        random.range(-1.0, 1.0),
+    ) * magnitude;
+    let base = random.log_range(1e-6, 1e6);
+    let scale = Vector3::new(
+        base * random.log_range(0.2, 5.0),
+        base * random.log_range(0.2, 5.0),
+        base * random.log_range(0.2, 5.0),
+    );
+    let rotate = Vector3::new(
+        random.range(-180.0, 180.0),
+        random.range(-180.0, 180.0),
+        random.range(-180.0, 180.0),
+    );
+    Affine3::instance(at, scale, rotate)
+}
+
+/// Rays leave a hit point of a random primitive in random directions into
+/// the outside: none may hit that surface again at once, across scales
+/// from 1e-6 to 1e6.
+#[test]
+fn spawned_rays_never_re_hit_the_surface_they_left() {
+    let mut random = Random(1984);
+    let mut checked = 0;
+    for case in 0..4000 {
+        let shape = Shape::ALL[case % 4];
+        let world_from_object = random_transform(&mut random);
+        let Some(object_from_world) = world_from_object.inverse() else {
+            continue;
+        };
+        let bounds = shape.bounds(&world_from_object);
+        let size = (bounds.max - bounds.min).length();
+        let centre = (bounds.min + bounds.max) * 0.5;
+        let origin = centre - random.direction() * (size * 3.0);
+        let toward = centre
+            + Vector3::new(
+                random.range(-0.2, 0.2),
+                random.range(-0.2, 0.2),
+                random.range(-0.2, 0.2),
+            ) * size;
+        let direction = {
+            let d = toward - origin;
+            d * (1.0 / d.length())
+        };
+        let local_origin = object_from_world.apply_point(origin);
+        let local_direction = object_from_world.apply_vector(direction);
+        let spans = shape_spans(shape, 0, local_origin, local_direction);
+        let Some(span) = spans.first() else { continue };
+        for (crossing, outside_sign) in [(span.enter, -1.0), (span.exit, 1.0)] {
+            let hit = origin + direction * crossing.t;
+            let scale_of_numbers = hit.x.abs().max(hit.y.abs()).max(hit.z.abs()).max(size);
+            let epsilon = 1e-10 * (scale_of_numbers + size);
+            // The outward normal, then a direction into the outside half-space.
+            let local_hit = object_from_world.apply_point(hit);
+            let n = portray_core::render::outward_normal(
+                shape,
+                crossing.face,
+                local_hit,
+                &object_from_world,
+            );
+            let mut leave = random.direction();
+            if leave.dot(n) < 0.0 {
+                leave = -leave;
+            }
+            if leave.dot(n) < 1e-3 {
+                continue; // grazing: ill-conditioned by nature
+            }
+            let _ = outside_sign;
+            // The primitives are convex: a ray leaving outward meets the
+            // solid only behind its origin, within the epsilon of the hit.
+            let spawned = shape_spans(
+                shape,
+                0,
+                object_from_world.apply_point(hit),
+                object_from_world.apply_vector(leave),
+            );
+            for again in &spawned {
+                assert!(
+                    again.exit.t <= epsilon,
+                    "case {case} {shape:?}: the spawned ray is inside until t = {} (epsilon {epsilon})",
+                    again.exit.t
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 4000, "only {checked} hit points checked");
+}

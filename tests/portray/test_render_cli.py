@@ -1,0 +1,148 @@
+"""`portray render`: the files it writes, its options, Ctrl-C."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from portray.imageio import read_image
+
+SCENES = Path(__file__).resolve().parents[2] / "scenes"
+
+
+def cli(*arguments: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-I", "-m", "portray", *arguments],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=cwd,
+        timeout=120,
+    )
+
+
+def test_exr_holds_xyz_with_chromaticities(tmp_path: Path) -> None:
+    out = tmp_path / "glass8.exr"
+    result = cli("render", str(SCENES / "glass8.scn"), "-o", str(out), "--size", "64x48")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith(f"wrote {out} (XYZ, 64x48)")
+    pixels, attributes = read_image(out)
+    assert pixels.shape == (48, 64, 3)
+    assert np.isfinite(pixels).all() and pixels.min() >= 0
+    assert tuple(attributes["chromaticities"]) == pytest.approx((1, 0, 0, 1, 0, 0, 1 / 3, 1 / 3))
+    assert "glass8.scn" in attributes["portray:scene"]
+    assert "8 bands" in attributes["portray:settings"]
+
+
+def test_png_is_an_srgb_preview(tmp_path: Path) -> None:
+    scene = tmp_path / "gray.scn"
+    scene.write_text("background light gray\n")
+    out = tmp_path / "gray.png"
+    assert cli("render", str(scene), "-o", str(out), "--size", "16x8").returncode == 0
+    pixels, _ = read_image(out)
+    assert pixels.shape == (8, 16, 3)
+    # Linear 0.8, neutral, encodes to 231 of 255 in sRGB.
+    assert np.array_equal(np.round(pixels * 255), np.full((8, 16, 3), 231.0))
+
+
+def test_settings_change_the_image(tmp_path: Path) -> None:
+    outputs = {}
+    for name, options in {
+        "default": [],
+        "no-aa": ["--no-aa"],
+        "bands": ["--bands", "3"],
+        "depth": ["--max-depth", "0"],
+    }.items():
+        out = tmp_path / f"{name}.exr"
+        result = cli(
+            "render", str(SCENES / "glass8.scn"), "-o", str(out), "--size", "40x40", *options
+        )
+        assert result.returncode == 0, result.stderr
+        outputs[name] = read_image(out)[0]
+    for name in ["no-aa", "bands", "depth"]:
+        assert not np.array_equal(outputs[name], outputs["default"]), name
+
+
+@pytest.mark.parametrize(
+    ("options", "words"),
+    [
+        (["--size", "0x10"], "each side must be 1 to 65536"),
+        (["--size", "big"], "expected WIDTHxHEIGHT"),
+        (["--bands", "0"], "at least 1"),
+        (["--aa-threshold", "-1"], "at least 0"),
+        (["--aa-threshold", "nan"], "finite number"),
+        (["--no-aa", "--aa-threshold", "0.1"], "not allowed with argument"),
+        (["--threads", "x"], "whole number"),
+    ],
+)
+def test_bad_options_are_usage_errors(tmp_path: Path, options: list[str], words: str) -> None:
+    out = tmp_path / "x.exr"
+    result = cli("render", str(SCENES / "glass8.scn"), "-o", str(out), *options)
+    assert result.returncode == 2
+    assert words in result.stderr
+    assert not out.exists()
+
+
+def test_unsupported_output_is_refused_before_rendering(tmp_path: Path) -> None:
+    result = cli("render", str(SCENES / "glass8.scn"), "-o", str(tmp_path / "x.jpg"))
+    assert result.returncode == 2 and "expected an output ending in .exr or .png" in result.stderr
+
+
+def test_bad_scene_fails_cleanly(tmp_path: Path) -> None:
+    scene = tmp_path / "bad.scn"
+    scene.write_text("object is sphere at (0,0)\n")
+    result = cli("render", str(scene), "-o", str(tmp_path / "x.exr"))
+    assert result.returncode == 1
+    assert result.stderr.startswith(f"portray: error: {scene}:1:25: ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.scn"]
+
+
+def test_render_compiles_a_stale_scene(tmp_path: Path) -> None:
+    scene = tmp_path / "s.scn"
+    scene.write_text("camera at (0,0,10) object is white sphere at (0,0,0)\n")
+    assert cli("render", str(scene), "-o", str(tmp_path / "a.png"), "--size", "8x8").returncode == 0
+    assert (tmp_path / "s.csd").exists()
+
+
+def test_ctrl_c_stops_a_render_promptly_and_writes_nothing(tmp_path: Path) -> None:
+    out = tmp_path / "big.exr"
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-I",
+            "-m",
+            "portray",
+            "render",
+            str(SCENES / "glass8.scn"),
+            "-o",
+            str(out),
+            "--size",
+            "4000x4000",
+            "--aa-threshold",
+            "0",
+            "--aa-depth",
+            "3",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        # A shell that starts jobs in the background makes them ignore SIGINT,
+        # and a child inherits that; restore the default so Python handles it.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    time.sleep(2.0)
+    assert process.poll() is None, "still rendering"
+    interrupted = time.monotonic()
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=30)
+    assert time.monotonic() - interrupted < 5.0
+    assert process.returncode == 130
+    assert "interrupted" in stderr and "Traceback" not in stderr
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []
