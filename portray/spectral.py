@@ -118,7 +118,10 @@ class SpectralBands:
 
     def spectrum_of_rgb(self, rgb: tuple[float, float, float]) -> np.ndarray:
         """The band values of a linear Rec.709 colour."""
-        spectrum: np.ndarray = np.asarray(rgb, dtype=float) @ self.basis
+        # Not `@`: a BLAS call wakes OpenBLAS's worker threads, which then
+        # spin for a while and take cores from the render that follows.
+        weights = np.asarray(rgb, dtype=float)[:, None]
+        spectrum: np.ndarray = (weights * self.basis).sum(axis=0)
         return spectrum
 
     @property

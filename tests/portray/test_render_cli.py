@@ -136,11 +136,16 @@ def test_ctrl_c_stops_a_render_promptly_and_writes_nothing(tmp_path: Path) -> No
         # and a child inherits that; restore the default so Python handles it.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    time.sleep(2.0)
-    assert process.poll() is None, "still rendering"
-    interrupted = time.monotonic()
-    process.send_signal(signal.SIGINT)
-    _, stderr = process.communicate(timeout=30)
+    try:
+        time.sleep(2.0)
+        assert process.poll() is None, "still rendering"
+        interrupted = time.monotonic()
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
     assert time.monotonic() - interrupted < 5.0
     assert process.returncode == 130
     assert "interrupted" in stderr and "Traceback" not in stderr

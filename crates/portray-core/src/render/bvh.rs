@@ -16,7 +16,6 @@ struct Node {
     first: u32,
     second: u32,
     count: u32,
-    axis: u8,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -63,7 +62,6 @@ impl Bvh {
             first: 0,
             second: 0,
             count: 0,
-            axis: 0,
         });
         let make_leaf = |bvh: &mut Bvh, slice: &[u32]| {
             let first = bvh.order.len() as u32;
@@ -146,7 +144,6 @@ impl Bvh {
         let node = &mut self.nodes[index as usize];
         node.first = left;
         node.second = right;
-        node.axis = axis as u8;
         index
     }
 
@@ -163,18 +160,19 @@ impl Bvh {
         if self.nodes.is_empty() {
             return;
         }
-        let negative = [
-            ray.direction.x < 0.0,
-            ray.direction.y < 0.0,
-            ray.direction.z < 0.0,
-        ];
-        let mut stack: SmallVec<[u32; 64]> = SmallVec::new();
-        stack.push(0);
-        while let Some(index) = stack.pop() {
-            let node = &self.nodes[index as usize];
-            if ray.clip_to_box(&node.bounds, t_min, t_far).is_none() {
+        // Children are tested when their parent is opened, and pushed with
+        // their entry distance so that a subtree behind the nearest hit
+        // found since is skipped without touching its box again.
+        let Some((root_near, _)) = ray.clip_to_box(&self.nodes[0].bounds, t_min, t_far) else {
+            return;
+        };
+        let mut stack: SmallVec<[(u32, f64); 64]> = SmallVec::new();
+        stack.push((0, root_near));
+        while let Some((index, entry)) = stack.pop() {
+            if entry > t_far {
                 continue;
             }
+            let node = &self.nodes[index as usize];
             if node.count > 0 {
                 for &item in &self.order[node.first as usize..(node.first + node.count) as usize] {
                     match visit(item, t_far) {
@@ -182,15 +180,24 @@ impl Bvh {
                         None => return,
                     }
                 }
-            } else {
-                // Push the far child first so the near one is visited first.
-                let (near, far) = if negative[node.axis as usize] {
-                    (node.second, node.first)
-                } else {
-                    (node.first, node.second)
-                };
-                stack.push(far);
-                stack.push(near);
+                continue;
+            }
+            let first = ray.clip_to_box(&self.nodes[node.first as usize].bounds, t_min, t_far);
+            let second = ray.clip_to_box(&self.nodes[node.second as usize].bounds, t_min, t_far);
+            match (first, second) {
+                (Some((a, _)), Some((b, _))) => {
+                    // The nearer child goes on top, to be opened first.
+                    if a <= b {
+                        stack.push((node.second, b));
+                        stack.push((node.first, a));
+                    } else {
+                        stack.push((node.first, a));
+                        stack.push((node.second, b));
+                    }
+                }
+                (Some((a, _)), None) => stack.push((node.first, a)),
+                (None, Some((b, _))) => stack.push((node.second, b)),
+                (None, None) => {}
             }
         }
     }

@@ -26,51 +26,40 @@ impl Ray {
         self.origin + self.direction * t
     }
 
-    /// The part of `[t_min, t_max]` inside `bounds`, if any. The far end is
-    /// widened by a few ulps so that round-off never culls a grazing hit.
+    /// The part of `[t_min, t_max]` inside `bounds`, if any. The far ends
+    /// are widened by a few ulps so that round-off never culls a grazing hit.
+    #[inline]
     pub fn clip_to_box(&self, bounds: &Bounds3, t_min: f64, t_max: f64) -> Option<(f64, f64)> {
-        let mut near = t_min;
-        let mut far = t_max;
-        for axis in 0..3 {
-            let (origin, inverse, low, high) = match axis {
-                0 => (
-                    self.origin.x,
-                    self.inverse_direction.x,
-                    bounds.min.x,
-                    bounds.max.x,
-                ),
-                1 => (
-                    self.origin.y,
-                    self.inverse_direction.y,
-                    bounds.min.y,
-                    bounds.max.y,
-                ),
-                _ => (
-                    self.origin.z,
-                    self.inverse_direction.z,
-                    bounds.min.z,
-                    bounds.max.z,
-                ),
-            };
-            let mut t0 = (low - origin) * inverse;
-            let mut t1 = (high - origin) * inverse;
-            if t0 > t1 {
-                std::mem::swap(&mut t0, &mut t1);
-            }
-            // A direction component of 0 gives inf or NaN: NaN compares false
-            // below and so leaves the interval unchanged, as it should when
-            // the origin lies within the slab; outside, t0 = t1 = +-inf.
-            t1 *= 1.0 + 4.0 * f64::EPSILON;
-            if t0 > near {
-                near = t0;
-            }
-            if t1 < far {
-                far = t1;
-            }
-            if near > far {
-                return None;
-            }
-        }
-        Some((near, far))
+        let (near_x, far_x) = slab(
+            self.origin.x,
+            self.inverse_direction.x,
+            bounds.min.x,
+            bounds.max.x,
+        );
+        let (near_y, far_y) = slab(
+            self.origin.y,
+            self.inverse_direction.y,
+            bounds.min.y,
+            bounds.max.y,
+        );
+        let (near_z, far_z) = slab(
+            self.origin.z,
+            self.inverse_direction.z,
+            bounds.min.z,
+            bounds.max.z,
+        );
+        // `max`/`min` ignore a NaN operand (a zero direction component with
+        // the origin on a slab plane), which leaves that axis unconstrained.
+        let near = t_min.max(near_x).max(near_y).max(near_z);
+        let far = t_max.min(far_x).min(far_y).min(far_z);
+        (near <= far).then_some((near, far))
     }
+}
+
+#[inline]
+fn slab(origin: f64, inverse: f64, low: f64, high: f64) -> (f64, f64) {
+    let t0 = (low - origin) * inverse;
+    let t1 = (high - origin) * inverse;
+    let (near, far) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
+    (near, far * (1.0 + 4.0 * f64::EPSILON))
 }

@@ -1,0 +1,111 @@
+"""portray against POV-Ray 3.7 on glass8, alternating runs, 512 x 512.
+
+Both use adaptive anti-aliasing with a 3 x 3 grid (portray's default, the
+report's; POV-Ray +AM1 +R3) and a trace depth of 10 with a 1/512 bailout.
+Prints the medians and their ratios: render time (POV-Ray's "Trace Time",
+portray's own render timer) and whole-process wall time (start-up, parsing
+or compiling, rendering and writing the PNG).
+
+Usage: python bench/povray_glass8.py [--runs 5] [--size 512]
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from machine import describe_machine  # bench/ is on sys.path when run as a script
+
+HERE = Path(__file__).resolve().parent
+SCENE = HERE.parent / "scenes" / "glass8.scn"
+POV_SCENE = HERE / "povray" / "glass8.pov"
+
+
+def run_portray(size: int, folder: Path) -> tuple[float, float]:
+    started = time.perf_counter()
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "portray",
+            "render",
+            str(SCENE),
+            "-o",
+            str(folder / "portray.png"),
+            "--size",
+            f"{size}x{size}",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    wall = time.perf_counter() - started
+    render = float(re.search(r"\): ([0-9.]+) s,", result.stdout).group(1))  # type: ignore[union-attr]
+    return render, wall
+
+
+def run_povray(size: int, folder: Path) -> tuple[float, float]:
+    started = time.perf_counter()
+    result = subprocess.run(
+        [
+            "povray",
+            f"+I{POV_SCENE}",
+            f"+O{folder / 'povray.png'}",
+            "+FN",
+            f"+W{size}",
+            f"+H{size}",
+            "-D",
+            "+AM1",
+            "+A0.1",
+            "+R3",
+            "-V",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    wall = time.perf_counter() - started
+    trace = re.search(r"Trace Time:.*\(([0-9.]+) seconds\)", result.stderr)
+    return float(trace.group(1)), wall  # type: ignore[union-attr]
+
+
+def main() -> None:
+    options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    options.add_argument("--runs", type=int, default=5)
+    options.add_argument("--size", type=int, default=512)
+    arguments = options.parse_args()
+    if shutil.which("povray") is None:
+        sys.exit("povray is not installed (Debian: apt-get install povray)")
+    print(f"machine: {describe_machine()}")
+    portray_runs: list[tuple[float, float]] = []
+    povray_runs: list[tuple[float, float]] = []
+    with tempfile.TemporaryDirectory() as name:
+        folder = Path(name)
+        run_portray(arguments.size, folder)  # compile the .csd and warm the caches once
+        run_povray(arguments.size, folder)
+        for _ in range(arguments.runs):
+            portray_runs.append(run_portray(arguments.size, folder))
+            povray_runs.append(run_povray(arguments.size, folder))
+
+    def median(runs: list[tuple[float, float]], k: int) -> float:
+        return statistics.median(run[k] for run in runs)
+
+    size, count = arguments.size, arguments.runs
+    print(f"glass8 {size}x{size}, {count} alternating runs each, medians:")
+    for k, label in [(0, "render time:  "), (1, "whole process:")]:
+        mine, theirs = median(portray_runs, k), median(povray_runs, k)
+        print(
+            f"  {label} portray {mine:.3f} s   POV-Ray {theirs:.3f} s   "
+            f"portray / POV-Ray = {mine / theirs:.3f}"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,72 @@
+"""Cost against the number of objects: 10,000 small spheres against 10, at
+the same resolution and settings, median of alternating runs.
+
+Usage: python bench/scaling_spheres.py [--runs 3] [--size 512]
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import statistics
+import sys
+import tempfile
+from pathlib import Path
+
+from machine import describe_machine  # bench/ is on sys.path when run as a script
+
+
+def sphere_scene(count: int, seed: int = 7) -> str:
+    """`count` spheres in a 2000-unit cube, radius chosen so that they cover
+    about the same fraction of the image whatever the count."""
+    rng = random.Random(seed)
+    radius = 600 / count ** (1 / 3)
+    lines = [
+        "camera at (0, 0, 6000)",
+        "ambient intensity 0.2 white",
+        "background dark grayish blue",
+        "light beam intensity 0.9 white at (1, 2, 3) toward (0, 0, 0)",
+    ]
+    for _ in range(count):
+        x, y, z = (rng.uniform(-1000, 1000) for _ in range(3))
+        lines.append(
+            f"object is dull smooth light moderate red sphere at ({x:.2f}, {y:.2f}, {z:.2f}) "
+            f"scale ({radius:.3f}, {radius:.3f}, {radius:.3f})"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    import portray
+    from portray.rendering import RenderSettings
+    from portray.scene.loader import compiled_from_file
+
+    options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    options.add_argument("--runs", type=int, default=3)
+    options.add_argument("--size", type=int, default=512)
+    arguments = options.parse_args()
+    print(f"machine: {describe_machine()}")
+    settings = RenderSettings(width=arguments.size, height=arguments.size)
+    with tempfile.TemporaryDirectory() as name:
+        scenes = {}
+        for count in (10, 10_000):
+            path = Path(name) / f"spheres{count}.scn"
+            path.write_text(sphere_scene(count))
+            scenes[count] = compiled_from_file(path)
+        times: dict[int, list[float]] = {10: [], 10_000: []}
+        rays: dict[int, int] = {}
+        for _ in range(arguments.runs):
+            for count, compiled in scenes.items():
+                result = portray.rendering.render_compiled(compiled, settings)
+                times[count].append(result.seconds)
+                rays[count] = sum(v for k, v in result.counters.items() if k.endswith("_rays"))
+    few, many = statistics.median(times[10]), statistics.median(times[10_000])
+    per_few, per_many = few / rays[10], many / rays[10_000]
+    print(f"{arguments.size}x{arguments.size}, median of {arguments.runs}:")
+    print(f"  10 spheres:     {few:.3f} s ({rays[10]} rays, {per_few * 1e9:.0f} ns per ray)")
+    print(f"  10,000 spheres: {many:.3f} s ({rays[10_000]} rays, {per_many * 1e9:.0f} ns per ray)")
+    print(f"  10,000 / 10 = {many / few:.2f}x time, {per_many / per_few:.2f}x per ray")
+
+
+if __name__ == "__main__":
+    main()
