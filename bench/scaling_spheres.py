@@ -45,26 +45,34 @@ def main() -> None:
     options.add_argument("--size", type=int, default=512)
     arguments = options.parse_args()
     print(f"machine: {describe_machine()}")
-    settings = RenderSettings(width=arguments.size, height=arguments.size)
+    variants = {
+        "default settings": RenderSettings(width=arguments.size, height=arguments.size),
+        "no anti-aliasing": RenderSettings(
+            width=arguments.size, height=arguments.size, aa_threshold=None
+        ),
+    }
     with tempfile.TemporaryDirectory() as name:
         scenes = {}
         for count in (10, 10_000):
             path = Path(name) / f"spheres{count}.scn"
             path.write_text(sphere_scene(count))
             scenes[count] = compiled_from_file(path)
-        times: dict[int, list[float]] = {10: [], 10_000: []}
-        rays: dict[int, int] = {}
-        for _ in range(arguments.runs):
-            for count, compiled in scenes.items():
-                result = portray.rendering.render_compiled(compiled, settings)
-                times[count].append(result.seconds)
-                rays[count] = sum(v for k, v in result.counters.items() if k.endswith("_rays"))
-    few, many = statistics.median(times[10]), statistics.median(times[10_000])
-    per_few, per_many = few / rays[10], many / rays[10_000]
-    print(f"{arguments.size}x{arguments.size}, median of {arguments.runs}:")
-    print(f"  10 spheres:     {few:.3f} s ({rays[10]} rays, {per_few * 1e9:.0f} ns per ray)")
-    print(f"  10,000 spheres: {many:.3f} s ({rays[10_000]} rays, {per_many * 1e9:.0f} ns per ray)")
-    print(f"  10,000 / 10 = {many / few:.2f}x time, {per_many / per_few:.2f}x per ray")
+        for label, settings in variants.items():
+            times: dict[int, list[float]] = {10: [], 10_000: []}
+            rays: dict[int, int] = {}
+            for _ in range(arguments.runs):
+                for count, compiled in scenes.items():
+                    result = portray.rendering.render_compiled(compiled, settings)
+                    times[count].append(result.seconds)
+                    rays[count] = sum(v for k, v in result.counters.items() if k.endswith("_rays"))
+            few, many = statistics.median(times[10]), statistics.median(times[10_000])
+            per_few, per_many = few / rays[10], many / rays[10_000]
+            print(f"{arguments.size}x{arguments.size}, {label}, median of {arguments.runs}:")
+            print(f"  10 spheres:     {few:.3f} s ({rays[10]} rays, {per_few * 1e9:.0f} ns/ray)")
+            print(
+                f"  10,000 spheres: {many:.3f} s ({rays[10_000]} rays, {per_many * 1e9:.0f} ns/ray)"
+            )
+            print(f"  10,000 / 10 = {many / few:.2f}x time, {per_many / per_few:.2f}x per ray")
 
 
 if __name__ == "__main__":

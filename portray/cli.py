@@ -278,4 +278,7 @@ def run(argv: Sequence[str] | None = None) -> int:
 
 def main() -> None:
     """Console-script entry point."""
+    # portray's own BLAS work is tiny; OpenBLAS's worker threads would only
+    # spin after it and take cores from the renderer.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     sys.exit(run())

@@ -57,7 +57,7 @@ pub struct Span {
     pub exit: Crossing,
 }
 
-pub type Spans = SmallVec<[Span; 4]>;
+pub type Spans = SmallVec<[Span; 3]>;
 
 /// Keeps the parts of `spans` within `[t_min, t_max]`; cut ends become open.
 pub fn clip(spans: &mut Spans, t_min: f64, t_max: f64) {
