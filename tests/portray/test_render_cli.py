@@ -7,27 +7,20 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
 
 from portray.imageio import read_image
 
+if TYPE_CHECKING:
+    from conftest import Cli
+
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 
 
-def cli(*arguments: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-I", "-m", "portray", *arguments],
-        capture_output=True,
-        text=True,
-        check=False,
-        cwd=cwd,
-        timeout=120,
-    )
-
-
-def test_exr_holds_xyz_with_chromaticities(tmp_path: Path) -> None:
+def test_exr_holds_xyz_with_chromaticities(tmp_path: Path, cli: Cli) -> None:
     out = tmp_path / "glass8.exr"
     result = cli("render", str(SCENES / "glass8.scn"), "-o", str(out), "--size", "64x48")
     assert result.returncode == 0, result.stderr
@@ -40,7 +33,7 @@ def test_exr_holds_xyz_with_chromaticities(tmp_path: Path) -> None:
     assert "8 bands" in attributes["portray:settings"]
 
 
-def test_png_is_an_srgb_preview(tmp_path: Path) -> None:
+def test_png_is_an_srgb_preview(tmp_path: Path, cli: Cli) -> None:
     scene = tmp_path / "gray.scn"
     scene.write_text("background light gray\n")
     out = tmp_path / "gray.png"
@@ -51,7 +44,7 @@ def test_png_is_an_srgb_preview(tmp_path: Path) -> None:
     assert np.array_equal(np.round(pixels * 255), np.full((8, 16, 3), 231.0))
 
 
-def test_settings_change_the_image(tmp_path: Path) -> None:
+def test_settings_change_the_image(tmp_path: Path, cli: Cli) -> None:
     outputs = {}
     for name, options in {
         "default": [],
@@ -81,7 +74,9 @@ def test_settings_change_the_image(tmp_path: Path) -> None:
         (["--threads", "x"], "whole number"),
     ],
 )
-def test_bad_options_are_usage_errors(tmp_path: Path, options: list[str], words: str) -> None:
+def test_bad_options_are_usage_errors(
+    tmp_path: Path, options: list[str], words: str, cli: Cli
+) -> None:
     out = tmp_path / "x.exr"
     result = cli("render", str(SCENES / "glass8.scn"), "-o", str(out), *options)
     assert result.returncode == 2
@@ -89,12 +84,12 @@ def test_bad_options_are_usage_errors(tmp_path: Path, options: list[str], words:
     assert not out.exists()
 
 
-def test_unsupported_output_is_refused_before_rendering(tmp_path: Path) -> None:
+def test_unsupported_output_is_refused_before_rendering(tmp_path: Path, cli: Cli) -> None:
     result = cli("render", str(SCENES / "glass8.scn"), "-o", str(tmp_path / "x.jpg"))
     assert result.returncode == 2 and "expected an output ending in .exr or .png" in result.stderr
 
 
-def test_bad_scene_fails_cleanly(tmp_path: Path) -> None:
+def test_bad_scene_fails_cleanly(tmp_path: Path, cli: Cli) -> None:
     scene = tmp_path / "bad.scn"
     scene.write_text("object is sphere at (0,0)\n")
     result = cli("render", str(scene), "-o", str(tmp_path / "x.exr"))
@@ -103,7 +98,7 @@ def test_bad_scene_fails_cleanly(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.scn"]
 
 
-def test_render_compiles_a_stale_scene(tmp_path: Path) -> None:
+def test_render_compiles_a_stale_scene(tmp_path: Path, cli: Cli) -> None:
     scene = tmp_path / "s.scn"
     scene.write_text("camera at (0,0,10) object is white sphere at (0,0,0)\n")
     assert cli("render", str(scene), "-o", str(tmp_path / "a.png"), "--size", "8x8").returncode == 0

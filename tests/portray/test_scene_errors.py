@@ -4,13 +4,15 @@ no .csd (and leaves an earlier one untouched)."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
 
 import portray
+
+if TYPE_CHECKING:
+    from conftest import Cli
 
 GOOD = "object is sphere at (0, 0, 0)\n"
 
@@ -364,23 +366,12 @@ def test_include_relative_to_the_including_file(tmp_path: Path) -> None:
 # --- the command line: exit 1, message on stderr, nothing written ----------
 
 
-def portray_cli(*arguments: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        # Isolated mode (-I): the checkout's own portray/ folder, which has no
-        # compiled extension, must not shadow the installed package.
-        [sys.executable, "-I", "-m", "portray", *arguments],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-
-
 @pytest.mark.parametrize("case", [CASES[0], CASES[3], CASES[16], CASES[23]], ids=lambda c: c[0])
-def test_cli_reports_and_writes_nothing(tmp_path: Path, case: tuple) -> None:  # type: ignore[type-arg]
+def test_cli_reports_and_writes_nothing(tmp_path: Path, case: tuple, cli: Cli) -> None:  # type: ignore[type-arg]
     _, text, line, column, _ = case
     scene = tmp_path / "bad.scn"
     scene.write_text(text)
-    result = portray_cli("compile", str(scene))
+    result = cli("compile", str(scene))
     assert result.returncode == 1
     assert result.stdout == ""
     assert result.stderr.startswith(f"portray: error: {scene}:{line}:{column}: ")
@@ -389,21 +380,21 @@ def test_cli_reports_and_writes_nothing(tmp_path: Path, case: tuple) -> None:  #
     assert [p.name for p in tmp_path.iterdir()] == ["bad.scn"], "no temporary file left"
 
 
-def test_cli_keeps_the_previous_csd_when_the_scene_breaks(tmp_path: Path) -> None:
+def test_cli_keeps_the_previous_csd_when_the_scene_breaks(tmp_path: Path, cli: Cli) -> None:
     scene = tmp_path / "s.scn"
     scene.write_text(GOOD)
-    assert portray_cli("compile", str(scene)).returncode == 0
+    assert cli("compile", str(scene)).returncode == 0
     csd = tmp_path / "s.csd"
     before = csd.read_bytes()
     scene.write_text(GOOD + "object is")
-    result = portray_cli("compile", str(scene))
+    result = cli("compile", str(scene))
     assert result.returncode == 1 and "end of the file" in result.stderr
     assert csd.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csd", "s.scn"]
 
 
-def test_cli_missing_scene(tmp_path: Path) -> None:
-    result = portray_cli("compile", str(tmp_path / "nothing.scn"))
+def test_cli_missing_scene(tmp_path: Path, cli: Cli) -> None:
+    result = cli("compile", str(tmp_path / "nothing.scn"))
     assert result.returncode == 1
     assert (
         result.stderr

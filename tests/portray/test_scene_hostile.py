@@ -5,31 +5,22 @@ a hang or lost data."""
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
 
 import portray
 from portray.compiler import compile_scene
 
+if TYPE_CHECKING:
+    from conftest import Cli
+
 
 def error_of(text: str) -> portray.SceneError:
     with pytest.raises(portray.SceneError) as caught:
         portray.loads(text, name="t.scn")
     return caught.value
-
-
-def cli(*arguments: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-I", "-m", "portray", *arguments],
-        capture_output=True,
-        text=True,
-        check=False,
-        cwd=cwd,
-        timeout=60,
-    )
 
 
 def test_deep_parentheses_are_refused() -> None:
@@ -121,7 +112,7 @@ def test_include_of_special_files(tmp_path: Path) -> None:
             portray.load(main)
 
 
-def test_scene_paths_that_are_not_files(tmp_path: Path) -> None:
+def test_scene_paths_that_are_not_files(tmp_path: Path, cli: Cli) -> None:
     os.symlink(tmp_path / "loop", tmp_path / "loop")
     for path, words in [
         ("", "expected the name"),
@@ -149,7 +140,7 @@ def test_non_ascii_file_names(tmp_path: Path) -> None:
     assert not compile_scene(scene).compiled, "fresh on the second run"
 
 
-def test_output_never_overwrites_a_source(tmp_path: Path) -> None:
+def test_output_never_overwrites_a_source(tmp_path: Path, cli: Cli) -> None:
     (tmp_path / "i.inc").write_text("fog 3\n")
     scene = tmp_path / "m.scn"
     scene.write_text('include "i.inc"\n')
@@ -160,7 +151,7 @@ def test_output_never_overwrites_a_source(tmp_path: Path) -> None:
     assert (tmp_path / "m.scn").read_text() == 'include "i.inc"\n'
 
 
-def test_output_through_a_symbolic_link_writes_its_target(tmp_path: Path) -> None:
+def test_output_through_a_symbolic_link_writes_its_target(tmp_path: Path, cli: Cli) -> None:
     scene = tmp_path / "s.scn"
     scene.write_text("fog 1\n")
     (tmp_path / "real").mkdir()
@@ -170,7 +161,7 @@ def test_output_through_a_symbolic_link_writes_its_target(tmp_path: Path) -> Non
     assert (tmp_path / "real" / "s.csd").read_text().startswith("V portray-csd 1")
 
 
-def test_output_to_a_device_is_refused(tmp_path: Path) -> None:
+def test_output_to_a_device_is_refused(tmp_path: Path, cli: Cli) -> None:
     scene = tmp_path / "s.scn"
     scene.write_text("fog 1\n")
     result = cli("compile", str(scene), "-o", "/dev/full")
