@@ -27,6 +27,8 @@ def compile_text(text: str, display: str, directory: str) -> CompiledScene: ...
 def read_csd(text: str, display: str, directory: str | None = None) -> CompiledScene: ...
 
 MAX_BANDS: int
+MAX_DEPTH: int
+MAX_THREADS: int
 
 def render(
     scene: CompiledScene,

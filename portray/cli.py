@@ -180,15 +180,21 @@ def _render(arguments: argparse.Namespace) -> int:
         )
         return EXIT_USAGE
 
-    from portray.errors import PortrayError
+    from portray import _core
     from portray.imageio import write_image, write_xyz_exr
     from portray.preview import srgb_preview
     from portray.progress import ProgressBar
     from portray.rendering import DEFAULT_AA_THRESHOLD, RenderSettings, render
     from portray.spectral import BandLayout
 
-    if arguments.bands > 512:
-        raise PortrayError(f"at most 512 bands, not {arguments.bands}")
+    for value, limit, what in [
+        (arguments.bands, _core.MAX_BANDS, "bands"),
+        (arguments.max_depth, _core.MAX_DEPTH, "--max-depth"),
+        (arguments.threads, _core.MAX_THREADS, "--threads"),
+    ]:
+        if value > limit:
+            print(f"portray render: error: {what} is at most {limit}, not {value}", file=sys.stderr)
+            return EXIT_USAGE
     threshold = (
         None
         if arguments.no_aa

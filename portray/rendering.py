@@ -62,10 +62,14 @@ class RenderSettings:
             raise ValueError(f"the anti-aliasing threshold must be >= 0, not {self.aa_threshold}")
         if not 1 <= self.aa_depth <= 6:
             raise ValueError(f"the anti-aliasing depth must be 1 to 6, not {self.aa_depth}")
-        if self.max_depth < 0:
-            raise ValueError(f"the depth limit must be >= 0, not {self.max_depth}")
-        if self.threads < 0:
-            raise ValueError(f"the thread count must be >= 0, not {self.threads}")
+        if not 0 <= self.max_depth <= _core.MAX_DEPTH:
+            raise ValueError(
+                f"the depth limit must be 0 to {_core.MAX_DEPTH}, not {self.max_depth}"
+            )
+        if not 0 <= self.threads <= _core.MAX_THREADS:
+            raise ValueError(
+                f"the thread count must be 0 to {_core.MAX_THREADS}, not {self.threads}"
+            )
         if self.tile_size < 1:
             raise ValueError(f"the tile size must be >= 1, not {self.tile_size}")
 

@@ -36,6 +36,8 @@ def _table() -> np.ndarray:
     """Columns: wavelength, x̄, ȳ, z̄, and the three basis spectra, at 1 nm."""
     text = resources.files("portray").joinpath("data/spectral-1nm.csv").read_text()
     table = np.loadtxt(text.splitlines(), delimiter=",", skiprows=1)
+    # The CIE tables carry round-off below zero (z̄ near -2e-21 in the red).
+    table[:, 1:7] = np.clip(table[:, 1:7], 0.0, None)
     table[:, 4:7] /= table[:, 4:7].sum(axis=1, keepdims=True)
     return table
 

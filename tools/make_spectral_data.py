@@ -25,7 +25,8 @@ def spectral_table() -> np.ndarray:
 
     wavelengths = np.arange(380, 781, 1.0)
     cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
-    cmf_values = np.array([cmfs[w] for w in wavelengths])
+    # Clip round-off below zero (z̄ is about -2e-21 in the red).
+    cmf_values = np.clip(np.array([cmfs[w] for w in wavelengths]), 0.0, None)
     basis = colour.recovery.MSDS_BASIS_FUNCTIONS_sRGB_MALLETT2019
     basis_values = np.stack(
         [np.interp(wavelengths, basis.wavelengths, basis.values[:, i]) for i in range(3)], axis=1

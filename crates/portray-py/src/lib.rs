@@ -132,5 +132,7 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(read_csd, module)?)?;
     module.add_function(wrap_pyfunction!(rendering::render, module)?)?;
     module.add("MAX_BANDS", portray_core::render::MAX_BANDS)?;
+    module.add("MAX_DEPTH", portray_core::render::MAX_DEPTH)?;
+    module.add("MAX_THREADS", portray_core::render::MAX_THREADS)?;
     Ok(())
 }

@@ -136,6 +136,7 @@ pub fn render<'py>(
         ("depth_culled", c.depth_culled),
         ("refined_pixels", c.refined_pixels),
         ("non_finite_samples", c.non_finite_samples),
+        ("saturated_samples", c.saturated_samples),
     ] {
         counters.set_item(name, value)?;
     }

@@ -9,17 +9,11 @@ use super::optics::{cook_torrance_geometry, fresnel_dielectric, fresnel_from_nor
 use super::ray::Ray;
 use super::spectrum::Spectrum;
 use super::statistics::Counters;
-use super::world::World;
+use super::world::{ObjectCrossing, World};
 use crate::geometry::Vector3;
 
 /// Transparent bodies the ray is inside: (object, material), innermost last.
 pub type Media = SmallVec<[(u32, u32); 4]>;
-
-/// Epsilons are this fraction of the size of the numbers involved.
-const RELATIVE_EPSILON: f64 = 1e-10;
-/// Crossings of different objects within this many epsilons of each other
-/// are one interface (coincident surfaces, like glass8's liquid and glass).
-const CLUSTER_FACTOR: f64 = 10.0;
 
 pub struct Integrator<'a, const N: usize> {
     pub world: &'a World,
@@ -31,11 +25,6 @@ pub struct Integrator<'a, const N: usize> {
 }
 
 impl<const N: usize> Integrator<'_, N> {
-    fn epsilon(&self, point: Vector3) -> f64 {
-        let size = point.x.abs().max(point.y.abs()).max(point.z.abs());
-        RELATIVE_EPSILON * (self.world.magnitude + size)
-    }
-
     /// The transparent bodies that contain `point`.
     pub fn media_at(&self, point: Vector3) -> Media {
         let mut media = Media::new();
@@ -76,31 +65,48 @@ impl<const N: usize> Integrator<'_, N> {
     }
 
     /// The radiance arriving along `-ray.direction` at the ray's origin.
+    /// `extent` is the size of the object the ray leaves (0 for the camera):
+    /// it sets how near a hit may be before it is an echo of that surface.
     pub fn radiance(
         &self,
         ray: &Ray,
         media: &Media,
+        extent: f64,
         depth: u32,
         weight: f64,
         counters: &mut Counters,
     ) -> Spectrum<N> {
         let lighting = self.lighting;
-        let epsilon = self.epsilon(ray.origin);
-        let hits =
-            self.world
-                .closest_crossings(ray, epsilon, f64::INFINITY, epsilon * CLUSTER_FACTOR);
+        let epsilon = self.world.epsilon(ray.origin, extent);
+        let hits = self.world.closest_crossings(ray, epsilon, f64::INFINITY);
         let Some(first) = hits.first() else {
             return lighting.background;
         };
         let t = first.crossing.t;
         let t_last = hits.last().map_or(t, |hit| hit.crossing.t);
+        let transparent_material = |hit: &ObjectCrossing| {
+            let material = self.world.primitives[hit.crossing.primitive as usize].material;
+            lighting.materials[material as usize]
+                .transparency
+                .is_some()
+                .then_some(material)
+        };
 
+        // The ray may be inside a body it was not known to be in (it started
+        // on that body's surface): leaving the body proves it.
+        let mut before = media.clone();
+        for hit in &hits {
+            if !hit.entering && !before.iter().any(|(object, _)| *object == hit.object) {
+                if let Some(material) = transparent_material(hit) {
+                    before.push((hit.object, material));
+                }
+            }
+        }
         // The media beyond the interface: every crossing of the cluster applies.
-        let mut after = media.clone();
+        let mut after = before.clone();
         for hit in &hits {
             if hit.entering {
-                let material = self.world.primitives[hit.crossing.primitive as usize].material;
-                if lighting.materials[material as usize].transparency.is_some() {
+                if let Some(material) = transparent_material(hit) {
                     after.push((hit.object, material));
                 }
             } else {
@@ -119,35 +125,34 @@ impl<const N: usize> Integrator<'_, N> {
         };
 
         let enters_body = surface.entering && material.transparency.is_some();
+        let surface_extent = self.world.object_extent(first.object);
         let local = self.shade(
             ray,
             point,
             facing,
             material,
-            media,
+            &before,
             &after,
             enters_body,
-            t_last - t,
+            (t_last - t, surface_extent),
             depth,
             weight,
             counters,
         );
 
         // The segment from the ray's origin to the surface.
-        if media.is_empty() {
-            match lighting.fog_distance {
+        match before.last() {
+            None => match lighting.fog_distance {
                 Some(distance) => {
                     let keep = (-t / distance).exp2();
                     local * keep + lighting.background * (1.0 - keep)
                 }
                 None => local,
-            }
-        } else {
-            let (_, inside) = *media.last().unwrap_or(&(0, 0));
-            match &lighting.materials[inside as usize].transparency {
+            },
+            Some(&(_, inside)) => match &lighting.materials[inside as usize].transparency {
                 Some(transparent) => local * (-transparent.absorption * t).exp(),
                 None => local,
-            }
+            },
         }
     }
 
@@ -161,7 +166,7 @@ impl<const N: usize> Integrator<'_, N> {
         before: &Media,
         after: &Media,
         enters_body: bool,
-        cluster_depth: f64,
+        (cluster_depth, extent): (f64, f64),
         depth: u32,
         weight: f64,
         counters: &mut Counters,
@@ -202,7 +207,7 @@ impl<const N: usize> Integrator<'_, N> {
         };
 
         let mut result = Spectrum::ZERO;
-        let spawn = self.epsilon(point) + cluster_depth;
+        let spawn = self.world.epsilon(point, extent) + cluster_depth;
 
         // Direct light: diffuse and Cook-Torrance highlights.
         let mut diffuse_light = lighting.ambient;
@@ -239,7 +244,7 @@ impl<const N: usize> Integrator<'_, N> {
                 counters.shadow_rays += 1;
                 let shadow = Ray::new(point, to_light);
                 let end = if distance.is_finite() {
-                    distance - self.epsilon(light.position)
+                    distance - self.world.epsilon(light.position, 0.0)
                 } else {
                     f64::INFINITY
                 };
@@ -290,9 +295,10 @@ impl<const N: usize> Integrator<'_, N> {
                         let refracted = Ray::new(point, normalize(direction));
                         counters.refraction_rays += 1;
                         let moved = Ray::new(refracted.at(spawn), refracted.direction);
-                        result += self.radiance(&moved, after, depth + 1, child_weight, counters)
-                            * filter
-                            * transmission;
+                        result +=
+                            self.radiance(&moved, after, extent, depth + 1, child_weight, counters)
+                                * filter
+                                * transmission;
                     } else {
                         counters.depth_culled += 1;
                     }
@@ -307,8 +313,8 @@ impl<const N: usize> Integrator<'_, N> {
                 let reflected = Ray::new(point, normalize(direction));
                 counters.reflection_rays += 1;
                 let moved = Ray::new(reflected.at(spawn), reflected.direction);
-                result +=
-                    self.radiance(&moved, before, depth + 1, child_weight, counters) * weights;
+                result += self.radiance(&moved, before, extent, depth + 1, child_weight, counters)
+                    * weights;
             } else if child_weight > 0.0 {
                 counters.depth_culled += 1;
             }
@@ -349,7 +355,8 @@ impl<const N: usize> Integrator<'_, N> {
                             let normal = self.world.normal(ray, crossing);
                             let cos = normal.dot(ray.direction).abs();
                             let fresnel = fresnel_dielectric(cos, transparent.refractive_index).0;
-                            result *= 1.0 - material.specular * fresnel;
+                            // As a viewing ray through the surface: K_S (1 - F).
+                            result *= material.specular * (1.0 - fresnel);
                         }
                     }
                     let length = span.exit.t - span.enter.t;

@@ -37,6 +37,10 @@ use crate::scene::Scene;
 
 /// The largest number of spectral bands a render takes.
 pub const MAX_BANDS: usize = 512;
+/// The deepest ray tree a render takes (the report's limit is 10).
+pub const MAX_DEPTH: u32 = 256;
+/// The most worker threads a render starts.
+pub const MAX_THREADS: usize = 1024;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AntiAliasing {
@@ -173,6 +177,18 @@ fn validate(
             settings.width, settings.height
         ));
     }
+    if settings.max_depth > MAX_DEPTH {
+        return invalid(format!(
+            "the depth limit must be at most {MAX_DEPTH}, not {}",
+            settings.max_depth
+        ));
+    }
+    if settings.threads > MAX_THREADS {
+        return invalid(format!(
+            "at most {MAX_THREADS} threads, not {}",
+            settings.threads
+        ));
+    }
     if settings.tile_size == 0 {
         return invalid("the tile size must be at least 1".into());
     }
@@ -242,20 +258,17 @@ fn render_with<const N: usize>(
             })
             .collect::<Vec<_>>()
     };
-    let results = if settings.threads == 0 {
-        work()
-    } else {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(settings.threads)
-            .build()
-            .map_err(|error| {
-                RenderError::Invalid(format!(
-                    "cannot start {} threads: {error}",
-                    settings.threads
-                ))
-            })?;
-        pool.install(work)
-    };
+    // Each level of the ray tree holds a few spectra on the stack: size the
+    // worker stacks for the deepest tree and the widest spectra allowed.
+    let stack_size = (8 << 20) + settings.max_depth as usize * (N * 8 * 24 + 4096);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(settings.threads)
+        .stack_size(stack_size)
+        .build()
+        .map_err(|error| {
+            RenderError::Invalid(format!("cannot start the render threads: {error}"))
+        })?;
+    let results = pool.install(work);
 
     let mut image = Image {
         width: settings.width,
@@ -289,14 +302,22 @@ impl<const N: usize> Sampler<'_, N> {
     fn sample(&self, x: f64, y: f64, counters: &mut Counters) -> Xyz {
         counters.primary_rays += 1;
         let ray = self.camera.ray(x, y);
-        let spectrum: Spectrum<N> = self.integrator.radiance(&ray, self.media, 0, 1.0, counters);
+        let spectrum: Spectrum<N> = self
+            .integrator
+            .radiance(&ray, self.media, 0.0, 0, 1.0, counters);
         let xyz = self.integrator.lighting.to_xyz(&spectrum);
-        if xyz.iter().all(|value| value.is_finite()) {
-            xyz
-        } else {
+        if !xyz.iter().all(|value| value.is_finite()) {
             counters.non_finite_samples += 1;
-            [0.0; 3]
+            return [0.0; 3];
         }
+        // The image is float32: brighter than its largest value saturates
+        // there (and is counted) rather than becoming infinity.
+        let largest = f64::from(f32::MAX);
+        if xyz.iter().any(|value| *value > largest) {
+            counters.saturated_samples += 1;
+            return xyz.map(|value| value.min(largest));
+        }
+        xyz
     }
 
     fn tile(&self, tile: &Tile) -> (Vec<f32>, Counters) {

@@ -15,6 +15,8 @@ pub struct Counters {
     pub refined_pixels: u64,
     /// Samples whose value was not finite and was replaced by zero.
     pub non_finite_samples: u64,
+    /// Samples brighter than float32 can hold, saturated at its maximum.
+    pub saturated_samples: u64,
 }
 
 impl AddAssign for Counters {
@@ -26,5 +28,6 @@ impl AddAssign for Counters {
         self.depth_culled += other.depth_culled;
         self.refined_pixels += other.refined_pixels;
         self.non_finite_samples += other.non_finite_samples;
+        self.saturated_samples += other.saturated_samples;
     }
 }

@@ -10,6 +10,12 @@ use super::shapes::{outward_normal, shape_spans};
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::scene::{CsgNode, CsgOperator, Scene, Shape};
 
+/// Epsilons are this fraction of the size of the numbers involved.
+pub const RELATIVE_EPSILON: f64 = 1e-10;
+/// Crossings of different objects within this many epsilons of each other
+/// are one interface.
+pub const CLUSTER_FACTOR: f64 = 10.0;
+
 pub struct WorldPrimitive {
     pub shape: Shape,
     pub material: u32,
@@ -32,6 +38,8 @@ pub struct World {
     /// Root node of each object.
     roots: Vec<u32>,
     pub object_bounds: Vec<Bounds3>,
+    /// The longest side of each object's box: the size of its numbers.
+    object_extents: Vec<f64>,
     bvh: Bvh,
     /// The size of the numbers in the scene: the largest coordinate of any
     /// object box or of the camera. Epsilons are relative to it.
@@ -55,13 +63,22 @@ impl World {
             node_bounds: Vec::new(),
             roots: Vec::with_capacity(scene.objects.len()),
             object_bounds: Vec::with_capacity(scene.objects.len()),
+            object_extents: Vec::with_capacity(scene.objects.len()),
             bvh: Bvh::default(),
             magnitude: 0.0,
         };
         for object in &scene.objects {
             let root = world.add_node(object);
             world.roots.push(root);
-            world.object_bounds.push(object.bounds());
+            let bounds = object.bounds();
+            let extent = if bounds.is_empty() {
+                0.0
+            } else {
+                let side = bounds.max - bounds.min;
+                side.x.max(side.y).max(side.z)
+            };
+            world.object_bounds.push(bounds);
+            world.object_extents.push(extent);
         }
         world.bvh = Bvh::build(&world.object_bounds);
         let mut magnitude = scene
@@ -158,23 +175,42 @@ impl World {
         }
     }
 
+    /// How far from `point` a hit may be a numerical echo of a surface of
+    /// an object of size `extent`: relative to the numbers involved there,
+    /// not to the whole scene, so that a huge object elsewhere changes
+    /// nothing here. The tiny scene-relative floor keeps it above zero.
+    pub fn epsilon(&self, point: Vector3, extent: f64) -> f64 {
+        let size = point.x.abs().max(point.y.abs()).max(point.z.abs());
+        RELATIVE_EPSILON * (size + extent) + 1e-15 * self.magnitude
+    }
+
+    pub fn object_extent(&self, object: u32) -> f64 {
+        self.object_extents[object as usize]
+    }
+
     /// The nearest surface crossings in `(t_min, t_max]`: the nearest one
-    /// and every other object's crossing within `cluster` of it (coincident
-    /// surfaces of different objects form one interface).
+    /// and every other object's crossing close enough to it to be the same
+    /// interface (coincident surfaces of different objects, such as
+    /// glass8's liquid and glass).
     pub fn closest_crossings(
         &self,
         ray: &Ray,
         t_min: f64,
         t_max: f64,
-        cluster: f64,
     ) -> SmallVec<[ObjectCrossing; 2]> {
         let mut found: SmallVec<[ObjectCrossing; 2]> = SmallVec::new();
         let mut nearest = t_max;
+        let mut cluster = 0.0;
         self.bvh.traverse(ray, t_min, t_max, |object, far| {
             let spans = self.object_spans(object, ray, t_min, far);
             if let Some(crossing) = first_crossing(object, &spans) {
-                if crossing.crossing.t <= nearest + cluster {
-                    nearest = nearest.min(crossing.crossing.t);
+                let t = crossing.crossing.t;
+                if t <= nearest + cluster {
+                    if t < nearest {
+                        nearest = t;
+                        cluster =
+                            CLUSTER_FACTOR * self.epsilon(ray.at(t), self.object_extent(object));
+                    }
                     found.push(crossing);
                     found.retain(|kept| kept.crossing.t <= nearest + cluster);
                 }
