@@ -86,7 +86,8 @@ def test_a_camera_on_a_transparent_surface_is_inside_or_outside_not_neither() ->
     def centre(height: float) -> np.ndarray:
         text = (
             f"camera at (0, {height}, 0) target at (0, -1000, 1) ambient intensity 1 white "
-            "object is smoothest shiniest trans(50, 1.5) white block at (0, 0, 0) scale (100, 100, 100) "
+            "object is smoothest shiniest trans(50, 1.5) white block at (0, 0, 0) "
+            "scale (100, 100, 100) "
             "object is red block at (0, -300, 0) scale (1000, 10, 1000)"
         )
         return render_text(text, RenderSettings(width=5, height=5, aa_threshold=None)).xyz[2, 2]
