@@ -135,6 +135,7 @@ pub fn render<'py>(
         ("shadow_rays", c.shadow_rays),
         ("depth_culled", c.depth_culled),
         ("refined_pixels", c.refined_pixels),
+        ("shadows_culled", c.shadows_culled),
         ("non_finite_samples", c.non_finite_samples),
         ("saturated_samples", c.saturated_samples),
     ] {

@@ -210,9 +210,8 @@ impl<const N: usize> Integrator<'_, N> {
         let spawn = self.world.epsilon(point, extent) + cluster_depth;
 
         // Direct light: diffuse and Cook-Torrance highlights.
-        let mut diffuse_light = lighting.ambient;
         for light in &lighting.lights {
-            let (to_light, distance, mut irradiance) = match light.shape {
+            let (to_light, distance, irradiance) = match light.shape {
                 LightShape::Beam => (-light.axis, f64::INFINITY, light.emission),
                 LightShape::Point | LightShape::Spot { .. } => {
                     let offset = light.position - point;
@@ -240,22 +239,11 @@ impl<const N: usize> Integrator<'_, N> {
             if cos_light <= 0.0 {
                 continue;
             }
-            if !light.fill {
-                counters.shadow_rays += 1;
-                let shadow = Ray::new(point, to_light);
-                let end = if distance.is_finite() {
-                    distance - self.world.epsilon(light.position, 0.0)
-                } else {
-                    f64::INFINITY
-                };
-                match self.transmittance(&shadow, spawn, end) {
-                    Some(transmittance) => irradiance = irradiance * transmittance,
-                    None => continue,
-                }
-            }
-            diffuse_light += irradiance * cos_light;
+            // What the light would give, unshadowed: diffuse and highlight.
+            let diffuse = irradiance * (cos_light * material.diffuse);
             let half_sum = to_light + view;
             let half_length = half_sum.length();
+            let mut highlight = Spectrum::ZERO;
             if material.specular > 0.0 && half_length > 0.0 {
                 let half = half_sum * (1.0 / half_length);
                 let geometry = cook_torrance_geometry(
@@ -266,12 +254,34 @@ impl<const N: usize> Integrator<'_, N> {
                     material.roughness,
                 );
                 if geometry > 0.0 {
-                    result += irradiance * reflectance(view.dot(half)) * geometry;
+                    highlight = irradiance * reflectance(view.dot(half)) * geometry;
                 }
             }
+            let unshadowed = diffuse * material.color + highlight;
+            // Adaptive depth control for shadow rays too: a light that could
+            // add less than the threshold to the pixel is not tested.
+            if weight * unshadowed.max_value() < self.depth_threshold {
+                counters.shadows_culled += 1;
+                continue;
+            }
+            let mut transmitted = Spectrum::splat(1.0);
+            if !light.fill {
+                counters.shadow_rays += 1;
+                let shadow = Ray::new(point, to_light);
+                let end = if distance.is_finite() {
+                    distance - self.world.epsilon(light.position, 0.0)
+                } else {
+                    f64::INFINITY
+                };
+                match self.transmittance(&shadow, spawn, end) {
+                    Some(transmittance) => transmitted = transmittance,
+                    None => continue,
+                }
+            }
+            result += unshadowed * transmitted;
         }
         if material.diffuse > 0.0 {
-            result += diffuse_light * material.color * material.diffuse;
+            result += lighting.ambient * material.color * material.diffuse;
         }
 
         // Refraction, and reflection for smoothest surfaces and under TIR.

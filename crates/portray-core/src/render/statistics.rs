@@ -11,6 +11,9 @@ pub struct Counters {
     /// Secondary rays not traced because adaptive depth control or the
     /// depth limit stopped them.
     pub depth_culled: u64,
+    /// Lights not tested with a shadow ray because they could add less
+    /// than the adaptive depth threshold.
+    pub shadows_culled: u64,
     /// Pixels the adaptive supersampling subdivided.
     pub refined_pixels: u64,
     /// Samples whose value was not finite and was replaced by zero.
@@ -27,6 +30,7 @@ impl AddAssign for Counters {
         self.shadow_rays += other.shadow_rays;
         self.depth_culled += other.depth_culled;
         self.refined_pixels += other.refined_pixels;
+        self.shadows_culled += other.shadows_culled;
         self.non_finite_samples += other.non_finite_samples;
         self.saturated_samples += other.saturated_samples;
     }
