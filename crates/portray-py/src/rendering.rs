@@ -72,11 +72,13 @@ pub fn render<'py>(
         };
         loop {
             let finished = py.allow_threads(|| {
-                for _ in 0..10 {
+                // Poll often, so that the end of a short render is seen at
+                // once; report progress and look for Ctrl-C every 100 ms.
+                for _ in 0..100 {
                     if worker.is_finished() {
                         return true;
                     }
-                    std::thread::sleep(Duration::from_millis(10));
+                    std::thread::sleep(Duration::from_millis(1));
                 }
                 worker.is_finished()
             });
