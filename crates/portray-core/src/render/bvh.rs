@@ -105,22 +105,26 @@ impl Bvh {
             bin_bounds[bin] = bin_bounds[bin].union(&bounds[i as usize]);
             bin_counts[bin] += 1;
         }
+        // Sweep once from each side: the box and count left of every split.
+        let mut left_areas = [0.0; BINS];
+        let mut left_counts = [0usize; BINS];
+        let (mut running, mut count) = (Bounds3::EMPTY, 0);
+        for bin in 0..BINS - 1 {
+            running = running.union(&bin_bounds[bin]);
+            count += bin_counts[bin];
+            left_areas[bin + 1] = area(&running);
+            left_counts[bin + 1] = count;
+        }
         let mut best = (f64::INFINITY, 0);
-        for split in 1..BINS {
-            let (mut left, mut right) = (Bounds3::EMPTY, Bounds3::EMPTY);
-            let (mut left_count, mut right_count) = (0, 0);
-            for bin in 0..split {
-                left = left.union(&bin_bounds[bin]);
-                left_count += bin_counts[bin];
-            }
-            for bin in split..BINS {
-                right = right.union(&bin_bounds[bin]);
-                right_count += bin_counts[bin];
-            }
+        let (mut running, mut right_count) = (Bounds3::EMPTY, 0);
+        for split in (1..BINS).rev() {
+            running = running.union(&bin_bounds[split]);
+            right_count += bin_counts[split];
+            let left_count = left_counts[split];
             if left_count == 0 || right_count == 0 {
                 continue;
             }
-            let cost = area(&left) * left_count as f64 + area(&right) * right_count as f64;
+            let cost = left_areas[split] * left_count as f64 + area(&running) * right_count as f64;
             if cost < best.0 {
                 best = (cost, split);
             }
