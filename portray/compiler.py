@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import os
 import stat
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from portray import _core
+from portray.atomic import write_text_atomically
 from portray.errors import PortrayError
 from portray.scene.loader import compiled_from_file
 
@@ -93,7 +93,7 @@ def compile_scene(
         return CompileResult(csd, compiled=False, reason=f"{csd} is up to date")
     compiled = compiled_from_file(scene)
     text = compiled.to_csd(os.fspath(target.parent))
-    write_atomically(target, text)
+    write_text_atomically(target, text)
     return CompileResult(
         csd,
         compiled=True,
@@ -142,33 +142,6 @@ def _writable_csd_path(csd: Path, scene: Path) -> Path:
                 "description (.csd)"
             )
     return target
-
-
-def write_atomically(path: Path, text: str) -> None:
-    """Writes ``text`` to ``path`` so that readers see all of it or none."""
-    directory = path.resolve().parent
-    try:
-        descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=directory)
-    except OSError as error:
-        raise PortrayError(f"{path}: cannot write: {error.strerror}") from None
-    try:
-        with os.fdopen(descriptor, "w", encoding="utf-8", newline="\n") as handle:
-            handle.write(text)
-        os.chmod(temporary, 0o666 & ~_umask())
-        os.replace(temporary, path)
-    except BaseException as error:
-        Path(temporary).unlink(missing_ok=True)
-        if isinstance(error, OSError):
-            raise PortrayError(f"{path}: cannot write: {error.strerror}") from None
-        raise
-
-
-def _umask() -> int:
-    # mkstemp creates files readable by the owner only; a .csd is an
-    # ordinary file and gets the permissions the user's umask gives.
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _read_head(csd: Path) -> list[str]:

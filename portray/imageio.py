@@ -1,17 +1,14 @@
-"""Writing images through OpenImageIO, atomically: a failed or interrupted
-write leaves nothing behind and any earlier file untouched."""
+"""Reading and writing images through OpenImageIO; writes are atomic
+(:mod:`portray.atomic`)."""
 
 from __future__ import annotations
 
-import os
-import tempfile
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from portray.atomic import atomic_path
 from portray.errors import PortrayError
 
 # OpenEXR's convention for CIE XYZ data in R, G, B: these "primaries" and
@@ -27,26 +24,6 @@ def _oiio() -> Any:
             f"writing images needs OpenImageIO (pip install OpenImageIO): {error}"
         ) from None
     return OpenImageIO
-
-
-@contextmanager
-def atomic_path(path: Path) -> Iterator[Path]:
-    """A temporary path beside ``path`` (same extension), renamed onto it
-    when the block succeeds and removed when it fails."""
-    directory = path.resolve().parent
-    if not directory.is_dir():
-        raise PortrayError(f"{path}: cannot write: the folder {directory} does not exist")
-    descriptor, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=directory)
-    os.close(descriptor)
-    temporary = Path(name)
-    try:
-        yield temporary
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(temporary, 0o666 & ~mask)
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
 
 
 def write_image(path: Path, pixels: np.ndarray, attributes: dict[str, Any] | None = None) -> None:

@@ -229,7 +229,13 @@ impl Reader<'_> {
             .map_err(|_| self.error(format!("found '{field}', expected a number")))
     }
 
-    fn numbers(&self, rest: &str, count: usize, meaning: &str) -> Result<Vec<f64>, CsdError> {
+    /// Exactly `count` numbers in number syntax (`inf` allowed).
+    fn fields_as_numbers(
+        &self,
+        rest: &str,
+        count: usize,
+        meaning: &str,
+    ) -> Result<Vec<f64>, CsdError> {
         let fields = self.fields(rest);
         if fields.len() != count {
             return Err(self.error(format!(
@@ -237,10 +243,12 @@ impl Reader<'_> {
                 fields.len()
             )));
         }
-        let values = fields
-            .iter()
-            .map(|field| self.number(field))
-            .collect::<Result<Vec<_>, _>>()?;
+        fields.iter().map(|field| self.number(field)).collect()
+    }
+
+    /// Exactly `count` finite numbers.
+    fn numbers(&self, rest: &str, count: usize, meaning: &str) -> Result<Vec<f64>, CsdError> {
+        let values = self.fields_as_numbers(rest, count, meaning)?;
         if let Some(bad) = values.iter().find(|value| !value.is_finite()) {
             return Err(self.error(format!("found {bad}, expected a finite number")));
         }
@@ -431,17 +439,7 @@ impl Reader<'_> {
     }
 
     fn bounds(&self, rest: &str) -> Result<Bounds3, CsdError> {
-        let fields = self.fields(rest);
-        if fields.len() != 6 {
-            return Err(self.error(format!(
-                "found {} box fields, expected 6 (min x y z, max x y z)",
-                fields.len()
-            )));
-        }
-        let values = fields
-            .iter()
-            .map(|field| self.number(field))
-            .collect::<Result<Vec<_>, _>>()?;
+        let values = self.fields_as_numbers(rest, 6, "a box: min x y z, max x y z")?;
         let bounds = Bounds3::from_array([
             values[0], values[1], values[2], values[3], values[4], values[5],
         ]);
