@@ -28,8 +28,16 @@ class CompileResult:
     """Whether it was (re)written now; ``False`` when it was fresh."""
     reason: str
     """Why it was or was not compiled, for the log."""
-    primitives: int | None = None
-    objects: int | None = None
+    scene: _core.CompiledScene | None = None
+    """The scene just compiled, so that a caller need not read it back."""
+
+    @property
+    def primitives(self) -> int | None:
+        return None if self.scene is None else self.scene.primitive_count
+
+    @property
+    def objects(self) -> int | None:
+        return None if self.scene is None else self.scene.object_count
 
 
 def csd_path_for(scene: str | os.PathLike[str]) -> Path:
@@ -94,13 +102,7 @@ def compile_scene(
     compiled = compiled_from_file(scene)
     text = compiled.to_csd(os.fspath(target.parent))
     write_text_atomically(target, text)
-    return CompileResult(
-        csd,
-        compiled=True,
-        reason=reason,
-        primitives=compiled.primitive_count,
-        objects=len(compiled.structures()),
-    )
+    return CompileResult(csd, compiled=True, reason=reason, scene=compiled)
 
 
 def checked_scene_path(path: str | os.PathLike[str]) -> Path:

@@ -143,8 +143,11 @@ def render(
     from portray.scene.loader import compiled_from_csd
 
     path = Path(path)
-    csd = path if path.suffix.lower() == ".csd" else compile_scene(path).csd
-    return render_compiled(compiled_from_csd(csd), settings, progress)
+    if path.suffix.lower() == ".csd":
+        return render_compiled(compiled_from_csd(path), settings, progress)
+    compiled = compile_scene(path)
+    scene = compiled.scene if compiled.scene is not None else compiled_from_csd(compiled.csd)
+    return render_compiled(scene, settings, progress)
 
 
 def render_text(

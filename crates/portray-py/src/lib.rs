@@ -40,6 +40,11 @@ impl CompiledScene {
         self.scene.primitive_count()
     }
 
+    #[getter]
+    fn object_count(&self) -> usize {
+        self.scene.objects.len()
+    }
+
     /// The colours the spectra are made from: linear RGB of each material,
     /// each light, the ambient light and the background.
     fn colors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
