@@ -7,12 +7,17 @@ Usage: python bench/scaling_spheres.py [--runs 3] [--size 512]
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import statistics
 import tempfile
 from pathlib import Path
 
 from machine import describe_machine  # bench/ is on sys.path when run as a script
+
+# As `portray render` does: OpenBLAS's spinning threads would take a core
+# from the render (colour-science loads scipy when the spectra are made).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def sphere_scene(count: int, seed: int = 7) -> str:

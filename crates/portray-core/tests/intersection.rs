@@ -261,3 +261,84 @@ fn spawned_rays_never_re_hit_the_surface_they_left() {
     }
     assert!(checked > 4000, "only {checked} hit points checked");
 }
+
+/// The four-wide BVH and the single-primitive fast path find the same
+/// nearest surface as testing every object's full span list, on a scene
+/// of mixed primitives and CSG objects at random places and sizes.
+#[test]
+fn nearest_crossing_matches_testing_every_object() {
+    let mut random = Random(2026);
+    let mut text = String::new();
+    for index in 0..400 {
+        let at = (
+            random.range(-50.0, 50.0),
+            random.range(-50.0, 50.0),
+            random.range(-50.0, 50.0),
+        );
+        let size = random.log_range(0.3, 6.0);
+        let shape = ["sphere", "cylinder", "cone", "block"][index % 4];
+        let rotate = random.range(-180.0, 180.0);
+        if index % 5 == 0 {
+            text += &format!(
+                "object is block at ({}, {}, {}) scale ({size}, {size}, {size}) - sphere at ({}, {}, {}) scale ({s}, {s}, {s})\n",
+                at.0, at.1, at.2, at.0 + size, at.1, at.2, s = size * 0.9
+            );
+        } else {
+            text += &format!(
+                "object is {shape} at ({}, {}, {}) scale ({size}, {}, {size}) rotate ({rotate}, 0, 30)\n",
+                at.0, at.1, at.2, size * 0.5
+            );
+        }
+    }
+    let world = world_of(&text);
+    let mut hits = 0;
+    for _ in 0..3000 {
+        let origin = random.direction() * 120.0;
+        let toward = Vector3::new(
+            random.range(-40.0, 40.0),
+            random.range(-40.0, 40.0),
+            random.range(-40.0, 40.0),
+        );
+        let direction = (toward - origin) * (1.0 / (toward - origin).length());
+        let ray = Ray::new(origin, direction);
+        let t_min = random.range(0.0, 100.0);
+        let mut expected: Option<(f64, u32)> = None;
+        for object in 0..world.object_count() as u32 {
+            let spans = world.object_spans(object, &ray, t_min, f64::INFINITY);
+            let Some(span) = spans.first() else { continue };
+            let t = if span.enter.is_surface() {
+                span.enter.t
+            } else {
+                span.exit.t
+            };
+            if (span.enter.is_surface() || span.exit.is_surface())
+                && expected.is_none_or(|(best, _)| t < best)
+            {
+                expected = Some((t, object));
+            }
+        }
+        let found = world.closest_crossings(&ray, t_min, f64::INFINITY);
+        let found = found.first().map(|hit| (hit.crossing.t, hit.object));
+        assert_eq!(found, expected, "ray {ray:?} from t = {t_min}");
+        hits += usize::from(expected.is_some());
+    }
+    assert!(hits > 500, "only {hits} rays hit anything");
+}
+
+/// The shadow rays' any-hit test counts surfaces crossed within the range,
+/// as the clipped span lists do: a range wholly inside the solid crosses
+/// none.
+#[test]
+fn any_hit_counts_surfaces_within_the_range() {
+    let world = world_of("object is sphere at (0,0,0)");
+    let primitive = world.single_primitive(0).expect("one primitive");
+    let x = Vector3::new(1.0, 0.0, 0.0);
+    let inside = Ray::new(Vector3::new(0.0, 0.0, 0.0), x);
+    assert!(!world.primitive_meets(primitive, &inside, 0.1, 0.5));
+    assert!(world.primitive_meets(primitive, &inside, 0.1, 2.0));
+    let outside = Ray::new(Vector3::new(-5.0, 0.0, 0.0), x);
+    assert!(!world.primitive_meets(primitive, &outside, 0.0, 3.9));
+    assert!(world.primitive_meets(primitive, &outside, 0.0, 4.1));
+    assert!(!world.primitive_meets(primitive, &outside, 6.1, f64::INFINITY));
+    assert!(world.primitive_meets(primitive, &outside, 5.9, f64::INFINITY));
+}

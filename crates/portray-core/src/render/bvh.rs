@@ -1,5 +1,7 @@
 //! A bounding volume hierarchy over objects, built with the surface-area
-//! heuristic over binned centroids.
+//! heuristic over binned centroids as a binary tree and then collapsed into
+//! four-wide nodes, whose child boxes are stored side by side so that one
+//! node opening tests four boxes in a loop the compiler vectorises.
 
 use smallvec::SmallVec;
 
@@ -7,22 +9,56 @@ use crate::geometry::{Bounds3, Vector3};
 
 use super::ray::Ray;
 
+/// A node of the binary tree the build makes first.
 #[derive(Clone, Debug)]
 struct Node {
     bounds: Bounds3,
     /// Leaf: `count > 0`, items `first..first + count` of `order`.
-    /// Interior: `count == 0`, children `first` and `first + 1`... stored as
-    /// the left child index in `first` and the right in `second`.
+    /// Interior: `count == 0`, children `first` and `second`.
     first: u32,
     second: u32,
     count: u32,
 }
 
-#[derive(Clone, Debug, Default)]
+const WIDTH: usize = 4;
+
+/// Four children's boxes, axis by axis, and what each child is.
+#[derive(Clone, Debug)]
+struct WideNode {
+    low: [[f64; WIDTH]; 3],
+    high: [[f64; WIDTH]; 3],
+    children: [Child; WIDTH],
+    child_count: u32,
+}
+
+/// A wide node (`count == 0`, `first` its index) or a leaf of `count`
+/// items `first..first + count` of `order`.
+#[derive(Clone, Copy, Debug, Default)]
+struct Child {
+    first: u32,
+    count: u32,
+}
+
+#[derive(Clone, Debug)]
 pub struct Bvh {
+    /// The binary tree; only the build and the tests read it.
     nodes: Vec<Node>,
+    wide: Vec<WideNode>,
+    /// The box of everything, tested once per ray.
+    root_bounds: Bounds3,
     /// Item indices in leaf order.
     order: Vec<u32>,
+}
+
+impl Default for Bvh {
+    fn default() -> Self {
+        Bvh {
+            nodes: Vec::new(),
+            wide: Vec::new(),
+            root_bounds: Bounds3::EMPTY,
+            order: Vec::new(),
+        }
+    }
 }
 
 const BINS: usize = 16;
@@ -37,12 +73,135 @@ impl Bvh {
         let mut bvh = Bvh {
             nodes: Vec::with_capacity(items.len() * 2),
             order: Vec::with_capacity(items.len()),
+            ..Bvh::default()
         };
         if !items.is_empty() {
             let count = items.len();
             bvh.build_node(bounds, &mut items, 0, count);
+            bvh.root_bounds = bvh.nodes[0].bounds;
+            bvh.collapse(0);
+            bvh.nodes = Vec::new();
         }
         bvh
+    }
+
+    /// Items in the order the leaves hold them: neighbours in space are
+    /// neighbours here, so data laid out in this order is cache friendly.
+    pub fn leaf_order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Makes the wide node for binary interior node `index`: its children
+    /// are found by opening the largest interior descendant until there are
+    /// four. Returns the wide node's index.
+    fn collapse(&mut self, index: u32) -> u32 {
+        let as_child = |node: &Node, index: u32| Child {
+            first: if node.count > 0 { node.first } else { index },
+            count: node.count,
+        };
+        let mut members: SmallVec<[u32; WIDTH]> = SmallVec::new();
+        let root = &self.nodes[index as usize];
+        if root.count > 0 {
+            members.push(index);
+        } else {
+            members.push(root.first);
+            members.push(root.second);
+        }
+        while members.len() < WIDTH {
+            let largest = members
+                .iter()
+                .enumerate()
+                .filter(|(_, &member)| self.nodes[member as usize].count == 0)
+                .max_by(|(_, &a), (_, &b)| {
+                    area(&self.nodes[a as usize].bounds)
+                        .total_cmp(&area(&self.nodes[b as usize].bounds))
+                })
+                .map(|(position, _)| position);
+            let Some(position) = largest else { break };
+            let node = &self.nodes[members[position] as usize];
+            let (first, second) = (node.first, node.second);
+            members[position] = first;
+            members.push(second);
+        }
+        let wide_index = self.wide.len() as u32;
+        self.wide.push(WideNode {
+            low: [[f64::INFINITY; WIDTH]; 3],
+            high: [[f64::NEG_INFINITY; WIDTH]; 3],
+            children: [Child::default(); WIDTH],
+            child_count: members.len() as u32,
+        });
+        for (slot, &member) in members.iter().enumerate() {
+            let node = &self.nodes[member as usize];
+            let bounds = node.bounds;
+            let mut child = as_child(node, member);
+            if child.count == 0 {
+                child.first = self.collapse(member);
+            }
+            let wide = &mut self.wide[wide_index as usize];
+            for (axis, (low, high)) in [
+                (bounds.min.x, bounds.max.x),
+                (bounds.min.y, bounds.max.y),
+                (bounds.min.z, bounds.max.z),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                wide.low[axis][slot] = low;
+                wide.high[axis][slot] = high;
+            }
+            wide.children[slot] = child;
+        }
+        wide_index
+    }
+
+    /// Calls `visit(item, t_far)` for every item whose subtree box the ray
+    /// meets within `[t_min, t_far]`, nearer subtrees first; `visit` returns
+    /// the new `t_far` (shrink it to prune), or `None` to stop.
+    pub fn traverse(
+        &self,
+        ray: &Ray,
+        t_min: f64,
+        mut t_far: f64,
+        mut visit: impl FnMut(u32, f64) -> Option<f64>,
+    ) {
+        if self.wide.is_empty() || ray.clip_to_box(&self.root_bounds, t_min, t_far).is_none() {
+            return;
+        }
+        // Children are tested when their parent is opened, and pushed with
+        // their entry distance so that a subtree behind the nearest hit
+        // found since is skipped without touching its boxes again.
+        let origin = [ray.origin.x, ray.origin.y, ray.origin.z];
+        let inverse = ray.finite_inverse_direction();
+        let mut stack: SmallVec<[(Child, f64); 64]> = SmallVec::new();
+        stack.push((Child { first: 0, count: 0 }, t_min));
+        while let Some((child, entry)) = stack.pop() {
+            if entry > t_far {
+                continue;
+            }
+            if child.count > 0 {
+                let items = &self.order[child.first as usize..(child.first + child.count) as usize];
+                for &item in items {
+                    match visit(item, t_far) {
+                        Some(t) => t_far = t,
+                        None => return,
+                    }
+                }
+                continue;
+            }
+            let node = &self.wide[child.first as usize];
+            let (near, far) = slabs(node, &origin, &inverse, t_min, t_far);
+            // Push the hit children farthest first, so the nearest is on top.
+            let mut hits: SmallVec<[(f64, usize); WIDTH]> = SmallVec::new();
+            for slot in 0..node.child_count as usize {
+                if near[slot] <= far[slot] {
+                    hits.push((near[slot], slot));
+                }
+            }
+            hits.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+            for (distance, slot) in hits {
+                stack.push((node.children[slot], distance));
+            }
+        }
     }
 
     fn build_node(
@@ -151,77 +310,60 @@ impl Bvh {
         index
     }
 
-    /// Calls `visit(item, t_far)` for every item whose subtree box the ray
-    /// meets within `[t_min, t_far]`, nearer subtrees first; `visit` returns
-    /// the new `t_far` (shrink it to prune), or `None` to stop.
-    pub fn traverse(
-        &self,
-        ray: &Ray,
-        t_min: f64,
-        mut t_far: f64,
-        mut visit: impl FnMut(u32, f64) -> Option<f64>,
-    ) {
-        if self.nodes.is_empty() {
-            return;
-        }
-        // Children are tested when their parent is opened, and pushed with
-        // their entry distance so that a subtree behind the nearest hit
-        // found since is skipped without touching its box again.
-        let Some((root_near, _)) = ray.clip_to_box(&self.nodes[0].bounds, t_min, t_far) else {
-            return;
-        };
-        let mut stack: SmallVec<[(u32, f64); 64]> = SmallVec::new();
-        stack.push((0, root_near));
-        while let Some((index, entry)) = stack.pop() {
-            if entry > t_far {
-                continue;
-            }
-            let node = &self.nodes[index as usize];
-            if node.count > 0 {
-                for &item in &self.order[node.first as usize..(node.first + node.count) as usize] {
-                    match visit(item, t_far) {
-                        Some(t) => t_far = t,
-                        None => return,
-                    }
-                }
-                continue;
-            }
-            let first = ray.clip_to_box(&self.nodes[node.first as usize].bounds, t_min, t_far);
-            let second = ray.clip_to_box(&self.nodes[node.second as usize].bounds, t_min, t_far);
-            match (first, second) {
-                (Some((a, _)), Some((b, _))) => {
-                    // The nearer child goes on top, to be opened first.
-                    if a <= b {
-                        stack.push((node.second, b));
-                        stack.push((node.first, a));
-                    } else {
-                        stack.push((node.first, a));
-                        stack.push((node.second, b));
-                    }
-                }
-                (Some((a, _)), None) => stack.push((node.first, a)),
-                (None, Some((b, _))) => stack.push((node.second, b)),
-                (None, None) => {}
-            }
-        }
-    }
-
     #[cfg(test)]
     pub fn depth(&self) -> usize {
-        fn walk(nodes: &[Node], index: usize) -> usize {
+        fn walk(nodes: &[WideNode], index: usize) -> usize {
             let node = &nodes[index];
-            if node.count > 0 {
-                1
-            } else {
-                1 + walk(nodes, node.first as usize).max(walk(nodes, node.second as usize))
-            }
+            1 + node.children[..node.child_count as usize]
+                .iter()
+                .map(|child| {
+                    if child.count > 0 {
+                        0
+                    } else {
+                        walk(nodes, child.first as usize)
+                    }
+                })
+                .max()
+                .unwrap_or(0)
         }
-        if self.nodes.is_empty() {
+        if self.wide.is_empty() {
             0
         } else {
-            walk(&self.nodes, 0)
+            walk(&self.wide, 0)
         }
     }
+}
+
+/// The near and far ends of `[t_min, t_max]` within each child box of
+/// `node`; a child is missed where near > far. The far ends are widened by
+/// a few ulps so that round-off never culls a grazing hit; the inverse
+/// direction is finite, so no product is NaN and plain comparisons serve
+/// as min and max.
+#[inline]
+fn slabs(
+    node: &WideNode,
+    origin: &[f64; 3],
+    inverse: &[f64; 3],
+    t_min: f64,
+    t_max: f64,
+) -> ([f64; WIDTH], [f64; WIDTH]) {
+    let mut near = [t_min; WIDTH];
+    let mut far = [t_max; WIDTH];
+    for axis in 0..3 {
+        for slot in 0..WIDTH {
+            let t0 = (node.low[axis][slot] - origin[axis]) * inverse[axis];
+            let t1 = (node.high[axis][slot] - origin[axis]) * inverse[axis];
+            let (entry, exit) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+            let exit = exit * (1.0 + 4.0 * f64::EPSILON);
+            near[slot] = if entry > near[slot] {
+                entry
+            } else {
+                near[slot]
+            };
+            far[slot] = if exit < far[slot] { exit } else { far[slot] };
+        }
+    }
+    (near, far)
 }
 
 fn area(bounds: &Bounds3) -> f64 {

@@ -3,7 +3,7 @@
 
 use smallvec::SmallVec;
 
-use super::csg::Crossing;
+use super::csg::{Crossing, Span};
 use super::materials::{LightShape, Lighting, RenderMaterial};
 use super::optics::{cook_torrance_geometry, fresnel_dielectric, fresnel_from_normal_reflectance};
 use super::ray::Ray;
@@ -14,6 +14,26 @@ use crate::geometry::Vector3;
 
 /// Transparent bodies the ray is inside: (object, material), innermost last.
 pub type Media = SmallVec<[(u32, u32); 4]>;
+
+/// What one worker carries from ray to ray: its counters, and for each
+/// light the object that last blocked a shadow ray to it (the shadow cache
+/// of Haines and Greenberg, 1986). Neighbouring shadow rays are mostly
+/// blocked by the same object, and testing it first skips the traversal.
+/// Any opaque blocker gives the same answer, so the image does not depend
+/// on the order in which rays are traced.
+pub struct TraceState {
+    pub counters: Counters,
+    last_blockers: Vec<u32>,
+}
+
+impl TraceState {
+    pub fn new(light_count: usize) -> Self {
+        TraceState {
+            counters: Counters::default(),
+            last_blockers: vec![u32::MAX; light_count],
+        }
+    }
+}
 
 pub struct Integrator<'a, const N: usize> {
     pub world: &'a World,
@@ -74,7 +94,7 @@ impl<const N: usize> Integrator<'_, N> {
         extent: f64,
         depth: u32,
         weight: f64,
-        counters: &mut Counters,
+        trace: &mut TraceState,
     ) -> Spectrum<N> {
         let lighting = self.lighting;
         let epsilon = self.world.epsilon(ray.origin, extent);
@@ -137,7 +157,7 @@ impl<const N: usize> Integrator<'_, N> {
             (t_last - t, surface_extent),
             depth,
             weight,
-            counters,
+            trace,
         );
 
         // The segment from the ray's origin to the surface.
@@ -169,7 +189,7 @@ impl<const N: usize> Integrator<'_, N> {
         (cluster_depth, extent): (f64, f64),
         depth: u32,
         weight: f64,
-        counters: &mut Counters,
+        trace: &mut TraceState,
     ) -> Spectrum<N> {
         let lighting = self.lighting;
         let view = -ray.direction;
@@ -210,7 +230,7 @@ impl<const N: usize> Integrator<'_, N> {
         let spawn = self.world.epsilon(point, extent) + cluster_depth;
 
         // Direct light: diffuse and Cook-Torrance highlights.
-        for light in &lighting.lights {
+        for (light_index, light) in lighting.lights.iter().enumerate() {
             let (to_light, distance, irradiance) = match light.shape {
                 LightShape::Beam => (-light.axis, f64::INFINITY, light.emission),
                 LightShape::Point | LightShape::Spot { .. } => {
@@ -261,21 +281,28 @@ impl<const N: usize> Integrator<'_, N> {
             // Adaptive depth control for shadow rays too: a light that could
             // add less than the threshold to the pixel is not tested.
             if weight * unshadowed.max_value() < self.depth_threshold {
-                counters.shadows_culled += 1;
+                trace.counters.shadows_culled += 1;
                 continue;
             }
             let mut transmitted = Spectrum::splat(1.0);
             if !light.fill {
-                counters.shadow_rays += 1;
+                trace.counters.shadow_rays += 1;
                 let shadow = Ray::new(point, to_light);
                 let end = if distance.is_finite() {
                     distance - self.world.epsilon(light.position, 0.0)
                 } else {
                     f64::INFINITY
                 };
+                let cached = trace.last_blockers[light_index];
+                if cached != u32::MAX && self.blocks(cached, &shadow, spawn, end) {
+                    continue;
+                }
                 match self.transmittance(&shadow, spawn, end) {
-                    Some(transmittance) => transmitted = transmittance,
-                    None => continue,
+                    Ok(transmittance) => transmitted = transmittance,
+                    Err(blocker) => {
+                        trace.last_blockers[light_index] = blocker;
+                        continue;
+                    }
                 }
             }
             result += unshadowed * transmitted;
@@ -303,14 +330,14 @@ impl<const N: usize> Integrator<'_, N> {
                         let ratio = 1.0 / eta;
                         let direction = ray.direction * ratio + normal * (ratio * cos_view - cos_t);
                         let refracted = Ray::new(point, normalize(direction));
-                        counters.refraction_rays += 1;
+                        trace.counters.refraction_rays += 1;
                         let moved = Ray::new(refracted.at(spawn), refracted.direction);
                         result +=
-                            self.radiance(&moved, after, extent, depth + 1, child_weight, counters)
+                            self.radiance(&moved, after, extent, depth + 1, child_weight, trace)
                                 * filter
                                 * transmission;
                     } else {
-                        counters.depth_culled += 1;
+                        trace.counters.depth_culled += 1;
                     }
                 }
                 None => reflect_weight = Some(Spectrum::splat(material.specular)),
@@ -321,43 +348,73 @@ impl<const N: usize> Integrator<'_, N> {
             if depth < self.max_depth && child_weight >= self.depth_threshold {
                 let direction = ray.direction + normal * (2.0 * cos_view);
                 let reflected = Ray::new(point, normalize(direction));
-                counters.reflection_rays += 1;
+                trace.counters.reflection_rays += 1;
                 let moved = Ray::new(reflected.at(spawn), reflected.direction);
-                result += self.radiance(&moved, before, extent, depth + 1, child_weight, counters)
-                    * weights;
+                result +=
+                    self.radiance(&moved, before, extent, depth + 1, child_weight, trace) * weights;
             } else if child_weight > 0.0 {
-                counters.depth_culled += 1;
+                trace.counters.depth_culled += 1;
             }
         }
         result
     }
 
-    /// How much light gets from the ray's origin to `t_max` along it: `None`
-    /// when an opaque surface blocks it. Transparent bodies pass light
-    /// straight through (no refraction), attenuated by Fresnel transmission
-    /// at their surfaces and by absorption inside.
-    pub fn transmittance(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<Spectrum<N>> {
+    fn opaque(&self, primitive: u32) -> bool {
+        let material = self.world.primitives[primitive as usize].material;
+        self.lighting.materials[material as usize]
+            .transparency
+            .is_none()
+    }
+
+    /// The material of the surface a span is bounded by within the range
+    /// it was clipped to: `None` when the range lies wholly inside.
+    fn span_material(&self, span: &Span) -> Option<u32> {
+        let material_of = |crossing: &Crossing| {
+            crossing
+                .is_surface()
+                .then(|| self.world.primitives[crossing.primitive as usize].material)
+        };
+        material_of(&span.enter).or_else(|| material_of(&span.exit))
+    }
+
+    /// Whether `object` blocks the ray within `(t_min, t_max)` by the rule
+    /// of `transmittance`: an opaque surface of it lies there.
+    fn blocks(&self, object: u32, ray: &Ray, t_min: f64, t_max: f64) -> bool {
+        if let Some(primitive) = self.world.single_primitive(object) {
+            return self.opaque(primitive)
+                && self.world.primitive_meets(primitive, ray, t_min, t_max);
+        }
+        self.world
+            .object_spans(object, ray, t_min, t_max)
+            .iter()
+            .any(|span| {
+                self.span_material(span).is_some_and(|material| {
+                    self.lighting.materials[material as usize]
+                        .transparency
+                        .is_none()
+                })
+            })
+    }
+
+    /// How much light gets from the ray's origin to `t_max` along it, or
+    /// the object whose opaque surface blocks it. Transparent bodies pass
+    /// light straight through (no refraction), attenuated by Fresnel
+    /// transmission at their surfaces and by absorption inside.
+    pub fn transmittance(&self, ray: &Ray, t_min: f64, t_max: f64) -> Result<Spectrum<N>, u32> {
         let lighting = self.lighting;
         let mut result = Spectrum::splat(1.0);
-        let mut blocked = false;
-        self.world
-            .for_each_object_spans(ray, t_min, t_max, |_, spans| {
+        let opaque = |primitive: u32| self.opaque(primitive);
+        let blocker = self
+            .world
+            .for_each_object_spans(ray, t_min, t_max, opaque, |_, spans| {
                 for span in spans {
-                    let material_of = |crossing: &Crossing| {
-                        crossing
-                            .is_surface()
-                            .then(|| self.world.primitives[crossing.primitive as usize].material)
-                    };
-                    let Some(material_index) =
-                        material_of(&span.enter).or_else(|| material_of(&span.exit))
-                    else {
+                    let Some(material_index) = self.span_material(span) else {
                         // Inside a body over the whole segment (a light inside a
                         // transparent body): no surface says which, so no loss.
                         continue;
                     };
                     let material = &lighting.materials[material_index as usize];
                     let Some(transparent) = &material.transparency else {
-                        blocked = true;
                         return false;
                     };
                     for crossing in [&span.enter, &span.exit] {
@@ -374,7 +431,10 @@ impl<const N: usize> Integrator<'_, N> {
                 }
                 true
             });
-        (!blocked).then_some(result)
+        match blocker {
+            Some(object) => Err(object),
+            None => Ok(result),
+        }
     }
 }
 

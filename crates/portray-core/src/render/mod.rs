@@ -29,7 +29,7 @@ pub use statistics::Counters;
 pub use world::World;
 
 use camera::PinholeCamera;
-use integrator::{Integrator, Media};
+use integrator::{Integrator, Media, TraceState};
 use materials::Lighting;
 use spectrum::Spectrum;
 
@@ -299,29 +299,29 @@ struct Sampler<'a, const N: usize> {
 }
 
 impl<const N: usize> Sampler<'_, N> {
-    fn sample(&self, x: f64, y: f64, counters: &mut Counters) -> Xyz {
-        counters.primary_rays += 1;
+    fn sample(&self, x: f64, y: f64, trace: &mut TraceState) -> Xyz {
+        trace.counters.primary_rays += 1;
         let ray = self.camera.ray(x, y);
         let spectrum: Spectrum<N> = self
             .integrator
-            .radiance(&ray, self.media, 0.0, 0, 1.0, counters);
+            .radiance(&ray, self.media, 0.0, 0, 1.0, trace);
         let xyz = self.integrator.lighting.to_xyz(&spectrum);
         if !xyz.iter().all(|value| value.is_finite()) {
-            counters.non_finite_samples += 1;
+            trace.counters.non_finite_samples += 1;
             return [0.0; 3];
         }
         // The image is float32: brighter than its largest value saturates
         // there (and is counted) rather than becoming infinity.
         let largest = f64::from(f32::MAX);
         if xyz.iter().any(|value| *value > largest) {
-            counters.saturated_samples += 1;
+            trace.counters.saturated_samples += 1;
             return xyz.map(|value| value.min(largest));
         }
         xyz
     }
 
     fn tile(&self, tile: &Tile) -> (Vec<f32>, Counters) {
-        let mut counters = Counters::default();
+        let mut trace = TraceState::new(self.integrator.lighting.lights.len());
         let mut pixels = Vec::with_capacity((tile.width * tile.height * 3) as usize);
         match self.antialiasing {
             None => {
@@ -330,7 +330,7 @@ impl<const N: usize> Sampler<'_, N> {
                         let xyz = self.sample(
                             f64::from(tile.x + column) + 0.5,
                             f64::from(tile.y + row) + 0.5,
-                            &mut counters,
+                            &mut trace,
                         );
                         pixels.extend(xyz.map(|v| v as f32));
                     }
@@ -345,7 +345,7 @@ impl<const N: usize> Sampler<'_, N> {
                         corners.push(self.sample(
                             f64::from(tile.x + column),
                             f64::from(tile.y + row),
-                            &mut counters,
+                            &mut trace,
                         ));
                     }
                 }
@@ -360,13 +360,13 @@ impl<const N: usize> Sampler<'_, N> {
                         ];
                         let x = f64::from(tile.x) + column as f64;
                         let y = f64::from(tile.y) + row as f64;
-                        let xyz = self.refine(x, y, 1.0, square, 1, antialiasing, &mut counters);
+                        let xyz = self.refine(x, y, 1.0, square, 1, antialiasing, &mut trace);
                         pixels.extend(xyz.map(|v| v as f32));
                     }
                 }
             }
         }
-        (pixels, counters)
+        (pixels, trace.counters)
     }
 
     /// The value of the square at `(x, y)` of side `size` whose corner
@@ -383,7 +383,7 @@ impl<const N: usize> Sampler<'_, N> {
         square: [Xyz; 4],
         level: u32,
         antialiasing: AntiAliasing,
-        counters: &mut Counters,
+        trace: &mut TraceState,
     ) -> Xyz {
         let mean = average(&square);
         let strays = square
@@ -393,14 +393,14 @@ impl<const N: usize> Sampler<'_, N> {
             return mean;
         }
         if level == 1 {
-            counters.refined_pixels += 1;
+            trace.counters.refined_pixels += 1;
         }
         let half = size * 0.5;
-        let top = self.sample(x + half, y, counters);
-        let left = self.sample(x, y + half, counters);
-        let centre = self.sample(x + half, y + half, counters);
-        let right = self.sample(x + size, y + half, counters);
-        let bottom = self.sample(x + half, y + size, counters);
+        let top = self.sample(x + half, y, trace);
+        let left = self.sample(x, y + half, trace);
+        let centre = self.sample(x + half, y + half, trace);
+        let right = self.sample(x + size, y + half, trace);
+        let bottom = self.sample(x + half, y + size, trace);
         let [top_left, top_right, bottom_left, bottom_right] = square;
         let quarters = [
             self.refine(
@@ -410,7 +410,7 @@ impl<const N: usize> Sampler<'_, N> {
                 [top_left, top, left, centre],
                 level + 1,
                 antialiasing,
-                counters,
+                trace,
             ),
             self.refine(
                 x + half,
@@ -419,7 +419,7 @@ impl<const N: usize> Sampler<'_, N> {
                 [top, top_right, centre, right],
                 level + 1,
                 antialiasing,
-                counters,
+                trace,
             ),
             self.refine(
                 x,
@@ -428,7 +428,7 @@ impl<const N: usize> Sampler<'_, N> {
                 [left, centre, bottom_left, bottom],
                 level + 1,
                 antialiasing,
-                counters,
+                trace,
             ),
             self.refine(
                 x + half,
@@ -437,7 +437,7 @@ impl<const N: usize> Sampler<'_, N> {
                 [centre, right, bottom, bottom_right],
                 level + 1,
                 antialiasing,
-                counters,
+                trace,
             ),
         ];
         average(&quarters)

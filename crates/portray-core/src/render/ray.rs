@@ -22,6 +22,20 @@ impl Ray {
         }
     }
 
+    /// `1 / direction` with infinities replaced by the largest finite
+    /// value of the same sign: slab products are then never NaN (0 times
+    /// infinity), and a zero component still leaves its axis unconstrained
+    /// for the `t >= 0` that traversal asks about.
+    #[inline]
+    pub fn finite_inverse_direction(&self) -> [f64; 3] {
+        let finite = |value: f64| value.clamp(-f64::MAX, f64::MAX);
+        [
+            finite(self.inverse_direction.x),
+            finite(self.inverse_direction.y),
+            finite(self.inverse_direction.z),
+        ]
+    }
+
     pub fn at(&self, t: f64) -> Vector3 {
         self.origin + self.direction * t
     }

@@ -40,6 +40,9 @@ pub struct World {
     pub object_bounds: Vec<Bounds3>,
     /// The longest side of each object's box: the size of its numbers.
     object_extents: Vec<f64>,
+    /// The primitive of each object that is a single primitive, else
+    /// `u32::MAX`: such objects (most, in big scenes) skip the span lists.
+    single_primitives: Vec<u32>,
     bvh: Bvh,
     /// The size of the numbers in the scene: the largest coordinate of any
     /// object box or of the camera. Epsilons are relative to it.
@@ -64,12 +67,11 @@ impl World {
             roots: Vec::with_capacity(scene.objects.len()),
             object_bounds: Vec::with_capacity(scene.objects.len()),
             object_extents: Vec::with_capacity(scene.objects.len()),
+            single_primitives: Vec::new(),
             bvh: Bvh::default(),
             magnitude: 0.0,
         };
         for object in &scene.objects {
-            let root = world.add_node(object);
-            world.roots.push(root);
             let bounds = object.bounds();
             let extent = if bounds.is_empty() {
                 0.0
@@ -81,6 +83,25 @@ impl World {
             world.object_extents.push(extent);
         }
         world.bvh = Bvh::build(&world.object_bounds);
+        // Primitives and CSG nodes are stored in the BVH's leaf order, so
+        // that objects met one after another along a ray lie together in
+        // memory; objects the BVH leaves out (empty boxes) come last.
+        world.roots = vec![u32::MAX; scene.objects.len()];
+        let mut placed = vec![false; scene.objects.len()];
+        let order: Vec<u32> = world.bvh.leaf_order().to_vec();
+        for object in order.into_iter().chain(0..scene.objects.len() as u32) {
+            if !std::mem::replace(&mut placed[object as usize], true) {
+                world.roots[object as usize] = world.add_node(&scene.objects[object as usize]);
+            }
+        }
+        world.single_primitives = world
+            .roots
+            .iter()
+            .map(|&root| match world.nodes[root as usize] {
+                Node::Leaf(primitive) => primitive,
+                Node::Branch { .. } => u32::MAX,
+            })
+            .collect();
         let mut magnitude = scene
             .camera
             .position
@@ -140,6 +161,71 @@ impl World {
         self.node_spans(self.roots[object as usize], ray, t_min, t_max)
     }
 
+    /// The single primitive `object` consists of, if it is one.
+    #[inline]
+    pub fn single_primitive(&self, object: u32) -> Option<u32> {
+        let primitive = self.single_primitives[object as usize];
+        (primitive != u32::MAX).then_some(primitive)
+    }
+
+    /// The spans of the whole line inside `primitive`, unclipped.
+    #[inline]
+    fn primitive_spans(&self, primitive: u32, ray: &Ray) -> Spans {
+        let primitive_data = &self.primitives[primitive as usize];
+        let transform = &primitive_data.object_from_world;
+        let origin = transform.apply_point(ray.origin);
+        let direction = transform.apply_vector(ray.direction);
+        shape_spans(primitive_data.shape, primitive, origin, direction)
+    }
+
+    /// Whether the ray crosses a surface of the single primitive
+    /// `primitive` in `(t_min, t_max)`: the any-hit test of shadow rays.
+    #[inline]
+    pub fn primitive_meets(&self, primitive: u32, ray: &Ray, t_min: f64, t_max: f64) -> bool {
+        // A surface within the range, as the clipped spans would have it:
+        // a range wholly inside the solid crosses no surface.
+        self.primitive_spans(primitive, ray).iter().any(|span| {
+            span.exit.t > t_min
+                && span.enter.t < t_max
+                && (span.enter.t > t_min || span.exit.t < t_max)
+        })
+    }
+
+    /// The first surface crossing of `object` in `(t_min, t_max)`: what
+    /// `first_crossing` finds in the clipped spans, without building them
+    /// for a single primitive.
+    fn first_object_crossing(
+        &self,
+        object: u32,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+    ) -> Option<ObjectCrossing> {
+        let Some(primitive) = self.single_primitive(object) else {
+            return first_crossing(object, &self.object_spans(object, ray, t_min, t_max));
+        };
+        ray.clip_to_box(&self.object_bounds[object as usize], t_min, t_max)?;
+        let spans = self.primitive_spans(primitive, ray);
+        let span = spans
+            .iter()
+            .find(|span| span.exit.t > t_min && span.enter.t < t_max)?;
+        if span.enter.t > t_min {
+            Some(ObjectCrossing {
+                object,
+                crossing: span.enter,
+                entering: true,
+            })
+        } else if span.exit.t < t_max {
+            Some(ObjectCrossing {
+                object,
+                crossing: span.exit,
+                entering: false,
+            })
+        } else {
+            None
+        }
+    }
+
     fn node_spans(&self, node: u32, ray: &Ray, t_min: f64, t_max: f64) -> Spans {
         if ray
             .clip_to_box(&self.node_bounds[node as usize], t_min, t_max)
@@ -149,11 +235,7 @@ impl World {
         }
         match &self.nodes[node as usize] {
             Node::Leaf(primitive) => {
-                let primitive_data = &self.primitives[*primitive as usize];
-                let transform = &primitive_data.object_from_world;
-                let origin = transform.apply_point(ray.origin);
-                let direction = transform.apply_vector(ray.direction);
-                let mut spans = shape_spans(primitive_data.shape, *primitive, origin, direction);
+                let mut spans = self.primitive_spans(*primitive, ray);
                 clip(&mut spans, t_min, t_max);
                 spans
             }
@@ -202,8 +284,7 @@ impl World {
         let mut nearest = t_max;
         let mut cluster = 0.0;
         self.bvh.traverse(ray, t_min, t_max, |object, far| {
-            let spans = self.object_spans(object, ray, t_min, far);
-            if let Some(crossing) = first_crossing(object, &spans) {
+            if let Some(crossing) = self.first_object_crossing(object, ray, t_min, far) {
                 let t = crossing.crossing.t;
                 if t <= nearest + cluster {
                     if t < nearest {
@@ -222,22 +303,42 @@ impl World {
     }
 
     /// Calls `visit(object, spans)` for every object the ray passes within
-    /// `[t_min, t_max]`, until `visit` returns false.
+    /// `[t_min, t_max]`, until `visit` returns false; returns the object it
+    /// stopped at. A single-primitive object for which `blocks(primitive)`
+    /// holds stops the walk as soon as the ray crosses its surface, without
+    /// its spans: the shadow rays' fast path for opaque objects.
     pub fn for_each_object_spans(
         &self,
         ray: &Ray,
         t_min: f64,
         t_max: f64,
+        blocks: impl Fn(u32) -> bool,
         mut visit: impl FnMut(u32, &Spans) -> bool,
-    ) {
+    ) -> Option<u32> {
+        let mut stopped = None;
         self.bvh.traverse(ray, t_min, t_max, |object, far| {
+            if let Some(primitive) = self.single_primitive(object) {
+                if blocks(primitive) {
+                    if ray
+                        .clip_to_box(&self.object_bounds[object as usize], t_min, far)
+                        .is_some()
+                        && self.primitive_meets(primitive, ray, t_min, far)
+                    {
+                        stopped = Some(object);
+                        return None;
+                    }
+                    return Some(far);
+                }
+            }
             let spans = self.object_spans(object, ray, t_min, far);
             if spans.is_empty() || visit(object, &spans) {
                 Some(far)
             } else {
+                stopped = Some(object);
                 None
             }
         });
+        stopped
     }
 
     /// The unit outward normal of the solid at a crossing, in world space.
