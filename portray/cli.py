@@ -12,6 +12,11 @@ import os
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from portray.display import DeviceProfile, DisplayOptions
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -56,16 +61,22 @@ def build_parser() -> argparse.ArgumentParser:
 
     render_parser = commands.add_parser(
         "render",
-        help="ray-trace a scene into a CIE XYZ image (.exr) or an sRGB preview (.png)",
+        help="ray-trace a scene into a CIE XYZ image (.exr), a picture for a display, or LIBIMG files",
         description=(
             "Ray-trace a scene (.scn, compiled first if needed, or .csd). An .exr output "
-            "holds float CIE XYZ (OpenEXR chromaticities set for XYZ); a .png output is an "
-            "sRGB preview (Bradford adaptation from illuminant E to D65, clipped)."
+            "holds float CIE XYZ (OpenEXR chromaticities set for XYZ), or with --display the "
+            "device's linear RGB; .png/.jpg (8-bit), .tif (16-bit) and a name without a "
+            "suffix (LIBIMG thing.red, thing.grn, thing.blu) hold code values for the display "
+            "profile (default srgb), through gamut mapping and transfer compensation."
         ),
     )
     render_parser.add_argument("scene", help="a scene description (.scn) or compiled scene (.csd)")
     render_parser.add_argument(
-        "-o", "--output", required=True, metavar="IMAGE", help="the image to write: .exr or .png"
+        "-o",
+        "--output",
+        required=True,
+        metavar="IMAGE",
+        help="the image to write: .exr, .png, .jpg, .tif, or NAME for LIBIMG NAME.red/.grn/.blu",
     )
     render_parser.add_argument(
         "--size", type=_size, default=(512, 512), metavar="WxH", help="image size (default 512x512)"
@@ -117,11 +128,100 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="worker threads (default: all cores)",
     )
+    _add_display_options(render_parser, source=False)
     render_parser.add_argument(
         "-q", "--quiet", action="store_true", help="print nothing on success"
     )
     render_parser.set_defaults(handler=_render)
+
+    convert_parser = commands.add_parser(
+        "convert",
+        help="convert a picture between formats and displays",
+        description=(
+            "Convert a picture: any image OpenImageIO reads, LIBIMG files (NAME or NAME.red) "
+            "or an 8-bit indexed picture (NAME.idx), to .exr, .png, .jpg, .tif or LIBIMG. Float "
+            "images are scene colour (XYZ, or linear RGB by their chromaticities); code values "
+            "belong to --from-display. Colour goes through the --display pipeline."
+        ),
+    )
+    convert_parser.add_argument("input", help="the picture to read")
+    convert_parser.add_argument("output", help="the picture to write (its name picks the format)")
+    _add_display_options(convert_parser, source=True)
+    convert_parser.add_argument(
+        "-q", "--quiet", action="store_true", help="print nothing on success"
+    )
+    convert_parser.set_defaults(handler=_convert)
+
+    for name, handler, summary in [
+        ("dither", _dither, "DITHER: the fixed 216-colour palette with clustered-dot dithering"),
+        ("mclut", _mclut, "MCLUT: Heckbert's median-cut palette of 256 colours"),
+    ]:
+        command = commands.add_parser(
+            name,
+            help=f"{summary}, for an 8-bit frame buffer",
+            description=(
+                f"{summary}. Writes NAME.idx (8-bit indices, a LIBIMG plane) and NAME.clut "
+                "(256 RGB entries, 768 bytes), the form an 8-bit frame buffer with a colour "
+                "lookup table loads."
+            ),
+        )
+        command.add_argument("input", help="the picture to reduce (see portray convert)")
+        command.add_argument(
+            "-o", "--output", metavar="NAME", help="NAME.idx and NAME.clut (default: beside the input)"
+        )
+        command.add_argument(
+            "--diffusion",
+            action="store_true",
+            help="Floyd-Steinberg error diffusion instead of "
+            + ("the ordered pattern" if name == "dither" else "the nearest entry"),
+        )
+        if name == "mclut":
+            command.add_argument(
+                "--colors",
+                type=_positive_int,
+                default=256,
+                metavar="N",
+                help="palette entries to choose (default 256)",
+            )
+        command.add_argument(
+            "--preview", metavar="IMAGE", help="also write the picture as the frame buffer shows it"
+        )
+        _add_display_options(command, source=True)
+        command.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+        command.set_defaults(handler=handler)
     return parser
+
+
+def _add_display_options(parser: argparse.ArgumentParser, source: bool) -> None:
+    group = parser.add_argument_group("display")
+    group.add_argument(
+        "--display",
+        metavar="PROFILE",
+        default=None,
+        help="the display profile: srgb (default), comtal-crt, film-recorder, or a profile file",
+    )
+    if source:
+        group.add_argument(
+            "--from-display",
+            metavar="PROFILE",
+            default="srgb",
+            help="the profile that the input's code values are for (default srgb)",
+        )
+    group.add_argument(
+        "--gamut",
+        choices=("desaturate", "clip"),
+        default="desaturate",
+        help="colours outside the primaries: toward white keeping hue (default), or clip",
+    )
+    group.add_argument(
+        "--highlights",
+        choices=("desaturate", "scale", "clip"),
+        default="desaturate",
+        help="colours brighter than white: burn toward white (default), scale down, or clip",
+    )
+    group.add_argument(
+        "--rle", action="store_true", help="LIBIMG and .idx files in the run-length form"
+    )
 
 
 def _positive_int(text: str) -> int:
@@ -165,24 +265,42 @@ def _size(text: str) -> tuple[int, int]:
     return width, height
 
 
-OUTPUT_KINDS = {".exr": "XYZ", ".png": "sRGB preview"}
+def _output_kind(output: Path, display: str | None) -> str:
+    from portray.pictures import is_libimg_name, output_bits
+
+    if is_libimg_name(output):
+        return f"LIBIMG, {display or 'srgb'}"
+    bits = output_bits(output)
+    if bits == 0:
+        return f"linear {display}" if display else "XYZ"
+    return f"{bits}-bit {display or 'srgb'}"
+
+
+def _usage_error(command: str, message: str) -> int:
+    print(f"portray {command}: error: {message}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def _display_choice(arguments: argparse.Namespace) -> tuple[DeviceProfile, DisplayOptions]:
+    from portray.display import DisplayOptions, load_profile
+
+    profile = load_profile(arguments.display or "srgb")
+    return profile, DisplayOptions(gamut=arguments.gamut, highlights=arguments.highlights)
 
 
 def _render(arguments: argparse.Namespace) -> int:
-    from pathlib import Path
+    from portray.errors import PortrayError
+    from portray.pictures import check_output_name
 
     output = Path(arguments.output)
-    if output.suffix.lower() not in OUTPUT_KINDS:
-        print(
-            f"portray render: error: cannot write {output.name!r}: expected an output ending in "
-            + " or ".join(OUTPUT_KINDS),
-            file=sys.stderr,
-        )
-        return EXIT_USAGE
+    try:
+        check_output_name(output)
+    except PortrayError as error:
+        return _usage_error("render", str(error))
+    profile, options = _display_choice(arguments)
 
     from portray import _core
-    from portray.imageio import write_image, write_xyz_exr
-    from portray.preview import srgb_preview
+    from portray.pictures import Picture, write_picture
     from portray.progress import ProgressBar
     from portray.rendering import DEFAULT_AA_THRESHOLD, RenderSettings, render
     from portray.spectral import BandLayout
@@ -220,19 +338,110 @@ def _render(arguments: argparse.Namespace) -> int:
         "portray:scene": str(arguments.scene),
         "portray:settings": settings.describe(),
     }
-    if output.suffix.lower() == ".exr":
-        write_xyz_exr(output, result.xyz, attributes)
-    else:
-        write_image(output, srgb_preview(result.xyz, result.white), attributes)
+    picture = Picture(xyz=result.xyz, white=result.white)
+    written = write_picture(
+        output,
+        picture,
+        profile,
+        explicit_display=arguments.display is not None,
+        options=options,
+        run_length=arguments.rle,
+        attributes=attributes,
+    )
     if not arguments.quiet:
         counters = result.counters
+        names = output if len(written) == 1 else ", ".join(str(path) for path in written)
         print(
-            f"wrote {output} ({OUTPUT_KINDS[output.suffix.lower()]}, "
+            f"wrote {names} ({_output_kind(output, arguments.display)}, "
             f"{settings.width}x{settings.height}): "
             f"{result.seconds:.2f} s, {counters['primary_rays']} primary rays, "
             f"{counters['refined_pixels']} pixels refined"
         )
     return EXIT_OK
+
+
+def _convert(arguments: argparse.Namespace) -> int:
+    from portray.display import load_profile
+    from portray.errors import PortrayError
+    from portray.pictures import check_output_name, read_picture, write_picture
+
+    output = Path(arguments.output)
+    try:
+        check_output_name(output)
+    except PortrayError as error:
+        return _usage_error("convert", str(error))
+    profile, options = _display_choice(arguments)
+    picture = read_picture(Path(arguments.input), load_profile(arguments.from_display))
+    attributes = {
+        key: value
+        for key, value in (picture.attributes or {}).items()
+        if key.startswith("portray:") and key != "portray:display"
+    }
+    attributes["Software"] = f"portray {_version()}"
+    written = write_picture(
+        output,
+        picture,
+        profile,
+        explicit_display=arguments.display is not None,
+        options=options,
+        run_length=arguments.rle,
+        attributes=attributes,
+    )
+    if not arguments.quiet:
+        print(f"wrote {', '.join(str(path) for path in written)} ({_output_kind(output, arguments.display)})")
+    return EXIT_OK
+
+
+def _reduce(arguments: argparse.Namespace, method: str) -> int:
+    from portray.display import load_profile
+    from portray.palette import diffused_dither, median_cut, ordered_dither, write_indexed
+    from portray.pictures import check_output_name, device_codes, read_picture
+
+    source = Path(arguments.input)
+    preview = Path(arguments.preview) if arguments.preview else None
+    if preview is not None:
+        from portray.errors import PortrayError
+
+        try:
+            check_output_name(preview)
+        except PortrayError as error:
+            return _usage_error(method, str(error))
+    profile, options = _display_choice(arguments)
+    picture = read_picture(source, load_profile(arguments.from_display))
+    codes = device_codes(picture, profile, options, bits=8)
+    if method == "dither":
+        image = diffused_dither(codes) if arguments.diffusion else ordered_dither(codes, profile)
+    else:
+        image = median_cut(codes, arguments.colors, diffusion=arguments.diffusion)
+    name = Path(arguments.output) if arguments.output else _beside(source)
+    index_path, table_path = write_indexed(name, image, run_length=arguments.rle)
+    written = [index_path, table_path]
+    if preview is not None:
+        from portray.pictures import Picture, write_picture
+
+        shown = Picture(codes=image.to_rgb(), bits=8, profile=profile)
+        written += write_picture(preview, shown, profile, explicit_display=True, options=options)
+    if not arguments.quiet:
+        print(
+            f"wrote {', '.join(str(path) for path in written)} "
+            f"({image.used} colours, {codes.shape[1]}x{codes.shape[0]}, {profile.name})"
+        )
+    return EXIT_OK
+
+
+def _beside(source: Path) -> Path:
+    from portray.libimg import libimg_stem
+
+    stem = libimg_stem(source)
+    return stem.with_suffix("") if stem.suffix else stem
+
+
+def _dither(arguments: argparse.Namespace) -> int:
+    return _reduce(arguments, "dither")
+
+
+def _mclut(arguments: argparse.Namespace) -> int:
+    return _reduce(arguments, "mclut")
 
 
 def _compile(arguments: argparse.Namespace) -> int:

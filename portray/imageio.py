@@ -54,6 +54,14 @@ def write_image(path: Path, pixels: np.ndarray, attributes: dict[str, Any] | Non
 
 def read_image(path: Path) -> tuple[np.ndarray, dict[str, Any]]:
     """Pixels as float32 ``(height, width, channels)`` and the metadata."""
+    pixels, attributes, _ = read_image_and_format(path)
+    return pixels, attributes
+
+
+def read_image_and_format(path: Path) -> tuple[np.ndarray, dict[str, Any], str]:
+    """As :func:`read_image`, and the file's pixel type (``"uint8"``,
+    ``"uint16"``, ``"half"``, ``"float"``...); integer types are scaled to
+    [0, 1]."""
     oiio = _oiio()
     image = oiio.ImageInput.open(str(path))
     if image is None:
@@ -61,14 +69,15 @@ def read_image(path: Path) -> tuple[np.ndarray, dict[str, Any]]:
     try:
         spec = image.spec()
         pixels = image.read_image("float")
+        error = image.geterror()
         attributes = {attribute.name: attribute.value for attribute in spec.extra_attribs}
+        pixel_type = str(spec.format)
     finally:
         image.close()
     if pixels is None:
-        raise PortrayError(f"{path}: cannot read the image")
-    return np.asarray(pixels, dtype=np.float32).reshape(
-        spec.height, spec.width, spec.nchannels
-    ), attributes
+        raise PortrayError(f"{path}: cannot read the image: {error or 'unreadable pixels'}")
+    shaped = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
+    return shaped, attributes, pixel_type
 
 
 def write_xyz_exr(path: Path, xyz: np.ndarray, attributes: dict[str, Any]) -> None:

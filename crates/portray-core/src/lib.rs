@@ -4,6 +4,7 @@
 
 pub mod csd;
 pub mod geometry;
+pub mod images;
 pub mod paths;
 pub mod render;
 pub mod scene;

@@ -46,3 +46,9 @@ pub fn csd_error(py: Python<'_>, error: &CsdError) -> PyErr {
     })();
     raise(py, "CsdError", &error.to_string(), fields)
 }
+
+/// A damaged run-length stream: `ValueError`, which `portray.libimg` turns
+/// into an error naming the file.
+pub fn rle_error(error: &portray_core::images::rle::RleError) -> PyErr {
+    pyo3::exceptions::PyValueError::new_err(error.to_string())
+}

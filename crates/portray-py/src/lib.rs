@@ -6,6 +6,7 @@
 
 mod convert;
 mod errors;
+mod images;
 mod rendering;
 
 use std::path::{Path, PathBuf};
@@ -136,6 +137,10 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(compile_text, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd, module)?)?;
     module.add_function(wrap_pyfunction!(rendering::render, module)?)?;
+    module.add_function(wrap_pyfunction!(images::rle_encode, module)?)?;
+    module.add_function(wrap_pyfunction!(images::rle_decode, module)?)?;
+    module.add_function(wrap_pyfunction!(images::nearest_entries, module)?)?;
+    module.add_function(wrap_pyfunction!(images::error_diffusion, module)?)?;
     module.add("MAX_BANDS", portray_core::render::MAX_BANDS)?;
     module.add("MAX_DEPTH", portray_core::render::MAX_DEPTH)?;
     module.add("MAX_THREADS", portray_core::render::MAX_THREADS)?;

@@ -1,0 +1,7 @@
+//! Image tools that run per pixel and would be slow in Python: the
+//! run-length codec of PORTRAY's LIBIMG files (docs/image-files.md) and
+//! colour-table mapping for 8-bit frame buffers (nearest entry, error
+//! diffusion).
+
+pub mod palette;
+pub mod rle;

@@ -1,0 +1,93 @@
+"""Bringing colours into a device's range.
+
+Chromaticity: the report's method (section 2.2). A colour outside the
+triangle of the primaries (some linear RGB component negative) moves on
+the straight line toward the white point in the chromaticity diagram,
+keeping its dominant wavelength and its luminance, until it reaches the
+triangle's edge. In linear RGB this is mixing with the grey of the same
+luminance: ``rgb + s (Y - rgb)`` with the least ``s`` that makes every
+component non-negative.
+
+Luminance: a colour whose largest component is above the white's (1) is
+brighter than the device can show. The default, ``desaturate``, moves it
+toward white at constant luminance until it fits, and turns it white when
+its luminance itself is above white's: over-exposed highlights burn out
+to white keeping their hue as long as they can, as on film. ``scale``
+divides by the largest component (hue and saturation kept, the highlight
+darkened), and ``clip`` clips each channel (hue shifts: the 1980s way).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+GAMUT_METHODS = ("desaturate", "clip")
+HIGHLIGHT_METHODS = ("desaturate", "scale", "clip")
+
+
+def desaturate_into_triangle(rgb: np.ndarray, luminance_weights: np.ndarray) -> np.ndarray:
+    """Moves colours with a negative component toward the grey of equal
+    luminance until none is negative; colours of zero or negative
+    luminance become black. ``luminance_weights`` is the Y row of the
+    device's RGB-to-XYZ matrix (it sums to 1)."""
+    rgb = np.asarray(rgb, dtype=float)
+    luminance = rgb @ luminance_weights
+    grey = luminance[..., None]
+    # Where the luminance is not positive the quotients are meaningless
+    # (0/0, negative); those colours become black below.
+    with np.errstate(all="ignore"):
+        needed = np.where(rgb < 0, -rgb / (grey - rgb), 0.0)
+        amount = np.max(needed, axis=-1, keepdims=True)
+        moved = rgb + amount * (grey - rgb)
+    result = np.where(grey > 0, moved, 0.0)
+    # Round-off may leave -1e-17 where a component was brought to zero.
+    return np.maximum(result, 0.0)
+
+
+def desaturate_highlights(rgb: np.ndarray, luminance_weights: np.ndarray) -> np.ndarray:
+    """Moves colours with a component above 1 toward the grey of equal
+    luminance until none is; colours brighter than white become white.
+    Expects no negative components."""
+    rgb = np.asarray(rgb, dtype=float)
+    luminance = rgb @ luminance_weights
+    grey = luminance[..., None]
+    # Where the luminance is at or above white the quotients can be 0/0;
+    # those colours become white below.
+    with np.errstate(all="ignore"):
+        needed = np.where(rgb > 1.0, (rgb - 1.0) / (rgb - grey), 0.0)
+        amount = np.max(needed, axis=-1, keepdims=True)
+        moved = rgb + amount * (grey - rgb)
+    result = np.where(grey >= 1.0, 1.0, moved)
+    return np.minimum(result, 1.0)
+
+
+def scale_highlights(rgb: np.ndarray) -> np.ndarray:
+    """Divides colours whose largest component is above 1 by it."""
+    rgb = np.asarray(rgb, dtype=float)
+    largest = np.max(rgb, axis=-1, keepdims=True)
+    return np.where(largest > 1.0, rgb / np.maximum(largest, 1.0), rgb)
+
+
+def map_gamut(
+    rgb: np.ndarray,
+    luminance_weights: np.ndarray,
+    gamut: str = "desaturate",
+    highlights: str = "desaturate",
+) -> np.ndarray:
+    """Linear device RGB into [0, 1]: chromaticity first, then luminance."""
+    if gamut not in GAMUT_METHODS:
+        raise ValueError(f"gamut method {gamut!r}: expected one of {', '.join(GAMUT_METHODS)}")
+    if highlights not in HIGHLIGHT_METHODS:
+        raise ValueError(
+            f"highlight method {highlights!r}: expected one of {', '.join(HIGHLIGHT_METHODS)}"
+        )
+    rgb = np.nan_to_num(np.asarray(rgb, dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
+    if gamut == "desaturate":
+        rgb = desaturate_into_triangle(rgb, luminance_weights)
+    else:
+        rgb = np.maximum(rgb, 0.0)
+    if highlights == "desaturate":
+        rgb = desaturate_highlights(rgb, luminance_weights)
+    elif highlights == "scale":
+        rgb = scale_highlights(rgb)
+    return np.clip(rgb, 0.0, 1.0)

@@ -1,0 +1,108 @@
+"""The display pipeline: scene CIE XYZ to the code values a device needs,
+and back to the light the device then emits.
+
+1. Bradford adaptation from the scene white (illuminant E for portray's
+   renders) to the device white, and the profile's 3 x 3 matrix to linear
+   device RGB (:mod:`portray.display.colorimetry`);
+2. gamut and luminance mapping into [0, 1] (:mod:`portray.display.gamut`);
+3. black-point compensation: scene black goes to the device's black
+   level and white to white, so the relative light asked of the curve is
+   the mapped value itself;
+4. encoding through the inverse transfer curve of each channel, and
+   rounding to the device's code values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from portray.display.colorimetry import rgb_to_xyz_matrix, xyz_to_device_matrix
+from portray.display.gamut import map_gamut
+from portray.display.profile import DeviceProfile
+from portray.display.transfer import decode_channels, encode_channels
+
+EQUAL_ENERGY_WHITE = np.array([1.0, 1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class DisplayOptions:
+    """How colours the device cannot show are handled (see
+    :mod:`portray.display.gamut`)."""
+
+    gamut: str = "desaturate"
+    highlights: str = "desaturate"
+
+    def describe(self) -> str:
+        return f"gamut {self.gamut}, highlights {self.highlights}"
+
+
+def xyz_to_device_linear(
+    xyz: np.ndarray,
+    profile: DeviceProfile,
+    scene_white: np.ndarray = EQUAL_ENERGY_WHITE,
+    options: DisplayOptions = DisplayOptions(),
+) -> np.ndarray:
+    """Linear device RGB in [0, 1] of scene XYZ, gamut mapped."""
+    matrix = xyz_to_device_matrix(profile, scene_white)
+    rgb = np.asarray(xyz, dtype=float) @ matrix.T
+    weights = rgb_to_xyz_matrix(profile)[1]
+    return map_gamut(rgb, weights, options.gamut, options.highlights)
+
+
+def quantize(codes: np.ndarray, bits: int) -> np.ndarray:
+    """Code values in [0, 1] as integers of ``bits`` bits (uint8 or uint16)."""
+    top = (1 << bits) - 1
+    dtype = np.uint8 if bits <= 8 else np.uint16
+    return np.round(np.clip(codes, 0.0, 1.0) * top).astype(dtype)
+
+
+def xyz_to_device_codes(
+    xyz: np.ndarray,
+    profile: DeviceProfile,
+    scene_white: np.ndarray = EQUAL_ENERGY_WHITE,
+    options: DisplayOptions = DisplayOptions(),
+    bits: int | None = None,
+) -> np.ndarray:
+    """The integer code values (``bits``, default the profile's) that show
+    scene XYZ on the device.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from portray.display import load_profile, xyz_to_device_codes
+    >>> xyz_to_device_codes(np.array([[1.0, 1.0, 1.0]]), load_profile("srgb")).tolist()
+    [[255, 255, 255]]
+    """
+    linear = xyz_to_device_linear(xyz, profile, scene_white, options)
+    return quantize(encode_channels(linear, profile), bits or profile.bits)
+
+
+def device_codes_to_linear(codes: np.ndarray, profile: DeviceProfile, bits: int) -> np.ndarray:
+    """Relative linear light per channel of integer code values (black
+    level not included: 0 at code 0)."""
+    scaled = np.asarray(codes, dtype=float) / ((1 << bits) - 1)
+    return decode_channels(scaled, profile)
+
+
+def device_codes_to_xyz(
+    codes: np.ndarray,
+    profile: DeviceProfile,
+    bits: int,
+    scene_white: np.ndarray | None = EQUAL_ENERGY_WHITE,
+) -> np.ndarray:
+    """The XYZ a device shows for integer code values, black level
+    included (device white has Y = 1), adapted back to ``scene_white``
+    when given (``None`` leaves it relative to the device white)."""
+    light = device_codes_to_linear(codes, profile, bits)
+    black = profile.black_level
+    emitted = black + (1.0 - black) * light
+    xyz = emitted @ rgb_to_xyz_matrix(profile).T
+    if scene_white is None:
+        return np.asarray(xyz)
+    back = np.linalg.inv(xyz_to_device_matrix(profile, scene_white)) @ np.linalg.inv(
+        rgb_to_xyz_matrix(profile)
+    )
+    result: np.ndarray = xyz @ back.T
+    return result

@@ -1,0 +1,365 @@
+"""Device profiles: what an output device does with RGB values.
+
+A profile is a versioned JSON file (``docs/display.md`` describes every
+field): the chromaticities of the device's primaries and white (or the
+primaries' emission spectra, from which they are computed), its black
+level, and a transfer curve per channel (a gamma, the sRGB curve, or a
+1-D table measured by calibration). Unknown fields are errors, so a typing
+mistake never silently falls back to a default.
+
+Examples
+--------
+>>> from portray.display import load_profile
+>>> profile = load_profile("srgb")
+>>> profile.name, profile.white
+('srgb', (0.3127, 0.329))
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from portray.errors import PortrayError
+
+FORMAT = "portray-display-profile"
+FORMAT_VERSION = 1
+CHANNELS = ("red", "green", "blue")
+
+
+class ProfileError(PortrayError, ValueError):
+    """A profile that does not exist or cannot be read."""
+
+
+@dataclass(frozen=True)
+class Transfer:
+    """How a channel's code value ``v`` in [0, 1] becomes light.
+
+    ``kind`` is ``"gamma"`` (``v ** gamma``), ``"srgb"`` (IEC 61966-2-1) or
+    ``"table"`` (``table[i]`` is the light at ``v = i / (len - 1)``, linear
+    in between). The light is relative: 0 at code 0, 1 at full code; the
+    profile's black level is added on top of it by the device.
+    """
+
+    kind: str
+    gamma: float = 1.0
+    table: tuple[float, ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        if self.kind == "gamma":
+            return {"kind": "gamma", "gamma": self.gamma}
+        if self.kind == "table":
+            return {"kind": "table", "table": list(self.table)}
+        return {"kind": self.kind}
+
+
+@dataclass(frozen=True)
+class DeviceProfile:
+    """An output device: primaries, white, black level, transfer curves.
+
+    Attributes
+    ----------
+    name
+        The profile's name (what ``--display`` takes for shipped ones).
+    primaries
+        CIE 1931 xy of the red, green and blue primaries.
+    white
+        CIE 1931 xy of the device white (all channels at full code).
+    black_level
+        Luminance at code 0 relative to the white's (0 for an ideal device).
+    transfers
+        One :class:`Transfer` per channel, red, green, blue.
+    bits
+        Bits per channel of the device's code values.
+    """
+
+    name: str
+    primaries: tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
+    white: tuple[float, float]
+    transfers: tuple[Transfer, Transfer, Transfer]
+    black_level: float = 0.0
+    bits: int = 8
+    description: str = ""
+    source: str = ""
+    placeholder: bool = False
+    extra: dict[str, Any] = field(default_factory=dict, compare=False)
+
+    @property
+    def white_xyz(self) -> np.ndarray:
+        """The device white as XYZ with Y = 1."""
+        x, y = self.white
+        return np.array([x / y, 1.0, (1.0 - x - y) / y])
+
+    def describe(self) -> str:
+        """A one-line identification for image metadata."""
+        return f"{self.name} ({FORMAT} v{FORMAT_VERSION})"
+
+    def to_json(self) -> dict[str, Any]:
+        """The profile as the JSON object :func:`read_profile` reads."""
+        document: dict[str, Any] = {
+            "format": FORMAT,
+            "version": FORMAT_VERSION,
+            "name": self.name,
+            "description": self.description,
+            "source": self.source,
+            "placeholder": self.placeholder,
+            "primaries": {
+                channel: list(xy) for channel, xy in zip(CHANNELS, self.primaries, strict=True)
+            },
+            "white": list(self.white),
+            "black_level": self.black_level,
+            "bits": self.bits,
+        }
+        if len(set(self.transfers)) == 1:
+            document["transfer"] = self.transfers[0].to_json()
+        else:
+            document["transfer"] = {
+                channel: transfer.to_json()
+                for channel, transfer in zip(CHANNELS, self.transfers, strict=True)
+            }
+        return document
+
+
+def shipped_profiles() -> list[str]:
+    """The names of the profiles shipped with portray."""
+    folder = resources.files("portray").joinpath("data/profiles")
+    return sorted(
+        entry.name.removesuffix(".json") for entry in folder.iterdir() if entry.name.endswith(".json")
+    )
+
+
+def load_profile(name_or_path: str | Path) -> DeviceProfile:
+    """A shipped profile by name (``srgb``, ``comtal-crt``, ``film-recorder``)
+    or a profile file by path."""
+    text_name = str(name_or_path)
+    if isinstance(name_or_path, str) and text_name in shipped_profiles():
+        resource = resources.files("portray").joinpath(f"data/profiles/{text_name}.json")
+        return parse_profile(resource.read_text(encoding="utf-8"), f"shipped profile {text_name}")
+    path = Path(name_or_path)
+    if not path.exists():
+        raise ProfileError(
+            f"{text_name}: no such profile: neither a shipped one ("
+            + ", ".join(shipped_profiles())
+            + ") nor a file"
+        )
+    return read_profile(path)
+
+
+def read_profile(path: Path) -> DeviceProfile:
+    """Reads a profile file."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise ProfileError(f"{path}: cannot read the profile: {error}") from None
+    return parse_profile(text, str(path))
+
+
+def write_profile(path: Path, profile: DeviceProfile) -> None:
+    """Writes a profile file atomically."""
+    from portray.atomic import write_text_atomically
+
+    write_text_atomically(path, json.dumps(profile.to_json(), indent=2) + "\n")
+
+
+def parse_profile(text: str, where: str) -> DeviceProfile:
+    """A profile from JSON text; ``where`` names it in error messages."""
+    try:
+        document = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise ProfileError(
+            f"{where}:{error.lineno}:{error.colno}: not valid JSON: {error.msg}"
+        ) from None
+    reader = _Reader(where)
+    return reader.profile(document)
+
+
+class _Reader:
+    """Checks a profile document field by field, naming the field at fault."""
+
+    KEYS = {
+        "format",
+        "version",
+        "name",
+        "description",
+        "source",
+        "placeholder",
+        "primaries",
+        "primary_spectra",
+        "white",
+        "black_level",
+        "bits",
+        "transfer",
+    }
+
+    def __init__(self, where: str) -> None:
+        self.where = where
+
+    def fail(self, key: str, problem: str) -> ProfileError:
+        return ProfileError(f"{self.where}: {key}: {problem}")
+
+    def profile(self, document: Any) -> DeviceProfile:
+        if not isinstance(document, dict):
+            raise ProfileError(f"{self.where}: expected a JSON object at the top")
+        unknown = sorted(set(document) - self.KEYS)
+        if unknown:
+            raise self.fail(unknown[0], "unknown field (expected one of " + ", ".join(sorted(self.KEYS)) + ")")
+        if document.get("format") != FORMAT:
+            raise self.fail("format", f"expected {FORMAT!r}, not {document.get('format')!r}")
+        if document.get("version") != FORMAT_VERSION:
+            raise self.fail(
+                "version",
+                f"this portray reads version {FORMAT_VERSION}, not {document.get('version')!r}",
+            )
+        name = self.string(document, "name", required=True)
+        if "primaries" in document and "primary_spectra" in document:
+            raise self.fail("primary_spectra", "give primaries or primary_spectra, not both")
+        if "primaries" in document:
+            primaries = self.primaries(document["primaries"])
+            if "white" not in document:
+                raise self.fail("white", "required with primaries")
+            white = self.chromaticity(document["white"], "white")
+        elif "primary_spectra" in document:
+            primaries, spectral_white = self.spectra(document["primary_spectra"])
+            white = (
+                self.chromaticity(document["white"], "white")
+                if "white" in document
+                else spectral_white
+            )
+        else:
+            raise self.fail("primaries", "required (or primary_spectra)")
+        black_level = self.number(document, "black_level", 0.0)
+        if not 0.0 <= black_level < 1.0:
+            raise self.fail("black_level", f"expected a value in [0, 1), not {black_level}")
+        bits = document.get("bits", 8)
+        if not isinstance(bits, int) or isinstance(bits, bool) or bits not in (8, 10, 12, 16):
+            raise self.fail("bits", f"expected 8, 10, 12 or 16, not {bits!r}")
+        placeholder = document.get("placeholder", False)
+        if not isinstance(placeholder, bool):
+            raise self.fail("placeholder", f"expected true or false, not {placeholder!r}")
+        if "transfer" not in document:
+            raise self.fail("transfer", "required")
+        transfers = self.transfers(document["transfer"])
+        profile = DeviceProfile(
+            name=name,
+            primaries=primaries,
+            white=white,
+            transfers=transfers,
+            black_level=black_level,
+            bits=bits,
+            description=self.string(document, "description"),
+            source=self.string(document, "source"),
+            placeholder=placeholder,
+        )
+        from portray.display.colorimetry import rgb_to_xyz_matrix
+
+        try:
+            rgb_to_xyz_matrix(profile)
+        except np.linalg.LinAlgError:
+            raise self.fail("primaries", "the three primaries lie on one line") from None
+        return profile
+
+    def string(self, document: dict[str, Any], key: str, required: bool = False) -> str:
+        value = document.get(key, None if required else "")
+        if not isinstance(value, str) or (required and not value):
+            raise self.fail(key, f"expected a non-empty string, not {value!r}" if required else f"expected a string, not {value!r}")
+        return value
+
+    def number(self, document: dict[str, Any], key: str, default: float) -> float:
+        value = document.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+            raise self.fail(key, f"expected a number, not {value!r}")
+        return float(value)
+
+    def chromaticity(self, value: Any, key: str) -> tuple[float, float]:
+        if (
+            not isinstance(value, list)
+            or len(value) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+        ):
+            raise self.fail(key, f"expected [x, y], not {value!r}")
+        x, y = float(value[0]), float(value[1])
+        if not (0.0 <= x <= 1.0 and 0.0 < y <= 1.0 and x + y <= 1.0):
+            raise self.fail(key, f"[{x}, {y}] is not a chromaticity (x, y >= 0, y > 0, x + y <= 1)")
+        return x, y
+
+    def primaries(
+        self, value: Any
+    ) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
+        if not isinstance(value, dict) or set(value) != set(CHANNELS):
+            raise self.fail("primaries", f"expected an object with red, green and blue, not {value!r}")
+        red, green, blue = (self.chromaticity(value[c], f"primaries.{c}") for c in CHANNELS)
+        return red, green, blue
+
+    def spectra(
+        self, value: Any
+    ) -> tuple[tuple[tuple[float, float], tuple[float, float], tuple[float, float]], tuple[float, float]]:
+        keys = {"wavelengths_nm", *CHANNELS}
+        if not isinstance(value, dict) or set(value) != keys:
+            raise self.fail("primary_spectra", "expected an object with wavelengths_nm, red, green, blue")
+        arrays = {}
+        for key in keys:
+            try:
+                arrays[key] = np.asarray(value[key], dtype=float)
+            except (TypeError, ValueError):
+                raise self.fail(f"primary_spectra.{key}", "expected a list of numbers") from None
+            if arrays[key].ndim != 1 or not np.all(np.isfinite(arrays[key])):
+                raise self.fail(f"primary_spectra.{key}", "expected a list of finite numbers")
+        wavelengths = arrays["wavelengths_nm"]
+        if len(wavelengths) < 2 or not np.all(np.diff(wavelengths) > 0):
+            raise self.fail("primary_spectra.wavelengths_nm", "expected increasing wavelengths")
+        for channel in CHANNELS:
+            if arrays[channel].shape != wavelengths.shape:
+                raise self.fail(f"primary_spectra.{channel}", "expected one value per wavelength")
+            if np.any(arrays[channel] < 0) or not np.any(arrays[channel] > 0):
+                raise self.fail(f"primary_spectra.{channel}", "expected non-negative values, not all zero")
+        from portray.display.colorimetry import chromaticity_of_spectrum
+
+        xyz = [chromaticity_of_spectrum(wavelengths, arrays[c]) for c in CHANNELS]
+        chromaticities = tuple(self.chromaticity(list(xy), f"primary_spectra.{c}") for (xy, _), c in zip(xyz, CHANNELS, strict=True))
+        white_xyz = sum(total for _, total in xyz)
+        white = (float(white_xyz[0] / white_xyz.sum()), float(white_xyz[1] / white_xyz.sum()))
+        return chromaticities, white  # type: ignore[return-value]
+
+    def transfers(self, value: Any) -> tuple[Transfer, Transfer, Transfer]:
+        if isinstance(value, dict) and set(value) == set(CHANNELS):
+            red, green, blue = (self.transfer(value[c], f"transfer.{c}") for c in CHANNELS)
+            return red, green, blue
+        one = self.transfer(value, "transfer")
+        return one, one, one
+
+    def transfer(self, value: Any, key: str) -> Transfer:
+        if not isinstance(value, dict) or "kind" not in value:
+            raise self.fail(key, "expected an object with a kind (gamma, srgb or table), or one per channel")
+        kind = value["kind"]
+        allowed = {"gamma": {"kind", "gamma"}, "srgb": {"kind"}, "table": {"kind", "table"}}
+        if kind not in allowed:
+            raise self.fail(f"{key}.kind", f"expected gamma, srgb or table, not {kind!r}")
+        unknown = sorted(set(value) - allowed[kind])
+        if unknown:
+            raise self.fail(f"{key}.{unknown[0]}", f"unknown field for a {kind} transfer")
+        if kind == "gamma":
+            gamma = value.get("gamma")
+            if isinstance(gamma, bool) or not isinstance(gamma, int | float) or not 0.1 <= gamma <= 10:
+                raise self.fail(f"{key}.gamma", f"expected a number from 0.1 to 10, not {gamma!r}")
+            return Transfer("gamma", gamma=float(gamma))
+        if kind == "table":
+            table = value.get("table")
+            if not isinstance(table, list) or len(table) < 2:
+                raise self.fail(f"{key}.table", "expected a list of at least 2 numbers")
+            try:
+                values = np.asarray(table, dtype=float)
+            except (TypeError, ValueError):
+                raise self.fail(f"{key}.table", "expected a list of numbers") from None
+            if not np.all(np.isfinite(values)):
+                raise self.fail(f"{key}.table", "expected finite numbers")
+            if values[0] != 0.0 or values[-1] != 1.0:
+                raise self.fail(f"{key}.table", "expected relative light from 0 (code 0) to 1 (full code)")
+            if np.any(np.diff(values) <= 0):
+                raise self.fail(f"{key}.table", "expected strictly increasing values (a monotonic device)")
+            return Transfer("table", table=tuple(float(v) for v in values))
+        return Transfer("srgb")

@@ -1,0 +1,57 @@
+"""Transfer curves: device code values to relative light and back.
+
+Encoding through the inverse of the device's curve is the compensation
+Catmull describes (report section 2.3): the code sent is the one whose
+light is the linear value wanted.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from portray.display.profile import DeviceProfile, Transfer
+
+
+def decode(codes: np.ndarray, transfer: Transfer) -> np.ndarray:
+    """Relative light (0 to 1) of code values in [0, 1]."""
+    codes = np.clip(np.asarray(codes, dtype=float), 0.0, 1.0)
+    if transfer.kind == "gamma":
+        return np.power(codes, transfer.gamma)
+    if transfer.kind == "srgb":
+        return np.where(
+            codes <= 0.04045, codes / 12.92, np.power((codes + 0.055) / 1.055, 2.4)
+        )
+    grid = np.linspace(0.0, 1.0, len(transfer.table))
+    return np.interp(codes, grid, np.asarray(transfer.table))
+
+
+def encode(light: np.ndarray, transfer: Transfer) -> np.ndarray:
+    """Code values in [0, 1] whose light is ``light`` (relative, clipped
+    to [0, 1] first: callers map the gamut before this)."""
+    light = np.clip(np.asarray(light, dtype=float), 0.0, 1.0)
+    if transfer.kind == "gamma":
+        return np.power(light, 1.0 / transfer.gamma)
+    if transfer.kind == "srgb":
+        return np.where(
+            light <= 0.0031308,
+            12.92 * light,
+            1.055 * np.power(np.maximum(light, 0.0031308), 1 / 2.4) - 0.055,
+        )
+    grid = np.linspace(0.0, 1.0, len(transfer.table))
+    return np.interp(light, np.asarray(transfer.table), grid)
+
+
+def encode_channels(light: np.ndarray, profile: DeviceProfile) -> np.ndarray:
+    """Each channel of ``(..., 3)`` light through its own inverse curve."""
+    out = np.empty(np.shape(light), dtype=float)
+    for channel, transfer in enumerate(profile.transfers):
+        out[..., channel] = encode(light[..., channel], transfer)
+    return out
+
+
+def decode_channels(codes: np.ndarray, profile: DeviceProfile) -> np.ndarray:
+    """Each channel of ``(..., 3)`` code values through its own curve."""
+    out = np.empty(np.shape(codes), dtype=float)
+    for channel, transfer in enumerate(profile.transfers):
+        out[..., channel] = decode(codes[..., channel], transfer)
+    return out

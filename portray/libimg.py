@@ -1,0 +1,159 @@
+"""PORTRAY's own image files (LIBIMG, report section 2.3): a picture
+``thing`` is three files ``thing.red``, ``thing.grn`` and ``thing.blu``,
+one 8-bit plane each, row-major from the top left.
+
+Two forms, described byte by byte in ``docs/image-files.md``:
+
+* expanded: the plane's bytes and nothing else, so the image is square and
+  its side is the square root of the file size;
+* run-length: a 20-byte header (magic ``PRLE``, version, width, height,
+  CRC-32 of the plane) and rows coded with PackBits-style packets, which
+  also allows non-square images.
+
+Readers tell the forms apart by the header. Every write goes to temporary
+files renamed into place, so a failure leaves no partial picture.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+import zlib
+from contextlib import ExitStack
+from pathlib import Path
+
+import numpy as np
+
+from portray.atomic import atomic_path
+from portray.errors import PortrayError
+
+CHANNEL_SUFFIXES = (".red", ".grn", ".blu")
+MAGIC = b"PRLE"
+VERSION = 1
+HEADER = struct.Struct("<4sB3xIII")
+LARGEST_SIDE = 65536
+
+
+class ImageFileError(PortrayError, ValueError):
+    """A LIBIMG file that is missing, damaged or inconsistent."""
+
+
+def libimg_stem(path: str | Path) -> Path:
+    """The picture name of ``thing``, ``thing.red``, ``thing.grn`` or ``thing.blu``."""
+    path = Path(path)
+    return path.with_suffix("") if path.suffix in CHANNEL_SUFFIXES else path
+
+
+def channel_paths(stem: str | Path) -> tuple[Path, Path, Path]:
+    """``stem.red``, ``stem.grn``, ``stem.blu``."""
+    stem = libimg_stem(stem)
+    red, green, blue = (stem.with_name(stem.name + suffix) for suffix in CHANNEL_SUFFIXES)
+    return red, green, blue
+
+
+def encode_plane(plane: np.ndarray, run_length: bool) -> bytes:
+    """The bytes of one channel file for a ``(height, width)`` uint8 plane."""
+    plane = _checked_plane(plane)
+    height, width = plane.shape
+    data = plane.tobytes()
+    if not run_length:
+        if height != width:
+            raise ImageFileError(
+                f"the expanded form holds square images only, not {width}x{height}: "
+                "use the run-length form"
+            )
+        return data
+    from portray import _core
+
+    header = HEADER.pack(MAGIC, VERSION, width, height, zlib.crc32(data))
+    return header + _core.rle_encode(data, width)
+
+
+def decode_plane(data: bytes, where: str) -> tuple[np.ndarray, bool]:
+    """A plane and whether it was run-length coded, from a file's bytes."""
+    if data[: len(MAGIC)] == MAGIC:
+        return _decode_run_length(data, where), True
+    side = math.isqrt(len(data))
+    if len(data) == 0 or side * side != len(data):
+        raise ImageFileError(
+            f"{where}: {len(data)} bytes is neither a run-length file (no PRLE header) nor a "
+            "square expanded image (its size must be a square number of bytes)"
+        )
+    return np.frombuffer(data, dtype=np.uint8).reshape(side, side).copy(), False
+
+
+def _decode_run_length(data: bytes, where: str) -> np.ndarray:
+    if len(data) < HEADER.size:
+        raise ImageFileError(f"{where}: the run-length header is cut short ({len(data)} bytes)")
+    magic, version, width, height, crc = HEADER.unpack_from(data)
+    if version != VERSION or data[5:8] != b"\0\0\0":
+        raise ImageFileError(
+            f"{where}: run-length version {version} with flags {data[5:8].hex()}: "
+            f"this portray reads version {VERSION}"
+        )
+    if not (1 <= width <= LARGEST_SIDE and 1 <= height <= LARGEST_SIDE):
+        raise ImageFileError(f"{where}: the header gives an image of {width}x{height} pixels")
+    from portray import _core
+
+    try:
+        pixels = _core.rle_decode(data[HEADER.size :], width, height)
+    except ValueError as error:
+        raise ImageFileError(f"{where}: damaged run-length data: {error}") from None
+    if zlib.crc32(pixels) != crc:
+        raise ImageFileError(f"{where}: the pixels do not match the header's CRC-32: the file is corrupt")
+    return np.frombuffer(pixels, dtype=np.uint8).reshape(height, width).copy()
+
+
+def read_plane(path: Path) -> tuple[np.ndarray, bool]:
+    """One channel (or index) file: the plane and whether it was run-length."""
+    try:
+        data = path.read_bytes()
+    except OSError as error:
+        raise ImageFileError(f"{path}: cannot read: {error.strerror}") from None
+    return decode_plane(data, str(path))
+
+
+def write_plane(path: Path, plane: np.ndarray, run_length: bool) -> None:
+    """Writes one channel (or index) file atomically."""
+    data = encode_plane(plane, run_length)
+    with atomic_path(path) as temporary:
+        temporary.write_bytes(data)
+
+
+def read_libimg(stem: str | Path) -> np.ndarray:
+    """The ``(height, width, 3)`` uint8 picture of ``stem.red/.grn/.blu``."""
+    planes = []
+    for path in channel_paths(stem):
+        if not path.exists():
+            raise ImageFileError(f"{path}: no such file (a LIBIMG picture is three files)")
+        planes.append((path, read_plane(path)[0]))
+    shapes = {plane.shape for _, plane in planes}
+    if len(shapes) != 1:
+        sizes = ", ".join(f"{path.name} {p.shape[1]}x{p.shape[0]}" for path, p in planes)
+        raise ImageFileError(f"{libimg_stem(stem)}: the channel files do not match: {sizes}")
+    return np.stack([plane for _, plane in planes], axis=-1)
+
+
+def write_libimg(stem: str | Path, rgb: np.ndarray, run_length: bool = False) -> tuple[Path, ...]:
+    """Writes ``(height, width, 3)`` uint8 as the three channel files; all
+    three appear together or none does."""
+    rgb = np.asarray(rgb)
+    if rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise ImageFileError(f"expected (height, width, 3) pixels, not shape {rgb.shape}")
+    encoded = [encode_plane(rgb[..., channel], run_length) for channel in range(3)]
+    paths = channel_paths(stem)
+    with ExitStack() as stack:
+        temporaries = [stack.enter_context(atomic_path(path)) for path in paths]
+        for temporary, data in zip(temporaries, encoded, strict=True):
+            temporary.write_bytes(data)
+    return paths
+
+
+def _checked_plane(plane: np.ndarray) -> np.ndarray:
+    plane = np.asarray(plane)
+    if plane.dtype != np.uint8 or plane.ndim != 2:
+        raise ImageFileError(f"a plane is (height, width) uint8, not {plane.dtype} of shape {plane.shape}")
+    height, width = plane.shape
+    if not (1 <= width <= LARGEST_SIDE and 1 <= height <= LARGEST_SIDE):
+        raise ImageFileError(f"a plane is 1 to {LARGEST_SIDE} pixels on each side, not {width}x{height}")
+    return np.ascontiguousarray(plane)

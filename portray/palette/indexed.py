@@ -1,0 +1,75 @@
+"""An 8-bit picture with its colour table: what an 8-bit frame buffer with
+a colour lookup table loads. On disk (``docs/image-files.md``) it is
+``NAME.idx``, a one-plane LIBIMG file of indices, and ``NAME.clut``, 768
+bytes: 256 entries of red, green, blue code values."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from portray.atomic import atomic_path
+from portray.libimg import ImageFileError, encode_plane, read_plane
+
+TABLE_ENTRIES = 256
+
+
+@dataclass(frozen=True)
+class IndexedImage:
+    """``indices`` is ``(height, width)`` uint8; ``table`` is ``(256, 3)``
+    uint8 device code values; ``used`` entries of it are meaningful."""
+
+    indices: np.ndarray
+    table: np.ndarray
+    used: int
+
+    def to_rgb(self) -> np.ndarray:
+        """The ``(height, width, 3)`` code values the frame buffer shows."""
+        result: np.ndarray = self.table[self.indices]
+        return result
+
+
+def table_of(colors: np.ndarray) -> np.ndarray:
+    """A full 256-entry table beginning with ``colors``, the rest black."""
+    table = np.zeros((TABLE_ENTRIES, 3), dtype=np.uint8)
+    table[: len(colors)] = colors
+    return table
+
+
+def indexed_paths(name: str | Path) -> tuple[Path, Path]:
+    """``NAME.idx`` and ``NAME.clut`` (a given .idx or .clut suffix is dropped)."""
+    path = Path(name)
+    if path.suffix in (".idx", ".clut"):
+        path = path.with_suffix("")
+    return path.with_name(path.name + ".idx"), path.with_name(path.name + ".clut")
+
+
+def write_indexed(name: str | Path, image: IndexedImage, run_length: bool = False) -> tuple[Path, Path]:
+    """Writes both files; a failure leaves neither."""
+    index_path, table_path = indexed_paths(name)
+    index_data = encode_plane(image.indices, run_length)
+    table = np.asarray(image.table, dtype=np.uint8)
+    if table.shape != (TABLE_ENTRIES, 3):
+        raise ImageFileError(f"a colour table has 256 RGB entries, not shape {table.shape}")
+    with atomic_path(index_path) as index_temporary, atomic_path(table_path) as table_temporary:
+        index_temporary.write_bytes(index_data)
+        table_temporary.write_bytes(table.tobytes())
+    return index_path, table_path
+
+
+def read_indexed(name: str | Path) -> IndexedImage:
+    """Reads ``NAME.idx`` and ``NAME.clut``."""
+    index_path, table_path = indexed_paths(name)
+    indices, _ = read_plane(index_path)
+    try:
+        data = table_path.read_bytes()
+    except OSError as error:
+        raise ImageFileError(f"{table_path}: cannot read: {error.strerror}") from None
+    if len(data) != TABLE_ENTRIES * 3:
+        raise ImageFileError(
+            f"{table_path}: a colour table is {TABLE_ENTRIES * 3} bytes, not {len(data)}"
+        )
+    table = np.frombuffer(data, dtype=np.uint8).reshape(TABLE_ENTRIES, 3).copy()
+    return IndexedImage(indices, table, int(indices.max()) + 1)

@@ -1,0 +1,202 @@
+"""Pictures in and out of every format portray handles, for ``render``,
+``convert``, ``dither`` and ``mclut``.
+
+A picture read is either scene-referred colour (float images: CIE XYZ
+marked by the OpenEXR chromaticities attribute, or linear RGB with the
+primaries that attribute gives, Rec. 709 when it is absent) or device code
+values (8- and 16-bit images, LIBIMG files, index-plus-table pictures),
+which belong to a display profile: ``--from-display``, sRGB by default.
+
+What is written follows the output's name:
+
+* ``.exr``: float CIE XYZ (white E), or, with an explicit display
+  profile, the device's linear RGB with the profile's chromaticities;
+* ``.png``, ``.jpg``: 8-bit code values, ``.tif``/``.tiff``: 16-bit;
+* no suffix, or ``.red``/``.grn``/``.blu``: a LIBIMG picture (8-bit).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from portray.display import (
+    EQUAL_ENERGY_WHITE,
+    DeviceProfile,
+    DisplayOptions,
+    device_codes_to_linear,
+    quantize,
+    xyz_to_device_codes,
+    xyz_to_device_linear,
+)
+from portray.display.colorimetry import bradford_adaptation, rgb_to_xyz_matrix
+from portray.errors import PortrayError
+from portray.imageio import XYZ_CHROMATICITIES, read_image_and_format, write_image, write_xyz_exr
+from portray.libimg import CHANNEL_SUFFIXES, channel_paths, libimg_stem, read_libimg, write_libimg
+
+FLOAT_SUFFIXES = (".exr", ".hdr")
+EIGHT_BIT_SUFFIXES = (".png", ".jpg", ".jpeg")
+SIXTEEN_BIT_SUFFIXES = (".tif", ".tiff")
+REC709_CHROMATICITIES = (0.64, 0.33, 0.30, 0.60, 0.15, 0.06, 0.3127, 0.3290)
+
+
+@dataclass(frozen=True)
+class Picture:
+    """Scene colour (``xyz`` relative to ``white``, Y = 1 for white) or
+    device ``codes`` of ``bits`` bits for ``profile``; never both."""
+
+    xyz: np.ndarray | None = None
+    white: np.ndarray = field(default_factory=lambda: EQUAL_ENERGY_WHITE.copy())
+    codes: np.ndarray | None = None
+    bits: int = 8
+    profile: DeviceProfile | None = None
+    attributes: dict[str, Any] | None = None
+
+    def to_xyz(self) -> tuple[np.ndarray, np.ndarray]:
+        """XYZ and its white; device codes are decoded through their
+        profile's curves (relative light, black level excluded, the inverse
+        of the black-point compensation of encoding)."""
+        if self.xyz is not None:
+            return self.xyz, self.white
+        assert self.codes is not None and self.profile is not None
+        linear = device_codes_to_linear(self.codes, self.profile, self.bits)
+        return linear @ rgb_to_xyz_matrix(self.profile).T, self.profile.white_xyz
+
+
+def is_libimg_name(path: Path) -> bool:
+    """Whether an output name means a LIBIMG picture."""
+    return path.suffix == "" or path.suffix in CHANNEL_SUFFIXES
+
+
+def read_picture(path: Path, source_display: DeviceProfile) -> Picture:
+    """Reads any picture; code values are taken as ``source_display``'s."""
+    if path.suffix in CHANNEL_SUFFIXES or (
+        path.suffix == "" and channel_paths(path)[0].exists()
+    ):
+        return Picture(codes=read_libimg(libimg_stem(path)), bits=8, profile=source_display)
+    if path.suffix in (".idx", ".clut"):
+        from portray.palette import read_indexed
+
+        return Picture(codes=read_indexed(path).to_rgb(), bits=8, profile=source_display)
+    if not path.exists():
+        raise PortrayError(f"{path}: no such file")
+    pixels, attributes, format_name = read_image_and_format(path)
+    if pixels.shape[2] < 3:
+        pixels = np.repeat(pixels[..., :1], 3, axis=2)
+    pixels = pixels[..., :3]
+    if format_name in ("float", "half", "double"):
+        if not np.all(np.isfinite(pixels)):
+            raise PortrayError(f"{path}: the image holds NaN or infinite values")
+        chromaticities = tuple(attributes.get("chromaticities", REC709_CHROMATICITIES))
+        if np.allclose(chromaticities, XYZ_CHROMATICITIES, atol=1e-6):
+            return Picture(xyz=pixels.astype(float), white=EQUAL_ENERGY_WHITE, attributes=attributes)
+        profile = _linear_profile(chromaticities, str(path))
+        xyz = pixels.astype(float) @ rgb_to_xyz_matrix(profile).T
+        return Picture(xyz=xyz, white=profile.white_xyz, attributes=attributes)
+    bits = 16 if format_name in ("uint16", "int16") else 8
+    scale = (1 << bits) - 1
+    codes = np.round(np.clip(pixels, 0.0, 1.0) * scale).astype(np.uint16 if bits == 16 else np.uint8)
+    return Picture(codes=codes, bits=bits, profile=source_display, attributes=attributes)
+
+
+def _linear_profile(chromaticities: tuple[float, ...], where: str) -> DeviceProfile:
+    from portray.display import Transfer
+
+    values = [float(v) for v in chromaticities]
+    if len(values) != 8:
+        raise PortrayError(f"{where}: a chromaticities attribute has 8 numbers, not {len(values)}")
+    transfer = Transfer("gamma", gamma=1.0)
+    try:
+        profile = DeviceProfile(
+            name="linear",
+            primaries=((values[0], values[1]), (values[2], values[3]), (values[4], values[5])),
+            white=(values[6], values[7]),
+            transfers=(transfer, transfer, transfer),
+        )
+        rgb_to_xyz_matrix(profile)
+    except (np.linalg.LinAlgError, ZeroDivisionError):
+        raise PortrayError(f"{where}: its chromaticities attribute is not a usable RGB space") from None
+    return profile
+
+
+def output_bits(path: Path) -> int:
+    """Bits per channel an output of this name holds (0 for float)."""
+    suffix = path.suffix.lower()
+    if suffix in FLOAT_SUFFIXES:
+        return 0
+    if suffix in SIXTEEN_BIT_SUFFIXES:
+        return 16
+    return 8
+
+
+def check_output_name(path: Path) -> None:
+    """Refuses an output name whose format portray does not write."""
+    suffix = path.suffix.lower()
+    known = FLOAT_SUFFIXES + EIGHT_BIT_SUFFIXES + SIXTEEN_BIT_SUFFIXES
+    if not (is_libimg_name(path) or suffix in known):
+        raise PortrayError(
+            f"{path}: cannot write {suffix!r} files: expected .exr, .png, .jpg, .tif, or a name "
+            "without a suffix (LIBIMG .red/.grn/.blu files)"
+        )
+
+
+def write_picture(
+    path: Path,
+    picture: Picture,
+    profile: DeviceProfile,
+    explicit_display: bool,
+    options: DisplayOptions = DisplayOptions(),
+    run_length: bool = False,
+    attributes: dict[str, Any] | None = None,
+) -> list[Path]:
+    """Writes ``picture`` for ``profile``; returns the files written."""
+    check_output_name(path)
+    attributes = dict(attributes or {})
+    suffix = path.suffix.lower()
+    if suffix in FLOAT_SUFFIXES:
+        xyz, white = picture.to_xyz()
+        if explicit_display:
+            linear = xyz_to_device_linear(xyz, profile, white, options).astype(np.float32)
+            primaries = [v for xy in profile.primaries for v in xy]
+            attributes["portray:display"] = f"{profile.describe()}, linear, {options.describe()}"
+            write_image(path, linear, {"chromaticities": (*primaries, *profile.white), **attributes})
+        else:
+            # XYZ files are relative to equal-energy white, like renders.
+            adapted = xyz @ bradford_adaptation(white, EQUAL_ENERGY_WHITE).T
+            write_xyz_exr(path, adapted.astype(np.float32), attributes)
+        return [path]
+    bits = output_bits(path)
+    codes = device_codes(picture, profile, options, bits)
+    if is_libimg_name(path):
+        return list(write_libimg(libimg_stem(path), codes, run_length=run_length))
+    attributes["portray:display"] = f"{profile.describe()}, {options.describe()}"
+    write_image(path, codes, attributes)
+    return [path]
+
+
+def device_codes(
+    picture: Picture, profile: DeviceProfile, options: DisplayOptions, bits: int = 8
+) -> np.ndarray:
+    """The picture as ``bits``-bit code values for ``profile``; codes that
+    are already this profile's are kept exactly (only rescaled in depth)."""
+    if picture.codes is not None and picture.profile == profile:
+        if picture.bits == bits:
+            return picture.codes
+        scaled = picture.codes.astype(float) / ((1 << picture.bits) - 1)
+        return quantize(scaled, bits)
+    xyz, white = picture.to_xyz()
+    return xyz_to_device_codes(xyz, profile, white, options, bits)
+
+
+__all__ = [
+    "Picture",
+    "check_output_name",
+    "device_codes",
+    "is_libimg_name",
+    "output_bits",
+    "read_picture",
+    "write_picture",
+]
