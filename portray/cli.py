@@ -61,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     render_parser = commands.add_parser(
         "render",
-        help="ray-trace a scene into a CIE XYZ image (.exr), a picture for a display, or LIBIMG files",
+        help="ray-trace a scene into CIE XYZ (.exr), a picture for a display, or LIBIMG files",
         description=(
             "Ray-trace a scene (.scn, compiled first if needed, or .csd). An .exr output "
             "holds float CIE XYZ (OpenEXR chromaticities set for XYZ), or with --display the "
@@ -167,7 +167,10 @@ def build_parser() -> argparse.ArgumentParser:
         )
         command.add_argument("input", help="the picture to reduce (see portray convert)")
         command.add_argument(
-            "-o", "--output", metavar="NAME", help="NAME.idx and NAME.clut (default: beside the input)"
+            "-o",
+            "--output",
+            metavar="NAME",
+            help="NAME.idx and NAME.clut (default: beside the input)",
         )
         command.add_argument(
             "--diffusion",
@@ -388,7 +391,8 @@ def _convert(arguments: argparse.Namespace) -> int:
         attributes=attributes,
     )
     if not arguments.quiet:
-        print(f"wrote {', '.join(str(path) for path in written)} ({_output_kind(output, arguments.display)})")
+        names = ", ".join(str(path) for path in written)
+        print(f"wrote {names} ({_output_kind(output, arguments.display)})")
     return EXIT_OK
 
 

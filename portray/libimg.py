@@ -85,7 +85,7 @@ def decode_plane(data: bytes, where: str) -> tuple[np.ndarray, bool]:
 def _decode_run_length(data: bytes, where: str) -> np.ndarray:
     if len(data) < HEADER.size:
         raise ImageFileError(f"{where}: the run-length header is cut short ({len(data)} bytes)")
-    magic, version, width, height, crc = HEADER.unpack_from(data)
+    _, version, width, height, crc = HEADER.unpack_from(data)
     if version != VERSION or data[5:8] != b"\0\0\0":
         raise ImageFileError(
             f"{where}: run-length version {version} with flags {data[5:8].hex()}: "
@@ -100,8 +100,11 @@ def _decode_run_length(data: bytes, where: str) -> np.ndarray:
     except ValueError as error:
         raise ImageFileError(f"{where}: damaged run-length data: {error}") from None
     if zlib.crc32(pixels) != crc:
-        raise ImageFileError(f"{where}: the pixels do not match the header's CRC-32: the file is corrupt")
-    return np.frombuffer(pixels, dtype=np.uint8).reshape(height, width).copy()
+        raise ImageFileError(
+            f"{where}: the pixels do not match the header's CRC-32: the file is corrupt"
+        )
+    plane: np.ndarray = np.frombuffer(pixels, dtype=np.uint8).reshape(height, width).copy()
+    return plane
 
 
 def read_plane(path: Path) -> tuple[np.ndarray, bool]:
@@ -152,8 +155,12 @@ def write_libimg(stem: str | Path, rgb: np.ndarray, run_length: bool = False) ->
 def _checked_plane(plane: np.ndarray) -> np.ndarray:
     plane = np.asarray(plane)
     if plane.dtype != np.uint8 or plane.ndim != 2:
-        raise ImageFileError(f"a plane is (height, width) uint8, not {plane.dtype} of shape {plane.shape}")
+        raise ImageFileError(
+            f"a plane is (height, width) uint8, not {plane.dtype} of shape {plane.shape}"
+        )
     height, width = plane.shape
     if not (1 <= width <= LARGEST_SIDE and 1 <= height <= LARGEST_SIDE):
-        raise ImageFileError(f"a plane is 1 to {LARGEST_SIDE} pixels on each side, not {width}x{height}")
+        raise ImageFileError(
+            f"a plane is 1 to {LARGEST_SIDE} pixels on each side, not {width}x{height}"
+        )
     return np.ascontiguousarray(plane)

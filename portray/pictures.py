@@ -40,6 +40,7 @@ from portray.libimg import CHANNEL_SUFFIXES, channel_paths, libimg_stem, read_li
 FLOAT_SUFFIXES = (".exr", ".hdr")
 EIGHT_BIT_SUFFIXES = (".png", ".jpg", ".jpeg")
 SIXTEEN_BIT_SUFFIXES = (".tif", ".tiff")
+DEFAULT_OPTIONS = DisplayOptions()
 REC709_CHROMATICITIES = (0.64, 0.33, 0.30, 0.60, 0.15, 0.06, 0.3127, 0.3290)
 
 
@@ -73,9 +74,7 @@ def is_libimg_name(path: Path) -> bool:
 
 def read_picture(path: Path, source_display: DeviceProfile) -> Picture:
     """Reads any picture; code values are taken as ``source_display``'s."""
-    if path.suffix in CHANNEL_SUFFIXES or (
-        path.suffix == "" and channel_paths(path)[0].exists()
-    ):
+    if path.suffix in CHANNEL_SUFFIXES or (path.suffix == "" and channel_paths(path)[0].exists()):
         return Picture(codes=read_libimg(libimg_stem(path)), bits=8, profile=source_display)
     if path.suffix in (".idx", ".clut"):
         from portray.palette import read_indexed
@@ -92,13 +91,17 @@ def read_picture(path: Path, source_display: DeviceProfile) -> Picture:
             raise PortrayError(f"{path}: the image holds NaN or infinite values")
         chromaticities = tuple(attributes.get("chromaticities", REC709_CHROMATICITIES))
         if np.allclose(chromaticities, XYZ_CHROMATICITIES, atol=1e-6):
-            return Picture(xyz=pixels.astype(float), white=EQUAL_ENERGY_WHITE, attributes=attributes)
+            return Picture(
+                xyz=pixels.astype(float), white=EQUAL_ENERGY_WHITE, attributes=attributes
+            )
         profile = _linear_profile(chromaticities, str(path))
         xyz = pixels.astype(float) @ rgb_to_xyz_matrix(profile).T
         return Picture(xyz=xyz, white=profile.white_xyz, attributes=attributes)
     bits = 16 if format_name in ("uint16", "int16") else 8
     scale = (1 << bits) - 1
-    codes = np.round(np.clip(pixels, 0.0, 1.0) * scale).astype(np.uint16 if bits == 16 else np.uint8)
+    codes = np.round(np.clip(pixels, 0.0, 1.0) * scale).astype(
+        np.uint16 if bits == 16 else np.uint8
+    )
     return Picture(codes=codes, bits=bits, profile=source_display, attributes=attributes)
 
 
@@ -118,7 +121,9 @@ def _linear_profile(chromaticities: tuple[float, ...], where: str) -> DeviceProf
         )
         rgb_to_xyz_matrix(profile)
     except (np.linalg.LinAlgError, ZeroDivisionError):
-        raise PortrayError(f"{where}: its chromaticities attribute is not a usable RGB space") from None
+        raise PortrayError(
+            f"{where}: its chromaticities attribute is not a usable RGB space"
+        ) from None
     return profile
 
 
@@ -148,7 +153,7 @@ def write_picture(
     picture: Picture,
     profile: DeviceProfile,
     explicit_display: bool,
-    options: DisplayOptions = DisplayOptions(),
+    options: DisplayOptions = DEFAULT_OPTIONS,
     run_length: bool = False,
     attributes: dict[str, Any] | None = None,
 ) -> list[Path]:
@@ -162,7 +167,9 @@ def write_picture(
             linear = xyz_to_device_linear(xyz, profile, white, options).astype(np.float32)
             primaries = [v for xy in profile.primaries for v in xy]
             attributes["portray:display"] = f"{profile.describe()}, linear, {options.describe()}"
-            write_image(path, linear, {"chromaticities": (*primaries, *profile.white), **attributes})
+            write_image(
+                path, linear, {"chromaticities": (*primaries, *profile.white), **attributes}
+            )
         else:
             # XYZ files are relative to equal-energy white, like renders.
             adapted = xyz @ bradford_adaptation(white, EQUAL_ENERGY_WHITE).T

@@ -90,4 +90,5 @@ def map_gamut(
         rgb = desaturate_highlights(rgb, luminance_weights)
     elif highlights == "scale":
         rgb = scale_highlights(rgb)
-    return np.clip(rgb, 0.0, 1.0)
+    result: np.ndarray = np.clip(rgb, 0.0, 1.0)
+    return result

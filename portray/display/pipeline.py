@@ -55,7 +55,8 @@ def quantize(codes: np.ndarray, bits: int) -> np.ndarray:
     """Code values in [0, 1] as integers of ``bits`` bits (uint8 or uint16)."""
     top = (1 << bits) - 1
     dtype = np.uint8 if bits <= 8 else np.uint16
-    return np.round(np.clip(codes, 0.0, 1.0) * top).astype(dtype)
+    result: np.ndarray = np.round(np.clip(codes, 0.0, 1.0) * top).astype(dtype)
+    return result
 
 
 def xyz_to_device_codes(

@@ -21,7 +21,7 @@ import json
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -129,7 +129,9 @@ def shipped_profiles() -> list[str]:
     """The names of the profiles shipped with portray."""
     folder = resources.files("portray").joinpath("data/profiles")
     return sorted(
-        entry.name.removesuffix(".json") for entry in folder.iterdir() if entry.name.endswith(".json")
+        entry.name.removesuffix(".json")
+        for entry in folder.iterdir()
+        if entry.name.endswith(".json")
     )
 
 
@@ -181,7 +183,7 @@ def parse_profile(text: str, where: str) -> DeviceProfile:
 class _Reader:
     """Checks a profile document field by field, naming the field at fault."""
 
-    KEYS = {
+    KEYS: ClassVar[set[str]] = {
         "format",
         "version",
         "name",
@@ -207,7 +209,9 @@ class _Reader:
             raise ProfileError(f"{self.where}: expected a JSON object at the top")
         unknown = sorted(set(document) - self.KEYS)
         if unknown:
-            raise self.fail(unknown[0], "unknown field (expected one of " + ", ".join(sorted(self.KEYS)) + ")")
+            raise self.fail(
+                unknown[0], "unknown field (expected one of " + ", ".join(sorted(self.KEYS)) + ")"
+            )
         if document.get("format") != FORMAT:
             raise self.fail("format", f"expected {FORMAT!r}, not {document.get('format')!r}")
         if document.get("version") != FORMAT_VERSION:
@@ -266,7 +270,12 @@ class _Reader:
     def string(self, document: dict[str, Any], key: str, required: bool = False) -> str:
         value = document.get(key, None if required else "")
         if not isinstance(value, str) or (required and not value):
-            raise self.fail(key, f"expected a non-empty string, not {value!r}" if required else f"expected a string, not {value!r}")
+            raise self.fail(
+                key,
+                f"expected a non-empty string, not {value!r}"
+                if required
+                else f"expected a string, not {value!r}",
+            )
         return value
 
     def number(self, document: dict[str, Any], key: str, default: float) -> float:
@@ -291,16 +300,22 @@ class _Reader:
         self, value: Any
     ) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
         if not isinstance(value, dict) or set(value) != set(CHANNELS):
-            raise self.fail("primaries", f"expected an object with red, green and blue, not {value!r}")
+            raise self.fail(
+                "primaries", f"expected an object with red, green and blue, not {value!r}"
+            )
         red, green, blue = (self.chromaticity(value[c], f"primaries.{c}") for c in CHANNELS)
         return red, green, blue
 
     def spectra(
         self, value: Any
-    ) -> tuple[tuple[tuple[float, float], tuple[float, float], tuple[float, float]], tuple[float, float]]:
+    ) -> tuple[
+        tuple[tuple[float, float], tuple[float, float], tuple[float, float]], tuple[float, float]
+    ]:
         keys = {"wavelengths_nm", *CHANNELS}
         if not isinstance(value, dict) or set(value) != keys:
-            raise self.fail("primary_spectra", "expected an object with wavelengths_nm, red, green, blue")
+            raise self.fail(
+                "primary_spectra", "expected an object with wavelengths_nm, red, green, blue"
+            )
         arrays = {}
         for key in keys:
             try:
@@ -316,12 +331,17 @@ class _Reader:
             if arrays[channel].shape != wavelengths.shape:
                 raise self.fail(f"primary_spectra.{channel}", "expected one value per wavelength")
             if np.any(arrays[channel] < 0) or not np.any(arrays[channel] > 0):
-                raise self.fail(f"primary_spectra.{channel}", "expected non-negative values, not all zero")
+                raise self.fail(
+                    f"primary_spectra.{channel}", "expected non-negative values, not all zero"
+                )
         from portray.display.colorimetry import chromaticity_of_spectrum
 
         xyz = [chromaticity_of_spectrum(wavelengths, arrays[c]) for c in CHANNELS]
-        chromaticities = tuple(self.chromaticity(list(xy), f"primary_spectra.{c}") for (xy, _), c in zip(xyz, CHANNELS, strict=True))
-        white_xyz = sum(total for _, total in xyz)
+        chromaticities = tuple(
+            self.chromaticity(list(xy), f"primary_spectra.{c}")
+            for (xy, _), c in zip(xyz, CHANNELS, strict=True)
+        )
+        white_xyz: np.ndarray = np.sum([total for _, total in xyz], axis=0)
         white = (float(white_xyz[0] / white_xyz.sum()), float(white_xyz[1] / white_xyz.sum()))
         return chromaticities, white  # type: ignore[return-value]
 
@@ -334,7 +354,9 @@ class _Reader:
 
     def transfer(self, value: Any, key: str) -> Transfer:
         if not isinstance(value, dict) or "kind" not in value:
-            raise self.fail(key, "expected an object with a kind (gamma, srgb or table), or one per channel")
+            raise self.fail(
+                key, "expected an object with a kind (gamma, srgb or table), or one per channel"
+            )
         kind = value["kind"]
         allowed = {"gamma": {"kind", "gamma"}, "srgb": {"kind"}, "table": {"kind", "table"}}
         if kind not in allowed:
@@ -344,7 +366,11 @@ class _Reader:
             raise self.fail(f"{key}.{unknown[0]}", f"unknown field for a {kind} transfer")
         if kind == "gamma":
             gamma = value.get("gamma")
-            if isinstance(gamma, bool) or not isinstance(gamma, int | float) or not 0.1 <= gamma <= 10:
+            if (
+                isinstance(gamma, bool)
+                or not isinstance(gamma, int | float)
+                or not 0.1 <= gamma <= 10
+            ):
                 raise self.fail(f"{key}.gamma", f"expected a number from 0.1 to 10, not {gamma!r}")
             return Transfer("gamma", gamma=float(gamma))
         if kind == "table":
@@ -358,8 +384,12 @@ class _Reader:
             if not np.all(np.isfinite(values)):
                 raise self.fail(f"{key}.table", "expected finite numbers")
             if values[0] != 0.0 or values[-1] != 1.0:
-                raise self.fail(f"{key}.table", "expected relative light from 0 (code 0) to 1 (full code)")
+                raise self.fail(
+                    f"{key}.table", "expected relative light from 0 (code 0) to 1 (full code)"
+                )
             if np.any(np.diff(values) <= 0):
-                raise self.fail(f"{key}.table", "expected strictly increasing values (a monotonic device)")
+                raise self.fail(
+                    f"{key}.table", "expected strictly increasing values (a monotonic device)"
+                )
             return Transfer("table", table=tuple(float(v) for v in values))
         return Transfer("srgb")

@@ -7,6 +7,8 @@ light is the linear value wanted.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from portray.display.profile import DeviceProfile, Transfer
@@ -14,13 +16,14 @@ from portray.display.profile import DeviceProfile, Transfer
 
 def decode(codes: np.ndarray, transfer: Transfer) -> np.ndarray:
     """Relative light (0 to 1) of code values in [0, 1]."""
-    codes = np.clip(np.asarray(codes, dtype=float), 0.0, 1.0)
+    return np.asarray(_decode(np.clip(np.asarray(codes, dtype=float), 0.0, 1.0), transfer))
+
+
+def _decode(codes: np.ndarray, transfer: Transfer) -> Any:
     if transfer.kind == "gamma":
         return np.power(codes, transfer.gamma)
     if transfer.kind == "srgb":
-        return np.where(
-            codes <= 0.04045, codes / 12.92, np.power((codes + 0.055) / 1.055, 2.4)
-        )
+        return np.where(codes <= 0.04045, codes / 12.92, np.power((codes + 0.055) / 1.055, 2.4))
     grid = np.linspace(0.0, 1.0, len(transfer.table))
     return np.interp(codes, grid, np.asarray(transfer.table))
 
@@ -28,7 +31,10 @@ def decode(codes: np.ndarray, transfer: Transfer) -> np.ndarray:
 def encode(light: np.ndarray, transfer: Transfer) -> np.ndarray:
     """Code values in [0, 1] whose light is ``light`` (relative, clipped
     to [0, 1] first: callers map the gamut before this)."""
-    light = np.clip(np.asarray(light, dtype=float), 0.0, 1.0)
+    return np.asarray(_encode(np.clip(np.asarray(light, dtype=float), 0.0, 1.0), transfer))
+
+
+def _encode(light: np.ndarray, transfer: Transfer) -> Any:
     if transfer.kind == "gamma":
         return np.power(light, 1.0 / transfer.gamma)
     if transfer.kind == "srgb":

@@ -46,7 +46,9 @@ def indexed_paths(name: str | Path) -> tuple[Path, Path]:
     return path.with_name(path.name + ".idx"), path.with_name(path.name + ".clut")
 
 
-def write_indexed(name: str | Path, image: IndexedImage, run_length: bool = False) -> tuple[Path, Path]:
+def write_indexed(
+    name: str | Path, image: IndexedImage, run_length: bool = False
+) -> tuple[Path, Path]:
     """Writes both files; a failure leaves neither."""
     index_path, table_path = indexed_paths(name)
     index_data = encode_plane(image.indices, run_length)

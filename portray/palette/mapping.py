@@ -27,4 +27,5 @@ def diffuse(codes: np.ndarray, palette: np.ndarray) -> np.ndarray:
     pixels = np.ascontiguousarray(codes.astype("<f4"))
     table = np.ascontiguousarray(np.asarray(palette, dtype="<f4"))
     result = _core.error_diffusion(pixels.tobytes(), width, table.tobytes())
-    return np.frombuffer(result, dtype=np.uint8).reshape(height, width).copy()
+    indices: np.ndarray = np.frombuffer(result, dtype=np.uint8).reshape(height, width).copy()
+    return indices

@@ -74,10 +74,13 @@ def median_cut_palette(codes: np.ndarray, entries: int = TABLE_ENTRIES) -> np.nd
         weights = counts[members].astype(float)
         mean = (colors[members] * weights[:, None]).sum(axis=0) / weights.sum()
         palette.append(np.round(mean))
-    return np.clip(np.array(palette), 0, 255).astype(np.uint8)
+    result: np.ndarray = np.clip(np.array(palette), 0, 255).astype(np.uint8)
+    return result
 
 
-def median_cut(codes: np.ndarray, entries: int = TABLE_ENTRIES, diffusion: bool = False) -> IndexedImage:
+def median_cut(
+    codes: np.ndarray, entries: int = TABLE_ENTRIES, diffusion: bool = False
+) -> IndexedImage:
     """MCLUT: the median-cut palette of ``(height, width, 3)`` uint8 codes
     and every pixel mapped to it (nearest entry, or error diffusion)."""
     codes = np.asarray(codes, dtype=np.uint8)

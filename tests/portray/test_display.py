@@ -177,7 +177,9 @@ def test_highlights_burn_toward_white(rgb: tuple[float, float, float], name: str
         # scaled by one factor in [0, 1], which keeps the chromaticity's line.
         grey = source @ weights
         deviation = source - grey
-        factor = (mapped - grey)[np.argmax(np.abs(deviation))] / deviation[np.argmax(np.abs(deviation))]
+        factor = (mapped - grey)[np.argmax(np.abs(deviation))] / deviation[
+            np.argmax(np.abs(deviation))
+        ]
         assert 0.0 <= factor <= 1.0
         assert mapped - grey == pytest.approx(factor * deviation, abs=1e-9)
 
@@ -190,13 +192,19 @@ def test_clipping_options() -> None:
     assert scaled[0] == pytest.approx([1.0, 0.5 / 1.5, 0.0])
     with pytest.raises(ValueError, match="expected one of"):
         map_gamut(rgb, weights, "squash", "clip")
-    mapped = xyz_to_device_linear(np.array([[0.2, 0.9, 0.1]]), load_profile("srgb"), options=DisplayOptions())
+    mapped = xyz_to_device_linear(
+        np.array([[0.2, 0.9, 0.1]]), load_profile("srgb"), options=DisplayOptions()
+    )
     assert np.all((mapped >= 0) & (mapped <= 1))
 
 
 @pytest.mark.parametrize(
     "transfer",
-    [Transfer("srgb"), Transfer("gamma", gamma=2.5), Transfer("table", table=(0.0, 0.02, 0.2, 0.55, 1.0))],
+    [
+        Transfer("srgb"),
+        Transfer("gamma", gamma=2.5),
+        Transfer("table", table=(0.0, 0.02, 0.2, 0.55, 1.0)),
+    ],
 )
 def test_transfer_encoding_inverts_the_curve(transfer: Transfer) -> None:
     light = np.linspace(0.0, 1.0, 1001)
@@ -207,7 +215,9 @@ def test_transfer_encoding_inverts_the_curve(transfer: Transfer) -> None:
 
 def test_srgb_transfer_is_colour_sciences() -> None:
     light = np.linspace(0.0, 1.0, 101)
-    assert encode(light, Transfer("srgb")) == pytest.approx(colour.models.eotf_inverse_sRGB(light), abs=1e-12)
+    assert encode(light, Transfer("srgb")) == pytest.approx(
+        colour.models.eotf_inverse_sRGB(light), abs=1e-12
+    )
 
 
 def test_profiles_round_trip_through_files(tmp_path: Path) -> None:

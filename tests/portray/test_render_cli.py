@@ -85,8 +85,14 @@ def test_bad_options_are_usage_errors(
 
 
 def test_unsupported_output_is_refused_before_rendering(tmp_path: Path, cli: Cli) -> None:
-    result = cli("render", str(SCENES / "glass8.scn"), "-o", str(tmp_path / "x.jpg"))
-    assert result.returncode == 2 and "expected an output ending in .exr or .png" in result.stderr
+    result = cli("render", str(SCENES / "glass8.scn"), "-o", str(tmp_path / "x.gif"))
+    assert result.returncode == 2 and "cannot write '.gif' files: expected .exr" in result.stderr
+    assert "rendering" not in result.stderr
+    result = cli(
+        "render", str(SCENES / "glass8.scn"), "-o", str(tmp_path / "x.png"), "--display", "x"
+    )
+    assert result.returncode == 1 and "x: no such profile" in result.stderr
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_bad_scene_fails_cleanly(tmp_path: Path, cli: Cli) -> None:
