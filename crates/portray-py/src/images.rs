@@ -19,7 +19,11 @@ fn colors_from(bytes: &[u8], what: &str) -> PyResult<Vec<[f32; 3]>> {
         .chunks_exact(12)
         .map(|triple| {
             let value = |index: usize| {
-                f32::from_le_bytes(triple[index * 4..index * 4 + 4].try_into().expect("4 bytes"))
+                f32::from_le_bytes(
+                    triple[index * 4..index * 4 + 4]
+                        .try_into()
+                        .expect("4 bytes"),
+                )
             };
             [value(0), value(1), value(2)]
         })

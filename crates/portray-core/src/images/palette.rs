@@ -8,7 +8,11 @@
 pub fn nearest_entry(color: [f32; 3], palette: &[[f32; 3]]) -> u8 {
     let mut best = (f32::INFINITY, 0usize);
     for (index, entry) in palette.iter().enumerate() {
-        let d = [color[0] - entry[0], color[1] - entry[1], color[2] - entry[2]];
+        let d = [
+            color[0] - entry[0],
+            color[1] - entry[1],
+            color[2] - entry[2],
+        ];
         let distance = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
         if distance < best.0 {
             best = (distance, index);
@@ -105,6 +109,9 @@ mod tests {
         let palette = [[0.0, 0.0, 0.0], [51.0, 102.0, 255.0], [255.0, 0.0, 0.0]];
         let pixels: Vec<[f32; 3]> = (0..90).map(|i| palette[i % 3]).collect();
         let indices = error_diffusion(&pixels, 9, &palette);
-        assert!(indices.iter().enumerate().all(|(i, &index)| index as usize == i % 3));
+        assert!(indices
+            .iter()
+            .enumerate()
+            .all(|(i, &index)| index as usize == i % 3));
     }
 }

@@ -12,7 +12,11 @@ pub struct RleError {
 
 impl std::fmt::Display for RleError {
     fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(formatter, "at byte {} of the row data: {}", self.offset, self.message)
+        write!(
+            formatter,
+            "at byte {} of the row data: {}",
+            self.offset, self.message
+        )
     }
 }
 
@@ -81,7 +85,9 @@ pub fn decode(data: &[u8], width: usize, height: usize) -> Result<Vec<u8>, RleEr
             let Some(&control) = data.get(at) else {
                 return Err(RleError {
                     offset: at,
-                    message: format!("the data ends in row {row} of {height}: the file is truncated"),
+                    message: format!(
+                        "the data ends in row {row} of {height}: the file is truncated"
+                    ),
                 });
             };
             at += 1;
@@ -99,7 +105,9 @@ pub fn decode(data: &[u8], width: usize, height: usize) -> Result<Vec<u8>, RleEr
                     if pixels.len() + count > row_end {
                         return Err(RleError {
                             offset: at - 1,
-                            message: format!("a literal of {count} bytes runs past the end of row {row}"),
+                            message: format!(
+                                "a literal of {count} bytes runs past the end of row {row}"
+                            ),
                         });
                     }
                     pixels.extend_from_slice(literal);
@@ -116,13 +124,17 @@ pub fn decode(data: &[u8], width: usize, height: usize) -> Result<Vec<u8>, RleEr
                     let Some(&value) = data.get(at) else {
                         return Err(RleError {
                             offset: at - 1,
-                            message: format!("a run in row {row} has no value byte: the file is truncated"),
+                            message: format!(
+                                "a run in row {row} has no value byte: the file is truncated"
+                            ),
                         });
                     };
                     if pixels.len() + count > row_end {
                         return Err(RleError {
                             offset: at - 1,
-                            message: format!("a run of {count} bytes runs past the end of row {row}"),
+                            message: format!(
+                                "a run of {count} bytes runs past the end of row {row}"
+                            ),
                         });
                     }
                     pixels.resize(pixels.len() + count, value);
