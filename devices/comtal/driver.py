@@ -1,0 +1,237 @@
+"""The Comtal Vision One/20 driver (docs/protocols/comtal.md). It talks
+only through a :class:`~devices.transport.Transport`.
+
+As on the 8-bit frame buffer, every command is idempotent and re-sent when
+its reply is lost, damaged or busy; after the device has gone away the
+transport is reopened and the load verified from the start. A load is
+finished only when each plane's checksum and each colour map read back
+match what was sent and the device reports no power loss.
+"""
+
+from __future__ import annotations
+
+import logging
+import struct
+import time
+import zlib
+from typing import Any
+
+import numpy as np
+
+from devices.comtal import protocol
+from devices.comtal.protocol import Code, Mode, Status, channel_bits, plane_bits
+from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
+from devices.framebuffer import FrameBuffer, grey_lut
+from devices.transport import Transport
+
+log = logging.getLogger("devices.comtal")
+IDENTITY_MAP = np.arange(256, dtype=np.uint8)
+
+
+class LoadFailed(DeviceError):
+    """A picture could not be loaded and verified."""
+
+
+class ComtalDriver(FrameBuffer):
+    """A 24-bit Comtal Vision One/20 (red, green, blue planes, an overlay,
+    a colour map per gun)."""
+
+    width = protocol.WIDTH
+    height = protocol.HEIGHT
+
+    def __init__(
+        self,
+        transport: Transport,
+        retries: int = 5,
+        restarts: int = 2,
+        resync_delay: float = 0.08,
+    ) -> None:
+        self.transport = transport
+        self.retries = retries
+        self.restarts = restarts
+        self.resync_delay = resync_delay
+        self.resent = 0
+
+    def exchange(self, code: int, mode: int, data: bytes = b"", what: str = "") -> bytes:
+        """Sends one message and returns its reply's data."""
+        message = protocol.message(code, mode, data)
+        name = what or f"code {code} mode 0x{mode:04x}"
+        problem = ""
+        for attempt in range(self.retries + 1):
+            if attempt:
+                self.resent += 1
+                log.info("comtal %s: resending %s (%s)", self.transport.name, name, problem)
+                time.sleep(self.resync_delay)
+                self._recover()
+            try:
+                self.transport.write(message)
+                header = self.transport.read_exact(protocol.REPLY.size)
+                status, echo_code, echo_mode, count, crc = protocol.parse_reply_header(header)
+                body = self.transport.read_exact(count) if count else b""
+            except (TransportTimeout, ProtocolError, Disconnected) as error:
+                problem = str(error) or type(error).__name__
+                continue
+            if (echo_code, echo_mode) != (code, mode):
+                problem = f"a reply to code {echo_code} mode 0x{echo_mode:04x}"
+                continue
+            if (zlib.crc32(body) if body else 0) != crc:
+                problem = "the reply's CRC-32 does not match"
+                continue
+            if status in (Status.CHECKSUM, Status.BUSY):
+                problem = "busy" if status == Status.BUSY else "the device saw a bad CRC"
+                continue
+            if status != Status.OK:
+                label = Status(status).name if status in {s.value for s in Status} else str(status)
+                raise DeviceError(f"comtal {self.transport.name}: {name} refused ({label})")
+            return body
+        raise DeviceError(
+            f"comtal {self.transport.name}: no valid reply to {name} after {self.retries + 1} "
+            f"tries (last: {problem}); the device is not answering"
+        )
+
+    def _recover(self) -> None:
+        """Drops stale replies; reopens the device if it went away."""
+        try:
+            self.transport.discard_input()
+            return
+        except Disconnected:
+            pass
+        reopen: Any = getattr(self.transport, "reopen", None)
+        if reopen is None:
+            return
+        try:
+            reopen()
+        except DeviceError as error:
+            log.info("comtal %s: not back yet (%s)", self.transport.name, error)
+
+    # Single commands.
+
+    def identify(self) -> str:
+        return self.exchange(Code.READ, Mode.IDENTIFY, what="IDENTIFY").decode("ascii", "replace")
+
+    def status(self) -> protocol.DeviceStatus:
+        return protocol.parse_status(self.exchange(Code.READ, Mode.STATUS, what="STATUS"))
+
+    def reset(self) -> None:
+        self.exchange(Code.CONTROL, Mode.RESET, what="RESET")
+
+    def clear(self, value: int = 0) -> None:
+        for plane in range(protocol.PLANES):
+            self.clear_plane(plane, value if plane != protocol.OVERLAY else 0)
+
+    def clear_plane(self, plane: int, value: int) -> None:
+        self.exchange(Code.CONTROL, Mode.CLEAR | plane_bits(plane) | value, what=f"CLEAR plane {plane}")
+
+    def route(self, red: int, green: int, blue: int) -> None:
+        """Which plane drives each gun."""
+        self.exchange(Code.CONTROL, Mode.ROUTE, struct.pack("<3h", red, green, blue), what="ROUTE")
+
+    def set_rectangle(self, plane: int, x: int, y: int, width: int, height: int) -> None:
+        self.exchange(
+            Code.WRITE,
+            Mode.RECTANGLE | plane_bits(plane),
+            protocol.rectangle_words(x, y, width, height),
+            what=f"SET RECTANGLE plane {plane}",
+        )
+
+    def write_plane(self, plane: int, pixels: np.ndarray, x: int = 0, y: int = 0) -> None:
+        pixels = np.ascontiguousarray(pixels, dtype=np.uint8)
+        height, width = pixels.shape
+        self.set_rectangle(plane, x, y, width, height)
+        self.exchange(Code.WRITE, Mode.PIXELS | plane_bits(plane), pixels.tobytes(), what=f"PIXELS plane {plane}")
+
+    def read_plane(self, plane: int, x: int = 0, y: int = 0, width: int = 512, height: int = 512) -> np.ndarray:
+        self.set_rectangle(plane, x, y, width, height)
+        data = self.exchange(Code.READ, Mode.READ_RECTANGLE | plane_bits(plane), what=f"READ plane {plane}")
+        if len(data) != width * height:
+            raise ProtocolError(f"comtal {self.transport.name}: read {len(data)} bytes of {width * height}")
+        return np.frombuffer(data, dtype=np.uint8).reshape(height, width).copy()
+
+    def plane_checksum(self, plane: int, x: int, y: int, width: int, height: int) -> int:
+        self.set_rectangle(plane, x, y, width, height)
+        data = self.exchange(Code.READ, Mode.CHECKSUM | plane_bits(plane), what=f"CHECKSUM plane {plane}")
+        if len(data) != 4:
+            raise ProtocolError(f"comtal {self.transport.name}: a checksum of {len(data)} bytes")
+        value: int = struct.unpack("<I", data)[0]
+        return value
+
+    def write_color_map(self, channel: int, values: np.ndarray) -> None:
+        data = protocol.color_map_words([int(v) for v in np.asarray(values).reshape(256)])
+        self.exchange(Code.COLOR_MAP, Mode.COLOR_MAP | channel_bits(channel), data, what=f"COLOR MAP {channel}")
+
+    def read_color_map(self, channel: int) -> np.ndarray:
+        data = self.exchange(Code.READ, Mode.COLOR_MAP | channel_bits(channel), what=f"READ COLOR MAP {channel}")
+        if len(data) != 512:
+            raise ProtocolError(f"comtal {self.transport.name}: a colour map of {len(data)} bytes")
+        return np.array(struct.unpack("<256h", data), dtype=np.int64).astype(np.uint8)
+
+    def read_back(self) -> np.ndarray:
+        """The red, green and blue planes as a ``(512, 512, 3)`` picture."""
+        return np.stack([self.read_plane(plane) for plane in range(3)], axis=-1)
+
+    # Whole pictures, verified.
+
+    def _load(
+        self,
+        planes: dict[int, np.ndarray],
+        maps: list[np.ndarray],
+        route: tuple[int, int, int],
+    ) -> None:
+        trouble = ""
+        for attempt in range(self.restarts + 1):
+            if attempt:
+                log.warning("comtal %s: load %d failed (%s); loading again", self.transport.name, attempt, trouble)
+            if self.status().lost:
+                self.reset()
+            self.clear_plane(protocol.OVERLAY, 0)
+            for plane, pixels in planes.items():
+                self.write_plane(plane, pixels)
+            for channel in protocol.CHANNEL_ORDER:
+                self.write_color_map(channel, maps[channel])
+            self.route(*route)
+            status = self.status()
+            if status.lost:
+                trouble = "the device lost its memory (power cycle) during the load"
+                continue
+            if status.route != route:
+                trouble = f"the video routing reads back as {status.route}"
+                continue
+            wrong = [
+                plane
+                for plane, pixels in {**planes, protocol.OVERLAY: np.zeros((512, 512), np.uint8)}.items()
+                if self.plane_checksum(plane, 0, 0, pixels.shape[1], pixels.shape[0])
+                != zlib.crc32(np.ascontiguousarray(pixels).tobytes())
+            ]
+            if wrong:
+                trouble = f"the checksum of plane {wrong[0]} does not match the picture sent"
+                continue
+            if any(not np.array_equal(self.read_color_map(c), maps[c]) for c in range(3)):
+                trouble = "a colour map read back differs"
+                continue
+            if self.status().lost:
+                trouble = "the device lost its memory (power cycle) during verification"
+                continue
+            return
+        raise LoadFailed(
+            f"comtal {self.transport.name}: the picture could not be loaded and verified in "
+            f"{self.restarts + 1} tries ({trouble}); the frame buffer does not show it"
+        )
+
+    def load_image(self, rgb: np.ndarray, color_maps: np.ndarray | None = None) -> None:
+        """Loads a ``(512, 512, 3)`` uint8 picture into the red, green and
+        blue planes, each gun on its own plane, colour maps identity (or
+        ``color_maps``, 3 x 256)."""
+        rgb = np.asarray(rgb, dtype=np.uint8)
+        if rgb.shape != (512, 512, 3):
+            raise ValueError(f"the Vision One/20 shows 512 x 512 x 3 pictures, not {rgb.shape}")
+        maps = [IDENTITY_MAP] * 3 if color_maps is None else [np.asarray(m, np.uint8) for m in color_maps]
+        self._load({plane: rgb[..., plane] for plane in range(3)}, maps, (0, 1, 2))
+
+    def show_grey(self, plane: np.ndarray, lut: np.ndarray | None = None) -> None:
+        """The plane into the red plane, all three guns routed to it, every
+        colour map the grey table."""
+        pixels = np.asarray(plane, dtype=np.uint8)
+        if pixels.shape != (512, 512):
+            raise ValueError(f"the Vision One/20 shows 512 x 512 planes, not {pixels.shape}")
+        table = grey_lut(lut)
+        self._load({0: pixels}, [table[:, 0], table[:, 1], table[:, 2]], (0, 0, 0))

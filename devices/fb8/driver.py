@@ -1,0 +1,241 @@
+"""The 8-bit CLUT frame buffer driver (docs/protocols/fb8.md). It talks
+only through a :class:`~devices.transport.Transport`.
+
+Every command is idempotent, so a command whose reply is lost, garbled or
+refused as busy is simply sent again. A load is finished only when the
+device's own checksum of the memory and its lookup table read back match
+what was sent and it reports no power loss since the load began; otherwise
+the load starts again, and after a few tries fails with a message that
+says what the device now holds.
+"""
+
+from __future__ import annotations
+
+import logging
+import struct
+import time
+import zlib
+
+import numpy as np
+
+from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
+from devices.fb8 import protocol
+from devices.fb8.protocol import ACK, NAK, Opcode, Refusal, Status
+from devices.framebuffer import FrameBuffer, grey_lut
+from devices.packbits import encode_rows
+from devices.transport import Transport
+
+log = logging.getLogger("devices.fb8")
+
+
+class LoadFailed(DeviceError):
+    """A picture could not be loaded and verified."""
+
+
+class Fb8Driver(FrameBuffer):
+    """An 8-bit frame buffer with a 256-entry lookup table.
+
+    Parameters
+    ----------
+    transport
+        The serial line (or anything else that carries the byte stream).
+    retries
+        How many times one command is re-sent before giving up.
+    restarts
+        How many times a load whose verification failed starts again.
+    seconds_per_byte
+        Transfer time of one byte on the line (10 / baud for 8N1), added to
+        the reply timeout in proportion to the bytes a command moves.
+    """
+
+    width = protocol.WIDTH
+    height = protocol.HEIGHT
+
+    def __init__(
+        self,
+        transport: Transport,
+        retries: int = 5,
+        restarts: int = 2,
+        seconds_per_byte: float = 0.0,
+        resync_delay: float = 0.12,
+    ) -> None:
+        self.transport = transport
+        self.retries = retries
+        self.restarts = restarts
+        self.seconds_per_byte = seconds_per_byte
+        self.resync_delay = resync_delay
+        self.resent = 0
+
+    # The exchange of one packet and its reply, with retries.
+
+    def exchange(self, opcode: Opcode, payload: bytes = b"", reply_size: int = 0) -> bytes:
+        """Sends one command and returns the payload of its ACK."""
+        data = protocol.packet(opcode, payload)
+        timeout = self.transport.timeout + (len(data) + reply_size + 6) * self.seconds_per_byte
+        problem = ""
+        for attempt in range(self.retries + 1):
+            if attempt:
+                self.resent += 1
+                log.info("fb8 %s: resending %s (%s)", self.transport.name, opcode.name, problem)
+                time.sleep(self.resync_delay)
+                self.transport.discard_input()
+            try:
+                self.transport.write(data)
+                header = self.transport.read_exact(4, timeout)
+                length = struct.unpack(">H", header[2:4])[0]
+                if length > protocol.LARGEST_PAYLOAD:
+                    raise ProtocolError(f"a reply length of {length} bytes")
+                rest = self.transport.read_exact(length + 2, timeout)
+                answer = protocol.parse_reply(header, rest)
+            except TransportTimeout:
+                problem = "no complete reply"
+                continue
+            except ProtocolError as error:
+                problem = str(error)
+                continue
+            except Disconnected as error:
+                problem = str(error)
+                continue
+            if answer.opcode != opcode:
+                problem = f"a reply to opcode 0x{answer.opcode:02x}"
+                continue
+            if answer.status == NAK:
+                code = answer.payload[0] if answer.payload else 0
+                if code in (Refusal.CHECKSUM, Refusal.BUSY):
+                    problem = "busy" if code == Refusal.BUSY else "the device saw a bad checksum"
+                    if code == Refusal.BUSY:
+                        time.sleep(self.resync_delay)
+                    continue
+                name = Refusal(code).name if code in iter(Refusal) else str(code)
+                raise DeviceError(
+                    f"fb8 {self.transport.name}: {opcode.name} refused ({name}): a driver bug or "
+                    "a device of another kind"
+                )
+            assert answer.status == ACK
+            return answer.payload
+        raise DeviceError(
+            f"fb8 {self.transport.name}: no valid reply to {opcode.name} after "
+            f"{self.retries + 1} tries (last: {problem}); the device is not answering"
+        )
+
+    # Single commands.
+
+    def identify(self) -> str:
+        return self.exchange(Opcode.IDENT, reply_size=64).decode("ascii", "replace")
+
+    def status(self) -> Status:
+        return protocol.parse_status(self.exchange(Opcode.STATUS, reply_size=6))
+
+    def reset(self) -> None:
+        self.exchange(Opcode.RESET)
+
+    def clear(self, value: int = 0) -> None:
+        self.exchange(Opcode.FLOOD, bytes((value,)))
+
+    def set_mask(self, mask: int) -> None:
+        self.exchange(Opcode.WRMASK, bytes((mask,)))
+
+    def move(self, x: int, y: int) -> None:
+        self.exchange(Opcode.MOVABS, struct.pack(">HH", x, y))
+
+    def set_lut_entry(self, index: int, color: tuple[int, int, int]) -> None:
+        self.exchange(Opcode.LUT8, bytes((index, *color)))
+
+    def lut_ramp(self, first: int, last: int, low: tuple[int, int, int], high: tuple[int, int, int]) -> None:
+        self.exchange(Opcode.LUTRMP, bytes((first, last, *low, *high)))
+
+    def write_lut(self, table: np.ndarray) -> None:
+        """All 256 entries in one LUTBLK."""
+        data = np.asarray(table, dtype=np.uint8).reshape(256, 3).tobytes()
+        self.exchange(Opcode.LUTBLK, bytes((0,)) + data)
+
+    def read_lut(self) -> np.ndarray:
+        data = self.exchange(Opcode.READLUT, reply_size=768)
+        if len(data) != 768:
+            raise ProtocolError(f"fb8 {self.transport.name}: READLUT gave {len(data)} bytes, not 768")
+        return np.frombuffer(data, dtype=np.uint8).reshape(256, 3).copy()
+
+    def checksum(self, x: int, y: int, rows: int, columns: int) -> int:
+        data = self.exchange(Opcode.CHECKSUM, protocol.region(x, y, rows, columns), reply_size=4)
+        if len(data) != 4:
+            raise ProtocolError(f"fb8 {self.transport.name}: CHECKSUM gave {len(data)} bytes")
+        value: int = struct.unpack(">I", data)[0]
+        return value
+
+    def read_back(self, x: int = 0, y: int = 0, rows: int = 512, columns: int = 512) -> np.ndarray:
+        """The memory of a rectangle, read in blocks of at most 4096 pixels."""
+        _check_region(x, y, rows, columns)
+        out = np.empty((rows, columns), dtype=np.uint8)
+        step = max(1, protocol.BLOCK_PIXELS // columns)
+        for top in range(0, rows, step):
+            count = min(step, rows - top)
+            data = self.exchange(
+                Opcode.READ, protocol.region(x, y + top, count, columns), reply_size=count * columns
+            )
+            if len(data) != count * columns:
+                raise ProtocolError(f"fb8 {self.transport.name}: READ gave {len(data)} bytes")
+            out[top : top + count] = np.frombuffer(data, dtype=np.uint8).reshape(count, columns)
+        return out
+
+    def write_rectangle(self, plane: np.ndarray, x: int = 0, y: int = 0) -> None:
+        """Writes a plane at (x, y) in blocks of whole rows, each as RUNS or
+        PIXELS, whichever is shorter."""
+        plane = np.ascontiguousarray(plane, dtype=np.uint8)
+        rows, columns = plane.shape
+        _check_region(x, y, rows, columns)
+        step = max(1, protocol.BLOCK_PIXELS // columns)
+        for top in range(0, rows, step):
+            block = plane[top : top + step]
+            raw = block.tobytes()
+            coded = encode_rows(raw, columns)
+            self.move(x, y + top)
+            size = struct.pack(">HH", block.shape[0], columns)
+            if len(coded) < len(raw):
+                self.exchange(Opcode.RUNS, size + coded)
+            else:
+                self.exchange(Opcode.PIXELS, size + raw)
+
+    # Whole pictures, verified.
+
+    def load_indexed(self, indices: np.ndarray, table: np.ndarray, x: int = 0, y: int = 0) -> None:
+        """Loads an 8-bit picture and its lookup table, and verifies both."""
+        plane = np.ascontiguousarray(indices, dtype=np.uint8)
+        lut = np.asarray(table, dtype=np.uint8).reshape(256, 3)
+        rows, columns = plane.shape
+        _check_region(x, y, rows, columns)
+        expected = zlib.crc32(plane.tobytes())
+        trouble = ""
+        for attempt in range(self.restarts + 1):
+            if attempt:
+                log.warning("fb8 %s: load %d failed (%s); loading again", self.transport.name, attempt, trouble)
+            if self.status().lost:
+                self.reset()
+            self.set_mask(0xFF)
+            self.write_lut(lut)
+            self.write_rectangle(plane, x, y)
+            status = self.status()
+            if status.lost:
+                trouble = "the device lost its memory (power cycle) during the load"
+                continue
+            if self.checksum(x, y, rows, columns) != expected:
+                trouble = "the memory's checksum does not match the picture sent"
+                continue
+            if not np.array_equal(self.read_lut(), lut):
+                trouble = "the lookup table read back differs"
+                continue
+            if self.status().lost:
+                trouble = "the device lost its memory (power cycle) during verification"
+                continue
+            return
+        raise LoadFailed(
+            f"fb8 {self.transport.name}: the picture could not be loaded and verified in "
+            f"{self.restarts + 1} tries ({trouble}); the frame buffer does not show it"
+        )
+
+    def show_grey(self, plane: np.ndarray, lut: np.ndarray | None = None) -> None:
+        self.load_indexed(plane, grey_lut(lut))
+
+
+def _check_region(x: int, y: int, rows: int, columns: int) -> None:
+    if not (0 <= x and 0 <= y and rows >= 1 and columns >= 1 and x + columns <= 512 and y + rows <= 512):
+        raise ValueError(f"a {columns}x{rows} rectangle at ({x}, {y}) does not fit in 512x512")

@@ -1,0 +1,69 @@
+"""What every frame-buffer driver offers, and the video side that the
+film recorder plugs into."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Protocol
+
+import numpy as np
+
+GREY_RAMP = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 3, axis=1)
+
+
+class FrameBuffer(ABC):
+    """A frame buffer behind some transport."""
+
+    width: int
+    height: int
+
+    @abstractmethod
+    def identify(self) -> str: ...
+
+    @abstractmethod
+    def reset(self) -> None: ...
+
+    @abstractmethod
+    def clear(self, value: int = 0) -> None: ...
+
+    @abstractmethod
+    def show_grey(self, plane: np.ndarray, lut: np.ndarray | None = None) -> None:
+        """Shows a ``(height, width)`` uint8 plane as a grey picture on all
+        three guns, through ``lut`` (256 values, e.g. a calibration curve;
+        default the identity ramp)."""
+
+    def show_channel_grey(
+        self, rgb: np.ndarray, channel: int, lut: np.ndarray | None = None
+    ) -> None:
+        """Shows one channel (0 red, 1 green, 2 blue) of a ``(height, width,
+        3)`` picture as grey: what a film recorder photographs through the
+        matching filter."""
+        if channel not in (0, 1, 2):
+            raise ValueError(f"channel {channel}: expected 0, 1 or 2")
+        self.show_grey(np.ascontiguousarray(rgb[..., channel]), lut)
+
+
+class VideoSource(Protocol):
+    """The displayed picture, as a monitor or film recorder sees it: the
+    frame buffer's memory after its colour maps. ``frame_number`` changes
+    whenever the picture does."""
+
+    frame_number: int
+
+    def video(self) -> np.ndarray:
+        """``(height, width, 3)`` uint8 drive levels of the red, green and
+        blue guns."""
+        ...
+
+
+def grey_lut(lut: np.ndarray | None) -> np.ndarray:
+    """A 256-entry grey table (256 x 3 uint8) from ``None``, 256 values, or
+    256 x 3 values."""
+    if lut is None:
+        return GREY_RAMP.copy()
+    table = np.asarray(lut)
+    if table.shape == (256,):
+        table = np.repeat(table[:, None], 3, axis=1)
+    if table.shape != (256, 3) or table.min() < 0 or table.max() > 255:
+        raise ValueError(f"a lookup table is 256 values from 0 to 255, not shape {table.shape}")
+    return table.astype(np.uint8)

@@ -1,0 +1,77 @@
+"""Fault injection for the simulators: each fault has a probability per
+opportunity (per byte for line faults, per command for the others), drawn
+from a seeded generator so that a failing case can be replayed."""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+
+
+@dataclass
+class Faults:
+    """Probabilities of each fault.
+
+    Attributes
+    ----------
+    drop_byte, corrupt_byte
+        Per byte received: the byte vanishes, or one bit of it flips.
+    lose_reply
+        Per command: the device executes it but its reply never comes.
+    ignore_command
+        Per command: the device never sees it (no execution, no reply).
+    busy
+        Per command: the device refuses it as busy (NAK, try again).
+    disconnect
+        Per command: the device goes away for ``outage`` seconds, dropping
+        everything sent meanwhile, then comes back with its memory.
+    power_cycle
+        Per command: the device loses power: memory and tables are reset
+        and the lost-memory flag is set; the command is lost.
+    """
+
+    drop_byte: float = 0.0
+    corrupt_byte: float = 0.0
+    lose_reply: float = 0.0
+    ignore_command: float = 0.0
+    busy: float = 0.0
+    disconnect: float = 0.0
+    power_cycle: float = 0.0
+    outage: float = 0.3
+    seed: int = 0
+    random: random.Random = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.random = random.Random(self.seed)
+
+    def happens(self, probability: float) -> bool:
+        return probability > 0 and self.random.random() < probability
+
+    def line(self, data: bytes) -> bytes:
+        """What arrives of ``data`` after the line faults."""
+        if not (self.drop_byte or self.corrupt_byte):
+            return data
+        out = bytearray()
+        for byte in data:
+            if self.happens(self.drop_byte):
+                continue
+            if self.happens(self.corrupt_byte):
+                byte ^= 1 << self.random.randrange(8)
+            out.append(byte)
+        return bytes(out)
+
+    @classmethod
+    def parse(cls, text: str) -> Faults:
+        """``"drop_byte=1e-4,busy=0.01,seed=3"`` (the ``--faults`` option)."""
+        values: dict[str, float] = {}
+        names = {name for name in cls.__dataclass_fields__ if name != "random"}
+        for item in filter(None, (part.strip() for part in text.split(","))):
+            name, _, value = item.partition("=")
+            if name not in names:
+                raise ValueError(f"unknown fault {name!r}: expected one of {', '.join(sorted(names))}")
+            try:
+                values[name] = float(value)
+            except ValueError:
+                raise ValueError(f"fault {name}: expected a number, not {value!r}") from None
+        seed = int(values.pop("seed", 0))
+        return cls(seed=seed, **values)
