@@ -60,10 +60,12 @@ def grey_lut(lut: np.ndarray | None) -> np.ndarray:
     """A 256-entry grey table (256 x 3 uint8) from ``None``, 256 values, or
     256 x 3 values."""
     if lut is None:
-        return GREY_RAMP.copy()
+        ramp: np.ndarray = GREY_RAMP.copy()
+        return ramp
     table = np.asarray(lut)
     if table.shape == (256,):
         table = np.repeat(table[:, None], 3, axis=1)
     if table.shape != (256, 3) or table.min() < 0 or table.max() > 255:
         raise ValueError(f"a lookup table is 256 values from 0 to 255, not shape {table.shape}")
-    return table.astype(np.uint8)
+    result: np.ndarray = table.astype(np.uint8)
+    return result

@@ -46,8 +46,12 @@ class Transport(ABC):
     @abstractmethod
     def close(self) -> None: ...
 
-    def discard_input(self) -> None:
+    def discard_input(self) -> None:  # noqa: B027 - a no-op is right for unbuffered transports
         """Drops whatever has arrived and not been read."""
+
+    def reopen(self) -> None:  # noqa: B027 - nothing to do for transports that cannot vanish
+        """Connects again after the device went away (a USB device that was
+        unplugged or power-cycled comes back as a new device)."""
 
     def write(self, data: bytes) -> None:
         """Sends ``data``."""
@@ -73,7 +77,9 @@ class Transport(ABC):
         self._log_received(bytes(received))
         return bytes(received)
 
-    def read_until(self, terminator: bytes, limit: int = 4096, timeout: float | None = None) -> bytes:
+    def read_until(
+        self, terminator: bytes, limit: int = 4096, timeout: float | None = None
+    ) -> bytes:
         """Bytes up to and including ``terminator`` (at most ``limit``)."""
         deadline = time.monotonic() + (self.timeout if timeout is None else timeout)
         received = bytearray()

@@ -9,6 +9,7 @@ the device is opened, never at import.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from typing import Any
 
@@ -28,7 +29,9 @@ def parse_usb_id(text: str) -> tuple[int, int]:
         if len(parts) != 2 or not (0 <= vendor <= 0xFFFF and 0 <= product <= 0xFFFF):
             raise ValueError
     except ValueError:
-        raise DeviceError(f"{text!r}: expected VENDOR:PRODUCT in hexadecimal, such as 1f1e:0120") from None
+        raise DeviceError(
+            f"{text!r}: expected VENDOR:PRODUCT in hexadecimal, such as 1f1e:0120"
+        ) from None
     return vendor, product
 
 
@@ -56,12 +59,16 @@ class UsbTransport(Transport):
         backend: Any = None,
     ) -> None:
         super().__init__(timeout)
-        self.name = f"usb {vendor:04x}:{product:04x}" + (f" {serial_number}" if serial_number else "")
+        self.name = f"usb {vendor:04x}:{product:04x}" + (
+            f" {serial_number}" if serial_number else ""
+        )
         try:
             import usb.core
             import usb.util
         except ImportError:
-            raise BackendMissing(f"{self.name}: USB devices need pyusb: pip install pyusb") from None
+            raise BackendMissing(
+                f"{self.name}: USB devices need pyusb: pip install pyusb"
+            ) from None
         self._usb: Any = usb
         self._vendor, self._product, self._serial = vendor, product, serial_number
         self._interface_number, self._backend = interface, backend
@@ -102,16 +109,22 @@ class UsbTransport(Transport):
             def endpoint(direction: int) -> Any:
                 return usb.util.find_descriptor(
                     interface,
-                    custom_match=lambda e: usb.util.endpoint_direction(e.bEndpointAddress) == direction
-                    and usb.util.endpoint_type(e.bmAttributes) == usb.util.ENDPOINT_TYPE_BULK,
+                    custom_match=lambda e: (
+                        usb.util.endpoint_direction(e.bEndpointAddress) == direction
+                        and usb.util.endpoint_type(e.bmAttributes) == usb.util.ENDPOINT_TYPE_BULK
+                    ),
                 )
 
             self._out = endpoint(usb.util.ENDPOINT_OUT)
             self._in = endpoint(usb.util.ENDPOINT_IN)
         except usb.core.USBError as error:
-            raise DeviceError(f"{self.name}: cannot claim interface {self._interface_number}: {error}") from None
+            raise DeviceError(
+                f"{self.name}: cannot claim interface {self._interface_number}: {error}"
+            ) from None
         if self._out is None or self._in is None:
-            raise DeviceError(f"{self.name}: interface {self._interface_number} has no bulk OUT and IN endpoints")
+            raise DeviceError(
+                f"{self.name}: interface {self._interface_number} has no bulk OUT and IN endpoints"
+            )
         self._device = device
         self._pending.clear()
 
@@ -121,7 +134,10 @@ class UsbTransport(Transport):
         self._open()
 
     def _failure(self, error: Any, doing: str) -> DeviceError:
-        if getattr(error, "errno", None) in GONE or getattr(error, "backend_error_code", None) == -4:
+        if (
+            getattr(error, "errno", None) in GONE
+            or getattr(error, "backend_error_code", None) == -4
+        ):
             return Disconnected(f"{self.name}: the device went away while {doing}")
         return DeviceError(f"{self.name}: {doing} failed: {error}")
 
@@ -161,7 +177,9 @@ class UsbTransport(Transport):
             if not packet:
                 return
 
-    def control(self, request_type: int, request: int, value: int, index: int, data: bytes | int) -> bytes:
+    def control(
+        self, request_type: int, request: int, value: int, index: int, data: bytes | int
+    ) -> bytes:
         """A control transfer: ``data`` is the payload (OUT) or the length
         to read (IN); returns what was read."""
         try:
@@ -188,8 +206,6 @@ class UsbTransport(Transport):
     def close(self) -> None:
         device = getattr(self, "_device", None)
         if device is not None:
-            try:
+            with contextlib.suppress(self._usb.core.USBError):
                 self._usb.util.dispose_resources(device)
-            except self._usb.core.USBError:
-                pass
             self._device = None

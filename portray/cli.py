@@ -192,6 +192,10 @@ def build_parser() -> argparse.ArgumentParser:
         _add_display_options(command, source=True)
         command.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
         command.set_defaults(handler=handler)
+
+    from portray.device_commands import add_commands
+
+    add_commands(commands, _positive_int)
     return parser
 
 

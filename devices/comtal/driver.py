@@ -14,7 +14,6 @@ import logging
 import struct
 import time
 import zlib
-from typing import Any
 
 import numpy as np
 
@@ -96,11 +95,8 @@ class ComtalDriver(FrameBuffer):
             return
         except Disconnected:
             pass
-        reopen: Any = getattr(self.transport, "reopen", None)
-        if reopen is None:
-            return
         try:
-            reopen()
+            self.transport.reopen()
         except DeviceError as error:
             log.info("comtal %s: not back yet (%s)", self.transport.name, error)
 
@@ -120,7 +116,9 @@ class ComtalDriver(FrameBuffer):
             self.clear_plane(plane, value if plane != protocol.OVERLAY else 0)
 
     def clear_plane(self, plane: int, value: int) -> None:
-        self.exchange(Code.CONTROL, Mode.CLEAR | plane_bits(plane) | value, what=f"CLEAR plane {plane}")
+        self.exchange(
+            Code.CONTROL, Mode.CLEAR | plane_bits(plane) | value, what=f"CLEAR plane {plane}"
+        )
 
     def route(self, red: int, green: int, blue: int) -> None:
         """Which plane drives each gun."""
@@ -138,18 +136,32 @@ class ComtalDriver(FrameBuffer):
         pixels = np.ascontiguousarray(pixels, dtype=np.uint8)
         height, width = pixels.shape
         self.set_rectangle(plane, x, y, width, height)
-        self.exchange(Code.WRITE, Mode.PIXELS | plane_bits(plane), pixels.tobytes(), what=f"PIXELS plane {plane}")
+        self.exchange(
+            Code.WRITE,
+            Mode.PIXELS | plane_bits(plane),
+            pixels.tobytes(),
+            what=f"PIXELS plane {plane}",
+        )
 
-    def read_plane(self, plane: int, x: int = 0, y: int = 0, width: int = 512, height: int = 512) -> np.ndarray:
+    def read_plane(
+        self, plane: int, x: int = 0, y: int = 0, width: int = 512, height: int = 512
+    ) -> np.ndarray:
         self.set_rectangle(plane, x, y, width, height)
-        data = self.exchange(Code.READ, Mode.READ_RECTANGLE | plane_bits(plane), what=f"READ plane {plane}")
+        data = self.exchange(
+            Code.READ, Mode.READ_RECTANGLE | plane_bits(plane), what=f"READ plane {plane}"
+        )
         if len(data) != width * height:
-            raise ProtocolError(f"comtal {self.transport.name}: read {len(data)} bytes of {width * height}")
-        return np.frombuffer(data, dtype=np.uint8).reshape(height, width).copy()
+            raise ProtocolError(
+                f"comtal {self.transport.name}: read {len(data)} bytes of {width * height}"
+            )
+        pixels: np.ndarray = np.frombuffer(data, dtype=np.uint8).reshape(height, width).copy()
+        return pixels
 
     def plane_checksum(self, plane: int, x: int, y: int, width: int, height: int) -> int:
         self.set_rectangle(plane, x, y, width, height)
-        data = self.exchange(Code.READ, Mode.CHECKSUM | plane_bits(plane), what=f"CHECKSUM plane {plane}")
+        data = self.exchange(
+            Code.READ, Mode.CHECKSUM | plane_bits(plane), what=f"CHECKSUM plane {plane}"
+        )
         if len(data) != 4:
             raise ProtocolError(f"comtal {self.transport.name}: a checksum of {len(data)} bytes")
         value: int = struct.unpack("<I", data)[0]
@@ -157,10 +169,17 @@ class ComtalDriver(FrameBuffer):
 
     def write_color_map(self, channel: int, values: np.ndarray) -> None:
         data = protocol.color_map_words([int(v) for v in np.asarray(values).reshape(256)])
-        self.exchange(Code.COLOR_MAP, Mode.COLOR_MAP | channel_bits(channel), data, what=f"COLOR MAP {channel}")
+        self.exchange(
+            Code.COLOR_MAP,
+            Mode.COLOR_MAP | channel_bits(channel),
+            data,
+            what=f"COLOR MAP {channel}",
+        )
 
     def read_color_map(self, channel: int) -> np.ndarray:
-        data = self.exchange(Code.READ, Mode.COLOR_MAP | channel_bits(channel), what=f"READ COLOR MAP {channel}")
+        data = self.exchange(
+            Code.READ, Mode.COLOR_MAP | channel_bits(channel), what=f"READ COLOR MAP {channel}"
+        )
         if len(data) != 512:
             raise ProtocolError(f"comtal {self.transport.name}: a colour map of {len(data)} bytes")
         return np.array(struct.unpack("<256h", data), dtype=np.int64).astype(np.uint8)
@@ -180,7 +199,12 @@ class ComtalDriver(FrameBuffer):
         trouble = ""
         for attempt in range(self.restarts + 1):
             if attempt:
-                log.warning("comtal %s: load %d failed (%s); loading again", self.transport.name, attempt, trouble)
+                log.warning(
+                    "comtal %s: load %d failed (%s); loading again",
+                    self.transport.name,
+                    attempt,
+                    trouble,
+                )
             if self.status().lost:
                 self.reset()
             self.clear_plane(protocol.OVERLAY, 0)
@@ -198,7 +222,10 @@ class ComtalDriver(FrameBuffer):
                 continue
             wrong = [
                 plane
-                for plane, pixels in {**planes, protocol.OVERLAY: np.zeros((512, 512), np.uint8)}.items()
+                for plane, pixels in {
+                    **planes,
+                    protocol.OVERLAY: np.zeros((512, 512), np.uint8),
+                }.items()
                 if self.plane_checksum(plane, 0, 0, pixels.shape[1], pixels.shape[0])
                 != zlib.crc32(np.ascontiguousarray(pixels).tobytes())
             ]
@@ -224,7 +251,11 @@ class ComtalDriver(FrameBuffer):
         rgb = np.asarray(rgb, dtype=np.uint8)
         if rgb.shape != (512, 512, 3):
             raise ValueError(f"the Vision One/20 shows 512 x 512 x 3 pictures, not {rgb.shape}")
-        maps = [IDENTITY_MAP] * 3 if color_maps is None else [np.asarray(m, np.uint8) for m in color_maps]
+        maps = (
+            [IDENTITY_MAP] * 3
+            if color_maps is None
+            else [np.asarray(m, np.uint8) for m in color_maps]
+        )
         self._load({plane: rgb[..., plane] for plane in range(3)}, maps, (0, 1, 2))
 
     def show_grey(self, plane: np.ndarray, lut: np.ndarray | None = None) -> None:

@@ -123,5 +123,7 @@ def parse_status(data: bytes) -> DeviceStatus:
         raise ProtocolError(f"a STATUS reply has 16 bytes, not {len(data)}")
     flags, width, height, planes, red, green, blue, _ = struct.unpack("<8h", data)
     if (width, height, planes) != (WIDTH, HEIGHT, PLANES):
-        raise ProtocolError(f"a {width}x{height} device with {planes} planes is not a Vision One/20")
+        raise ProtocolError(
+            f"a {width}x{height} device with {planes} planes is not a Vision One/20"
+        )
     return DeviceStatus(bool(flags & LOST), bool(flags & 2), (red, green, blue))

@@ -106,7 +106,7 @@ class Fb8Driver(FrameBuffer):
                     if code == Refusal.BUSY:
                         time.sleep(self.resync_delay)
                     continue
-                name = Refusal(code).name if code in iter(Refusal) else str(code)
+                name = Refusal(code).name if code in {r.value for r in Refusal} else str(code)
                 raise DeviceError(
                     f"fb8 {self.transport.name}: {opcode.name} refused ({name}): a driver bug or "
                     "a device of another kind"
@@ -141,7 +141,9 @@ class Fb8Driver(FrameBuffer):
     def set_lut_entry(self, index: int, color: tuple[int, int, int]) -> None:
         self.exchange(Opcode.LUT8, bytes((index, *color)))
 
-    def lut_ramp(self, first: int, last: int, low: tuple[int, int, int], high: tuple[int, int, int]) -> None:
+    def lut_ramp(
+        self, first: int, last: int, low: tuple[int, int, int], high: tuple[int, int, int]
+    ) -> None:
         self.exchange(Opcode.LUTRMP, bytes((first, last, *low, *high)))
 
     def write_lut(self, table: np.ndarray) -> None:
@@ -152,8 +154,11 @@ class Fb8Driver(FrameBuffer):
     def read_lut(self) -> np.ndarray:
         data = self.exchange(Opcode.READLUT, reply_size=768)
         if len(data) != 768:
-            raise ProtocolError(f"fb8 {self.transport.name}: READLUT gave {len(data)} bytes, not 768")
-        return np.frombuffer(data, dtype=np.uint8).reshape(256, 3).copy()
+            raise ProtocolError(
+                f"fb8 {self.transport.name}: READLUT gave {len(data)} bytes, not 768"
+            )
+        table: np.ndarray = np.frombuffer(data, dtype=np.uint8).reshape(256, 3).copy()
+        return table
 
     def checksum(self, x: int, y: int, rows: int, columns: int) -> int:
         data = self.exchange(Opcode.CHECKSUM, protocol.region(x, y, rows, columns), reply_size=4)
@@ -207,7 +212,12 @@ class Fb8Driver(FrameBuffer):
         trouble = ""
         for attempt in range(self.restarts + 1):
             if attempt:
-                log.warning("fb8 %s: load %d failed (%s); loading again", self.transport.name, attempt, trouble)
+                log.warning(
+                    "fb8 %s: load %d failed (%s); loading again",
+                    self.transport.name,
+                    attempt,
+                    trouble,
+                )
             if self.status().lost:
                 self.reset()
             self.set_mask(0xFF)
@@ -237,5 +247,7 @@ class Fb8Driver(FrameBuffer):
 
 
 def _check_region(x: int, y: int, rows: int, columns: int) -> None:
-    if not (0 <= x and 0 <= y and rows >= 1 and columns >= 1 and x + columns <= 512 and y + rows <= 512):
+    if not (
+        x >= 0 and y >= 0 and rows >= 1 and columns >= 1 and x + columns <= 512 and y + rows <= 512
+    ):
         raise ValueError(f"a {columns}x{rows} rectangle at ({x}, {y}) does not fit in 512x512")

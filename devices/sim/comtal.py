@@ -72,7 +72,10 @@ class ComtalSimulator:
             self._buffer += data
             while len(self._buffer) >= HEADER.size:
                 code, mode, count, crc = HEADER.unpack_from(self._buffer)
-                if code not in {c.value for c in Code} or count > protocol.WIDTH * protocol.HEIGHT + 64:
+                if (
+                    code not in {c.value for c in Code}
+                    or count > protocol.WIDTH * protocol.HEIGHT + 64
+                ):
                     self._buffer.clear()  # lost framing: wait for the next message
                     return
                 if len(self._buffer) < HEADER.size + count:

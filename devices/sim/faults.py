@@ -40,35 +40,48 @@ class Faults:
     outage: float = 0.3
     seed: int = 0
     random: random.Random = field(init=False, repr=False)
+    injected: int = field(init=False, default=0)
 
     def __post_init__(self) -> None:
         self.random = random.Random(self.seed)
 
     def happens(self, probability: float) -> bool:
-        return probability > 0 and self.random.random() < probability
+        """Draws whether a fault of this probability happens now."""
+        happened = probability > 0 and self.random.random() < probability
+        self.injected += happened
+        return happened
 
     def line(self, data: bytes) -> bytes:
         """What arrives of ``data`` after the line faults."""
-        if not (self.drop_byte or self.corrupt_byte):
+        if not (self.drop_byte or self.corrupt_byte) or not data:
             return data
-        out = bytearray()
-        for byte in data:
-            if self.happens(self.drop_byte):
-                continue
-            if self.happens(self.corrupt_byte):
-                byte ^= 1 << self.random.randrange(8)
-            out.append(byte)
-        return bytes(out)
+        import numpy as np
+
+        generator = np.random.default_rng(self.random.getrandbits(64))
+        values = np.frombuffer(data, dtype=np.uint8).copy()
+        if self.corrupt_byte:
+            hit = generator.random(len(values)) < self.corrupt_byte
+            bits = generator.integers(0, 8, int(hit.sum()))
+            values[hit] ^= (1 << bits).astype(np.uint8)
+            self.injected += int(hit.sum())
+        if self.drop_byte:
+            kept = generator.random(len(values)) >= self.drop_byte
+            self.injected += int((~kept).sum())
+            values = values[kept]
+        arrived: bytes = values.tobytes()
+        return arrived
 
     @classmethod
     def parse(cls, text: str) -> Faults:
         """``"drop_byte=1e-4,busy=0.01,seed=3"`` (the ``--faults`` option)."""
         values: dict[str, float] = {}
-        names = {name for name in cls.__dataclass_fields__ if name != "random"}
+        names = {name for name in cls.__dataclass_fields__ if name not in ("random", "injected")}
         for item in filter(None, (part.strip() for part in text.split(","))):
             name, _, value = item.partition("=")
             if name not in names:
-                raise ValueError(f"unknown fault {name!r}: expected one of {', '.join(sorted(names))}")
+                raise ValueError(
+                    f"unknown fault {name!r}: expected one of {', '.join(sorted(names))}"
+                )
             try:
                 values[name] = float(value)
             except ValueError:

@@ -163,7 +163,12 @@ class Fb8Simulator:
 
         def region() -> tuple[int, int, int, int]:
             x, y, rows, columns = struct.unpack(">HHHH", payload[:8])
-            if rows < 1 or columns < 1 or x + columns > protocol.WIDTH or y + rows > protocol.HEIGHT:
+            if (
+                rows < 1
+                or columns < 1
+                or x + columns > protocol.WIDTH
+                or y + rows > protocol.HEIGHT
+            ):
                 raise _Refused(Refusal.OUT_OF_RANGE)
             return x, y, rows, columns
 
@@ -172,7 +177,9 @@ class Fb8Simulator:
             return protocol.IDENTITY.encode("ascii")
         if opcode == Opcode.STATUS:
             need(0)
-            return struct.pack(">BBHH", protocol.STATUS_LOST if self.lost else 0, self.mask, self.x, self.y)
+            return struct.pack(
+                ">BBHH", protocol.STATUS_LOST if self.lost else 0, self.mask, self.x, self.y
+            )
         if opcode == Opcode.RESET:
             need(0)
             self._power_on()
@@ -204,7 +211,8 @@ class Fb8Simulator:
             first, last = payload[0], payload[1]
             if last < first:
                 raise _Refused(Refusal.OUT_OF_RANGE)
-            low, high = np.array(payload[2:5], dtype=float), np.array(payload[5:8], dtype=float)
+            low = np.frombuffer(payload[2:5], dtype=np.uint8).astype(float)
+            high = np.frombuffer(payload[5:8], dtype=np.uint8).astype(float)
             for index in range(first, last + 1):
                 share = 0.0 if last == first else (index - first) / (last - first)
                 self.lut[index] = np.floor(low + (high - low) * share + 0.5).astype(np.uint8)
@@ -216,14 +224,21 @@ class Fb8Simulator:
             first, count = payload[0], (len(payload) - 1) // 3
             if first + count > 256:
                 raise _Refused(Refusal.OUT_OF_RANGE)
-            self.lut[first : first + count] = np.frombuffer(payload[1:], dtype=np.uint8).reshape(count, 3)
+            self.lut[first : first + count] = np.frombuffer(payload[1:], dtype=np.uint8).reshape(
+                count, 3
+            )
             self._lut_changed()
             return b""
         if opcode in (Opcode.PIXELS, Opcode.RUNS):
             if len(payload) < 4:
                 raise _Refused(Refusal.BAD_LENGTH)
             rows, columns = struct.unpack(">HH", payload[:4])
-            if rows < 1 or columns < 1 or self.x + columns > protocol.WIDTH or self.y + rows > protocol.HEIGHT:
+            if (
+                rows < 1
+                or columns < 1
+                or self.x + columns > protocol.WIDTH
+                or self.y + rows > protocol.HEIGHT
+            ):
                 raise _Refused(Refusal.OUT_OF_RANGE)
             data = payload[4:]
             if opcode == Opcode.RUNS:
@@ -243,7 +258,8 @@ class Fb8Simulator:
             return self.memory[y : y + rows, x : x + columns].tobytes()
         if opcode == Opcode.READLUT:
             need(0)
-            return self.lut.tobytes()
+            table: bytes = self.lut.tobytes()
+            return table
         if opcode == Opcode.CHECKSUM:
             need(8)
             x, y, rows, columns = region()

@@ -57,7 +57,9 @@ def _endpoint(address: int) -> _Descriptor:
 class SimulatedUsbBackend(usb.backend.IBackend):  # type: ignore[misc]
     """A backend holding one simulated Comtal (``self.device``)."""
 
-    def __init__(self, device: ComtalSimulator | None = None, serial_number: str = "SIM0001") -> None:
+    def __init__(
+        self, device: ComtalSimulator | None = None, serial_number: str = "SIM0001"
+    ) -> None:
         self.device = device or ComtalSimulator()
         self.strings = {
             1: "Comtal (simulated by portray)",
@@ -133,7 +135,9 @@ class SimulatedUsbBackend(usb.backend.IBackend):  # type: ignore[misc]
             }
         )
 
-    def get_endpoint_descriptor(self, dev: str, ep: int, intf: int, alt: int, config: int) -> _Descriptor:
+    def get_endpoint_descriptor(
+        self, dev: str, ep: int, intf: int, alt: int, config: int
+    ) -> _Descriptor:
         if ep not in (0, 1):
             raise IndexError("two endpoints")
         return _endpoint((BULK_OUT, BULK_IN)[ep])
@@ -182,7 +186,9 @@ class SimulatedUsbBackend(usb.backend.IBackend):  # type: ignore[misc]
         self.device.receive(payload)
         return len(payload)
 
-    def bulk_read(self, dev_handle: str, ep: int, intf: int, buff: array.array[int], timeout: int) -> int:
+    def bulk_read(
+        self, dev_handle: str, ep: int, intf: int, buff: array.array[int], timeout: int
+    ) -> int:
         self._check()
         if ep != BULK_IN or intf not in self.claimed:
             raise usb.core.USBError("Pipe error", -9, 32)

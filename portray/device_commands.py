@@ -1,0 +1,229 @@
+"""``portray display`` and ``portray sim serve``: pictures onto frame
+buffers, real or simulated, and simulators for other programs to talk to."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from portray.errors import PortrayError
+
+CHANNELS = {"red": 0, "green": 1, "blue": 2}
+FRAMEBUFFERS = ("comtal", "fb8")
+
+
+def add_commands(commands: Any, positive_int: Any) -> None:
+    """Adds ``display`` and ``sim`` to the ``portray`` command line."""
+    display = commands.add_parser(
+        "display",
+        help="load a picture into a frame buffer (real or simulated)",
+        description=(
+            "Load a picture into a frame buffer: the 24-bit Comtal Vision One/20 (USB) or an "
+            "8-bit frame buffer with a colour lookup table (serial; the picture is reduced "
+            "to 256 colours by median cut). Without --port or --usb the simulated device is "
+            "used. The load is verified against the device's checksums before it is "
+            "reported done. See docs/protocols/."
+        ),
+    )
+    display.add_argument("image", help="the picture (any format portray convert reads)")
+    display.add_argument("--framebuffer", choices=FRAMEBUFFERS, required=True)
+    where = display.add_mutually_exclusive_group()
+    where.add_argument("--port", metavar="URL", help="serial port or pyserial URL (fb8)")
+    where.add_argument("--usb", metavar="VID:PID", help="USB vendor:product in hex (comtal)")
+    display.add_argument(
+        "--baud", type=positive_int, default=38400, help="serial baud rate (default 38400)"
+    )
+    display.add_argument(
+        "--channel",
+        choices=tuple(CHANNELS),
+        help="show only this channel, as a grey picture (what a film recorder exposes)",
+    )
+    display.add_argument(
+        "--display", metavar="PROFILE", default="srgb", help="display profile for colour pictures"
+    )
+    display.add_argument(
+        "--from-display",
+        metavar="PROFILE",
+        default="srgb",
+        help="profile of the input's code values",
+    )
+    display.add_argument(
+        "--video",
+        metavar="IMAGE",
+        help="save the simulated device's video picture (simulation only)",
+    )
+    display.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    display.set_defaults(handler=run_display)
+
+    sim = commands.add_parser("sim", help="simulated devices", description="Simulated devices.")
+    actions = sim.add_subparsers(dest="action", metavar="ACTION", required=True)
+    serve = actions.add_parser(
+        "serve",
+        help="run a simulated device for other programs to talk to",
+        description=(
+            "Run a simulated device until stopped (Ctrl-C). fb8: an 8-bit frame buffer behind "
+            "a pseudo-terminal; the port path is printed, and any serial program can open it, "
+            "e.g. python -m serial.tools.miniterm PORT, then type ID and Enter."
+        ),
+    )
+    serve.add_argument("device", choices=("fb8",))
+    serve.add_argument(
+        "--baud",
+        type=positive_int,
+        default=None,
+        help="pace replies at this line rate, with real settle times (default: at once)",
+    )
+    serve.add_argument(
+        "--faults",
+        default="",
+        metavar="SPEC",
+        help="fault injection, e.g. drop_byte=1e-4,busy=0.01,seed=1",
+    )
+    serve.add_argument("--video", metavar="IMAGE", help="save the video picture when stopped")
+    serve.set_defaults(handler=run_sim_serve)
+
+
+def _picture_codes(arguments: argparse.Namespace) -> np.ndarray:
+    """The picture as 8-bit code values, padded with black to 512 x 512."""
+    from portray.display import DisplayOptions, load_profile
+    from portray.pictures import device_codes, read_picture
+
+    picture = read_picture(Path(arguments.image), load_profile(arguments.from_display))
+    codes = device_codes(picture, load_profile(arguments.display), DisplayOptions(), bits=8)
+    height, width, _ = codes.shape
+    if width > 512 or height > 512:
+        raise PortrayError(
+            f"{arguments.image}: {width}x{height} does not fit the frame buffer's 512x512 "
+            "(render with --size 512x512)"
+        )
+    padded = np.zeros((512, 512, 3), dtype=np.uint8)
+    padded[:height, :width] = codes
+    return padded
+
+
+def run_display(arguments: argparse.Namespace) -> int:
+    from devices.errors import DeviceError
+
+    if arguments.framebuffer == "fb8" and arguments.usb:
+        raise PortrayError("the 8-bit frame buffer is on a serial line: use --port, not --usb")
+    if arguments.framebuffer == "comtal" and arguments.port:
+        raise PortrayError("the Comtal is on USB: use --usb VID:PID, not --port")
+    simulated = not (arguments.port or arguments.usb)
+    if arguments.video and not simulated:
+        raise PortrayError("--video saves a simulated device's picture: leave out --port/--usb")
+    codes = _picture_codes(arguments)
+    started = time.perf_counter()
+    try:
+        with _open_framebuffer(arguments) as (driver, video_source):
+            if arguments.channel:
+                driver.show_channel_grey(codes, CHANNELS[arguments.channel])
+                what = f"the {arguments.channel} channel as grey"
+            elif arguments.framebuffer == "comtal":
+                driver.load_image(codes)
+                what = "the picture"
+            else:
+                from portray.palette import median_cut
+
+                indexed = median_cut(codes)
+                driver.load_indexed(indexed.indices, indexed.table)
+                what = f"the picture in {indexed.used} colours"
+            name = driver.identify()
+            if arguments.video and video_source is not None:
+                from portray.imageio import write_image
+
+                write_image(Path(arguments.video), video_source.video())
+    except DeviceError as error:
+        raise PortrayError(str(error)) from None
+    if not arguments.quiet:
+        device = "simulated " + name if simulated else name
+        extra = f"; video saved to {arguments.video}" if arguments.video else ""
+        print(
+            f"loaded {what} into {device}, verified ({time.perf_counter() - started:.2f} s){extra}"
+        )
+    return 0
+
+
+class _open_framebuffer:
+    """The driver and (for simulations) the device, closed on exit."""
+
+    def __init__(self, arguments: argparse.Namespace) -> None:
+        self.arguments = arguments
+        self.closers: list[Any] = []
+
+    def __enter__(self) -> tuple[Any, Any]:
+        arguments = self.arguments
+        if arguments.framebuffer == "fb8":
+            from devices.fb8 import Fb8Driver
+            from devices.serial_transport import SerialTransport
+
+            video_source = None
+            port = arguments.port
+            if port is None:
+                from devices.sim.fb8 import PtyServer
+
+                server = PtyServer()
+                self.closers.append(server)
+                port, video_source = server.port, server.device
+            transport = SerialTransport(port, baudrate=arguments.baud, timeout=1.0)
+            self.closers.insert(0, transport)
+            return Fb8Driver(transport, seconds_per_byte=10 / arguments.baud), video_source
+        from devices.comtal import PRODUCT_ID, VENDOR_ID, ComtalDriver
+        from devices.usb_transport import UsbTransport, parse_usb_id
+
+        if arguments.usb:
+            vendor, product = parse_usb_id(arguments.usb)
+            usb_transport = UsbTransport(vendor, product)
+            self.closers.append(usb_transport)
+            return ComtalDriver(usb_transport), None
+        from devices.sim.usb_backend import SimulatedUsbBackend
+
+        backend = SimulatedUsbBackend()
+        usb_transport = UsbTransport(VENDOR_ID, PRODUCT_ID, backend=backend)
+        self.closers.append(usb_transport)
+        return ComtalDriver(usb_transport), backend.device
+
+    def __exit__(self, *_: object) -> None:
+        for closer in self.closers:
+            closer.close()
+
+
+def run_sim_serve(arguments: argparse.Namespace) -> int:
+    from devices.sim.faults import Faults
+    from devices.sim.fb8 import PtyServer
+
+    try:
+        faults = Faults.parse(arguments.faults)
+    except ValueError as error:
+        raise PortrayError(f"--faults: {error}") from None
+    stop = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    server = PtyServer(faults=faults, baudrate=arguments.baud)
+    try:
+        print(f"fb8 simulator on {server.port}", flush=True)
+        print(
+            f"open it with: python -m serial.tools.miniterm {server.port} "
+            f"{arguments.baud or 38400}   (type ID and Enter; Ctrl-C here stops it)",
+            file=sys.stderr,
+            flush=True,
+        )
+        try:
+            while not stop.wait(0.2):
+                pass
+        except KeyboardInterrupt:
+            pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        server.close()
+        if arguments.video:
+            from portray.imageio import write_image
+
+            write_image(Path(arguments.video), server.device.video())
+            print(f"wrote {arguments.video}", file=sys.stderr)
+    return 0

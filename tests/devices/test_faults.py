@@ -1,0 +1,162 @@
+"""Under injected faults a load either completes bit-exact or fails with a
+clear message: never is a wrong picture reported as loaded."""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from devices.comtal import PRODUCT_ID, VENDOR_ID, ComtalDriver
+from devices.errors import DeviceError
+from devices.fb8 import Fb8Driver
+from devices.serial_transport import SerialTransport
+from devices.sim.comtal import ComtalSimulator
+from devices.sim.faults import Faults
+from devices.sim.fb8 import PtyServer
+from devices.sim.usb_backend import SimulatedUsbBackend
+from devices.usb_transport import UsbTransport
+
+FAULT_KINDS = (
+    "drop_byte",
+    "corrupt_byte",
+    "lose_reply",
+    "ignore_command",
+    "busy",
+    "disconnect",
+    "power_cycle",
+)
+
+
+def random_faults(chooser: random.Random, seed: int) -> Faults:
+    """One to three kinds of fault at random rates (line faults per byte)."""
+    rates: dict[str, float] = {}
+    for kind in chooser.sample(FAULT_KINDS, chooser.randint(1, 3)):
+        per_byte = kind in ("drop_byte", "corrupt_byte")
+        rates[kind] = chooser.uniform(0, 2e-4 if per_byte else 0.08)
+    return Faults(seed=seed, outage=0.15, **rates)
+
+
+@pytest.fixture
+def fb8_line() -> Iterator[tuple[Fb8Driver, PtyServer]]:
+    with PtyServer() as server, SerialTransport(server.port, baudrate=115200, timeout=0.08) as line:
+        yield Fb8Driver(line, resync_delay=0.06), server
+
+
+def test_200_fb8_loads_under_random_faults(fb8_line: tuple[Fb8Driver, PtyServer]) -> None:
+    driver, server = fb8_line
+    chooser = random.Random(1984)
+    outcomes = {"loaded": 0, "failed": 0}
+    for trial in range(200):
+        generator = np.random.default_rng(trial)
+        rows, columns = generator.integers(8, 48, 2)
+        x, y = generator.integers(0, 512 - 48, 2)
+        # Flat patches and noise, so that both RUNS and PIXELS are sent.
+        plane = generator.integers(0, 256, (rows, columns)).astype(np.uint8)
+        plane[: rows // 2] = plane[0, 0]
+        table = generator.integers(0, 256, (256, 3)).astype(np.uint8)
+        server.device.faults = random_faults(chooser, trial)
+        try:
+            driver.load_indexed(plane, table, int(x), int(y))
+        except DeviceError as error:
+            message = str(error)
+            assert message.startswith("fb8 /dev/") and (
+                "not answering" in message or "does not show it" in message
+            ), message
+            outcomes["failed"] += 1
+            continue
+        finally:
+            server.device.faults = Faults()
+        # Reported loaded: the device really shows it.
+        shown = server.device.memory[y : y + rows, x : x + columns]
+        assert np.array_equal(shown, plane), f"trial {trial}: a wrong picture reported as loaded"
+        assert np.array_equal(server.device.lut, table), (
+            f"trial {trial}: a wrong table reported as loaded"
+        )
+        assert not server.device.lost
+        outcomes["loaded"] += 1
+    assert driver.resent > 100, "the faults were exercised"
+    assert outcomes["loaded"] >= 150, outcomes
+
+
+@pytest.mark.parametrize("kind", FAULT_KINDS)
+def test_each_fault_alone_is_survived(kind: str, fb8_line: tuple[Fb8Driver, PtyServer]) -> None:
+    driver, server = fb8_line
+    generator = np.random.default_rng(5)
+    plane = generator.integers(0, 256, (40, 100)).astype(np.uint8)
+    rate = 3e-4 if kind in ("drop_byte", "corrupt_byte") else 0.08
+    # Loads until one has met the fault at least once; each must be exact.
+    for seed in range(30):
+        table = generator.integers(0, 256, (256, 3)).astype(np.uint8)
+        faults = Faults(seed=seed, outage=0.15, **{kind: rate})
+        server.device.faults = faults
+        driver.load_indexed(plane, table, 7, 9)
+        server.device.faults = Faults()
+        assert np.array_equal(server.device.memory[9:49, 7:107], plane)
+        assert np.array_equal(server.device.lut, table)
+        if faults.injected:
+            break
+    assert faults.injected > 0, "the fault happened"
+    assert np.array_equal(driver.read_back(7, 9, 40, 100), plane)
+
+
+def test_a_dead_line_fails_with_the_state_said(fb8_line: tuple[Fb8Driver, PtyServer]) -> None:
+    driver, server = fb8_line
+    server.device.faults = Faults(ignore_command=1.0)
+    with pytest.raises(
+        DeviceError, match=r"no valid reply to STATUS after 6 tries .* not answering"
+    ):
+        driver.load_indexed(np.zeros((4, 4), np.uint8), np.zeros((256, 3), np.uint8))
+    # Power lost at every command: the load can never be verified.
+    server.device.faults = Faults(power_cycle=0.5, seed=2)
+    with pytest.raises(DeviceError) as caught:
+        driver.load_indexed(np.ones((4, 4), np.uint8), np.zeros((256, 3), np.uint8))
+    assert "does not show it" in str(caught.value) or "not answering" in str(caught.value)
+
+
+def test_comtal_loads_under_random_faults() -> None:
+    device = ComtalSimulator()
+    backend = SimulatedUsbBackend(device)
+    chooser = random.Random(7)
+    loaded = 0
+    with UsbTransport(VENDOR_ID, PRODUCT_ID, backend=backend, timeout=0.1) as usb:
+        driver = ComtalDriver(usb, resync_delay=0.05)
+        for trial in range(40):
+            plane = np.random.default_rng(trial).integers(0, 256, (512, 512)).astype(np.uint8)
+            plane[:300] = trial
+            faults = random_faults(chooser, trial)
+            # Per-byte rates are per byte of 262,144-byte messages here.
+            faults.drop_byte /= 100
+            faults.corrupt_byte /= 100
+            device.faults = faults
+            try:
+                driver.show_grey(plane)
+            except DeviceError as error:
+                assert "not answering" in str(error) or "does not show it" in str(error), str(error)
+                continue
+            finally:
+                device.faults = Faults()
+                device.absent_until = 0.0
+            video = device.video()
+            assert all(np.array_equal(video[..., gun], plane) for gun in range(3)), f"trial {trial}"
+            loaded += 1
+    assert loaded >= 30
+    assert driver.resent > 10
+
+
+def test_comtal_comes_back_after_a_disconnect() -> None:
+    device = ComtalSimulator()
+    backend = SimulatedUsbBackend(device)
+    with UsbTransport(VENDOR_ID, PRODUCT_ID, backend=backend, timeout=0.1) as usb:
+        driver = ComtalDriver(usb, resync_delay=0.05)
+        driver.reset()
+        device.faults = Faults(disconnect=1.0, outage=0.2)
+        plane = np.full((512, 512), 77, dtype=np.uint8)
+        with pytest.raises(DeviceError):
+            driver.show_grey(plane)
+        device.faults = Faults()
+        device.absent_until = 0.0
+        driver.show_grey(plane)
+        assert np.array_equal(device.video()[..., 1], plane)
