@@ -141,7 +141,12 @@ class UsbTransport(Transport):
             return Disconnected(f"{self.name}: the device went away while {doing}")
         return DeviceError(f"{self.name}: {doing} failed: {error}")
 
+    def _connected(self) -> None:
+        if getattr(self, "_device", None) is None:
+            raise Disconnected(f"{self.name}: not connected (the device went away)")
+
     def _write(self, data: bytes) -> None:
+        self._connected()
         try:
             written = self._out.write(data, timeout=int(self.timeout * 1000))
         except self._usb.core.USBError as error:
@@ -151,6 +156,7 @@ class UsbTransport(Transport):
 
     def _read_some(self, limit: int, deadline: float) -> bytes:
         if not self._pending:
+            self._connected()
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 return b""
@@ -169,10 +175,16 @@ class UsbTransport(Transport):
 
     def discard_input(self) -> None:
         self._pending.clear()
+        self._connected()
         while True:
             try:
                 packet = self._in.read(65536, timeout=1)
-            except self._usb.core.USBError:
+            except self._usb.core.USBTimeoutError:
+                return
+            except self._usb.core.USBError as error:
+                failure = self._failure(error, "discarding input")
+                if isinstance(failure, Disconnected):
+                    raise failure from None
                 return
             if not packet:
                 return

@@ -44,8 +44,10 @@ class ComtalDriver(FrameBuffer):
         retries: int = 5,
         restarts: int = 2,
         resync_delay: float = 0.08,
+        reconnect_timeout: float = 2.0,
     ) -> None:
         self.transport = transport
+        self.reconnect_timeout = reconnect_timeout
         self.retries = retries
         self.restarts = restarts
         self.resync_delay = resync_delay
@@ -89,16 +91,24 @@ class ComtalDriver(FrameBuffer):
         )
 
     def _recover(self) -> None:
-        """Drops stale replies; reopens the device if it went away."""
+        """Drops stale replies; if the device went away, waits up to
+        ``reconnect_timeout`` for it to come back and opens it again."""
         try:
             self.transport.discard_input()
             return
         except Disconnected:
             pass
-        try:
-            self.transport.reopen()
-        except DeviceError as error:
-            log.info("comtal %s: not back yet (%s)", self.transport.name, error)
+        deadline = time.monotonic() + self.reconnect_timeout
+        while True:
+            try:
+                self.transport.reopen()
+                log.info("comtal %s: connected again", self.transport.name)
+                return
+            except DeviceError as error:
+                if time.monotonic() >= deadline:
+                    log.info("comtal %s: not back (%s)", self.transport.name, error)
+                    return
+            time.sleep(0.05)
 
     # Single commands.
 

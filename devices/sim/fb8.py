@@ -83,6 +83,9 @@ class Fb8Simulator:
 
     def receive(self, data: bytes) -> None:
         """Bytes as they arrive on the line (possibly damaged by faults)."""
+        if self.baudrate:
+            # The bytes took this long to arrive on the real line.
+            time.sleep(len(data) * 10 / self.baudrate)
         now = time.monotonic()
         if now < self._deaf_until:
             return
