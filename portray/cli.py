@@ -194,8 +194,10 @@ def build_parser() -> argparse.ArgumentParser:
         command.set_defaults(handler=handler)
 
     from portray.device_commands import add_commands
+    from recorder.cli import add_commands as add_recorder_commands
 
     add_commands(commands, _positive_int)
+    add_recorder_commands(commands, _positive_int)
     return parser
 
 

@@ -1,5 +1,7 @@
 """Writes the display profiles shipped in portray/data/profiles.
 
+The film-recorder profile comes from the simulated recorder's model.
+
 Usage: python tools/make_profiles.py  (needs colour-science, for the
 Comtal-class monitor's primary spectra; the shipped files are the output).
 """
@@ -62,30 +64,70 @@ def main() -> None:
             "transfer": {"kind": "gamma", "gamma": 2.5},
         },
     )
-    write(
-        "film-recorder",
-        {
-            "description": (
-                "The channel space of a CRT film recorder exposing through Kodak Wratten "
-                "25, 58 and 47 filters: PLACEHOLDER values (the filters' chromaticities "
-                "under illuminant C) until calibration measures a recorder."
-            ),
-            "source": (
-                "MacAdam, JOSA 35 (1945) 670, via ../shared/data/wratten-25-58-47.csv; "
-                "white CIE illuminant C; gamma 2.4 a typical recorder CRT"
-            ),
-            "placeholder": True,
-            "primaries": {
-                "red": [0.6805, 0.3193],
-                "green": [0.2500, 0.6885],
-                "blue": [0.1477, 0.0412],
-            },
-            "white": [0.3101, 0.3162],
-            "black_level": 0.0,
-            "bits": 8,
-            "transfer": {"kind": "gamma", "gamma": 2.4},
-        },
-    )
+    write("film-recorder", film_recorder())
+
+
+def film_recorder() -> dict[str, object]:
+    """The simulated recorder's channel space from its model (CRT, Wratten
+    filters, Kodachrome 25, Kinoton 75P lamp) at the film's default
+    exposures: a placeholder until calibration measures a recorder."""
+    import numpy as np
+
+    from recorder.films import FILMS
+    from recorder.sim import physics
+    from recorder.sim.camera import CRT_GAMMA
+    from recorder.sim.roll import projected_slide
+
+    film = FILMS["K25"]
+    seconds = [film.exposure_ms[channel] / 1000 for channel in ("red", "green", "blue")]
+
+    def densities(codes: np.ndarray) -> np.ndarray:
+        light = np.power(np.asarray(codes, dtype=float) / 255.0, CRT_GAMMA)
+        exposure = sum(
+            physics.layer_response(position)
+            * t
+            * physics.reciprocity_factor(t)
+            * light[..., position - 1, None]
+            for position, t in zip((1, 2, 3), seconds, strict=True)
+        )
+        log_h = np.log10(np.maximum(exposure, 1e-12) / physics.REFERENCE_EXPOSURE)
+        return np.stack([physics.density_of(log_h[..., layer], layer) for layer in range(3)])
+
+    def xy(codes: list[int]) -> list[float]:
+        xyz, _ = projected_slide(densities(np.array([[codes]])))
+        value = xyz[0, 0]
+        return [round(float(value[0] / value.sum()), 5), round(float(value[1] / value.sum()), 5)]
+
+    tables = {}
+    steps = np.arange(33) * 255 / 32
+    for channel, name in enumerate(("red", "green", "blue")):
+        codes = np.full((33, 3), 255.0)
+        codes[:, channel] = steps
+        layer_density = densities(codes)[channel]
+        transmittance = np.power(10.0, -(layer_density - layer_density[-1]))
+        relative = (transmittance - transmittance[0]) / (transmittance[-1] - transmittance[0])
+        # The toe is flat (every low code gives Dmax); a tiny ramp keeps the
+        # table invertible there.
+        relative = np.maximum.accumulate(relative + np.arange(33) * 1e-6)
+        relative = (relative - relative[0]) / (relative[-1] - relative[0])
+        tables[name] = {"kind": "table", "table": [round(float(v), 7) for v in relative]}
+    _, curves = physics.characteristic_curves()
+    black = float(10 ** -(curves[1, 0] - curves[1, -1]))
+    return {
+        "description": (
+            "The channel space of the simulated Matrix 3000 with Kodachrome 25 at its default "
+            "exposures, projected with a Kinoton 75P lamp: primaries and white of the projected "
+            "slide, per-channel tables from code value to relative transmittance. PLACEHOLDER "
+            "computed from the simulator's model until calibration measures a recorder."
+        ),
+        "source": "tools/make_profiles.py from recorder.sim.physics (docs/film-simulation.md)",
+        "placeholder": True,
+        "primaries": {"red": xy([255, 0, 0]), "green": xy([0, 255, 0]), "blue": xy([0, 0, 255])},
+        "white": xy([255, 255, 255]),
+        "black_level": round(black, 6),
+        "bits": 8,
+        "transfer": tables,
+    }
 
 
 if __name__ == "__main__":

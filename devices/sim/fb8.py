@@ -9,8 +9,6 @@ driver, pyserial's miniterm or any terminal program can talk to it.
 
 from __future__ import annotations
 
-import os
-import select
 import struct
 import threading
 import time
@@ -24,6 +22,7 @@ from devices.fb8.protocol import ACK, NAK, SOH, Opcode, Refusal
 from devices.framebuffer import GREY_RAMP
 from devices.packbits import decode_rows
 from devices.sim.faults import Faults
+from devices.sim.pty import PtyLink
 
 # A packet not completed within this many seconds of silence is dropped.
 INTER_BYTE_TIMEOUT = 0.05
@@ -319,47 +318,9 @@ class _Refused(Exception):
         self.code = code
 
 
-class PtyServer:
-    """The simulator behind a pseudo-terminal; ``port`` is the path to
-    open (e.g. ``/dev/pts/7``). Stops with :meth:`close` or the context."""
+class PtyServer(PtyLink):
+    """The 8-bit frame buffer simulator behind a pseudo-terminal; ``port``
+    is the path to open (e.g. ``/dev/pts/7``), ``device`` the simulator."""
 
     def __init__(self, faults: Faults | None = None, baudrate: int | None = None) -> None:
-        import pty
-        import tty
-
-        self._master, self._slave = pty.openpty()
-        tty.setraw(self._slave)
-        self.port = os.ttyname(self._slave)
-        self.device = Fb8Simulator(self._send, faults, baudrate)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._serve, name="fb8-sim", daemon=True)
-        self._thread.start()
-
-    def _send(self, data: bytes) -> None:
-        view = memoryview(data)
-        while view:
-            written = os.write(self._master, view)
-            view = view[written:]
-
-    def _serve(self) -> None:
-        while not self._stop.is_set():
-            ready, _, _ = select.select([self._master], [], [], 0.05)
-            if not ready:
-                continue
-            try:
-                data = os.read(self._master, 65536)
-            except OSError:
-                return
-            self.device.receive(data)
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join()
-        os.close(self._master)
-        os.close(self._slave)
-
-    def __enter__(self) -> PtyServer:
-        return self
-
-    def __exit__(self, *_: object) -> None:
-        self.close()
+        super().__init__(lambda send: Fb8Simulator(send, faults, baudrate))

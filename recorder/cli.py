@@ -1,0 +1,162 @@
+"""``portray shoot``: render a scene and photograph it onto film with a
+film recorder, one slide per frame (see ``recorder.shoot``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+from portray.errors import PortrayError
+
+
+def add_commands(commands: Any, positive_int: Any) -> None:
+    shoot = commands.add_parser(
+        "shoot",
+        help="render a scene and expose it onto film with a film recorder (real or simulated)",
+        description=(
+            "Render a scene, map it to the recorder's channel space (--profile, default the "
+            "film-recorder profile), and for each frame show the red, green and blue channels "
+            "as grey on the frame buffer and expose each through the matching filter, then "
+            "advance. A journal in the roll folder records every step, so that a shoot cut "
+            "short is finished with --resume without exposing anything twice. Without "
+            "--port the simulated frame buffer and recorder are used and the developed slides "
+            "are written to the roll folder."
+        ),
+    )
+    shoot.add_argument("scene", help="a scene description (.scn) or compiled scene (.csd)")
+    shoot.add_argument("--recorder", choices=("matrix3000",), default="matrix3000")
+    shoot.add_argument("--framebuffer", choices=("comtal", "fb8"), default="comtal")
+    shoot.add_argument("--port", metavar="URL", help="the recorder's serial port (real hardware)")
+    shoot.add_argument("--framebuffer-port", metavar="URL", help="a real 8-bit frame buffer's port")
+    shoot.add_argument("--framebuffer-usb", metavar="VID:PID", help="a real Comtal's USB ids")
+    shoot.add_argument("--profile", metavar="FILE", help="the recorder's display profile")
+    shoot.add_argument("--frames", type=positive_int, default=1, help="slides to shoot (default 1)")
+    shoot.add_argument("--roll", metavar="DIR", help="the roll folder (default SCENE-roll)")
+    shoot.add_argument("--resume", action="store_true", help="finish a shoot cut short")
+    shoot.add_argument(
+        "--sim-speed",
+        type=float,
+        default=1.0,
+        metavar="X",
+        help="run the simulated recorder's clock X times real time (default 1)",
+    )
+    shoot.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    shoot.set_defaults(handler=run_shoot)
+
+
+def run_shoot(arguments: argparse.Namespace) -> int:
+    from devices.errors import DeviceError
+    from portray.display import load_profile, xyz_to_device_codes
+    from portray.progress import ProgressBar
+    from portray.rendering import RenderSettings, render
+    from recorder.films import DEFAULT_FILM, film_type
+    from recorder.journal import Journal
+    from recorder.shoot import Shoot, roll_summary, write_roll_files
+
+    scene = Path(arguments.scene)
+    roll = Path(arguments.roll) if arguments.roll else Path(f"{scene.stem}-roll")
+    journal = Journal.open(roll)
+    header = journal.header()
+    if header is not None and not arguments.resume:
+        raise PortrayError(
+            f"{roll}: this roll folder already holds a shoot: add --resume to finish it, or "
+            "give another --roll"
+        )
+    if arguments.resume and header is None:
+        raise PortrayError(f"{roll}: there is no shoot here to resume")
+    if header is not None:
+        if header.get("scene") != str(scene):
+            raise PortrayError(
+                f"{roll}: this roll holds a shoot of {header.get('scene')}, not {scene}"
+            )
+        arguments.frames = header["pictures"]
+        arguments.framebuffer = header.get("framebuffer", arguments.framebuffer)
+        arguments.profile = header.get("profile") or arguments.profile
+    if not (arguments.sim_speed > 0):
+        raise PortrayError("--sim-speed must be positive")
+    roll.mkdir(parents=True, exist_ok=True)
+    _log_to(roll / "shoot.log")
+
+    profile = load_profile(arguments.profile or "film-recorder")
+    bar = ProgressBar(f"rendering {scene.name}")
+    try:
+        result = render(str(scene), RenderSettings(width=512, height=512), progress=bar)
+    finally:
+        bar.close()
+    codes = xyz_to_device_codes(result.xyz, profile, result.white)
+    film = film_type(DEFAULT_FILM)
+    rig = _rig(arguments, roll)
+    exposures = ProgressBar(f"exposing {arguments.frames} frame(s)")
+    done = [0]
+
+    def exposed() -> None:
+        done[0] += 1
+        exposures(done[0], 3 * arguments.frames)
+
+    try:
+        with rig:
+            shoot = Shoot(
+                rig.recorder,
+                rig.framebuffer,
+                journal,
+                codes,
+                arguments.frames,
+                film,
+                on_exposure=exposed,
+                description={
+                    "scene": str(scene),
+                    "framebuffer": arguments.framebuffer,
+                    "profile": arguments.profile,
+                },
+            )
+            outcome = shoot.run()
+            if rig.camera is not None and rig.camera.roll is not None:
+                written = write_roll_files(roll, rig.camera.roll)
+            else:
+                written = []
+    except DeviceError as error:
+        raise PortrayError(
+            f"{error}\nThe journal is {journal.path}; run again with --resume to go on."
+        ) from None
+    finally:
+        exposures.close()
+    summary = roll_summary(journal)
+    (roll / "roll.json").write_text(json.dumps(summary, indent=1) + "\n")
+    if not arguments.quiet:
+        frames = ", ".join(
+            f"picture {p + 1} on frame {f}" for p, f in sorted(outcome.frames.items())
+        )
+        spoiled = f"; spoiled frames {sorted(outcome.spoiled)}" if outcome.spoiled else ""
+        slides = f"; developed slides in {roll}" if written else ""
+        print(f"shot {scene.name}: {frames}{spoiled}{slides}")
+    return 0
+
+
+def _rig(arguments: argparse.Namespace, roll: Path) -> Any:
+    from recorder.rig import hardware_rig, simulated_rig
+    from recorder.sim.camera import SimClock
+
+    if arguments.port:
+        return hardware_rig(
+            arguments.port,
+            arguments.framebuffer,
+            arguments.framebuffer_port,
+            arguments.framebuffer_usb,
+        )
+    if arguments.framebuffer_port or arguments.framebuffer_usb:
+        raise PortrayError(
+            "--framebuffer-port and --framebuffer-usb go with a real recorder's --port"
+        )
+    return simulated_rig(roll, arguments.framebuffer, clock=SimClock(arguments.sim_speed))
+
+
+def _log_to(path: Path) -> None:
+    handler = logging.FileHandler(path, encoding="utf-8")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s %(message)s"))
+    for name in ("devices", "recorder"):
+        logger = logging.getLogger(name)
+        logger.setLevel(logging.INFO)
+        logger.addHandler(handler)

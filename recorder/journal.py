@@ -1,0 +1,66 @@
+"""The shoot journal: one JSON object per line, appended and flushed to
+disk before and after every step that touches film, so that a shoot cut
+short (a fault, Ctrl-C, a crash) can be resumed without exposing anything
+twice. The recorder's own status (frame counter, this frame's exposures)
+is the other half of the truth; :mod:`recorder.shoot` reconciles both."""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+NAME = "journal.jsonl"
+
+
+@dataclass
+class Journal:
+    path: Path
+    entries: list[dict[str, Any]] = field(default_factory=list)
+
+    @classmethod
+    def open(cls, folder: Path) -> Journal:
+        path = folder / NAME
+        entries = []
+        if path.exists():
+            for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+                if not line.strip():
+                    continue
+                try:
+                    entries.append(json.loads(line))
+                except json.JSONDecodeError:
+                    # A line cut short by a crash is the last one; anything
+                    # else is damage the user must look at.
+                    if number != len(path.read_text(encoding="utf-8").splitlines()):
+                        raise ValueError(f"{path}:{number}: a damaged journal line") from None
+        return cls(path, entries)
+
+    def add(self, **entry: Any) -> None:
+        self.entries.append(entry)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with self.path.open("a", encoding="utf-8") as file:
+            file.write(json.dumps(entry) + "\n")
+            file.flush()
+            os.fsync(file.fileno())
+
+    # What the journal says.
+
+    def header(self) -> dict[str, Any] | None:
+        return next((e for e in self.entries if e.get("event") == "shoot"), None)
+
+    def done_pictures(self) -> dict[int, int]:
+        """Picture number to the frame that holds it, for finished pictures."""
+        return {e["picture"]: e["frame"] for e in self.entries if e.get("event") == "done"}
+
+    def spoiled_frames(self) -> set[int]:
+        return {e["frame"] for e in self.entries if e.get("event") == "spoiled"}
+
+    def frame_owner(self, frame: int) -> int | None:
+        """The picture begun on ``frame``, if any."""
+        owner = None
+        for entry in self.entries:
+            if entry.get("event") == "begin" and entry["frame"] == frame:
+                owner = entry["picture"]
+        return owner

@@ -1,0 +1,205 @@
+"""The Matrix Model 3000 film recorder driver (docs/protocols/matrix3000.md).
+It talks only through a :class:`~devices.transport.Transport` (a serial
+line by default; a USB serial adapter is the same to it).
+
+Commands that only set or report state are re-sent when their reply is
+lost or damaged. EXPOSE and ADVANCE act on film and are never re-sent
+blindly: after an uncertain reply the driver asks for the status and
+reads there whether the exposure was made (or interrupted) or the film
+advanced.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
+from devices.transport import Transport
+from recorder import protocol
+from recorder.protocol import CHANNEL_LETTERS, ERRORS, FILTERS, Status
+
+log = logging.getLogger("recorder.matrix3000")
+
+
+class RecorderError(DeviceError):
+    """The recorder refused a command; ``code`` is its error code."""
+
+    def __init__(self, message: str, code: int) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+class ExposureInterrupted(RecorderError):
+    """An exposure began but did not finish: the frame is spoiled."""
+
+
+class Matrix3000:
+    """A Matrix Model 3000 on ``transport``.
+
+    Parameters
+    ----------
+    retries
+        Re-sends of a state command whose reply is lost or damaged.
+    reply_timeout
+        Seconds allowed for a reply beyond the action's own duration.
+    """
+
+    def __init__(self, transport: Transport, retries: int = 4, reply_timeout: float = 2.0) -> None:
+        self.transport = transport
+        self.retries = retries
+        self.reply_timeout = reply_timeout
+        self.steps: list[str] = []
+
+    def _send(self, text: str, duration: float = 0.0) -> str:
+        """One command and its reply line (without CR); raises on E."""
+        self.transport.write(protocol.command(text))
+        line = self.transport.read_until(b"\r", limit=200, timeout=self.reply_timeout + duration)
+        try:
+            reply = line[:-1].decode("ascii")
+        except UnicodeDecodeError:
+            raise ProtocolError(f"a reply that is not ASCII: {line!r}") from None
+        reply = reply.lstrip("\0")
+        if reply.startswith("E") and len(reply) >= 3:
+            try:
+                code = int(reply[1:3], 16)
+            except ValueError:
+                raise ProtocolError(f"a malformed error reply: {reply!r}") from None
+            if code in ERRORS:
+                kind = ExposureInterrupted if code == 0x40 else RecorderError
+                raise kind(
+                    f"matrix3000 {self.transport.name}: {text}: {ERRORS[code]} (E{code:02X})", code
+                )
+        if not reply.startswith("R"):
+            raise ProtocolError(f"a reply that is neither R nor E: {reply!r}")
+        return reply
+
+    def _state_command(self, text: str, duration: float = 0.0) -> str:
+        problem = ""
+        for attempt in range(self.retries + 1):
+            if attempt:
+                log.info("matrix3000 %s: resending %s (%s)", self.transport.name, text, problem)
+                time.sleep(0.05)
+                self.transport.discard_input()
+            try:
+                reply = self._send(text, duration)
+            except (TransportTimeout, ProtocolError, Disconnected) as error:
+                problem = str(error)
+                continue
+            self._step(text, reply)
+            return reply
+        raise DeviceError(
+            f"matrix3000 {self.transport.name}: no valid reply to {text} after "
+            f"{self.retries + 1} tries (last: {problem}); the recorder is not answering"
+        )
+
+    def _step(self, text: str, reply: str) -> None:
+        self.steps.append(text)
+        log.info("matrix3000 %s: %s -> %s", self.transport.name, text, reply)
+
+    # State.
+
+    def identify(self) -> str:
+        return self._state_command("V")[1:]
+
+    def status(self) -> Status:
+        return protocol.parse_status(self._state_command("S"))
+
+    def reset(self) -> None:
+        self._state_command("Z", duration=1.0)
+
+    def select_filter(self, name: str) -> None:
+        if name not in FILTERS:
+            raise ValueError(f"filter {name!r}: expected one of {', '.join(FILTERS)}")
+        self._state_command(f"M{FILTERS[name]}", duration=4 * 0.8)
+
+    def set_exposure(self, channel: str, milliseconds: int) -> None:
+        if channel not in CHANNEL_LETTERS or not 1 <= milliseconds <= 99999:
+            raise ValueError(
+                f"exposure {channel} {milliseconds} ms: expected red, green, blue or neutral, "
+                "1-99999 ms"
+            )
+        self._state_command(f"E{CHANNEL_LETTERS[channel]}{milliseconds:05d}")
+
+    def exposures(self) -> dict[str, int]:
+        reply = self._state_command("Q")
+        try:
+            fields = dict(item.split("=") for item in reply[1:].split())
+            letters = {letter: name for name, letter in CHANNEL_LETTERS.items()}
+            return {letters[key]: int(value) for key, value in fields.items()}
+        except (ValueError, KeyError):
+            raise ProtocolError(
+                f"matrix3000 {self.transport.name}: a malformed Q reply {reply!r}"
+            ) from None
+
+    def set_crt(self, brightness: int, contrast: int) -> None:
+        for letter, value in (("B", brightness), ("C", contrast)):
+            if not 0 <= value <= 255:
+                raise ValueError(f"CRT {letter} {value}: expected 0-255")
+            self._state_command(f"{letter}{value:03d}")
+
+    def frame_counter(self) -> int:
+        return int(self._state_command("F")[3:6])
+
+    def load_film(self, code: str, frames: int) -> None:
+        self._state_command(f"L{code},{frames:02d}", duration=2.0)
+
+    # Acting on film.
+
+    def expose(self, seconds_expected: float) -> None:
+        """Exposes the current frame through the current filter; never twice."""
+        before = self.status()
+        try:
+            self._step("X", self._send("X", duration=seconds_expected + 1.5))
+            return
+        except (TransportTimeout, ProtocolError, Disconnected) as error:
+            problem = str(error)
+        log.info(
+            "matrix3000 %s: EXPOSE uncertain (%s): asking the status", self.transport.name, problem
+        )
+        time.sleep(0.05)
+        self.transport.discard_input()
+        after = self.status()
+        if after.frame != before.frame:
+            raise DeviceError(
+                f"matrix3000 {self.transport.name}: the frame changed during an exposure"
+            )
+        new = after.exposures[len(before.exposures) :]
+        if new and new[-1].islower():
+            raise ExposureInterrupted(
+                f"matrix3000 {self.transport.name}: the exposure of frame {after.frame} "
+                "was interrupted",
+                0x40,
+            )
+        if new:
+            self._step("X", f"(done, as the status shows: {after.exposures})")
+            return
+        # The command never arrived: nothing was exposed, so it is safe to send it again.
+        self._step("X", self._send("X", duration=seconds_expected + 1.5))
+
+    def advance(self) -> int:
+        """Advances the film one frame; returns the new frame number."""
+        before = self.status()
+        try:
+            reply = self._send("A", duration=3.0)
+            self._step("A", reply)
+            return int(reply[3:6])
+        except (TransportTimeout, ProtocolError, Disconnected) as error:
+            problem = str(error)
+        log.info(
+            "matrix3000 %s: ADVANCE uncertain (%s): asking the status", self.transport.name, problem
+        )
+        time.sleep(0.05)
+        self.transport.discard_input()
+        after = self.status()
+        if after.frame == before.frame + 1:
+            self._step("A", f"(done, as the status shows: frame {after.frame})")
+            return after.frame
+        if after.frame != before.frame:
+            raise DeviceError(
+                f"matrix3000 {self.transport.name}: the frame counter jumped from "
+                f"{before.frame} to {after.frame}"
+            )
+        reply = self._send("A", duration=3.0)
+        self._step("A", reply)
+        return int(reply[3:6])

@@ -1,0 +1,123 @@
+"""The connected equipment of a shoot: a frame buffer and the film
+recorder photographing its video, real or simulated. The simulated rig
+wires the simulated recorder's CRT to the simulated frame buffer's video
+and keeps its film in the roll folder (``camera/``), so a shoot resumed in
+another process finds the same film."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from devices.framebuffer import FrameBuffer
+from devices.sim.faults import Faults
+from recorder.matrix3000 import Matrix3000
+from recorder.sim.camera import CameraFaults, Matrix3000Simulator, SimClock
+
+FRAMEBUFFERS = ("comtal", "fb8")
+
+
+@dataclass
+class Rig:
+    recorder: Matrix3000
+    framebuffer: FrameBuffer
+    camera: Matrix3000Simulator | None = None
+    framebuffer_device: Any = None
+    closers: list[Any] = field(default_factory=list)
+
+    def close(self) -> None:
+        for closer in self.closers:
+            closer.close()
+        self.closers.clear()
+
+    def __enter__(self) -> Rig:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
+
+
+def simulated_rig(
+    roll: Path,
+    framebuffer: str = "comtal",
+    clock: SimClock | None = None,
+    line_faults: Faults | None = None,
+    camera_faults: CameraFaults | None = None,
+    framebuffer_faults: Faults | None = None,
+) -> Rig:
+    """The simulated frame buffer and recorder, through the real transports
+    (pseudo-terminals for the serial devices, a pyusb backend for USB)."""
+    from devices.serial_transport import SerialTransport
+    from devices.sim.pty import PtyLink
+
+    closers: list[Any] = []
+    driver: FrameBuffer
+    if framebuffer == "fb8":
+        from devices.fb8 import Fb8Driver
+        from devices.sim.fb8 import PtyServer
+
+        server = PtyServer(faults=framebuffer_faults)
+        line = SerialTransport(server.port, baudrate=115200, timeout=0.2)
+        closers += [line, server]
+        driver, device = Fb8Driver(line, resync_delay=0.06), server.device
+    else:
+        from devices.comtal import PRODUCT_ID, VENDOR_ID, ComtalDriver
+        from devices.sim.comtal import ComtalSimulator
+        from devices.sim.usb_backend import SimulatedUsbBackend
+        from devices.usb_transport import UsbTransport
+
+        device = ComtalSimulator(faults=framebuffer_faults)
+        usb = UsbTransport(VENDOR_ID, PRODUCT_ID, backend=SimulatedUsbBackend(device), timeout=0.2)
+        closers.append(usb)
+        driver = ComtalDriver(usb, resync_delay=0.05, reconnect_timeout=0.5)
+    link = PtyLink(
+        lambda send: Matrix3000Simulator(
+            send,
+            device,
+            store=roll / "camera",
+            clock=clock,
+            faults=line_faults,
+            camera_faults=camera_faults,
+        )
+    )
+    recorder_line = SerialTransport(link.port, baudrate=9600, timeout=0.3)
+    closers = [recorder_line, link, *closers]
+    recorder = Matrix3000(recorder_line, reply_timeout=0.3)
+    return Rig(recorder, driver, link.device, device, closers)
+
+
+def hardware_rig(
+    port: str,
+    framebuffer: str,
+    framebuffer_port: str | None,
+    framebuffer_usb: str | None,
+    baud: int = 9600,
+) -> Rig:
+    """A real recorder on ``port`` and a real frame buffer."""
+    from devices.serial_transport import SerialTransport
+
+    closers: list[Any] = []
+    recorder_line = SerialTransport(port, baudrate=baud, timeout=2.0)
+    closers.append(recorder_line)
+    driver: FrameBuffer
+    if framebuffer == "fb8":
+        from devices.errors import DeviceError
+        from devices.fb8 import Fb8Driver
+
+        if framebuffer_port is None:
+            raise DeviceError("a real 8-bit frame buffer needs --framebuffer-port")
+        line = SerialTransport(framebuffer_port, baudrate=38400, timeout=1.0)
+        closers.append(line)
+        driver = Fb8Driver(line, seconds_per_byte=10 / 38400)
+    else:
+        from devices.comtal import PRODUCT_ID, VENDOR_ID, ComtalDriver
+        from devices.usb_transport import UsbTransport, parse_usb_id
+
+        vendor, product = (
+            parse_usb_id(framebuffer_usb) if framebuffer_usb else (VENDOR_ID, PRODUCT_ID)
+        )
+        usb = UsbTransport(vendor, product)
+        closers.append(usb)
+        driver = ComtalDriver(usb)
+    return Rig(Matrix3000(recorder_line), driver, closers=closers)

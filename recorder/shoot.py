@@ -1,0 +1,189 @@
+"""Shooting slides: a picture in the recorder's channel space onto film,
+frame by frame, each frame exposed three times (red, green, blue channels
+shown as grey through the matching filters) without advancing.
+
+Safety rests on two records that must agree: the journal (what this job
+set out to do and did) and the recorder's status (the frame in the gate
+and the exposures it already has). A channel the recorder reports as
+exposed on the frame is never exposed again; a frame with an interrupted
+exposure, an unexpected one, or light from an opened door is marked
+spoiled and the picture is shot again on the next frame.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from devices.errors import DeviceError
+from devices.framebuffer import FrameBuffer
+from recorder.films import FilmType
+from recorder.journal import Journal
+from recorder.matrix3000 import ExposureInterrupted, Matrix3000, RecorderError
+from recorder.protocol import CHANNEL_LETTERS, Flags
+
+log = logging.getLogger("recorder.shoot")
+CHANNELS = ("red", "green", "blue")
+
+
+class ShootError(DeviceError):
+    """A shoot stopped; the message says where and how to go on."""
+
+
+@dataclass
+class ShootResult:
+    frames: dict[int, int] = field(default_factory=dict)  # picture -> frame
+    spoiled: set[int] = field(default_factory=set)
+
+
+@dataclass
+class Shoot:
+    """One shoot job: ``pictures`` copies of ``codes`` (``(512, 512, 3)``
+    uint8 in the recorder's channel space) on ``film``."""
+
+    recorder: Matrix3000
+    framebuffer: FrameBuffer
+    journal: Journal
+    codes: np.ndarray
+    pictures: int
+    film: FilmType
+    lut: np.ndarray | None = None
+    on_exposure: Callable[[], None] = lambda: None
+    description: dict[str, Any] = field(default_factory=dict)
+
+    def run(self) -> ShootResult:
+        if self.journal.header() is None:
+            self.journal.add(
+                event="shoot", pictures=self.pictures, film=self.film.code, **self.description
+            )
+        status = self.recorder.status()
+        if status.flags & Flags.NO_FILM:
+            self.recorder.load_film(self.film.code, self.film.frames)
+            self.journal.add(event="loaded", film=self.film.code, frames=self.film.frames)
+        self.recorder.set_crt(128, 200)
+        for picture in range(self.pictures):
+            if picture not in self.journal.done_pictures():
+                self._shoot_picture(picture)
+        return ShootResult(self.journal.done_pictures(), self.journal.spoiled_frames())
+
+    def _shoot_picture(self, picture: int) -> None:
+        while True:
+            status = self.recorder.status()
+            if status.flags & Flags.DOOR_OPEN:
+                raise ShootError(
+                    "the camera door is open: the frame in the gate is fogged; close the door "
+                    "and resume (the frame will be marked spoiled)"
+                )
+            frame = status.frame
+            owner = self.journal.frame_owner(frame)
+            letters = status.exposures
+            unexpected = (
+                status.interrupted
+                or any(letter not in "RGB" for letter in letters)
+                or len(set(letters)) != len(letters)
+                or (letters and owner != picture)
+                or frame in self.journal.spoiled_frames()
+            )
+            if unexpected or status.flags & Flags.FOGGED:
+                self._spoil(frame, f"exposures {letters or 'none'} on it")
+                continue
+            if owner != picture:
+                self.journal.add(event="begin", picture=picture, frame=frame)
+            if self._expose_channels(picture, frame, letters):
+                self.recorder.select_filter("blind")
+                self.journal.add(event="done", picture=picture, frame=frame)
+                self._advance(frame)
+                return
+
+    def _expose_channels(self, picture: int, frame: int, already: str) -> bool:
+        for index, channel in enumerate(CHANNELS):
+            letter = CHANNEL_LETTERS[channel]
+            if letter in already:
+                log.info("frame %d: %s already exposed, not again", frame, channel)
+                continue
+            milliseconds = self.film.exposure_ms[channel]
+            log.info("frame %d: showing the %s channel as grey", frame, channel)
+            self.framebuffer.show_channel_grey(self.codes, index, self.lut)
+            self.recorder.select_filter(channel)
+            self.recorder.set_exposure(channel, milliseconds)
+            self.journal.add(event="exposing", picture=picture, frame=frame, channel=channel)
+            try:
+                self.recorder.expose(milliseconds / 1000)
+            except ExposureInterrupted:
+                self.journal.add(event="interrupted", picture=picture, frame=frame, channel=channel)
+                self.recorder.reset()
+                self._spoil(frame, f"the {channel} exposure was interrupted")
+                return False
+            self.journal.add(event="exposed", picture=picture, frame=frame, channel=channel)
+            self.on_exposure()
+        return True
+
+    def _spoil(self, frame: int, why: str) -> None:
+        if frame not in self.journal.spoiled_frames():
+            log.warning("frame %d is spoiled (%s); shooting on the next frame", frame, why)
+            self.journal.add(event="spoiled", frame=frame, why=why)
+        self._advance(frame)
+
+    def _advance(self, frame: int) -> None:
+        try:
+            new = self.recorder.advance()
+        except RecorderError as error:
+            if error.code == 0x04:
+                raise ShootError(
+                    f"the roll is out of film after frame {frame}: load a new roll and shoot "
+                    "the rest with a new --roll folder"
+                ) from None
+            raise
+        self.journal.add(event="advanced", frame=new)
+
+
+def roll_summary(journal: Journal) -> dict[str, Any]:
+    """Which picture each frame holds and which frames are spoiled."""
+    return {
+        "pictures": {str(p): f for p, f in sorted(journal.done_pictures().items())},
+        "spoiled": sorted(journal.spoiled_frames()),
+    }
+
+
+def write_roll_files(folder: Path, roll: Any) -> list[Path]:
+    """Develops every frame of a simulated roll that saw light: per frame
+    an XYZ ``.exr`` and an sRGB ``.png`` of the projected slide, and a
+    contact sheet of the roll."""
+    from portray.display import DisplayOptions, load_profile
+    from portray.imageio import write_image
+    from portray.pictures import Picture, device_codes, write_picture
+    from recorder.sim.roll import projected_slide
+
+    srgb = load_profile("srgb")
+    written: list[Path] = []
+    thumbnails = []
+    for index, record in enumerate(roll.frames):
+        if not record.exposures and not record.fogged:
+            continue
+        xyz, white = projected_slide(roll.develop(index))
+        picture = Picture(xyz=xyz, white=white)
+        stem = folder / f"frame-{index + 1:03d}"
+        written += write_picture(stem.with_suffix(".exr"), picture, srgb, explicit_display=False)
+        written += write_picture(stem.with_suffix(".png"), picture, srgb, explicit_display=True)
+        codes = device_codes(picture, srgb, DisplayOptions())
+        thumbnails.append(codes[::4, ::4])
+    if thumbnails:
+        columns = min(6, len(thumbnails))
+        rows = -(-len(thumbnails) // columns)
+        tile = thumbnails[0].shape
+        sheet = np.full(
+            (rows * (tile[0] + 4) + 4, columns * (tile[1] + 4) + 4, 3), 24, dtype=np.uint8
+        )
+        for number, thumbnail in enumerate(thumbnails):
+            row, column = divmod(number, columns)
+            top, left = 4 + row * (tile[0] + 4), 4 + column * (tile[1] + 4)
+            sheet[top : top + tile[0], left : left + tile[1]] = thumbnail
+        path = folder / "contact-sheet.png"
+        write_image(path, sheet)
+        written.append(path)
+    return written

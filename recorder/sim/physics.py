@@ -1,0 +1,173 @@
+"""The optics and photochemistry of the simulated film recorder, on one
+spectral grid (380-780 nm, 5 nm). docs/film-simulation.md gives the
+sources and the approximations.
+
+* CRT: a P4-like white phosphor, two Gaussian bands (blue near 450 nm,
+  yellow near 555 nm) weighted to P4's chromaticity x, y = 0.270, 0.300.
+* Filters: Kodak Wratten 25, 58, 47 (Eastman Kodak 1945 tables).
+* Film: Kodachrome 25: three layers with asymmetric Gaussian spectral
+  sensitivities at the published peaks and 0.3-log widths; the published
+  characteristic curves (density against relative log exposure, reversal);
+  reciprocity failure from the published corrections; cyan, magenta and
+  yellow dyes as Gaussians at the published peaks and widths.
+* Viewing: the Kinoton 75P xenon projector lamp.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from importlib import resources
+
+import numpy as np
+
+WAVELENGTHS = np.arange(380.0, 781.0, 5.0)
+STEP_NM = 5.0
+LAYERS = ("red", "green", "blue")  # the layers recording red, green, blue light
+FILTER_POSITIONS = {0: "blind", 1: "red", 2: "green", 3: "blue", 4: "clear"}
+
+# Reciprocity: extra exposure (stops) Kodachrome 25 needs at these times
+# (s); none at 1/10 s and shorter (Kodak: reciprocity holds from about
+# 1/10 s down to 1/1000 s for most films).
+RECIPROCITY_SECONDS = np.array([0.1, 1, 2, 4, 8, 15, 30, 60], dtype=float)
+RECIPROCITY_STOPS = np.array([0.0, 0.5, 1.0, 1.3, 1.5, 2.0, 2.5, 3.5])
+
+# The layers' exposure at relative log exposure 0: the film's speed in
+# the simulator's units (phosphor radiance x filter x sensitivity x s).
+REFERENCE_EXPOSURE = 1.72
+BASE_DENSITY = 0.05
+
+
+def _csv(name: str) -> np.ndarray:
+    text = resources.files("recorder").joinpath(f"data/{name}").read_text()
+    rows = [line for line in text.splitlines() if line and not line.startswith("#")]
+    return np.loadtxt(rows[1:], delimiter=",")
+
+
+def _gaussian(peak: float, sigma_left: float, sigma_right: float) -> np.ndarray:
+    sigma = np.where(peak > WAVELENGTHS, sigma_left, sigma_right)
+    result: np.ndarray = np.exp(-0.5 * ((WAVELENGTHS - peak) / sigma) ** 2)
+    return result
+
+
+def _sigma(half_width_nm: float) -> float:
+    """The Gaussian sigma whose value falls to half (0.3 log) at this distance."""
+    return float(half_width_nm / np.sqrt(2 * np.log(2)))
+
+
+@cache
+def phosphor() -> np.ndarray:
+    """The CRT's white emission at full drive (peak 1)."""
+    spectrum = _gaussian(450.0, 18.0, 18.0) + 0.65 * _gaussian(555.0, 40.0, 40.0)
+    result: np.ndarray = spectrum / spectrum.max()
+    return result
+
+
+@cache
+def filters() -> dict[int, np.ndarray]:
+    """Transmittance (0-1) by filter-wheel position: blind, red, green,
+    blue, clear. Below 400 nm the tables are extended linearly to 0 at
+    380 nm, above 700 nm held at their last value."""
+    table = _csv("wratten-25-58-47.csv")
+    extended_w = np.concatenate([[380.0], table[:, 0]])
+    result = {0: np.zeros_like(WAVELENGTHS), 4: np.ones_like(WAVELENGTHS)}
+    for position, column in ((1, 1), (2, 2), (3, 3)):
+        values = np.concatenate([[0.0], table[:, column] / 100.0])
+        result[position] = np.interp(WAVELENGTHS, extended_w, values)
+    return result
+
+
+@cache
+def sensitivities() -> np.ndarray:
+    """Spectral sensitivity of the red-, green- and blue-recording layers
+    (rows), peak 1: peaks 651, 553, 423 nm; within 0.3 log from 588 to
+    671, 498 to 581, 410 to 484 nm."""
+    return np.stack(
+        [
+            _gaussian(651.0, _sigma(651 - 588), _sigma(671 - 651)),
+            _gaussian(553.0, _sigma(553 - 498), _sigma(581 - 553)),
+            _gaussian(423.0, _sigma(423 - 410), _sigma(484 - 423)),
+        ]
+    )
+
+
+@cache
+def dyes() -> np.ndarray:
+    """Spectral density of the cyan, magenta and yellow dyes (rows), peak 1:
+    peaks 643, 539, 445 nm; half maximum at 607-694, 491-586, 421-487 nm."""
+    return np.stack(
+        [
+            _gaussian(643.0, _sigma(643 - 607), _sigma(694 - 643)),
+            _gaussian(539.0, _sigma(539 - 491), _sigma(586 - 539)),
+            _gaussian(445.0, _sigma(445 - 421), _sigma(487 - 445)),
+        ]
+    )
+
+
+@cache
+def characteristic_curves() -> tuple[np.ndarray, np.ndarray]:
+    """Relative log exposure (increasing) and density of each layer."""
+    table = _csv("kodachrome25-characteristic.csv")
+    return table[:, 0], table[:, 1:4].T
+
+
+def density_of(log_exposure: np.ndarray, layer: int) -> np.ndarray:
+    """Diffuse density of a layer at relative log exposures; beyond the
+    table the curve is flat (Dmax below, Dmin above)."""
+    log_h, densities = characteristic_curves()
+    result: np.ndarray = np.interp(log_exposure, log_h, densities[layer])
+    return result
+
+
+def reciprocity_factor(seconds: float) -> float:
+    """The share of an exposure of this duration that counts (1 when
+    reciprocity holds): 2 ** -stops, the stops interpolated in log time."""
+    if seconds <= RECIPROCITY_SECONDS[0]:
+        return 1.0
+    stops = np.interp(np.log10(seconds), np.log10(RECIPROCITY_SECONDS), RECIPROCITY_STOPS)
+    if seconds > RECIPROCITY_SECONDS[-1]:
+        slope = (RECIPROCITY_STOPS[-1] - RECIPROCITY_STOPS[-2]) / np.log10(60 / 30)
+        stops = RECIPROCITY_STOPS[-1] + slope * np.log10(seconds / 60)
+    return float(2.0**-stops)
+
+
+def layer_response(position: int) -> np.ndarray:
+    """Exposure rate of each layer per unit of CRT light (full drive = 1)
+    through the filter at ``position``: the sums of phosphor x filter x
+    sensitivity over wavelength. The off-diagonal terms are crosstalk."""
+    light = phosphor() * filters()[position]
+    result: np.ndarray = sensitivities() @ light * STEP_NM
+    return result
+
+
+@cache
+def lamp() -> np.ndarray:
+    table = _csv("kinoton-75p.csv")
+    result: np.ndarray = np.interp(WAVELENGTHS, table[:, 0], table[:, 1])
+    return result
+
+
+@cache
+def observer() -> np.ndarray:
+    """CIE 1931 2-degree matching functions on the grid (rows x, y, z)."""
+    from portray.spectral import _table
+
+    table = _table()
+    return np.stack([np.interp(WAVELENGTHS, table[:, 0], table[:, i]) for i in (1, 2, 3)])
+
+
+def projected_xyz(dye_densities: np.ndarray) -> np.ndarray:
+    """XYZ of slide areas projected with the lamp, from ``(..., 3)`` cyan,
+    magenta and yellow dye densities (base density added); Y = 1 for the
+    open gate (no film)."""
+    spectral_density = dye_densities @ dyes() + BASE_DENSITY
+    transmittance = np.power(10.0, -spectral_density)
+    weights = observer() * lamp()
+    white_y = weights[1].sum()
+    result: np.ndarray = transmittance @ (weights.T / white_y)
+    return result
+
+
+def lamp_white_xyz() -> np.ndarray:
+    weights = observer() * lamp()
+    result: np.ndarray = weights.sum(axis=1) / weights[1].sum()
+    return result
