@@ -51,8 +51,15 @@ class Journal:
         return next((e for e in self.entries if e.get("event") == "shoot"), None)
 
     def done_pictures(self) -> dict[int, int]:
-        """Picture number to the frame that holds it, for finished pictures."""
-        return {e["picture"]: e["frame"] for e in self.entries if e.get("event") == "done"}
+        """Picture number to the frame that holds it, for finished pictures
+        whose frame has not been found spoiled since (fogged by an opened
+        door before it left the gate)."""
+        spoiled = self.spoiled_frames()
+        return {
+            e["picture"]: e["frame"]
+            for e in self.entries
+            if e.get("event") == "done" and e["frame"] not in spoiled
+        }
 
     def spoiled_frames(self) -> set[int]:
         return {e["frame"] for e in self.entries if e.get("event") == "spoiled"}

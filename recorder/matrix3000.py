@@ -43,18 +43,29 @@ class Matrix3000:
         Re-sends of a state command whose reply is lost or damaged.
     reply_timeout
         Seconds allowed for a reply beyond the action's own duration.
+    action_time_scale
+        How much of an action's real duration to wait for (1 for a real
+        recorder; a simulated one running faster than real time needs less).
     """
 
-    def __init__(self, transport: Transport, retries: int = 4, reply_timeout: float = 2.0) -> None:
+    def __init__(
+        self,
+        transport: Transport,
+        retries: int = 4,
+        reply_timeout: float = 2.0,
+        action_time_scale: float = 1.0,
+    ) -> None:
         self.transport = transport
         self.retries = retries
         self.reply_timeout = reply_timeout
+        self.action_time_scale = action_time_scale
         self.steps: list[str] = []
 
     def _send(self, text: str, duration: float = 0.0) -> str:
         """One command and its reply line (without CR); raises on E."""
         self.transport.write(protocol.command(text))
-        line = self.transport.read_until(b"\r", limit=200, timeout=self.reply_timeout + duration)
+        timeout = self.reply_timeout + duration * self.action_time_scale
+        line = self.transport.read_until(b"\r", limit=200, timeout=timeout)
         try:
             reply = line[:-1].decode("ascii")
         except UnicodeDecodeError:

@@ -83,7 +83,8 @@ def simulated_rig(
     )
     recorder_line = SerialTransport(link.port, baudrate=9600, timeout=0.3)
     closers = [recorder_line, link, *closers]
-    recorder = Matrix3000(recorder_line, reply_timeout=0.3)
+    speed = (clock or SimClock()).speed
+    recorder = Matrix3000(recorder_line, reply_timeout=0.3, action_time_scale=1.0 / speed)
     return Rig(recorder, driver, link.device, device, closers)
 
 

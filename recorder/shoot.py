@@ -65,7 +65,15 @@ class Shoot:
         if status.flags & Flags.NO_FILM:
             self.recorder.load_film(self.film.code, self.film.frames)
             self.journal.add(event="loaded", film=self.film.code, frames=self.film.frames)
+        if status.flags & (Flags.FILTER_JAMMED | Flags.NO_SYNC):
+            self.recorder.reset()
         self.recorder.set_crt(128, 200)
+        status = self.recorder.status()
+        if status.flags & Flags.DOOR_OPEN:
+            raise ShootError("the camera door is open: close it and resume")
+        if status.flags & Flags.FOGGED and status.frame not in self.journal.spoiled_frames():
+            # Light reached the frame in the gate, finished or not.
+            self._spoil(status.frame, "the door was opened while it was in the gate")
         for picture in range(self.pictures):
             if picture not in self.journal.done_pictures():
                 self._shoot_picture(picture)

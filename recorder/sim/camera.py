@@ -57,8 +57,10 @@ class CameraFaults:
     (counting from 1) or with a probability per command.
 
     ``jam``: the filter wheel jams at the next filter change (E10 until a
-    reset). ``sync_loss``: video sync is lost during the next exposure,
-    which is cut short (E40). ``door``: the camera door is opened: the
+    reset). ``ignore``: the command is lost on the line (no action, no
+    reply). ``lose_reply``: the command is carried out but its reply is
+    lost. ``sync_loss``: video sync is lost during the next exposure, which
+    is cut short (E40). ``door``: the camera door is opened: the
     frame in the gate is fogged and every film command answers E08 until
     :meth:`Matrix3000Simulator.close_door`.
     """
@@ -130,9 +132,11 @@ class Matrix3000Simulator:
         if faults.happens(faults.ignore_command):
             return
         scheduled = self.camera_faults.at.get(self.commands)
+        if scheduled == "ignore":
+            return
         with self.lock:
             reply = self._execute(text, scheduled)
-        if faults.happens(faults.lose_reply):
+        if faults.happens(faults.lose_reply) or scheduled == "lose_reply":
             return
         self.send_raw(reply.encode("ascii") + b"\r")
 
@@ -144,7 +148,7 @@ class Matrix3000Simulator:
 
     def _execute(self, text: str, scheduled: str | None) -> str:
         if self._camera_fault("door", scheduled):
-            self.flags |= Flags.DOOR_OPEN | Flags.FOGGED
+            self.flags |= Flags.DOOR_OPEN
             if self.roll is not None:
                 self.roll.fog()
         letter, argument = text[0].upper(), text[1:]
@@ -219,6 +223,8 @@ class Matrix3000Simulator:
     def status(self) -> Status:
         roll = self.roll
         flags = self.flags | (Flags.NO_FILM if roll is None else 0)
+        if roll is not None and roll.frames[roll.current].fogged:
+            flags |= Flags.FOGGED
         return Status(
             frame=self._frame_number(),
             left=0 if roll is None else roll.length - roll.current - 1,
@@ -264,7 +270,6 @@ class Matrix3000Simulator:
             self.flags |= Flags.OUT_OF_FILM
             return "E04"
         self.clock.sleep(ADVANCE)
-        self.flags &= ~Flags.FOGGED
         self.roll.current += 1
         self.roll.save()
         return f"RF={self._frame_number():03d}"

@@ -1,0 +1,150 @@
+"""The Matrix 3000 protocol as exact dialogues, both sides, and the
+driver's care with commands that act on film."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from devices.errors import DeviceError
+from devices.scripted import ScriptedTransport
+from recorder.matrix3000 import ExposureInterrupted, Matrix3000, RecorderError
+from recorder.protocol import IDENTITY, Status, parse_status, status_line
+from recorder.sim.camera import CameraFaults, Matrix3000Simulator
+
+
+class FlatVideo:
+    frame_number = 1
+
+    def video(self) -> np.ndarray:
+        return np.full((512, 512, 3), 255, dtype=np.uint8)
+
+
+def answers(
+    *lines: str, faults: CameraFaults | None = None
+) -> tuple[Matrix3000Simulator, list[str]]:
+    out = bytearray()
+    device = Matrix3000Simulator(out.extend, FlatVideo(), camera_faults=faults)
+    for line in lines:
+        device.receive(line.encode("ascii") + b"\r")
+    return device, out.decode("ascii").split("\r")[:-1]
+
+
+FRESH = "R F=001 L=035 W=0 H=0 E=- T=K25 B=128 C=200 X=00"
+
+
+def test_status_lines_round_trip() -> None:
+    status = parse_status("R F=012 L=024 W=3 H=0 E=RGb T=K25 B=100 C=210 X=41")
+    assert status == Status(12, 24, 3, False, "RGb", "K25", 100, 210, 0x41)
+    assert status.completed == ["R", "G"] and status.interrupted
+    assert status_line(status) == "R F=012 L=024 W=3 H=0 E=RGb T=K25 B=100 C=210 X=41"
+    with pytest.raises(DeviceError, match="not a status reply"):
+        parse_status("R F=12")
+
+
+@pytest.mark.parametrize(
+    ("call", "sent", "reply", "result"),
+    [
+        (lambda m: m.identify(), "V", "RMATRIX 3000 V1.2", IDENTITY),
+        (lambda m: m.status().frame, "S", FRESH, 1),
+        (lambda m: m.frame_counter(), "F", "RF=001", 1),
+        (lambda m: m.select_filter("green"), "M2", "R", None),
+        (lambda m: m.select_filter("blind"), "M0", "R", None),
+        (lambda m: m.set_exposure("red", 1606), "ER01606", "R", None),
+        (lambda m: m.set_exposure("neutral", 7), "EN00007", "R", None),
+        (
+            lambda m: m.exposures(),
+            "Q",
+            "R R=01000 G=01000 B=01000 N=01000",
+            {"red": 1000, "green": 1000, "blue": 1000, "neutral": 1000},
+        ),
+        (lambda m: m.load_film("K25", 36), "LK25,36", "R", None),
+        (lambda m: m.reset(), "Z", "R", None),
+    ],
+)
+def test_each_state_command(call: object, sent: str, reply: str, result: object) -> None:
+    transport = ScriptedTransport([(sent.encode() + b"\r", reply.encode() + b"\r")])
+    assert call(Matrix3000(transport)) == result  # type: ignore[operator]
+    assert transport.finished
+    # The simulated recorder, with film loaded, answers exactly that.
+    _, replies = answers("LK25,36", sent)
+    assert replies == ["R", reply]
+
+
+def test_crt_settings_and_film_commands() -> None:
+    transport = ScriptedTransport([(b"B128\r", b"R\r"), (b"C200\r", b"R\r")])
+    Matrix3000(transport).set_crt(128, 200)
+    assert transport.finished
+    transport = ScriptedTransport([(b"S\r", FRESH.encode() + b"\r"), (b"X\r", b"R\r")])
+    Matrix3000(transport).expose(1.0)
+    assert transport.finished
+    transport = ScriptedTransport([(b"S\r", FRESH.encode() + b"\r"), (b"A\r", b"RF=002\r")])
+    assert Matrix3000(transport).advance() == 2
+    device, replies = answers("LK25,02", "M1", "X", "S", "A", "A", "S")
+    assert replies == [
+        "R",
+        "R",
+        "R",
+        "R F=001 L=001 W=1 H=0 E=R T=K25 B=128 C=200 X=00",
+        "RF=002",
+        "E04",
+        "R F=002 L=000 W=1 H=0 E=- T=K25 B=128 C=200 X=04",
+    ]
+    assert device.clock.now > 0.8 + 1.0 + 1.5, "filter, exposure and advance took their time"
+
+
+def test_refusals() -> None:
+    _, replies = answers("X", "A", "FROB", "E R1", "ER00000", "B300", "LXYZ,10", "M7")
+    assert replies == ["E20", "E20", "E80", "E80", "E81", "E81", "E81", "E80"]
+    _, replies = answers("LK25,36", "M1", faults=CameraFaults(at={2: "jam"}))
+    assert replies == ["R", "E10"]
+    _, replies = answers("LK25,36", "M1", "X", "S", faults=CameraFaults(at={3: "sync_loss"}))
+    assert replies[2] == "E40" and "E=r " in replies[3]
+    device, replies = answers("LK25,36", "M1", "X", "S", faults=CameraFaults(at={2: "door"}))
+    assert replies[2] == "E08" and replies[3].endswith("X=48")
+    device.close_door()
+    assert device.status().flags == 0x40
+    transport = ScriptedTransport([(b"M1\r", b"E10\r")])
+    with pytest.raises(RecorderError, match=r"filter wheel jammed .E10."):
+        Matrix3000(transport).select_filter("red")
+
+
+def test_state_commands_are_resent_but_film_commands_are_checked() -> None:
+    # A garbled reply to a state command: sent again.
+    transport = ScriptedTransport([(b"V\r", b"?\x99\r"), (b"V\r", b"RMATRIX 3000 V1.2\r")])
+    assert Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).identify() == IDENTITY
+    # EXPOSE whose reply is lost, but the status shows the exposure: not re-sent.
+    after = "R F=001 L=035 W=1 H=0 E=R T=K25 B=128 C=200 X=00"
+    transport = ScriptedTransport(
+        [(b"S\r", FRESH.encode() + b"\r"), (b"X\r", None), (b"S\r", after.encode() + b"\r")]
+    )
+    Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).expose(0.0)
+    assert transport.finished
+    # EXPOSE that never arrived: the status shows nothing, so it is sent once more.
+    transport = ScriptedTransport(
+        [
+            (b"S\r", FRESH.encode() + b"\r"),
+            (b"X\r", None),
+            (b"S\r", FRESH.encode() + b"\r"),
+            (b"X\r", b"R\r"),
+        ]
+    )
+    Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).expose(0.0)
+    assert transport.finished
+    # An exposure cut short shows in lower case: the frame is spoiled.
+    cut = "R F=001 L=035 W=1 H=0 E=r T=K25 B=128 C=200 X=00"
+    transport = ScriptedTransport(
+        [(b"S\r", FRESH.encode() + b"\r"), (b"X\r", b"\r"), (b"S\r", cut.encode() + b"\r")]
+    )
+    with pytest.raises(ExposureInterrupted, match="interrupted"):
+        Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).expose(0.0)
+    # ADVANCE whose reply is lost but which moved the film: not re-sent.
+    moved = "R F=002 L=034 W=0 H=0 E=- T=K25 B=128 C=200 X=00"
+    transport = ScriptedTransport(
+        [(b"S\r", FRESH.encode() + b"\r"), (b"A\r", None), (b"S\r", moved.encode() + b"\r")]
+    )
+    assert Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).advance() == 2
+    # A recorder that never answers.
+    transport = ScriptedTransport([(b"S\r", None)] * 5)
+    with pytest.raises(DeviceError, match="no valid reply to S after 5 tries"):
+        Matrix3000(transport, reply_timeout=0.02, action_time_scale=0).status()

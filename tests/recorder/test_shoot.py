@@ -1,0 +1,193 @@
+"""`portray shoot` on the simulated rig: a slide that looks like the
+render on both frame-buffer paths, and, for each fault at each step, a
+journal and a resume that put every picture on exactly one clean frame
+with no repeated or missing exposure."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pytest
+
+from devices.errors import DeviceError
+from recorder.films import FILMS
+from recorder.journal import Journal
+from recorder.rig import simulated_rig
+from recorder.shoot import Shoot
+from recorder.sim.camera import CameraFaults
+from recorder.sim.roll import Roll
+
+if TYPE_CHECKING:
+    from conftest import Cli
+
+SCENES = Path(__file__).resolve().parents[2] / "scenes"
+
+
+@pytest.fixture(scope="module")
+def codes() -> np.ndarray:
+    from portray.display import load_profile, xyz_to_device_codes
+    from portray.rendering import RenderSettings, render
+
+    result = render(
+        str(SCENES / "glass8.scn"), RenderSettings(width=512, height=512, aa_threshold=None)
+    )
+    return xyz_to_device_codes(result.xyz, load_profile("film-recorder"), result.white)
+
+
+@pytest.mark.parametrize("framebuffer", ["comtal", "fb8"])
+def test_the_slide_looks_like_the_render(tmp_path: Path, framebuffer: str, cli: Cli) -> None:
+    import colour
+
+    from portray.imageio import read_image
+
+    roll = tmp_path / "roll"
+    scene = str(SCENES / "glass8.scn")
+    result = cli(
+        "shoot",
+        scene,
+        "--recorder",
+        "matrix3000",
+        "--framebuffer",
+        framebuffer,
+        "--roll",
+        str(roll),
+        "--sim-speed",
+        "1e9",
+    )
+    assert result.returncode == 0, result.stderr
+    assert "picture 1 on frame 1" in result.stdout
+    assert cli("render", scene, "-o", str(tmp_path / "render.png")).returncode == 0
+    render, _ = read_image(tmp_path / "render.png")
+    slide, _ = read_image(roll / "frame-001.png")
+    delta = colour.delta_E(
+        colour.XYZ_to_Lab(colour.sRGB_to_XYZ(render)),
+        colour.XYZ_to_Lab(colour.sRGB_to_XYZ(slide)),
+        method="CIE 2000",
+    )
+    # Before any calibration: recognisably the same picture and colours.
+    assert delta.mean() < 8 and np.percentile(delta, 95) < 12, (
+        delta.mean(),
+        np.percentile(delta, 95),
+    )
+    assert np.corrcoef(render[..., 1].ravel(), slide[..., 1].ravel())[0, 1] > 0.97
+    assert (roll / "contact-sheet.png").exists() and (roll / "frame-001.exr").exists()
+    assert json.loads((roll / "roll.json").read_text()) == {"pictures": {"0": 1}, "spoiled": []}
+    steps = (roll / "shoot.log").read_text()
+    assert steps.count(": X -> R") == 3 and ": A -> RF=002" in steps
+
+
+def check_roll(roll: Path, pictures: int) -> dict[int, int]:
+    """Every picture exactly once on a clean frame with R, G, B once each;
+    no frame anywhere with a repeated exposure; every exposed frame is a
+    picture's or marked spoiled."""
+    journal = Journal.open(roll)
+    film = Roll.open(roll / "camera")
+    assert film is not None
+    done = journal.done_pictures()
+    assert sorted(done) == list(range(pictures))
+    assert len(set(done.values())) == pictures
+    spoiled = journal.spoiled_frames()
+    for picture, frame in done.items():
+        record = film.frames[frame - 1]
+        assert record.exposures == "RGB" and not record.fogged, (picture, frame, record)
+        assert frame not in spoiled
+    for index, record in enumerate(film.frames):
+        letters = record.exposures.upper()
+        assert len(set(letters)) == len(letters), f"frame {index + 1} exposed twice: {record}"
+        if record.exposures or record.fogged:
+            assert index + 1 in spoiled or index + 1 in done.values(), (index + 1, record)
+    return done
+
+
+def shoot(
+    roll: Path,
+    codes: np.ndarray,
+    pictures: int,
+    faults: CameraFaults | None = None,
+    framebuffer: str = "comtal",
+) -> None:
+    with simulated_rig(roll, framebuffer, camera_faults=faults) as rig:
+        Shoot(
+            rig.recorder, rig.framebuffer, Journal.open(roll), codes, pictures, FILMS["K25"]
+        ).run()
+
+
+def count_commands(tmp_path: Path, codes: np.ndarray) -> int:
+    with simulated_rig(tmp_path / "count") as rig:
+        Shoot(
+            rig.recorder, rig.framebuffer, Journal.open(tmp_path / "count"), codes, 1, FILMS["K25"]
+        ).run()
+        assert rig.camera is not None
+        return rig.camera.commands
+
+
+@pytest.mark.parametrize("kind", ["door", "jam", "sync_loss", "ignore", "lose_reply"])
+def test_every_fault_at_every_step_is_resumed_cleanly(
+    tmp_path: Path, codes: np.ndarray, kind: str
+) -> None:
+    steps = count_commands(tmp_path, codes)
+    assert steps >= 18
+    for step in range(1, steps + 1):
+        roll = tmp_path / f"{kind}-{step}"
+        try:
+            shoot(roll, codes, 1, CameraFaults(at={step: kind}))
+        except DeviceError as error:
+            assert "matrix3000" in str(error) or "door" in str(error), str(error)
+            # The person fixes what failed (closes the door: a new camera
+            # object comes up with it closed) and resumes.
+            shoot(roll, codes, 1)
+        check_roll(roll, 1)
+
+
+def test_an_interrupted_process_is_resumed(tmp_path: Path, codes: np.ndarray) -> None:
+    """Ctrl-C after each exposure of a two-picture shoot, then --resume."""
+    for stop_after in range(1, 7):
+        roll = tmp_path / f"stop-{stop_after}"
+
+        def interrupt(count: list[int] = [0], stop_after: int = stop_after) -> None:  # noqa: B006
+            count[0] += 1
+            if count[0] == stop_after:
+                raise KeyboardInterrupt
+
+        with pytest.raises(KeyboardInterrupt), simulated_rig(roll) as rig:
+            job = Shoot(
+                rig.recorder,
+                rig.framebuffer,
+                Journal.open(roll),
+                codes,
+                2,
+                FILMS["K25"],
+                on_exposure=interrupt,
+            )
+            job.run()
+        shoot(roll, codes, 2)
+        done = check_roll(roll, 2)
+        assert sorted(done.values()) == [1, 2], "an exposure finished cleanly spoils nothing"
+
+
+def test_out_of_film_stops_with_advice(tmp_path: Path, codes: np.ndarray) -> None:
+    roll = tmp_path / "short"
+    with simulated_rig(roll) as rig:
+        assert rig.camera is not None
+        rig.camera.load("K25", 2)
+        with pytest.raises(DeviceError, match="out of film after frame 2: load a new roll"):
+            Shoot(rig.recorder, rig.framebuffer, Journal.open(roll), codes, 3, FILMS["K25"]).run()
+
+
+def test_shoot_command_line_resume(tmp_path: Path, cli: Cli) -> None:
+    roll = tmp_path / "roll"
+    scene = str(SCENES / "glass8.scn")
+    result = cli("shoot", scene, "--roll", str(roll), "--sim-speed", "1e9", "--frames", "2")
+    assert result.returncode == 0, result.stderr
+    again = cli("shoot", scene, "--roll", str(roll), "--sim-speed", "1e9")
+    assert again.returncode == 1 and "already holds a shoot: add --resume" in again.stderr
+    resumed = cli("shoot", scene, "--roll", str(roll), "--sim-speed", "1e9", "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    assert "picture 1 on frame 1, picture 2 on frame 2" in resumed.stdout
+    check_roll(roll, 2)
+    nothing = cli("shoot", scene, "--roll", str(tmp_path / "empty"), "--resume")
+    assert nothing.returncode == 1 and "no shoot here to resume" in nothing.stderr
+    assert "Traceback" not in nothing.stderr + again.stderr
