@@ -248,6 +248,12 @@ class ComtalDriver(FrameBuffer):
             if self.status().lost:
                 trouble = "the device lost its memory (power cycle) during verification"
                 continue
+            log.info(
+                "comtal %s: loaded and verified planes %s, routing %s",
+                self.transport.name,
+                sorted(planes),
+                route,
+            )
             return
         raise LoadFailed(
             f"comtal {self.transport.name}: the picture could not be loaded and verified in "

@@ -236,6 +236,14 @@ class Fb8Driver(FrameBuffer):
             if self.status().lost:
                 trouble = "the device lost its memory (power cycle) during verification"
                 continue
+            log.info(
+                "fb8 %s: loaded and verified a %dx%d picture at (%d, %d)",
+                self.transport.name,
+                columns,
+                rows,
+                x,
+                y,
+            )
             return
         raise LoadFailed(
             f"fb8 {self.transport.name}: the picture could not be loaded and verified in "
