@@ -191,3 +191,24 @@ def test_shoot_command_line_resume(tmp_path: Path, cli: Cli) -> None:
     nothing = cli("shoot", scene, "--roll", str(tmp_path / "empty"), "--resume")
     assert nothing.returncode == 1 and "no shoot here to resume" in nothing.stderr
     assert "Traceback" not in nothing.stderr + again.stderr
+
+
+def test_the_hardware_path_through_serial_ports(tmp_path: Path, codes: np.ndarray) -> None:
+    """`--port` and `--framebuffer-port`: the same shoot against devices
+    that are only serial ports to it (here simulators behind ptys)."""
+    from devices.sim.fb8 import PtyServer
+    from devices.sim.pty import PtyLink
+    from recorder.rig import hardware_rig
+    from recorder.sim.camera import Matrix3000Simulator
+
+    with PtyServer() as framebuffer:
+        camera = PtyLink(
+            lambda send: Matrix3000Simulator(send, framebuffer.device, store=tmp_path / "film")
+        )
+        with camera, hardware_rig(camera.port, "fb8", framebuffer.port, None) as rig:
+            rig.recorder.action_time_scale = 0.0
+            Shoot(
+                rig.recorder, rig.framebuffer, Journal.open(tmp_path), codes, 1, FILMS["K25"]
+            ).run()
+            assert camera.device.roll is not None
+            assert camera.device.roll.frames[0].exposures == "RGB"
