@@ -190,15 +190,22 @@ impl Bvh {
             }
             let node = &self.wide[child.first as usize];
             let (near, far) = slabs(node, &origin, &inverse, t_min, t_far);
-            // Push the hit children farthest first, so the nearest is on top.
-            let mut hits: SmallVec<[(f64, usize); WIDTH]> = SmallVec::new();
+            // Push the hit children farthest first, so the nearest is on top:
+            // an insertion sort of at most four, by entry distance.
+            let mut hits = [(0.0, 0usize); WIDTH];
+            let mut count = 0;
             for slot in 0..node.child_count as usize {
                 if near[slot] <= far[slot] {
-                    hits.push((near[slot], slot));
+                    let mut at = count;
+                    while at > 0 && hits[at - 1].0 < near[slot] {
+                        hits[at] = hits[at - 1];
+                        at -= 1;
+                    }
+                    hits[at] = (near[slot], slot);
+                    count += 1;
                 }
             }
-            hits.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
-            for (distance, slot) in hits {
+            for &(distance, slot) in &hits[..count] {
                 stack.push((node.children[slot], distance));
             }
         }

@@ -93,6 +93,26 @@ pub fn shape_spans(shape: Shape, primitive: u32, origin: Vector3, direction: Vec
     spans
 }
 
+/// The span of the line inside the unit sphere, if any: `shape_spans` for
+/// a sphere without the list.
+#[inline]
+pub fn sphere_span(primitive: u32, origin: Vector3, direction: Vector3) -> Option<Span> {
+    let (t0, t1) = round_interval(
+        [origin.x, origin.y, origin.z],
+        [direction.x, direction.y, direction.z],
+    )?;
+    let crossing = |t: f64| Crossing {
+        t,
+        primitive,
+        face: Face::Quadric,
+        flipped: false,
+    };
+    (t0 < t1).then(|| Span {
+        enter: crossing(t0),
+        exit: crossing(t1),
+    })
+}
+
 /// Where the line is within the unit ball (2 or 3 dimensions), found from
 /// the point of closest approach so that no `|o|^2 - 1` cancels.
 fn round_interval<const D: usize>(origin: [f64; D], direction: [f64; D]) -> Option<(f64, f64)> {

@@ -6,7 +6,7 @@ use smallvec::SmallVec;
 use super::bvh::Bvh;
 use super::csg::{clip, combine, Crossing, Span, Spans};
 use super::ray::Ray;
-use super::shapes::{outward_normal, shape_spans};
+use super::shapes::{outward_normal, shape_spans, sphere_span as sphere_span_of};
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::scene::{CsgNode, CsgOperator, Scene, Shape};
 
@@ -184,11 +184,22 @@ impl World {
     pub fn primitive_meets(&self, primitive: u32, ray: &Ray, t_min: f64, t_max: f64) -> bool {
         // A surface within the range, as the clipped spans would have it:
         // a range wholly inside the solid crosses no surface.
-        self.primitive_spans(primitive, ray).iter().any(|span| {
+        let meets = |span: &Span| {
             span.exit.t > t_min
                 && span.enter.t < t_max
                 && (span.enter.t > t_min || span.exit.t < t_max)
-        })
+        };
+        let primitive_data = &self.primitives[primitive as usize];
+        if primitive_data.shape == Shape::Sphere {
+            let transform = &primitive_data.object_from_world;
+            return sphere_span_of(
+                primitive,
+                transform.apply_point(ray.origin),
+                transform.apply_vector(ray.direction),
+            )
+            .is_some_and(|span| meets(&span));
+        }
+        self.primitive_spans(primitive, ray).iter().any(meets)
     }
 
     /// The first surface crossing of `object` in `(t_min, t_max)`: what
@@ -205,10 +216,24 @@ impl World {
             return first_crossing(object, &self.object_spans(object, ray, t_min, t_max));
         };
         ray.clip_to_box(&self.object_bounds[object as usize], t_min, t_max)?;
-        let spans = self.primitive_spans(primitive, ray);
-        let span = spans
-            .iter()
-            .find(|span| span.exit.t > t_min && span.enter.t < t_max)?;
+        let primitive_data = &self.primitives[primitive as usize];
+        let spans;
+        let sphere_span;
+        let span = if primitive_data.shape == Shape::Sphere {
+            // Most objects of big scenes: one span at most, no list.
+            let transform = &primitive_data.object_from_world;
+            sphere_span = sphere_span_of(
+                primitive,
+                transform.apply_point(ray.origin),
+                transform.apply_vector(ray.direction),
+            )?;
+            (sphere_span.exit.t > t_min && sphere_span.enter.t < t_max).then_some(&sphere_span)?
+        } else {
+            spans = self.primitive_spans(primitive, ray);
+            spans
+                .iter()
+                .find(|span| span.exit.t > t_min && span.enter.t < t_max)?
+        };
         if span.enter.t > t_min {
             Some(ObjectCrossing {
                 object,
