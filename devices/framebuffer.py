@@ -43,6 +43,19 @@ class FrameBuffer(ABC):
         self.show_grey(np.ascontiguousarray(rgb[..., channel]), lut)
 
 
+def checked_bytes(pixels: np.ndarray, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """``pixels`` as uint8, refusing values outside 0-255 rather than
+    wrapping them (300 must not become 44)."""
+    array = np.asarray(pixels)
+    if shape is not None and array.shape != shape:
+        raise ValueError(f"expected pixels of shape {shape}, not {array.shape}")
+    if array.dtype != np.uint8:
+        if array.size and (array.min() < 0 or array.max() > 255):
+            raise ValueError(f"8-bit pixels are 0 to 255, not {array.min()} to {array.max()}")
+        array = array.astype(np.uint8)
+    return np.ascontiguousarray(array)
+
+
 class VideoSource(Protocol):
     """The displayed picture, as a monitor or film recorder sees it: the
     frame buffer's memory after its colour maps. ``frame_number`` changes

@@ -181,7 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "mclut":
             command.add_argument(
                 "--colors",
-                type=_positive_int,
+                type=_table_entries,
                 default=256,
                 metavar="N",
                 help="palette entries to choose (default 256)",
@@ -237,6 +237,13 @@ def _positive_int(text: str) -> int:
     value = _integer(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, not {text!r}")
+    return value
+
+
+def _table_entries(text: str) -> int:
+    value = _integer(text)
+    if not 1 <= value <= 256:
+        raise argparse.ArgumentTypeError(f"a colour table has 1 to 256 entries, not {text!r}")
     return value
 
 

@@ -86,7 +86,8 @@ def run_shoot(arguments: argparse.Namespace) -> int:
         result = render(str(scene), RenderSettings(width=512, height=512), progress=bar)
     finally:
         bar.close()
-    codes = xyz_to_device_codes(result.xyz, profile, result.white)
+    # Frame buffers hold 8 bits per channel, whatever the profile's depth.
+    codes = xyz_to_device_codes(result.xyz, profile, result.white, bits=8)
     film = film_type(DEFAULT_FILM)
     rig = _rig(arguments, roll)
     exposures = ProgressBar(f"exposing {arguments.frames} frame(s)")

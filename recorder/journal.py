@@ -12,7 +12,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from portray.errors import PortrayError
+
 NAME = "journal.jsonl"
+
+
+class JournalError(PortrayError):
+    """A journal that cannot be trusted to resume from."""
 
 
 @dataclass
@@ -22,19 +28,31 @@ class Journal:
 
     @classmethod
     def open(cls, folder: Path) -> Journal:
+        """Reads the journal; a last line cut short by a crash is dropped
+        from the file, so that the next entry starts on a line of its own."""
         path = folder / NAME
         entries = []
         if path.exists():
-            for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            try:
+                text = path.read_text(encoding="utf-8")
+            except (OSError, UnicodeDecodeError) as error:
+                raise JournalError(f"{path}: cannot read the journal: {error}") from None
+            lines = text.split("\n")
+            complete, last = lines[:-1], lines[-1]
+            for number, line in enumerate(complete, 1):
                 if not line.strip():
                     continue
                 try:
                     entries.append(json.loads(line))
                 except json.JSONDecodeError:
-                    # A line cut short by a crash is the last one; anything
-                    # else is damage the user must look at.
-                    if number != len(path.read_text(encoding="utf-8").splitlines()):
-                        raise ValueError(f"{path}:{number}: a damaged journal line") from None
+                    raise JournalError(
+                        f"{path}:{number}: a damaged journal line; the roll cannot be resumed "
+                        "safely from it"
+                    ) from None
+            if last:
+                # No newline after it: the crash came while it was written.
+                with path.open("r+", encoding="utf-8") as file:
+                    file.truncate(len(text.encode("utf-8")) - len(last.encode("utf-8")))
         return cls(path, entries)
 
     def add(self, **entry: Any) -> None:

@@ -12,6 +12,7 @@ advanced.
 from __future__ import annotations
 
 import logging
+import re
 import time
 
 from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
@@ -20,6 +21,7 @@ from recorder import protocol
 from recorder.protocol import CHANNEL_LETTERS, ERRORS, FILTERS, Status
 
 log = logging.getLogger("recorder.matrix3000")
+FRAME_REPLY = re.compile(r"RF=(\d{3})")
 
 
 class RecorderError(DeviceError):
@@ -32,6 +34,10 @@ class RecorderError(DeviceError):
 
 class ExposureInterrupted(RecorderError):
     """An exposure began but did not finish: the frame is spoiled."""
+
+
+class UnexpectedExposure(RecorderError):
+    """The film received something other than the exposure asked for."""
 
 
 class Matrix3000:
@@ -117,12 +123,27 @@ class Matrix3000:
         return protocol.parse_status(self._state_command("S"))
 
     def reset(self) -> None:
-        self._state_command("Z", duration=1.0)
+        # The wheel may have to travel back from the clear position.
+        self._state_command("Z", duration=4 * 0.8)
 
     def select_filter(self, name: str) -> None:
+        """Moves the wheel and checks, in the status, that it got there."""
         if name not in FILTERS:
             raise ValueError(f"filter {name!r}: expected one of {', '.join(FILTERS)}")
-        self._state_command(f"M{FILTERS[name]}", duration=4 * 0.8)
+        for _ in range(self.retries + 1):
+            self._state_command(f"M{FILTERS[name]}", duration=4 * 0.8)
+            position = self.status().filter
+            if position == FILTERS[name]:
+                return
+            log.info(
+                "matrix3000 %s: the wheel is at %d, not %s; again",
+                self.transport.name,
+                position,
+                name,
+            )
+        raise DeviceError(
+            f"matrix3000 {self.transport.name}: the filter wheel will not go to {name}"
+        )
 
     def set_exposure(self, channel: str, milliseconds: int) -> None:
         if channel not in CHANNEL_LETTERS or not 1 <= milliseconds <= 99999:
@@ -130,7 +151,14 @@ class Matrix3000:
                 f"exposure {channel} {milliseconds} ms: expected red, green, blue or neutral, "
                 "1-99999 ms"
             )
-        self._state_command(f"E{CHANNEL_LETTERS[channel]}{milliseconds:05d}")
+        for _ in range(self.retries + 1):
+            self._state_command(f"E{CHANNEL_LETTERS[channel]}{milliseconds:05d}")
+            if self.exposures().get(channel) == milliseconds:
+                return
+        raise DeviceError(
+            f"matrix3000 {self.transport.name}: the {channel} exposure will not read back as "
+            f"{milliseconds} ms"
+        )
 
     def exposures(self) -> dict[str, int]:
         reply = self._state_command("Q")
@@ -150,67 +178,95 @@ class Matrix3000:
             self._state_command(f"{letter}{value:03d}")
 
     def frame_counter(self) -> int:
-        return int(self._state_command("F")[3:6])
+        return self._frame_of(self._state_command("F"))
+
+    def _frame_of(self, reply: str) -> int:
+        match = FRAME_REPLY.fullmatch(reply)
+        if match is None:
+            raise ProtocolError(
+                f"matrix3000 {self.transport.name}: a malformed frame reply {reply!r}"
+            )
+        return int(match.group(1))
 
     def load_film(self, code: str, frames: int) -> None:
         self._state_command(f"L{code},{frames:02d}", duration=2.0)
 
     # Acting on film.
 
-    def expose(self, seconds_expected: float) -> None:
-        """Exposes the current frame through the current filter; never twice."""
+    def expose(self, letter: str, seconds_expected: float) -> None:
+        """Exposes the frame in the gate once through the filter in place
+        (channel ``letter``: R, G, B or N). The status before and after
+        must differ by exactly this exposure: a command lost or garbled
+        on the line (nothing new on the film) is sent once more; anything
+        else on the film is an error that spoils the frame."""
         before = self.status()
-        try:
-            self._step("X", self._send("X", duration=seconds_expected + 1.5))
-            return
-        except (TransportTimeout, ProtocolError, Disconnected) as error:
-            problem = str(error)
-        log.info(
-            "matrix3000 %s: EXPOSE uncertain (%s): asking the status", self.transport.name, problem
+        for _ in range(2):
+            try:
+                reply = self._send("X", duration=seconds_expected + 1.5)
+            except (TransportTimeout, ProtocolError, Disconnected) as error:
+                reply = f"(uncertain: {error})"
+                time.sleep(0.05)
+                self.transport.discard_input()
+            after = self.status()
+            if after.frame != before.frame or not after.exposures.startswith(before.exposures):
+                raise UnexpectedExposure(
+                    f"matrix3000 {self.transport.name}: frame {before.frame} with exposures "
+                    f"{before.exposures or 'none'} became frame {after.frame} with "
+                    f"{after.exposures or 'none'} during an exposure",
+                    0,
+                )
+            new = after.exposures[len(before.exposures) :]
+            if new == letter:
+                self._step("X", reply)
+                return
+            if new == letter.lower():
+                raise ExposureInterrupted(
+                    f"matrix3000 {self.transport.name}: the exposure of frame {after.frame} "
+                    "was interrupted",
+                    0x40,
+                )
+            if new:
+                raise UnexpectedExposure(
+                    f"matrix3000 {self.transport.name}: frame {after.frame} received {new!r}, "
+                    f"not one {letter} exposure",
+                    0,
+                )
+            log.info(
+                "matrix3000 %s: EXPOSE reached no film (%s); sending it again",
+                self.transport.name,
+                reply,
+            )
+        raise DeviceError(
+            f"matrix3000 {self.transport.name}: EXPOSE twice, and no exposure reached frame "
+            f"{before.frame}; the recorder is not exposing"
         )
-        time.sleep(0.05)
-        self.transport.discard_input()
-        after = self.status()
-        if after.frame != before.frame:
-            raise DeviceError(
-                f"matrix3000 {self.transport.name}: the frame changed during an exposure"
-            )
-        new = after.exposures[len(before.exposures) :]
-        if new and new[-1].islower():
-            raise ExposureInterrupted(
-                f"matrix3000 {self.transport.name}: the exposure of frame {after.frame} "
-                "was interrupted",
-                0x40,
-            )
-        if new:
-            self._step("X", f"(done, as the status shows: {after.exposures})")
-            return
-        # The command never arrived: nothing was exposed, so it is safe to send it again.
-        self._step("X", self._send("X", duration=seconds_expected + 1.5))
 
     def advance(self) -> int:
-        """Advances the film one frame; returns the new frame number."""
+        """Advances the film one frame; returns the new frame number. The
+        frame counter before and after says whether it happened."""
         before = self.status()
-        try:
-            reply = self._send("A", duration=3.0)
-            self._step("A", reply)
-            return int(reply[3:6])
-        except (TransportTimeout, ProtocolError, Disconnected) as error:
-            problem = str(error)
-        log.info(
-            "matrix3000 %s: ADVANCE uncertain (%s): asking the status", self.transport.name, problem
-        )
-        time.sleep(0.05)
-        self.transport.discard_input()
-        after = self.status()
-        if after.frame == before.frame + 1:
-            self._step("A", f"(done, as the status shows: frame {after.frame})")
-            return after.frame
-        if after.frame != before.frame:
-            raise DeviceError(
-                f"matrix3000 {self.transport.name}: the frame counter jumped from "
-                f"{before.frame} to {after.frame}"
+        for _ in range(2):
+            try:
+                reply = self._send("A", duration=3.0)
+            except (TransportTimeout, ProtocolError, Disconnected) as error:
+                reply = f"(uncertain: {error})"
+                time.sleep(0.05)
+                self.transport.discard_input()
+            after = self.status()
+            if after.frame == before.frame + 1:
+                self._step("A", reply)
+                return after.frame
+            if after.frame != before.frame:
+                raise DeviceError(
+                    f"matrix3000 {self.transport.name}: the frame counter jumped from "
+                    f"{before.frame} to {after.frame}"
+                )
+            log.info(
+                "matrix3000 %s: ADVANCE did not move the film (%s); sending it again",
+                self.transport.name,
+                reply,
             )
-        reply = self._send("A", duration=3.0)
-        self._step("A", reply)
-        return int(reply[3:6])
+        raise DeviceError(
+            f"matrix3000 {self.transport.name}: ADVANCE twice, and the film stayed at frame "
+            f"{before.frame}"
+        )

@@ -24,7 +24,7 @@ from devices.errors import DeviceError
 from devices.framebuffer import FrameBuffer
 from recorder.films import FilmType
 from recorder.journal import Journal
-from recorder.matrix3000 import ExposureInterrupted, Matrix3000, RecorderError
+from recorder.matrix3000 import ExposureInterrupted, Matrix3000, RecorderError, UnexpectedExposure
 from recorder.protocol import CHANNEL_LETTERS, Flags
 
 log = logging.getLogger("recorder.shoot")
@@ -74,6 +74,9 @@ class Shoot:
         if status.flags & Flags.FOGGED and status.frame not in self.journal.spoiled_frames():
             # Light reached the frame in the gate, finished or not.
             self._spoil(status.frame, "the door was opened while it was in the gate")
+        elif status.frame in self.journal.done_pictures().values() and self._pending():
+            # Stopped after a picture was finished but before the advance.
+            self._advance(status.frame)
         for picture in range(self.pictures):
             if picture not in self.journal.done_pictures():
                 self._shoot_picture(picture)
@@ -104,8 +107,12 @@ class Shoot:
                 self.journal.add(event="begin", picture=picture, frame=frame)
             if self._expose_channels(picture, frame, letters):
                 self.recorder.select_filter("blind")
+                final = self.recorder.status()
+                if final.exposures != "RGB" or final.flags & Flags.FOGGED:
+                    self._spoil(frame, f"it holds {final.exposures or 'nothing'}, not R, G, B")
+                    continue
                 self.journal.add(event="done", picture=picture, frame=frame)
-                self._advance(frame)
+                self._advance(frame, needed=self._pending())
                 return
 
     def _expose_channels(self, picture: int, frame: int, already: str) -> bool:
@@ -121,11 +128,11 @@ class Shoot:
             self.recorder.set_exposure(channel, milliseconds)
             self.journal.add(event="exposing", picture=picture, frame=frame, channel=channel)
             try:
-                self.recorder.expose(milliseconds / 1000)
-            except ExposureInterrupted:
+                self.recorder.expose(letter, milliseconds / 1000)
+            except (ExposureInterrupted, UnexpectedExposure) as error:
                 self.journal.add(event="interrupted", picture=picture, frame=frame, channel=channel)
                 self.recorder.reset()
-                self._spoil(frame, f"the {channel} exposure was interrupted")
+                self._spoil(frame, str(error))
                 return False
             self.journal.add(event="exposed", picture=picture, frame=frame, channel=channel)
             self.on_exposure()
@@ -137,10 +144,16 @@ class Shoot:
             self.journal.add(event="spoiled", frame=frame, why=why)
         self._advance(frame)
 
-    def _advance(self, frame: int) -> None:
+    def _pending(self) -> bool:
+        return len(self.journal.done_pictures()) < self.pictures
+
+    def _advance(self, frame: int, needed: bool = True) -> None:
         try:
             new = self.recorder.advance()
         except RecorderError as error:
+            if error.code == 0x04 and not needed:
+                log.info("frame %d was the roll's last; nothing is left to shoot", frame)
+                return
             if error.code == 0x04:
                 raise ShootError(
                     f"the roll is out of film after frame {frame}: load a new roll and shoot "

@@ -20,7 +20,7 @@ import numpy as np
 from devices.comtal import protocol
 from devices.comtal.protocol import Code, Mode, Status, channel_bits, plane_bits
 from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
-from devices.framebuffer import FrameBuffer, grey_lut
+from devices.framebuffer import FrameBuffer, checked_bytes, grey_lut
 from devices.transport import Transport
 
 log = logging.getLogger("devices.comtal")
@@ -264,9 +264,7 @@ class ComtalDriver(FrameBuffer):
         """Loads a ``(512, 512, 3)`` uint8 picture into the red, green and
         blue planes, each gun on its own plane, colour maps identity (or
         ``color_maps``, 3 x 256)."""
-        rgb = np.asarray(rgb, dtype=np.uint8)
-        if rgb.shape != (512, 512, 3):
-            raise ValueError(f"the Vision One/20 shows 512 x 512 x 3 pictures, not {rgb.shape}")
+        rgb = checked_bytes(rgb, (512, 512, 3))
         maps = (
             [IDENTITY_MAP] * 3
             if color_maps is None
@@ -277,8 +275,6 @@ class ComtalDriver(FrameBuffer):
     def show_grey(self, plane: np.ndarray, lut: np.ndarray | None = None) -> None:
         """The plane into the red plane, all three guns routed to it, every
         colour map the grey table."""
-        pixels = np.asarray(plane, dtype=np.uint8)
-        if pixels.shape != (512, 512):
-            raise ValueError(f"the Vision One/20 shows 512 x 512 planes, not {pixels.shape}")
+        pixels = checked_bytes(plane, (512, 512))
         table = grey_lut(lut)
         self._load({0: pixels}, [table[:, 0], table[:, 1], table[:, 2]], (0, 0, 0))

@@ -21,7 +21,7 @@ import numpy as np
 from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
 from devices.fb8 import protocol
 from devices.fb8.protocol import ACK, NAK, Opcode, Refusal, Status
-from devices.framebuffer import FrameBuffer, grey_lut
+from devices.framebuffer import FrameBuffer, checked_bytes, grey_lut
 from devices.packbits import encode_rows
 from devices.transport import Transport
 
@@ -204,8 +204,8 @@ class Fb8Driver(FrameBuffer):
 
     def load_indexed(self, indices: np.ndarray, table: np.ndarray, x: int = 0, y: int = 0) -> None:
         """Loads an 8-bit picture and its lookup table, and verifies both."""
-        plane = np.ascontiguousarray(indices, dtype=np.uint8)
-        lut = np.asarray(table, dtype=np.uint8).reshape(256, 3)
+        plane = checked_bytes(indices)
+        lut = checked_bytes(table, (256, 3))
         rows, columns = plane.shape
         _check_region(x, y, rows, columns)
         expected = zlib.crc32(plane.tobytes())

@@ -122,6 +122,8 @@ class Fb8Simulator:
                     return
                 line = bytes(self._buffer[:end]).decode("ascii", "replace")
                 del self._buffer[: end + 1]
+                if end > 80:
+                    continue  # longer than a text line may be: discarded
                 self._send(self._text_command(line).encode("ascii") + b"\r\n")
             else:
                 del self._buffer[0]  # noise, LF, or the tail of a damaged packet
@@ -299,7 +301,9 @@ class Fb8Simulator:
                 self._power_on()
                 self.lost = False
                 return "OK"
-            if words[0] == "READ" and len(words) == 3:
+            if words[0] == "READ":
+                if len(words) != 3:
+                    return "ERR expected READ x y with whole numbers"
                 try:
                     x, y = int(words[1]), int(words[2])
                 except ValueError:

@@ -106,9 +106,14 @@ class Matrix3000Simulator:
     # The camera, by hand.
 
     def close_door(self) -> None:
-        self.flags &= ~Flags.DOOR_OPEN
+        with self.lock:
+            self.flags &= ~Flags.DOOR_OPEN
 
     def load(self, film: str, frames: int) -> None:
+        with self.lock:
+            self._load(film, frames)
+
+    def _load(self, film: str, frames: int) -> None:
         self.roll = Roll(film=film, length=frames, store=self.store)
         self.roll.save()
         self.flags &= ~(Flags.NO_FILM | Flags.OUT_OF_FILM)
@@ -127,7 +132,8 @@ class Matrix3000Simulator:
                 self._line.append(byte)
 
     def _command(self, text: str) -> None:
-        self.commands += 1
+        with self.lock:
+            self.commands += 1
         faults = self.faults
         if faults.happens(faults.ignore_command):
             return
@@ -151,11 +157,11 @@ class Matrix3000Simulator:
             self.flags |= Flags.DOOR_OPEN
             if self.roll is not None:
                 self.roll.fog()
-        letter, argument = text[0].upper(), text[1:]
+        letter, argument = text[0].upper(), text[1:].upper()
         if letter == "V" and not argument:
             return "R" + protocol.IDENTITY
         if letter == "S" and not argument:
-            return protocol.status_line(self.status())
+            return protocol.status_line(self._status())
         if letter == "Q" and not argument:
             return "R " + " ".join(f"{k}={v:05d}" for k, v in self.exposure_ms.items())
         if letter == "F" and not argument:
@@ -200,7 +206,7 @@ class Matrix3000Simulator:
             if code not in FILMS or not count.isdigit() or not 1 <= int(count) <= 99:
                 return "E81"
             self.clock.sleep(2.0)
-            self.load(code, int(count))
+            self._load(code, int(count))
             return "R"
         if letter == "X" and not argument:
             return self._expose(scheduled)
@@ -221,6 +227,10 @@ class Matrix3000Simulator:
         return 0 if self.roll is None else self.roll.current + 1
 
     def status(self) -> Status:
+        with self.lock:
+            return self._status()
+
+    def _status(self) -> Status:
         roll = self.roll
         flags = self.flags | (Flags.NO_FILM if roll is None else 0)
         if roll is not None and roll.frames[roll.current].fogged:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -45,45 +45,56 @@ class Roll:
 
     def latent(self, index: int) -> np.ndarray:
         if index not in self._latent:
-            path = self._latent_path(index)
+            path = self._frame_path(index)
             if path is not None and path.exists():
-                self._latent[index] = np.load(path)
+                with np.load(path) as saved:
+                    self._latent[index] = saved["latent"]
             else:
                 self._latent[index] = np.zeros((3, self.height, self.width), dtype=np.float32)
         return self._latent[index]
 
-    def _latent_path(self, index: int) -> Path | None:
-        return None if self.store is None else self.store / f"latent-{index + 1:03d}.npy"
+    def _frame_path(self, index: int) -> Path | None:
+        return None if self.store is None else self.store / f"frame-{index + 1:03d}.npz"
 
     def expose(self, exposure: np.ndarray, letter: str) -> None:
         """Adds ``(3, height, width)`` exposure to the frame in the gate."""
         self.latent(self.current)[...] += exposure.astype(np.float32)
         self.frames[self.current].exposures += letter
-        self.save(self.current)
+        self.save_frame(self.current)
 
     def fog(self) -> None:
         self.latent(self.current)[...] += np.float32(1e4 * physics.REFERENCE_EXPOSURE)
         self.frames[self.current].fogged = True
-        self.save(self.current)
+        self.save_frame(self.current)
 
-    def save(self, index: int | None = None) -> None:
-        """Writes the state and (if given) one frame's latent image."""
+    def save_frame(self, index: int) -> None:
+        """Writes one frame: its latent image and its record in one file,
+        replaced in one step, so that they never disagree after a crash."""
+        path = self._frame_path(index)
+        if path is None:
+            return
+        self.store.mkdir(parents=True, exist_ok=True)  # type: ignore[union-attr]
+        record = self.frames[index]
+        temporary = path.with_suffix(".tmp.npz")
+        np.savez(
+            temporary,
+            latent=self.latent(index),
+            exposures=np.array(record.exposures),
+            fogged=np.array(record.fogged),
+        )
+        os.replace(temporary, path)
+
+    def save(self) -> None:
+        """Writes the roll's state: film, length, the frame in the gate."""
         if self.store is None:
             return
         self.store.mkdir(parents=True, exist_ok=True)
-        if index is not None:
-            path = self._latent_path(index)
-            assert path is not None
-            temporary = path.with_suffix(".tmp.npy")
-            np.save(temporary, self.latent(index))
-            os.replace(temporary, path)
         state = {
             "film": self.film,
             "length": self.length,
             "height": self.height,
             "width": self.width,
             "current": self.current,
-            "frames": [asdict(frame) for frame in self.frames],
         }
         temporary_state = self.store / (STATE + ".tmp")
         temporary_state.write_text(json.dumps(state, indent=1))
@@ -96,7 +107,14 @@ class Roll:
         if not path.exists():
             return None
         state = json.loads(path.read_text())
-        frames = [FrameRecord(**frame) for frame in state.pop("frames")]
+        frames = []
+        for index in range(state["length"]):
+            frame_path = store / f"frame-{index + 1:03d}.npz"
+            if frame_path.exists():
+                with np.load(frame_path) as saved:
+                    frames.append(FrameRecord(str(saved["exposures"]), bool(saved["fogged"])))
+            else:
+                frames.append(FrameRecord())
         return cls(frames=frames, store=store, **state)
 
     # Development.

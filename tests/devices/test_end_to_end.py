@@ -117,3 +117,13 @@ def test_a_person_can_talk_to_the_served_simulator() -> None:
         _, errors = process.communicate(timeout=10)
     assert process.returncode == 0, errors
     assert "python -m serial.tools.miniterm" in errors
+
+
+def test_drivers_refuse_values_that_do_not_fit_a_byte(
+    fb8: tuple[Fb8Driver, PtyServer], comtal: tuple[ComtalDriver, SimulatedUsbBackend]
+) -> None:
+    too_big = np.full((512, 512), 300, dtype=np.uint16)
+    with pytest.raises(ValueError, match="0 to 255"):
+        fb8[0].show_grey(too_big)
+    with pytest.raises(ValueError, match="0 to 255"):
+        comtal[0].show_grey(too_big)

@@ -8,7 +8,7 @@ import pytest
 
 from devices.errors import DeviceError
 from devices.scripted import ScriptedTransport
-from recorder.matrix3000 import ExposureInterrupted, Matrix3000, RecorderError
+from recorder.matrix3000 import ExposureInterrupted, Matrix3000, RecorderError, UnexpectedExposure
 from recorder.protocol import IDENTITY, Status, parse_status, status_line
 from recorder.sim.camera import CameraFaults, Matrix3000Simulator
 
@@ -48,10 +48,8 @@ def test_status_lines_round_trip() -> None:
         (lambda m: m.identify(), "V", "RMATRIX 3000 V1.2", IDENTITY),
         (lambda m: m.status().frame, "S", FRESH, 1),
         (lambda m: m.frame_counter(), "F", "RF=001", 1),
-        (lambda m: m.select_filter("green"), "M2", "R", None),
-        (lambda m: m.select_filter("blind"), "M0", "R", None),
-        (lambda m: m.set_exposure("red", 1606), "ER01606", "R", None),
-        (lambda m: m.set_exposure("neutral", 7), "EN00007", "R", None),
+        (lambda m: m._state_command("M2"), "M2", "R", "R"),
+        (lambda m: m._state_command("ER01606"), "ER01606", "R", "R"),
         (
             lambda m: m.exposures(),
             "Q",
@@ -71,14 +69,36 @@ def test_each_state_command(call: object, sent: str, reply: str, result: object)
     assert replies == ["R", reply]
 
 
+def line(text: str) -> bytes:
+    return text.encode("ascii") + b"\r"
+
+
+RED_DONE = "R F=001 L=035 W=1 H=0 E=R T=K25 B=128 C=200 X=00"
+MOVED = "R F=002 L=034 W=0 H=0 E=- T=K25 B=128 C=200 X=00"
+TIMES = "R R=01606 G=01000 B=01000 N=01000"
+
+
 def test_crt_settings_and_film_commands() -> None:
     transport = ScriptedTransport([(b"B128\r", b"R\r"), (b"C200\r", b"R\r")])
     Matrix3000(transport).set_crt(128, 200)
     assert transport.finished
-    transport = ScriptedTransport([(b"S\r", FRESH.encode() + b"\r"), (b"X\r", b"R\r")])
-    Matrix3000(transport).expose(1.0)
+    # The wheel's position and the exposure time are read back.
+    wheel = "R F=001 L=035 W=2 H=0 E=- T=K25 B=128 C=200 X=00"
+    transport = ScriptedTransport([(line("M2"), line("R")), (line("S"), line(wheel))])
+    Matrix3000(transport).select_filter("green")
     assert transport.finished
-    transport = ScriptedTransport([(b"S\r", FRESH.encode() + b"\r"), (b"A\r", b"RF=002\r")])
+    transport = ScriptedTransport([(line("ER01606"), line("R")), (line("Q"), line(TIMES))])
+    Matrix3000(transport).set_exposure("red", 1606)
+    assert transport.finished
+    # EXPOSE and ADVANCE are bracketed by status reads.
+    transport = ScriptedTransport(
+        [(line("S"), line(FRESH)), (line("X"), line("R")), (line("S"), line(RED_DONE))]
+    )
+    Matrix3000(transport).expose("R", 1.0)
+    assert transport.finished
+    transport = ScriptedTransport(
+        [(line("S"), line(FRESH)), (line("A"), line("RF=002")), (line("S"), line(MOVED))]
+    )
     assert Matrix3000(transport).advance() == 2
     device, replies = answers("LK25,02", "M1", "X", "S", "A", "A", "S")
     assert replies == [
@@ -113,37 +133,44 @@ def test_state_commands_are_resent_but_film_commands_are_checked() -> None:
     # A garbled reply to a state command: sent again.
     transport = ScriptedTransport([(b"V\r", b"?\x99\r"), (b"V\r", b"RMATRIX 3000 V1.2\r")])
     assert Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).identify() == IDENTITY
+
+    def driver(dialogue: list[tuple[bytes, bytes | None]]) -> Matrix3000:
+        return Matrix3000(ScriptedTransport(dialogue), reply_timeout=0.05, action_time_scale=0)
+
     # EXPOSE whose reply is lost, but the status shows the exposure: not re-sent.
-    after = "R F=001 L=035 W=1 H=0 E=R T=K25 B=128 C=200 X=00"
-    transport = ScriptedTransport(
-        [(b"S\r", FRESH.encode() + b"\r"), (b"X\r", None), (b"S\r", after.encode() + b"\r")]
-    )
-    Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).expose(0.0)
-    assert transport.finished
-    # EXPOSE that never arrived: the status shows nothing, so it is sent once more.
-    transport = ScriptedTransport(
+    recorder = driver([(line("S"), line(FRESH)), (line("X"), None), (line("S"), line(RED_DONE))])
+    recorder.expose("R", 0.0)
+    assert recorder.transport.finished  # type: ignore[attr-defined]
+    # EXPOSE that never reached the film (lost, or garbled into Z): sent once more.
+    recorder = driver(
         [
-            (b"S\r", FRESH.encode() + b"\r"),
-            (b"X\r", None),
-            (b"S\r", FRESH.encode() + b"\r"),
-            (b"X\r", b"R\r"),
+            (line("S"), line(FRESH)),
+            (line("X"), line("R")),
+            (line("S"), line(FRESH)),
+            (line("X"), line("R")),
+            (line("S"), line(RED_DONE)),
         ]
     )
-    Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).expose(0.0)
-    assert transport.finished
+    recorder.expose("R", 0.0)
+    assert recorder.transport.finished  # type: ignore[attr-defined]
     # An exposure cut short shows in lower case: the frame is spoiled.
     cut = "R F=001 L=035 W=1 H=0 E=r T=K25 B=128 C=200 X=00"
-    transport = ScriptedTransport(
-        [(b"S\r", FRESH.encode() + b"\r"), (b"X\r", b"\r"), (b"S\r", cut.encode() + b"\r")]
-    )
+    recorder = driver([(line("S"), line(FRESH)), (line("X"), b"\r"), (line("S"), line(cut))])
     with pytest.raises(ExposureInterrupted, match="interrupted"):
-        Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).expose(0.0)
+        recorder.expose("R", 0.0)
+    # Light through the wrong filter (an M1 garbled into M3) is refused.
+    wrong = "R F=001 L=035 W=3 H=0 E=B T=K25 B=128 C=200 X=00"
+    recorder = driver([(line("S"), line(FRESH)), (line("X"), line("R")), (line("S"), line(wrong))])
+    with pytest.raises(UnexpectedExposure, match="received 'B', not one R exposure"):
+        recorder.expose("R", 0.0)
     # ADVANCE whose reply is lost but which moved the film: not re-sent.
-    moved = "R F=002 L=034 W=0 H=0 E=- T=K25 B=128 C=200 X=00"
-    transport = ScriptedTransport(
-        [(b"S\r", FRESH.encode() + b"\r"), (b"A\r", None), (b"S\r", moved.encode() + b"\r")]
+    recorder = driver([(line("S"), line(FRESH)), (line("A"), None), (line("S"), line(MOVED))])
+    assert recorder.advance() == 2
+    # A damaged frame reply is only a damaged reply: the status decides.
+    recorder = driver(
+        [(line("S"), line(FRESH)), (line("A"), line("RF=0O2")), (line("S"), line(MOVED))]
     )
-    assert Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).advance() == 2
+    assert recorder.advance() == 2
     # A recorder that never answers.
     transport = ScriptedTransport([(b"S\r", None)] * 5)
     with pytest.raises(DeviceError, match="no valid reply to S after 5 tries"):

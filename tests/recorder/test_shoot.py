@@ -97,8 +97,10 @@ def check_roll(roll: Path, pictures: int) -> dict[int, int]:
     for index, record in enumerate(film.frames):
         letters = record.exposures.upper()
         assert len(set(letters)) == len(letters), f"frame {index + 1} exposed twice: {record}"
-        if record.exposures or record.fogged:
+        if record.exposures:
             assert index + 1 in spoiled or index + 1 in done.values(), (index + 1, record)
+        # A frame only fogged (the door opened after the last picture) holds
+        # no picture; the next shoot on the roll will find it fogged.
     return done
 
 
@@ -212,3 +214,54 @@ def test_the_hardware_path_through_serial_ports(tmp_path: Path, codes: np.ndarra
             ).run()
             assert camera.device.roll is not None
             assert camera.device.roll.frames[0].exposures == "RGB"
+
+
+def test_a_crash_after_any_recorder_command_is_resumed(tmp_path: Path, codes: np.ndarray) -> None:
+    """The process dies right after the recorder carried out its k-th
+    command (before the job saw the reply), for every k of a two-picture
+    shoot: the resume neither loses a picture nor exposes anything twice."""
+    commands = None
+    for crash_at in range(1, 200):
+        roll = tmp_path / f"crash-{crash_at}"
+        calls = [0]
+        with simulated_rig(roll) as rig:
+            send = rig.recorder._send
+
+            def crashing(
+                text: str, duration: float = 0.0, send=send, calls=calls, at=crash_at
+            ) -> str:  # type: ignore[no-untyped-def]
+                reply = send(text, duration)
+                calls[0] += 1
+                if calls[0] == at:
+                    raise KeyboardInterrupt
+                return reply
+
+            rig.recorder._send = crashing  # type: ignore[method-assign]
+            try:
+                Shoot(
+                    rig.recorder, rig.framebuffer, Journal.open(roll), codes, 2, FILMS["K25"]
+                ).run()
+                commands = calls[0]
+            except KeyboardInterrupt:
+                pass
+        if commands is not None:
+            break
+        shoot(roll, codes, 2)
+        check_roll(roll, 2)
+    assert commands is not None and commands > 30
+
+
+def test_a_journal_cut_short_by_a_crash(tmp_path: Path) -> None:
+    from recorder.journal import JournalError
+
+    journal = Journal.open(tmp_path)
+    journal.add(event="shoot", pictures=1)
+    with (tmp_path / "journal.jsonl").open("a") as file:
+        file.write('{"event": "begin", "pic')
+    again = Journal.open(tmp_path)
+    assert len(again.entries) == 1
+    again.add(event="begin", picture=0, frame=1)
+    assert [e["event"] for e in Journal.open(tmp_path).entries] == ["shoot", "begin"]
+    (tmp_path / "journal.jsonl").write_text('{"event": "shoot"}\nnot json\n{"event": "x"}\n')
+    with pytest.raises(JournalError, match=r"journal.jsonl:2: a damaged journal line"):
+        Journal.open(tmp_path)
