@@ -77,15 +77,15 @@ def run_shoot(arguments: argparse.Namespace) -> int:
         arguments.profile = header.get("profile") or arguments.profile
     if not (arguments.sim_speed > 0):
         raise PortrayError("--sim-speed must be positive")
-    roll.mkdir(parents=True, exist_ok=True)
-    _log_to(roll / "shoot.log")
-
     profile = load_profile(arguments.profile or "film-recorder")
     bar = ProgressBar(f"rendering {scene.name}")
     try:
         result = render(str(scene), RenderSettings(width=512, height=512), progress=bar)
     finally:
         bar.close()
+    # The roll folder appears only once there is a picture to shoot.
+    roll.mkdir(parents=True, exist_ok=True)
+    _log_to(roll / "shoot.log")
     # Frame buffers hold 8 bits per channel, whatever the profile's depth.
     codes = xyz_to_device_codes(result.xyz, profile, result.white, bits=8)
     film = film_type(DEFAULT_FILM)
