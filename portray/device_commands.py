@@ -9,11 +9,12 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from portray.errors import PortrayError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 CHANNELS = {"red": 0, "green": 1, "blue": 2}
 FRAMEBUFFERS = ("comtal", "fb8")
@@ -92,6 +93,8 @@ def add_commands(commands: Any, positive_int: Any) -> None:
 
 def _picture_codes(arguments: argparse.Namespace) -> np.ndarray:
     """The picture as 8-bit code values, padded with black to 512 x 512."""
+    import numpy as np
+
     from portray.display import DisplayOptions, load_profile
     from portray.pictures import device_codes, read_picture
 

@@ -82,13 +82,21 @@ def map_gamut(
             f"highlight method {highlights!r}: expected one of {', '.join(HIGHLIGHT_METHODS)}"
         )
     rgb = np.nan_to_num(np.asarray(rgb, dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
+    # Most colours fit: only those that do not are worked on.
+    flat = rgb.reshape(-1, 3)
+    outside = np.flatnonzero((flat < 0.0).any(axis=1) | (flat > 1.0).any(axis=1))
+    if outside.size == 0:
+        return rgb
+    mapped = flat[outside]
     if gamut == "desaturate":
-        rgb = desaturate_into_triangle(rgb, luminance_weights)
+        mapped = desaturate_into_triangle(mapped, luminance_weights)
     else:
-        rgb = np.maximum(rgb, 0.0)
+        mapped = np.maximum(mapped, 0.0)
     if highlights == "desaturate":
-        rgb = desaturate_highlights(rgb, luminance_weights)
+        mapped = desaturate_highlights(mapped, luminance_weights)
     elif highlights == "scale":
-        rgb = scale_highlights(rgb)
-    result: np.ndarray = np.clip(rgb, 0.0, 1.0)
-    return result
+        mapped = scale_highlights(mapped)
+    result = flat.copy()
+    result[outside] = np.clip(mapped, 0.0, 1.0)
+    shaped: np.ndarray = result.reshape(rgb.shape)
+    return shaped
