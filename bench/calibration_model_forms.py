@@ -15,7 +15,6 @@ Usage: python bench/calibration_model_forms.py   (needs colour-science and scipy
 from __future__ import annotations
 
 import numpy as np
-
 from machine import describe_machine  # bench/ is on sys.path when run as a script
 
 
@@ -103,9 +102,8 @@ def main() -> None:
             rows.append((f"3-D table {n}^3 ({n**3} patches)", name, errors))
     print("form, test colours: mean / 95th percentile / max ΔE00")
     for form, name, errors in rows:
-        print(
-            f"  {form:32s} {name:18s} {errors.mean():5.2f} / {np.percentile(errors, 95):5.2f} / {errors.max():5.2f}"
-        )
+        p95 = np.percentile(errors, 95)
+        print(f"  {form:32s} {name:18s} {errors.mean():5.2f} / {p95:5.2f} / {errors.max():5.2f}")
 
 
 if __name__ == "__main__":
