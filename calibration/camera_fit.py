@@ -1,0 +1,91 @@
+"""Characterising the camera from its photograph of a ColorChecker: the
+chart found with ``cv2.mcc`` on an 8-bit proxy, each patch sampled in the
+linear photograph itself, and a 3 x 3 matrix from camera RGB to XYZ fitted
+by least squares and refined on CIEDE2000 against the chart's reference
+colours under the same light.
+
+OpenCV 5.x API: ``CCheckerDetector_create()``, ``setColorChartType``,
+``process(image)``, and the chart's patch quads from ``getColorCharts``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from calibration import spectra
+from calibration.geometry import MeasurementError, eight_bit_proxy
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """Camera RGB (linear, white-balanced) to XYZ on the light box."""
+
+    matrix: np.ndarray
+    fit_mean_delta_e: float
+    fit_max_delta_e: float
+
+    def xyz(self, rgb: np.ndarray) -> np.ndarray:
+        result: np.ndarray = np.asarray(rgb, dtype=float) @ self.matrix.T
+        return result
+
+
+def read_colorchecker(photo: np.ndarray, name: str) -> np.ndarray:
+    """The 24 patches' robust means ``(24, 3)`` in the photograph's linear
+    values, in the chart's order (dark skin first)."""
+    import cv2
+
+    mcc: Any = cv2.mcc  # the stubs lag the 5.x module
+    detector = mcc.CCheckerDetector_create()
+    detector.setColorChartType(mcc.MCC24)
+    proxy = cv2.cvtColor(eight_bit_proxy(photo), cv2.COLOR_GRAY2BGR)
+    if not detector.process(proxy):
+        raise MeasurementError(f"{name}: no ColorChecker found (is this the chart photograph?)")
+    checker = detector.getBestColorChecker()
+    quads = np.asarray(checker.getColorCharts(), dtype=np.float32).reshape(-1, 4, 2)
+    if len(quads) != 24:
+        raise MeasurementError(f"{name}: the ColorChecker found has {len(quads)} patches, not 24")
+    values = []
+    for quad in quads:
+        mask = np.zeros(photo.shape[:2], dtype=np.uint8)
+        # The central part of the sampling quad: shrink it toward its centre.
+        centre = quad.mean(axis=0)
+        inner = centre + 0.6 * (quad - centre)
+        cv2.fillConvexPoly(mask, np.round(inner).astype(np.int32), 1)
+        pixels = photo[mask.astype(bool)]
+        if len(pixels) < 10:
+            raise MeasurementError(f"{name}: a ColorChecker patch is too small to sample")
+        median = np.median(pixels, axis=0)
+        deviation = 1.4826 * np.median(np.abs(pixels - median), axis=0)
+        keep = np.all(np.abs(pixels - median) <= 3 * np.maximum(deviation, 1e-6), axis=1)
+        values.append(pixels[keep].mean(axis=0))
+    return np.array(values)
+
+
+def reference_xyz() -> np.ndarray:
+    """The chart's XYZ on the light box (Y = 1 for a perfect white)."""
+    _, reflectances = spectra.colorchecker()
+    return spectra.xyz_under_light_box(reflectances)
+
+
+def fit_camera(camera_rgb: np.ndarray, xyz: np.ndarray) -> CameraModel:
+    """The 3 x 3 matrix from least squares, refined on CIEDE2000."""
+    import colour
+    from scipy.optimize import least_squares
+
+    white = spectra.light_box_white()
+    white_xy = white[:2] / white.sum()
+    # Scale so that the chart's white patch (index 18) matches in Y.
+    matrix = np.linalg.lstsq(camera_rgb, xyz, rcond=None)[0].T
+    reference_lab = colour.XYZ_to_Lab(xyz, illuminant=white_xy)
+
+    def errors(parameters: np.ndarray) -> np.ndarray:
+        lab = colour.XYZ_to_Lab(camera_rgb @ parameters.reshape(3, 3).T, illuminant=white_xy)
+        result: np.ndarray = colour.delta_E(lab, reference_lab, method="CIE 2000")
+        return result
+
+    refined = least_squares(errors, matrix.ravel(), max_nfev=150, x_scale="jac").x.reshape(3, 3)
+    delta = errors(refined.ravel())
+    return CameraModel(refined, float(delta.mean()), float(delta.max()))
