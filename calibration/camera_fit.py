@@ -18,17 +18,33 @@ import numpy as np
 from calibration import spectra
 from calibration.geometry import MeasurementError, eight_bit_proxy
 
+FORMS = ("linear", "root-polynomial-2")
+
+
+def model_terms(rgb: np.ndarray, form: str) -> np.ndarray:
+    """The terms a camera model combines: R, G, B, and for the degree-2
+    root-polynomial form (Finlayson, Mackiewicz and Hurlbert 2015) also
+    sqrt(RG), sqrt(GB), sqrt(RB), which keep the model exposure-invariant."""
+    r, g, b = np.maximum(np.asarray(rgb, dtype=float), 0.0).T
+    if form == "linear":
+        return np.stack([r, g, b], axis=1)
+    if form == "root-polynomial-2":
+        return np.stack([r, g, b, np.sqrt(r * g), np.sqrt(g * b), np.sqrt(r * b)], axis=1)
+    raise ValueError(f"camera model {form!r}: expected one of {', '.join(FORMS)}")
+
 
 @dataclass(frozen=True)
 class CameraModel:
-    """Camera RGB (linear, white-balanced) to XYZ on the light box."""
+    """Camera RGB (linear, white-balanced) to XYZ on the light box:
+    ``XYZ = matrix . terms(RGB)``."""
 
-    matrix: np.ndarray
+    matrix: np.ndarray  # (3, terms)
     fit_mean_delta_e: float
     fit_max_delta_e: float
+    form: str = "linear"
 
     def xyz(self, rgb: np.ndarray) -> np.ndarray:
-        result: np.ndarray = np.asarray(rgb, dtype=float) @ self.matrix.T
+        result: np.ndarray = model_terms(np.atleast_2d(rgb), self.form) @ self.matrix.T
         return result
 
 
@@ -70,22 +86,24 @@ def reference_xyz() -> np.ndarray:
     return spectra.xyz_under_light_box(reflectances)
 
 
-def fit_camera(camera_rgb: np.ndarray, xyz: np.ndarray) -> CameraModel:
-    """The 3 x 3 matrix from least squares, refined on CIEDE2000."""
+def fit_camera(camera_rgb: np.ndarray, xyz: np.ndarray, form: str = "linear") -> CameraModel:
+    """The model's matrix from least squares, refined on CIEDE2000. Fit
+    the root-polynomial form only on many colours (a transparency target
+    of hundreds of patches): on the ColorChecker's 24 it over-fits."""
     import colour
     from scipy.optimize import least_squares
 
     white = spectra.light_box_white()
     white_xy = white[:2] / white.sum()
-    # Scale so that the chart's white patch (index 18) matches in Y.
-    matrix = np.linalg.lstsq(camera_rgb, xyz, rcond=None)[0].T
+    terms = model_terms(camera_rgb, form)
+    matrix = np.linalg.lstsq(terms, xyz, rcond=None)[0].T
     reference_lab = colour.XYZ_to_Lab(xyz, illuminant=white_xy)
 
     def errors(parameters: np.ndarray) -> np.ndarray:
-        lab = colour.XYZ_to_Lab(camera_rgb @ parameters.reshape(3, 3).T, illuminant=white_xy)
+        lab = colour.XYZ_to_Lab(terms @ parameters.reshape(3, -1).T, illuminant=white_xy)
         result: np.ndarray = colour.delta_E(lab, reference_lab, method="CIE 2000")
         return result
 
-    refined = least_squares(errors, matrix.ravel(), max_nfev=150, x_scale="jac").x.reshape(3, 3)
+    refined = least_squares(errors, matrix.ravel(), max_nfev=150, x_scale="jac").x.reshape(3, -1)
     delta = errors(refined.ravel())
-    return CameraModel(refined, float(delta.mean()), float(delta.max()))
+    return CameraModel(refined, float(delta.mean()), float(delta.max()), form)
