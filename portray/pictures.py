@@ -63,6 +63,15 @@ class Picture:
         if self.xyz is not None:
             return self.xyz, self.white
         assert self.codes is not None and self.profile is not None
+        if self.profile.table_size:
+            from portray.display import device_codes_to_xyz
+
+            # The inverse of encoding's black-point compensation.
+            xyz = device_codes_to_xyz(self.codes, self.profile, self.bits, scene_white=None)
+            black = device_codes_to_xyz(
+                np.zeros((1, 3)), self.profile, self.bits, scene_white=None
+            )[0]
+            return (xyz - black) / (1.0 - black[1]), self.profile.white_xyz
         linear = device_codes_to_linear(self.codes, self.profile, self.bits)
         return linear @ rgb_to_xyz_matrix(self.profile).T, self.profile.white_xyz
 

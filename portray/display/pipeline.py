@@ -76,8 +76,33 @@ def xyz_to_device_codes(
     >>> xyz_to_device_codes(np.array([[1.0, 1.0, 1.0]]), load_profile("srgb")).tolist()
     [[255, 255, 255]]
     """
+    if profile.table_size:
+        return quantize(_table_codes(xyz, profile, scene_white, options), bits or profile.bits)
     linear = xyz_to_device_linear(xyz, profile, scene_white, options)
     return quantize(encode_channels(linear, profile), bits or profile.bits)
+
+
+def _table_codes(
+    xyz: np.ndarray, profile: DeviceProfile, scene_white: np.ndarray, options: DisplayOptions
+) -> np.ndarray:
+    """For a table device: the codes whose table XYZ is the colour adapted
+    to the device white, with black-point compensation onto the table's
+    own black. The table is its own gamut: colours it cannot show end on
+    its boundary; colours brighter than white are scaled down to white's
+    luminance first (their chromaticity kept)."""
+    from portray.display.colorimetry import bradford_adaptation
+    from portray.display.table import inverse, table_values
+
+    values = table_values(profile.table_size, profile.table_xyz)
+    black = values[0, 0, 0]
+    adapted = np.asarray(xyz, dtype=float) @ bradford_adaptation(scene_white, profile.white_xyz).T
+    luminance = adapted[..., 1:2]
+    adapted = np.where(luminance > 1.0, adapted / np.maximum(luminance, 1e-12), adapted)
+    wanted = black + (1.0 - black[1]) * np.maximum(adapted, 0.0)
+    start = encode_channels(
+        np.clip(adapted @ np.linalg.inv(rgb_to_xyz_matrix(profile)).T, 0.0, 1.0), profile
+    )
+    return inverse(wanted, values, start)
 
 
 def device_codes_to_linear(codes: np.ndarray, profile: DeviceProfile, bits: int) -> np.ndarray:
@@ -96,10 +121,16 @@ def device_codes_to_xyz(
     """The XYZ a device shows for integer code values, black level
     included (device white has Y = 1), adapted back to ``scene_white``
     when given (``None`` leaves it relative to the device white)."""
-    light = device_codes_to_linear(codes, profile, bits)
-    black = profile.black_level
-    emitted = black + (1.0 - black) * light
-    xyz = emitted @ rgb_to_xyz_matrix(profile).T
+    if profile.table_size:
+        from portray.display.table import forward, table_values
+
+        scaled = np.asarray(codes, dtype=float) / ((1 << bits) - 1)
+        xyz = forward(scaled, table_values(profile.table_size, profile.table_xyz))
+    else:
+        light = device_codes_to_linear(codes, profile, bits)
+        black = profile.black_level
+        emitted = black + (1.0 - black) * light
+        xyz = emitted @ rgb_to_xyz_matrix(profile).T
     if scene_white is None:
         return np.asarray(xyz)
     back = np.linalg.inv(xyz_to_device_matrix(profile, scene_white)) @ np.linalg.inv(

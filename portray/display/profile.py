@@ -87,6 +87,10 @@ class DeviceProfile:
     description: str = ""
     source: str = ""
     placeholder: bool = False
+    # A 3-D table of the device (portray.display.table): its side and the
+    # XYZ of every grid point, red slowest; empty for shaper-matrix devices.
+    table_size: int = 0
+    table_xyz: tuple[float, ...] = ()
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
     @property
@@ -115,6 +119,8 @@ class DeviceProfile:
             "black_level": self.black_level,
             "bits": self.bits,
         }
+        if self.table_size:
+            document["table"] = {"size": self.table_size, "xyz": list(self.table_xyz)}
         if len(set(self.transfers)) == 1:
             document["transfer"] = self.transfers[0].to_json()
         else:
@@ -196,6 +202,7 @@ class _Reader:
         "black_level",
         "bits",
         "transfer",
+        "table",
     }
 
     def __init__(self, where: str) -> None:
@@ -258,6 +265,7 @@ class _Reader:
             description=self.string(document, "description"),
             source=self.string(document, "source"),
             placeholder=placeholder,
+            **self.table(document.get("table")),
         )
         from portray.display.colorimetry import rgb_to_xyz_matrix
 
@@ -266,6 +274,22 @@ class _Reader:
         except np.linalg.LinAlgError:
             raise self.fail("primaries", "the three primaries lie on one line") from None
         return profile
+
+    def table(self, value: Any) -> dict[str, Any]:
+        if value is None:
+            return {}
+        if not isinstance(value, dict) or set(value) != {"size", "xyz"}:
+            raise self.fail("table", "expected an object with size and xyz")
+        size = value["size"]
+        if isinstance(size, bool) or not isinstance(size, int) or not 2 <= size <= 65:
+            raise self.fail("table.size", f"expected a whole number from 2 to 65, not {size!r}")
+        try:
+            xyz = np.asarray(value["xyz"], dtype=float)
+        except (TypeError, ValueError):
+            raise self.fail("table.xyz", "expected a list of numbers") from None
+        if xyz.shape != (3 * size**3,) or not np.all(np.isfinite(xyz)) or np.any(xyz < 0):
+            raise self.fail("table.xyz", f"expected {3 * size**3} finite, non-negative numbers")
+        return {"table_size": size, "table_xyz": tuple(float(v) for v in xyz)}
 
     def string(self, document: dict[str, Any], key: str, required: bool = False) -> str:
         value = document.get(key, None if required else "")

@@ -1,0 +1,91 @@
+"""Table profiles: a device described by a 3-D table of its XYZ (film),
+read and written, and inverted by the display pipeline."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import colour
+import numpy as np
+import pytest
+
+from portray.display import ProfileError, load_profile, parse_profile, read_profile, write_profile
+from portray.display.table import forward
+from portray.pictures import Picture
+
+
+def film_table(size: int) -> tuple[float, ...]:
+    """The simulated recorder's projected slide on a code grid, white Y = 1."""
+    from recorder.films import FILMS
+    from recorder.sim import physics
+    from recorder.sim.camera import CRT_GAMMA
+    from recorder.sim.roll import projected_slide
+
+    grid = np.linspace(0, 255, size)
+    codes = np.stack(np.meshgrid(grid, grid, grid, indexing="ij"), -1).reshape(-1, 3)
+    film = FILMS["K25"]
+    seconds = [film.exposure_ms[c] / 1000 for c in ("red", "green", "blue")]
+    light = np.power(codes / 255.0, CRT_GAMMA)
+    exposure = sum(
+        physics.layer_response(position)
+        * t
+        * physics.reciprocity_factor(t)
+        * light[:, position - 1, None]
+        for position, t in zip((1, 2, 3), seconds, strict=True)
+    )
+    log_h = np.log10(np.maximum(exposure, 1e-12) / physics.REFERENCE_EXPOSURE)
+    densities = np.stack([physics.density_of(log_h[:, layer], layer) for layer in range(3)])
+    xyz, _ = projected_slide(densities[:, None, :])
+    xyz = xyz.reshape(-1, 3)
+    return tuple(float(v) for v in (xyz / xyz[-1, 1]).ravel())
+
+
+@pytest.fixture(scope="module")
+def film_profile():  # type: ignore[no-untyped-def]
+    base = load_profile("film-recorder")
+    table = film_table(9)
+    white = np.array(table[-3:])
+    return replace(
+        base,
+        name="film-table",
+        white=(white[0] / white.sum(), white[1] / white.sum()),
+        table_size=9,
+        table_xyz=table,
+    )
+
+
+def test_table_profiles_round_trip_through_files(film_profile, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    write_profile(tmp_path / "film.json", film_profile)
+    assert read_profile(tmp_path / "film.json") == film_profile
+    document = json.loads((tmp_path / "film.json").read_text())
+    document["table"]["xyz"] = document["table"]["xyz"][:-1]
+    with pytest.raises(ProfileError, match=r"table.xyz: expected 2187 finite"):
+        parse_profile(json.dumps(document), "bad.json")
+
+
+def test_forward_interpolation_hits_the_grid(film_profile) -> None:  # type: ignore[no-untyped-def]
+    values = np.asarray(film_profile.table_xyz).reshape(9, 9, 9, 3)
+    assert forward(np.array([1.0, 0.5, 0.25]), values) == pytest.approx(values[8, 4, 2])
+    assert forward(np.array([0.0, 0.0, 0.0]), values) == pytest.approx(values[0, 0, 0])
+
+
+def test_codes_survive_the_table_both_ways(film_profile) -> None:  # type: ignore[no-untyped-def]
+    """Codes shown by the device, measured as XYZ, encoded again: the same
+    colour (where film's toe makes codes indistinguishable, the same XYZ)."""
+    random = np.random.default_rng(1)
+    codes = random.integers(40, 256, (300, 3)).astype(np.uint8)
+    picture = Picture(codes=codes, bits=8, profile=film_profile)
+    xyz, white = picture.to_xyz()
+    from portray.display import xyz_to_device_codes
+
+    again = xyz_to_device_codes(xyz, film_profile, white)
+    shown = Picture(codes=again, bits=8, profile=film_profile).to_xyz()[0]
+    white_xy = white[:2] / white.sum()
+    delta = colour.delta_E(
+        colour.XYZ_to_Lab(shown, illuminant=white_xy),
+        colour.XYZ_to_Lab(xyz, illuminant=white_xy),
+        method="CIE 2000",
+    )
+    assert np.percentile(delta, 95) < 0.6 and delta.max() < 2.5, (delta.mean(), delta.max())
