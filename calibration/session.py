@@ -1,0 +1,147 @@
+"""A calibration session on the simulated rig: a transparency reference
+characterises the camera, a grid target is shot and photographed, the
+recorder's 3-D table is built from the measurements, and the result is
+judged on verification colours against the simulator's ground truth.
+
+Colours are relative to the slide's white (the film at full code on the
+light box), the way a profile describes a device.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from calibration.camera_fit import CameraModel, fit_camera
+from calibration.geometry import measure_sheet
+from calibration.sim.camera import Camera
+from calibration.sim.slides import photograph_light_box, photograph_slide, shoot_sheet, true_xyz
+from calibration.targets import Patch, Sheet, _markers, _slots
+from portray.display import DeviceProfile
+
+GRID_SIDE = 9
+
+
+def grid_codes(side: int = GRID_SIDE) -> np.ndarray:
+    steps = np.round(np.linspace(0, 255, side)).astype(int)
+    return np.stack(np.meshgrid(steps, steps, steps, indexing="ij"), -1).reshape(-1, 3)
+
+
+def sheets_of(colours: np.ndarray, group: str, first_sheet: int = 0) -> list[Sheet]:
+    """Target sheets holding ``colours`` (``(n, 3)`` codes) in order."""
+    slots = _slots()
+    sheets = []
+    for number, start in enumerate(range(0, len(colours), len(slots))):
+        chunk = colours[start : start + len(slots)]
+        patches = tuple(
+            Patch(x, y, 18, (int(c[0]), int(c[1]), int(c[2])), group)
+            for (x, y), c in zip(slots, chunk, strict=False)
+        )
+        index = first_sheet + number
+        sheets.append(Sheet(index, _markers(index), patches))
+    return sheets
+
+
+def _read(sheet: Sheet, camera: Camera, roll: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Camera RGB of every patch (flat-fielded, in the light box's scale)
+    and the simulator's true XYZ at the patch centres."""
+    densities = shoot_sheet(sheet.picture(), roll)
+    photo = photograph_slide(densities, camera)
+    reading = measure_sheet(
+        photo, sheet, f"sheet {sheet.index + 1}", flat=photograph_light_box(camera)
+    )
+    truth = true_xyz(densities)
+    xyz = np.array([truth[p.y + p.size // 2, p.x + p.size // 2] for p in sheet.patches])
+    return np.array([r.mean for r in reading.patches]) * camera.exposure, xyz
+
+
+@dataclass(frozen=True)
+class SessionResult:
+    profile: DeviceProfile
+    camera: CameraModel
+    verification_codes: np.ndarray
+    delta_e_calibrated: np.ndarray
+    delta_e_uncalibrated: np.ndarray
+    delta_e_camera: np.ndarray
+
+
+def relative_lab(xyz: np.ndarray, white: np.ndarray) -> np.ndarray:
+    import colour
+
+    white = np.asarray(white, dtype=float)
+    result: np.ndarray = colour.XYZ_to_Lab(xyz / white[1], illuminant=white[:2] / white.sum())
+    return result
+
+
+def run_simulated_session(
+    start_profile: DeviceProfile, verification_codes: np.ndarray, camera: Camera | None = None
+) -> SessionResult:
+    """The whole session on the simulated recorder and camera."""
+    import colour
+
+    camera = camera or Camera()
+    random = np.random.default_rng(1984)
+    with tempfile.TemporaryDirectory() as folder:
+        work = Path(folder)
+        # The camera, characterised on a transparency target of the same film.
+        reference = sheets_of(random.integers(0, 256, (459, 3)), "transparency", 10)[0]
+        reference_rgb, reference_xyz = _read(reference, camera, work / "reference")
+        model = fit_camera(reference_rgb, reference_xyz, "root-polynomial-2")
+        # The grid and the verification colours.
+        wanted = np.vstack([grid_codes(), verification_codes])
+        rgb, truth = [], []
+        for number, sheet in enumerate(sheets_of(wanted, "grid")):
+            sheet_rgb, sheet_truth = _read(sheet, camera, work / f"sheet-{number}")
+            rgb.append(sheet_rgb)
+            truth.append(sheet_truth)
+    measured = model.xyz(np.vstack(rgb))
+    true = np.vstack(truth)
+    grid_count = GRID_SIDE**3
+    table = measured[:grid_count]
+    white = table[-1]
+    values = np.maximum(table / white[1], 0.0)
+    primaries = []
+    for corner in (
+        (GRID_SIDE - 1) * GRID_SIDE * GRID_SIDE,
+        (GRID_SIDE - 1) * GRID_SIDE,
+        GRID_SIDE - 1,
+    ):
+        xyz = values[corner]
+        primaries.append((float(xyz[0] / xyz.sum()), float(xyz[1] / xyz.sum())))
+    profile = replace(
+        start_profile,
+        name="film-recorder-calibrated",
+        description=(
+            "The simulated Matrix 3000 with Kodachrome 25, calibrated by portray's "
+            "simulated session."
+        ),
+        source="calibration.session.run_simulated_session",
+        placeholder=False,
+        primaries=(primaries[0], primaries[1], primaries[2]),
+        white=(float(white[0] / white.sum()), float(white[1] / white.sum())),
+        black_level=float(values[0, 1]),
+        table_size=GRID_SIDE,
+        table_xyz=tuple(float(v) for v in values.ravel()),
+    )
+    # Judged on the verification colours against the simulator's truth.
+    true_white = true[grid_count - 1]
+    truth_lab = relative_lab(true[grid_count:], true_white)
+    codes = verification_codes.astype(np.uint8)
+
+    def predicted_lab(candidate: DeviceProfile) -> np.ndarray:
+        from portray.display import device_codes_to_xyz
+
+        xyz = device_codes_to_xyz(codes, candidate, 8, scene_white=None)
+        return relative_lab(
+            xyz, device_codes_to_xyz(np.full((1, 3), 255, np.uint8), candidate, 8, None)[0]
+        )
+
+    calibrated = colour.delta_E(predicted_lab(profile), truth_lab, method="CIE 2000")
+    uncalibrated = colour.delta_E(predicted_lab(start_profile), truth_lab, method="CIE 2000")
+    camera_share = colour.delta_E(
+        relative_lab(measured[grid_count:], white), truth_lab, method="CIE 2000"
+    )
+    return SessionResult(profile, model, verification_codes, calibrated, uncalibrated, camera_share)
