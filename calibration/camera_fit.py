@@ -90,7 +90,9 @@ def fit_camera(camera_rgb: np.ndarray, xyz: np.ndarray, form: str = "linear") ->
     """The model's matrix from least squares, refined on CIEDE2000. Fit
     the root-polynomial form only on many colours (a transparency target
     of hundreds of patches): on the ColorChecker's 24 it over-fits."""
-    import colour
+    from calibration.colour_science import colour as _colour
+
+    colour = _colour()
     from scipy.optimize import least_squares
 
     white = spectra.light_box_white()

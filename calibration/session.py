@@ -66,10 +66,14 @@ class SessionResult:
     delta_e_calibrated: np.ndarray
     delta_e_uncalibrated: np.ndarray
     delta_e_camera: np.ndarray
+    # The verification colours' true XYZ, relative to the slide's white.
+    verification_truth: np.ndarray
 
 
 def relative_lab(xyz: np.ndarray, white: np.ndarray) -> np.ndarray:
-    import colour
+    from calibration.colour_science import colour as _colour
+
+    colour = _colour()
 
     white = np.asarray(white, dtype=float)
     result: np.ndarray = colour.XYZ_to_Lab(xyz / white[1], illuminant=white[:2] / white.sum())
@@ -80,7 +84,9 @@ def run_simulated_session(
     start_profile: DeviceProfile, verification_codes: np.ndarray, camera: Camera | None = None
 ) -> SessionResult:
     """The whole session on the simulated recorder and camera."""
-    import colour
+    from calibration.colour_science import colour as _colour
+
+    colour = _colour()
 
     camera = camera or Camera()
     random = np.random.default_rng(1984)
@@ -144,4 +150,12 @@ def run_simulated_session(
     camera_share = colour.delta_E(
         relative_lab(measured[grid_count:], white), truth_lab, method="CIE 2000"
     )
-    return SessionResult(profile, model, verification_codes, calibrated, uncalibrated, camera_share)
+    return SessionResult(
+        profile,
+        model,
+        verification_codes,
+        calibrated,
+        uncalibrated,
+        camera_share,
+        true[grid_count:] / true_white[1],
+    )

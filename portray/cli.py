@@ -193,11 +193,13 @@ def build_parser() -> argparse.ArgumentParser:
         command.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
         command.set_defaults(handler=handler)
 
+    from calibration.cli import add_commands as add_calibration_commands
     from portray.device_commands import add_commands
     from recorder.cli import add_commands as add_recorder_commands
 
     add_commands(commands, _positive_int)
     add_recorder_commands(commands, _positive_int)
+    add_calibration_commands(commands)
     return parser
 
 

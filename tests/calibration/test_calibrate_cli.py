@@ -1,0 +1,39 @@
+"""`portray calibrate` on the simulator, and `portray shoot --profile` with
+the profile it writes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from portray.display import read_profile
+
+if TYPE_CHECKING:
+    from conftest import Cli
+
+SCENES = Path(__file__).resolve().parents[2] / "scenes"
+
+
+def test_calibrate_then_shoot_with_the_profile(tmp_path: Path, cli: Cli) -> None:
+    profile = tmp_path / "recorder.json"
+    result = cli("calibrate", "--recorder", "matrix3000", "-o", str(profile))
+    assert result.returncode == 0, result.stderr
+    assert "calibrated: ΔE00 mean" in result.stdout and "uncalibrated" in result.stdout
+    assert result.stderr == ""
+    fitted = read_profile(profile)
+    assert fitted.table_size == 9 and not fitted.placeholder
+    assert (tmp_path / "recorder.png").stat().st_size > 0
+    shot = cli(
+        "shoot",
+        str(SCENES / "glass8.scn"),
+        "--profile",
+        str(profile),
+        "--roll",
+        str(tmp_path / "roll"),
+        "--sim-speed",
+        "1e9",
+    )
+    assert shot.returncode == 0, shot.stderr
+    assert (tmp_path / "roll" / "frame-001.png").exists()
+    bad = cli("calibrate", "-o", str(tmp_path / "x.txt"))
+    assert bad.returncode == 1 and "written as .json" in bad.stderr
