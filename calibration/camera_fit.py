@@ -10,7 +10,7 @@ OpenCV 5.x API: ``CCheckerDetector_create()``, ``setColorChartType``,
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -18,7 +18,7 @@ import numpy as np
 from calibration import spectra
 from calibration.geometry import MeasurementError, eight_bit_proxy
 
-FORMS = ("linear", "root-polynomial-2")
+FORMS = ("linear", "root-polynomial-2", "thin-plate")
 
 
 def model_terms(rgb: np.ndarray, form: str) -> np.ndarray:
@@ -38,13 +38,18 @@ class CameraModel:
     """Camera RGB (linear, white-balanced) to XYZ on the light box:
     ``XYZ = matrix . terms(RGB)``."""
 
-    matrix: np.ndarray  # (3, terms)
+    matrix: np.ndarray  # (3, terms); unused by the thin-plate form
     fit_mean_delta_e: float
     fit_max_delta_e: float
     form: str = "linear"
+    spline: Any = None  # the thin-plate form's interpolator
 
     def xyz(self, rgb: np.ndarray) -> np.ndarray:
-        result: np.ndarray = model_terms(np.atleast_2d(rgb), self.form) @ self.matrix.T
+        rgb = np.atleast_2d(np.asarray(rgb, dtype=float))
+        if self.form == "thin-plate":
+            result: np.ndarray = self.spline(np.cbrt(np.maximum(rgb, 0.0))) ** 3
+            return result
+        result = model_terms(rgb, self.form) @ self.matrix.T
         return result
 
 
@@ -87,6 +92,40 @@ def reference_xyz() -> np.ndarray:
 
 
 def fit_camera(camera_rgb: np.ndarray, xyz: np.ndarray, form: str = "linear") -> CameraModel:
+    """See :func:`fit_camera_model`."""
+    if form == "thin-plate":
+        return _fit_thin_plate(camera_rgb, xyz)
+    return fit_camera_model(camera_rgb, xyz, form)
+
+
+def _fit_thin_plate(camera_rgb: np.ndarray, xyz: np.ndarray) -> CameraModel:
+    """A smoothing thin-plate spline from cube-root camera RGB to cube-root
+    XYZ: for one film's three dyes the camera's three channels determine
+    the colour, but not linearly; hundreds of that film's colours (a
+    transparency target) pin the mapping down."""
+    from scipy.interpolate import RBFInterpolator
+
+    from calibration.colour_science import colour as _colour
+
+    colour = _colour()
+    spline = RBFInterpolator(
+        np.cbrt(np.maximum(camera_rgb, 0.0)),
+        np.cbrt(np.maximum(xyz, 0.0)),
+        kernel="thin_plate_spline",
+        smoothing=1e-3,
+    )
+    model = CameraModel(np.zeros((3, 3)), 0.0, 0.0, "thin-plate", spline)
+    white = spectra.light_box_white()
+    white_xy = white[:2] / white.sum()
+    delta = colour.delta_E(
+        colour.XYZ_to_Lab(model.xyz(camera_rgb), illuminant=white_xy),
+        colour.XYZ_to_Lab(xyz, illuminant=white_xy),
+        method="CIE 2000",
+    )
+    return replace(model, fit_mean_delta_e=float(delta.mean()), fit_max_delta_e=float(delta.max()))
+
+
+def fit_camera_model(camera_rgb: np.ndarray, xyz: np.ndarray, form: str = "linear") -> CameraModel:
     """The model's matrix from least squares, refined on CIEDE2000. Fit
     the root-polynomial form only on many colours (a transparency target
     of hundreds of patches): on the ColorChecker's 24 it over-fits."""

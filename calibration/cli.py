@@ -16,7 +16,7 @@ def add_commands(commands: Any) -> None:
         help="calibrate the film recorder: shoot, photograph and measure targets, fit a profile",
         description=(
             "Run a calibration session on the simulated Matrix 3000 and camera: the camera is "
-            "characterised on a transparency target of the same film, a 9x9x9 grid target is "
+            "characterised on a transparency target of the same film, an 11x11x11 grid target is "
             "shot, photographed and measured, and the recorder's 3-D table profile is written. "
             "Prints mean, 95th percentile and max CIEDE2000 on the verification colours (the "
             "24 ColorChecker colours, never fitted) against the simulator's ground truth, "

@@ -22,7 +22,7 @@ from calibration.sim.slides import photograph_light_box, photograph_slide, shoot
 from calibration.targets import Patch, Sheet, _markers, _slots
 from portray.display import DeviceProfile
 
-GRID_SIDE = 9
+GRID_SIDE = 11
 
 
 def grid_codes(side: int = GRID_SIDE) -> np.ndarray:
@@ -95,7 +95,7 @@ def run_simulated_session(
         # The camera, characterised on a transparency target of the same film.
         reference = sheets_of(random.integers(0, 256, (459, 3)), "transparency", 10)[0]
         reference_rgb, reference_xyz = _read(reference, camera, work / "reference")
-        model = fit_camera(reference_rgb, reference_xyz, "root-polynomial-2")
+        model = fit_camera(reference_rgb, reference_xyz, "thin-plate")
         # The grid and the verification colours.
         wanted = np.vstack([grid_codes(), verification_codes])
         rgb, truth = [], []

@@ -21,7 +21,7 @@ def test_calibrate_then_shoot_with_the_profile(tmp_path: Path, cli: Cli) -> None
     assert "calibrated: ΔE00 mean" in result.stdout and "uncalibrated" in result.stdout
     assert result.stderr == ""
     fitted = read_profile(profile)
-    assert fitted.table_size == 9 and not fitted.placeholder
+    assert fitted.table_size == 11 and not fitted.placeholder
     assert (tmp_path / "recorder.png").stat().st_size > 0
     shot = cli(
         "shoot",

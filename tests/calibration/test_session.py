@@ -20,8 +20,12 @@ def test_a_simulated_session_calibrates_the_recorder() -> None:
     )
     result = run_simulated_session(start, wanted.astype(int))
     calibrated, uncalibrated = result.delta_e_calibrated, result.delta_e_uncalibrated
-    # Far better than the placeholder, and limited by the camera's own error.
-    assert calibrated.mean() < uncalibrated.mean() / 3, (calibrated.mean(), uncalibrated.mean())
-    assert calibrated.mean() < result.delta_e_camera.mean() + 0.3
-    assert result.profile.table_size == 9 and not result.profile.placeholder
+    # The accuracy trusted display calibrators recommend, on colours the
+    # fit never saw, against the simulator's truth.
+    assert calibrated.mean() <= 1.0 and calibrated.max() <= 3.0, (
+        calibrated.mean(),
+        calibrated.max(),
+    )
+    assert uncalibrated.mean() > 3 * calibrated.mean()
+    assert result.profile.table_size == 11 and not result.profile.placeholder
     assert np.isfinite(calibrated).all()
