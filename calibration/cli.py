@@ -65,6 +65,17 @@ def run_calibrate(arguments: argparse.Namespace) -> int:
                 f"{label}: ΔE00 mean {values.mean():.2f}, 95th percentile "
                 f"{np.percentile(values, 95):.2f}, max {values.max():.2f} (24 verification colours)"
             )
+        fit = result.delta_e_fit
+        print(
+            f"shaper-and-matrix part on the {len(fit)} grid colours it was fitted to: ΔE00 mean "
+            f"{fit.mean():.2f}, 95th percentile {np.percentile(fit, 95):.2f}, max {fit.max():.2f} "
+            "(the 3-D table carries the rest)"
+        )
+        grey = result.grey_chroma
+        print(
+            f"grey balance: neutral greys encoded and shown have chroma C* mean {grey.mean():.2f}, "
+            f"max {grey.max():.2f}"
+        )
         white = result.profile.white
         print(f"white point x, y = {white[0]:.4f}, {white[1]:.4f}; wrote {output} and {report}")
     return 0

@@ -68,6 +68,10 @@ class SessionResult:
     delta_e_camera: np.ndarray
     # The verification colours' true XYZ, relative to the slide's white.
     verification_truth: np.ndarray
+    # The shaper-and-matrix part's ΔE00 on the grid it was fitted to, and
+    # the chroma of the calibrated profile's neutrals (grey balance).
+    delta_e_fit: np.ndarray
+    grey_chroma: np.ndarray
 
 
 def relative_lab(xyz: np.ndarray, white: np.ndarray) -> np.ndarray:
@@ -109,26 +113,19 @@ def run_simulated_session(
     table = measured[:grid_count]
     white = table[-1]
     values = np.maximum(table / white[1], 0.0)
-    primaries = []
-    for corner in (
-        (GRID_SIDE - 1) * GRID_SIDE * GRID_SIDE,
-        (GRID_SIDE - 1) * GRID_SIDE,
-        GRID_SIDE - 1,
-    ):
-        xyz = values[corner]
-        primaries.append((float(xyz[0] / xyz.sum()), float(xyz[1] / xyz.sum())))
+    # The shaper-and-matrix model gives the profile its primaries, white,
+    # curves and black, and the table's inversion its first guess.
+    from calibration.fit import fit_shaper_matrix, grey_balance
+
+    shaper, delta_fit = fit_shaper_matrix(grid_codes(), values, knots=GRID_SIDE, evaluations=40)
     profile = replace(
-        start_profile,
-        name="film-recorder-calibrated",
+        shaper.to_profile(start_profile, "film-recorder-calibrated"),
         description=(
             "The simulated Matrix 3000 with Kodachrome 25, calibrated by portray's "
             "simulated session."
         ),
         source="calibration.session.run_simulated_session",
         placeholder=False,
-        primaries=(primaries[0], primaries[1], primaries[2]),
-        white=(float(white[0] / white.sum()), float(white[1] / white.sum())),
-        black_level=float(values[0, 1]),
         table_size=GRID_SIDE,
         table_xyz=tuple(float(v) for v in values.ravel()),
     )
@@ -158,4 +155,6 @@ def run_simulated_session(
         uncalibrated,
         camera_share,
         true[grid_count:] / true_white[1],
+        delta_fit,
+        grey_balance(profile),
     )
