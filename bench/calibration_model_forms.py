@@ -20,24 +20,10 @@ from machine import describe_machine  # bench/ is on sys.path when run as a scri
 
 def slide_xyz(codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """XYZ of the projected slide for ``(n, 3)`` code values, and its white."""
-    from recorder.films import FILMS
-    from recorder.sim import physics
-    from recorder.sim.camera import CRT_GAMMA
+    from recorder.sim.camera import flat_patch_densities
     from recorder.sim.roll import projected_slide
 
-    film = FILMS["K25"]
-    seconds = [film.exposure_ms[channel] / 1000 for channel in ("red", "green", "blue")]
-    light = np.power(np.asarray(codes, dtype=float) / 255.0, CRT_GAMMA)
-    exposure = sum(
-        physics.layer_response(position)
-        * t
-        * physics.reciprocity_factor(t)
-        * light[:, position - 1, None]
-        for position, t in zip((1, 2, 3), seconds, strict=True)
-    )
-    log_h = np.log10(np.maximum(exposure, 1e-12) / physics.REFERENCE_EXPOSURE)
-    densities = np.stack([physics.density_of(log_h[:, layer], layer) for layer in range(3)])
-    xyz, white = projected_slide(densities[:, None, :])
+    xyz, white = projected_slide(flat_patch_densities(np.asarray(codes))[:, None, :])
     return xyz.reshape(-1, 3), white
 
 

@@ -19,7 +19,7 @@ from calibration.camera_fit import CameraModel, fit_camera
 from calibration.geometry import measure_sheet
 from calibration.sim.camera import Camera
 from calibration.sim.slides import photograph_light_box, photograph_slide, shoot_sheet, true_xyz
-from calibration.targets import Patch, Sheet, _markers, _slots
+from calibration.targets import Sheet, sheets_of
 from portray.display import DeviceProfile
 
 GRID_SIDE = 11
@@ -30,19 +30,10 @@ def grid_codes(side: int = GRID_SIDE) -> np.ndarray:
     return np.stack(np.meshgrid(steps, steps, steps, indexing="ij"), -1).reshape(-1, 3)
 
 
-def sheets_of(colours: np.ndarray, group: str, first_sheet: int = 0) -> list[Sheet]:
-    """Target sheets holding ``colours`` (``(n, 3)`` codes) in order."""
-    slots = _slots()
-    sheets = []
-    for number, start in enumerate(range(0, len(colours), len(slots))):
-        chunk = colours[start : start + len(slots)]
-        patches = tuple(
-            Patch(x, y, 18, (int(c[0]), int(c[1]), int(c[2])), group)
-            for (x, y), c in zip(slots, chunk, strict=False)
-        )
-        index = first_sheet + number
-        sheets.append(Sheet(index, _markers(index), patches))
-    return sheets
+def coloured_sheets(colours: np.ndarray, group: str, first_sheet: int = 0) -> list[Sheet]:
+    """Target sheets holding ``(n, 3)`` code values in order."""
+    wanted = [(group, (int(c[0]), int(c[1]), int(c[2]))) for c in colours]
+    return sheets_of(wanted, first_sheet)
 
 
 def _read(sheet: Sheet, camera: Camera, roll: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -97,13 +88,13 @@ def run_simulated_session(
     with tempfile.TemporaryDirectory() as folder:
         work = Path(folder)
         # The camera, characterised on a transparency target of the same film.
-        reference = sheets_of(random.integers(0, 256, (459, 3)), "transparency", 10)[0]
+        reference = coloured_sheets(random.integers(0, 256, (459, 3)), "transparency", 10)[0]
         reference_rgb, reference_xyz = _read(reference, camera, work / "reference")
         model = fit_camera(reference_rgb, reference_xyz, "thin-plate")
         # The grid and the verification colours.
         wanted = np.vstack([grid_codes(), verification_codes])
         rgb, truth = [], []
-        for number, sheet in enumerate(sheets_of(wanted, "grid")):
+        for number, sheet in enumerate(coloured_sheets(wanted, "grid")):
             sheet_rgb, sheet_truth = _read(sheet, camera, work / f"sheet-{number}")
             rgb.append(sheet_rgb)
             truth.append(sheet_truth)

@@ -135,15 +135,21 @@ def patch_sets(spread: int = 300) -> list[tuple[str, tuple[int, int, int]]]:
 
 def make_target(verification: list[tuple[int, int, int]], spread: int = 300) -> list[Sheet]:
     """The sheets holding every fitting patch and the verification set."""
-    wanted = patch_sets(spread) + [("verification", (r, g, b)) for r, g, b in verification]
+    return sheets_of(patch_sets(spread) + [("verification", (r, g, b)) for r, g, b in verification])
+
+
+def sheets_of(wanted: list[tuple[str, tuple[int, int, int]]], first_sheet: int = 0) -> list[Sheet]:
+    """Sheets holding ``(group, code values)`` patches in order, numbered
+    from ``first_sheet`` (which sets their marker ids)."""
     slots = _slots()
     sheets = []
-    for index, start in enumerate(range(0, len(wanted), len(slots))):
+    for number, start in enumerate(range(0, len(wanted), len(slots))):
         chunk = wanted[start : start + len(slots)]
         patches = tuple(
             Patch(x, y, PATCH, rgb, group)
             for (x, y), (group, rgb) in zip(slots, chunk, strict=False)
         )
+        index = first_sheet + number
         sheets.append(Sheet(index, _markers(index), patches))
     return sheets
 

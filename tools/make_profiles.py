@@ -73,25 +73,9 @@ def film_recorder() -> dict[str, object]:
     exposures: a placeholder until calibration measures a recorder."""
     import numpy as np
 
-    from recorder.films import FILMS
     from recorder.sim import physics
-    from recorder.sim.camera import CRT_GAMMA
+    from recorder.sim.camera import flat_patch_densities as densities
     from recorder.sim.roll import projected_slide
-
-    film = FILMS["K25"]
-    seconds = [film.exposure_ms[channel] / 1000 for channel in ("red", "green", "blue")]
-
-    def densities(codes: np.ndarray) -> np.ndarray:
-        light = np.power(np.asarray(codes, dtype=float) / 255.0, CRT_GAMMA)
-        exposure = sum(
-            physics.layer_response(position)
-            * t
-            * physics.reciprocity_factor(t)
-            * light[..., position - 1, None]
-            for position, t in zip((1, 2, 3), seconds, strict=True)
-        )
-        log_h = np.log10(np.maximum(exposure, 1e-12) / physics.REFERENCE_EXPOSURE)
-        return np.stack([physics.density_of(log_h[..., layer], layer) for layer in range(3)])
 
     def xy(codes: list[int]) -> list[float]:
         xyz, _ = projected_slide(densities(np.array([[codes]])))

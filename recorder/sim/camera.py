@@ -314,6 +314,22 @@ class Matrix3000Simulator:
         return result
 
 
+def flat_patch_densities(codes: np.ndarray, film: str = "K25") -> np.ndarray:
+    """Layer densities ``(3, ...)`` of flat patches of code values ``(..., 3)``
+    exposed as a shoot exposes them (each channel through its filter for
+    the film's time, CRT at its default settings) and developed without
+    grain: the recorder's response, for profiles and benchmarks."""
+    exposure_ms = FILMS[film].exposure_ms
+    light = np.power(np.asarray(codes, dtype=float) / 255.0, CRT_GAMMA)
+    exposure = np.zeros((*light.shape[:-1], 3))
+    for position, channel in ((1, "red"), (2, "green"), (3, "blue")):
+        seconds = exposure_ms[channel] / 1000
+        rates = physics.layer_response(position) * seconds * physics.reciprocity_factor(seconds)
+        exposure += rates * light[..., position - 1, None]
+    log_h = np.log10(np.maximum(exposure, 1e-12) / physics.REFERENCE_EXPOSURE)
+    return np.stack([physics.density_of(log_h[..., layer], layer) for layer in range(3)])
+
+
 def _blur(image: np.ndarray, sigmas: tuple[float, float]) -> np.ndarray:
     out = image
     for axis, sigma in enumerate(sigmas):

@@ -18,25 +18,12 @@ from portray.pictures import Picture
 
 def film_table(size: int) -> tuple[float, ...]:
     """The simulated recorder's projected slide on a code grid, white Y = 1."""
-    from recorder.films import FILMS
-    from recorder.sim import physics
-    from recorder.sim.camera import CRT_GAMMA
+    from recorder.sim.camera import flat_patch_densities
     from recorder.sim.roll import projected_slide
 
     grid = np.linspace(0, 255, size)
     codes = np.stack(np.meshgrid(grid, grid, grid, indexing="ij"), -1).reshape(-1, 3)
-    film = FILMS["K25"]
-    seconds = [film.exposure_ms[c] / 1000 for c in ("red", "green", "blue")]
-    light = np.power(codes / 255.0, CRT_GAMMA)
-    exposure = sum(
-        physics.layer_response(position)
-        * t
-        * physics.reciprocity_factor(t)
-        * light[:, position - 1, None]
-        for position, t in zip((1, 2, 3), seconds, strict=True)
-    )
-    log_h = np.log10(np.maximum(exposure, 1e-12) / physics.REFERENCE_EXPOSURE)
-    densities = np.stack([physics.density_of(log_h[:, layer], layer) for layer in range(3)])
+    densities = flat_patch_densities(codes)
     xyz, _ = projected_slide(densities[:, None, :])
     xyz = xyz.reshape(-1, 3)
     return tuple(float(v) for v in (xyz / xyz[-1, 1]).ravel())
