@@ -193,6 +193,17 @@ class Matrix3000:
 
     # Acting on film.
 
+    def _send_film_command(self, text: str, duration: float) -> str:
+        """Sends a command that acts on film once; a lost or damaged reply
+        is not an error here (the caller reads the status to learn what
+        happened), only refusals are."""
+        try:
+            return self._send(text, duration)
+        except (TransportTimeout, ProtocolError, Disconnected) as error:
+            time.sleep(0.05)
+            self.transport.discard_input()
+            return f"(uncertain: {error})"
+
     def expose(self, letter: str, seconds_expected: float) -> None:
         """Exposes the frame in the gate once through the filter in place
         (channel ``letter``: R, G, B or N). The status before and after
@@ -201,12 +212,7 @@ class Matrix3000:
         else on the film is an error that spoils the frame."""
         before = self.status()
         for _ in range(2):
-            try:
-                reply = self._send("X", duration=seconds_expected + 1.5)
-            except (TransportTimeout, ProtocolError, Disconnected) as error:
-                reply = f"(uncertain: {error})"
-                time.sleep(0.05)
-                self.transport.discard_input()
+            reply = self._send_film_command("X", seconds_expected + 1.5)
             after = self.status()
             if after.frame != before.frame or not after.exposures.startswith(before.exposures):
                 raise UnexpectedExposure(
@@ -246,12 +252,7 @@ class Matrix3000:
         frame counter before and after says whether it happened."""
         before = self.status()
         for _ in range(2):
-            try:
-                reply = self._send("A", duration=3.0)
-            except (TransportTimeout, ProtocolError, Disconnected) as error:
-                reply = f"(uncertain: {error})"
-                time.sleep(0.05)
-                self.transport.discard_input()
+            reply = self._send_film_command("A", 3.0)
             after = self.status()
             if after.frame == before.frame + 1:
                 self._step("A", reply)
