@@ -53,9 +53,9 @@ class CameraModel:
         return result
 
 
-def read_colorchecker(photo: np.ndarray, name: str) -> np.ndarray:
-    """The 24 patches' robust means ``(24, 3)`` in the photograph's linear
-    values, in the chart's order (dark skin first)."""
+def find_colorchecker(photo: np.ndarray, name: str) -> np.ndarray:
+    """The 24 patches' sampling quads ``(24, 4, 2)`` that ``cv2.mcc``
+    finds in the photograph, in the chart's order (dark skin first)."""
     import cv2
 
     mcc: Any = cv2.mcc  # the stubs lag the 5.x module
@@ -68,14 +68,21 @@ def read_colorchecker(photo: np.ndarray, name: str) -> np.ndarray:
     quads = np.asarray(checker.getColorCharts(), dtype=np.float32).reshape(-1, 4, 2)
     if len(quads) != 24:
         raise MeasurementError(f"{name}: the ColorChecker found has {len(quads)} patches, not 24")
+    return quads
+
+
+def sample_colorchecker(image: np.ndarray, quads: np.ndarray, name: str) -> np.ndarray:
+    """Each patch's robust mean ``(24, 3)`` over the central part of its quad."""
+    import cv2
+
     values = []
     for quad in quads:
-        mask = np.zeros(photo.shape[:2], dtype=np.uint8)
+        mask = np.zeros(image.shape[:2], dtype=np.uint8)
         # The central part of the sampling quad: shrink it toward its centre.
         centre = quad.mean(axis=0)
         inner = centre + 0.6 * (quad - centre)
         cv2.fillConvexPoly(mask, np.round(inner).astype(np.int32), 1)
-        pixels = photo[mask.astype(bool)]
+        pixels = image[mask.astype(bool)]
         if len(pixels) < 10:
             raise MeasurementError(f"{name}: a ColorChecker patch is too small to sample")
         median = np.median(pixels, axis=0)
@@ -83,6 +90,12 @@ def read_colorchecker(photo: np.ndarray, name: str) -> np.ndarray:
         keep = np.all(np.abs(pixels - median) <= 3 * np.maximum(deviation, 1e-6), axis=1)
         values.append(pixels[keep].mean(axis=0))
     return np.array(values)
+
+
+def read_colorchecker(photo: np.ndarray, name: str) -> np.ndarray:
+    """The 24 patches' robust means ``(24, 3)`` in the photograph's linear
+    values, in the chart's order (dark skin first)."""
+    return sample_colorchecker(photo, find_colorchecker(photo, name), name)
 
 
 def reference_xyz() -> np.ndarray:

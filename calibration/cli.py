@@ -1,5 +1,6 @@
-"""``portray calibrate``: a calibration session on the simulated recorder
-and camera, its report, and the profile it fits (see docs/calibration.md)."""
+"""``portray calibrate``: shoot the calibration targets, measure the
+photographs of the slides, fit the recorder's profile, and report; or the
+whole session on the simulated recorder and camera (docs/calibration.md)."""
 
 from __future__ import annotations
 
@@ -15,99 +16,340 @@ def add_commands(commands: Any) -> None:
         "calibrate",
         help="calibrate the film recorder: shoot, photograph and measure targets, fit a profile",
         description=(
-            "Run a calibration session on the simulated Matrix 3000 and camera: the camera is "
-            "characterised on a transparency target of the same film, an 11x11x11 grid target is "
-            "shot, photographed and measured, and the recorder's 3-D table profile is written. "
-            "Prints mean, 95th percentile and max CIEDE2000 on the verification colours (the "
-            "24 ColorChecker colours, never fitted) against the simulator's ground truth, "
-            "calibrated and uncalibrated, and writes a PNG of the verification patches."
+            "Calibrate the film recorder. With --shoot-targets ROLL the target slides are shot "
+            "(on the recorder at --port, or the simulated one) and the session file written; "
+            "photograph the developed slides on a light box as it says, then run with --photos "
+            "DIR to measure the photographs and write the profile. Without either, the whole "
+            "session runs on the simulated recorder and camera and is judged against the "
+            "simulator's ground truth. Prints mean, 95th percentile and max CIEDE2000 on the "
+            "fitting set and on the verification colours (the 24 ColorChecker colours, never "
+            "fitted), the grey balance and the white point, and writes a PNG of the "
+            "verification patches."
         ),
     )
     calibrate.add_argument("--recorder", choices=("matrix3000",), default="matrix3000")
     calibrate.add_argument(
-        "-o", "--output", required=True, metavar="PROFILE", help="the profile to write (.json)"
+        "--framebuffer",
+        choices=("comtal", "fb8"),
+        default="comtal",
+        help="the frame buffer the targets are shown on (default comtal)",
+    )
+    calibrate.add_argument("-o", "--output", metavar="PROFILE", help="the profile to write (.json)")
+    calibrate.add_argument(
+        "--report", metavar="PNG", help="verification patches and ΔE00 bars (default: beside -o)"
+    )
+    real = calibrate.add_argument_group("a session on real hardware")
+    real.add_argument(
+        "--shoot-targets",
+        metavar="ROLL",
+        help="shoot the target slides into the roll folder ROLL and write ROLL/session.json",
+    )
+    real.add_argument("--port", metavar="URL", help="the recorder's serial port (real hardware)")
+    real.add_argument("--framebuffer-port", metavar="URL", help="a real 8-bit frame buffer's port")
+    real.add_argument("--framebuffer-usb", metavar="VID:PID", help="a real Comtal's USB ids")
+    real.add_argument("--resume", action="store_true", help="finish a target shoot cut short")
+    real.add_argument(
+        "--photos",
+        metavar="DIR",
+        help="measure the photographs in DIR (in name order: ColorChecker, blank light box, "
+        "then each slide)",
+    )
+    real.add_argument(
+        "--session", metavar="FILE", help="the session file (default DIR/session.json)"
+    )
+    real.add_argument(
+        "--reference-xyz",
+        metavar="FILE",
+        help="the transparency reference slide's measured colours (default "
+        "DIR/reference-xyz.json if present; without, the camera is characterised on the "
+        "ColorChecker)",
+    )
+    real.add_argument(
+        "--photo-encoding",
+        choices=("auto", "linear", "srgb"),
+        default="auto",
+        help="how the photographs' values are encoded (auto: 8-bit files sRGB, others linear)",
+    )
+    real.add_argument(
+        "--diagnostics",
+        metavar="DIR",
+        help="write each slide photograph with its markers and sampled patches drawn on it",
+    )
+    simulated = calibrate.add_argument_group("the simulated session")
+    simulated.add_argument(
+        "--keep-photos",
+        metavar="DIR",
+        help="keep the simulated photographs (and session files) in DIR; --photos DIR reads "
+        "them again",
+    )
+    simulated.add_argument(
+        "--photo-format",
+        choices=("tif", "jpg", "png"),
+        default="tif",
+        help="the simulated camera's files: 16-bit linear TIFF or 8-bit sRGB (default tif)",
     )
     calibrate.add_argument(
-        "--report",
-        metavar="PNG",
-        help="verification patches and ΔE00 bars (default: beside the profile)",
+        "--sim-speed",
+        type=float,
+        default=1e9,
+        metavar="X",
+        help="with --shoot-targets on the simulator: its clock's speed (default: no waiting)",
     )
     calibrate.add_argument("-q", "--quiet", action="store_true", help="print only errors")
     calibrate.set_defaults(handler=run_calibrate)
 
 
 def run_calibrate(arguments: argparse.Namespace) -> int:
-    import numpy as np
-
-    from calibration import spectra
-    from calibration.session import run_simulated_session
-    from portray.display import load_profile, write_profile, xyz_to_device_codes
-
+    if arguments.shoot_targets:
+        for option in ("output", "photos", "keep_photos"):
+            if getattr(arguments, option):
+                flag = "--" + option.replace("_", "-")
+                raise PortrayError(
+                    f"--shoot-targets shoots the slides; {flag} goes with a later run"
+                )
+        return _shoot_targets(arguments)
+    for option in ("port", "framebuffer_port", "framebuffer_usb", "resume"):
+        if getattr(arguments, option):
+            flag = "--" + option.replace("_", "-")
+            raise PortrayError(f"{flag} goes with --shoot-targets")
+    if not arguments.output:
+        raise PortrayError("give the profile to write with -o PROFILE.json")
     output = Path(arguments.output)
     if output.suffix.lower() != ".json":
         raise PortrayError(f"{output}: a profile is written as .json")
     report = Path(arguments.report) if arguments.report else output.with_suffix(".png")
-    start = load_profile("film-recorder")
+    if arguments.photos:
+        if arguments.keep_photos:
+            raise PortrayError("--keep-photos keeps simulated photographs; --photos reads yours")
+        return _from_photos(arguments, output, report)
+    for option in ("session", "reference_xyz", "diagnostics"):
+        if getattr(arguments, option):
+            flag = "--" + option.replace("_", "-")
+            raise PortrayError(f"{flag} goes with --photos")
+    return _simulated(arguments, output, report)
+
+
+def _verification_codes(profile: Any) -> Any:
+    """The 24 ColorChecker colours in the code values ``profile`` gives them."""
+    from calibration import spectra
+    from portray.display import xyz_to_device_codes
+
     _, reflectances = spectra.colorchecker()
     wanted = xyz_to_device_codes(
-        spectra.xyz_under_light_box(reflectances), start, spectra.light_box_white()
+        spectra.xyz_under_light_box(reflectances), profile, spectra.light_box_white()
     )
-    result = run_simulated_session(start, wanted.astype(int))
+    return wanted.astype(int)
+
+
+def _simulated(arguments: argparse.Namespace, output: Path, report: Path) -> int:
+    import numpy as np
+
+    from calibration.session import run_simulated_session
+    from portray.display import load_profile, write_profile
+
+    start = load_profile("film-recorder")
+    keep = Path(arguments.keep_photos) if arguments.keep_photos else None
+    result = run_simulated_session(
+        start, _verification_codes(start), photos=keep, suffix="." + arguments.photo_format
+    )
+    rows = np.array(result.fitted.measurements.groups) == "verification"
+    _write_report(
+        report,
+        result.fitted.measurements.codes[rows],
+        result.profile,
+        result.verification_truth,
+        result.delta_e_calibrated,
+        result.delta_e_uncalibrated,
+    )
     write_profile(output, result.profile)
-    _write_report(report, result)
     if not arguments.quiet:
+        print("verification colours against the simulator's truth:")
         for label, values in (
             ("calibrated", result.delta_e_calibrated),
             ("uncalibrated (placeholder profile)", result.delta_e_uncalibrated),
             ("camera measurement alone", result.delta_e_camera),
         ):
-            print(
-                f"{label}: ΔE00 mean {values.mean():.2f}, 95th percentile "
-                f"{np.percentile(values, 95):.2f}, max {values.max():.2f} (24 verification colours)"
-            )
-        fit = result.delta_e_fit
-        print(
-            f"shaper-and-matrix part on the {len(fit)} grid colours it was fitted to: ΔE00 mean "
-            f"{fit.mean():.2f}, 95th percentile {np.percentile(fit, 95):.2f}, max {fit.max():.2f} "
-            "(the 3-D table carries the rest)"
-        )
-        grey = result.grey_chroma
-        print(
-            f"grey balance: neutral greys encoded and shown have chroma C* mean {grey.mean():.2f}, "
-            f"max {grey.max():.2f}"
-        )
-        white = result.profile.white
-        print(f"white point x, y = {white[0]:.4f}, {white[1]:.4f}; wrote {output} and {report}")
+            print(f"  {label}: {_statistics(values)}")
+        _print_fit(result.fitted, output, report, keep)
     return 0
 
 
-def _write_report(path: Path, result: Any) -> None:
-    """Per verification colour: the slide's true colour (top) and what the
-    calibrated profile predicts for it (bottom), as sRGB, and bars of the
-    ΔE00, uncalibrated (red, left) and calibrated (blue, right), 10 pixels
-    per unit."""
+def _from_photos(arguments: argparse.Namespace, output: Path, report: Path) -> int:
+    from calibration.session import calibrate_from_photos
+    from portray.display import write_profile
+
+    folder = Path(arguments.photos)
+    fitted = calibrate_from_photos(
+        folder,
+        Path(arguments.session) if arguments.session else None,
+        Path(arguments.reference_xyz) if arguments.reference_xyz else None,
+        arguments.photo_encoding,
+        Path(arguments.diagnostics) if arguments.diagnostics else None,
+    )
+    measured = fitted.measurements
+    import numpy as np
+
+    rows = np.array(measured.groups) == "verification"
+    white = measured.group_xyz("grid")[-1]
+    _write_report(
+        report,
+        measured.codes[rows],
+        fitted.profile,
+        measured.xyz[rows] / white[1],
+        fitted.delta_e_verification,
+        None,
+    )
+    write_profile(output, fitted.profile)
+    if not arguments.quiet:
+        print(f"camera characterised on {measured.camera_source}")
+        _print_fit(fitted, output, report, None)
+    return 0
+
+
+def _statistics(values: Any) -> str:
+    import numpy as np
+
+    return (
+        f"ΔE00 mean {values.mean():.2f}, 95th percentile {np.percentile(values, 95):.2f}, "
+        f"max {values.max():.2f} ({len(values)} patches)"
+    )
+
+
+def _print_fit(fitted: Any, output: Path, report: Path, photos: Path | None) -> None:
+    print("the profile against the photographs' measurements:")
+    print(
+        "  fitting set (grid, ramps, wedge, primaries, spread): "
+        + _statistics(fitted.delta_e_fitting)
+    )
+    print(f"  verification set (never fitted): {_statistics(fitted.delta_e_verification)}")
+    print(
+        f"  shaper-and-matrix part alone on what it was fitted to: "
+        f"{_statistics(fitted.delta_e_shaper)} (the 3-D table carries the rest)"
+    )
+    grey = fitted.grey_chroma
+    print(
+        f"grey balance: neutral greys encoded and shown have chroma C* mean {grey.mean():.2f}, "
+        f"max {grey.max():.2f}"
+    )
+    flagged = fitted.measurements.flagged
+    if flagged:
+        print(f"{len(flagged)} uneven patch(es) measured anyway: " + "; ".join(flagged[:5]))
+    white = fitted.profile.white
+    kept = f"; the photographs are in {photos}" if photos else ""
+    print(f"white point x, y = {white[0]:.4f}, {white[1]:.4f}; wrote {output} and {report}{kept}")
+
+
+def _shoot_targets(arguments: argparse.Namespace) -> int:
+    """Shoots the session's sheets, a frame each, and writes the session
+    file and the sheets' pictures into the roll folder."""
+    from calibration.layout import plan_session, save_session
+    from devices.errors import DeviceError
+    from portray.display import load_profile
+    from portray.imageio import write_image
+    from portray.progress import ProgressBar
+    from recorder.cli import _log_to, _rig
+    from recorder.films import FILMS
+    from recorder.journal import Journal
+    from recorder.shoot import Shoot, write_roll_files
+
+    roll = Path(arguments.shoot_targets)
+    journal = Journal.open(roll)
+    header = journal.header()
+    if header is not None and not arguments.resume:
+        raise PortrayError(
+            f"{roll}: this roll folder already holds a shoot: add --resume to finish it, or give "
+            "another folder"
+        )
+    if arguments.resume and (header is None or header.get("job") != "calibration targets"):
+        raise PortrayError(f"{roll}: there is no calibration target shoot here to resume")
+    if not (arguments.sim_speed > 0):
+        raise PortrayError("--sim-speed must be positive")
+    if header is not None:
+        arguments.framebuffer = header.get("framebuffer", arguments.framebuffer)
+    layout = plan_session(
+        _verification_codes(load_profile("film-recorder")), framebuffer=arguments.framebuffer
+    )
+    roll.mkdir(parents=True, exist_ok=True)
+    save_session(roll / "session.json", layout)
+    pictures = layout.pictures()
+    for sheet, picture in zip(layout.sheets, pictures, strict=True):
+        write_image(roll / f"target-sheet-{sheet.index + 1}.png", picture)
+    _log_to(roll / "shoot.log")
+    bar = ProgressBar(f"exposing {len(pictures)} target slides")
+    done = [0]
+
+    def exposed() -> None:
+        done[0] += 1
+        bar(done[0], 3 * len(pictures))
+
+    rig = _rig(arguments, roll)
+    try:
+        with rig:
+            outcome = Shoot(
+                rig.recorder,
+                rig.framebuffer,
+                journal,
+                pictures,
+                len(pictures),
+                FILMS[layout.film],
+                on_exposure=exposed,
+                description={"job": "calibration targets", "framebuffer": arguments.framebuffer},
+            ).run()
+            if rig.camera is not None and rig.camera.roll is not None:
+                write_roll_files(roll, rig.camera.roll)
+    except DeviceError as error:
+        raise PortrayError(
+            f"{error}\nThe journal is {journal.path}; run again with --resume to go on."
+        ) from None
+    finally:
+        bar.close()
+    if not arguments.quiet:
+        frames = ", ".join(f"sheet {p + 1} on frame {f}" for p, f in sorted(outcome.frames.items()))
+        print(f"shot the calibration targets: {frames}")
+        print("Develop the film, then photograph on the light box, with one fixed exposure and")
+        print("white balance, the camera square to the light box, into one folder, in name order:")
+        for number, what in enumerate(layout.photo_names(), 1):
+            print(f"  {number}. {what}")
+        print(f"Copy {roll / 'session.json'} into that folder. If the transparency reference's")
+        print("colours were measured (XYZ on the light box, bare light box Y = 1), save them as")
+        print("reference-xyz.json there; then run: portray calibrate --photos DIR -o profile.json")
+    return 0
+
+
+def _write_report(
+    path: Path,
+    codes: Any,
+    profile: Any,
+    reference: Any,
+    calibrated: Any,
+    uncalibrated: Any | None,
+) -> None:
+    """Per verification colour: the slide's colour (``reference``, XYZ
+    relative to the slide's white; top) and what the calibrated profile
+    predicts for it (bottom), as sRGB, and bars of the ΔE00, uncalibrated
+    (red, left, when known) and calibrated (blue, right), 10 pixels per
+    unit."""
     import numpy as np
 
     from portray.display import device_codes_to_xyz, load_profile, xyz_to_device_codes
     from portray.imageio import write_image
 
     srgb = load_profile("srgb")
-    codes = result.verification_codes.astype(np.uint8)
-    predicted = device_codes_to_xyz(codes, result.profile, 8, scene_white=None)
-    white = device_codes_to_xyz(np.full((1, 3), 255, np.uint8), result.profile, 8, None)[0]
+    codes = np.asarray(codes).astype(np.uint8)
+    predicted = device_codes_to_xyz(codes, profile, 8, scene_white=None)
+    white = device_codes_to_xyz(np.full((1, 3), 255, np.uint8), profile, 8, None)[0]
     shown = xyz_to_device_codes(predicted / white[1], srgb, white / white[1])
-    true = xyz_to_device_codes(result.verification_truth, srgb, white / white[1])
+    true = xyz_to_device_codes(reference, srgb, white / white[1])
     size, bar_height = 48, 80
     picture = np.full((size * 2 + bar_height + 12, len(codes) * (size + 4) + 4, 3), 255, np.uint8)
-    for index, (colour_codes, delta) in enumerate(
-        zip(shown, result.delta_e_calibrated, strict=True)
-    ):
+    for index, (colour_codes, delta) in enumerate(zip(shown, calibrated, strict=True)):
         left = 4 + index * (size + 4)
         picture[4 : 4 + size, left : left + size] = true[index]
-        uncalibrated = min(bar_height, round(result.delta_e_uncalibrated[index] * 10))
-        calibrated = min(bar_height, round(delta * 10))
         base = 8 + size + bar_height
-        picture[base - uncalibrated : base, left : left + size // 2] = (200, 120, 120)
-        picture[base - calibrated : base, left + size // 2 : left + size] = (60, 110, 200)
+        if uncalibrated is not None:
+            height = min(bar_height, round(uncalibrated[index] * 10))
+            picture[base - height : base, left : left + size // 2] = (200, 120, 120)
+        height = min(bar_height, round(delta * 10))
+        picture[base - height : base, left + size // 2 : left + size] = (60, 110, 200)
         picture[base + 2 : base + 2 + size, left : left + size] = colour_codes
     write_image(path, picture)

@@ -8,6 +8,7 @@ of 4.x is gone), pinned in pyproject.toml.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -70,6 +71,12 @@ def eight_bit_proxy(photo: np.ndarray) -> np.ndarray:
     return result
 
 
+def marker_ids(photo: np.ndarray) -> list[int]:
+    """The ids of every marker found in a photograph."""
+    _, ids, _ = _detector().detectMarkers(eight_bit_proxy(photo))
+    return [] if ids is None else sorted(int(i) for i in ids.ravel())
+
+
 def locate(photo: np.ndarray, sheet: Sheet, name: str) -> tuple[np.ndarray, tuple[int, ...]]:
     """The homography from the sheet's coordinates to the photograph's,
     from every corner of every marker of this sheet that is found."""
@@ -82,17 +89,41 @@ def locate(photo: np.ndarray, sheet: Sheet, name: str) -> tuple[np.ndarray, tupl
     mine = [(i, c) for i, c in zip(found, corners, strict=True) if i in wanted]
     if not mine:
         if others:
+            shown = ", ".join(str(n + 1) for n in sorted({i // 4 for i in others}))
             raise MeasurementError(
-                f"{name}: the markers found ({', '.join(map(str, others))}) belong to another "
-                f"sheet, not sheet {sheet.index + 1} (photos in the wrong order?)"
+                f"{name}: it shows sheet {shown}, not sheet {sheet.index + 1}: the markers found "
+                f"({', '.join(map(str, others))}) belong to another sheet (photos in the wrong "
+                "order?)"
+            )
+        raise MeasurementError(f"{name}: no target markers found: {why_nothing_found(photo)}")
+    if len(mine) < 2:
+        reason = why_nothing_found(photo)
+        if "out of focus" in reason:
+            raise MeasurementError(f"{name}: only marker {mine[0][0]} was found: {reason}")
+        # One marker's corners fix a homography: were the others in the picture?
+        single = cv2.getPerspectiveTransform(
+            np.array(wanted[mine[0][0]].corners, dtype=np.float32),
+            mine[0][1].reshape(4, 2).astype(np.float32),
+        )
+        height, width = photo.shape[:2]
+        outside = [
+            marker.id
+            for marker in sheet.markers
+            if not _inside(
+                cv2.perspectiveTransform(np.array([[np.mean(marker.corners, axis=0)]]), single),
+                width,
+                height,
+            )
+        ]
+        if outside:
+            raise MeasurementError(
+                f"{name}: only marker {mine[0][0]} of sheet {sheet.index + 1} was found and "
+                f"marker(s) {', '.join(map(str, outside))} lie outside the photograph: the target "
+                "is cropped; photograph all four corners"
             )
         raise MeasurementError(
-            f"{name}: no target markers found (not a target, or too blurred or dark)"
-        )
-    if len(mine) < 2:
-        raise MeasurementError(
-            f"{name}: only marker {mine[0][0]} of sheet {sheet.index + 1} was found: the target "
-            "is cropped or partly hidden; photograph all four corners"
+            f"{name}: only marker {mine[0][0]} of sheet {sheet.index + 1} was found, though the "
+            "others lie inside the photograph: they are hidden, in glare, or out of focus"
         )
     source = np.concatenate([np.array(wanted[i].corners) for i, _ in mine])
     target = np.concatenate([c.reshape(4, 2) for _, c in mine])
@@ -102,12 +133,63 @@ def locate(photo: np.ndarray, sheet: Sheet, name: str) -> tuple[np.ndarray, tupl
     return homography, tuple(sorted(i for i, _ in mine))
 
 
+def _inside(points: np.ndarray, width: int, height: int) -> bool:
+    xs, ys = points[..., 0], points[..., 1]
+    return bool(
+        (xs >= 0).all() and (xs <= width - 1).all() and (ys >= 0).all() and (ys <= height - 1).all()
+    )
+
+
+# Edges spread wider than this (in photograph pixels) are out of focus.
+BLUR_LIMIT = 4.0
+
+
+def edge_width(photo: np.ndarray) -> float:
+    """How many pixels the photograph's sharpest edges spread over: the
+    picture's contrast over its steepest gradients (a focused step edge
+    spans one or two pixels; a Gaussian blur of sigma s about 2.5 s)."""
+    import cv2
+
+    grey = np.asarray(photo, dtype=np.float32).mean(axis=2)
+    low, high = np.percentile(grey, [0.5, 99.5])
+    if high - low <= 0:
+        return float("inf")
+    dx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3) / 8
+    dy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3) / 8
+    steepest = float(np.percentile(np.hypot(dx, dy), 99.9))
+    return float((high - low) / max(steepest, 1e-12))
+
+
+def why_nothing_found(photo: np.ndarray) -> str:
+    """The likeliest reason a photograph shows no markers."""
+    grey = np.asarray(photo, dtype=float).mean(axis=2)
+    low, top = (float(v) for v in np.percentile(grey, [0.5, 99.5]))
+    if top < 0.01:
+        return "the photograph is black or far too dark"
+    if top - low < 0.05 * top:
+        return "no target sheet in the picture (it is nearly uniform)"
+    width = edge_width(photo)
+    if width > BLUR_LIMIT:
+        return (
+            f"the photograph is out of focus or shaken (its sharpest edges spread over "
+            f"{width:.0f} pixels); photograph it again, sharp"
+        )
+    return "no target sheet in the picture, or the markers are hidden"
+
+
 def measure_sheet(
-    photo: np.ndarray, sheet: Sheet, name: str, flat: np.ndarray | None = None
+    photo: np.ndarray,
+    sheet: Sheet,
+    name: str,
+    flat: np.ndarray | None = None,
+    precision: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> SheetReading:
     """Reads every patch of ``sheet`` in ``photo`` (``(h, w, 3)`` float,
     linear). ``flat`` is a photograph of a blank frame taken the same way;
-    dividing by it removes vignetting and uneven light."""
+    dividing by it removes vignetting and uneven light. ``precision`` gives
+    the smallest difference the photograph can hold at a level (in the
+    measured units): an 8-bit photograph's code steps are not a patch's
+    unevenness."""
     import cv2
 
     photo = np.asarray(photo, dtype=np.float32)
@@ -145,6 +227,8 @@ def measure_sheet(
             )
         median = np.median(block, axis=0)
         deviation = 1.4826 * np.median(np.abs(block - median), axis=0)
+        if precision is not None:
+            deviation = np.maximum(deviation, precision(median))
         # The robust mean: the mean of what lies within 3 deviations.
         keep = np.all(np.abs(block - median) <= 3 * np.maximum(deviation, 1e-6), axis=1)
         means.append(block[keep].mean(axis=0) if keep.any() else median)
@@ -170,8 +254,15 @@ def measure_sheet(
 
 
 def check_exposure(photo: np.ndarray, name: str, white_level: float = 1.0) -> None:
-    """Refuses photographs that are mostly clipped or blurred beyond use."""
+    """Refuses photographs that are mostly clipped, or so dark that the
+    camera's quantisation and noise would swamp the patches."""
     grey = np.asarray(photo, dtype=float).mean(axis=2)
+    top = float(np.percentile(grey, 99.5))
+    if top < 0.1 * white_level:
+        raise MeasurementError(
+            f"{name}: its brightest parts reach only {top / white_level:.1%} of full scale: "
+            "underexposed; photograph it with more exposure (the bare light box near 80%)"
+        )
     clipped = float((grey >= 0.995 * white_level).mean())
     if clipped > 0.2:
         raise MeasurementError(

@@ -154,17 +154,55 @@ def sheets_of(wanted: list[tuple[str, tuple[int, int, int]]], first_sheet: int =
     return sheets
 
 
-def save_layout(path: Path, sheets: list[Sheet]) -> None:
-    from portray.atomic import write_text_atomically
-
-    document = {
+def layout_document(sheets: list[Sheet]) -> dict[str, object]:
+    """The sheets as a JSON-ready layout document."""
+    return {
         "format": LAYOUT_FORMAT,
         "version": LAYOUT_VERSION,
         "side": SIDE,
         "marker_dictionary": MARKER_DICTIONARY,
         "sheets": [asdict(sheet) for sheet in sheets],
     }
-    write_text_atomically(path, json.dumps(document) + "\n")
+
+
+def save_layout(path: Path, sheets: list[Sheet]) -> None:
+    from portray.atomic import write_text_atomically
+
+    write_text_atomically(path, json.dumps(layout_document(sheets)) + "\n")
+
+
+def sheets_from_document(document: object, name: str) -> list[Sheet]:
+    """The sheets of a layout document; a clear error naming ``name`` for
+    anything else."""
+    from portray.errors import PortrayError
+
+    if (
+        not isinstance(document, dict)
+        or document.get("format") != LAYOUT_FORMAT
+        or document.get("version") != LAYOUT_VERSION
+    ):
+        raise PortrayError(f"{name}: not a version-{LAYOUT_VERSION} portray target layout")
+    try:
+        sheets = []
+        for sheet in document["sheets"]:
+            markers = tuple(
+                Marker(int(m["id"]), tuple((float(c[0]), float(c[1])) for c in m["corners"]))
+                for m in sheet["markers"]
+            )
+            patches = tuple(
+                Patch(
+                    int(p["x"]),
+                    int(p["y"]),
+                    int(p["size"]),
+                    (int(p["rgb"][0]), int(p["rgb"][1]), int(p["rgb"][2])),
+                    str(p["group"]),
+                )
+                for p in sheet["patches"]
+            )
+            sheets.append(Sheet(int(sheet["index"]), markers, patches, int(sheet["background"])))
+    except (KeyError, TypeError, ValueError, IndexError) as error:
+        raise PortrayError(f"{name}: a malformed target layout ({error!r})") from None
+    return sheets
 
 
 def load_layout(path: Path) -> list[Sheet]:
@@ -174,16 +212,4 @@ def load_layout(path: Path) -> list[Sheet]:
         document = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
         raise PortrayError(f"{path}: cannot read the target layout: {error}") from None
-    if document.get("format") != LAYOUT_FORMAT or document.get("version") != LAYOUT_VERSION:
-        raise PortrayError(f"{path}: not a version-{LAYOUT_VERSION} portray target layout")
-    sheets = []
-    for sheet in document["sheets"]:
-        markers = tuple(
-            Marker(m["id"], tuple(tuple(c) for c in m["corners"])) for m in sheet["markers"]
-        )
-        patches = tuple(
-            Patch(p["x"], p["y"], p["size"], (p["rgb"][0], p["rgb"][1], p["rgb"][2]), p["group"])
-            for p in sheet["patches"]
-        )
-        sheets.append(Sheet(sheet["index"], markers, patches, sheet["background"]))
-    return sheets
+    return sheets_from_document(document, str(path))

@@ -43,8 +43,10 @@ class ShootResult:
 
 @dataclass
 class Shoot:
-    """One shoot job: ``pictures`` copies of ``codes`` (``(512, 512, 3)``
-    uint8 in the recorder's channel space) on ``film``."""
+    """One shoot job on ``film``: ``pictures`` copies of ``codes``
+    (``(512, 512, 3)`` uint8 in the recorder's channel space), or, when
+    ``codes`` is ``(pictures, 512, 512, 3)``, picture ``i`` shows
+    ``codes[i]`` (a calibration target's sheets)."""
 
     recorder: Matrix3000
     framebuffer: FrameBuffer
@@ -57,6 +59,8 @@ class Shoot:
     description: dict[str, Any] = field(default_factory=dict)
 
     def run(self) -> ShootResult:
+        if self.codes.ndim == 4 and len(self.codes) != self.pictures:
+            raise ValueError(f"{len(self.codes)} pictures given for a shoot of {self.pictures}")
         if self.journal.header() is None:
             self.journal.add(
                 event="shoot", pictures=self.pictures, film=self.film.code, **self.description
@@ -123,7 +127,7 @@ class Shoot:
                 continue
             milliseconds = self.film.exposure_ms[channel]
             log.info("frame %d: showing the %s channel as grey", frame, channel)
-            self.framebuffer.show_channel_grey(self.codes, index, self.lut)
+            self.framebuffer.show_channel_grey(self._picture(picture), index, self.lut)
             self.recorder.select_filter(channel)
             self.recorder.set_exposure(channel, milliseconds)
             self.journal.add(event="exposing", picture=picture, frame=frame, channel=channel)
@@ -137,6 +141,12 @@ class Shoot:
             self.journal.add(event="exposed", picture=picture, frame=frame, channel=channel)
             self.on_exposure()
         return True
+
+    def _picture(self, picture: int) -> np.ndarray:
+        if self.codes.ndim == 4:
+            result: np.ndarray = self.codes[picture]
+            return result
+        return self.codes
 
     def _spoil(self, frame: int, why: str) -> None:
         if frame not in self.journal.spoiled_frames():

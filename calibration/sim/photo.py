@@ -29,6 +29,7 @@ class View:
     distortion: float = 0.0  # k1; negative is barrel
     vignetting: float = 0.0  # light lost at the corners, 0-1
     noise: float = 0.0  # sensor noise, sigma relative to white
+    blur: float = 0.0  # defocus: a Gaussian's sigma, in photograph pixels
     seed: int = 0
 
     def homography(self, side: int) -> np.ndarray:
@@ -83,6 +84,8 @@ def photograph(slide: np.ndarray, view: View) -> np.ndarray:
         borderMode=cv2.BORDER_CONSTANT,
         borderValue=(0, 0, 0),
     )
+    if view.blur:
+        image = cv2.GaussianBlur(image, (0, 0), view.blur)
     # Vignetting: cos^4-like fall-off, scaled to lose `vignetting` at the corners.
     falloff = np.asarray(1.0 - view.vignetting * radius2, dtype=np.float32)
     image = np.asarray(image, dtype=np.float32) * falloff[..., None]

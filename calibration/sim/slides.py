@@ -21,17 +21,25 @@ from calibration.sim.camera import Camera
 def shoot_sheet(picture: np.ndarray, roll: Path, framebuffer: str = "comtal") -> np.ndarray:
     """Exposes ``picture`` (512 x 512 x 3 code values) on the simulated
     recorder and returns the developed frame's ``(3, 512, 512)`` densities."""
+    return shoot_sheets(picture[None], roll, framebuffer)[0]
+
+
+def shoot_sheets(pictures: np.ndarray, roll: Path, framebuffer: str = "comtal") -> list[np.ndarray]:
+    """Exposes ``(n, 512, 512, 3)`` pictures on one simulated roll, a frame
+    each, as ``portray calibrate --shoot-targets`` does, and returns every
+    picture's developed densities."""
     from recorder.films import FILMS
     from recorder.journal import Journal
     from recorder.rig import simulated_rig
     from recorder.shoot import Shoot
 
     with simulated_rig(roll, framebuffer) as rig:
-        Shoot(rig.recorder, rig.framebuffer, Journal.open(roll), picture, 1, FILMS["K25"]).run()
+        Shoot(
+            rig.recorder, rig.framebuffer, Journal.open(roll), pictures, len(pictures), FILMS["K25"]
+        ).run()
         assert rig.camera is not None and rig.camera.roll is not None
-        frame = Journal.open(roll).done_pictures()[0]
-        densities: np.ndarray = rig.camera.roll.develop(frame - 1)
-    return densities
+        frames = Journal.open(roll).done_pictures()
+        return [rig.camera.roll.develop(frames[index] - 1) for index in range(len(pictures))]
 
 
 def transmittance(densities: np.ndarray) -> np.ndarray:

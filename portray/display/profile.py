@@ -91,6 +91,8 @@ class DeviceProfile:
     # XYZ of every grid point, red slowest; empty for shaper-matrix devices.
     table_size: int = 0
     table_xyz: tuple[float, ...] = ()
+    # What made the profile (``{"calibration": {...}}``: a calibration
+    # session's statistics and provenance), carried through unchanged.
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
     @property
@@ -121,6 +123,8 @@ class DeviceProfile:
         }
         if self.table_size:
             document["table"] = {"size": self.table_size, "xyz": list(self.table_xyz)}
+        if "calibration" in self.extra:
+            document["calibration"] = self.extra["calibration"]
         if len(set(self.transfers)) == 1:
             document["transfer"] = self.transfers[0].to_json()
         else:
@@ -203,6 +207,7 @@ class _Reader:
         "bits",
         "transfer",
         "table",
+        "calibration",
     }
 
     def __init__(self, where: str) -> None:
@@ -266,6 +271,7 @@ class _Reader:
             source=self.string(document, "source"),
             placeholder=placeholder,
             **self.table(document.get("table")),
+            extra=self.calibration(document.get("calibration")),
         )
         from portray.display.colorimetry import rgb_to_xyz_matrix
 
@@ -274,6 +280,13 @@ class _Reader:
         except np.linalg.LinAlgError:
             raise self.fail("primaries", "the three primaries lie on one line") from None
         return profile
+
+    def calibration(self, value: Any) -> dict[str, Any]:
+        if value is None:
+            return {}
+        if not isinstance(value, dict):
+            raise self.fail("calibration", "expected an object (the session's record)")
+        return {"calibration": value}
 
     def table(self, value: Any) -> dict[str, Any]:
         if value is None:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from calibration.fit import fit_shaper_matrix
-from calibration.session import grid_codes
+from calibration.layout import grid_codes
 
 
 def test_a_synthetic_device_is_recovered() -> None:

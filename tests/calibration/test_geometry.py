@@ -83,8 +83,12 @@ def test_unmeasurable_photographs_are_refused() -> None:
     sheets = make_target(CHECKER)
     sheet = sheets[0]
     slide = linear(sheet.picture())
-    with pytest.raises(MeasurementError, match=r"blank.exr: no target markers found"):
+    with pytest.raises(MeasurementError, match=r"blank.exr: no target markers found: no target"):
         measure_sheet(np.full((600, 800, 3), 0.5, np.float32), sheet, "blank.exr")
+    with pytest.raises(MeasurementError, match=r"black.exr: .* far too dark"):
+        measure_sheet(np.zeros((600, 800, 3), np.float32), sheet, "black.exr")
+    with pytest.raises(MeasurementError, match=r"dark.exr: .*underexposed"):
+        check_exposure(photograph(slide, View()) * 0.02, "dark.exr")
     # Most of the target outside the frame: one marker is left.
     cropped = photograph(slide, View(fill=0.9, shift=(0.42, 0.3)))
     with pytest.raises(MeasurementError, match=r"crop.exr: .*cropped"):
@@ -99,8 +103,16 @@ def test_unmeasurable_photographs_are_refused() -> None:
     import cv2
 
     blurred = cv2.GaussianBlur(photograph(slide, View()), (0, 0), 12)
-    with pytest.raises(MeasurementError, match=r"blur.exr: no target markers"):
+    with pytest.raises(MeasurementError, match=r"blur.exr: no target markers.*out of focus"):
         measure_sheet(blurred, sheet, "blur.exr")
+    # Just past what detection survives: a marker or none is found.
+    for sigma in (2.0, 2.5):
+        with pytest.raises(MeasurementError, match=r"soft.exr: .*out of focus"):
+            measure_sheet(
+                photograph(slide, View(blur=sigma, tilt=20, noise=0.005)), sheet, "soft.exr"
+            )
+    # A slightly soft photograph is still measured.
+    measure_sheet(photograph(slide, View(blur=1.0, tilt=20, noise=0.005)), sheet, "fine.exr")
     with pytest.raises(MeasurementError, match=r"over.exr: .*overexposed"):
         check_exposure(np.clip(photograph(slide, View()) * 8, 0, 1), "over.exr")
 

@@ -1,0 +1,202 @@
+"""Measuring a session's photographs: the ColorChecker shot characterises
+the camera (or, when the transparency reference's colours are known, the
+reference slide does, on the film's own dyes), the blank light box is the
+flat field, and every sheet's patches are read and turned into XYZ on the
+light box. Every problem names the photograph it is in; nothing is fitted
+from a set with any photograph missing, misplaced or unmeasurable."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+from calibration.camera_fit import (
+    CameraModel,
+    find_colorchecker,
+    fit_camera,
+    reference_xyz,
+    sample_colorchecker,
+)
+from calibration.geometry import (
+    MeasurementError,
+    SheetReading,
+    check_exposure,
+    draw_diagnostics,
+    marker_ids,
+    measure_sheet,
+)
+from calibration.layout import SessionLayout
+from calibration.photos import code_step, list_photos, read_photo
+
+# A sheet with more than this share of its patches flagged is not used.
+FLAGGED_LIMIT = 0.05
+# The blank light box must be even to this (robust spread / level) in its
+# middle: a slide or a chart left in place is not a flat field.
+FLAT_UNEVENNESS = 0.05
+
+
+@dataclass(frozen=True)
+class SessionMeasurements:
+    """What the photographs say: per patch of the target sheets (the
+    reference excluded), in layout order, its code values, set and XYZ on
+    the light box (Y = 1 for the bare light box)."""
+
+    camera: CameraModel
+    camera_source: str
+    # The ColorChecker-fitted 3 x 3 model's own fit (mean, max ΔE00).
+    colorchecker_fit: tuple[float, float]
+    codes: np.ndarray
+    groups: tuple[str, ...]
+    xyz: np.ndarray
+    flagged: tuple[str, ...]  # "photo: patch (x, y) of set G", for the report
+    photos: tuple[Path, ...]
+
+    def group_xyz(self, *groups: str) -> np.ndarray:
+        keep = np.array([g in groups for g in self.groups], dtype=bool)
+        result: np.ndarray = self.xyz[keep]
+        return result
+
+
+def _sheet_of_markers(ids: list[int]) -> str:
+    return ", ".join(str(n + 1) for n in sorted({i // 4 for i in ids}))
+
+
+def _expected(layout: SessionLayout) -> str:
+    return "; ".join(f"{n}. {what}" for n, what in enumerate(layout.photo_names(), 1))
+
+
+def measure_photos(
+    folder: Path,
+    layout: SessionLayout,
+    reference_colours: np.ndarray | None = None,
+    encoding: str = "auto",
+    diagnostics: Path | None = None,
+) -> SessionMeasurements:
+    """Measures the photographs in ``folder`` (in name order: the
+    ColorChecker, the blank light box, then each sheet's slide)."""
+    photos = list_photos(folder)
+    if not photos:
+        raise MeasurementError(
+            f"{folder}: no photographs (.tif, .exr, .png, .jpg) found; expected, in name order: "
+            + _expected(layout)
+        )
+    # The ColorChecker comes first; a target sheet there means it is missing.
+    chart_photo, _ = read_photo(photos[0], encoding)
+    name = photos[0].name
+    ids = marker_ids(chart_photo)
+    if ids:
+        raise MeasurementError(
+            f"missing ColorChecker shot: the first photograph, {name}, shows target sheet "
+            f"{_sheet_of_markers(ids)}; photograph the ColorChecker under the light box's light "
+            "and name it to sort first"
+        )
+    check_exposure(chart_photo, name)
+    # Found now, read once the flat field is known.
+    quads = find_colorchecker(chart_photo, f"missing ColorChecker shot: {name}")
+    expected = layout.photo_names()
+    if len(photos) != len(expected):
+        listed = ", ".join(p.name for p in photos)
+        raise MeasurementError(
+            f"{folder}: {len(photos)} photographs ({listed}), but the session needs "
+            f"{len(expected)}, in name order: {_expected(layout)}"
+        )
+    # The flat field: the bare light box, lit and even.
+    flat, _ = read_photo(photos[1], encoding)
+    name = photos[1].name
+    ids = marker_ids(flat)
+    if ids:
+        raise MeasurementError(
+            f"{name}: it shows target sheet {_sheet_of_markers(ids)} where the blank light box "
+            "was expected (photos in the wrong order?)"
+        )
+    check_exposure(flat, name)
+    if flat.shape != chart_photo.shape:
+        raise MeasurementError(
+            f"{name}: {flat.shape[1]}x{flat.shape[0]}, but {photos[0].name} is "
+            f"{chart_photo.shape[1]}x{chart_photo.shape[0]}: take every photograph the same way"
+        )
+    level = _flat_level(flat, name)
+    # The chart corrected for the lens's fall-off as the sheets are.
+    corrected = np.where(flat > 1e-6, chart_photo / np.maximum(flat, 1e-6), 0.0) * level
+    chart_rgb = sample_colorchecker(corrected, quads, photos[0].name)
+    checker_model = fit_camera(chart_rgb, reference_xyz(), "linear")
+    # Every sheet.
+    readings: list[SheetReading] = []
+    flagged: list[str] = []
+    for photo_path, sheet in zip(photos[2:], layout.sheets, strict=True):
+        photo, decoded = read_photo(photo_path, encoding)
+        check_exposure(photo, photo_path.name)
+        if photo.shape != flat.shape:
+            raise MeasurementError(
+                f"{photo_path.name}: {photo.shape[1]}x{photo.shape[0]}, but the blank light box "
+                f"{photos[1].name} is {flat.shape[1]}x{flat.shape[0]}: take every photograph "
+                "the same way"
+            )
+        precision = partial(_precision, brightness=float(level.mean()), encoding=decoded)
+        reading = measure_sheet(photo, sheet, photo_path.name, flat=flat, precision=precision)
+        if diagnostics is not None:
+            diagnostics.mkdir(parents=True, exist_ok=True)
+            draw_diagnostics(photo, reading, diagnostics / f"{photo_path.stem}-patches.png")
+        bad = [
+            f"{photo_path.name}: patch ({patch.x}, {patch.y}) of set {patch.group}"
+            for patch, patch_reading in zip(sheet.patches, reading.patches, strict=True)
+            if patch_reading.flagged
+        ]
+        if len(bad) > FLAGGED_LIMIT * len(sheet.patches):
+            raise MeasurementError(
+                f"{photo_path.name}: {len(bad)} of {len(sheet.patches)} patches are uneven (dust, "
+                "glare, blur or a moved camera); photograph it again"
+                + ("" if diagnostics else " (--diagnostics DIR draws them)")
+            )
+        flagged += bad
+        readings.append(reading)
+    # The camera: on the reference slide's known colours when there are
+    # some, else on the ColorChecker.
+    reference = layout.reference
+    camera, source = checker_model, "the ColorChecker (3 x 3)"
+    if reference is not None and reference_colours is not None:
+        reference_rgb = np.array([r.mean for r in readings[-1].patches]) * level
+        camera = fit_camera(reference_rgb, reference_colours, "thin-plate")
+        source = "the transparency reference (thin-plate spline)"
+    target = readings[:-1] if reference is not None else readings
+    rgb = np.array([r.mean for reading in target for r in reading.patches]) * level
+    patches = [p for reading in target for p in reading.sheet.patches]
+    return SessionMeasurements(
+        camera,
+        source,
+        (checker_model.fit_mean_delta_e, checker_model.fit_max_delta_e),
+        np.array([p.rgb for p in patches], dtype=int),
+        tuple(p.group for p in patches),
+        camera.xyz(rgb),
+        tuple(flagged),
+        tuple(photos),
+    )
+
+
+def _precision(ratio: np.ndarray, brightness: float, encoding: str) -> np.ndarray:
+    """Two code steps of the photograph at a flat-fielded level: JPEG's
+    blocks wander by a code or two."""
+    steps: np.ndarray = 2 * code_step(ratio * brightness, encoding) / brightness
+    return steps
+
+
+def _flat_level(flat: np.ndarray, name: str) -> np.ndarray:
+    """The bare light box's camera RGB in the middle of the frame, where
+    the lens loses nothing: the scale flat-fielded readings are put back
+    into, so that they are camera RGB again."""
+    height, width = flat.shape[:2]
+    middle = flat[
+        int(height * 0.45) : int(height * 0.55) + 1, int(width * 0.45) : int(width * 0.55) + 1
+    ].reshape(-1, 3)
+    level = np.median(middle, axis=0)
+    spread = 1.4826 * np.median(np.abs(middle - level), axis=0)
+    if (level <= 0).any() or (spread > FLAT_UNEVENNESS * level).any():
+        raise MeasurementError(
+            f"{name}: the middle of the blank light box is not evenly lit (is a slide or the "
+            "chart still on it?)"
+        )
+    result: np.ndarray = level.astype(float)
+    return result
