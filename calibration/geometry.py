@@ -193,6 +193,9 @@ def measure_sheet(
     import cv2
 
     photo = np.asarray(photo, dtype=np.float32)
+    # Found in the photograph as taken: flat-fielding leaves a hard edge
+    # where the blank frame's light ends, which would hide a blur.
+    homography, found = locate(photo, sheet, name)
     if flat is not None:
         if flat.shape != photo.shape:
             raise MeasurementError(f"{name}: the flat-field photograph has another size")
@@ -201,7 +204,6 @@ def measure_sheet(
         # to correct, and dividing by its noise would swamp the picture.
         lit = flat > 0.05 * float(np.percentile(flat, 99.5))
         photo = np.where(lit, photo / np.maximum(flat, 1e-6), 0.0).astype(np.float32)
-    homography, found = locate(photo, sheet, name)
     height, width = photo.shape[:2]
     # The photograph resampled into target coordinates, four samples per
     # target pixel, so that every patch is an axis-aligned square.

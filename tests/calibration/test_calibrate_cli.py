@@ -37,3 +37,28 @@ def test_calibrate_then_shoot_with_the_profile(tmp_path: Path, cli: Cli) -> None
     assert (tmp_path / "roll" / "frame-001.png").exists()
     bad = cli("calibrate", "-o", str(tmp_path / "x.txt"))
     assert bad.returncode == 1 and "written as .json" in bad.stderr
+
+
+def test_shoot_targets_on_the_simulated_recorder(tmp_path: Path, cli: Cli) -> None:
+    from calibration.layout import load_session
+
+    roll = tmp_path / "targets"
+    result = cli("calibrate", "--shoot-targets", str(roll))
+    assert result.returncode == 0, result.stderr
+    layout = load_session(roll / "session.json")
+    sheets = len(layout.sheets)
+    assert f"sheet {sheets} on frame {sheets}" in result.stdout
+    assert "1. the ColorChecker chart" in result.stdout
+    assert "--photos DIR" in result.stdout
+    assert sorted(p.name for p in roll.glob("target-sheet-*.png")) == [
+        f"target-sheet-{n}.png" for n in range(1, sheets + 1)
+    ]
+    # Every sheet on its own frame, three exposures each.
+    assert len(list(roll.glob("frame-*.png"))) == sheets
+    again = cli("calibrate", "--shoot-targets", str(roll))
+    assert again.returncode == 1 and "already holds a shoot" in again.stderr
+    mixed = cli("calibrate", "--shoot-targets", str(roll), "-o", str(tmp_path / "p.json"))
+    assert mixed.returncode == 1 and "--output goes with a later run" in mixed.stderr
+    stray = cli("calibrate", "-o", str(tmp_path / "p.json"), "--port", "/dev/null")
+    assert stray.returncode == 1 and "--port goes with --shoot-targets" in stray.stderr
+    assert not (tmp_path / "p.json").exists()

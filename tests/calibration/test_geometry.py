@@ -125,3 +125,27 @@ def test_a_speck_on_a_patch_is_flagged() -> None:
     reading = measure_sheet(photograph(slide, View(noise=0.002)), sheet, "dust.exr")
     flagged = [index for index, r in enumerate(reading.patches) if r.flagged]
     assert 40 in flagged and len(flagged) <= 2
+
+
+@pytest.mark.parametrize("suffix", [".jpg", ".png"])
+def test_an_eight_bit_camera_rendering_is_measured(suffix: str, tmp_path: Path) -> None:
+    from functools import partial
+
+    from calibration.measure import _precision
+    from calibration.photos import read_photo, write_photo
+
+    sheet = make_target(CHECKER)[0]
+    slide = linear(sheet.picture())
+    view = View(rotation=12.0, tilt=15.0, fill=0.55, vignetting=0.2)
+    write_photo(tmp_path / f"slide{suffix}", photograph(slide * 0.8, view))
+    write_photo(tmp_path / f"flat{suffix}", photograph(np.full_like(slide, 0.8), view))
+    photo, encoding = read_photo(tmp_path / f"slide{suffix}")
+    flat, _ = read_photo(tmp_path / f"flat{suffix}")
+    assert encoding == "srgb"
+    precision = partial(_precision, brightness=0.8, encoding=encoding)
+    reading = measure_sheet(photo, sheet, "slide", flat=flat, precision=precision)
+    truth = np.array([linear(np.array(p.rgb)) for p in sheet.patches])
+    measured = np.array([r.mean for r in reading.patches])
+    assert np.percentile(np.abs(measured - truth), 99) < 0.02
+    # Code steps and JPEG's blocks are not unevenness.
+    assert sum(r.flagged for r in reading.patches) <= 3

@@ -1,0 +1,157 @@
+"""A session's photographs that cannot be used: a missing ColorChecker
+shot, photographs in the wrong order or missing, cropped, blurred,
+overexposed; each refused with the photograph named and the problem said,
+and no profile written."""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pytest
+
+from calibration.geometry import MeasurementError
+from calibration.photos import read_photo, write_photo
+from calibration.session import SessionResult, calibrate_from_photos
+
+if TYPE_CHECKING:
+    from conftest import Cli
+
+
+def _copy(photos: Path, folder: Path) -> Path:
+    shutil.copytree(photos, folder)
+    return folder
+
+
+def _edit(folder: Path, name: str, change: Callable[[np.ndarray], np.ndarray]) -> None:
+    pixels, _ = read_photo(folder / name)
+    write_photo(folder / name, change(pixels))
+
+
+def _blur(pixels: np.ndarray) -> np.ndarray:
+    import cv2
+
+    blurred: np.ndarray = cv2.GaussianBlur(pixels, (0, 0), 6)
+    return blurred
+
+
+def _crop(pixels: np.ndarray) -> np.ndarray:
+    # The camera moved: the slide's right part is out of the frame.
+    moved = np.zeros_like(pixels)
+    moved[:, 520:] = pixels[:, :-520]
+    return moved
+
+
+CASES = {
+    "missing-colorchecker": (
+        lambda f: (f / "01-colorchecker.tif").unlink(),
+        r"missing ColorChecker shot: 02-light-box.tif: no ColorChecker found",
+    ),
+    "colorchecker-and-light-box-missing": (
+        lambda f: [(f / n).unlink() for n in ("01-colorchecker.tif", "02-light-box.tif")],
+        r"missing ColorChecker shot: the first photograph, 03-sheet-1.tif, shows target sheet 1",
+    ),
+    "a-slide-missing": (
+        lambda f: (f / "05-sheet-3.tif").unlink(),
+        r"6 photographs .* but the session needs 7, in name order: 1. the ColorChecker",
+    ),
+    "sheets-swapped": (
+        lambda f: [
+            (f / "03-sheet-1.tif").rename(f / "x.tmp"),
+            (f / "04-sheet-2.tif").rename(f / "03-sheet-1.tif"),
+            (f / "x.tmp").rename(f / "04-sheet-2.tif"),
+        ],
+        r"03-sheet-1.tif: it shows sheet 2, not sheet 1: .*wrong order",
+    ),
+    "slide-where-the-light-box-goes": (
+        lambda f: [
+            (f / "02-light-box.tif").rename(f / "x.tmp"),
+            (f / "03-sheet-1.tif").rename(f / "02-light-box.tif"),
+            (f / "x.tmp").rename(f / "03-sheet-1.tif"),
+        ],
+        r"02-light-box.tif: it shows target sheet 1 where the blank light box was expected",
+    ),
+    "cropped": (
+        lambda f: _edit(f, "04-sheet-2.tif", _crop),
+        r"04-sheet-2.tif: .*cropped",
+    ),
+    "blurred": (
+        lambda f: _edit(f, "04-sheet-2.tif", _blur),
+        r"04-sheet-2.tif: .*out of focus",
+    ),
+    "overexposed": (
+        lambda f: _edit(f, "05-sheet-3.tif", lambda p: np.clip(p * 6, 0, 1)),
+        r"05-sheet-3.tif: .*overexposed",
+    ),
+    "underexposed-colorchecker": (
+        lambda f: _edit(f, "01-colorchecker.tif", lambda p: p * 0.05),
+        r"01-colorchecker.tif: .*underexposed",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_unusable_photographs_are_refused_by_name(
+    case: str, simulated_session: tuple[SessionResult, Path], tmp_path: Path
+) -> None:
+    spoil, message = CASES[case]
+    folder = _copy(simulated_session[1], tmp_path / "photos")
+    spoil(folder)
+    with pytest.raises(MeasurementError, match=message):
+        calibrate_from_photos(folder)
+
+
+def test_the_command_writes_no_profile_from_bad_photographs(
+    simulated_session: tuple[SessionResult, Path], tmp_path: Path, cli: Cli
+) -> None:
+    folder = _copy(simulated_session[1], tmp_path / "photos")
+    (folder / "01-colorchecker.tif").unlink()
+    profile = tmp_path / "recorder.json"
+    result = cli("calibrate", "--photos", str(folder), "-o", str(profile))
+    assert result.returncode == 1
+    assert "missing ColorChecker shot: 02-light-box.tif" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not profile.exists() and not profile.with_suffix(".png").exists()
+    (folder / "session.json").unlink()
+    result = cli("calibrate", "--photos", str(folder), "-o", str(profile))
+    assert result.returncode == 1 and "no session file" in result.stderr
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    result = cli(
+        "calibrate",
+        "--photos",
+        str(empty),
+        "-o",
+        str(profile),
+        "--session",
+        str(simulated_session[1] / "session.json"),
+    )
+    assert result.returncode == 1 and "no photographs" in result.stderr
+    assert not profile.exists()
+
+
+def test_the_command_measures_a_photo_folder(
+    simulated_session: tuple[SessionResult, Path], tmp_path: Path, cli: Cli
+) -> None:
+    profile = tmp_path / "recorder.json"
+    result = cli(
+        "calibrate",
+        "--photos",
+        str(simulated_session[1]),
+        "-o",
+        str(profile),
+        "--diagnostics",
+        str(tmp_path / "diagnostics"),
+    )
+    assert result.returncode == 0, result.stderr
+    assert "camera characterised on the transparency reference" in result.stdout
+    assert "verification set (never fitted): ΔE00 mean" in result.stdout
+    assert len(list((tmp_path / "diagnostics").glob("*-patches.png"))) == 5
+    from portray.display import read_profile
+
+    # The same measurements (to rounding: another process's BLAS threads).
+    written = np.array(read_profile(profile).table_xyz)
+    assert np.allclose(written, simulated_session[0].profile.table_xyz, rtol=1e-9, atol=1e-12)
