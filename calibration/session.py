@@ -194,6 +194,17 @@ class SimulatedPhotos:
     white: np.ndarray
 
 
+def handheld_camera() -> Camera:
+    """The simulated session's camera: on a copy stand, but not quite
+    square to the light box, with a little barrel distortion, vignetting
+    and sensor noise."""
+    from calibration.sim.photo import View
+
+    return Camera(
+        view=View(rotation=1.5, tilt=4.0, distortion=-0.02, vignetting=0.15, noise=0.002, seed=7)
+    )
+
+
 def simulate_photos(
     layout: SessionLayout, folder: Path, camera: Camera | None = None, suffix: str = ".tif"
 ) -> SimulatedPhotos:
@@ -210,17 +221,22 @@ def simulate_photos(
         true_xyz,
     )
 
-    camera = camera or Camera()
+    camera = camera or handheld_camera()
+
+    def shot(number: int) -> Camera:
+        # Each exposure's own sensor noise.
+        return replace(camera, view=replace(camera.view, seed=camera.view.seed + number))
+
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as roll:
         slides = shoot_sheets(layout.pictures(), Path(roll), layout.framebuffer)
-    write_photo(folder / f"01-colorchecker{suffix}", photograph_colorchecker(camera))
-    write_photo(folder / f"02-light-box{suffix}", photograph_light_box(camera))
+    write_photo(folder / f"01-colorchecker{suffix}", photograph_colorchecker(shot(1)))
+    write_photo(folder / f"02-light-box{suffix}", photograph_light_box(shot(2)))
     truth: list[np.ndarray] = []
     for number, (sheet, densities) in enumerate(zip(layout.sheets, slides, strict=True)):
         write_photo(
             folder / f"{number + 3:02d}-sheet-{sheet.index + 1}{suffix}",
-            photograph_slide(densities, camera),
+            photograph_slide(densities, shot(number + 3)),
         )
         xyz = true_xyz(densities)
         truth.append(np.array([xyz[p.y + p.size // 2, p.x + p.size // 2] for p in sheet.patches]))
