@@ -40,3 +40,17 @@ def test_the_chart_is_found_and_the_camera_characterised(view: View) -> None:
 def test_a_photograph_without_the_chart_is_refused() -> None:
     with pytest.raises(MeasurementError, match=r"card.tif: no ColorChecker found"):
         read_colorchecker(np.full((600, 800, 3), 0.4, np.float32), "card.tif")
+
+
+def test_the_pinned_opencv_has_the_5x_interfaces_used() -> None:
+    from importlib.metadata import requires
+
+    import cv2
+
+    # What the installed portray declares (pyproject.toml's pin).
+    (pin,) = [d for d in requires("portray") or [] if d.startswith("opencv-contrib")]
+    assert pin.endswith(">=5.1,<5.2")
+    assert cv2.__version__.startswith("5.1.")
+    # 4.x's free functions are gone; these are what calibration calls.
+    assert hasattr(cv2.aruco, "ArucoDetector") and not hasattr(cv2.aruco, "detectMarkers")
+    assert hasattr(cv2.mcc, "CCheckerDetector_create")
