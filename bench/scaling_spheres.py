@@ -21,10 +21,12 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def sphere_scene(count: int, seed: int = 7) -> str:
-    """`count` spheres in a 2000-unit cube, radius chosen so that they cover
-    about the same fraction of the image whatever the count."""
+    """`count` spheres in a 2000-unit cube, their radius shrinking as
+    1/sqrt(count) so that their total projected area, and so the share of
+    the picture they cover (before overlaps), is the same whatever the
+    count: 10 spheres of radius 278.5, 10,000 of radius 8.8."""
     rng = random.Random(seed)
-    radius = 600 / count ** (1 / 3)
+    radius = 600 / 10 ** (1 / 3) * (10 / count) ** 0.5
     lines = [
         "camera at (0, 0, 6000)",
         "ambient intensity 0.2 white",

@@ -77,7 +77,8 @@ impl Bvh {
         };
         if !items.is_empty() {
             let count = items.len();
-            bvh.build_node(bounds, &mut items, 0, count);
+            let centres: Vec<Vector3> = bounds.iter().map(|b| (b.min + b.max) * 0.5).collect();
+            bvh.build_node(bounds, &centres, &mut items, 0, count);
             bvh.root_bounds = bvh.nodes[0].bounds;
             bvh.collapse(0);
             bvh.nodes = Vec::new();
@@ -214,14 +215,22 @@ impl Bvh {
     fn build_node(
         &mut self,
         bounds: &[Bounds3],
+        centres: &[Vector3],
         items: &mut [u32],
         start: usize,
         end: usize,
     ) -> u32 {
         let slice = &mut items[start..end];
-        let node_bounds = slice
-            .iter()
-            .fold(Bounds3::EMPTY, |acc, &i| acc.union(&bounds[i as usize]));
+        // The node's box and its items' centroids' box, in one pass.
+        let (node_bounds, centroid_bounds) =
+            slice
+                .iter()
+                .fold((Bounds3::EMPTY, Bounds3::EMPTY), |(boxes, points), &i| {
+                    (
+                        boxes.union(&bounds[i as usize]),
+                        points.union(&Bounds3::from_point(centres[i as usize])),
+                    )
+                });
         let index = self.nodes.len() as u32;
         self.nodes.push(Node {
             bounds: node_bounds,
@@ -240,13 +249,7 @@ impl Bvh {
             make_leaf(self, slice);
             return index;
         }
-        let centre = |i: u32| {
-            let b = &bounds[i as usize];
-            (b.min + b.max) * 0.5
-        };
-        let centroid_bounds = slice.iter().fold(Bounds3::EMPTY, |acc, &i| {
-            acc.union(&Bounds3::from_point(centre(i)))
-        });
+        let centre = |i: u32| centres[i as usize];
         let extent = centroid_bounds.max - centroid_bounds.min;
         let axis = if extent.x >= extent.y && extent.x >= extent.z {
             0
@@ -309,8 +312,8 @@ impl Bvh {
             slice.sort_by(|&a, &b| component(centre(a)).total_cmp(&component(centre(b))));
             middle = slice.len() / 2;
         }
-        let left = self.build_node(bounds, items, start, start + middle);
-        let right = self.build_node(bounds, items, start + middle, end);
+        let left = self.build_node(bounds, centres, items, start, start + middle);
+        let right = self.build_node(bounds, centres, items, start + middle, end);
         let node = &mut self.nodes[index as usize];
         node.first = left;
         node.second = right;
