@@ -59,16 +59,20 @@ def main() -> None:
         ),
     }
     with tempfile.TemporaryDirectory() as name:
-        scenes = {}
+        paths = {}
         for count in (10, 10_000):
-            path = Path(name) / f"spheres{count}.scn"
-            path.write_text(sphere_scene(count))
-            scenes[count] = compiled_from_file(path)
+            paths[count] = Path(name) / f"spheres{count}.scn"
+            paths[count].write_text(sphere_scene(count))
+            compiled_from_file(paths[count])  # the .csd, compiled once
         for label, settings in variants.items():
             times: dict[int, list[float]] = {10: [], 10_000: []}
             rays: dict[int, int] = {}
             for _ in range(arguments.runs):
-                for count, compiled in scenes.items():
+                for count, path in paths.items():
+                    # A fresh scene each run, as `portray render` has: the
+                    # render time includes building its world (the BVH),
+                    # which a scene keeps after its first render.
+                    compiled = compiled_from_file(path)
                     result = portray.rendering.render_compiled(compiled, settings)
                     times[count].append(result.seconds)
                     rays[count] = sum(v for k, v in result.counters.items() if k.endswith("_rays"))

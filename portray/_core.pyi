@@ -48,6 +48,7 @@ def render(
     depth_threshold: float,
     threads: int,
     tile_size: int,
+    region: tuple[int, int, int, int] | None = None,
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[bytes, dict[str, int]]: ...
 def rle_encode(pixels: bytes, width: int) -> bytes: ...

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from portray.display import DeviceProfile, DisplayOptions
+    from portray.progress import ProgressBar
+    from portray.rendering import RenderResult, RenderSettings
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -127,6 +129,20 @@ def build_parser() -> argparse.ArgumentParser:
         default=0,
         metavar="N",
         help="worker threads (default: all cores)",
+    )
+    render_parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="render on a Dask cluster: tcp://HOST:8786 (a running `dask scheduler`), or "
+        "local[:N] to start N worker processes here; the image is bit-identical",
+    )
+    render_parser.add_argument(
+        "--unit",
+        type=_positive_int,
+        default=None,
+        metavar="PIXELS",
+        help="with --scheduler: the side of a work unit (default: the largest of 512, 256, "
+        "128, 64 that gives each worker four)",
     )
     _add_display_options(render_parser, source=False)
     render_parser.add_argument(
@@ -348,7 +364,10 @@ def _render(arguments: argparse.Namespace) -> int:
     )
     bar = ProgressBar(f"rendering {Path(arguments.scene).name}")
     try:
-        result = render(arguments.scene, settings, progress=bar)
+        if arguments.scheduler is None:
+            result = render(arguments.scene, settings, progress=bar)
+        else:
+            result = _render_on_cluster(arguments, settings, bar)
     finally:
         bar.close()
     attributes = {
@@ -376,6 +395,21 @@ def _render(arguments: argparse.Namespace) -> int:
             f"{counters['refined_pixels']} pixels refined"
         )
     return EXIT_OK
+
+
+def _render_on_cluster(
+    arguments: argparse.Namespace, settings: RenderSettings, bar: ProgressBar
+) -> RenderResult:
+    from portray.distributed import Cluster
+    from portray.rendering import load_compiled
+
+    compiled = load_compiled(arguments.scene)
+    with Cluster(arguments.scheduler) as cluster:
+        link = cluster.dashboard_link
+        if link and not arguments.quiet:
+            print(f"Dask dashboard: {link}", file=sys.stderr)
+        [result] = cluster.render([(compiled, settings)], progress=bar, unit=arguments.unit)
+    return result
 
 
 def _convert(arguments: argparse.Namespace) -> int:

@@ -50,6 +50,10 @@ class RenderSettings:
     threads: int = 0
     """0: one per core."""
     tile_size: int = 16
+    region: tuple[int, int, int, int] | None = None
+    """Only this part of the image, ``(x, y, width, height)`` in pixels from
+    the top left (a distributed render's work unit); every pixel comes out
+    exactly as in the whole image."""
 
     def __post_init__(self) -> None:
         if self.width < 1 or self.height < 1:
@@ -72,6 +76,13 @@ class RenderSettings:
             )
         if self.tile_size < 1:
             raise ValueError(f"the tile size must be >= 1, not {self.tile_size}")
+        if self.region is not None:
+            x, y, width, height = self.region
+            if not (0 <= x < x + width <= self.width and 0 <= y < y + height <= self.height):
+                raise ValueError(
+                    f"the region {width}x{height} at ({x}, {y}) is not inside the "
+                    f"{self.width}x{self.height} image"
+                )
 
     def describe(self) -> str:
         aa = (
@@ -126,10 +137,12 @@ def render_compiled(
         depth_threshold=settings.depth_threshold,
         threads=settings.threads,
         tile_size=settings.tile_size,
+        region=settings.region,
         progress=progress,
     )
     seconds = time.perf_counter() - started
-    xyz = np.frombuffer(data, dtype="<f4").reshape(settings.height, settings.width, 3).copy()
+    _, _, width, height = settings.region or (0, 0, settings.width, settings.height)
+    xyz = np.frombuffer(data, dtype="<f4").reshape(height, width, 3).copy()
     return RenderResult(xyz, bands.white_xyz, counters, settings, seconds)
 
 
@@ -139,15 +152,20 @@ def render(
     progress: Callable[[int, int], object] | None = None,
 ) -> RenderResult:
     """Renders a ``.scn`` (compiled first if its ``.csd`` is stale) or a ``.csd``."""
+    return render_compiled(load_compiled(path), settings, progress)
+
+
+def load_compiled(path: str | os.PathLike[str]) -> _core.CompiledScene:
+    """The compiled scene of a ``.scn`` (compiled first if its ``.csd`` is
+    stale) or a ``.csd``."""
     from portray.compiler import compile_scene
     from portray.scene.loader import compiled_from_csd
 
     path = Path(path)
     if path.suffix.lower() == ".csd":
-        return render_compiled(compiled_from_csd(path), settings, progress)
+        return compiled_from_csd(path)
     compiled = compile_scene(path)
-    scene = compiled.scene if compiled.scene is not None else compiled_from_csd(compiled.csd)
-    return render_compiled(scene, settings, progress)
+    return compiled.scene if compiled.scene is not None else compiled_from_csd(compiled.csd)
 
 
 def render_text(

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -26,14 +27,22 @@ def add_commands(commands: Any, positive_int: Any) -> None:
             "are written to the roll folder."
         ),
     )
-    shoot.add_argument("scene", help="a scene description (.scn) or compiled scene (.csd)")
+    shoot.add_argument(
+        "scenes",
+        nargs="+",
+        metavar="SCENE",
+        help="scene descriptions (.scn) or compiled scenes (.csd): each is one picture of the "
+        "roll, shot on --frames frames",
+    )
     shoot.add_argument("--recorder", choices=("matrix3000",), default="matrix3000")
     shoot.add_argument("--framebuffer", choices=("comtal", "fb8"), default="comtal")
     shoot.add_argument("--port", metavar="URL", help="the recorder's serial port (real hardware)")
     shoot.add_argument("--framebuffer-port", metavar="URL", help="a real 8-bit frame buffer's port")
     shoot.add_argument("--framebuffer-usb", metavar="VID:PID", help="a real Comtal's USB ids")
     shoot.add_argument("--profile", metavar="FILE", help="the recorder's display profile")
-    shoot.add_argument("--frames", type=positive_int, default=1, help="slides to shoot (default 1)")
+    shoot.add_argument(
+        "--frames", type=positive_int, default=1, help="slides of each scene (default 1)"
+    )
     shoot.add_argument("--roll", metavar="DIR", help="the roll folder (default SCENE-roll)")
     shoot.add_argument("--resume", action="store_true", help="finish a shoot cut short")
     shoot.add_argument(
@@ -43,21 +52,28 @@ def add_commands(commands: Any, positive_int: Any) -> None:
         metavar="X",
         help="run the simulated recorder's clock X times real time (default 1)",
     )
+    shoot.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="render on a Dask cluster: tcp://HOST:8786, or local[:N] for N worker processes "
+        "here (every render finishes before the first exposure)",
+    )
     shoot.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     shoot.set_defaults(handler=run_shoot)
 
 
 def run_shoot(arguments: argparse.Namespace) -> int:
+    import numpy as np
+
     from devices.errors import DeviceError
     from portray.display import load_profile, xyz_to_device_codes
     from portray.progress import ProgressBar
-    from portray.rendering import RenderSettings, render
     from recorder.films import DEFAULT_FILM, film_type
     from recorder.journal import Journal
     from recorder.shoot import Shoot, roll_summary, write_roll_files
 
-    scene = Path(arguments.scene)
-    roll = Path(arguments.roll) if arguments.roll else Path(f"{scene.stem}-roll")
+    scenes = [Path(name) for name in arguments.scenes]
+    roll = Path(arguments.roll) if arguments.roll else Path(f"{scenes[0].stem}-roll")
     journal = Journal.open(roll)
     header = journal.header()
     if header is not None and not arguments.resume:
@@ -68,34 +84,41 @@ def run_shoot(arguments: argparse.Namespace) -> int:
     if arguments.resume and header is None:
         raise PortrayError(f"{roll}: there is no shoot here to resume")
     if header is not None:
-        if header.get("scene") != str(scene):
+        # Journals before several scenes per roll name one "scene".
+        shot = header.get("scenes") or [header.get("scene")]
+        if shot != [str(scene) for scene in scenes]:
             raise PortrayError(
-                f"{roll}: this roll holds a shoot of {header.get('scene')}, not {scene}"
+                f"{roll}: this roll holds a shoot of {', '.join(map(str, shot))}, not "
+                + ", ".join(map(str, scenes))
             )
-        arguments.frames = header["pictures"]
+        arguments.frames = header["pictures"] // len(scenes)
         arguments.framebuffer = header.get("framebuffer", arguments.framebuffer)
         arguments.profile = header.get("profile") or arguments.profile
     if not (arguments.sim_speed > 0):
         raise PortrayError("--sim-speed must be positive")
     profile = load_profile(arguments.profile or "film-recorder")
-    bar = ProgressBar(f"rendering {scene.name}")
-    try:
-        result = render(str(scene), RenderSettings(width=512, height=512), progress=bar)
-    finally:
-        bar.close()
+    # Every picture is rendered before anything is exposed.
+    results = _render_all(scenes, arguments.scheduler)
     # The roll folder appears only once there is a picture to shoot.
     roll.mkdir(parents=True, exist_ok=True)
     _log_to(roll / "shoot.log")
     # Frame buffers hold 8 bits per channel, whatever the profile's depth.
-    codes = xyz_to_device_codes(result.xyz, profile, result.white, bits=8)
+    pictures = len(scenes) * arguments.frames
+    codes = np.stack(
+        [
+            xyz_to_device_codes(result.xyz, profile, result.white, bits=8)
+            for result in results
+            for _ in range(arguments.frames)
+        ]
+    )
     film = film_type(DEFAULT_FILM)
     rig = _rig(arguments, roll)
-    exposures = ProgressBar(f"exposing {arguments.frames} frame(s)")
+    exposures = ProgressBar(f"exposing {pictures} frame(s)")
     done = [0]
 
     def exposed() -> None:
         done[0] += 1
-        exposures(done[0], 3 * arguments.frames)
+        exposures(done[0], 3 * pictures)
 
     try:
         with rig:
@@ -103,12 +126,12 @@ def run_shoot(arguments: argparse.Namespace) -> int:
                 rig.recorder,
                 rig.framebuffer,
                 journal,
-                codes,
-                arguments.frames,
+                codes if pictures > 1 else codes[0],
+                pictures,
                 film,
                 on_exposure=exposed,
                 description={
-                    "scene": str(scene),
+                    "scenes": [str(scene) for scene in scenes],
                     "framebuffer": arguments.framebuffer,
                     "profile": arguments.profile,
                 },
@@ -132,8 +155,42 @@ def run_shoot(arguments: argparse.Namespace) -> int:
         )
         spoiled = f"; spoiled frames {sorted(outcome.spoiled)}" if outcome.spoiled else ""
         slides = f"; developed slides in {roll}" if written else ""
-        print(f"shot {scene.name}: {frames}{spoiled}{slides}")
+        names = ", ".join(scene.name for scene in scenes)
+        print(f"shot {names}: {frames}{spoiled}{slides}")
     return 0
+
+
+def _render_all(scenes: list[Path], scheduler: str | None) -> list[Any]:
+    """Every scene at the frame buffer's 512 x 512, in process or on a Dask
+    cluster; nothing is returned unless every render is complete."""
+    from portray.progress import ProgressBar
+    from portray.rendering import RenderSettings, load_compiled, render_compiled
+
+    settings = RenderSettings(width=512, height=512)
+    compiled = [load_compiled(scene) for scene in scenes]
+    label = f"rendering {scenes[0].name}" + (
+        f" and {len(scenes) - 1} more" if len(scenes) > 1 else ""
+    )
+    bar = ProgressBar(label)
+    try:
+        if scheduler is None:
+            results = []
+            for number, scene in enumerate(compiled):
+
+                def progress(done: int, total: int, number: int = number) -> None:
+                    bar(number * total + done, len(compiled) * total)
+
+                results.append(render_compiled(scene, settings, progress=progress))
+            return results
+        from portray.distributed import Cluster
+
+        with Cluster(scheduler) as cluster:
+            link = cluster.dashboard_link
+            if link and bar.enabled:
+                print(f"Dask dashboard: {link}", file=sys.stderr)
+            return cluster.render([(scene, settings) for scene in compiled], progress=bar)
+    finally:
+        bar.close()
 
 
 def _rig(arguments: argparse.Namespace, roll: Path) -> Any:

@@ -21,6 +21,23 @@ use pyo3::types::PyDict;
 #[pyclass(frozen, module = "portray._core")]
 pub struct CompiledScene {
     pub scene: Scene,
+    /// The renderer's world, built at the first render and kept, so that
+    /// rendering the scene part by part builds it once.
+    pub world: std::sync::OnceLock<portray_core::render::World>,
+}
+
+impl CompiledScene {
+    pub fn new(scene: Scene) -> CompiledScene {
+        CompiledScene {
+            scene,
+            world: std::sync::OnceLock::new(),
+        }
+    }
+
+    pub fn world(&self) -> &portray_core::render::World {
+        self.world
+            .get_or_init(|| portray_core::render::World::new(&self.scene))
+    }
 }
 
 #[pymethods]
@@ -71,7 +88,7 @@ impl CompiledScene {
         }
         self.scene
             .transformed(scale, rotation, translation)
-            .map(|scene| CompiledScene { scene })
+            .map(CompiledScene::new)
             .ok_or_else(|| {
                 pyo3::exceptions::PyValueError::new_err(
                     "the transformed scene does not fit in 64-bit floats",
@@ -94,7 +111,7 @@ impl CompiledScene {
 fn compile_file(py: Python<'_>, path: PathBuf, display: String) -> PyResult<CompiledScene> {
     let result = py.allow_threads(|| scene::compile_file(&path, &display));
     result
-        .map(|scene| CompiledScene { scene })
+        .map(CompiledScene::new)
         .map_err(|error| errors::scene_error(py, &error))
 }
 
@@ -108,7 +125,7 @@ fn compile_text(
 ) -> PyResult<CompiledScene> {
     let result = py.allow_threads(|| scene::compile_text(&text, &display, &directory));
     result
-        .map(|scene| CompiledScene { scene })
+        .map(CompiledScene::new)
         .map_err(|error| errors::scene_error(py, &error))
 }
 
@@ -124,7 +141,7 @@ fn read_csd(
     let result =
         py.allow_threads(|| csd::read_csd(&text, &display, directory.as_deref().map(Path::new)));
     result
-        .map(|scene| CompiledScene { scene })
+        .map(CompiledScene::new)
         .map_err(|error| errors::csd_error(py, &error))
 }
 

@@ -5,7 +5,8 @@
 use std::time::Duration;
 
 use portray_core::render::{
-    self as core_render, AntiAliasing, RenderControl, RenderError, RenderSettings, SpectralInput,
+    self as core_render, AntiAliasing, Region, RenderControl, RenderError, RenderSettings,
+    SpectralInput,
 };
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
@@ -19,7 +20,7 @@ use crate::CompiledScene;
 #[pyo3(signature = (
     scene, *, xyz_weights, materials, lights, ambient, background,
     width, height, aa_threshold, aa_depth, max_depth, depth_threshold, threads, tile_size,
-    progress=None,
+    region=None, progress=None,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn render<'py>(
@@ -38,6 +39,7 @@ pub fn render<'py>(
     depth_threshold: f64,
     threads: usize,
     tile_size: u32,
+    region: Option<(u32, u32, u32, u32)>,
     progress: Option<PyObject>,
 ) -> PyResult<(Bound<'py, PyBytes>, Bound<'py, PyDict>)> {
     let input = SpectralInput {
@@ -58,12 +60,25 @@ pub fn render<'py>(
         depth_threshold,
         threads,
         tile_size,
+        region: region.map(|(x, y, width, height)| Region {
+            x,
+            y,
+            width,
+            height,
+        }),
     };
     let compiled = scene.get();
     let control = RenderControl::default();
     let outcome: PyResult<core_render::Image> = std::thread::scope(|scope| {
-        let worker =
-            scope.spawn(|| core_render::render(&compiled.scene, &input, &settings, &control));
+        let worker = scope.spawn(|| {
+            core_render::render_in(
+                compiled.world(),
+                &compiled.scene,
+                &input,
+                &settings,
+                &control,
+            )
+        });
         let stop = |error: PyErr| {
             control
                 .cancel

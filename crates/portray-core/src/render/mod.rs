@@ -61,6 +61,30 @@ pub struct RenderSettings {
     /// Worker threads; 0 lets rayon choose.
     pub threads: usize,
     pub tile_size: u32,
+    /// Only this part of the image (a distributed render's work unit);
+    /// `None` for all of it. Every pixel comes out exactly as in the whole.
+    pub region: Option<Region>,
+}
+
+/// A rectangle of pixels: left column, top row, width and height.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Region {
+    pub x: u32,
+    pub y: u32,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl RenderSettings {
+    /// The part of the image rendered.
+    pub fn region(&self) -> Region {
+        self.region.unwrap_or(Region {
+            x: 0,
+            y: 0,
+            width: self.width,
+            height: self.height,
+        })
+    }
 }
 
 impl Default for RenderSettings {
@@ -76,6 +100,7 @@ impl Default for RenderSettings {
             depth_threshold: 1.0 / 512.0,
             threads: 0,
             tile_size: 16,
+            region: None,
         }
     }
 }
@@ -120,11 +145,26 @@ pub fn render(
     settings: &RenderSettings,
     control: &RenderControl,
 ) -> Result<Image, RenderError> {
+    render_in(&World::new(scene), scene, input, settings, control)
+}
+
+/// As [`render`], with the scene's world (its geometry and bounding volume
+/// hierarchy) built once beforehand: what renders of many parts of one
+/// scene share. `world` must be `World::new(scene)`.
+pub fn render_in(
+    world: &World,
+    scene: &Scene,
+    input: &SpectralInput,
+    settings: &RenderSettings,
+    control: &RenderControl,
+) -> Result<Image, RenderError> {
     validate(scene, input, settings)?;
     let bands = input.bands();
     macro_rules! dispatch {
         ($($capacity:literal),*) => {
-            $(if bands <= $capacity { return render_with::<$capacity>(scene, input, settings, control); })*
+            $(if bands <= $capacity {
+                return render_with::<$capacity>(world, scene, input, settings, control);
+            })*
         };
     }
     dispatch!(1, 3, 4, 8, 16, 32, 64, 128, 512);
@@ -192,6 +232,19 @@ fn validate(
     if settings.tile_size == 0 {
         return invalid("the tile size must be at least 1".into());
     }
+    if let Some(region) = settings.region {
+        let fits = |start: u32, length: u32, whole: u32| {
+            length > 0 && start.checked_add(length).is_some_and(|end| end <= whole)
+        };
+        if !fits(region.x, region.width, settings.width)
+            || !fits(region.y, region.height, settings.height)
+        {
+            return invalid(format!(
+                "the region {}x{} at ({}, {}) is not inside the {}x{} image",
+                region.width, region.height, region.x, region.y, settings.width, settings.height
+            ));
+        }
+    }
     if let Some(aa) = settings.antialiasing {
         if aa.threshold.is_nan() || aa.threshold < 0.0 || aa.depth == 0 || aa.depth > 6 {
             return invalid("anti-aliasing needs a threshold >= 0 and a depth of 1 to 6".into());
@@ -208,16 +261,16 @@ struct Tile {
 }
 
 fn render_with<const N: usize>(
+    world: &World,
     scene: &Scene,
     input: &SpectralInput,
     settings: &RenderSettings,
     control: &RenderControl,
 ) -> Result<Image, RenderError> {
-    let world = World::new(scene);
     let lighting = Lighting::<N>::new(scene, input);
     let camera = PinholeCamera::new(&scene.camera, settings.width, settings.height);
     let integrator = Integrator {
-        world: &world,
+        world,
         lighting: &lighting,
         max_depth: settings.max_depth,
         depth_threshold: settings.depth_threshold,
@@ -225,14 +278,15 @@ fn render_with<const N: usize>(
     let media = integrator.media_at(camera.position());
 
     let size = settings.tile_size;
+    let region = settings.region();
     let mut tiles = Vec::new();
-    for y in (0..settings.height).step_by(size as usize) {
-        for x in (0..settings.width).step_by(size as usize) {
+    for y in (region.y..region.y + region.height).step_by(size as usize) {
+        for x in (region.x..region.x + region.width).step_by(size as usize) {
             tiles.push(Tile {
                 x,
                 y,
-                width: size.min(settings.width - x),
-                height: size.min(settings.height - y),
+                width: size.min(region.x + region.width - x),
+                height: size.min(region.y + region.height - y),
             });
         }
     }
@@ -271,16 +325,17 @@ fn render_with<const N: usize>(
     let results = pool.install(work);
 
     let mut image = Image {
-        width: settings.width,
-        height: settings.height,
-        xyz: vec![0.0; settings.width as usize * settings.height as usize * 3],
+        width: region.width,
+        height: region.height,
+        xyz: vec![0.0; region.width as usize * region.height as usize * 3],
         counters: Counters::default(),
     };
     for (tile, result) in tiles.iter().zip(results) {
         let (pixels, counters) = result.ok_or(RenderError::Cancelled)?;
         image.counters += counters;
         for row in 0..tile.height {
-            let start = (((tile.y + row) * settings.width + tile.x) * 3) as usize;
+            let start =
+                (((tile.y - region.y + row) * region.width + tile.x - region.x) * 3) as usize;
             let source = (row * tile.width * 3) as usize;
             image.xyz[start..start + (tile.width * 3) as usize]
                 .copy_from_slice(&pixels[source..source + (tile.width * 3) as usize]);

@@ -1,0 +1,319 @@
+"""Rendering on a Dask cluster (``dask.distributed``): frames cut into
+square work units (tiles), each rendered by a worker with one thread and
+put back in place, so that the image is bit-identical to the in-process
+render (the core renders every pixel the same whatever part of the image
+it is asked for).
+
+Each scene travels once per worker: its compiled description (``.csd``
+text, which reads back to the very same scene) is scattered to every
+worker, and each worker parses it once and keeps it while it renders that
+scene's tiles. A worker that dies loses only the tiles it was rendering;
+the scheduler gives them to another worker. Dask is optional: ``pip
+install 'portray[cluster]'``.
+
+Examples
+--------
+>>> with Cluster("local:2") as cluster:  # doctest: +SKIP
+...     [result] = cluster.render([(compiled, RenderSettings())])
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import logging
+import re
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from portray import _core
+from portray.errors import PortrayError
+from portray.rendering import RenderResult, RenderSettings
+
+UNIT_SIDES = (512, 256, 128, 64)
+"""Sides a work unit may have, in pixels: the largest that still gives
+every worker four units to take (so that a slow or lost worker holds up
+little) is used. A unit has a fixed cost of about 3 ms (the scheduler, the
+world built again, the spectra; bench/distributed_overhead.py), so big
+frames want big units: 4096 x 4096 glass8 on two workers took 10.1 s in
+128-pixel units and 5.8 s in 512-pixel ones."""
+UNITS_PER_WORKER = 4
+CONNECT_TIMEOUT = 10.0
+_LOCAL = re.compile(r"local(?::(\d+))?")
+
+
+class ClusterError(PortrayError):
+    """The cluster cannot be reached, or went away during the work."""
+
+
+def parse_scheduler(text: str) -> tuple[str, int]:
+    """``("local", workers)`` for ``local`` / ``local:N``, else
+    ``(address, 0)`` for a running scheduler (``tcp://HOST:8786``)."""
+    match = _LOCAL.fullmatch(text)
+    if match:
+        workers = int(match.group(1)) if match.group(1) else 0
+        if match.group(1) and workers < 1:
+            raise PortrayError(f"--scheduler {text}: local:N needs at least one worker")
+        return "local", workers
+    if "://" not in text and ":" not in text:
+        raise PortrayError(
+            f"--scheduler {text!r}: expected a scheduler address such as tcp://HOST:8786, "
+            "or local[:N]"
+        )
+    return text, 0
+
+
+def choose_unit(sizes: Sequence[tuple[int, int]], workers: int) -> int:
+    """The work unit's side for frames of ``sizes`` on ``workers`` workers."""
+    for side in UNIT_SIDES:
+        count = sum(len(units_of(width, height, side)) for width, height in sizes)
+        if count >= UNITS_PER_WORKER * max(workers, 1):
+            return side
+    return UNIT_SIDES[-1]
+
+
+def units_of(width: int, height: int, side: int) -> list[tuple[int, int, int, int]]:
+    """The work units covering a ``width`` x ``height`` frame, row by row:
+    ``(x, y, width, height)``."""
+    return [
+        (x, y, min(side, width - x), min(side, height - y))
+        for y in range(0, height, side)
+        for x in range(0, width, side)
+    ]
+
+
+def _dask() -> Any:
+    try:
+        import distributed
+    except ImportError:
+        raise PortrayError(
+            "--scheduler needs Dask's distributed scheduler, which is not installed: "
+            "pip install 'portray[cluster]' (on this machine and every worker)"
+        ) from None
+    return distributed
+
+
+@dataclass(frozen=True)
+class _Scene:
+    """What a worker needs to rebuild a scene: its ``.csd`` text, the folder
+    its relative names are read from, and a key for the worker's cache."""
+
+    key: str
+    csd: str
+    directory: str
+
+
+# A worker's parsed scenes, by key: parsed once, reused for every unit.
+_WORKER_SCENES: dict[str, _core.CompiledScene] = {}
+_WORKER_SCENES_KEPT = 4
+
+
+def _render_unit(scene: _Scene, settings: RenderSettings) -> tuple[np.ndarray, dict[str, int]]:
+    """Runs on a worker: one unit of one frame."""
+    from portray.rendering import render_compiled
+
+    compiled = _WORKER_SCENES.get(scene.key)
+    if compiled is None:
+        compiled = _core.read_csd(scene.csd, f"{scene.key[:12]}.csd", scene.directory)
+        while len(_WORKER_SCENES) >= _WORKER_SCENES_KEPT:
+            _WORKER_SCENES.pop(next(iter(_WORKER_SCENES)))
+        _WORKER_SCENES[scene.key] = compiled
+    result = render_compiled(compiled, settings)
+    return result.xyz, result.counters
+
+
+def _worker_version() -> str:
+    import portray
+
+    return portray.__version__
+
+
+class Cluster:
+    """A connection to a Dask cluster (``tcp://HOST:PORT``), or a
+    ``LocalCluster`` of worker processes started here (``local[:N]``; N
+    defaults to one per core). A context manager; closing it stops a local
+    cluster."""
+
+    def __init__(self, scheduler: str, timeout: float | None = None) -> None:
+        distributed = _dask()
+        timeout = timeout if timeout is not None else _connect_timeout()
+        address, workers = parse_scheduler(scheduler)
+        # Quiet: Dask logs a lost worker or connection as it recovers, which
+        # is not portray's output; what cannot be recovered is reported.
+        for name in list(logging.root.manager.loggerDict):
+            if name.split(".")[0] in ("distributed", "tornado", "asyncio"):
+                logging.getLogger(name).setLevel(logging.CRITICAL)
+        for name in ("distributed", "tornado", "asyncio"):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+        self.scheduler = scheduler
+        self._local: Any = None
+        try:
+            if address == "local":
+                import os
+
+                self._local = distributed.LocalCluster(
+                    n_workers=workers or os.cpu_count() or 1,
+                    threads_per_worker=1,
+                    processes=True,
+                    scheduler_port=0,
+                    dashboard_address=":0",
+                    silence_logs=logging.ERROR,
+                )
+                self.client = distributed.Client(self._local, timeout=timeout)
+            else:
+                self.client = distributed.Client(address, timeout=timeout)
+        except (OSError, TimeoutError) as error:
+            self.close()
+            raise ClusterError(
+                f"cannot reach the Dask scheduler at {scheduler}: {error} (is "
+                "`dask scheduler` running there, and the port open?)"
+            ) from None
+        self._check_workers()
+
+    def _check_workers(self) -> None:
+        import portray
+
+        try:
+            versions = self.client.run(_worker_version)
+        except Exception as error:  # a worker without portray cannot unpickle the call
+            raise ClusterError(
+                f"a worker of {self.scheduler} cannot run portray ({type(error).__name__}: "
+                f"{error}): install portray {portray.__version__} on every worker"
+            ) from None
+        wrong = {w: v for w, v in versions.items() if v != portray.__version__}
+        if wrong:
+            listed = ", ".join(f"{w} has {v}" for w, v in sorted(wrong.items()))
+            raise ClusterError(
+                f"every worker needs portray {portray.__version__} (bit-identical images): "
+                + listed
+            )
+
+    @property
+    def dashboard_link(self) -> str | None:
+        """The Dask dashboard's address, when the scheduler serves one."""
+        try:
+            services = self.client.scheduler_info().get("services", {})
+        except Exception:
+            return None
+        # Without bokeh a scheduler lists the service but serves no pages.
+        serves = "dashboard" in services and (self._local is None or _has_dashboard())
+        return str(self.client.dashboard_link) if serves else None
+
+    @property
+    def workers(self) -> int:
+        return len(self.client.scheduler_info().get("workers", {}))
+
+    def close(self) -> None:
+        client = getattr(self, "client", None)
+        if client is not None:
+            # A scheduler already gone leaves nothing to close.
+            with contextlib.suppress(Exception):
+                client.close(timeout=5)
+        if self._local is not None:
+            self._local.close()
+            self._local = None
+
+    def __enter__(self) -> Cluster:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
+
+    def render(
+        self,
+        frames: Sequence[tuple[_core.CompiledScene, RenderSettings]],
+        progress: Callable[[int, int], object] | None = None,
+        unit: int | None = None,
+    ) -> list[RenderResult]:
+        """Renders every frame; one progress count over all their units
+        (of side ``unit``, or chosen by :func:`choose_unit`). Results come
+        in the frames' order, each as the in-process render would give it
+        (``seconds`` is the wall time of the whole job)."""
+        distributed = _dask()
+        started = time.perf_counter()
+        if unit is None:
+            unit = choose_unit([(s.width, s.height) for _, s in frames], self.workers)
+        # Each distinct scene once, to every worker.
+        scenes: dict[str, Any] = {}
+        keys = []
+        for compiled, _ in frames:
+            csd = compiled.to_csd()
+            key = hashlib.sha256(csd.encode()).hexdigest()
+            keys.append(key)
+            if key not in scenes:
+                scene = _Scene(key, csd, ".")
+                scenes[key] = self.client.scatter(scene, broadcast=True, hash=False)
+        # Every unit of every frame, one thread each.
+        work: dict[Any, tuple[int, tuple[int, int, int, int]]] = {}
+        for index, ((_, settings), key) in enumerate(zip(frames, keys, strict=True)):
+            for region in units_of(settings.width, settings.height, unit):
+                unit_settings = replace(settings, region=region, threads=1)
+                future = self.client.submit(
+                    _render_unit,
+                    scenes[key],
+                    unit_settings,
+                    key=f"portray-unit-{index}-{region[0]}-{region[1]}-{key[:16]}",
+                    retries=2,
+                    pure=False,
+                )
+                work[future] = (index, region)
+        images = [
+            np.zeros((settings.height, settings.width, 3), dtype=np.float32)
+            for _, settings in frames
+        ]
+        counters: list[dict[str, int]] = [{} for _ in frames]
+        done = 0
+        try:
+            for future in distributed.as_completed(list(work)):
+                index, (x, y, width, height) = work[future]
+                try:
+                    xyz, unit_counters = future.result()
+                except ValueError as error:
+                    raise PortrayError(str(error)) from None
+                images[index][y : y + height, x : x + width] = xyz
+                for name, value in unit_counters.items():
+                    counters[index][name] = counters[index].get(name, 0) + value
+                done += 1
+                if progress is not None:
+                    progress(done, len(work))
+        except PortrayError:
+            self.client.cancel(list(work))
+            raise
+        except Exception as error:
+            self.client.cancel(list(work))
+            raise ClusterError(
+                f"the render on {self.scheduler} stopped after {done} of {len(work)} units: "
+                f"{type(error).__name__}: {error}"
+            ) from None
+        seconds = time.perf_counter() - started
+        from portray.spectral import SpectralBands
+
+        return [
+            RenderResult(image, SpectralBands(settings.bands).white_xyz, count, settings, seconds)
+            for image, count, (_, settings) in zip(images, counters, frames, strict=True)
+        ]
+
+
+def _connect_timeout() -> float:
+    """Dask's own setting when the user gave one
+    (``DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT``), else 10 s: Dask's 30 s
+    default is long to wait for a scheduler that is not there."""
+    import os
+
+    if "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT" not in os.environ:
+        return CONNECT_TIMEOUT
+    import dask
+    from dask.utils import parse_timedelta
+
+    seconds = parse_timedelta(dask.config.get("distributed.comm.timeouts.connect"), "s")
+    return float(seconds) if seconds is not None else CONNECT_TIMEOUT
+
+
+def _has_dashboard() -> bool:
+    from importlib.util import find_spec
+
+    return find_spec("bokeh") is not None
