@@ -63,7 +63,7 @@ def main() -> None:
         in_place = (time.perf_counter() - started) / 50
         print(
             f"a 1x1 unit: {per_unit * 1e3:.2f} ms through the cluster (200 queued), of which "
-            f"{in_place * 1e3:.2f} ms is the render call itself (world build, spectra)"
+            f"{in_place * 1e3:.2f} ms is the render call itself (spectra, threads; world kept)"
         )
         for size, runs in ((512, arguments.runs), (4096, arguments.big_runs)):
             if runs < 1:

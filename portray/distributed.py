@@ -39,8 +39,8 @@ UNIT_SIDES = (512, 256, 128, 64)
 every worker four units to take (so that a slow or lost worker holds up
 little) is used. A unit has a fixed cost of about 3 ms (the scheduler, the
 world built again, the spectra; bench/distributed_overhead.py), so big
-frames want big units: 4096 x 4096 glass8 on two workers took 10.1 s in
-128-pixel units and 5.8 s in 512-pixel ones."""
+frames want big units: 4096 x 4096 glass8 on two workers took 9.0 s in
+128-pixel units and 4.9 s in 512-pixel ones."""
 UNITS_PER_WORKER = 4
 CONNECT_TIMEOUT = 10.0
 _LOCAL = re.compile(r"local(?::(\d+))?")
