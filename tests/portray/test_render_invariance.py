@@ -44,11 +44,36 @@ def test_same_image_for_any_thread_count_and_tile_size() -> None:
     ("scale", "rotate", "translate"),
     [
         (1.0, (0, 0, 0), (1e6, -1e6, 1e6)),
+        (1.0, (0, 0, 0), (1e7, -1e7, 1e7)),
         (1e-3, (0, 0, 0), (0, 0, 0)),
+        (1e-4, (0, 0, 0), (0, 0, 0)),
         (1e4, (0, 0, 0), (0, 0, 0)),
+        (1e5, (0, 0, 0), (0, 0, 0)),
+        (1e-9, (0, 0, 0), (0, 0, 0)),
+        (1e9, (0, 0, 0), (0, 0, 0)),
         (1.0, (0, 90, 0), (0, 0, 0)),
+        # Any angle about the vertical: the camera's up rule (world +Y)
+        # turns with it, so the picture must not change.
+        (1.0, (0, 37.3, 0), (0, 0, 0)),
+        (1.0, (0, -123.45, 0), (0, 0, 0)),
+        (1e-4, (0, 200.5, 0), (1e6, 1e6, -1e6)),
+        (1e5, (0, 71, 0), (-1e7, 1e7, 1e7)),
     ],
-    ids=["translated-1e6", "scaled-1e-3", "scaled-1e4", "rotated-90"],
+    ids=[
+        "translated-1e6",
+        "translated-1e7",
+        "scaled-1e-3",
+        "scaled-1e-4",
+        "scaled-1e4",
+        "scaled-1e5",
+        "scaled-1e-9",
+        "scaled-1e9",
+        "rotated-90",
+        "rotated-37.3",
+        "rotated--123.45",
+        "scaled-turned-moved",
+        "scaled-up-turned-moved",
+    ],
 )
 def test_moved_scene_renders_the_same(scale: float, rotate: tuple, translate: tuple) -> None:  # type: ignore[type-arg]
     compiled = compiled_from_file(SCENES / "glass8.scn")
