@@ -82,4 +82,8 @@ def read_image_and_format(path: Path) -> tuple[np.ndarray, dict[str, Any], str]:
 
 def write_xyz_exr(path: Path, xyz: np.ndarray, attributes: dict[str, Any]) -> None:
     """Float XYZ in the R, G, B channels, marked by the chromaticities attribute."""
-    write_image(path, xyz.astype(np.float32), {"chromaticities": XYZ_CHROMATICITIES, **attributes})
+    write_image(
+        path,
+        np.asarray(xyz, dtype=np.float32),
+        {"chromaticities": XYZ_CHROMATICITIES, **attributes},
+    )

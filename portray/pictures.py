@@ -181,8 +181,14 @@ def write_picture(
             )
         else:
             # XYZ files are relative to equal-energy white, like renders.
-            adapted = xyz @ bradford_adaptation(white, EQUAL_ENERGY_WHITE).T
-            write_xyz_exr(path, adapted.astype(np.float32), attributes)
+            # In float32, and not at all for a render's own white: a
+            # 4096 x 4096 picture is 200 MB a copy.
+            adaptation = bradford_adaptation(white, EQUAL_ENERGY_WHITE)
+            if np.allclose(adaptation, np.eye(3), rtol=0.0, atol=1e-12):
+                adapted = np.asarray(xyz, dtype=np.float32)
+            else:
+                adapted = np.asarray(xyz, dtype=np.float32) @ adaptation.T.astype(np.float32)
+            write_xyz_exr(path, adapted, attributes)
         return [path]
     bits = output_bits(path)
     codes = device_codes(picture, profile, options, bits)

@@ -51,6 +51,10 @@ def xyz_to_device_linear(
     return map_gamut(rgb, weights, options.gamut, options.highlights)
 
 
+# Pixels converted at a time: a 4096 x 4096 picture in 16 pieces.
+CHUNK_PIXELS = 1 << 20
+
+
 def quantize(codes: np.ndarray, bits: int) -> np.ndarray:
     """Code values in [0, 1] as integers of ``bits`` bits (uint8 or uint16)."""
     top = (1 << bits) - 1
@@ -76,10 +80,24 @@ def xyz_to_device_codes(
     >>> xyz_to_device_codes(np.array([[1.0, 1.0, 1.0]]), load_profile("srgb")).tolist()
     [[255, 255, 255]]
     """
-    if profile.table_size:
-        return quantize(_table_codes(xyz, profile, scene_white, options), bits or profile.bits)
-    linear = xyz_to_device_linear(xyz, profile, scene_white, options)
-    return quantize(encode_channels(linear, profile), bits or profile.bits)
+    bits = bits or profile.bits
+
+    def codes_of(part: np.ndarray) -> np.ndarray:
+        if profile.table_size:
+            return quantize(_table_codes(part, profile, scene_white, options), bits)
+        linear = xyz_to_device_linear(part, profile, scene_white, options)
+        return quantize(encode_channels(linear, profile), bits)
+
+    xyz = np.asarray(xyz)
+    if xyz.size <= 3 * CHUNK_PIXELS:
+        return codes_of(xyz)
+    # Every step is per pixel: a big picture goes through in pieces, so
+    # that its float64 intermediates never exist for all of it at once.
+    flat = xyz.reshape(-1, 3)
+    result = np.empty(flat.shape, dtype=np.uint8 if bits <= 8 else np.uint16)
+    for start in range(0, len(flat), CHUNK_PIXELS):
+        result[start : start + CHUNK_PIXELS] = codes_of(flat[start : start + CHUNK_PIXELS])
+    return result.reshape(xyz.shape)
 
 
 def _table_codes(

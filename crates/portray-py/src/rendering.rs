@@ -10,11 +10,11 @@ use portray_core::render::{
 };
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict};
+use pyo3::types::{PyByteArray, PyDict};
 
 use crate::CompiledScene;
 
-/// Renders `scene`; returns the XYZ image as little-endian float32 bytes
+/// Renders `scene`; returns the XYZ image as little-endian float32 (a bytearray)
 /// (rows from the top, X Y Z per pixel) and a dict of work counters.
 #[pyfunction]
 #[pyo3(signature = (
@@ -41,7 +41,7 @@ pub fn render<'py>(
     tile_size: u32,
     region: Option<(u32, u32, u32, u32)>,
     progress: Option<PyObject>,
-) -> PyResult<(Bound<'py, PyBytes>, Bound<'py, PyDict>)> {
+) -> PyResult<(Bound<'py, PyByteArray>, Bound<'py, PyDict>)> {
     let input = SpectralInput {
         xyz_weights,
         materials,
@@ -138,11 +138,16 @@ pub fn render<'py>(
             .load(std::sync::atomic::Ordering::Relaxed);
         callback.call1(py, (total, total))?;
     }
-    let bytes: Vec<u8> = image
-        .xyz
-        .iter()
-        .flat_map(|value| value.to_le_bytes())
-        .collect();
+    // Written straight into a bytearray (writable, so numpy takes it
+    // without a copy), four little-endian bytes a value.
+    let xyz = image.xyz;
+    let buffer = PyByteArray::new_with(py, xyz.len() * 4, |bytes| {
+        for (chunk, value) in bytes.chunks_exact_mut(4).zip(&xyz) {
+            chunk.copy_from_slice(&value.to_le_bytes());
+        }
+        Ok(())
+    })?;
+    drop(xyz);
     let counters = PyDict::new(py);
     let c = image.counters;
     for (name, value) in [
@@ -158,5 +163,5 @@ pub fn render<'py>(
     ] {
         counters.set_item(name, value)?;
     }
-    Ok((PyBytes::new(py, &bytes), counters))
+    Ok((buffer, counters))
 }

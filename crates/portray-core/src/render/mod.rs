@@ -299,18 +299,34 @@ fn render_with<const N: usize>(
         antialiasing: settings.antialiasing,
     };
 
+    // Each finished tile goes straight into the image, so that a big render
+    // holds its picture once, not once more as a list of tiles.
+    let image = std::sync::Mutex::new(Image {
+        width: region.width,
+        height: region.height,
+        xyz: vec![0.0; region.width as usize * region.height as usize * 3],
+        counters: Counters::default(),
+    });
     let work = || {
-        tiles
-            .par_iter()
-            .map(|tile| {
-                if control.cancel.load(Ordering::Relaxed) {
-                    return None;
-                }
-                let result = sampler.tile(tile);
-                control.tiles_done.fetch_add(1, Ordering::Relaxed);
-                Some(result)
-            })
-            .collect::<Vec<_>>()
+        tiles.par_iter().for_each(|tile| {
+            if control.cancel.load(Ordering::Relaxed) {
+                return;
+            }
+            let (pixels, counters) = sampler.tile(tile);
+            let mut image = image
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            image.counters += counters;
+            for row in 0..tile.height {
+                let start =
+                    (((tile.y - region.y + row) * region.width + tile.x - region.x) * 3) as usize;
+                let source = (row * tile.width * 3) as usize;
+                image.xyz[start..start + (tile.width * 3) as usize]
+                    .copy_from_slice(&pixels[source..source + (tile.width * 3) as usize]);
+            }
+            drop(image);
+            control.tiles_done.fetch_add(1, Ordering::Relaxed);
+        })
     };
     // Each level of the ray tree holds a few spectra on the stack: size the
     // worker stacks for the deepest tree and the widest spectra allowed.
@@ -322,25 +338,13 @@ fn render_with<const N: usize>(
         .map_err(|error| {
             RenderError::Invalid(format!("cannot start the render threads: {error}"))
         })?;
-    let results = pool.install(work);
-
-    let mut image = Image {
-        width: region.width,
-        height: region.height,
-        xyz: vec![0.0; region.width as usize * region.height as usize * 3],
-        counters: Counters::default(),
-    };
-    for (tile, result) in tiles.iter().zip(results) {
-        let (pixels, counters) = result.ok_or(RenderError::Cancelled)?;
-        image.counters += counters;
-        for row in 0..tile.height {
-            let start =
-                (((tile.y - region.y + row) * region.width + tile.x - region.x) * 3) as usize;
-            let source = (row * tile.width * 3) as usize;
-            image.xyz[start..start + (tile.width * 3) as usize]
-                .copy_from_slice(&pixels[source..source + (tile.width * 3) as usize]);
-        }
+    pool.install(work);
+    if control.cancel.load(Ordering::Relaxed) {
+        return Err(RenderError::Cancelled);
     }
+    let image = image
+        .into_inner()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
     Ok(image)
 }
 
