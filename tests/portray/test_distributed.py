@@ -99,10 +99,12 @@ def _free_port() -> int:
         return port
 
 
-def test_a_scheduler_that_goes_away_stops_the_render_with_a_clear_error() -> None:
+def test_a_scheduler_that_goes_away_stops_the_render_with_a_clear_error(tmp_path: Path) -> None:
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
-    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    # Isolated and away from the checkout, whose portray/ folder (no
+    # compiled core) must not shadow the installed package.
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "cwd": tmp_path}
     scheduler = subprocess.Popen(
         [
             sys.executable,
@@ -116,7 +118,7 @@ def test_a_scheduler_that_goes_away_stops_the_render_with_a_clear_error() -> Non
         **quiet,  # type: ignore[call-overload]
     )
     worker = subprocess.Popen(
-        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1"],
+        [sys.executable, "-I", "-m", "distributed.cli.dask_worker", address, "--nthreads", "1"],
         **quiet,  # type: ignore[call-overload]
     )
     try:
