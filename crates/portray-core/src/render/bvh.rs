@@ -67,6 +67,12 @@ const LEAF_ITEMS: usize = 2;
 impl Bvh {
     /// Builds over the items' boxes; items with empty boxes are left out.
     pub fn build(bounds: &[Bounds3]) -> Bvh {
+        Bvh::build_with(bounds, PARALLEL_ITEMS)
+    }
+
+    /// As [`Bvh::build`], building subtrees of `parallel_items` or more
+    /// items in parallel.
+    fn build_with(bounds: &[Bounds3], parallel_items: usize) -> Bvh {
         let mut items: Vec<u32> = (0..bounds.len() as u32)
             .filter(|&i| !bounds[i as usize].is_empty())
             .collect();
@@ -78,7 +84,7 @@ impl Bvh {
         if !items.is_empty() {
             let count = items.len();
             let centres: Vec<Vector3> = bounds.iter().map(|b| (b.min + b.max) * 0.5).collect();
-            bvh.build_node(bounds, &centres, &mut items, 0, count);
+            bvh.build_node(bounds, &centres, parallel_items, &mut items, 0, count);
             bvh.root_bounds = bvh.nodes[0].bounds;
             bvh.collapse(0);
             bvh.nodes = Vec::new();
@@ -212,25 +218,22 @@ impl Bvh {
         }
     }
 
+    /// Builds the subtree over `items` into `self` (its nodes in pre-order,
+    /// left before right, its leaves' items appended to `order`) and
+    /// returns its root's index. Big subtrees build their two halves on
+    /// two threads and splice them in: the same nodes in the same order as
+    /// building them one after the other.
     fn build_node(
         &mut self,
         bounds: &[Bounds3],
         centres: &[Vector3],
+        parallel_items: usize,
         items: &mut [u32],
         start: usize,
         end: usize,
     ) -> u32 {
         let slice = &mut items[start..end];
-        // The node's box and its items' centroids' box, in one pass.
-        let (node_bounds, centroid_bounds) =
-            slice
-                .iter()
-                .fold((Bounds3::EMPTY, Bounds3::EMPTY), |(boxes, points), &i| {
-                    (
-                        boxes.union(&bounds[i as usize]),
-                        points.union(&Bounds3::from_point(centres[i as usize])),
-                    )
-                });
+        let (node_bounds, split) = choose_split(bounds, centres, slice);
         let index = self.nodes.len() as u32;
         self.nodes.push(Node {
             bounds: node_bounds,
@@ -238,86 +241,62 @@ impl Bvh {
             second: 0,
             count: 0,
         });
-        let make_leaf = |bvh: &mut Bvh, slice: &[u32]| {
-            let first = bvh.order.len() as u32;
-            bvh.order.extend_from_slice(slice);
-            let node = &mut bvh.nodes[index as usize];
+        let Some(middle) = split else {
+            let first = self.order.len() as u32;
+            self.order.extend_from_slice(slice);
+            let node = &mut self.nodes[index as usize];
             node.first = first;
             node.count = slice.len() as u32;
-        };
-        if slice.len() <= LEAF_ITEMS {
-            make_leaf(self, slice);
             return index;
-        }
-        let centre = |i: u32| centres[i as usize];
-        let extent = centroid_bounds.max - centroid_bounds.min;
-        let axis = if extent.x >= extent.y && extent.x >= extent.z {
-            0
-        } else if extent.y >= extent.z {
-            1
+        };
+        let (left, right) = if slice.len() >= parallel_items {
+            let (low, high) = slice.split_at_mut(middle);
+            let (mut left, mut right) = (Bvh::default(), Bvh::default());
+            rayon::join(
+                || left.build_node(bounds, centres, parallel_items, low, 0, middle),
+                || {
+                    let count = end - start - middle;
+                    right.build_node(bounds, centres, parallel_items, high, 0, count)
+                },
+            );
+            let left_root = self.splice(left);
+            let right_root = self.splice(right);
+            (left_root, right_root)
         } else {
-            2
+            let left = self.build_node(
+                bounds,
+                centres,
+                parallel_items,
+                items,
+                start,
+                start + middle,
+            );
+            let right =
+                self.build_node(bounds, centres, parallel_items, items, start + middle, end);
+            (left, right)
         };
-        let component = |v: Vector3| [v.x, v.y, v.z][axis];
-        let (low, width) = (component(centroid_bounds.min), component(extent));
-        if width <= 0.0 {
-            make_leaf(self, slice);
-            return index;
-        }
-        // Bin the centroids and pick the split of least surface-area cost.
-        let bin_of =
-            |i: u32| (((component(centre(i)) - low) / width * BINS as f64) as usize).min(BINS - 1);
-        let mut bin_bounds = [Bounds3::EMPTY; BINS];
-        let mut bin_counts = [0usize; BINS];
-        for &i in slice.iter() {
-            let bin = bin_of(i);
-            bin_bounds[bin] = bin_bounds[bin].union(&bounds[i as usize]);
-            bin_counts[bin] += 1;
-        }
-        // Sweep once from each side: the box and count left of every split.
-        let mut left_areas = [0.0; BINS];
-        let mut left_counts = [0usize; BINS];
-        let (mut running, mut count) = (Bounds3::EMPTY, 0);
-        for bin in 0..BINS - 1 {
-            running = running.union(&bin_bounds[bin]);
-            count += bin_counts[bin];
-            left_areas[bin + 1] = area(&running);
-            left_counts[bin + 1] = count;
-        }
-        let mut best = (f64::INFINITY, 0);
-        let (mut running, mut right_count) = (Bounds3::EMPTY, 0);
-        for split in (1..BINS).rev() {
-            running = running.union(&bin_bounds[split]);
-            right_count += bin_counts[split];
-            let left_count = left_counts[split];
-            if left_count == 0 || right_count == 0 {
-                continue;
-            }
-            let cost = left_areas[split] * left_count as f64 + area(&running) * right_count as f64;
-            if cost < best.0 {
-                best = (cost, split);
-            }
-        }
-        let leaf_cost = area(&node_bounds) * slice.len() as f64;
-        if best.0 >= leaf_cost && slice.len() <= 8 {
-            make_leaf(self, slice);
-            return index;
-        }
-        let mut middle = if best.0.is_finite() {
-            partition(slice, |&i| bin_of(i) < best.1)
-        } else {
-            slice.len() / 2
-        };
-        if middle == 0 || middle == slice.len() {
-            slice.sort_by(|&a, &b| component(centre(a)).total_cmp(&component(centre(b))));
-            middle = slice.len() / 2;
-        }
-        let left = self.build_node(bounds, centres, items, start, start + middle);
-        let right = self.build_node(bounds, centres, items, start + middle, end);
         let node = &mut self.nodes[index as usize];
         node.first = left;
         node.second = right;
         index
+    }
+
+    /// Appends a subtree built on its own, renumbering its nodes and its
+    /// leaves' items; returns its root's new index.
+    fn splice(&mut self, part: Bvh) -> u32 {
+        let node_offset = self.nodes.len() as u32;
+        let order_offset = self.order.len() as u32;
+        self.nodes.extend(part.nodes.into_iter().map(|mut node| {
+            if node.count > 0 {
+                node.first += order_offset;
+            } else {
+                node.first += node_offset;
+                node.second += node_offset;
+            }
+            node
+        }));
+        self.order.extend(part.order);
+        node_offset
     }
 
     #[cfg(test)]
@@ -342,6 +321,94 @@ impl Bvh {
             walk(&self.wide, 0)
         }
     }
+}
+
+/// Subtrees of at least this many items build their halves in parallel.
+const PARALLEL_ITEMS: usize = 4096;
+
+/// The box of `slice`'s items and where to split them (reordering
+/// `slice` so that the first part comes first), or `None` for a leaf: the
+/// split of least surface-area cost over binned centroids.
+fn choose_split(
+    bounds: &[Bounds3],
+    centres: &[Vector3],
+    slice: &mut [u32],
+) -> (Bounds3, Option<usize>) {
+    // The node's box and its items' centroids' box, in one pass.
+    let (node_bounds, centroid_bounds) =
+        slice
+            .iter()
+            .fold((Bounds3::EMPTY, Bounds3::EMPTY), |(boxes, points), &i| {
+                (
+                    boxes.union(&bounds[i as usize]),
+                    points.union(&Bounds3::from_point(centres[i as usize])),
+                )
+            });
+    if slice.len() <= LEAF_ITEMS {
+        return (node_bounds, None);
+    }
+    let centre = |i: u32| centres[i as usize];
+    let extent = centroid_bounds.max - centroid_bounds.min;
+    let axis = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
+    let component = |v: Vector3| [v.x, v.y, v.z][axis];
+    let (low, width) = (component(centroid_bounds.min), component(extent));
+    if width <= 0.0 {
+        return (node_bounds, None);
+    }
+    // Bin the centroids and pick the split of least surface-area cost.
+    let bin_of =
+        |i: u32| (((component(centre(i)) - low) / width * BINS as f64) as usize).min(BINS - 1);
+    let mut bin_bounds = [Bounds3::EMPTY; BINS];
+    let mut bin_counts = [0usize; BINS];
+    for &i in slice.iter() {
+        let bin = bin_of(i);
+        bin_bounds[bin] = bin_bounds[bin].union(&bounds[i as usize]);
+        bin_counts[bin] += 1;
+    }
+    // Sweep once from each side: the box and count left of every split.
+    let mut left_areas = [0.0; BINS];
+    let mut left_counts = [0usize; BINS];
+    let (mut running, mut count) = (Bounds3::EMPTY, 0);
+    for bin in 0..BINS - 1 {
+        running = running.union(&bin_bounds[bin]);
+        count += bin_counts[bin];
+        left_areas[bin + 1] = area(&running);
+        left_counts[bin + 1] = count;
+    }
+    let mut best = (f64::INFINITY, 0);
+    let (mut running, mut right_count) = (Bounds3::EMPTY, 0);
+    for split in (1..BINS).rev() {
+        running = running.union(&bin_bounds[split]);
+        right_count += bin_counts[split];
+        let left_count = left_counts[split];
+        if left_count == 0 || right_count == 0 {
+            continue;
+        }
+        let cost = left_areas[split] * left_count as f64 + area(&running) * right_count as f64;
+        if cost < best.0 {
+            best = (cost, split);
+        }
+    }
+    let leaf_cost = area(&node_bounds) * slice.len() as f64;
+    if best.0 >= leaf_cost && slice.len() <= 8 {
+        return (node_bounds, None);
+    }
+    let mut middle = if best.0.is_finite() {
+        partition(slice, |&i| bin_of(i) < best.1)
+    } else {
+        slice.len() / 2
+    };
+    if middle == 0 || middle == slice.len() {
+        slice.sort_by(|&a, &b| component(centre(a)).total_cmp(&component(centre(b))));
+        middle = slice.len() / 2;
+    }
+    (node_bounds, Some(middle))
 }
 
 /// The near and far ends of `[t_min, t_max]` within each child box of
@@ -398,6 +465,37 @@ fn partition(slice: &mut [u32], predicate: impl Fn(&u32) -> bool) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_parallel_build_makes_the_same_tree() {
+        let mut state = 7u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let bounds: Vec<Bounds3> = (0..20_000)
+            .map(|_| {
+                let c = Vector3::new(next() * 100.0, next() * 100.0, next() * 100.0);
+                let r = next() + 0.01;
+                Bounds3::new(c, c + Vector3::new(r, r, r))
+            })
+            .collect();
+        let one_by_one = Bvh::build_with(&bounds, usize::MAX);
+        let parallel = Bvh::build_with(&bounds, 64);
+        assert_eq!(one_by_one.order, parallel.order);
+        assert_eq!(one_by_one.wide.len(), parallel.wide.len());
+        for (a, b) in one_by_one.wide.iter().zip(&parallel.wide) {
+            assert_eq!(
+                (a.low, a.high, a.child_count),
+                (b.low, b.high, b.child_count)
+            );
+            for (x, y) in a.children.iter().zip(&b.children) {
+                assert_eq!((x.first, x.count), (y.first, y.count));
+            }
+        }
+    }
 
     #[test]
     fn every_item_is_found_once() {
