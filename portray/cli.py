@@ -83,12 +83,21 @@ def build_parser() -> argparse.ArgumentParser:
     render_parser.add_argument(
         "--size", type=_size, default=(512, 512), metavar="WxH", help="image size (default 512x512)"
     )
-    render_parser.add_argument(
+    spectral = render_parser.add_mutually_exclusive_group()
+    spectral.add_argument(
         "--bands",
         type=_positive_int,
-        default=8,
+        default=None,
         metavar="N",
-        help="equal spectral bands over 380-780 nm (default 8, the report's 50 nm bands)",
+        help="N equal spectral bands over 380-780 nm (8: the report's 50 nm bands)",
+    )
+    spectral.add_argument(
+        "--samples",
+        type=int,
+        choices=(4, 6, 8),
+        default=None,
+        metavar="K",
+        help="the optimised K-sample spectral rule: 4, 6 (the default) or 8",
     )
     sampling = render_parser.add_mutually_exclusive_group()
     sampling.add_argument(
@@ -337,10 +346,10 @@ def _render(arguments: argparse.Namespace) -> int:
     from portray.pictures import Picture, write_picture
     from portray.progress import ProgressBar
     from portray.rendering import DEFAULT_AA_THRESHOLD, RenderSettings, render
-    from portray.spectral import BandLayout
+    from portray.spectral import DEFAULT_SAMPLES, BandLayout, SampleLayout
 
     for value, limit, what in [
-        (arguments.bands, _core.MAX_BANDS, "bands"),
+        (arguments.bands or 1, _core.MAX_BANDS, "bands"),
         (arguments.max_depth, _core.MAX_DEPTH, "--max-depth"),
         (arguments.threads, _core.MAX_THREADS, "--threads"),
     ]:
@@ -355,7 +364,11 @@ def _render(arguments: argparse.Namespace) -> int:
     settings = RenderSettings(
         width=arguments.size[0],
         height=arguments.size[1],
-        bands=BandLayout.equal(arguments.bands),
+        bands=(
+            BandLayout.equal(arguments.bands)
+            if arguments.bands
+            else SampleLayout.optimised(arguments.samples or DEFAULT_SAMPLES)
+        ),
         aa_threshold=threshold,
         aa_depth=arguments.aa_depth,
         max_depth=arguments.max_depth,

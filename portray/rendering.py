@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from portray import _core
-from portray.spectral import BandLayout, SpectralBands
+from portray.spectral import BandLayout, SampleLayout, SpectralBands
 
 DEFAULT_AA_THRESHOLD = 0.04
 """Refine a pixel when a corner's X, Y or Z differs from the mean by more."""
@@ -38,7 +38,9 @@ class RenderSettings:
 
     width: int = 512
     height: int = 512
-    bands: BandLayout = field(default_factory=lambda: BandLayout.equal(8))
+    bands: BandLayout | SampleLayout = field(default_factory=SampleLayout.optimised)
+    """How spectra are sampled: by default the 6-sample optimised rule; the
+    report's eight 50 nm bands are ``BandLayout.equal(8)``."""
     aa_threshold: float | None = DEFAULT_AA_THRESHOLD
     """``None`` turns adaptive supersampling off (one ray per pixel centre)."""
     aa_depth: int = 1
@@ -91,8 +93,7 @@ class RenderSettings:
             else f"threshold {self.aa_threshold:g}, depth {self.aa_depth}"
         )
         return (
-            f"{self.width}x{self.height}, {self.bands.count} bands "
-            f"{self.bands.edges[0]:g}-{self.bands.edges[-1]:g} nm, anti-aliasing {aa}, "
+            f"{self.width}x{self.height}, {self.bands.describe()}, anti-aliasing {aa}, "
             f"depth limit {self.max_depth}, depth threshold {self.depth_threshold:g}"
         )
 

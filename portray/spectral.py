@@ -82,6 +82,64 @@ class BandLayout:
     def __hash__(self) -> int:
         return hash(self.edges.tobytes())
 
+    def describe(self) -> str:
+        return f"{self.count} bands {self.edges[0]:g}-{self.edges[-1]:g} nm"
+
+
+SAMPLE_COUNTS = (4, 6, 8)
+DEFAULT_SAMPLES = 6
+
+
+@cache
+def _sample_layouts() -> dict[str, dict[str, list[float]]]:
+    import json
+
+    text = resources.files("portray").joinpath("data/spectral-samples.json").read_text()
+    layouts: dict[str, dict[str, list[float]]] = json.loads(text)["layouts"]
+    return layouts
+
+
+@dataclass(frozen=True)
+class SampleLayout:
+    """Spectral sampling by quadrature: every spectrum is evaluated at
+    ``wavelengths`` and XYZ is ``xyz_weights @ values``. The shipped rules
+    (``tools/make_spectral_samples.py``) are fitted to the exact integrals
+    of every product of up to three of the renderer's basis spectra, so a
+    colour lit once comes out as a dense spectral reference gives it
+    (docs/optics.md, "Spectral sampling")."""
+
+    wavelengths: np.ndarray = field(repr=False)
+    xyz_weights: np.ndarray = field(repr=False)
+
+    @classmethod
+    def optimised(cls, count: int = DEFAULT_SAMPLES) -> SampleLayout:
+        """The shipped rule of ``count`` samples (4, 6 or 8)."""
+        layouts = _sample_layouts()
+        if str(count) not in layouts:
+            raise ValueError(
+                f"optimised spectral sampling has {', '.join(map(str, SAMPLE_COUNTS))} samples, "
+                f"not {count}"
+            )
+        layout = layouts[str(count)]
+        return cls(np.array(layout["wavelengths"]), np.array(layout["xyz_weights"]))
+
+    @property
+    def count(self) -> int:
+        return len(self.wavelengths)
+
+    def describe(self) -> str:
+        return f"{self.count} optimised spectral samples"
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, SampleLayout)
+            and np.array_equal(self.wavelengths, other.wavelengths)
+            and np.array_equal(self.xyz_weights, other.xyz_weights)
+        )
+
+    def __hash__(self) -> int:
+        return hash(self.wavelengths.tobytes())
+
 
 def _band_integrals(layout: BandLayout, columns: slice) -> np.ndarray:
     """∫ over each band of the piecewise-linear table columns: (bands, k)."""
@@ -111,8 +169,20 @@ class SpectralBands:
         ``(3, bands)``: band averages of the red, green and blue basis spectra.
     """
 
-    def __init__(self, layout: BandLayout) -> None:
+    def __init__(self, layout: BandLayout | SampleLayout) -> None:
         self.layout = layout
+        if isinstance(layout, SampleLayout):
+            # Point samples of the basis spectra, and the rule's own weights
+            # (they already give a flat spectrum of 1 the luminance 1).
+            table = _table()
+            self.basis = np.stack(
+                [
+                    np.interp(layout.wavelengths, table[:, 0], table[:, column])
+                    for column in (4, 5, 6)
+                ]
+            )
+            self.xyz_weights = np.asarray(layout.xyz_weights, dtype=float).copy()
+            return
         cmf = _band_integrals(layout, slice(1, 4))
         self.xyz_weights = (cmf / cmf[:, 1].sum()).T.copy()
         widths = np.diff(layout.edges)[:, None]

@@ -30,7 +30,7 @@ def test_exr_holds_xyz_with_chromaticities(tmp_path: Path, cli: Cli) -> None:
     assert np.isfinite(pixels).all() and pixels.min() >= 0
     assert tuple(attributes["chromaticities"]) == pytest.approx((1, 0, 0, 1, 0, 0, 1 / 3, 1 / 3))
     assert "glass8.scn" in attributes["portray:scene"]
-    assert "8 bands" in attributes["portray:settings"]
+    assert "6 optimised spectral samples" in attributes["portray:settings"]
 
 
 def test_png_is_an_srgb_preview(tmp_path: Path, cli: Cli) -> None:
