@@ -153,11 +153,37 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --scheduler: the side of a work unit (default: the largest of 512, 256, "
         "128, 64 that gives each worker four)",
     )
+    render_parser.add_argument(
+        "--explain",
+        action="store_true",
+        help="print the render plan first and the work measured afterwards",
+    )
+    render_parser.add_argument(
+        "--no-plan",
+        action="store_true",
+        help="do not apply the plan's whole-scene skips (one band for a grey scene)",
+    )
     _add_display_options(render_parser, source=False)
     render_parser.add_argument(
         "-q", "--quiet", action="store_true", help="print nothing on success"
     )
     render_parser.set_defaults(handler=_render)
+
+    plan_parser = commands.add_parser(
+        "plan",
+        help="what a render of a scene needs and skips, and why",
+        description=(
+            "Analyse a scene and print the render plan: which rays and terms can contribute "
+            "at all, what is skipped and why, and the estimated ray counts. `portray render "
+            "--explain` prints it and the work measured afterwards."
+        ),
+    )
+    plan_parser.add_argument("scene", help="a scene description (.scn) or compiled scene (.csd)")
+    plan_parser.add_argument(
+        "--size", type=_size, default=(512, 512), metavar="WxH", help="image size (default 512x512)"
+    )
+    plan_parser.add_argument("--no-aa", action="store_true", help="as portray render --no-aa")
+    plan_parser.set_defaults(handler=_plan)
 
     convert_parser = commands.add_parser(
         "convert",
@@ -374,7 +400,13 @@ def _render(arguments: argparse.Namespace) -> int:
         max_depth=arguments.max_depth,
         depth_threshold=arguments.depth_threshold,
         threads=arguments.threads,
+        plan=not arguments.no_plan,
     )
+    if arguments.explain:
+        from portray.plan import plan_for
+        from portray.rendering import load_compiled
+
+        print(plan_for(load_compiled(arguments.scene), settings).describe())
     bar = ProgressBar(f"rendering {Path(arguments.scene).name}")
     try:
         if arguments.scheduler is None:
@@ -398,6 +430,10 @@ def _render(arguments: argparse.Namespace) -> int:
         run_length=arguments.rle,
         attributes=attributes,
     )
+    if arguments.explain:
+        from portray.plan import explain_counters
+
+        print(explain_counters(result.counters, result.seconds))
     if not arguments.quiet:
         counters = result.counters
         names = output if len(written) == 1 else ", ".join(str(path) for path in written)
@@ -407,6 +443,19 @@ def _render(arguments: argparse.Namespace) -> int:
             f"{result.seconds:.2f} s, {counters['primary_rays']} primary rays, "
             f"{counters['refined_pixels']} pixels refined"
         )
+    return EXIT_OK
+
+
+def _plan(arguments: argparse.Namespace) -> int:
+    from portray.plan import plan_for
+    from portray.rendering import RenderSettings, load_compiled
+
+    settings = RenderSettings(
+        width=arguments.size[0],
+        height=arguments.size[1],
+        aa_threshold=None if arguments.no_aa else RenderSettings().aa_threshold,
+    )
+    print(plan_for(load_compiled(arguments.scene), settings).describe())
     return EXIT_OK
 
 

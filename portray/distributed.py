@@ -235,6 +235,10 @@ class Cluster:
         (``seconds`` is the wall time of the whole job)."""
         distributed = _dask()
         started = time.perf_counter()
+        # The plan's whole-scene decisions, made once here for every unit.
+        from portray.rendering import planned_settings
+
+        frames = [(compiled, planned_settings(compiled, s)) for compiled, s in frames]
         if unit is None:
             unit = choose_unit([(s.width, s.height) for _, s in frames], self.workers)
         # Each distinct scene once, to every worker.

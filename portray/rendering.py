@@ -52,6 +52,9 @@ class RenderSettings:
     threads: int = 0
     """0: one per core."""
     tile_size: int = 16
+    plan: bool = True
+    """Apply the render plan's whole-scene decisions (portray.plan): one
+    spectral band when every spectrum is flat."""
     region: tuple[int, int, int, int] | None = None
     """Only this part of the image, ``(x, y, width, height)`` in pixels from
     the top left (a distributed render's work unit); every pixel comes out
@@ -115,7 +118,7 @@ def render_compiled(
     progress: Callable[[int, int], object] | None = None,
 ) -> RenderResult:
     """Renders a compiled scene; releases the interpreter lock meanwhile."""
-    settings = settings or RenderSettings()
+    settings = planned_settings(compiled, settings or RenderSettings())
     bands = SpectralBands(settings.bands)
     colors = compiled.colors()
 
@@ -146,6 +149,21 @@ def render_compiled(
     # The bytearray is the array's own writable memory: no copy.
     xyz = np.frombuffer(data, dtype="<f4").reshape(height, width, 3)
     return RenderResult(xyz, bands.white_xyz, counters, settings, seconds)
+
+
+def planned_settings(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderSettings:
+    """The settings a render uses: with ``settings.plan``, one spectral band
+    when every colour of the scene is grey (flat spectra: any layout gives
+    the same picture, to rounding; portray.plan)."""
+    if not settings.plan or settings.bands.count == 1:
+        return settings
+    colors = compiled.colors()
+    everything = [*colors["materials"], *colors["lights"], colors["ambient"], colors["background"]]
+    if all(r == g == b for r, g, b in everything):
+        from dataclasses import replace
+
+        return replace(settings, bands=BandLayout.equal(1), plan=False)
+    return settings
 
 
 def render(

@@ -158,6 +158,9 @@ pub fn render<'py>(
         ("depth_culled", c.depth_culled),
         ("refined_pixels", c.refined_pixels),
         ("shadows_culled", c.shadows_culled),
+        ("lights_behind", c.lights_behind),
+        ("lights_outside_cone", c.lights_outside_cone),
+        ("fill_unshadowed", c.fill_unshadowed),
         ("non_finite_samples", c.non_finite_samples),
         ("saturated_samples", c.saturated_samples),
     ] {

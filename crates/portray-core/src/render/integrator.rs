@@ -248,6 +248,7 @@ impl<const N: usize> Integrator<'_, N> {
                     {
                         let cos_axis = -direction.dot(light.axis);
                         if cos_axis < cos_cutoff {
+                            trace.counters.lights_outside_cone += 1;
                             continue;
                         }
                         emission *= cos_axis.powf(concentration);
@@ -257,6 +258,7 @@ impl<const N: usize> Integrator<'_, N> {
             };
             let cos_light = normal.dot(to_light);
             if cos_light <= 0.0 {
+                trace.counters.lights_behind += 1;
                 continue;
             }
             // What the light would give, unshadowed: diffuse and highlight.
@@ -285,7 +287,9 @@ impl<const N: usize> Integrator<'_, N> {
                 continue;
             }
             let mut transmitted = Spectrum::splat(1.0);
-            if !light.fill {
+            if light.fill {
+                trace.counters.fill_unshadowed += 1;
+            } else {
                 trace.counters.shadow_rays += 1;
                 let shadow = Ray::new(point, to_light);
                 let end = if distance.is_finite() {

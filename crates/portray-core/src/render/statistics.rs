@@ -14,6 +14,12 @@ pub struct Counters {
     /// Lights not tested with a shadow ray because they could add less
     /// than the adaptive depth threshold.
     pub shadows_culled: u64,
+    /// Lights skipped at a surface point before any shadow ray: the point
+    /// faces away from the light, or lies outside a spot light's cone.
+    pub lights_behind: u64,
+    pub lights_outside_cone: u64,
+    /// Fill lights' contributions, which take no shadow ray.
+    pub fill_unshadowed: u64,
     /// Pixels the adaptive supersampling subdivided.
     pub refined_pixels: u64,
     /// Samples whose value was not finite and was replaced by zero.
@@ -31,6 +37,9 @@ impl AddAssign for Counters {
         self.depth_culled += other.depth_culled;
         self.refined_pixels += other.refined_pixels;
         self.shadows_culled += other.shadows_culled;
+        self.lights_behind += other.lights_behind;
+        self.lights_outside_cone += other.lights_outside_cone;
+        self.fill_unshadowed += other.fill_unshadowed;
         self.non_finite_samples += other.non_finite_samples;
         self.saturated_samples += other.saturated_samples;
     }

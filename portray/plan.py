@@ -1,0 +1,198 @@
+"""The render plan: before rendering, what a scene needs and what the
+renderer can skip, and why (``portray plan``; ``portray render --explain``
+prints it and the work measured afterwards).
+
+Most skips are decided by the core ray by ray, with no effect on the image
+(no refraction ray without a transparent body, no mirror ray off a surface
+that is not ``smoothest`` with K_S > 0, no shadow ray for a fill light, for
+a light behind the surface or outside a spot's cone, or for one whose
+contribution adaptive depth control finds too small; no fog arithmetic
+without fog; supersampling only where corners differ; bounding volumes).
+One is decided here for the whole scene: when every spectrum is flat
+(every colour grey), one spectral band gives the same picture as any
+layout, to float rounding, and the plan renders with one.
+
+Examples
+--------
+>>> from portray.rendering import RenderSettings
+>>> import portray
+>>> plan = plan_for(portray._core.compile_text(
+...     "object is gray sphere at (0, 0, 0) light point intensity 1 white at (0, 5, 5)",
+...     "<string>", "."), RenderSettings(width=64, height=64))
+>>> plan.single_band
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+from portray import _core
+from portray.rendering import RenderSettings
+from portray.spectral import BandLayout
+
+MIRROR_ROUGHNESS = 0.05  # `smoothest`: the only smoothness that mirrors (conventions)
+SINGLE_BAND_BOUND = 0.01
+"""What the single band may change, in ΔE00: nothing but float rounding and
+the sample rule's own white (its X and Z sums are fitted, not integrated)."""
+
+
+@dataclass(frozen=True)
+class Item:
+    """One line of the plan: what, whether it is needed, and why."""
+
+    what: str
+    needed: bool
+    why: str
+
+
+@dataclass(frozen=True)
+class RenderPlan:
+    items: tuple[Item, ...]
+    single_band: bool
+    settings: RenderSettings
+    primary_rays: tuple[int, int]  # without and with every pixel refined
+    shadowing_lights: int
+
+    def applied(self) -> RenderSettings:
+        """The settings the plan renders with (what ``render_compiled``
+        does itself when ``settings.plan`` holds)."""
+        if self.single_band and self.settings.bands.count > 1:
+            return replace(self.settings, bands=BandLayout.equal(1), plan=False)
+        return self.settings
+
+    def describe(self) -> str:
+        lines = [f"render plan ({self.settings.width}x{self.settings.height}):"]
+        for item in self.items:
+            mark = "needed " if item.needed else "skipped"
+            lines.append(f"  {mark}  {item.what}: {item.why}")
+        low, high = self.primary_rays
+        lines.append(
+            f"  estimated primary rays: {low:,} (once through every pixel or pixel corner) to "
+            f"{high:,} (every pixel refined); shadow rays at most one per surface hit and "
+            "shadowing light "
+            f"({self.shadowing_lights})"
+        )
+        return "\n".join(lines)
+
+
+def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderPlan:
+    """The plan for rendering ``compiled`` with ``settings``."""
+    scene = compiled.to_dict()
+    colours = compiled.colors()
+    materials: list[dict[str, Any]] = scene["materials"]
+    lights: list[dict[str, Any]] = scene["lights"]
+    transparent = sum(m["transparency"] is not None for m in materials)
+    mirrors = sum(
+        m["roughness"] <= MIRROR_ROUGHNESS and m["specular"] > 0 and m["transparency"] is None
+        for m in materials
+    )
+    fill = sum(light["fill"] for light in lights)
+    spots = sum(light["kind"] == "spot" for light in lights)
+    everything = [*colours["materials"], *colours["lights"], colours["ambient"]]
+    everything.append(colours["background"])
+    grey = all(r == g == b for r, g, b in everything)
+    aa = settings.aa_threshold is not None
+    items = [
+        Item(
+            "refraction rays",
+            transparent > 0,
+            f"{transparent} transparent material(s)" if transparent else "no transparent body",
+        ),
+        Item(
+            "mirror rays",
+            mirrors > 0 or transparent > 0,
+            ", ".join(
+                part
+                for part in (
+                    f"{mirrors} smoothest opaque material(s) with K_S > 0" if mirrors else "",
+                    "transparent bodies reflect (Fresnel)" if transparent else "",
+                )
+                if part
+            )
+            or "no surface is smoothest with K_S > 0",
+        ),
+        Item(
+            "shadow rays",
+            len(lights) > fill,
+            f"{len(lights) - fill} shadowing light(s); not for {fill} fill light(s), lights "
+            "behind a surface or outside a spot's cone, or too faint to matter"
+            if len(lights) > fill
+            else "only fill lights"
+            if lights
+            else "no lights",
+        ),
+        Item(
+            "spot cones",
+            spots > 0,
+            f"{spots} spot light(s): points outside a cone skip that light"
+            if spots
+            else "no spot lights",
+        ),
+        Item(
+            "fog",
+            scene["fog"] is not None,
+            f"fog distance {scene['fog']:g}" if scene["fog"] is not None else "no fog",
+        ),
+        Item(
+            "spectral samples",
+            not grey,
+            f"{settings.bands.describe()}: the scene has coloured spectra"
+            if not grey
+            else f"every spectrum is flat: one band instead of {settings.bands.describe()} "
+            f"(image within {SINGLE_BAND_BOUND} ΔE00)",
+        ),
+        Item(
+            "anti-aliasing",
+            aa,
+            "adaptive supersampling where a pixel's corners differ by more than "
+            f"{settings.aa_threshold:g}"
+            if aa
+            else "off (--no-aa)",
+        ),
+        Item(
+            "adaptive depth control",
+            True,
+            f"secondary and shadow rays that could add less than {settings.depth_threshold:g} "
+            f"are not traced; depth limit {settings.max_depth}",
+        ),
+        Item(
+            "bounding volumes",
+            True,
+            f"{compiled.object_count} object(s), {compiled.primitive_count} primitive(s) in a "
+            "four-wide bounding volume hierarchy",
+        ),
+    ]
+    pixels = settings.width * settings.height
+    corners = (settings.width + 1) * (settings.height + 1)
+    refine = 5**settings.aa_depth if aa else 0
+    return RenderPlan(
+        tuple(items),
+        grey,
+        settings,
+        (pixels if not aa else corners, corners + refine * pixels if aa else pixels),
+        len(lights) - fill,
+    )
+
+
+def explain_counters(counters: dict[str, int], seconds: float) -> str:
+    """The work a render measured, for ``--explain``."""
+    rays = {k: v for k, v in counters.items() if k.endswith("_rays")}
+    lines = [f"measured ({seconds:.3f} s):"]
+    for name, value in rays.items():
+        lines.append(f"  {name.replace('_', ' ')}: {value:,}")
+    skipped = [
+        ("refined_pixels", "pixels refined by supersampling"),
+        ("depth_culled", "secondary rays not traced (adaptive depth control, depth limit)"),
+        ("shadows_culled", "shadow rays not traced (too faint to matter)"),
+        ("lights_behind", "shadow rays not needed: light behind the surface"),
+        ("lights_outside_cone", "shadow rays not needed: outside a spot's cone"),
+        ("fill_unshadowed", "shadow rays not needed: fill light"),
+        ("non_finite_samples", "samples not finite, set to zero"),
+        ("saturated_samples", "samples beyond float32, saturated"),
+    ]
+    for name, label in skipped:
+        if name in counters:
+            lines.append(f"  {label}: {counters[name]:,}")
+    return "\n".join(lines)

@@ -1,0 +1,89 @@
+"""The render plan: what it finds needed and skipped, the one decision it
+takes for the whole scene (one band when every spectrum is flat) within
+its declared bound, and the skips the core counts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+import portray
+from portray.plan import SINGLE_BAND_BOUND, plan_for
+from portray.rendering import RenderSettings, load_compiled, render_compiled
+
+if TYPE_CHECKING:
+    from conftest import Cli
+
+SCENES = Path(__file__).resolve().parents[2] / "scenes"
+GREY = """camera at (0, 300, 1200)
+light point intensity 4e5 white at (400, 800, 600)
+light fill point intensity 1e4 white at (0, 500, 1000)
+object is shiny smooth light gray sphere at (0, 100, 0) scale (100, 100, 100)
+object is dull gray block at (0, -10, 0) scale (800, 10, 800)
+object is smoothest shiniest dark gray cylinder at (200, 0, 0) scale (200, 50, 50)
+"""
+
+
+def _needed(plan: object) -> dict[str, bool]:
+    return {item.what: item.needed for item in plan.items}  # type: ignore[attr-defined]
+
+
+def test_the_plan_finds_what_each_scene_needs() -> None:
+    settings = RenderSettings(width=64, height=64)
+    glass = _needed(plan_for(load_compiled(SCENES / "glass8.scn"), settings))
+    assert glass["refraction rays"] and glass["mirror rays"] and not glass["fog"]
+    assert glass["spectral samples"] and not glass["spot cones"]
+    spotlit = _needed(plan_for(load_compiled(SCENES / "spotlit.scn"), settings))
+    assert spotlit["fog"] and spotlit["spot cones"] and not spotlit["refraction rays"]
+    assert not spotlit["mirror rays"]
+    grey = plan_for(portray._core.compile_text(GREY, "grey.scn", "."), settings)
+    assert grey.single_band and not _needed(grey)["spectral samples"]
+    assert grey.applied().bands.count == 1
+
+
+def test_one_band_for_a_grey_scene_changes_nothing_beyond_its_bound() -> None:
+    import colour
+
+    compiled = portray._core.compile_text(GREY, "grey.scn", ".")
+    planned = render_compiled(compiled, RenderSettings(width=96, height=96))
+    full = render_compiled(compiled, RenderSettings(width=96, height=96, plan=False))
+    assert planned.settings.bands.count == 1 and full.settings.bands.count == 6
+    lab = [
+        colour.XYZ_to_Lab(r.xyz / r.white[1], colour.XYZ_to_xy(r.white)) for r in (planned, full)
+    ]
+    assert float(np.max(colour.delta_E(lab[0], lab[1], method="CIE 2000"))) < SINGLE_BAND_BOUND
+    # A coloured scene keeps its samples.
+    coloured = render_compiled(load_compiled(SCENES / "glass8.scn"), RenderSettings(16, 16))
+    assert coloured.settings.bands.count == 6
+
+
+def test_the_core_counts_the_shadow_rays_it_does_not_need() -> None:
+    result = render_compiled(
+        load_compiled(SCENES / "spotlit.scn"), RenderSettings(width=64, height=64)
+    )
+    counters = result.counters
+    # spotlit has two spots (points outside their cones skip them) and a fill light.
+    assert counters["lights_outside_cone"] > 0
+    assert counters["fill_unshadowed"] > 0
+    assert counters["lights_behind"] > 0
+
+
+def test_plan_and_explain_on_the_command_line(tmp_path: Path, cli: Cli) -> None:
+    shown = cli("plan", str(SCENES / "spotlit.scn"), "--size", "64x64")
+    assert shown.returncode == 0, shown.stderr
+    assert "skipped  refraction rays: no transparent body" in shown.stdout
+    assert "needed   fog: fog distance 6000" in shown.stdout
+    explained = cli(
+        "render",
+        str(SCENES / "glass8.scn"),
+        "-o",
+        str(tmp_path / "g.exr"),
+        "--size",
+        "64x64",
+        "--explain",
+    )
+    assert explained.returncode == 0, explained.stderr
+    assert "render plan (64x64):" in explained.stdout
+    assert "refraction rays: " in explained.stdout and "measured (" in explained.stdout
