@@ -6,6 +6,7 @@ eight 50 nm bands, which it replaces as the default, for comparison."""
 from __future__ import annotations
 
 import colorsys
+import warnings
 
 import numpy as np
 import pytest
@@ -33,8 +34,13 @@ def _checker_and_lights() -> tuple[np.ndarray, dict[str, np.ndarray]]:
     )
     lights = {"white": np.ones(3)}
     for name, illuminant in (("incandescent", "A"), ("fluorescent", "FL2")):
+        with warnings.catch_warnings():
+            # colour-science notes that it aligns its default illuminant E
+            # to the matching functions' wavelengths: expected here.
+            warnings.simplefilter("ignore", colour.utilities.ColourRuntimeWarning)
+            light_xyz = colour.sd_to_XYZ(colour.SDS_ILLUMINANTS[illuminant]) / 100
         rgb = colour.XYZ_to_RGB(
-            colour.sd_to_XYZ(colour.SDS_ILLUMINANTS[illuminant]) / 100,
+            light_xyz,
             "sRGB",
             illuminant=np.array([1 / 3, 1 / 3]),
             chromatic_adaptation_transform=None,

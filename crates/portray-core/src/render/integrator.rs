@@ -230,6 +230,8 @@ impl<const N: usize> Integrator<'_, N> {
         let spawn = self.world.epsilon(point, extent) + cluster_depth;
 
         // Direct light: diffuse and Cook-Torrance highlights.
+        // What the lights left untested could have added, all together.
+        let mut culled = 0.0;
         for (light_index, light) in lighting.lights.iter().enumerate() {
             let (to_light, distance, irradiance) = match light.shape {
                 LightShape::Beam => (-light.axis, f64::INFINITY, light.emission),
@@ -280,9 +282,13 @@ impl<const N: usize> Integrator<'_, N> {
                 }
             }
             let unshadowed = diffuse * material.color + highlight;
-            // Adaptive depth control for shadow rays too: a light that could
-            // add less than the threshold to the pixel is not tested.
-            if weight * unshadowed.max_value() < self.depth_threshold {
+            // Adaptive depth control for shadow rays too: lights that could
+            // add less than the threshold to the pixel, all of them together,
+            // are not tested (one dim light may be left out, thirty-two are
+            // not: their sum would show).
+            let could_add = weight * unshadowed.max_value();
+            if culled + could_add < self.depth_threshold {
+                culled += could_add;
                 trace.counters.shadows_culled += 1;
                 continue;
             }
