@@ -12,68 +12,18 @@ Usage: python bench/povray_glass8.py [--runs 5] [--size 512]
 from __future__ import annotations
 
 import argparse
-import re
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 from machine import describe_machine  # bench/ is on sys.path when run as a script
+from povray_scenes import run_portray, run_povray
 
 HERE = Path(__file__).resolve().parent
 SCENE = HERE.parent / "scenes" / "glass8.scn"
 POV_SCENE = HERE / "povray" / "glass8.pov"
-
-
-def run_portray(size: int, folder: Path) -> tuple[float, float]:
-    started = time.perf_counter()
-    result = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "portray",
-            "render",
-            str(SCENE),
-            "-o",
-            str(folder / "portray.png"),
-            "--size",
-            f"{size}x{size}",
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    wall = time.perf_counter() - started
-    render = float(re.search(r"\): ([0-9.]+) s,", result.stdout).group(1))  # type: ignore[union-attr]
-    return render, wall
-
-
-def run_povray(size: int, folder: Path) -> tuple[float, float]:
-    started = time.perf_counter()
-    result = subprocess.run(
-        [
-            "povray",
-            f"+I{POV_SCENE}",
-            f"+O{folder / 'povray.png'}",
-            "+FN",
-            f"+W{size}",
-            f"+H{size}",
-            "-D",
-            "+AM1",
-            "+A0.1",
-            "+R3",
-            "-V",
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    wall = time.perf_counter() - started
-    trace = re.search(r"Trace Time:.*\(([0-9.]+) seconds\)", result.stderr)
-    return float(trace.group(1)), wall  # type: ignore[union-attr]
 
 
 def main() -> None:
@@ -88,11 +38,12 @@ def main() -> None:
     povray_runs: list[tuple[float, float]] = []
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
-        run_portray(arguments.size, folder)  # compile the .csd and warm the caches once
-        run_povray(arguments.size, folder)
+        mine, theirs = folder / "portray.png", folder / "povray.png"
+        run_portray(SCENE, arguments.size, mine)  # compile the .csd and warm the caches once
+        run_povray(POV_SCENE, arguments.size, theirs)
         for _ in range(arguments.runs):
-            portray_runs.append(run_portray(arguments.size, folder))
-            povray_runs.append(run_povray(arguments.size, folder))
+            portray_runs.append(run_portray(SCENE, arguments.size, mine))
+            povray_runs.append(run_povray(POV_SCENE, arguments.size, theirs))
 
     def median(runs: list[tuple[float, float]], k: int) -> float:
         return statistics.median(run[k] for run in runs)

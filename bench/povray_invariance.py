@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import shutil
-import subprocess
 import sys
 import tempfile
 import warnings
@@ -22,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from machine import describe_machine  # bench/ is on sys.path when run as a script
 from pov_scene import pov_text
+from povray_scenes import run_povray
 
 HERE = Path(__file__).resolve().parent
 CASES = {
@@ -70,23 +70,7 @@ def main() -> None:
             mine = device_codes(Picture(xyz=result.xyz, white=result.white), srgb, DisplayOptions())
             pov = folder / "scene.pov"
             pov.write_text(pov_text(moved.to_dict(), size, size))
-            subprocess.run(
-                [
-                    "povray",
-                    f"+I{pov}",
-                    f"+O{folder / 'pov.png'}",
-                    "+FN",
-                    f"+W{size}",
-                    f"+H{size}",
-                    "-D",
-                    "+AM1",
-                    "+A0.1",
-                    "+R3",
-                    "-V",
-                ],
-                capture_output=True,
-                check=True,
-            )
+            run_povray(pov, size, folder / "pov.png")
             theirs = read_image(folder / "pov.png")[0][..., :3]
             pictures[label] = (mine.astype(np.float64) / 255, theirs.astype(np.float64))
     base = {who: lab(pictures["unmoved"][who]) for who in (0, 1)}
