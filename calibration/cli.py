@@ -150,7 +150,11 @@ def _simulated(arguments: argparse.Namespace, output: Path, report: Path) -> int
     start = load_profile("film-recorder")
     keep = Path(arguments.keep_photos) if arguments.keep_photos else None
     result = run_simulated_session(
-        start, _verification_codes(start), photos=keep, suffix="." + arguments.photo_format
+        start,
+        _verification_codes(start),
+        photos=keep,
+        suffix="." + arguments.photo_format,
+        framebuffer=arguments.framebuffer,
     )
     rows = np.array(result.fitted.measurements.groups) == "verification"
     _write_report(

@@ -275,11 +275,13 @@ def run_simulated_session(
     camera: Camera | None = None,
     photos: Path | None = None,
     suffix: str = ".tif",
+    framebuffer: str = "comtal",
 ) -> SessionResult:
-    """The whole session on the simulated recorder and camera: the
-    photographs are written (into ``photos``, or a temporary folder) and
-    measured exactly as a user's would be."""
-    layout = plan_session(verification_codes)
+    """The whole session on the simulated recorder and camera (the targets
+    shown on the simulated ``framebuffer``): the photographs are written
+    (into ``photos``, or a temporary folder) and measured exactly as a
+    user's would be."""
+    layout = plan_session(verification_codes, framebuffer=framebuffer)
     with tempfile.TemporaryDirectory() as temporary:
         folder = photos or Path(temporary)
         simulated = simulate_photos(layout, folder, camera, suffix)

@@ -62,3 +62,14 @@ def test_shoot_targets_on_the_simulated_recorder(tmp_path: Path, cli: Cli) -> No
     stray = cli("calibrate", "-o", str(tmp_path / "p.json"), "--port", "/dev/null")
     assert stray.returncode == 1 and "--port goes with --shoot-targets" in stray.stderr
     assert not (tmp_path / "p.json").exists()
+
+
+def test_shoot_targets_through_the_8_bit_frame_buffer(tmp_path: Path, cli: Cli) -> None:
+    from calibration.layout import load_session
+
+    roll = tmp_path / "fb8"
+    result = cli("calibrate", "--shoot-targets", str(roll), "--framebuffer", "fb8")
+    assert result.returncode == 0, result.stderr
+    layout = load_session(roll / "session.json")
+    assert layout.framebuffer == "fb8"
+    assert len(list(roll.glob("frame-*.png"))) == len(layout.sheets)
