@@ -183,6 +183,9 @@ def explain_counters(counters: dict[str, int], seconds: float) -> str:
     for name, value in rays.items():
         lines.append(f"  {name.replace('_', ' ')}: {value:,}")
     skipped = [
+        ("boxes_tested", "bounding boxes tested"),
+        ("boxes_missed", "bounding boxes missed (their contents never looked at)"),
+        ("objects_tested", "objects intersected"),
         ("refined_pixels", "pixels refined by supersampling"),
         ("depth_culled", "secondary rays not traced (adaptive depth control, depth limit)"),
         ("shadows_culled", "shadow rays not traced (too faint to matter)"),

@@ -87,3 +87,4 @@ def test_plan_and_explain_on_the_command_line(tmp_path: Path, cli: Cli) -> None:
     assert explained.returncode == 0, explained.stderr
     assert "render plan (64x64):" in explained.stdout
     assert "refraction rays: " in explained.stdout and "measured (" in explained.stdout
+    assert "bounding boxes missed (their contents never looked at): " in explained.stdout

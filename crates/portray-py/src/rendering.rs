@@ -161,6 +161,9 @@ pub fn render<'py>(
         ("lights_behind", c.lights_behind),
         ("lights_outside_cone", c.lights_outside_cone),
         ("fill_unshadowed", c.fill_unshadowed),
+        ("boxes_tested", c.boxes_tested),
+        ("boxes_missed", c.boxes_missed),
+        ("objects_tested", c.objects_tested),
         ("non_finite_samples", c.non_finite_samples),
         ("saturated_samples", c.saturated_samples),
     ] {

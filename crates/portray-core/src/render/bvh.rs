@@ -8,6 +8,7 @@ use smallvec::SmallVec;
 use crate::geometry::{Bounds3, Vector3};
 
 use super::ray::Ray;
+use super::statistics::Counters;
 
 /// A node of the binary tree the build makes first.
 #[derive(Clone, Debug)]
@@ -169,9 +170,15 @@ impl Bvh {
         ray: &Ray,
         t_min: f64,
         mut t_far: f64,
+        counters: &mut Counters,
         mut visit: impl FnMut(u32, f64) -> Option<f64>,
     ) {
-        if self.wide.is_empty() || ray.clip_to_box(&self.root_bounds, t_min, t_far).is_none() {
+        if self.wide.is_empty() {
+            return;
+        }
+        counters.boxes_tested += 1;
+        if ray.clip_to_box(&self.root_bounds, t_min, t_far).is_none() {
+            counters.boxes_missed += 1;
             return;
         }
         // Children are tested when their parent is opened, and pushed with
@@ -188,6 +195,7 @@ impl Bvh {
             if child.count > 0 {
                 let items = &self.order[child.first as usize..(child.first + child.count) as usize];
                 for &item in items {
+                    counters.objects_tested += 1;
                     match visit(item, t_far) {
                         Some(t) => t_far = t,
                         None => return,
@@ -212,6 +220,8 @@ impl Bvh {
                     count += 1;
                 }
             }
+            counters.boxes_tested += u64::from(node.child_count);
+            counters.boxes_missed += u64::from(node.child_count) - count as u64;
             for &(distance, slot) in &hits[..count] {
                 stack.push((node.children[slot], distance));
             }
@@ -517,12 +527,18 @@ mod tests {
         // A ray along x through the row y = z = 0.5 meets exactly ten boxes.
         let ray = Ray::new(Vector3::new(-5.0, 0.5, 0.5), Vector3::new(1.0, 0.0, 0.0));
         let mut seen = Vec::new();
-        bvh.traverse(&ray, 0.0, f64::INFINITY, |item, far| {
-            if ray.clip_to_box(&bounds[item as usize], 0.0, far).is_some() {
-                seen.push(item);
-            }
-            Some(far)
-        });
+        bvh.traverse(
+            &ray,
+            0.0,
+            f64::INFINITY,
+            &mut Counters::default(),
+            |item, far| {
+                if ray.clip_to_box(&bounds[item as usize], 0.0, far).is_some() {
+                    seen.push(item);
+                }
+                Some(far)
+            },
+        );
         seen.sort_unstable();
         assert_eq!(seen, (0..10).collect::<Vec<u32>>());
     }

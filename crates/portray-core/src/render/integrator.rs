@@ -98,7 +98,9 @@ impl<const N: usize> Integrator<'_, N> {
     ) -> Spectrum<N> {
         let lighting = self.lighting;
         let epsilon = self.world.epsilon(ray.origin, extent);
-        let hits = self.world.closest_crossings(ray, epsilon, f64::INFINITY);
+        let hits =
+            self.world
+                .closest_crossings_counted(ray, epsilon, f64::INFINITY, &mut trace.counters);
         let Some(first) = hits.first() else {
             return lighting.background;
         };
@@ -307,7 +309,7 @@ impl<const N: usize> Integrator<'_, N> {
                 if cached != u32::MAX && self.blocks(cached, &shadow, spawn, end) {
                     continue;
                 }
-                match self.transmittance(&shadow, spawn, end) {
+                match self.transmittance(&shadow, spawn, end, &mut trace.counters) {
                     Ok(transmittance) => transmitted = transmittance,
                     Err(blocker) => {
                         trace.last_blockers[light_index] = blocker;
@@ -410,37 +412,44 @@ impl<const N: usize> Integrator<'_, N> {
     /// the object whose opaque surface blocks it. Transparent bodies pass
     /// light straight through (no refraction), attenuated by Fresnel
     /// transmission at their surfaces and by absorption inside.
-    pub fn transmittance(&self, ray: &Ray, t_min: f64, t_max: f64) -> Result<Spectrum<N>, u32> {
+    pub fn transmittance(
+        &self,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        counters: &mut Counters,
+    ) -> Result<Spectrum<N>, u32> {
         let lighting = self.lighting;
         let mut result = Spectrum::splat(1.0);
         let opaque = |primitive: u32| self.opaque(primitive);
-        let blocker = self
-            .world
-            .for_each_object_spans(ray, t_min, t_max, opaque, |_, spans| {
-                for span in spans {
-                    let Some(material_index) = self.span_material(span) else {
-                        // Inside a body over the whole segment (a light inside a
-                        // transparent body): no surface says which, so no loss.
-                        continue;
-                    };
-                    let material = &lighting.materials[material_index as usize];
-                    let Some(transparent) = &material.transparency else {
-                        return false;
-                    };
-                    for crossing in [&span.enter, &span.exit] {
-                        if crossing.is_surface() {
-                            let normal = self.world.normal(ray, crossing);
-                            let cos = normal.dot(ray.direction).abs();
-                            let fresnel = fresnel_dielectric(cos, transparent.refractive_index).0;
-                            // As a viewing ray through the surface: K_S (1 - F).
-                            result *= material.specular * (1.0 - fresnel);
+        let blocker =
+            self.world
+                .for_each_object_spans(ray, t_min, t_max, counters, opaque, |_, spans| {
+                    for span in spans {
+                        let Some(material_index) = self.span_material(span) else {
+                            // Inside a body over the whole segment (a light inside a
+                            // transparent body): no surface says which, so no loss.
+                            continue;
+                        };
+                        let material = &lighting.materials[material_index as usize];
+                        let Some(transparent) = &material.transparency else {
+                            return false;
+                        };
+                        for crossing in [&span.enter, &span.exit] {
+                            if crossing.is_surface() {
+                                let normal = self.world.normal(ray, crossing);
+                                let cos = normal.dot(ray.direction).abs();
+                                let fresnel =
+                                    fresnel_dielectric(cos, transparent.refractive_index).0;
+                                // As a viewing ray through the surface: K_S (1 - F).
+                                result *= material.specular * (1.0 - fresnel);
+                            }
                         }
+                        let length = span.exit.t - span.enter.t;
+                        result = result * material.color * (-transparent.absorption * length).exp();
                     }
-                    let length = span.exit.t - span.enter.t;
-                    result = result * material.color * (-transparent.absorption * length).exp();
-                }
-                true
-            });
+                    true
+                });
         match blocker {
             Some(object) => Err(object),
             None => Ok(result),

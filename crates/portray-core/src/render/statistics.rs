@@ -20,6 +20,12 @@ pub struct Counters {
     pub lights_outside_cone: u64,
     /// Fill lights' contributions, which take no shadow ray.
     pub fill_unshadowed: u64,
+    /// Bounding boxes tested by the hierarchy's traversals, the ones the
+    /// ray missed (whose subtrees were never looked at), and the objects
+    /// the traversals handed on to be intersected.
+    pub boxes_tested: u64,
+    pub boxes_missed: u64,
+    pub objects_tested: u64,
     /// Pixels the adaptive supersampling subdivided.
     pub refined_pixels: u64,
     /// Samples whose value was not finite and was replaced by zero.
@@ -40,6 +46,9 @@ impl AddAssign for Counters {
         self.lights_behind += other.lights_behind;
         self.lights_outside_cone += other.lights_outside_cone;
         self.fill_unshadowed += other.fill_unshadowed;
+        self.boxes_tested += other.boxes_tested;
+        self.boxes_missed += other.boxes_missed;
+        self.objects_tested += other.objects_tested;
         self.non_finite_samples += other.non_finite_samples;
         self.saturated_samples += other.saturated_samples;
     }

@@ -7,6 +7,7 @@ use super::bvh::Bvh;
 use super::csg::{clip, combine, Crossing, Span, Spans};
 use super::ray::Ray;
 use super::shapes::{outward_normal, shape_spans, sphere_span as sphere_span_of};
+use super::statistics::Counters;
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::scene::{CsgNode, CsgOperator, Scene, Shape};
 
@@ -305,24 +306,36 @@ impl World {
         t_min: f64,
         t_max: f64,
     ) -> SmallVec<[ObjectCrossing; 2]> {
+        self.closest_crossings_counted(ray, t_min, t_max, &mut Counters::default())
+    }
+
+    /// As [`World::closest_crossings`], adding the traversal's work to `counters`.
+    pub fn closest_crossings_counted(
+        &self,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        counters: &mut Counters,
+    ) -> SmallVec<[ObjectCrossing; 2]> {
         let mut found: SmallVec<[ObjectCrossing; 2]> = SmallVec::new();
         let mut nearest = t_max;
         let mut cluster = 0.0;
-        self.bvh.traverse(ray, t_min, t_max, |object, far| {
-            if let Some(crossing) = self.first_object_crossing(object, ray, t_min, far) {
-                let t = crossing.crossing.t;
-                if t <= nearest + cluster {
-                    if t < nearest {
-                        nearest = t;
-                        cluster =
-                            CLUSTER_FACTOR * self.epsilon(ray.at(t), self.object_extent(object));
+        self.bvh
+            .traverse(ray, t_min, t_max, counters, |object, far| {
+                if let Some(crossing) = self.first_object_crossing(object, ray, t_min, far) {
+                    let t = crossing.crossing.t;
+                    if t <= nearest + cluster {
+                        if t < nearest {
+                            nearest = t;
+                            cluster = CLUSTER_FACTOR
+                                * self.epsilon(ray.at(t), self.object_extent(object));
+                        }
+                        found.push(crossing);
+                        found.retain(|kept| kept.crossing.t <= nearest + cluster);
                     }
-                    found.push(crossing);
-                    found.retain(|kept| kept.crossing.t <= nearest + cluster);
                 }
-            }
-            Some((nearest + cluster).min(t_max))
-        });
+                Some((nearest + cluster).min(t_max))
+            });
         found.sort_by(|a, b| a.crossing.t.total_cmp(&b.crossing.t));
         found
     }
@@ -337,32 +350,34 @@ impl World {
         ray: &Ray,
         t_min: f64,
         t_max: f64,
+        counters: &mut Counters,
         blocks: impl Fn(u32) -> bool,
         mut visit: impl FnMut(u32, &Spans) -> bool,
     ) -> Option<u32> {
         let mut stopped = None;
-        self.bvh.traverse(ray, t_min, t_max, |object, far| {
-            if let Some(primitive) = self.single_primitive(object) {
-                if blocks(primitive) {
-                    if ray
-                        .clip_to_box(&self.object_bounds[object as usize], t_min, far)
-                        .is_some()
-                        && self.primitive_meets(primitive, ray, t_min, far)
-                    {
-                        stopped = Some(object);
-                        return None;
+        self.bvh
+            .traverse(ray, t_min, t_max, counters, |object, far| {
+                if let Some(primitive) = self.single_primitive(object) {
+                    if blocks(primitive) {
+                        if ray
+                            .clip_to_box(&self.object_bounds[object as usize], t_min, far)
+                            .is_some()
+                            && self.primitive_meets(primitive, ray, t_min, far)
+                        {
+                            stopped = Some(object);
+                            return None;
+                        }
+                        return Some(far);
                     }
-                    return Some(far);
                 }
-            }
-            let spans = self.object_spans(object, ray, t_min, far);
-            if spans.is_empty() || visit(object, &spans) {
-                Some(far)
-            } else {
-                stopped = Some(object);
-                None
-            }
-        });
+                let spans = self.object_spans(object, ray, t_min, far);
+                if spans.is_empty() || visit(object, &spans) {
+                    Some(far)
+                } else {
+                    stopped = Some(object);
+                    None
+                }
+            });
         stopped
     }
 
