@@ -10,6 +10,8 @@ starred.
 
 Usage: python bench/time_vs_error.py [--size 256] [--runs 3]
        [--plot bench/figures/time-vs-error.png] [--scenes glass8,everything,...]
+Scenes: glass8, everything, spotlit, csg-heavy, 32-lights (the default set),
+spheres-10k, spheres-100k (bench/scaling_spheres.py's scenes).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 from machine import describe_machine  # bench/ is on sys.path when run as a script
+from scaling_spheres import sphere_scene
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 SCENES = Path(__file__).parents[1] / "scenes"
@@ -127,6 +130,8 @@ def main() -> None:
         "spotlit": lambda: load_compiled(SCENES / "spotlit.scn"),
         "csg-heavy": lambda: _core.compile_text(csg_heavy(), "csg-heavy.scn", "."),
         "32-lights": lambda: _core.compile_text(many_lights(), "32-lights.scn", "."),
+        "spheres-10k": lambda: _core.compile_text(sphere_scene(10_000), "s10k.scn", "."),
+        "spheres-100k": lambda: _core.compile_text(sphere_scene(100_000), "s100k.scn", "."),
     }
     srgb = load_profile("srgb")
 
