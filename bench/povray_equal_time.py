@@ -23,41 +23,16 @@ from pathlib import Path
 import numpy as np
 from machine import describe_machine  # bench/ is on sys.path when run as a script
 from pov_scene import pov_text
+from povray_scenes import run_povray
 from time_vs_error import csg_heavy
 
 HERE = Path(__file__).resolve().parent
 SCENES = HERE.parent / "scenes"
 POV_SETTINGS = {
-    "+AM1 +A0.1 +R3 (as bench/povray_scenes.py)": ["+AM1", "+A0.1", "+R3"],
-    "+AM2 +A0.05 +R3": ["+AM2", "+A0.05", "+R3"],
-    "no anti-aliasing": ["-A"],
+    "+AM1 +A0.1 +R3 (as bench/povray_scenes.py)": ("+AM1", "+A0.1", "+R3"),
+    "+AM2 +A0.05 +R3": ("+AM2", "+A0.05", "+R3"),
+    "no anti-aliasing": ("-A",),
 }
-
-
-def povray(scene: Path, size: int, output: Path, flags: list[str]) -> float:
-    """POV-Ray's trace time for ``scene`` with ``flags`` instead of the
-    usual anti-aliasing ones."""
-    import re
-    import subprocess
-
-    result = subprocess.run(
-        [
-            "povray",
-            f"+I{scene}",
-            f"+O{output}",
-            "+FN",
-            f"+W{size}",
-            f"+H{size}",
-            "-D",
-            "-V",
-            *flags,
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    trace = re.search(r"Trace Time:.*\(([0-9.]+) seconds\)", result.stderr)
-    return float(trace.group(1))  # type: ignore[union-attr]
 
 
 def main() -> None:
@@ -142,12 +117,13 @@ def main() -> None:
             # POV-Ray: the same, from the converted scene.
             pov = folder / f"{label}.pov"
             pov.write_text(pov_text(compiled.to_dict(), size, size))
-            povray(pov, size, folder / "converged.png", ["+AM1", "+A0.0", "+R8"])
+            run_povray(pov, size, folder / "converged.png", ("+AM1", "+A0.0", "+R8"))
             pov_reference = lab(read_image(folder / "converged.png")[0][..., :3])
             theirs = {}
             for setting, flags in POV_SETTINGS.items():
                 times = [
-                    povray(pov, size, folder / "test.png", flags) for _ in range(arguments.runs)
+                    run_povray(pov, size, folder / "test.png", flags)[0]
+                    for _ in range(arguments.runs)
                 ]
                 picture = read_image(folder / "test.png")[0][..., :3]
                 delta = colour.delta_E(pov_reference, lab(picture), method="CIE 2000")

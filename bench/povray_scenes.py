@@ -55,7 +55,14 @@ def run_portray(scene: Path, size: int, output: Path) -> tuple[float, float]:
     return render, wall
 
 
-def run_povray(scene: Path, size: int, output: Path) -> tuple[float, float]:
+# Adaptive anti-aliasing comparable with portray's default 3 x 3 refinement.
+COMPARABLE_AA = ("+AM1", "+A0.1", "+R3")
+
+
+def run_povray(
+    scene: Path, size: int, output: Path, flags: tuple[str, ...] = COMPARABLE_AA
+) -> tuple[float, float]:
+    """POV-Ray's trace time and the whole process's wall time."""
     started = time.perf_counter()
     result = subprocess.run(
         [
@@ -66,10 +73,8 @@ def run_povray(scene: Path, size: int, output: Path) -> tuple[float, float]:
             f"+W{size}",
             f"+H{size}",
             "-D",
-            "+AM1",
-            "+A0.1",
-            "+R3",
             "-V",
+            *flags,
         ],
         capture_output=True,
         text=True,
