@@ -8,8 +8,11 @@ the scene white) and mean FLIP (flip-evaluator) on the sRGB pictures.
 Plots time against mean ΔE00 per scene, Pareto front marked, default
 starred.
 
-Usage: python bench/time_vs_error.py [--size 256] [--runs 3]
+Usage: python bench/time_vs_error.py [--size 256] [--runs 3] [--crop N]
        [--plot bench/figures/time-vs-error.png] [--scenes glass8,everything,...]
+With --crop N (film-recorder sizes: --size 4096 --crop 512), each render is
+timed over the whole frame and its error measured on the central N x N
+pixels, the only part the reference renders.
 Scenes: glass8, everything, spotlit, csg-heavy, 32-lights (the default set),
 spheres-10k, spheres-100k (bench/scaling_spheres.py's scenes).
 """
@@ -121,9 +124,13 @@ def main() -> None:
     options.add_argument("--runs", type=int, default=3)
     options.add_argument("--plot", default=str(Path(__file__).parent / "figures/time-vs-error.png"))
     options.add_argument("--scenes", default="glass8,everything,spotlit,csg-heavy,32-lights")
+    options.add_argument("--crop", type=int, default=None)
     arguments = options.parse_args()
     print(f"machine: {describe_machine()}")
     size = arguments.size
+    crop = min(arguments.crop or size, size)
+    left = (size - crop) // 2
+    window = (slice(left, left + crop), slice(left, left + crop))
     makers = {
         "glass8": lambda: load_compiled(SCENES / "glass8.scn"),
         "everything": lambda: load_compiled(SCENES / "everything.scn"),
@@ -154,23 +161,26 @@ def main() -> None:
             aa_threshold=None,
             max_depth=10,
             depth_threshold=0.0,
+            region=(left * 8, left * 8, crop * 8, crop * 8),
         )
         reference = render_compiled(compiled, reference_settings)
-        converged = reference.xyz.reshape(size, 8, size, 8, 3).mean(axis=(1, 3), dtype=np.float64)
+        converged = reference.xyz.reshape(crop, 8, crop, 8, 3).mean(axis=(1, 3), dtype=np.float64)
         reference_lab = lab_of(converged, reference.white)
         reference_srgb = srgb_of(converged.astype(np.float32), reference.white)
-        print(f"{name}: reference {reference.seconds:.1f} s")
+        where = f", error on the central {crop}x{crop}" if crop < size else ""
+        print(f"{name}: reference {reference.seconds:.1f} s{where}")
         rows = []
         for label, settings in variants(RenderSettings(width=size, height=size)).items():
             times = []
             for _ in range(arguments.runs):
                 result = render_compiled(compiled, settings)  # type: ignore[arg-type]
                 times.append(result.seconds)
+            seen = np.ascontiguousarray(result.xyz[window])
             delta = colour.delta_E(
-                reference_lab, lab_of(result.xyz.astype(float), result.white), method="CIE 2000"
+                reference_lab, lab_of(seen.astype(float), result.white), method="CIE 2000"
             )
             _, flip, _ = flip_evaluator.evaluate(
-                reference_srgb, srgb_of(result.xyz, result.white), "LDR"
+                reference_srgb, srgb_of(seen, result.white), "LDR"
             )
             row = (
                 label,

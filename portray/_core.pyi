@@ -29,6 +29,7 @@ def compile_text(text: str, display: str, directory: str) -> CompiledScene: ...
 def read_csd(text: str, display: str, directory: str | None = None) -> CompiledScene: ...
 
 MAX_BANDS: int
+SHORTCUTS: list[str]
 MAX_DEPTH: int
 MAX_THREADS: int
 
@@ -49,6 +50,7 @@ def render(
     threads: int,
     tile_size: int,
     region: tuple[int, int, int, int] | None = None,
+    without: list[str] = ...,
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[bytearray, dict[str, int]]: ...
 def rle_encode(pixels: bytes, width: int) -> bytes: ...

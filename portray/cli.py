@@ -163,6 +163,15 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="do not apply the plan's whole-scene skips (one band for a grey scene)",
     )
+    render_parser.add_argument(
+        "--without",
+        action="append",
+        default=[],
+        choices=_core_shortcuts(),
+        metavar="SHORTCUT",
+        help="do the work a shortcut of the tracer leaves out, to time what it saves (repeat "
+        "for several): " + ", ".join(_core_shortcuts()),
+    )
     _add_display_options(render_parser, source=False)
     render_parser.add_argument(
         "-q", "--quiet", action="store_true", help="print nothing on success"
@@ -286,6 +295,12 @@ def _add_display_options(parser: argparse.ArgumentParser, source: bool) -> None:
     )
 
 
+def _core_shortcuts() -> list[str]:
+    from portray._core import SHORTCUTS
+
+    return list(SHORTCUTS)
+
+
 def _positive_int(text: str) -> int:
     value = _integer(text)
     if value < 1:
@@ -401,6 +416,7 @@ def _render(arguments: argparse.Namespace) -> int:
         depth_threshold=arguments.depth_threshold,
         threads=arguments.threads,
         plan=not arguments.no_plan,
+        without=tuple(arguments.without),
     )
     if arguments.explain:
         from portray.plan import plan_for

@@ -51,7 +51,7 @@ class RenderSettings:
     than this to the pixel are not traced."""
     threads: int = 0
     """0: one per core."""
-    tile_size: int = 16
+    tile_size: int = 32
     plan: bool = True
     """Apply the render plan's whole-scene decisions (portray.plan): one
     spectral band when every spectrum is flat."""
@@ -59,6 +59,10 @@ class RenderSettings:
     """Only this part of the image, ``(x, y, width, height)`` in pixels from
     the top left (a distributed render's work unit); every pixel comes out
     exactly as in the whole image."""
+    without: tuple[str, ...] = ()
+    """Work-saving shortcuts of the core not to take (names in
+    ``portray._core.SHORTCUTS``; ``portray render --without``): the work they
+    leave out is done after all, so that benchmarks can time each one."""
 
     def __post_init__(self) -> None:
         if self.width < 1 or self.height < 1:
@@ -81,6 +85,12 @@ class RenderSettings:
             )
         if self.tile_size < 1:
             raise ValueError(f"the tile size must be >= 1, not {self.tile_size}")
+        unknown = [name for name in self.without if name not in _core.SHORTCUTS]
+        if unknown:
+            raise ValueError(
+                f"no shortcut is called {unknown[0]!r}; the shortcuts are "
+                + ", ".join(_core.SHORTCUTS)
+            )
         if self.region is not None:
             x, y, width, height = self.region
             if not (0 <= x < x + width <= self.width and 0 <= y < y + height <= self.height):
@@ -98,6 +108,7 @@ class RenderSettings:
         return (
             f"{self.width}x{self.height}, {self.bands.describe()}, anti-aliasing {aa}, "
             f"depth limit {self.max_depth}, depth threshold {self.depth_threshold:g}"
+            + (f", without {', '.join(self.without)}" if self.without else "")
         )
 
 
@@ -142,6 +153,7 @@ def render_compiled(
         threads=settings.threads,
         tile_size=settings.tile_size,
         region=settings.region,
+        without=list(settings.without),
         progress=progress,
     )
     seconds = time.perf_counter() - started

@@ -161,5 +161,6 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add("MAX_BANDS", portray_core::render::MAX_BANDS)?;
     module.add("MAX_DEPTH", portray_core::render::MAX_DEPTH)?;
     module.add("MAX_THREADS", portray_core::render::MAX_THREADS)?;
+    module.add("SHORTCUTS", portray_core::render::Shortcuts::NAMES.to_vec())?;
     Ok(())
 }

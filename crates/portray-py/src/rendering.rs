@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use portray_core::render::{
     self as core_render, AntiAliasing, Region, RenderControl, RenderError, RenderSettings,
-    SpectralInput,
+    Shortcuts, SpectralInput,
 };
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
@@ -20,7 +20,7 @@ use crate::CompiledScene;
 #[pyo3(signature = (
     scene, *, xyz_weights, materials, lights, ambient, background,
     width, height, aa_threshold, aa_depth, max_depth, depth_threshold, threads, tile_size,
-    region=None, progress=None,
+    region=None, without=Vec::new(), progress=None,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn render<'py>(
@@ -40,6 +40,7 @@ pub fn render<'py>(
     threads: usize,
     tile_size: u32,
     region: Option<(u32, u32, u32, u32)>,
+    without: Vec<String>,
     progress: Option<PyObject>,
 ) -> PyResult<(Bound<'py, PyByteArray>, Bound<'py, PyDict>)> {
     let input = SpectralInput {
@@ -49,6 +50,7 @@ pub fn render<'py>(
         ambient,
         background,
     };
+    let shortcuts = Shortcuts::without(&without).map_err(PyValueError::new_err)?;
     let settings = RenderSettings {
         width,
         height,
@@ -66,6 +68,7 @@ pub fn render<'py>(
             width,
             height,
         }),
+        shortcuts,
     };
     let compiled = scene.get();
     let control = RenderControl::default();
@@ -161,6 +164,7 @@ pub fn render<'py>(
         ("lights_behind", c.lights_behind),
         ("lights_outside_cone", c.lights_outside_cone),
         ("fill_unshadowed", c.fill_unshadowed),
+        ("convex_skipped", c.convex_skipped),
         ("boxes_tested", c.boxes_tested),
         ("boxes_missed", c.boxes_missed),
         ("objects_tested", c.objects_tested),

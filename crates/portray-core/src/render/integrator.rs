@@ -7,6 +7,7 @@ use super::csg::{Crossing, Span};
 use super::materials::{LightShape, Lighting, RenderMaterial};
 use super::optics::{cook_torrance_geometry, fresnel_dielectric, fresnel_from_normal_reflectance};
 use super::ray::Ray;
+use super::shortcuts::Shortcuts;
 use super::spectrum::Spectrum;
 use super::statistics::Counters;
 use super::world::{ObjectCrossing, World};
@@ -42,6 +43,7 @@ pub struct Integrator<'a, const N: usize> {
     /// Adaptive depth control: rays whose largest possible contribution to
     /// the pixel is below this are not traced.
     pub depth_threshold: f64,
+    pub shortcuts: Shortcuts,
 }
 
 impl<const N: usize> Integrator<'_, N> {
@@ -98,9 +100,13 @@ impl<const N: usize> Integrator<'_, N> {
     ) -> Spectrum<N> {
         let lighting = self.lighting;
         let epsilon = self.world.epsilon(ray.origin, extent);
-        let hits =
-            self.world
-                .closest_crossings_counted(ray, epsilon, f64::INFINITY, &mut trace.counters);
+        let hits = self.world.closest_crossings_counted(
+            ray,
+            epsilon,
+            f64::INFINITY,
+            self.shortcuts.hierarchy,
+            &mut trace.counters,
+        );
         let Some(first) = hits.first() else {
             return lighting.background;
         };
@@ -148,10 +154,17 @@ impl<const N: usize> Integrator<'_, N> {
 
         let enters_body = surface.entering && material.transparency.is_some();
         let surface_extent = self.world.object_extent(first.object);
+        // Every primitive is a convex solid: a shadow ray leaving one on the
+        // outside of its surface cannot meet it again, so it is not tested.
+        let convex = (self.shortcuts.convex_exit
+            && hits.len() == 1
+            && self.world.single_primitive(first.object).is_some())
+        .then_some((first.object, outward));
         let local = self.shade(
             ray,
             point,
             facing,
+            convex,
             material,
             &before,
             &after,
@@ -184,6 +197,7 @@ impl<const N: usize> Integrator<'_, N> {
         ray: &Ray,
         point: Vector3,
         normal: Vector3,
+        convex: Option<(u32, Vector3)>,
         material: &RenderMaterial<N>,
         before: &Media,
         after: &Media,
@@ -234,7 +248,22 @@ impl<const N: usize> Integrator<'_, N> {
         // Direct light: diffuse and Cook-Torrance highlights.
         // What the lights left untested could have added, all together.
         let mut culled = 0.0;
+        let shortcuts = self.shortcuts;
         for (light_index, light) in lighting.lights.iter().enumerate() {
+            // Without the shortcut that skips a light, its shadow ray is
+            // traced all the same and its answer thrown away.
+            let trace_anyway = |to_light: Vector3, distance: f64, trace: &mut TraceState| {
+                trace.counters.shadow_rays += 1;
+                let end = self.shadow_end(light.position, distance);
+                let _ = self.transmittance(
+                    &Ray::new(point, to_light),
+                    spawn,
+                    end,
+                    None,
+                    shortcuts.hierarchy,
+                    &mut trace.counters,
+                );
+            };
             let (to_light, distance, irradiance) = match light.shape {
                 LightShape::Beam => (-light.axis, f64::INFINITY, light.emission),
                 LightShape::Point | LightShape::Spot { .. } => {
@@ -253,6 +282,9 @@ impl<const N: usize> Integrator<'_, N> {
                         let cos_axis = -direction.dot(light.axis);
                         if cos_axis < cos_cutoff {
                             trace.counters.lights_outside_cone += 1;
+                            if !shortcuts.spot_cones && !light.fill {
+                                trace_anyway(direction, distance, trace);
+                            }
                             continue;
                         }
                         emission *= cos_axis.powf(concentration);
@@ -263,6 +295,9 @@ impl<const N: usize> Integrator<'_, N> {
             let cos_light = normal.dot(to_light);
             if cos_light <= 0.0 {
                 trace.counters.lights_behind += 1;
+                if !shortcuts.lights_behind && !light.fill {
+                    trace_anyway(to_light, distance, trace);
+                }
                 continue;
             }
             // What the light would give, unshadowed: diffuse and highlight.
@@ -289,7 +324,7 @@ impl<const N: usize> Integrator<'_, N> {
             // are not tested (one dim light may be left out, thirty-two are
             // not: their sum would show).
             let could_add = weight * unshadowed.max_value();
-            if culled + could_add < self.depth_threshold {
+            if shortcuts.faint_lights && culled + could_add < self.depth_threshold {
                 culled += could_add;
                 trace.counters.shadows_culled += 1;
                 continue;
@@ -297,19 +332,35 @@ impl<const N: usize> Integrator<'_, N> {
             let mut transmitted = Spectrum::splat(1.0);
             if light.fill {
                 trace.counters.fill_unshadowed += 1;
+                if !shortcuts.fill_lights {
+                    trace_anyway(to_light, distance, trace);
+                }
             } else {
                 trace.counters.shadow_rays += 1;
                 let shadow = Ray::new(point, to_light);
-                let end = if distance.is_finite() {
-                    distance - self.world.epsilon(light.position, 0.0)
-                } else {
-                    f64::INFINITY
-                };
+                let end = self.shadow_end(light.position, distance);
+                let skipped = convex
+                    .filter(|(_, outward)| outward.dot(to_light) > 0.0)
+                    .map(|(object, _)| object);
+                if skipped.is_some() {
+                    trace.counters.convex_skipped += 1;
+                }
                 let cached = trace.last_blockers[light_index];
-                if cached != u32::MAX && self.blocks(cached, &shadow, spawn, end) {
+                if shortcuts.shadow_cache
+                    && cached != u32::MAX
+                    && Some(cached) != skipped
+                    && self.blocks(cached, &shadow, spawn, end)
+                {
                     continue;
                 }
-                match self.transmittance(&shadow, spawn, end, &mut trace.counters) {
+                match self.transmittance(
+                    &shadow,
+                    spawn,
+                    end,
+                    skipped,
+                    shortcuts.hierarchy,
+                    &mut trace.counters,
+                ) {
                     Ok(transmittance) => transmitted = transmittance,
                     Err(blocker) => {
                         trace.last_blockers[light_index] = blocker;
@@ -338,7 +389,7 @@ impl<const N: usize> Integrator<'_, N> {
                         Spectrum::splat(1.0)
                     };
                     let child_weight = weight * transmission * filter.max_value();
-                    if child_weight >= self.depth_threshold {
+                    if self.worth_tracing(child_weight) {
                         let ratio = 1.0 / eta;
                         let direction = ray.direction * ratio + normal * (ratio * cos_view - cos_t);
                         let refracted = Ray::new(point, normalize(direction));
@@ -357,7 +408,7 @@ impl<const N: usize> Integrator<'_, N> {
         }
         if let Some(weights) = reflect_weight {
             let child_weight = weight * weights.max_value();
-            if depth < self.max_depth && child_weight >= self.depth_threshold {
+            if depth < self.max_depth && self.worth_tracing(child_weight) {
                 let direction = ray.direction + normal * (2.0 * cos_view);
                 let reflected = Ray::new(point, normalize(direction));
                 trace.counters.reflection_rays += 1;
@@ -369,6 +420,26 @@ impl<const N: usize> Integrator<'_, N> {
             }
         }
         result
+    }
+
+    /// Adaptive depth control: whether a secondary ray that could add at
+    /// most `weight` to the pixel is traced.
+    fn worth_tracing(&self, weight: f64) -> bool {
+        if self.shortcuts.adaptive_depth {
+            weight >= self.depth_threshold
+        } else {
+            weight > 0.0
+        }
+    }
+
+    /// Where a shadow ray toward a light `distance` away stops: short of the
+    /// light by the epsilon of its position, or never for a beam.
+    fn shadow_end(&self, position: Vector3, distance: f64) -> f64 {
+        if distance.is_finite() {
+            distance - self.world.epsilon(position, 0.0)
+        } else {
+            f64::INFINITY
+        }
     }
 
     fn opaque(&self, primitive: u32) -> bool {
@@ -417,39 +488,46 @@ impl<const N: usize> Integrator<'_, N> {
         ray: &Ray,
         t_min: f64,
         t_max: f64,
+        skipped: Option<u32>,
+        hierarchy: bool,
         counters: &mut Counters,
     ) -> Result<Spectrum<N>, u32> {
         let lighting = self.lighting;
         let mut result = Spectrum::splat(1.0);
         let opaque = |primitive: u32| self.opaque(primitive);
-        let blocker =
-            self.world
-                .for_each_object_spans(ray, t_min, t_max, counters, opaque, |_, spans| {
-                    for span in spans {
-                        let Some(material_index) = self.span_material(span) else {
-                            // Inside a body over the whole segment (a light inside a
-                            // transparent body): no surface says which, so no loss.
-                            continue;
-                        };
-                        let material = &lighting.materials[material_index as usize];
-                        let Some(transparent) = &material.transparency else {
-                            return false;
-                        };
-                        for crossing in [&span.enter, &span.exit] {
-                            if crossing.is_surface() {
-                                let normal = self.world.normal(ray, crossing);
-                                let cos = normal.dot(ray.direction).abs();
-                                let fresnel =
-                                    fresnel_dielectric(cos, transparent.refractive_index).0;
-                                // As a viewing ray through the surface: K_S (1 - F).
-                                result *= material.specular * (1.0 - fresnel);
-                            }
+        let blocker = self.world.for_each_object_spans(
+            ray,
+            (t_min, t_max),
+            hierarchy,
+            counters,
+            skipped,
+            opaque,
+            |_, spans| {
+                for span in spans {
+                    let Some(material_index) = self.span_material(span) else {
+                        // Inside a body over the whole segment (a light inside a
+                        // transparent body): no surface says which, so no loss.
+                        continue;
+                    };
+                    let material = &lighting.materials[material_index as usize];
+                    let Some(transparent) = &material.transparency else {
+                        return false;
+                    };
+                    for crossing in [&span.enter, &span.exit] {
+                        if crossing.is_surface() {
+                            let normal = self.world.normal(ray, crossing);
+                            let cos = normal.dot(ray.direction).abs();
+                            let fresnel = fresnel_dielectric(cos, transparent.refractive_index).0;
+                            // As a viewing ray through the surface: K_S (1 - F).
+                            result *= material.specular * (1.0 - fresnel);
                         }
-                        let length = span.exit.t - span.enter.t;
-                        result = result * material.color * (-transparent.absorption * length).exp();
                     }
-                    true
-                });
+                    let length = span.exit.t - span.enter.t;
+                    result = result * material.color * (-transparent.absorption * length).exp();
+                }
+                true
+            },
+        );
         match blocker {
             Some(object) => Err(object),
             None => Ok(result),

@@ -12,6 +12,7 @@ mod materials;
 mod optics;
 mod ray;
 mod shapes;
+mod shortcuts;
 mod spectrum;
 mod statistics;
 mod world;
@@ -25,6 +26,7 @@ pub use materials::SpectralInput;
 pub use optics::{beckmann, effective_index, fresnel_dielectric, geometric_attenuation};
 pub use ray::Ray;
 pub use shapes::{outward_normal, shape_spans};
+pub use shortcuts::Shortcuts;
 pub use statistics::Counters;
 pub use world::World;
 
@@ -64,6 +66,9 @@ pub struct RenderSettings {
     /// Only this part of the image (a distributed render's work unit);
     /// `None` for all of it. Every pixel comes out exactly as in the whole.
     pub region: Option<Region>,
+    /// The work-saving shortcuts taken; all of them unless a benchmark
+    /// turns some off to time them.
+    pub shortcuts: Shortcuts,
 }
 
 /// A rectangle of pixels: left column, top row, width and height.
@@ -99,8 +104,9 @@ impl Default for RenderSettings {
             max_depth: 10,
             depth_threshold: 1.0 / 512.0,
             threads: 0,
-            tile_size: 16,
+            tile_size: 32,
             region: None,
+            shortcuts: Shortcuts::ALL,
         }
     }
 }
@@ -274,6 +280,7 @@ fn render_with<const N: usize>(
         lighting: &lighting,
         max_depth: settings.max_depth,
         depth_threshold: settings.depth_threshold,
+        shortcuts: settings.shortcuts,
     };
     let media = integrator.media_at(camera.position());
 
@@ -297,6 +304,7 @@ fn render_with<const N: usize>(
         camera: &camera,
         media: &media,
         antialiasing: settings.antialiasing,
+        shortcuts: settings.shortcuts,
     };
 
     // Each finished tile goes straight into the image, so that a big render
@@ -355,6 +363,7 @@ struct Sampler<'a, const N: usize> {
     camera: &'a PinholeCamera,
     media: &'a Media,
     antialiasing: Option<AntiAliasing>,
+    shortcuts: Shortcuts,
 }
 
 impl<const N: usize> Sampler<'_, N> {
@@ -408,8 +417,15 @@ impl<const N: usize> Sampler<'_, N> {
                         ));
                     }
                 }
+                // The rays at the middles of pixel edges, shared between the
+                // two refined pixels an edge separates as the corners are: a
+                // ray's value depends only on where it is, so sharing them
+                // changes nothing but the count.
+                let wide = tile.width as usize;
+                let mut across: Vec<Option<Xyz>> = vec![None; wide * (tile.height + 1) as usize];
+                let mut down: Vec<Option<Xyz>> = vec![None; corners_wide * tile.height as usize];
                 for row in 0..tile.height as usize {
-                    for column in 0..tile.width as usize {
+                    for column in 0..wide {
                         let at = |r: usize, c: usize| corners[r * corners_wide + c];
                         let square = [
                             at(row, column),
@@ -419,7 +435,36 @@ impl<const N: usize> Sampler<'_, N> {
                         ];
                         let x = f64::from(tile.x) + column as f64;
                         let y = f64::from(tile.y) + row as f64;
-                        let xyz = self.refine(x, y, 1.0, square, 1, antialiasing, &mut trace);
+                        let mean = average(&square);
+                        if !self.refines(&square, &mean, antialiasing) {
+                            pixels.extend(mean.map(|v| v as f32));
+                            continue;
+                        }
+                        trace.counters.refined_pixels += 1;
+                        let mut shared = |slot: &mut Option<Xyz>, x: f64, y: f64| {
+                            if self.shortcuts.shared_edges {
+                                *slot.get_or_insert_with(|| self.sample(x, y, &mut trace))
+                            } else {
+                                self.sample(x, y, &mut trace)
+                            }
+                        };
+                        let top = shared(&mut across[row * wide + column], x + 0.5, y);
+                        let left = shared(&mut down[row * corners_wide + column], x, y + 0.5);
+                        let right =
+                            shared(&mut down[row * corners_wide + column + 1], x + 1.0, y + 0.5);
+                        let bottom =
+                            shared(&mut across[(row + 1) * wide + column], x + 0.5, y + 1.0);
+                        let centre = self.sample(x + 0.5, y + 0.5, &mut trace);
+                        let xyz = self.subdivide(
+                            x,
+                            y,
+                            1.0,
+                            square,
+                            [top, left, centre, right, bottom],
+                            1,
+                            antialiasing,
+                            &mut trace,
+                        );
                         pixels.extend(xyz.map(|v| v as f32));
                     }
                 }
@@ -445,14 +490,8 @@ impl<const N: usize> Sampler<'_, N> {
         trace: &mut TraceState,
     ) -> Xyz {
         let mean = average(&square);
-        let strays = square
-            .iter()
-            .any(|corner| (0..3).any(|k| (corner[k] - mean[k]).abs() > antialiasing.threshold));
-        if !strays || level > antialiasing.depth {
+        if level > antialiasing.depth || !self.refines(&square, &mean, antialiasing) {
             return mean;
-        }
-        if level == 1 {
-            trace.counters.refined_pixels += 1;
         }
         let half = size * 0.5;
         let top = self.sample(x + half, y, trace);
@@ -460,6 +499,44 @@ impl<const N: usize> Sampler<'_, N> {
         let centre = self.sample(x + half, y + half, trace);
         let right = self.sample(x + size, y + half, trace);
         let bottom = self.sample(x + half, y + size, trace);
+        self.subdivide(
+            x,
+            y,
+            size,
+            square,
+            [top, left, centre, right, bottom],
+            level,
+            antialiasing,
+            trace,
+        )
+    }
+
+    /// Whether a square is refined: when a corner strays from the mean by
+    /// more than the threshold in any of X, Y, Z, or always without the
+    /// edges-only shortcut.
+    fn refines(&self, square: &[Xyz; 4], mean: &Xyz, antialiasing: AntiAliasing) -> bool {
+        !self.shortcuts.edges_only
+            || square
+                .iter()
+                .any(|corner| (0..3).any(|k| (corner[k] - mean[k]).abs() > antialiasing.threshold))
+    }
+
+    /// The mean of the four quarters of a square that strays, given the
+    /// five rays that split it: the middles of its top, left, right and
+    /// bottom edges and its centre (`[top, left, centre, right, bottom]`).
+    #[allow(clippy::too_many_arguments)]
+    fn subdivide(
+        &self,
+        x: f64,
+        y: f64,
+        size: f64,
+        square: [Xyz; 4],
+        [top, left, centre, right, bottom]: [Xyz; 5],
+        level: u32,
+        antialiasing: AntiAliasing,
+        trace: &mut TraceState,
+    ) -> Xyz {
+        let half = size * 0.5;
         let [top_left, top_right, bottom_left, bottom_right] = square;
         let quarters = [
             self.refine(

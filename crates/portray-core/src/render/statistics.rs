@@ -20,6 +20,9 @@ pub struct Counters {
     pub lights_outside_cone: u64,
     /// Fill lights' contributions, which take no shadow ray.
     pub fill_unshadowed: u64,
+    /// Shadow rays that left a convex primitive on the outside of its
+    /// surface and so did not test it.
+    pub convex_skipped: u64,
     /// Bounding boxes tested by the hierarchy's traversals, the ones the
     /// ray missed (whose subtrees were never looked at), and the objects
     /// the traversals handed on to be intersected.
@@ -46,6 +49,7 @@ impl AddAssign for Counters {
         self.lights_behind += other.lights_behind;
         self.lights_outside_cone += other.lights_outside_cone;
         self.fill_unshadowed += other.fill_unshadowed;
+        self.convex_skipped += other.convex_skipped;
         self.boxes_tested += other.boxes_tested;
         self.boxes_missed += other.boxes_missed;
         self.objects_tested += other.objects_tested;

@@ -306,7 +306,33 @@ impl World {
         t_min: f64,
         t_max: f64,
     ) -> SmallVec<[ObjectCrossing; 2]> {
-        self.closest_crossings_counted(ray, t_min, t_max, &mut Counters::default())
+        self.closest_crossings_counted(ray, t_min, t_max, true, &mut Counters::default())
+    }
+
+    /// Calls `visit(object, far)` for each object the ray may meet within
+    /// `[t_min, far]`, `far` starting at `t_max` and narrowed to what each
+    /// visit returns, until one returns `None`: through the hierarchy, or
+    /// (without it) every object in turn.
+    fn visit_objects(
+        &self,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        hierarchy: bool,
+        counters: &mut Counters,
+        mut visit: impl FnMut(u32, f64) -> Option<f64>,
+    ) {
+        if hierarchy {
+            return self.bvh.traverse(ray, t_min, t_max, counters, visit);
+        }
+        let mut far = t_max;
+        for object in 0..self.object_count() as u32 {
+            counters.objects_tested += 1;
+            match visit(object, far) {
+                Some(narrowed) => far = narrowed,
+                None => return,
+            }
+        }
     }
 
     /// As [`World::closest_crossings`], adding the traversal's work to `counters`.
@@ -315,27 +341,27 @@ impl World {
         ray: &Ray,
         t_min: f64,
         t_max: f64,
+        hierarchy: bool,
         counters: &mut Counters,
     ) -> SmallVec<[ObjectCrossing; 2]> {
         let mut found: SmallVec<[ObjectCrossing; 2]> = SmallVec::new();
         let mut nearest = t_max;
         let mut cluster = 0.0;
-        self.bvh
-            .traverse(ray, t_min, t_max, counters, |object, far| {
-                if let Some(crossing) = self.first_object_crossing(object, ray, t_min, far) {
-                    let t = crossing.crossing.t;
-                    if t <= nearest + cluster {
-                        if t < nearest {
-                            nearest = t;
-                            cluster = CLUSTER_FACTOR
-                                * self.epsilon(ray.at(t), self.object_extent(object));
-                        }
-                        found.push(crossing);
-                        found.retain(|kept| kept.crossing.t <= nearest + cluster);
+        self.visit_objects(ray, t_min, t_max, hierarchy, counters, |object, far| {
+            if let Some(crossing) = self.first_object_crossing(object, ray, t_min, far) {
+                let t = crossing.crossing.t;
+                if t <= nearest + cluster {
+                    if t < nearest {
+                        nearest = t;
+                        cluster =
+                            CLUSTER_FACTOR * self.epsilon(ray.at(t), self.object_extent(object));
                     }
+                    found.push(crossing);
+                    found.retain(|kept| kept.crossing.t <= nearest + cluster);
                 }
-                Some((nearest + cluster).min(t_max))
-            });
+            }
+            Some((nearest + cluster).min(t_max))
+        });
         found.sort_by(|a, b| a.crossing.t.total_cmp(&b.crossing.t));
         found
     }
@@ -344,40 +370,45 @@ impl World {
     /// `[t_min, t_max]`, until `visit` returns false; returns the object it
     /// stopped at. A single-primitive object for which `blocks(primitive)`
     /// holds stops the walk as soon as the ray crosses its surface, without
-    /// its spans: the shadow rays' fast path for opaque objects.
+    /// its spans: the shadow rays' fast path for opaque objects. The
+    /// `skipped` object is known not to meet the ray and is not tested.
+    #[allow(clippy::too_many_arguments)]
     pub fn for_each_object_spans(
         &self,
         ray: &Ray,
-        t_min: f64,
-        t_max: f64,
+        (t_min, t_max): (f64, f64),
+        hierarchy: bool,
         counters: &mut Counters,
+        skipped: Option<u32>,
         blocks: impl Fn(u32) -> bool,
         mut visit: impl FnMut(u32, &Spans) -> bool,
     ) -> Option<u32> {
         let mut stopped = None;
-        self.bvh
-            .traverse(ray, t_min, t_max, counters, |object, far| {
-                if let Some(primitive) = self.single_primitive(object) {
-                    if blocks(primitive) {
-                        if ray
-                            .clip_to_box(&self.object_bounds[object as usize], t_min, far)
-                            .is_some()
-                            && self.primitive_meets(primitive, ray, t_min, far)
-                        {
-                            stopped = Some(object);
-                            return None;
-                        }
-                        return Some(far);
+        self.visit_objects(ray, t_min, t_max, hierarchy, counters, |object, far| {
+            if Some(object) == skipped {
+                return Some(far);
+            }
+            if let Some(primitive) = self.single_primitive(object) {
+                if blocks(primitive) {
+                    if ray
+                        .clip_to_box(&self.object_bounds[object as usize], t_min, far)
+                        .is_some()
+                        && self.primitive_meets(primitive, ray, t_min, far)
+                    {
+                        stopped = Some(object);
+                        return None;
                     }
+                    return Some(far);
                 }
-                let spans = self.object_spans(object, ray, t_min, far);
-                if spans.is_empty() || visit(object, &spans) {
-                    Some(far)
-                } else {
-                    stopped = Some(object);
-                    None
-                }
-            });
+            }
+            let spans = self.object_spans(object, ray, t_min, far);
+            if spans.is_empty() || visit(object, &spans) {
+                Some(far)
+            } else {
+                stopped = Some(object);
+                None
+            }
+        });
         stopped
     }
 

@@ -1,0 +1,118 @@
+//! The work the renderer leaves out because it cannot change the picture,
+//! or can change it by less than the adaptive threshold. Each shortcut is
+//! on by default and can be turned off, which makes the renderer do that
+//! work after all (and throw away what it cannot use), so that a benchmark
+//! can time what each one saves and show what it changes.
+
+/// Which shortcuts a render takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shortcuts {
+    /// Rays find objects through the bounding volume hierarchy; without
+    /// it every object is tested against every ray.
+    pub hierarchy: bool,
+    /// A shadow ray first tries the object that last blocked the light.
+    pub shadow_cache: bool,
+    /// A shadow ray leaving a convex primitive on the outside of its
+    /// surface does not test that primitive.
+    pub convex_exit: bool,
+    /// No shadow ray toward a light behind the surface.
+    pub lights_behind: bool,
+    /// No shadow ray toward a spot light whose cone leaves the point out.
+    pub spot_cones: bool,
+    /// No shadow ray toward a fill light (which casts no shadow).
+    pub fill_lights: bool,
+    /// Lights that together could add less than the adaptive threshold
+    /// take no shadow ray (their unshadowed light is left out).
+    pub faint_lights: bool,
+    /// Reflected and refracted rays whose contribution could not reach the
+    /// adaptive threshold are not traced.
+    pub adaptive_depth: bool,
+    /// Only pixels whose corners disagree are supersampled; without it,
+    /// every pixel is.
+    pub edges_only: bool,
+    /// The rays at the middles of pixel edges are shared by the two refined
+    /// pixels the edge separates.
+    pub shared_edges: bool,
+}
+
+impl Shortcuts {
+    /// Every shortcut's name, as `portray render --without` takes it.
+    pub const NAMES: [&'static str; 10] = [
+        "hierarchy",
+        "shadow-cache",
+        "convex-exit",
+        "lights-behind",
+        "spot-cones",
+        "fill-lights",
+        "faint-lights",
+        "adaptive-depth",
+        "edges-only",
+        "shared-edges",
+    ];
+
+    pub const ALL: Shortcuts = Shortcuts {
+        hierarchy: true,
+        shadow_cache: true,
+        convex_exit: true,
+        lights_behind: true,
+        spot_cones: true,
+        fill_lights: true,
+        faint_lights: true,
+        adaptive_depth: true,
+        edges_only: true,
+        shared_edges: true,
+    };
+
+    /// Every shortcut but the named ones; an unknown name is an error that
+    /// lists the known ones.
+    pub fn without<S: AsRef<str>>(names: &[S]) -> Result<Shortcuts, String> {
+        let mut shortcuts = Shortcuts::ALL;
+        for name in names {
+            let flag = match name.as_ref() {
+                "hierarchy" => &mut shortcuts.hierarchy,
+                "shadow-cache" => &mut shortcuts.shadow_cache,
+                "convex-exit" => &mut shortcuts.convex_exit,
+                "lights-behind" => &mut shortcuts.lights_behind,
+                "spot-cones" => &mut shortcuts.spot_cones,
+                "fill-lights" => &mut shortcuts.fill_lights,
+                "faint-lights" => &mut shortcuts.faint_lights,
+                "adaptive-depth" => &mut shortcuts.adaptive_depth,
+                "edges-only" => &mut shortcuts.edges_only,
+                "shared-edges" => &mut shortcuts.shared_edges,
+                other => {
+                    return Err(format!(
+                        "no shortcut is called {other:?}; the shortcuts are {}",
+                        Shortcuts::NAMES.join(", ")
+                    ))
+                }
+            };
+            *flag = false;
+        }
+        Ok(shortcuts)
+    }
+}
+
+impl Default for Shortcuts {
+    fn default() -> Self {
+        Shortcuts::ALL
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_name_turns_off_one_shortcut() {
+        let mut seen = Vec::new();
+        for name in Shortcuts::NAMES {
+            let shortcuts = Shortcuts::without(&[name]).unwrap();
+            assert_ne!(shortcuts, Shortcuts::ALL, "{name}");
+            assert!(!seen.contains(&shortcuts), "{name}");
+            seen.push(shortcuts);
+        }
+        assert!(Shortcuts::without(&["bvh"])
+            .unwrap_err()
+            .contains("hierarchy"));
+    }
+}

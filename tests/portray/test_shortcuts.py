@@ -1,0 +1,142 @@
+"""The tracer's shortcuts: each exact one leaves the image bit for bit as it
+is without it, while doing less of the work it claims to skip; the adaptive
+ones stay within their threshold."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from portray import _core
+from portray.rendering import RenderSettings, load_compiled, render_compiled
+
+SCENES = Path(__file__).parents[2] / "scenes"
+
+# Lights on both sides of the spheres, a spot aimed away from half of
+# them, a fill light, and glass for secondary rays.
+EXERCISE = """camera at (0, 300, 900)
+target at (0, 50, 0)
+ambient intensity 0.1 white
+light point intensity 3e5 white at (300, 600, 300)
+light point intensity 2e5 light blue at (-400, 300, -400)
+light point intensity 50 light red at (0, 900, 0)
+light fill point intensity 2e4 white at (0, 200, 800)
+light spot(20, 25) intensity 4e5 white at (0, 800, 0) toward (300, 0, 0)
+object is dull medium gray block at (0, -10, 0) scale (800, 10, 800)
+object is shiny smooth white sphere at (-150, 100, 0) scale (100, 100, 100)
+object is shiny smooth light yellow sphere at (150, 100, -100) scale (100, 100, 100)
+object is smoothest shiniest trans(300, 1.5) white sphere at (0, 80, 200) scale (80, 80, 80)
+"""
+
+EXACT = [
+    "hierarchy",
+    "shadow-cache",
+    "convex-exit",
+    "lights-behind",
+    "spot-cones",
+    "fill-lights",
+    "shared-edges",
+]
+
+
+@pytest.fixture(scope="module")
+def exercise() -> _core.CompiledScene:
+    return _core.compile_text(EXERCISE, "exercise.scn", ".")
+
+
+def render(compiled: _core.CompiledScene, *without: str, aa: bool = True):
+    settings = RenderSettings(width=64, height=64, without=without)
+    if not aa:
+        settings = RenderSettings(width=64, height=64, without=without, aa_threshold=None)
+    return render_compiled(compiled, settings)
+
+
+def test_the_names_are_the_cores() -> None:
+    assert sorted(_core.SHORTCUTS) == sorted(
+        [*EXACT, "faint-lights", "adaptive-depth", "edges-only"]
+    )
+
+
+@pytest.mark.parametrize("shortcut", EXACT)
+def test_an_exact_shortcut_changes_nothing(exercise: _core.CompiledScene, shortcut: str) -> None:
+    taken = render(exercise)
+    left = render(exercise, shortcut)
+    np.testing.assert_array_equal(taken.xyz, left.xyz)
+
+
+def test_each_shortcut_does_less_work(exercise: _core.CompiledScene) -> None:
+    taken = render(exercise).counters
+    more_shadow_rays = ["lights-behind", "spot-cones", "fill-lights", "faint-lights"]
+    for shortcut in more_shadow_rays:
+        assert render(exercise, shortcut).counters["shadow_rays"] > taken["shadow_rays"], shortcut
+    assert render(exercise, "hierarchy").counters["objects_tested"] > taken["objects_tested"]
+    assert render(exercise, "shared-edges").counters["primary_rays"] > taken["primary_rays"]
+    everywhere = render(exercise, "edges-only").counters
+    assert everywhere["refined_pixels"] == 64 * 64 > taken["refined_pixels"]
+    assert taken["convex_skipped"] > 0
+    assert render(exercise, "convex-exit").counters["convex_skipped"] == 0
+    glass = load_compiled(SCENES / "glass8.scn")
+    culled = render(glass).counters
+    assert culled["depth_culled"] > 0
+    full = render(glass, "adaptive-depth").counters
+    assert full["reflection_rays"] + full["refraction_rays"] > (
+        culled["reflection_rays"] + culled["refraction_rays"]
+    )
+
+
+@pytest.mark.parametrize("shortcut", ["faint-lights", "adaptive-depth"])
+def test_an_adaptive_shortcut_stays_near_its_threshold(
+    exercise: _core.CompiledScene, shortcut: str
+) -> None:
+    # One ray per pixel: with supersampling, a change under the threshold
+    # can still tip a pixel's decision to refine, which changes it by more.
+    taken = render(exercise, aa=False)
+    left = render(exercise, shortcut, aa=False)
+    # What each shading point leaves out is under 1/512 of white in every
+    # band, summed over its lights, and a ray tree has a few such points
+    # (their weights summing to little more than 1). A secondary ray left
+    # out has a weight under 1/512, but brings what it sees: at most the
+    # brightest radiance in the picture (here highlights of Y = 39).
+    change = np.abs(taken.xyz - left.xyz).max() / taken.white[1]
+    brightest = 1.0 if shortcut == "faint-lights" else float(left.xyz.max() / left.white[1])
+    assert 0 < change < 4 / 512 * brightest
+
+
+def test_an_unknown_shortcut_is_refused() -> None:
+    with pytest.raises(
+        ValueError, match="no shortcut is called 'bvh'; the shortcuts are hierarchy"
+    ):
+        RenderSettings(without=("bvh",))
+
+
+def test_the_command_line_takes_and_checks_shortcuts(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    scene = tmp_path / "exercise.scn"
+    scene.write_text(EXERCISE)
+    command = [sys.executable, "-m", "portray", "render", str(scene), "--size", "32x32"]
+    ok = subprocess.run(
+        [
+            *command,
+            "-o",
+            str(tmp_path / "a.exr"),
+            "--without",
+            "hierarchy",
+            "--without",
+            "spot-cones",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert ok.returncode == 0, ok.stderr
+    bad = subprocess.run(
+        [*command, "-o", str(tmp_path / "b.exr"), "--without", "bvh"],
+        capture_output=True,
+        text=True,
+    )
+    assert bad.returncode == 2
+    assert "invalid choice: 'bvh'" in bad.stderr and "Traceback" not in bad.stderr
+    assert not (tmp_path / "b.exr").exists()
