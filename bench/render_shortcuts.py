@@ -21,7 +21,6 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-
 from machine import describe_machine  # bench/ is on sys.path when run as a script
 from scaling_spheres import sphere_scene
 from time_vs_error import many_lights

@@ -179,9 +179,7 @@ def main() -> None:
             delta = colour.delta_E(
                 reference_lab, lab_of(seen.astype(float), result.white), method="CIE 2000"
             )
-            _, flip, _ = flip_evaluator.evaluate(
-                reference_srgb, srgb_of(seen, result.white), "LDR"
-            )
+            _, flip, _ = flip_evaluator.evaluate(reference_srgb, srgb_of(seen, result.white), "LDR")
             row = (
                 label,
                 statistics.median(times),
