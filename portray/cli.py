@@ -456,7 +456,7 @@ def _render(arguments: argparse.Namespace) -> int:
         print(
             f"wrote {names} ({_output_kind(output, arguments.display)}, "
             f"{settings.width}x{settings.height}): "
-            f"{result.seconds:.2f} s, {counters['primary_rays']} primary rays, "
+            f"{result.seconds:.3f} s, {counters['primary_rays']} primary rays, "
             f"{counters['refined_pixels']} pixels refined"
         )
     return EXIT_OK
