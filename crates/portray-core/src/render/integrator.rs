@@ -5,7 +5,7 @@ use smallvec::SmallVec;
 
 use super::csg::{Crossing, Span};
 use super::materials::{LightShape, Lighting, RenderMaterial};
-use super::optics::{cook_torrance_geometry, fresnel_dielectric, fresnel_from_normal_reflectance};
+use super::optics::{fresnel_dielectric, fresnel_of_index, Highlight};
 use super::ray::Ray;
 use super::shortcuts::Shortcuts;
 use super::spectrum::Spectrum;
@@ -232,12 +232,12 @@ impl<const N: usize> Integrator<'_, N> {
                 }
             } else if material.pure {
                 material
-                    .normal_reflectance
-                    .map(|s| fresnel_from_normal_reflectance(cos_incident, s))
+                    .effective_index
+                    .map(|index| fresnel_of_index(cos_incident, index))
             } else {
-                Spectrum::splat(fresnel_from_normal_reflectance(
+                Spectrum::splat(fresnel_of_index(
                     cos_incident,
-                    material.specular,
+                    material.effective_index.0[0],
                 ))
             }
         };
@@ -249,6 +249,7 @@ impl<const N: usize> Integrator<'_, N> {
         // What the lights left untested could have added, all together.
         let mut culled = 0.0;
         let shortcuts = self.shortcuts;
+        let highlight_term = Highlight::new(material.roughness, cos_view);
         for (light_index, light) in lighting.lights.iter().enumerate() {
             // Without the shortcut that skips a light, its shadow ray is
             // traced all the same and its answer thrown away.
@@ -307,13 +308,7 @@ impl<const N: usize> Integrator<'_, N> {
             let mut highlight = Spectrum::ZERO;
             if material.specular > 0.0 && half_length > 0.0 {
                 let half = half_sum * (1.0 / half_length);
-                let geometry = cook_torrance_geometry(
-                    normal.dot(half),
-                    cos_view,
-                    cos_light,
-                    view.dot(half),
-                    material.roughness,
-                );
+                let geometry = highlight_term.geometry(normal.dot(half), cos_light, view.dot(half));
                 if geometry > 0.0 {
                     highlight = irradiance * reflectance(view.dot(half)) * geometry;
                 }

@@ -1,6 +1,7 @@
 //! Materials, lights and global light in the form the integrator uses:
 //! spectra per band and the derived constants.
 
+use super::optics::index_of_normal_reflectance;
 use super::spectrum::Spectrum;
 use crate::geometry::Vector3;
 use crate::scene::{LightKind, Material, Scene};
@@ -31,9 +32,10 @@ pub struct RenderMaterial<const N: usize> {
     pub pure: bool,
     pub mirror: bool,
     pub color: Spectrum<N>,
-    /// `K_S` times the colour for pure materials, else `K_S`: the specular
-    /// reflectance at normal incidence of an opaque surface.
-    pub normal_reflectance: Spectrum<N>,
+    /// Cook and Torrance's effective index, per band, of the specular
+    /// reflectance at normal incidence of an opaque surface: `K_S` times
+    /// the colour for pure materials, else `K_S`.
+    pub effective_index: Spectrum<N>,
     pub transparency: Option<Transparent>,
 }
 
@@ -63,7 +65,7 @@ impl<const N: usize> RenderMaterial<N> {
             pure: material.pure,
             mirror: material.is_mirror(),
             color,
-            normal_reflectance,
+            effective_index: normal_reflectance.map(index_of_normal_reflectance),
             transparency,
         }
     }

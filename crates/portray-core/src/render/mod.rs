@@ -23,7 +23,10 @@ use rayon::prelude::*;
 
 pub use csg::{combine, Crossing, Face, Span, Spans};
 pub use materials::SpectralInput;
-pub use optics::{beckmann, effective_index, fresnel_dielectric, geometric_attenuation};
+pub use optics::{
+    beckmann, cook_torrance_geometry, effective_index, fresnel_dielectric,
+    fresnel_from_normal_reflectance, geometric_attenuation,
+};
 pub use ray::Ray;
 pub use shapes::{outward_normal, shape_spans};
 pub use shortcuts::Shortcuts;

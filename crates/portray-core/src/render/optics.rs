@@ -41,6 +41,70 @@ pub fn fresnel_from_normal_reflectance(cos_incident: f64, normal_reflectance: f6
     fresnel_dielectric(cos_incident, effective_index(normal_reflectance)).0
 }
 
+/// Fresnel reflectance at incidence cosine `cos_incident` of a surface of
+/// effective index `index` (from [`index_of_normal_reflectance`]): the
+/// effective-index method with the index worked out once per material.
+#[inline]
+pub fn fresnel_of_index(cos_incident: f64, index: f64) -> f64 {
+    if index == f64::INFINITY {
+        return 1.0;
+    }
+    if index == 1.0 {
+        return 0.0;
+    }
+    fresnel_dielectric(cos_incident, index).0
+}
+
+/// The effective index [`fresnel_of_index`] takes for a surface whose
+/// reflectance at normal incidence is `normal_reflectance`: infinite for a
+/// perfect mirror, 1 for none (as [`fresnel_from_normal_reflectance`]).
+pub fn index_of_normal_reflectance(normal_reflectance: f64) -> f64 {
+    if normal_reflectance >= 1.0 - 1e-12 {
+        f64::INFINITY
+    } else if normal_reflectance <= 0.0 {
+        1.0
+    } else {
+        effective_index(normal_reflectance)
+    }
+}
+
+/// The Cook-Torrance term of [`cook_torrance_geometry`] for one surface
+/// point seen from one direction, with what does not depend on the light
+/// worked out once: one division per light instead of six.
+#[derive(Clone, Copy, Debug)]
+pub struct Highlight {
+    cos_view: f64,
+    inverse_m_squared: f64,
+    inverse_pi_cos_view: f64,
+}
+
+impl Highlight {
+    pub fn new(m: f64, cos_view: f64) -> Self {
+        Highlight {
+            cos_view,
+            inverse_m_squared: 1.0 / (m * m),
+            inverse_pi_cos_view: 1.0 / (PI * cos_view),
+        }
+    }
+
+    /// `D G / (pi (N.E))` for a light at `n_dot_l`, `n_dot_h` and
+    /// `e_dot_h` being the half vector's cosines with the normal and the eye.
+    #[inline]
+    pub fn geometry(&self, n_dot_h: f64, n_dot_l: f64, e_dot_h: f64) -> f64 {
+        if self.cos_view <= 0.0 || n_dot_l <= 0.0 || n_dot_h <= 0.0 || e_dot_h <= 0.0 {
+            return 0.0;
+        }
+        let inverse_cos_squared = 1.0 / (n_dot_h * n_dot_h);
+        // exp(-tan^2 / m^2) / (m^2 cos^4), tan^2 = 1 / cos^2 - 1.
+        let distribution = ((1.0 - inverse_cos_squared) * self.inverse_m_squared).exp()
+            * self.inverse_m_squared
+            * inverse_cos_squared
+            * inverse_cos_squared;
+        let attenuation = (2.0 * n_dot_h * self.cos_view.min(n_dot_l) / e_dot_h).clamp(0.0, 1.0);
+        distribution * attenuation * self.inverse_pi_cos_view
+    }
+}
+
 /// Beckmann's distribution of microfacet slopes with slope parameter `m`:
 /// `exp(-(tan a / m)^2) / (m^2 cos^4 a)`, `a` the angle between N and H.
 pub fn beckmann(cos_alpha: f64, m: f64) -> f64 {
@@ -112,6 +176,39 @@ mod tests {
     fn grazing_incidence_reflects_everything() {
         assert!((fresnel_dielectric(1e-9, 1.5).0 - 1.0).abs() < 1e-6);
         assert_eq!(fresnel_from_normal_reflectance(0.5, 1.0), 1.0);
+    }
+
+    #[test]
+    fn the_precomputed_forms_agree_with_the_formulas() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..100_000 {
+            let (m, cos_view) = (0.02 + uniform(), uniform());
+            let (n_dot_h, n_dot_l, e_dot_h) = (uniform(), uniform(), uniform());
+            let expected = cook_torrance_geometry(n_dot_h, cos_view, n_dot_l, e_dot_h, m);
+            let found = Highlight::new(m, cos_view).geometry(n_dot_h, n_dot_l, e_dot_h);
+            assert!(
+                (found - expected).abs() <= 1e-12 * expected.abs().max(1e-300),
+                "{found} {expected}"
+            );
+            let reflectance = uniform();
+            let cos = uniform();
+            assert_eq!(
+                fresnel_of_index(cos, index_of_normal_reflectance(reflectance)),
+                fresnel_from_normal_reflectance(cos, reflectance)
+            );
+        }
+        for reflectance in [0.0, -1.0, 1.0, 1.0 - 1e-13] {
+            assert_eq!(
+                fresnel_of_index(0.3, index_of_normal_reflectance(reflectance)),
+                fresnel_from_normal_reflectance(0.3, reflectance)
+            );
+        }
     }
 
     #[test]
