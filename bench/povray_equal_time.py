@@ -5,8 +5,11 @@ pixel an 8 x 8 grid), and each is rendered with a few settings that trade
 time for error. For POV-Ray's default-like setting (+AM1 +A0.1 +R3) the
 script picks the most accurate portray setting that took no longer and
 compares their errors (mean CIEDE2000 over pixels, on the sRGB pictures).
+The pictures are 16-bit (POV-Ray +FN16) unless --bits 8: in 8-bit ones a
+shift of a hundredth of a code step flips codes over whole flat areas, and
+those flips, not the rendering, make most of an error below 0.1.
 
-Usage: python bench/povray_equal_time.py [--size 256] [--runs 3]
+Usage: python bench/povray_equal_time.py [--size 256] [--runs 3] [--bits 16]
 """
 
 from __future__ import annotations
@@ -49,7 +52,10 @@ def main() -> None:
     options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     options.add_argument("--size", type=int, default=256)
     options.add_argument("--runs", type=int, default=3)
+    options.add_argument("--bits", type=int, choices=(8, 16), default=16)
     arguments = options.parse_args()
+    bits = arguments.bits
+    depth = ("+FN16",) if bits == 16 else ()
     if shutil.which("povray") is None:
         sys.exit("povray is not installed (Debian: apt-get install povray)")
     print(f"machine: {describe_machine()}")
@@ -68,8 +74,9 @@ def main() -> None:
             Picture(xyz=result.xyz, white=result.white),  # type: ignore[attr-defined]
             srgb,
             DisplayOptions(),
+            bits,
         )
-        return codes.astype(float) / 255
+        return codes.astype(float) / ((1 << bits) - 1)
 
     scenes = {
         "glass8": load_compiled(SCENES / "glass8.scn"),
@@ -83,10 +90,16 @@ def main() -> None:
         "default": base,
         "aa threshold 0.01": replace(base, aa_threshold=0.01),
         "aa depth 2": replace(base, aa_depth=2),
+        "aa depth 2, threshold 0.02": replace(base, aa_depth=2, aa_threshold=0.02),
+        "aa depth 2, threshold 0.01": replace(base, aa_depth=2, aa_threshold=0.01),
+        "aa depth 3": replace(base, aa_depth=3),
+        "aa depth 3, threshold 0.02": replace(base, aa_depth=3, aa_threshold=0.02),
         "aa depth 3, threshold 0.01": replace(base, aa_depth=3, aa_threshold=0.01),
+        "aa depth 4, threshold 0.02": replace(base, aa_depth=4, aa_threshold=0.02),
     }
     print(
-        f"{size}x{size}; mean ΔE00 against each renderer's own converged picture; "
+        f"{size}x{size}, {bits}-bit pictures; mean ΔE00 against each renderer's own converged "
+        "picture; "
         f"times median of {arguments.runs}"
     )
     with tempfile.TemporaryDirectory() as name:
@@ -117,12 +130,12 @@ def main() -> None:
             # POV-Ray: the same, from the converted scene.
             pov = folder / f"{label}.pov"
             pov.write_text(pov_text(compiled.to_dict(), size, size))
-            run_povray(pov, size, folder / "converged.png", ("+AM1", "+A0.0", "+R8"))
+            run_povray(pov, size, folder / "converged.png", ("+AM1", "+A0.0", "+R8", *depth))
             pov_reference = lab(read_image(folder / "converged.png")[0][..., :3])
             theirs = {}
             for setting, flags in POV_SETTINGS.items():
                 times = [
-                    run_povray(pov, size, folder / "test.png", flags)[0]
+                    run_povray(pov, size, folder / "test.png", (*flags, *depth))[0]
                     for _ in range(arguments.runs)
                 ]
                 picture = read_image(folder / "test.png")[0][..., :3]

@@ -17,6 +17,7 @@ mod spectrum;
 mod statistics;
 mod world;
 
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
@@ -420,15 +421,14 @@ impl<const N: usize> Sampler<'_, N> {
                         ));
                     }
                 }
-                // The rays at the middles of pixel edges, shared between the
-                // two refined pixels an edge separates as the corners are: a
-                // ray's value depends only on where it is, so sharing them
-                // changes nothing but the count.
-                let wide = tile.width as usize;
-                let mut across: Vec<Option<Xyz>> = vec![None; wide * (tile.height + 1) as usize];
-                let mut down: Vec<Option<Xyz>> = vec![None; corners_wide * tile.height as usize];
+                let mut lattice = Lattice {
+                    origin: (f64::from(tile.x), f64::from(tile.y)),
+                    scale: f64::from(1u32 << antialiasing.depth),
+                    values: HashMap::new(),
+                    shared: self.shortcuts.shared_edges,
+                };
                 for row in 0..tile.height as usize {
-                    for column in 0..wide {
+                    for column in 0..tile.width as usize {
                         let at = |r: usize, c: usize| corners[r * corners_wide + c];
                         let square = [
                             at(row, column),
@@ -438,34 +438,14 @@ impl<const N: usize> Sampler<'_, N> {
                         ];
                         let x = f64::from(tile.x) + column as f64;
                         let y = f64::from(tile.y) + row as f64;
-                        let mean = average(&square);
-                        if !self.refines(&square, &mean, antialiasing) {
-                            pixels.extend(mean.map(|v| v as f32));
-                            continue;
-                        }
-                        trace.counters.refined_pixels += 1;
-                        let mut shared = |slot: &mut Option<Xyz>, x: f64, y: f64| {
-                            if self.shortcuts.shared_edges {
-                                *slot.get_or_insert_with(|| self.sample(x, y, &mut trace))
-                            } else {
-                                self.sample(x, y, &mut trace)
-                            }
-                        };
-                        let top = shared(&mut across[row * wide + column], x + 0.5, y);
-                        let left = shared(&mut down[row * corners_wide + column], x, y + 0.5);
-                        let right =
-                            shared(&mut down[row * corners_wide + column + 1], x + 1.0, y + 0.5);
-                        let bottom =
-                            shared(&mut across[(row + 1) * wide + column], x + 0.5, y + 1.0);
-                        let centre = self.sample(x + 0.5, y + 0.5, &mut trace);
-                        let xyz = self.subdivide(
+                        let xyz = self.refine(
                             x,
                             y,
                             1.0,
                             square,
-                            [top, left, centre, right, bottom],
                             1,
                             antialiasing,
+                            &mut lattice,
                             &mut trace,
                         );
                         pixels.extend(xyz.map(|v| v as f32));
@@ -490,18 +470,24 @@ impl<const N: usize> Sampler<'_, N> {
         square: [Xyz; 4],
         level: u32,
         antialiasing: AntiAliasing,
+        lattice: &mut Lattice,
         trace: &mut TraceState,
     ) -> Xyz {
         let mean = average(&square);
         if level > antialiasing.depth || !self.refines(&square, &mean, antialiasing) {
             return mean;
         }
+        if level == 1 {
+            trace.counters.refined_pixels += 1;
+        }
         let half = size * 0.5;
-        let top = self.sample(x + half, y, trace);
-        let left = self.sample(x, y + half, trace);
+        // A square's centre lies inside it alone; the middles of its edges
+        // are shared with the squares beside it.
+        let top = self.lattice_sample(x + half, y, lattice, trace);
+        let left = self.lattice_sample(x, y + half, lattice, trace);
         let centre = self.sample(x + half, y + half, trace);
-        let right = self.sample(x + size, y + half, trace);
-        let bottom = self.sample(x + half, y + size, trace);
+        let right = self.lattice_sample(x + size, y + half, lattice, trace);
+        let bottom = self.lattice_sample(x + half, y + size, lattice, trace);
         self.subdivide(
             x,
             y,
@@ -510,8 +496,28 @@ impl<const N: usize> Sampler<'_, N> {
             [top, left, centre, right, bottom],
             level,
             antialiasing,
+            lattice,
             trace,
         )
+    }
+
+    /// The sample at a point of the tile's refinement lattice, traced the
+    /// first time a square asks for it. A ray's value depends only on where
+    /// it is, so sharing them changes nothing but the count.
+    fn lattice_sample(&self, x: f64, y: f64, lattice: &mut Lattice, trace: &mut TraceState) -> Xyz {
+        if !lattice.shared {
+            return self.sample(x, y, trace);
+        }
+        // Exact: every coordinate is the tile's corner plus a multiple of
+        // 1 / 2^depth.
+        let key = (
+            ((x - lattice.origin.0) * lattice.scale) as u32,
+            ((y - lattice.origin.1) * lattice.scale) as u32,
+        );
+        *lattice
+            .values
+            .entry(key)
+            .or_insert_with(|| self.sample(x, y, trace))
     }
 
     /// Whether a square is refined: when a corner strays from the mean by
@@ -537,6 +543,7 @@ impl<const N: usize> Sampler<'_, N> {
         [top, left, centre, right, bottom]: [Xyz; 5],
         level: u32,
         antialiasing: AntiAliasing,
+        lattice: &mut Lattice,
         trace: &mut TraceState,
     ) -> Xyz {
         let half = size * 0.5;
@@ -549,6 +556,7 @@ impl<const N: usize> Sampler<'_, N> {
                 [top_left, top, left, centre],
                 level + 1,
                 antialiasing,
+                lattice,
                 trace,
             ),
             self.refine(
@@ -558,6 +566,7 @@ impl<const N: usize> Sampler<'_, N> {
                 [top, top_right, centre, right],
                 level + 1,
                 antialiasing,
+                lattice,
                 trace,
             ),
             self.refine(
@@ -567,6 +576,7 @@ impl<const N: usize> Sampler<'_, N> {
                 [left, centre, bottom_left, bottom],
                 level + 1,
                 antialiasing,
+                lattice,
                 trace,
             ),
             self.refine(
@@ -576,11 +586,21 @@ impl<const N: usize> Sampler<'_, N> {
                 [centre, right, bottom, bottom_right],
                 level + 1,
                 antialiasing,
+                lattice,
                 trace,
             ),
         ];
         average(&quarters)
     }
+}
+
+/// The refinement samples of one tile other than pixel corners and square
+/// centres, by their place on the finest grid the depth allows.
+struct Lattice {
+    origin: (f64, f64),
+    scale: f64,
+    values: HashMap<(u32, u32), Xyz>,
+    shared: bool,
 }
 
 fn average(values: &[Xyz; 4]) -> Xyz {
