@@ -8,9 +8,12 @@ that is not ``smoothest`` with K_S > 0, no shadow ray for a fill light, for
 a light behind the surface or outside a spot's cone, or for one whose
 contribution adaptive depth control finds too small; no fog arithmetic
 without fog; supersampling only where corners differ; bounding volumes).
-One is decided here for the whole scene: when every spectrum is flat
-(every colour grey), one spectral band gives the same picture as any
-layout, to float rounding, and the plan renders with one.
+One is decided here for the whole scene, the spectral layout: when every
+spectrum is flat (every colour grey), one spectral band gives the same
+picture as any layout, to float rounding, and the plan renders with one;
+otherwise it takes a rule of fewer samples than the default when its error
+for the scene's colours, worked out for light meeting up to three surfaces
+(portray.spectral_bound), is within ``FEWER_SAMPLES_BOUND`` of white.
 
 Examples
 --------
@@ -29,8 +32,9 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from portray import _core
-from portray.rendering import RenderSettings
-from portray.spectral import BandLayout
+from portray.rendering import RenderSettings, planned_bands
+from portray.spectral import BandLayout, SampleLayout
+from portray.spectral_bound import BOUND_DEPTH, FEWER_SAMPLES_BOUND
 
 MIRROR_ROUGHNESS = 0.05  # `smoothest`: the only smoothness that mirrors (conventions)
 SINGLE_BAND_BOUND = 0.01
@@ -52,14 +56,18 @@ class RenderPlan:
     items: tuple[Item, ...]
     single_band: bool
     settings: RenderSettings
+    bands: BandLayout | SampleLayout
+    """The spectral layout the plan renders with."""
+    spectral_bound: float | None
+    """Its spectral error bound in ΔE00, when worked out."""
     primary_rays: tuple[int, int]  # without and with every pixel refined
     shadowing_lights: int
 
     def applied(self) -> RenderSettings:
         """The settings the plan renders with (what ``render_compiled``
         does itself when ``settings.plan`` holds)."""
-        if self.single_band and self.settings.bands.count > 1:
-            return replace(self.settings, bands=BandLayout.equal(1), plan=False)
+        if self.bands != self.settings.bands:
+            return replace(self.settings, bands=self.bands, plan=False)
         return self.settings
 
     def describe(self) -> str:
@@ -93,7 +101,28 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
     everything = [*colours["materials"], *colours["lights"], colours["ambient"]]
     everything.append(colours["background"])
     grey = all(r == g == b for r, g, b in everything)
+    bands, bound = planned_bands(colours, settings) if settings.plan else (settings.bands, None)
     aa = settings.aa_threshold is not None
+    reach = f"for light meeting up to {BOUND_DEPTH} surfaces"
+    if grey:
+        spectral = (
+            f"every spectrum is flat: one band instead of {settings.bands.describe()} "
+            f"(image within {SINGLE_BAND_BOUND} ΔE00)"
+        )
+    elif bands != settings.bands:
+        spectral = (
+            f"{bands.describe()} instead of {settings.bands.describe()}: with this scene's "
+            f"colours their X, Y, Z are within {bound:.2e} of white {reach} (accepted up to "
+            f"{FEWER_SAMPLES_BOUND:.2e})"
+        )
+    elif bound is not None:
+        spectral = (
+            f"{settings.bands.describe()}: the scene has coloured spectra; spectral error at "
+            f"most {bound:.2e} of white in X, Y, Z {reach}; fewer samples would exceed "
+            f"{FEWER_SAMPLES_BOUND:.2e}"
+        )
+    else:
+        spectral = f"{settings.bands.describe()}: the scene has coloured spectra"
     items = [
         Item(
             "refraction rays",
@@ -135,14 +164,7 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
             scene["fog"] is not None,
             f"fog distance {scene['fog']:g}" if scene["fog"] is not None else "no fog",
         ),
-        Item(
-            "spectral samples",
-            not grey,
-            f"{settings.bands.describe()}: the scene has coloured spectra"
-            if not grey
-            else f"every spectrum is flat: one band instead of {settings.bands.describe()} "
-            f"(image within {SINGLE_BAND_BOUND} ΔE00)",
-        ),
+        Item("spectral samples", not grey, spectral),
         Item(
             "anti-aliasing",
             aa,
@@ -171,6 +193,8 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
         tuple(items),
         grey,
         settings,
+        bands,
+        bound,
         (pixels if not aa else corners, corners + refine * pixels if aa else pixels),
         len(lights) - fill,
     )

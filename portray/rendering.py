@@ -22,6 +22,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -164,18 +165,39 @@ def render_compiled(
 
 
 def planned_settings(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderSettings:
-    """The settings a render uses: with ``settings.plan``, one spectral band
-    when every colour of the scene is grey (flat spectra: any layout gives
-    the same picture, to rounding; portray.plan)."""
-    if not settings.plan or settings.bands.count == 1:
+    """The settings a render uses: with ``settings.plan``, the spectral
+    layout the plan chooses (portray.plan): one band when every colour of
+    the scene is grey (flat spectra: any layout gives the same picture, to
+    rounding), and a shipped rule of fewer samples than the one asked for
+    when its error for this scene's colours is proven within
+    ``portray.spectral_bound.FEWER_SAMPLES_BOUND`` of white."""
+    bands, _ = planned_bands(compiled.colors(), settings) if settings.plan else (None, None)
+    if bands is None or bands == settings.bands:
         return settings
-    colors = compiled.colors()
+    from dataclasses import replace
+
+    return replace(settings, bands=bands, plan=False)
+
+
+def planned_bands(
+    colors: dict[str, Any], settings: RenderSettings
+) -> tuple[BandLayout | SampleLayout, float | None]:
+    """The plan's spectral layout for a scene of these colours, and the
+    bound of its spectral error relative to white (0 for one band of a grey
+    scene; ``None`` when not worked out: equal bands, or too many colours)."""
+    if settings.bands.count == 1:
+        return settings.bands, None
     everything = [*colors["materials"], *colors["lights"], colors["ambient"], colors["background"]]
     if all(r == g == b for r, g, b in everything):
-        from dataclasses import replace
+        return BandLayout.equal(1), 0.0
+    from portray.spectral import SAMPLE_COUNTS
 
-        return replace(settings, bands=BandLayout.equal(1), plan=False)
-    return settings
+    shipped = [SampleLayout.optimised(count) for count in SAMPLE_COUNTS]
+    if not isinstance(settings.bands, SampleLayout) or settings.bands not in shipped:
+        return settings.bands, None
+    from portray.spectral_bound import fewest_samples
+
+    return fewest_samples(colors, settings.bands)
 
 
 def render(

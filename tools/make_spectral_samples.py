@@ -8,8 +8,8 @@ product of such spectra (light x surface x filter ...). A K-sample rule
 evaluates each spectrum at K wavelengths and sums the products with
 non-negative weights per X, Y, Z; the weights are fitted (non-negative
 least squares) to the exact integrals against the CIE 1931 functions of
-every product of one, two and three basis spectra (one exactly: white
-stays exact), and the wavelengths chosen (Nelder-Mead from several starts)
+every product of one, two and three basis spectra (one exactly, and
+white exactly in X, Y and Z), and the wavelengths chosen (Nelder-Mead from several starts)
 to minimise the worst mean CIEDE2000, over three lights (white,
 incandescent-like CIE A, fluorescent-like CIE F2), of the 24 ColorChecker
 colours lit once.
@@ -55,7 +55,11 @@ def main() -> None:
         weights = np.stack(
             [nnls(rows * emphasis[:, None], targets[:, c] * emphasis)[0] for c in range(3)]
         )
-        return at, weights / (weights @ np.ones(len(samples)))[1]
+        # White (a flat spectrum) exact in X, Y and Z, not only in Y: then a
+        # grey scene is exact with any rule, and the error bound of the
+        # render plan (portray.spectral_bound) starts from zero.
+        white = np.trapezoid(cmf, wavelengths, axis=0)
+        return at, weights * (white / white[1] / (weights @ np.ones(len(samples))))[:, None]
 
     checker = colour.CCS_COLOURCHECKERS["ColorChecker24 - After November 2014"]
     xyz = colour.xyY_to_XYZ(np.array(list(checker.data.values())))
