@@ -1,5 +1,5 @@
 """Error at equal time, portray against POV-Ray 3.7: each renderer's own
-converged picture is its reference (portray: 81 equal bands, 8 x 8
+converged picture is its reference (portray: 400 equal 1 nm bands, 8 x 8
 samples per pixel, no adaptive depth cut; POV-Ray: +AM1 +A0.0 +R8, every
 pixel an 8 x 8 grid), and each is rendered with a few settings that trade
 time for error. For POV-Ray's default-like setting (+AM1 +A0.1 +R3) the
@@ -109,7 +109,7 @@ def main() -> None:
             heavy = RenderSettings(
                 width=size * 8,
                 height=size * 8,
-                bands=BandLayout.equal(81),
+                bands=BandLayout.equal(400),
                 aa_threshold=None,
                 depth_threshold=0.0,
             )

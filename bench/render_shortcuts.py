@@ -37,6 +37,7 @@ CASES = [
     ("spot-cones", "spotlit", "exact"),
     ("fill-lights", "spotlit", "exact"),
     ("faint-lights", "32-lights", "adaptive threshold 1/512"),
+    ("faint-lights", "glass8", "adaptive threshold 1/512"),
     ("adaptive-depth", "glass8", "adaptive threshold 1/512"),
     ("edges-only", "glass8", "edges inside a pixel"),
     ("shared-edges", "glass8", "exact"),
@@ -101,6 +102,9 @@ def main() -> None:
             v for k, v in taken.counters.items() if k.endswith("_rays")
         )
         tests = left.counters["objects_tested"] - taken.counters["objects_tested"]
+        # The primitive a shadow ray leaves is handed on by the traversal and
+        # then not tested: the counter of those says what convex-exit saves.
+        tests += taken.counters["convex_skipped"] - left.counters["convex_skipped"]
         print(
             f"  {shortcut:>14} on {scene:<12} {fast * 1000:7.1f} ms with, {slow * 1000:7.1f} ms "
             f"without: saves {1 - fast / slow:4.0%} ({slow / fast:.2f}x); rays saved {rays:,}, "

@@ -2,7 +2,7 @@
 as matte patches (and a white one, the scene white), lit by a white, an
 incandescent-like (CIE A) and a fluorescent-like (CIE F2) light, rendered
 with equal bands (the report's 8 among them) and with the optimised
-sample rules, against 81 equal 5 nm bands. Prints, per layout and light,
+sample rules, against 400 equal 1 nm bands. Prints, per layout and light,
 mean / 95th percentile / max CIEDE2000 over the patches and the render time
 at 512 x 512, and plots time against error.
 
@@ -111,7 +111,7 @@ def main() -> None:
         **{f"{n} equal bands": BandLayout.equal(n) for n in (3, 4, 6, 8, 12, 16, 32)},
         **{f"{k} optimised samples": SampleLayout.optimised(k) for k in (4, 6, 8)},
     }
-    reference_layout = BandLayout.equal(81)
+    reference_layout = BandLayout.equal(400)
     rows: list[tuple[str, float, dict[str, tuple[float, float, float]]]] = []
     for label, layout in layouts.items():
         found = {}
@@ -144,7 +144,7 @@ def main() -> None:
         rows.append((label, statistics.median(times), found))
     print(
         "layout, render time at 512x512 (median of "
-        f"{arguments.runs}), then per light mean / p95 / max ΔE00 against 81 bands:"
+        f"{arguments.runs}), then per light mean / p95 / max ΔE00 against 400 bands:"
     )
     for label, seconds, found in rows:
         parts = "; ".join(f"{n} {m:.3f} / {p:.3f} / {x:.2f}" for n, (m, p, x) in found.items())
@@ -176,7 +176,7 @@ def plot(path: Path, rows: list[tuple[str, float, dict[str, tuple[float, float, 
     axes.axhline(0.5, color="k", linestyle=":", label="target: mean ΔE00 0.5")
     axes.set_xlabel("spectral values per ray (bands or samples); labels: time at 512 x 512")
     axes.set_ylabel("mean ΔE00, worst of the three lights")
-    axes.set_title("ColorChecker patches: spectral sampling against 81 bands")
+    axes.set_title("ColorChecker patches: spectral sampling against 400 bands (1 nm)")
     axes.legend()
     axes.grid(True, which="both", alpha=0.3)
     figure.tight_layout()

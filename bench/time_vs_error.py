@@ -1,5 +1,5 @@
 """Run time against error: for each benchmark scene, a converged reference
-(81 equal 5 nm bands, 8 x 8 samples per pixel on a regular grid, depth
+(400 equal 1 nm bands, 8 x 8 samples per pixel on a regular grid, depth
 limit 10 with no adaptive depth cut), then renders that trade time for
 error (spectral layout, anti-aliasing threshold and depth, adaptive-depth
 threshold, depth limit), each timed (median of runs) and compared with the
@@ -157,7 +157,7 @@ def main() -> None:
         reference_settings = RenderSettings(
             width=size * 8,
             height=size * 8,
-            bands=BandLayout.equal(81),
+            bands=BandLayout.equal(400),
             aa_threshold=None,
             max_depth=10,
             depth_threshold=0.0,

@@ -47,11 +47,16 @@ def main() -> None:
             products.append((degree, combination, exact))
 
     def weights_for(samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # Six samples or more integrate every single basis spectrum exactly
+        # (to 1e-12: any colour under a white light, the background); four
+        # cannot with non-negative weights, and are fitted more loosely.
+        single = 1e6 if len(samples) >= 6 else 100.0
         at = np.stack([np.interp(samples, wavelengths, basis[:, i]) for i in range(3)], axis=1)
         rows = np.array([np.prod(at[:, list(c)], axis=1) for _, c, _ in products])
         targets = np.array([exact for _, _, exact in products])
-        # Degree one exactly (white, and every colour under a white light).
-        emphasis = np.array([100.0 if d == 1 else (1.0 if d == 2 else 0.3) for d, _, _ in products])
+        emphasis = np.array(
+            [single if d == 1 else (1.0 if d == 2 else 0.3) for d, _, _ in products]
+        )
         weights = np.stack(
             [nnls(rows * emphasis[:, None], targets[:, c] * emphasis)[0] for c in range(3)]
         )

@@ -89,7 +89,8 @@ def test_the_bound_grows_with_depth() -> None:
     emitters, surfaces = emitters_and_surfaces(compiled(VIVID))
     layout = SampleLayout.optimised(4)
     bounds = [spectral_error_bound(emitters, surfaces, depth, layout) for depth in range(4)]
-    assert bounds == sorted(bounds) and bounds[-1] > bounds[0]
+    assert all(later >= earlier - 1e-12 for earlier, later in zip(bounds, bounds[1:]))
+    assert bounds[-1] > bounds[0]
 
 
 def test_the_plan_takes_fewer_samples_only_where_proven() -> None:

@@ -1,5 +1,5 @@
 """The default spectral sampling (the optimised 6-sample rule) against a
-dense reference (81 equal 5 nm bands) on ColorChecker patches under a
+dense reference (400 equal 1 nm bands) on ColorChecker patches under a
 white, an incandescent-like and a fluorescent-like light; and the report's
 eight 50 nm bands, which it replaces as the default, for comparison."""
 
@@ -81,7 +81,7 @@ def _delta_e(truth: np.ndarray, estimate: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("light", ["white", "incandescent", "fluorescent"])
 def test_the_default_sampling_matches_a_dense_reference(light: str) -> None:
     patches, lights = _checker_and_lights()
-    truth = _patches(BandLayout.equal(81), patches, lights[light])
+    truth = _patches(BandLayout.equal(400), patches, lights[light])
     default = _delta_e(truth, _patches(RenderSettings().bands, patches, lights[light]))
     report = _delta_e(truth, _patches(BandLayout.equal(8), patches, lights[light]))
     assert default.mean() <= 0.5 and default.max() < 1.0, (default.mean(), default.max())
