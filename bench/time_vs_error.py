@@ -8,11 +8,12 @@ the scene white) and mean FLIP (flip-evaluator) on the sRGB pictures.
 Plots time against mean ΔE00 per scene, Pareto front marked, default
 starred.
 
-Usage: python bench/time_vs_error.py [--size 256] [--runs 3] [--crop N]
+Usage: python bench/time_vs_error.py [--size 256] [--runs 3] [--crop N] [--reference-bands 400]
        [--plot bench/figures/time-vs-error.png] [--scenes glass8,everything,...]
 With --crop N (film-recorder sizes: --size 4096 --crop 512), each render is
 timed over the whole frame and its error measured on the central N x N
-pixels, the only part the reference renders.
+pixels, the only part the reference renders (a glass-filled crop at full
+depth is slow: --reference-bands 81 keeps it to minutes).
 Scenes: glass8, everything, spotlit, csg-heavy, 32-lights (the default set),
 spheres-10k, spheres-100k (bench/scaling_spheres.py's scenes).
 """
@@ -125,6 +126,7 @@ def main() -> None:
     options.add_argument("--plot", default=str(Path(__file__).parent / "figures/time-vs-error.png"))
     options.add_argument("--scenes", default="glass8,everything,spotlit,csg-heavy,32-lights")
     options.add_argument("--crop", type=int, default=None)
+    options.add_argument("--reference-bands", type=int, default=400)
     arguments = options.parse_args()
     print(f"machine: {describe_machine()}")
     size = arguments.size
@@ -157,7 +159,7 @@ def main() -> None:
         reference_settings = RenderSettings(
             width=size * 8,
             height=size * 8,
-            bands=BandLayout.equal(400),
+            bands=BandLayout.equal(arguments.reference_bands),
             aa_threshold=None,
             max_depth=10,
             depth_threshold=0.0,
@@ -168,7 +170,11 @@ def main() -> None:
         reference_lab = lab_of(converged, reference.white)
         reference_srgb = srgb_of(converged.astype(np.float32), reference.white)
         where = f", error on the central {crop}x{crop}" if crop < size else ""
-        print(f"{name}: reference {reference.seconds:.1f} s{where}")
+        print(
+            f"{name}: reference {reference.seconds:.1f} s ({arguments.reference_bands} bands)"
+            f"{where}",
+            flush=True,
+        )
         rows = []
         for label, settings in variants(RenderSettings(width=size, height=size)).items():
             times = []
@@ -190,7 +196,8 @@ def main() -> None:
             rows.append(row)
             print(
                 f"  {label:>28}: {row[1] * 1e3:7.1f} ms  ΔE00 mean {row[2]:.3f} p95 {row[3]:.3f}"
-                f"  FLIP {row[4]:.4f}"
+                f"  FLIP {row[4]:.4f}",
+                flush=True,
             )
         table[name] = rows
     plot(Path(arguments.plot), table, size)

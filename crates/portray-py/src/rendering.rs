@@ -75,7 +75,7 @@ pub fn render<'py>(
     let outcome: PyResult<core_render::Image> = std::thread::scope(|scope| {
         let worker = scope.spawn(|| {
             core_render::render_in(
-                compiled.world(),
+                || compiled.world(),
                 &compiled.scene,
                 &input,
                 &settings,

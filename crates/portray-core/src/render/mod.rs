@@ -155,14 +155,20 @@ pub fn render(
     settings: &RenderSettings,
     control: &RenderControl,
 ) -> Result<Image, RenderError> {
-    render_in(&World::new(scene), scene, input, settings, control)
+    render_in(|| World::new(scene), scene, input, settings, control)
 }
 
+/// Band counts the renderer is compiled for: a render takes the smallest
+/// that holds its bands.
+const CAPACITIES: [usize; 9] = [1, 3, 4, 8, 16, 32, 64, 128, 512];
+
 /// As [`render`], with the scene's world (its geometry and bounding volume
-/// hierarchy) built once beforehand: what renders of many parts of one
-/// scene share. `world` must be `World::new(scene)`.
-pub fn render_in(
-    world: &World,
+/// hierarchy) from `world`: what renders of many parts of one scene share,
+/// built once (`world` must give `World::new(scene)`). It is called on the
+/// render's threads, so that building the hierarchy uses as many as the
+/// render may.
+pub fn render_in<W: std::borrow::Borrow<World>>(
+    world: impl FnOnce() -> W + Send,
     scene: &Scene,
     input: &SpectralInput,
     settings: &RenderSettings,
@@ -170,17 +176,36 @@ pub fn render_in(
 ) -> Result<Image, RenderError> {
     validate(scene, input, settings)?;
     let bands = input.bands();
-    macro_rules! dispatch {
-        ($($capacity:literal),*) => {
-            $(if bands <= $capacity {
-                return render_with::<$capacity>(world, scene, input, settings, control);
-            })*
-        };
-    }
-    dispatch!(1, 3, 4, 8, 16, 32, 64, 128, 512);
-    Err(RenderError::Invalid(format!(
-        "at most {MAX_BANDS} bands, not {bands}"
-    )))
+    let Some(capacity) = CAPACITIES.into_iter().find(|&capacity| bands <= capacity) else {
+        return Err(RenderError::Invalid(format!(
+            "at most {MAX_BANDS} bands, not {bands}"
+        )));
+    };
+    // Each level of the ray tree holds a few spectra on the stack: size the
+    // worker stacks for the deepest tree and the widest spectra allowed.
+    let stack_size = (8 << 20) + settings.max_depth as usize * (capacity * 8 * 24 + 4096);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(settings.threads)
+        .stack_size(stack_size)
+        .build()
+        .map_err(|error| {
+            RenderError::Invalid(format!("cannot start the render threads: {error}"))
+        })?;
+    pool.install(|| {
+        let world = world();
+        let world = world.borrow();
+        macro_rules! dispatch {
+            ($($capacity:literal),*) => {
+                $(if capacity == $capacity {
+                    return render_with::<$capacity>(world, scene, input, settings, control);
+                })*
+            };
+        }
+        dispatch!(1, 3, 4, 8, 16, 32, 64, 128, 512);
+        Err(RenderError::Invalid(format!(
+            "no renderer for {capacity} bands"
+        )))
+    })
 }
 
 fn validate(
@@ -340,17 +365,8 @@ fn render_with<const N: usize>(
             control.tiles_done.fetch_add(1, Ordering::Relaxed);
         })
     };
-    // Each level of the ray tree holds a few spectra on the stack: size the
-    // worker stacks for the deepest tree and the widest spectra allowed.
-    let stack_size = (8 << 20) + settings.max_depth as usize * (N * 8 * 24 + 4096);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(settings.threads)
-        .stack_size(stack_size)
-        .build()
-        .map_err(|error| {
-            RenderError::Invalid(format!("cannot start the render threads: {error}"))
-        })?;
-    pool.install(work);
+    // On the pool `render_in` started.
+    work();
     if control.cancel.load(Ordering::Relaxed) {
         return Err(RenderError::Cancelled);
     }
