@@ -102,9 +102,10 @@ def main() -> None:
             v for k, v in taken.counters.items() if k.endswith("_rays")
         )
         tests = left.counters["objects_tested"] - taken.counters["objects_tested"]
-        # The primitive a shadow ray leaves is handed on by the traversal and
-        # then not tested: the counter of those says what convex-exit saves.
-        tests += taken.counters["convex_skipped"] - left.counters["convex_skipped"]
+        if shortcut == "convex-exit":
+            # The primitive a shadow ray leaves is handed on by the traversal
+            # and then not tested: the counter of those says what it saves.
+            tests = taken.counters["convex_skipped"]
         print(
             f"  {shortcut:>14} on {scene:<12} {fast * 1000:7.1f} ms with, {slow * 1000:7.1f} ms "
             f"without: saves {1 - fast / slow:4.0%} ({slow / fast:.2f}x); rays saved {rays:,}, "

@@ -3,6 +3,7 @@ and the plan takes fewer samples only where the bound allows."""
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -89,7 +90,7 @@ def test_the_bound_grows_with_depth() -> None:
     emitters, surfaces = emitters_and_surfaces(compiled(VIVID))
     layout = SampleLayout.optimised(4)
     bounds = [spectral_error_bound(emitters, surfaces, depth, layout) for depth in range(4)]
-    assert all(later >= earlier - 1e-12 for earlier, later in zip(bounds, bounds[1:]))
+    assert all(later >= earlier - 1e-12 for earlier, later in itertools.pairwise(bounds))
     assert bounds[-1] > bounds[0]
 
 
