@@ -21,7 +21,7 @@ from portray.rendering import (
 from portray.spectral import BandLayout, SampleLayout, SpectralBands
 from portray.spectral_bound import BOUND_DEPTH, FEWER_SAMPLES_BOUND, spectral_error_bound
 
-# Surfaces whose colours are placeholders: the same scene with every
+# The surfaces' colours are filled in by each test: the same scene with every
 # surface white gives, pixel by pixel, the unit the bound is stated in.
 SCENE = """camera at (0, 300, 900)
 target at (0, 50, 0)
