@@ -5,12 +5,16 @@ ones stay within their threshold."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
 
 from portray import _core
 from portray.rendering import RenderSettings, load_compiled, render_compiled
+
+if TYPE_CHECKING:
+    from conftest import Cli
 
 SCENES = Path(__file__).parents[2] / "scenes"
 
@@ -111,32 +115,15 @@ def test_an_unknown_shortcut_is_refused() -> None:
         RenderSettings(without=("bvh",))
 
 
-def test_the_command_line_takes_and_checks_shortcuts(tmp_path: Path) -> None:
-    import subprocess
-    import sys
-
+def test_the_command_line_takes_and_checks_shortcuts(tmp_path: Path, cli: Cli) -> None:
     scene = tmp_path / "exercise.scn"
     scene.write_text(EXERCISE)
-    command = [sys.executable, "-m", "portray", "render", str(scene), "--size", "32x32"]
-    ok = subprocess.run(
-        [
-            *command,
-            "-o",
-            str(tmp_path / "a.exr"),
-            "--without",
-            "hierarchy",
-            "--without",
-            "spot-cones",
-        ],
-        capture_output=True,
-        text=True,
+    command = ["render", str(scene), "--size", "32x32"]
+    ok = cli(
+        *command, "-o", str(tmp_path / "a.exr"), "--without", "hierarchy", "--without", "spot-cones"
     )
     assert ok.returncode == 0, ok.stderr
-    bad = subprocess.run(
-        [*command, "-o", str(tmp_path / "b.exr"), "--without", "bvh"],
-        capture_output=True,
-        text=True,
-    )
+    bad = cli(*command, "-o", str(tmp_path / "b.exr"), "--without", "bvh")
     assert bad.returncode == 2
     assert "invalid choice: 'bvh'" in bad.stderr and "Traceback" not in bad.stderr
     assert not (tmp_path / "b.exr").exists()
