@@ -1,7 +1,11 @@
 """Cost against the number of objects: 10,000 small spheres against 10, at
 the same resolution and settings, median of alternating runs.
 
-Usage: python bench/scaling_spheres.py [--runs 3] [--size 512]
+With --backdrop, the same spheres stand before a wall (every pixel sees a
+surface, and the spheres' shadows fall on it): a second view of the cost
+of many objects, where shading is part of every pixel.
+
+Usage: python bench/scaling_spheres.py [--runs 3] [--size 512] [--backdrop]
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from machine import describe_machine  # bench/ is on sys.path when run as a scri
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
-def sphere_scene(count: int, seed: int = 7) -> str:
+def sphere_scene(count: int, seed: int = 7, backdrop: bool = False) -> str:
     """`count` spheres in a 2000-unit cube, their radius shrinking as
     1/sqrt(count) so that their total projected area, and so the share of
     the picture they cover (before overlaps), is the same whatever the
@@ -33,6 +37,8 @@ def sphere_scene(count: int, seed: int = 7) -> str:
         "background dark grayish blue",
         "light beam intensity 0.9 white at (1, 2, 3) toward (0, 0, 0)",
     ]
+    if backdrop:
+        lines.append("object is dull light gray block at (0, 0, -1500) scale (4000, 4000, 10)")
     for _ in range(count):
         x, y, z = (rng.uniform(-1000, 1000) for _ in range(3))
         lines.append(
@@ -50,6 +56,7 @@ def main() -> None:
     options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     options.add_argument("--runs", type=int, default=3)
     options.add_argument("--size", type=int, default=512)
+    options.add_argument("--backdrop", action="store_true")
     arguments = options.parse_args()
     print(f"machine: {describe_machine()}")
     variants = {
@@ -62,7 +69,7 @@ def main() -> None:
         paths = {}
         for count in (10, 10_000):
             paths[count] = Path(name) / f"spheres{count}.scn"
-            paths[count].write_text(sphere_scene(count))
+            paths[count].write_text(sphere_scene(count, backdrop=arguments.backdrop))
             compiled_from_file(paths[count])  # the .csd, compiled once
         for label, settings in variants.items():
             times: dict[int, list[float]] = {10: [], 10_000: []}
@@ -78,7 +85,8 @@ def main() -> None:
                     rays[count] = sum(v for k, v in result.counters.items() if k.endswith("_rays"))
             few, many = statistics.median(times[10]), statistics.median(times[10_000])
             per_few, per_many = few / rays[10], many / rays[10_000]
-            print(f"{arguments.size}x{arguments.size}, {label}, median of {arguments.runs}:")
+            scene = ", spheres before a wall" if arguments.backdrop else ""
+            print(f"{arguments.size}x{arguments.size}{scene}, {label}, median of {arguments.runs}:")
             print(f"  10 spheres:     {few:.3f} s ({rays[10]} rays, {per_few * 1e9:.0f} ns/ray)")
             print(
                 f"  10,000 spheres: {many:.3f} s ({rays[10_000]} rays, {per_many * 1e9:.0f} ns/ray)"
