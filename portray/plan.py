@@ -78,7 +78,8 @@ class RenderPlan:
         low, high = self.primary_rays
         lines.append(
             f"  estimated primary rays: {low:,} (once through every pixel or pixel corner) to "
-            f"{high:,} (every pixel refined); shadow rays at most one per surface hit and "
+            f"{high:,} (every pixel refined to the depth); shadow rays at most one per surface "
+            "hit and "
             "shadowing light "
             f"({self.shadowing_lights})"
         )
@@ -186,18 +187,34 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
             "four-wide bounding volume hierarchy",
         ),
     ]
-    pixels = settings.width * settings.height
-    corners = (settings.width + 1) * (settings.height + 1)
-    refine = 5**settings.aa_depth if aa else 0
     return RenderPlan(
         tuple(items),
         grey,
         settings,
         bands,
         bound,
-        (pixels if not aa else corners, corners + refine * pixels if aa else pixels),
+        _primary_rays(settings),
         len(lights) - fill,
     )
+
+
+def _primary_rays(settings: RenderSettings) -> tuple[int, int]:
+    """The fewest and the most primary rays: one per pixel without
+    supersampling; with it, each tile's corner rays, and at most every point
+    of the tile's refinement lattice (each traced once, 2^depth per pixel
+    side). Tiles trace their own borders."""
+    x, y, width, height = settings.region or (0, 0, settings.width, settings.height)
+    if settings.aa_threshold is None:
+        return width * height, width * height
+    step = 1 << settings.aa_depth
+    low = high = 0
+    for top in range(y, y + height, settings.tile_size):
+        rows = min(settings.tile_size, y + height - top)
+        for left in range(x, x + width, settings.tile_size):
+            columns = min(settings.tile_size, x + width - left)
+            low += (columns + 1) * (rows + 1)
+            high += (step * columns + 1) * (step * rows + 1)
+    return low, high
 
 
 def explain_counters(counters: dict[str, int], seconds: float) -> str:

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pytest
 
 import portray
 from portray.plan import SINGLE_BAND_BOUND, plan_for
@@ -88,3 +89,15 @@ def test_plan_and_explain_on_the_command_line(tmp_path: Path, cli: Cli) -> None:
     assert "render plan (64x64):" in explained.stdout
     assert "refraction rays: " in explained.stdout and "measured (" in explained.stdout
     assert "bounding boxes missed (their contents never looked at): " in explained.stdout
+
+
+@pytest.mark.parametrize("depth", [1, 2])
+def test_the_estimated_primary_rays_are_the_counted_extremes(depth: int) -> None:
+    compiled = load_compiled(SCENES / "spotlit.scn")
+    settings = RenderSettings(width=100, height=70, aa_depth=depth, tile_size=32)
+    low, high = plan_for(compiled, settings).primary_rays
+    # No pixel refined (a threshold nothing exceeds), and every pixel refined.
+    none = RenderSettings(**{**settings.__dict__, "aa_threshold": 1e9})
+    every = RenderSettings(**{**settings.__dict__, "without": ("edges-only",)})
+    assert render_compiled(compiled, none).counters["primary_rays"] == low
+    assert render_compiled(compiled, every).counters["primary_rays"] == high
