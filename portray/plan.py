@@ -32,7 +32,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from portray import _core
-from portray.rendering import RenderSettings, planned_bands
+from portray.rendering import RenderSettings, all_grey, planned_bands
 from portray.spectral import BandLayout, SampleLayout
 from portray.spectral_bound import BOUND_DEPTH, FEWER_SAMPLES_BOUND
 
@@ -99,10 +99,12 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
     )
     fill = sum(light["fill"] for light in lights)
     spots = sum(light["kind"] == "spot" for light in lights)
-    everything = [*colours["materials"], *colours["lights"], colours["ambient"]]
-    everything.append(colours["background"])
-    grey = all(r == g == b for r, g, b in everything)
-    bands, bound = planned_bands(colours, settings) if settings.plan else (settings.bands, None)
+    grey = all_grey(colours)
+    bands, bound = (
+        planned_bands(colours, settings, bound_kept=True)
+        if settings.plan
+        else (settings.bands, None)
+    )
     aa = settings.aa_threshold is not None
     reach = f"for light meeting up to {BOUND_DEPTH} surfaces"
     if grey:

@@ -179,16 +179,23 @@ def planned_settings(compiled: _core.CompiledScene, settings: RenderSettings) ->
     return replace(settings, bands=bands, plan=False)
 
 
+def all_grey(colors: dict[str, Any]) -> bool:
+    """Whether every colour of a scene (``compiled.colors()``: materials,
+    lights, ambient, background) is grey, so that every spectrum is flat."""
+    everything = [*colors["materials"], *colors["lights"], colors["ambient"], colors["background"]]
+    return all(r == g == b for r, g, b in everything)
+
+
 def planned_bands(
-    colors: dict[str, Any], settings: RenderSettings
+    colors: dict[str, Any], settings: RenderSettings, *, bound_kept: bool = False
 ) -> tuple[BandLayout | SampleLayout, float | None]:
     """The plan's spectral layout for a scene of these colours, and the
     bound of its spectral error relative to white (0 for one band of a grey
-    scene; ``None`` when not worked out: equal bands, or too many colours)."""
+    scene; ``None`` when not worked out: equal bands, too many colours, or a
+    rule kept without ``bound_kept``)."""
     if settings.bands.count == 1:
         return settings.bands, None
-    everything = [*colors["materials"], *colors["lights"], colors["ambient"], colors["background"]]
-    if all(r == g == b for r, g, b in everything):
+    if all_grey(colors):
         return BandLayout.equal(1), 0.0
     from portray.spectral import SAMPLE_COUNTS
 
@@ -197,7 +204,7 @@ def planned_bands(
         return settings.bands, None
     from portray.spectral_bound import fewest_samples
 
-    return fewest_samples(colors, settings.bands)
+    return fewest_samples(colors, settings.bands, bound_kept=bound_kept)
 
 
 def render(

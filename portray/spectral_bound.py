@@ -44,11 +44,14 @@ def spectral_error_bound(
     surfaces: Sequence[Rgb],
     depth: int,
     layout: SampleLayout,
+    stop_above: float = float("inf"),
 ) -> float:
     """The largest difference in X, Y or Z between ``layout`` and the 1 nm
     spectrum over every product of one emitter colour and up to ``depth``
     surface colours (white among them; none: the background seen
-    directly), relative to the emitter's luminance."""
+    directly), relative to the emitter's luminance. The search stops at
+    the first product above ``stop_above`` and returns its error: enough to
+    know that the rule fails a bound."""
     table = _table()
     basis = table[:, 4:7]
     # The trapezoid rule on the 1 nm table: the integral the rules are
@@ -60,9 +63,8 @@ def spectral_error_bound(
     factors = sorted({*map(_rgb, surfaces), (1.0, 1.0, 1.0)})
     dense_factors = [np.clip(basis @ np.asarray(f), 0.0, None) for f in factors]
     rule_factors = [np.clip(bands.spectrum_of_rgb(f), 0.0, None) for f in factors]
-    white_y = cmf[:, 1].sum()
-    exact: list[np.ndarray] = []
-    approximate: list[np.ndarray] = []
+    white_y = float(cmf[:, 1].sum())
+    largest = 0.0
     for emitter in sorted(set(map(_rgb, emitters))):
         dense_emitter = np.clip(basis @ np.asarray(emitter), 0.0, None)
         rule_emitter = np.clip(bands.spectrum_of_rgb(emitter), 0.0, None)
@@ -76,11 +78,12 @@ def spectral_error_bound(
                 for index in chosen:
                     dense *= dense_factors[index]
                     rule *= rule_factors[index]
-                exact.append(cmf.T @ dense / (white_y * luminance))
-                approximate.append(bands.xyz_weights @ rule / luminance)
-    if not exact:
-        return 0.0
-    return float(np.abs(np.array(approximate) - np.array(exact)).max())
+                exact = cmf.T @ dense / white_y
+                error = float(np.abs(bands.xyz_weights @ rule - exact).max()) / luminance
+                largest = max(largest, error)
+                if largest > stop_above:
+                    return largest
+    return largest
 
 
 def _rgb(colour: Sequence[float]) -> Rgb:
@@ -99,12 +102,14 @@ products grow as the cube): the default rule is kept."""
 
 
 def fewest_samples(
-    colours: dict[str, Any], layout: SampleLayout
+    colours: dict[str, Any], layout: SampleLayout, *, bound_kept: bool = False
 ) -> tuple[SampleLayout, float | None]:
     """The rule with the fewest samples, among ``layout`` and the shipped
     ones with fewer, whose error bound for this scene's colours
     (``compiled.colors()``) is at most ``FEWER_SAMPLES_BOUND``; and that bound
-    (``None`` when there are too many colours to work it out)."""
+    (``None`` when there are too many colours to work it out, or when
+    ``layout`` is kept and ``bound_kept`` is false: a render needs only the
+    decision, ``portray plan`` prints the bound too)."""
     from portray.spectral import SAMPLE_COUNTS
 
     emitters = [_rgb(c) for c in (*colours["lights"], colours["ambient"], colours["background"])]
@@ -113,7 +118,11 @@ def fewest_samples(
         return layout, None
     for count in sorted(c for c in SAMPLE_COUNTS if c < layout.count):
         fewer = SampleLayout.optimised(count)
-        bound = spectral_error_bound(emitters, surfaces, BOUND_DEPTH, fewer)
+        bound = spectral_error_bound(
+            emitters, surfaces, BOUND_DEPTH, fewer, stop_above=FEWER_SAMPLES_BOUND
+        )
         if bound <= FEWER_SAMPLES_BOUND:
             return fewer, bound
+    if not bound_kept:
+        return layout, None
     return layout, spectral_error_bound(emitters, surfaces, BOUND_DEPTH, layout)

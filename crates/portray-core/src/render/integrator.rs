@@ -261,7 +261,6 @@ impl<const N: usize> Integrator<'_, N> {
                     spawn,
                     end,
                     None,
-                    shortcuts.hierarchy,
                     &mut trace.counters,
                 );
             };
@@ -348,14 +347,7 @@ impl<const N: usize> Integrator<'_, N> {
                 {
                     continue;
                 }
-                match self.transmittance(
-                    &shadow,
-                    spawn,
-                    end,
-                    skipped,
-                    shortcuts.hierarchy,
-                    &mut trace.counters,
-                ) {
+                match self.transmittance(&shadow, spawn, end, skipped, &mut trace.counters) {
                     Ok(transmittance) => transmitted = transmittance,
                     Err(blocker) => {
                         trace.last_blockers[light_index] = blocker;
@@ -484,7 +476,6 @@ impl<const N: usize> Integrator<'_, N> {
         t_min: f64,
         t_max: f64,
         skipped: Option<u32>,
-        hierarchy: bool,
         counters: &mut Counters,
     ) -> Result<Spectrum<N>, u32> {
         let lighting = self.lighting;
@@ -493,7 +484,7 @@ impl<const N: usize> Integrator<'_, N> {
         let blocker = self.world.for_each_object_spans(
             ray,
             (t_min, t_max),
-            hierarchy,
+            self.shortcuts.hierarchy,
             counters,
             skipped,
             opaque,

@@ -158,10 +158,6 @@ pub fn render(
     render_in(|| World::new(scene), scene, input, settings, control)
 }
 
-/// Band counts the renderer is compiled for: a render takes the smallest
-/// that holds its bands.
-const CAPACITIES: [usize; 9] = [1, 3, 4, 8, 16, 32, 64, 128, 512];
-
 /// As [`render`], with the scene's world (its geometry and bounding volume
 /// hierarchy) from `world`: what renders of many parts of one scene share,
 /// built once (`world` must give `World::new(scene)`). It is called on the
@@ -176,14 +172,31 @@ pub fn render_in<W: std::borrow::Borrow<World>>(
 ) -> Result<Image, RenderError> {
     validate(scene, input, settings)?;
     let bands = input.bands();
-    let Some(capacity) = CAPACITIES.into_iter().find(|&capacity| bands <= capacity) else {
-        return Err(RenderError::Invalid(format!(
-            "at most {MAX_BANDS} bands, not {bands}"
-        )));
-    };
+    macro_rules! dispatch {
+        ($($capacity:literal),*) => {
+            $(if bands <= $capacity {
+                return render_on_pool::<$capacity, W>(world, scene, input, settings, control);
+            })*
+        };
+    }
+    dispatch!(1, 3, 4, 8, 16, 32, 64, 128, 512);
+    Err(RenderError::Invalid(format!(
+        "at most {MAX_BANDS} bands, not {bands}"
+    )))
+}
+
+/// Starts the render's threads and renders with spectra of `N` bands on
+/// them, the world built there first.
+fn render_on_pool<const N: usize, W: std::borrow::Borrow<World>>(
+    world: impl FnOnce() -> W + Send,
+    scene: &Scene,
+    input: &SpectralInput,
+    settings: &RenderSettings,
+    control: &RenderControl,
+) -> Result<Image, RenderError> {
     // Each level of the ray tree holds a few spectra on the stack: size the
     // worker stacks for the deepest tree and the widest spectra allowed.
-    let stack_size = (8 << 20) + settings.max_depth as usize * (capacity * 8 * 24 + 4096);
+    let stack_size = (8 << 20) + settings.max_depth as usize * (N * 8 * 24 + 4096);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(settings.threads)
         .stack_size(stack_size)
@@ -191,21 +204,7 @@ pub fn render_in<W: std::borrow::Borrow<World>>(
         .map_err(|error| {
             RenderError::Invalid(format!("cannot start the render threads: {error}"))
         })?;
-    pool.install(|| {
-        let world = world();
-        let world = world.borrow();
-        macro_rules! dispatch {
-            ($($capacity:literal),*) => {
-                $(if capacity == $capacity {
-                    return render_with::<$capacity>(world, scene, input, settings, control);
-                })*
-            };
-        }
-        dispatch!(1, 3, 4, 8, 16, 32, 64, 128, 512);
-        Err(RenderError::Invalid(format!(
-            "no renderer for {capacity} bands"
-        )))
-    })
+    pool.install(|| render_with::<N>(world().borrow(), scene, input, settings, control))
 }
 
 fn validate(
@@ -365,7 +364,7 @@ fn render_with<const N: usize>(
             control.tiles_done.fetch_add(1, Ordering::Relaxed);
         })
     };
-    // On the pool `render_in` started.
+    // On the pool `render_on_pool` started.
     work();
     if control.cancel.load(Ordering::Relaxed) {
         return Err(RenderError::Cancelled);
