@@ -179,7 +179,7 @@ pub fn render_in<W: std::borrow::Borrow<World>>(
             })*
         };
     }
-    dispatch!(1, 3, 4, 8, 16, 32, 64, 128, 512);
+    dispatch!(1, 3, 4, 6, 8, 16, 32, 64, 128, 512);
     Err(RenderError::Invalid(format!(
         "at most {MAX_BANDS} bands, not {bands}"
     )))
