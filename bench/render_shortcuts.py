@@ -32,6 +32,8 @@ SCENES = Path(__file__).parents[1] / "scenes"
 CASES = [
     ("hierarchy", "spheres-1000", "exact"),
     ("shadow-cache", "32-lights", "exact"),
+    ("light-buffer", "32-lights", "exact"),
+    ("light-buffer", "spotlit", "exact"),
     ("convex-exit", "32-lights", "exact"),
     ("lights-behind", "32-lights", "exact"),
     ("spot-cones", "spotlit", "exact"),

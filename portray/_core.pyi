@@ -30,6 +30,8 @@ def read_csd(text: str, display: str, directory: str | None = None) -> CompiledS
 
 MAX_BANDS: int
 SHORTCUTS: list[str]
+LIGHT_BUFFER_RESOLUTION: int
+LIGHT_BUFFER_MOST_OBJECTS: int
 MAX_DEPTH: int
 MAX_THREADS: int
 

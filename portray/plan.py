@@ -186,7 +186,7 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
             "bounding volumes",
             True,
             f"{compiled.object_count} object(s), {compiled.primitive_count} primitive(s) in a "
-            "four-wide bounding volume hierarchy",
+            "four-wide bounding volume hierarchy" + _light_buffers(compiled, lights),
         ),
     ]
     return RenderPlan(
@@ -219,6 +219,25 @@ def _primary_rays(settings: RenderSettings) -> tuple[int, int]:
     return low, high
 
 
+def _light_buffers(compiled: _core.CompiledScene, lights: list[dict[str, Any]]) -> str:
+    """What the plan says of the light buffers the tracer builds: one for
+    each point or spot light that casts shadows, in scenes of at most
+    ``LIGHT_BUFFER_MOST_OBJECTS`` objects."""
+    buffered = sum(not light["fill"] and light["kind"] != "beam" for light in lights)
+    if not buffered:
+        return ""
+    if compiled.object_count > _core.LIGHT_BUFFER_MOST_OBJECTS:
+        return (
+            f"; no light buffers (more than {_core.LIGHT_BUFFER_MOST_OBJECTS:,} objects: "
+            "shadow rays walk the hierarchy)"
+        )
+    side = _core.LIGHT_BUFFER_RESOLUTION
+    return (
+        f"; a light buffer of 6 x {side} x {side} direction cells for each of {buffered} "
+        "point or spot light(s): shadow rays test only their cell's objects"
+    )
+
+
 def explain_counters(counters: dict[str, int], seconds: float) -> str:
     """The work a render measured, for ``--explain``."""
     rays = {k: v for k, v in counters.items() if k.endswith("_rays")}
@@ -229,6 +248,8 @@ def explain_counters(counters: dict[str, int], seconds: float) -> str:
         ("boxes_tested", "bounding boxes tested"),
         ("boxes_missed", "bounding boxes missed (their contents never looked at)"),
         ("objects_tested", "objects intersected"),
+        ("light_buffered", "shadow rays answered from a light buffer (no hierarchy walk)"),
+        ("convex_skipped", "shadow rays not testing the convex primitive they leave"),
         ("refined_pixels", "pixels refined by supersampling"),
         ("depth_culled", "secondary rays not traced (adaptive depth control, depth limit)"),
         ("shadows_culled", "shadow rays not traced (too faint to matter)"),

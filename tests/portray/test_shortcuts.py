@@ -37,6 +37,7 @@ object is smoothest shiniest trans(300, 1.5) white sphere at (0, 80, 200) scale 
 EXACT = [
     "hierarchy",
     "shadow-cache",
+    "light-buffer",
     "convex-exit",
     "lights-behind",
     "spot-cones",
@@ -70,12 +71,47 @@ def test_an_exact_shortcut_changes_nothing(exercise: _core.CompiledScene, shortc
     np.testing.assert_array_equal(taken.xyz, left.xyz)
 
 
+# Opaque CSG only (so every cell may be listed): a light inside a shell
+# with a hole, one a hair above a block's top, one far off at an angle.
+SHELL = (
+    "camera at (0, 300, 900)\n"
+    "target at (0, 50, 0)\n"
+    "ambient intensity 0.05 white\n"
+    "light point intensity 3e5 white at (0, 100, 0)\n"
+    "light point intensity 2e5 light yellow at (250, 200.000001, 0)\n"
+    "light spot(40, 5) intensity 4e5 light blue at (-600, 500, 300) toward (0, 0, 0)\n"
+    "object is dull medium gray block at (0, -10, 0) scale (800, 10, 800)\n"
+    "object is (dull white sphere at (0, 100, 0) scale (150, 150, 150)"
+    " - dull white sphere at (0, 100, 0) scale (140, 140, 140))"
+    " - dull white cylinder at (0, 250, 0) scale (200, 60, 60) rotate (0, 0, 90)\n"
+    "object is shiny light red block at (250, 100, 0) scale (50, 100, 50)\n"
+    "object is shiny smooth light green sphere at (-250, 80, 100) scale (80, 80, 80)"
+    " & shiny smooth light green block at (-250, 80, 100) scale (65, 65, 65)\n"
+)
+
+
+def test_the_light_buffer_changes_nothing_near_and_inside_objects() -> None:
+    shell = _core.compile_text(SHELL, "shell.scn", ".")
+    # Without the shadow cache, which answers most blocked rays first.
+    taken = render(shell, "shadow-cache")
+    left = render(shell, "shadow-cache", "light-buffer")
+    assert taken.counters["light_buffered"] > 0.9 * taken.counters["shadow_rays"]
+    assert taken.xyz[..., 1].max() > 0.05 * taken.white[1]
+    np.testing.assert_array_equal(taken.xyz, left.xyz)
+    np.testing.assert_array_equal(render(shell).xyz, left.xyz)
+
+
 def test_each_shortcut_does_less_work(exercise: _core.CompiledScene) -> None:
     taken = render(exercise).counters
     more_shadow_rays = ["lights-behind", "spot-cones", "fill-lights", "faint-lights"]
     for shortcut in more_shadow_rays:
         assert render(exercise, shortcut).counters["shadow_rays"] > taken["shadow_rays"], shortcut
     assert render(exercise, "hierarchy").counters["objects_tested"] > taken["objects_tested"]
+    # The transparent sphere sends some cells of each light to the hierarchy.
+    assert 0 < taken["light_buffered"] < taken["shadow_rays"]
+    unbuffered = render(exercise, "light-buffer").counters
+    assert unbuffered["light_buffered"] == 0
+    assert unbuffered["boxes_tested"] > taken["boxes_tested"]
     assert render(exercise, "shared-edges").counters["primary_rays"] > taken["primary_rays"]
     everywhere = render(exercise, "edges-only").counters
     assert everywhere["refined_pixels"] == 64 * 64 > taken["refined_pixels"]

@@ -165,6 +165,7 @@ pub fn render<'py>(
         ("lights_outside_cone", c.lights_outside_cone),
         ("fill_unshadowed", c.fill_unshadowed),
         ("convex_skipped", c.convex_skipped),
+        ("light_buffered", c.light_buffered),
         ("boxes_tested", c.boxes_tested),
         ("boxes_missed", c.boxes_missed),
         ("objects_tested", c.objects_tested),

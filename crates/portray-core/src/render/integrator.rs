@@ -4,6 +4,7 @@
 use smallvec::SmallVec;
 
 use super::csg::{Crossing, Span};
+use super::light_buffer::{Candidate, LightBuffer};
 use super::materials::{LightShape, Lighting, RenderMaterial};
 use super::optics::{fresnel_dielectric, fresnel_of_index, Highlight};
 use super::ray::Ray;
@@ -44,6 +45,50 @@ pub struct Integrator<'a, const N: usize> {
     /// the pixel is below this are not traced.
     pub depth_threshold: f64,
     pub shortcuts: Shortcuts,
+    /// Each light's buffer of shadow-ray candidates (point and spot
+    /// lights that cast shadows), built by [`light_buffers`].
+    pub light_buffers: Vec<Option<LightBuffer>>,
+}
+
+/// The light buffer of each light that casts shadows from a point (point
+/// and spot lights; beams come from no point, fill lights cast none), built
+/// on the render's threads.
+pub fn light_buffers<const N: usize>(
+    world: &World,
+    lighting: &Lighting<N>,
+    shortcuts: Shortcuts,
+) -> Vec<Option<LightBuffer>> {
+    use rayon::prelude::*;
+    let buffered = |light: &super::materials::RenderLight<N>| {
+        shortcuts.light_buffer
+            && !light.fill
+            && !matches!(light.shape, LightShape::Beam)
+            && world.object_count() <= super::light_buffer::MOST_OBJECTS
+    };
+    let opaque: Vec<bool> = (0..world.object_count() as u32)
+        .map(|object| {
+            world.every_primitive(object, |primitive| {
+                let material = world.primitives[primitive as usize].material;
+                lighting.materials[material as usize].transparency.is_none()
+            })
+        })
+        .collect();
+    lighting
+        .lights
+        .par_iter()
+        .map(|light| {
+            buffered(light).then(|| {
+                let size = light.position.to_array().map(f64::abs);
+                let largest = size[0].max(size[1]).max(size[2]).max(world.magnitude);
+                LightBuffer::new(
+                    light.position,
+                    &world.object_bounds,
+                    |object| opaque[object as usize],
+                    4.0 * largest,
+                )
+            })
+        })
+        .collect()
 }
 
 impl<const N: usize> Integrator<'_, N> {
@@ -347,7 +392,22 @@ impl<const N: usize> Integrator<'_, N> {
                 {
                     continue;
                 }
-                match self.transmittance(&shadow, spawn, end, skipped, &mut trace.counters) {
+                let buffered = self.light_buffers[light_index].as_ref().and_then(|buffer| {
+                    let listed = buffer.candidates(point - buffer.position())?;
+                    Some((listed, buffer.margin))
+                });
+                let outcome = match buffered {
+                    Some((listed, margin)) => {
+                        trace.counters.light_buffered += 1;
+                        let within = (spawn, end, distance + margin);
+                        match self.first_blocker(listed, &shadow, within, skipped, trace) {
+                            Some(blocker) => Err(blocker),
+                            None => Ok(Spectrum::splat(1.0)),
+                        }
+                    }
+                    None => self.transmittance(&shadow, spawn, end, skipped, &mut trace.counters),
+                };
+                match outcome {
                     Ok(transmittance) => transmitted = transmittance,
                     Err(blocker) => {
                         trace.last_blockers[light_index] = blocker;
@@ -445,6 +505,44 @@ impl<const N: usize> Integrator<'_, N> {
                 .then(|| self.world.primitives[crossing.primitive as usize].material)
         };
         material_of(&span.enter).or_else(|| material_of(&span.exit))
+    }
+
+    /// The first of a light buffer cell's objects (all opaque) that blocks
+    /// the shadow ray within `(t_min, t_max)`, leaving out `skipped` and
+    /// those whose box lies farther from the light than `reach`: the
+    /// objects the hierarchy would find, tested as it tests them (box,
+    /// then surface), so that the answer is the same.
+    fn first_blocker(
+        &self,
+        listed: &[Candidate],
+        ray: &Ray,
+        (t_min, t_max, reach): (f64, f64, f64),
+        skipped: Option<u32>,
+        trace: &mut TraceState,
+    ) -> Option<u32> {
+        for candidate in listed {
+            if Some(candidate.object) == skipped || candidate.nearest > reach {
+                continue;
+            }
+            trace.counters.objects_tested += 1;
+            let object = candidate.object;
+            let meets = match self.world.single_primitive(object) {
+                Some(primitive) => {
+                    ray.clip_to_box(&self.world.object_bounds[object as usize], t_min, t_max)
+                        .is_some()
+                        && self.world.primitive_meets(primitive, ray, t_min, t_max)
+                }
+                None => self
+                    .world
+                    .object_spans(object, ray, t_min, t_max)
+                    .iter()
+                    .any(|span| self.span_material(span).is_some()),
+            };
+            if meets {
+                return Some(object);
+            }
+        }
+        None
     }
 
     /// Whether `object` blocks the ray within `(t_min, t_max)` by the rule

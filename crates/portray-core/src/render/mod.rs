@@ -8,6 +8,7 @@ mod bvh;
 mod camera;
 mod csg;
 mod integrator;
+mod light_buffer;
 mod materials;
 mod optics;
 mod ray;
@@ -23,6 +24,9 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use rayon::prelude::*;
 
 pub use csg::{combine, Crossing, Face, Span, Spans};
+pub use light_buffer::{
+    MOST_OBJECTS as LIGHT_BUFFER_MOST_OBJECTS, RESOLUTION as LIGHT_BUFFER_RESOLUTION,
+};
 pub use materials::SpectralInput;
 pub use optics::{
     beckmann, cook_torrance_geometry, effective_index, fresnel_dielectric,
@@ -309,6 +313,7 @@ fn render_with<const N: usize>(
         max_depth: settings.max_depth,
         depth_threshold: settings.depth_threshold,
         shortcuts: settings.shortcuts,
+        light_buffers: integrator::light_buffers(world, &lighting, settings.shortcuts),
     };
     let media = integrator.media_at(camera.position());
 

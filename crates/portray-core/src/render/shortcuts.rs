@@ -12,6 +12,9 @@ pub struct Shortcuts {
     pub hierarchy: bool,
     /// A shadow ray first tries the object that last blocked the light.
     pub shadow_cache: bool,
+    /// A shadow ray toward a point or spot light tests the objects its
+    /// direction's cell of the light's buffer lists, not the hierarchy.
+    pub light_buffer: bool,
     /// A shadow ray leaving a convex primitive on the outside of its
     /// surface does not test that primitive.
     pub convex_exit: bool,
@@ -37,9 +40,10 @@ pub struct Shortcuts {
 
 impl Shortcuts {
     /// Every shortcut's name, as `portray render --without` takes it.
-    pub const NAMES: [&'static str; 10] = [
+    pub const NAMES: [&'static str; 11] = [
         "hierarchy",
         "shadow-cache",
+        "light-buffer",
         "convex-exit",
         "lights-behind",
         "spot-cones",
@@ -53,6 +57,7 @@ impl Shortcuts {
     pub const ALL: Shortcuts = Shortcuts {
         hierarchy: true,
         shadow_cache: true,
+        light_buffer: true,
         convex_exit: true,
         lights_behind: true,
         spot_cones: true,
@@ -71,6 +76,7 @@ impl Shortcuts {
             let flag = match name.as_ref() {
                 "hierarchy" => &mut shortcuts.hierarchy,
                 "shadow-cache" => &mut shortcuts.shadow_cache,
+                "light-buffer" => &mut shortcuts.light_buffer,
                 "convex-exit" => &mut shortcuts.convex_exit,
                 "lights-behind" => &mut shortcuts.lights_behind,
                 "spot-cones" => &mut shortcuts.spot_cones,

@@ -157,6 +157,22 @@ impl World {
         self.roots.len()
     }
 
+    /// Whether `predicate` holds for every primitive of `object`'s tree.
+    pub fn every_primitive(&self, object: u32, predicate: impl Fn(u32) -> bool) -> bool {
+        let mut pending = vec![self.roots[object as usize]];
+        while let Some(node) = pending.pop() {
+            match self.nodes[node as usize] {
+                Node::Leaf(primitive) => {
+                    if !predicate(primitive) {
+                        return false;
+                    }
+                }
+                Node::Branch { left, right, .. } => pending.extend([left, right]),
+            }
+        }
+        true
+    }
+
     /// The spans of the ray inside `object` within `[t_min, t_max]`.
     pub fn object_spans(&self, object: u32, ray: &Ray, t_min: f64, t_max: f64) -> Spans {
         self.node_spans(self.roots[object as usize], ray, t_min, t_max)

@@ -1,0 +1,375 @@
+//! Haines and Greenberg's light buffer (1986): a cube of direction cells
+//! around a point or spot light, each cell listing the objects that could
+//! lie in its directions. A shadow ray looks up the cell of its direction
+//! and tests those objects alone, without walking the hierarchy: on a scene
+//! of a few objects under many lights, most cells list none or one.
+//!
+//! The lists are conservative. A point of an object on the segment from a
+//! shading point to the light lies in the same direction from the light as
+//! the shading point, so it projects onto the same place of the cube; each
+//! object is listed in every cell its box's projection touches, widened by
+//! more than the round-off of the projection. An object whose box comes
+//! closer to the light than round-off allows for is listed everywhere.
+//! A cell that would list a transparent object (whose attenuation the
+//! hierarchy's walk multiplies in its own order) or too many objects sends
+//! its rays through the hierarchy instead.
+
+use crate::geometry::{Bounds3, Vector3};
+
+/// Cells along each side of a face of the cube.
+pub const RESOLUTION: usize = 64;
+/// Scenes of more objects than this take no light buffers: their cells
+/// would list too many objects to beat the hierarchy, and building them
+/// would cost more than it saves.
+pub const MOST_OBJECTS: usize = 4096;
+/// A cell listing more objects than this leaves its rays to the hierarchy.
+const MOST_CANDIDATES: usize = 8;
+/// How far each projected box is widened, in face coordinates (-1 to 1):
+/// above the projection's round-off for any box farther from the light
+/// than `NEAR` of the scene's size.
+const PADDING: f64 = 1e-7;
+/// Objects whose box lies within this fraction of the scene's size of the
+/// light are listed in every cell.
+const NEAR: f64 = 1e-8;
+/// A cell's range that stands for "walk the hierarchy".
+const HIERARCHY: (u32, u32) = (u32::MAX, u32::MAX);
+
+/// An object a cell lists, with the distance from the light to its box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    pub object: u32,
+    pub nearest: f64,
+}
+
+pub struct LightBuffer {
+    position: Vector3,
+    /// Each cell's range of `candidates`, faces `+x, -x, +y, -y, +z, -z`
+    /// one after another, rows of `RESOLUTION` cells in each.
+    cells: Vec<(u32, u32)>,
+    candidates: Vec<Candidate>,
+    /// Slack on distances compared with `nearest`: the near limit.
+    pub margin: f64,
+}
+
+/// Which cell of a face a coordinate from -1 to 1 falls in: monotonic, so a
+/// widened range of coordinates covers every cell its coordinates fall in.
+#[inline]
+fn cell_of(coordinate: f64) -> usize {
+    let scaled = (coordinate.clamp(-1.0, 1.0) + 1.0) * (0.5 * RESOLUTION as f64);
+    (scaled as usize).min(RESOLUTION - 1)
+}
+
+/// The other two axes of a face whose axis is `axis`.
+#[inline]
+fn across(axis: usize) -> (usize, usize) {
+    ((axis + 1) % 3, (axis + 2) % 3)
+}
+
+impl LightBuffer {
+    /// The light buffer of a light at `position` over objects with boxes
+    /// `bounds`; objects for which `listable` fails (not wholly opaque)
+    /// send the rays of their cells through the hierarchy. `scene_size`
+    /// bounds the distance between any two points of the scene.
+    pub fn new(
+        position: Vector3,
+        bounds: &[Bounds3],
+        listable: impl Fn(u32) -> bool,
+        scene_size: f64,
+    ) -> LightBuffer {
+        let faces = 6 * RESOLUTION * RESOLUTION;
+        let near_limit = NEAR * scene_size;
+        let light = position.to_array();
+        // Each object's rectangles of cells, face by face.
+        let mut rectangles: Vec<(u32, usize, [usize; 4])> = Vec::new();
+        let mut nearest = vec![0.0; bounds.len()];
+        for (object, box_) in bounds.iter().enumerate() {
+            if box_.is_empty() {
+                continue;
+            }
+            let (low, high) = (box_.min.to_array(), box_.max.to_array());
+            let mut low_relative = [0.0; 3];
+            let mut high_relative = [0.0; 3];
+            let mut gap_squared = 0.0;
+            for axis in 0..3 {
+                low_relative[axis] = low[axis] - light[axis];
+                high_relative[axis] = high[axis] - light[axis];
+                let gap = low_relative[axis].max(-high_relative[axis]).max(0.0);
+                gap_squared += gap * gap;
+            }
+            let distance = gap_squared.sqrt();
+            nearest[object] = distance;
+            if distance <= near_limit {
+                for face in 0..6 {
+                    rectangles.push((object as u32, face, [0, RESOLUTION - 1, 0, RESOLUTION - 1]));
+                }
+                continue;
+            }
+            for face in 0..6 {
+                let axis = face / 2;
+                let (depth_low, depth_high) = if face % 2 == 0 {
+                    (low_relative[axis], high_relative[axis])
+                } else {
+                    (-high_relative[axis], -low_relative[axis])
+                };
+                if depth_high <= 0.0 {
+                    continue;
+                }
+                let depth_low = depth_low.max(0.0);
+                // Over a box in front of the light, a coordinate divided by
+                // the depth is extreme at the box's corners; a box reaching
+                // the light's plane stretches to infinity on the sides its
+                // coordinates reach.
+                let project = |across_axis: usize| -> (f64, f64) {
+                    let (a, b) = (low_relative[across_axis], high_relative[across_axis]);
+                    if depth_low > 0.0 {
+                        (
+                            (a / depth_low).min(a / depth_high),
+                            (b / depth_low).max(b / depth_high),
+                        )
+                    } else {
+                        (
+                            if a < 0.0 {
+                                f64::NEG_INFINITY
+                            } else {
+                                a / depth_high
+                            },
+                            if b > 0.0 {
+                                f64::INFINITY
+                            } else {
+                                b / depth_high
+                            },
+                        )
+                    }
+                };
+                let (first, second) = across(axis);
+                let (u_low, u_high) = project(first);
+                let (v_low, v_high) = project(second);
+                let outside = |low: f64, high: f64| high < -1.0 - PADDING || low > 1.0 + PADDING;
+                if outside(u_low, u_high) || outside(v_low, v_high) {
+                    continue;
+                }
+                rectangles.push((
+                    object as u32,
+                    face,
+                    [
+                        cell_of(u_low - PADDING),
+                        cell_of(u_high + PADDING),
+                        cell_of(v_low - PADDING),
+                        cell_of(v_high + PADDING),
+                    ],
+                ));
+            }
+        }
+
+        // Count each cell's objects, then lay the lists out one after another.
+        let mut counts = vec![0usize; faces];
+        let mut through_hierarchy = vec![false; faces];
+        let each_cell =
+            |face: usize, [u0, u1, v0, v1]: [usize; 4], visit: &mut dyn FnMut(usize)| {
+                for u in u0..=u1 {
+                    for v in v0..=v1 {
+                        visit((face * RESOLUTION + u) * RESOLUTION + v);
+                    }
+                }
+            };
+        for &(object, face, rectangle) in &rectangles {
+            let opaque = listable(object);
+            each_cell(face, rectangle, &mut |cell| {
+                counts[cell] += 1;
+                through_hierarchy[cell] |= !opaque;
+            });
+        }
+        let mut cells = vec![HIERARCHY; faces];
+        let mut next = 0u32;
+        for cell in 0..faces {
+            through_hierarchy[cell] |= counts[cell] > MOST_CANDIDATES;
+            if !through_hierarchy[cell] {
+                cells[cell] = (next, next);
+                next += counts[cell] as u32;
+            }
+        }
+        let mut candidates = vec![
+            Candidate {
+                object: 0,
+                nearest: 0.0
+            };
+            next as usize
+        ];
+        for &(object, face, rectangle) in &rectangles {
+            each_cell(face, rectangle, &mut |cell| {
+                let range = &mut cells[cell];
+                if *range != HIERARCHY {
+                    candidates[range.1 as usize] = Candidate {
+                        object,
+                        nearest: nearest[object as usize],
+                    };
+                    range.1 += 1;
+                }
+            });
+        }
+        LightBuffer {
+            position,
+            cells,
+            candidates,
+            margin: near_limit,
+        }
+    }
+
+    /// The objects that could block a shadow ray between the light and a
+    /// point `direction` away from it (the point less the light's
+    /// position), or `None` when the ray must walk the hierarchy.
+    #[inline]
+    pub fn candidates(&self, direction: Vector3) -> Option<&[Candidate]> {
+        let d = direction.to_array();
+        let size = d.map(f64::abs);
+        let axis = if size[0] >= size[1] && size[0] >= size[2] {
+            0
+        } else if size[1] >= size[2] {
+            1
+        } else {
+            2
+        };
+        let depth = size[axis];
+        if !(depth > 0.0 && depth.is_finite()) {
+            return None;
+        }
+        let face = axis * 2 + usize::from(d[axis] < 0.0);
+        let (first, second) = across(axis);
+        // One division: the padding covers the product's extra rounding.
+        let inverse = 1.0 / depth;
+        let cell = (face * RESOLUTION + cell_of(d[first] * inverse)) * RESOLUTION
+            + cell_of(d[second] * inverse);
+        let (start, end) = self.cells[cell];
+        (start != u32::MAX).then(|| &self.candidates[start as usize..end as usize])
+    }
+
+    pub fn position(&self) -> Vector3 {
+        self.position
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::Ray;
+
+    struct Random(u64);
+
+    impl Random {
+        fn uniform(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn within(&mut self, low: f64, high: f64) -> f64 {
+            low + (high - low) * self.uniform()
+        }
+    }
+
+    /// Every box the segment from a point to the light passes through is
+    /// among its cell's candidates, for boxes and points anywhere around
+    /// the light (near it, far, straddling its planes), at several scales
+    /// and offsets.
+    #[test]
+    fn every_box_a_shadow_segment_meets_is_listed() {
+        let mut random = Random(0x2545_f491_4f6c_dd1d);
+        for (scale, offset) in [(1.0, 0.0), (1e-4, 3.0), (1e5, -2e7), (1.0, 1e6)] {
+            let light =
+                Vector3::new(offset, offset * 0.5, -offset) + Vector3::new(0.3, 0.1, -0.2) * scale;
+            let boxes: Vec<Bounds3> = (0..14)
+                .map(|_| {
+                    let centre = Vector3::new(
+                        random.within(-10.0, 10.0),
+                        random.within(-10.0, 10.0),
+                        random.within(-10.0, 10.0),
+                    ) * scale
+                        + Vector3::new(offset, offset * 0.5, -offset);
+                    let half = Vector3::new(
+                        random.within(0.01, 1.5),
+                        random.within(0.01, 1.5),
+                        random.within(0.01, 1.5),
+                    ) * scale;
+                    Bounds3::new(centre - half, centre + half)
+                })
+                .collect();
+            let size = 100.0 * scale + 4.0 * offset.abs();
+            let buffer = LightBuffer::new(light, &boxes, |_| true, size);
+            let (mut listed_somewhere, mut crossed, mut listed) = (0, 0, 0);
+            for index in 0..40_000 {
+                let point = if index % 2 == 0 {
+                    Vector3::new(
+                        random.within(-12.0, 12.0),
+                        random.within(-12.0, 12.0),
+                        random.within(-12.0, 12.0),
+                    ) * scale
+                        + Vector3::new(offset, offset * 0.5, -offset)
+                } else {
+                    // Beyond a point of a box's boundary (its edges and
+                    // corners often): the segment grazes the box.
+                    let box_ = boxes[index / 2 % boxes.len()];
+                    let pick = |random: &mut Random, low: f64, high: f64| match (random.uniform()
+                        * 3.0)
+                        as u32
+                    {
+                        0 => low,
+                        1 => high,
+                        _ => random.within(low, high),
+                    };
+                    let on = Vector3::new(
+                        pick(&mut random, box_.min.x, box_.max.x),
+                        pick(&mut random, box_.min.y, box_.max.y),
+                        pick(&mut random, box_.min.z, box_.max.z),
+                    );
+                    light + (on - light) * random.within(1.000_001, 3.0)
+                };
+                let offset_to_light = light - point;
+                let distance = offset_to_light.length();
+                let ray = Ray::new(point, offset_to_light * (1.0 / distance));
+                let Some(candidates) = buffer.candidates(point - light) else {
+                    continue;
+                };
+                listed_somewhere += 1;
+                listed += candidates.len();
+                for (object, box_) in boxes.iter().enumerate() {
+                    if ray.clip_to_box(box_, 0.0, distance).is_some() {
+                        crossed += 1;
+                        assert!(
+                            candidates.iter().any(|c| c.object == object as u32
+                                && c.nearest <= distance + buffer.margin),
+                            "box {object} missing at scale {scale}, offset {offset}"
+                        );
+                    }
+                }
+            }
+            assert!(
+                listed_somewhere > 1000 && crossed > 1000,
+                "{listed_somewhere} {crossed}"
+            );
+            // And the lists are short: under one object a ray on average.
+            assert!(listed < listed_somewhere, "{listed} for {listed_somewhere}");
+        }
+    }
+
+    #[test]
+    fn a_box_around_the_light_is_everywhere_and_transparent_ones_defer() {
+        let light = Vector3::new(1.0, 2.0, 3.0);
+        let around = Bounds3::new(
+            light - Vector3::new(1.0, 1.0, 1.0),
+            light + Vector3::new(1.0, 1.0, 1.0),
+        );
+        let aside = Bounds3::new(Vector3::new(10.0, 0.0, 0.0), Vector3::new(11.0, 1.0, 1.0));
+        let buffer = LightBuffer::new(light, &[around, aside], |object| object == 0, 100.0);
+        for direction in [
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.0, -1.0, 0.0),
+            Vector3::new(-0.3, 0.2, 0.9),
+        ] {
+            let listed = buffer.candidates(direction).unwrap();
+            assert_eq!(listed.iter().map(|c| c.object).collect::<Vec<_>>(), [0]);
+        }
+        // Toward the transparent box: through the hierarchy.
+        assert!(buffer.candidates(Vector3::new(9.5, -1.5, -2.5)).is_none());
+        assert!(buffer.candidates(Vector3::new(0.0, 0.0, 0.0)).is_none());
+    }
+}
