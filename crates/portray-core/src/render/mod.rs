@@ -349,7 +349,10 @@ fn render_with<const N: usize>(
         counters: Counters::default(),
     });
     let work = || {
-        tiles.par_iter().for_each(|tile| {
+        // One tile a job: rayon's adaptive splitting otherwise leaves runs of
+        // neighbouring tiles to one thread, and costly tiles lie together
+        // (glass8's glass: two threads took 137 ms instead of 97).
+        tiles.par_iter().with_max_len(1).for_each(|tile| {
             if control.cancel.load(Ordering::Relaxed) {
                 return;
             }
