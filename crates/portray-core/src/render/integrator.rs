@@ -332,7 +332,7 @@ impl<const N: usize> Integrator<'_, N> {
                             }
                             continue;
                         }
-                        emission *= cos_axis.powf(concentration);
+                        emission *= concentration.of(cos_axis);
                     }
                     (direction, distance, emission)
                 }

@@ -222,13 +222,10 @@ impl LightBuffer {
     pub fn candidates(&self, direction: Vector3) -> Option<&[Candidate]> {
         let d = direction.to_array();
         let size = d.map(f64::abs);
-        let axis = if size[0] >= size[1] && size[0] >= size[2] {
-            0
-        } else if size[1] >= size[2] {
-            1
-        } else {
-            2
-        };
+        // The largest component's axis, without branches: the lights of a
+        // shading point lie every which way, so branches would mispredict.
+        let not_x = usize::from(!((size[0] >= size[1]) & (size[0] >= size[2])));
+        let axis = not_x * (1 + usize::from(size[2] > size[1]));
         let depth = size[axis];
         if !(depth > 0.0 && depth.is_finite()) {
             return None;

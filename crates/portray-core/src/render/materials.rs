@@ -77,7 +77,37 @@ pub enum LightShape {
     /// Parallel light travelling along `axis`.
     Beam,
     /// A point light limited to a cone about `axis`.
-    Spot { cos_cutoff: f64, concentration: f64 },
+    Spot {
+        cos_cutoff: f64,
+        concentration: Concentration,
+    },
+}
+
+/// A spot's cosine power: whole powers (the usual kind) by multiplication,
+/// several times cheaper than `powf`.
+#[derive(Clone, Copy, Debug)]
+pub enum Concentration {
+    Whole(i32),
+    Fractional(f64),
+}
+
+impl Concentration {
+    pub fn new(exponent: f64) -> Self {
+        if exponent.fract() == 0.0 && exponent.abs() <= 1024.0 {
+            Concentration::Whole(exponent as i32)
+        } else {
+            Concentration::Fractional(exponent)
+        }
+    }
+
+    /// `cos_axis` to this power.
+    #[inline]
+    pub fn of(self, cos_axis: f64) -> f64 {
+        match self {
+            Concentration::Whole(power) => cos_axis.powi(power),
+            Concentration::Fractional(power) => cos_axis.powf(power),
+        }
+    }
 }
 
 pub struct RenderLight<const N: usize> {
@@ -135,7 +165,7 @@ impl<const N: usize> Lighting<N> {
                         ..
                     } => LightShape::Spot {
                         cos_cutoff: angle_degrees.to_radians().cos(),
-                        concentration,
+                        concentration: Concentration::new(concentration),
                     },
                 };
                 RenderLight {
@@ -175,5 +205,26 @@ impl<const N: usize> Lighting<N> {
             dot(&self.xyz_weights[1]),
             dot(&self.xyz_weights[2]),
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Concentration;
+
+    #[test]
+    fn whole_concentrations_agree_with_powf() {
+        assert!(matches!(Concentration::new(25.0), Concentration::Whole(25)));
+        assert!(matches!(Concentration::new(2.5), Concentration::Fractional(_)));
+        for power in [0.0, 1.0, 2.0, 7.0, 25.0, 60.0, 200.0, 1000.0] {
+            for cos in [1.0, 0.999, 0.9, 0.5, 0.1, 1e-3] {
+                let expected = f64::powf(cos, power);
+                let found = Concentration::new(power).of(cos);
+                assert!(
+                    (found - expected).abs() <= 1e-13 * expected,
+                    "{cos}^{power}: {found} against {expected}"
+                );
+            }
+        }
     }
 }

@@ -3,6 +3,10 @@
 
 use std::f64::consts::PI;
 
+/// Below this, `exp` is under 1e-304: nothing a highlight's other factors
+/// (at most about 1e4) can bring back to the image's float32 range.
+const UNDERFLOW: f64 = -700.0;
+
 /// Unpolarised Fresnel reflectance of a dielectric interface, with
 /// `cos_incident` > 0 on the incident side and `eta = n_transmitted /
 /// n_incident`. Returns the reflectance and the cosine of the refracted
@@ -96,10 +100,15 @@ impl Highlight {
         }
         let inverse_cos_squared = 1.0 / (n_dot_h * n_dot_h);
         // exp(-tan^2 / m^2) / (m^2 cos^4), tan^2 = 1 / cos^2 - 1.
-        let distribution = ((1.0 - inverse_cos_squared) * self.inverse_m_squared).exp()
-            * self.inverse_m_squared
-            * inverse_cos_squared
-            * inverse_cos_squared;
+        let exponent = (1.0 - inverse_cos_squared) * self.inverse_m_squared;
+        if exponent < UNDERFLOW {
+            // Where exp underflows, libm takes a slow path (most of the
+            // lights of a shiny surface, most of the time) for a value that
+            // is zero or a subnormal number to the image.
+            return 0.0;
+        }
+        let distribution =
+            exponent.exp() * self.inverse_m_squared * inverse_cos_squared * inverse_cos_squared;
         let attenuation = (2.0 * n_dot_h * self.cos_view.min(n_dot_l) / e_dot_h).clamp(0.0, 1.0);
         distribution * attenuation * self.inverse_pi_cos_view
     }
