@@ -4,9 +4,10 @@
 use smallvec::SmallVec;
 
 use super::csg::{Crossing, Span};
+use super::direct::{light_at, LightGeometry, SurfacePoint};
 use super::light_buffer::{Candidate, LightBuffer};
 use super::materials::{LightShape, Lighting, RenderMaterial};
-use super::optics::{fresnel_dielectric, fresnel_of_index, Highlight};
+use super::optics::{fresnel_dielectric, fresnel_of_index};
 use super::ray::Ray;
 use super::shortcuts::Shortcuts;
 use super::spectrum::Spectrum;
@@ -26,6 +27,8 @@ pub type Media = SmallVec<[(u32, u32); 4]>;
 pub struct TraceState {
     pub counters: Counters,
     last_blockers: Vec<u32>,
+    /// The lights' geometry at the point being shaded (kept to reuse its memory).
+    lights_at_point: LightGeometry,
 }
 
 impl TraceState {
@@ -33,6 +36,7 @@ impl TraceState {
         TraceState {
             counters: Counters::default(),
             last_blockers: vec![u32::MAX; light_count],
+            lights_at_point: LightGeometry::default(),
         }
     }
 }
@@ -294,7 +298,24 @@ impl<const N: usize> Integrator<'_, N> {
         // What the lights left untested could have added, all together.
         let mut culled = 0.0;
         let shortcuts = self.shortcuts;
-        let highlight_term = Highlight::new(material.roughness, cos_view);
+        // Every light's direction, distance and highlight factors at once.
+        let surface = SurfacePoint {
+            point,
+            normal,
+            view,
+            cos_view,
+            specular: material.specular > 0.0,
+            roughness: material.roughness,
+            fresnel_index: Some(material.effective_index.0[0]).filter(|index| {
+                !transparent && !material.pure && *index > 1.0 && index.is_finite()
+            }),
+        };
+        // Four lights or more, four at a time (the rest one by one below).
+        let vectorised = (lighting.lights.len() >= 4).then(|| {
+            let mut geometry = std::mem::take(&mut trace.lights_at_point);
+            let count = geometry.compute(&lighting.table, &surface);
+            (geometry, count)
+        });
         for (light_index, light) in lighting.lights.iter().enumerate() {
             // Without the shortcut that skips a light, its shadow ray is
             // traced all the same and its answer thrown away.
@@ -309,35 +330,40 @@ impl<const N: usize> Integrator<'_, N> {
                     &mut trace.counters,
                 );
             };
-            let (to_light, distance, irradiance) = match light.shape {
-                LightShape::Beam => (-light.axis, f64::INFINITY, light.emission),
-                LightShape::Point | LightShape::Spot { .. } => {
-                    let offset = light.position - point;
-                    let distance = offset.length();
-                    if distance == 0.0 {
-                        continue;
+            let at = match &vectorised {
+                Some((geometry, count)) if light_index < *count => geometry.light(light_index),
+                _ => match light.shape {
+                    LightShape::Beam => light_at(true, -light.axis, light.axis, -2.0, &surface),
+                    LightShape::Point => {
+                        light_at(false, light.position, light.axis, -2.0, &surface)
                     }
-                    let direction = offset * (1.0 / distance);
-                    let mut emission = light.emission * (1.0 / (distance * distance));
-                    if let LightShape::Spot {
-                        cos_cutoff,
-                        concentration,
-                    } = light.shape
-                    {
-                        let cos_axis = -direction.dot(light.axis);
-                        if cos_axis < cos_cutoff {
-                            trace.counters.lights_outside_cone += 1;
-                            if !shortcuts.spot_cones && !light.fill {
-                                trace_anyway(direction, distance, trace);
-                            }
-                            continue;
-                        }
-                        emission *= concentration.of(cos_axis);
+                    LightShape::Spot { cos_cutoff, .. } => {
+                        light_at(false, light.position, light.axis, cos_cutoff, &surface)
                     }
-                    (direction, distance, emission)
-                }
+                },
             };
-            let cos_light = normal.dot(to_light);
+            let distance = at.distance;
+            if distance == 0.0 {
+                continue;
+            }
+            let to_light = at.direction;
+            let mut irradiance = light.emission * at.falloff;
+            if let LightShape::Spot {
+                cos_cutoff,
+                concentration,
+            } = light.shape
+            {
+                let cos_axis = at.cos_axis;
+                if cos_axis < cos_cutoff {
+                    trace.counters.lights_outside_cone += 1;
+                    if !shortcuts.spot_cones && !light.fill {
+                        trace_anyway(to_light, distance, trace);
+                    }
+                    continue;
+                }
+                irradiance *= concentration.of(cos_axis);
+            }
+            let cos_light = at.cos_light;
             if cos_light <= 0.0 {
                 trace.counters.lights_behind += 1;
                 if !shortcuts.lights_behind && !light.fill {
@@ -347,15 +373,14 @@ impl<const N: usize> Integrator<'_, N> {
             }
             // What the light would give, unshadowed: diffuse and highlight.
             let diffuse = irradiance * (cos_light * material.diffuse);
-            let half_sum = to_light + view;
-            let half_length = half_sum.length();
             let mut highlight = Spectrum::ZERO;
-            if material.specular > 0.0 && half_length > 0.0 {
-                let half = half_sum * (1.0 / half_length);
-                let geometry = highlight_term.geometry(normal.dot(half), cos_light, view.dot(half));
-                if geometry > 0.0 {
-                    highlight = irradiance * reflectance(view.dot(half)) * geometry;
-                }
+            let highlight_factor = at.highlight;
+            if material.specular > 0.0 && highlight_factor > 0.0 {
+                let fresnel = match surface.fresnel_index {
+                    Some(_) => Spectrum::splat(at.fresnel),
+                    None => reflectance(at.cos_half),
+                };
+                highlight = irradiance * fresnel * highlight_factor;
             }
             let unshadowed = diffuse * material.color + highlight;
             // Adaptive depth control for shadow rays too: lights that could
@@ -416,6 +441,9 @@ impl<const N: usize> Integrator<'_, N> {
                 }
             }
             result += unshadowed * transmitted;
+        }
+        if let Some((geometry, _)) = vectorised {
+            trace.lights_at_point = geometry;
         }
         if material.diffuse > 0.0 {
             result += lighting.ambient * material.color * material.diffuse;

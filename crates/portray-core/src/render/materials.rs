@@ -1,6 +1,7 @@
 //! Materials, lights and global light in the form the integrator uses:
 //! spectra per band and the derived constants.
 
+use super::direct::LightTable;
 use super::optics::index_of_normal_reflectance;
 use super::spectrum::Spectrum;
 use crate::geometry::Vector3;
@@ -123,6 +124,10 @@ pub struct RenderLight<const N: usize> {
 pub struct Lighting<const N: usize> {
     pub materials: Vec<RenderMaterial<N>>,
     pub lights: Vec<RenderLight<N>>,
+    /// The lights' positions and axes side by side, for [`LightGeometry`].
+    ///
+    /// [`LightGeometry`]: super::direct::LightGeometry
+    pub table: LightTable,
     /// Ambient intensity times its colour.
     pub ambient: Spectrum<N>,
     pub background: Spectrum<N>,
@@ -176,10 +181,16 @@ impl<const N: usize> Lighting<N> {
                     emission: spectrum(values) * light.intensity,
                 }
             })
-            .collect();
+            .collect::<Vec<RenderLight<N>>>();
+        let table = LightTable::new(lights.iter().map(|light| match light.shape {
+            LightShape::Beam => (true, -light.axis, light.axis, -2.0),
+            LightShape::Point => (false, light.position, light.axis, -2.0),
+            LightShape::Spot { cos_cutoff, .. } => (false, light.position, light.axis, cos_cutoff),
+        }));
         Lighting {
             materials,
             lights,
+            table,
             ambient: spectrum(&input.ambient) * scene.ambient.intensity,
             background: spectrum(&input.background),
             fog_distance: scene.fog.map(|fog| fog.distance),
@@ -215,7 +226,10 @@ mod tests {
     #[test]
     fn whole_concentrations_agree_with_powf() {
         assert!(matches!(Concentration::new(25.0), Concentration::Whole(25)));
-        assert!(matches!(Concentration::new(2.5), Concentration::Fractional(_)));
+        assert!(matches!(
+            Concentration::new(2.5),
+            Concentration::Fractional(_)
+        ));
         for power in [0.0, 1.0, 2.0, 7.0, 25.0, 60.0, 200.0, 1000.0] {
             for cos in [1.0, 0.999, 0.9, 0.5, 0.1, 1e-3] {
                 let expected = f64::powf(cos, power);

@@ -7,6 +7,7 @@
 mod bvh;
 mod camera;
 mod csg;
+mod direct;
 mod integrator;
 mod light_buffer;
 mod materials;

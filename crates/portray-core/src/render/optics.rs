@@ -3,10 +3,6 @@
 
 use std::f64::consts::PI;
 
-/// Below this, `exp` is under 1e-304: nothing a highlight's other factors
-/// (at most about 1e4) can bring back to the image's float32 range.
-const UNDERFLOW: f64 = -700.0;
-
 /// Unpolarised Fresnel reflectance of a dielectric interface, with
 /// `cos_incident` > 0 on the incident side and `eta = n_transmitted /
 /// n_incident`. Returns the reflectance and the cosine of the refracted
@@ -69,48 +65,6 @@ pub fn index_of_normal_reflectance(normal_reflectance: f64) -> f64 {
         1.0
     } else {
         effective_index(normal_reflectance)
-    }
-}
-
-/// The Cook-Torrance term of [`cook_torrance_geometry`] for one surface
-/// point seen from one direction, with what does not depend on the light
-/// worked out once: one division per light instead of six.
-#[derive(Clone, Copy, Debug)]
-pub struct Highlight {
-    cos_view: f64,
-    inverse_m_squared: f64,
-    inverse_pi_cos_view: f64,
-}
-
-impl Highlight {
-    pub fn new(m: f64, cos_view: f64) -> Self {
-        Highlight {
-            cos_view,
-            inverse_m_squared: 1.0 / (m * m),
-            inverse_pi_cos_view: 1.0 / (PI * cos_view),
-        }
-    }
-
-    /// `D G / (pi (N.E))` for a light at `n_dot_l`, `n_dot_h` and
-    /// `e_dot_h` being the half vector's cosines with the normal and the eye.
-    #[inline]
-    pub fn geometry(&self, n_dot_h: f64, n_dot_l: f64, e_dot_h: f64) -> f64 {
-        if self.cos_view <= 0.0 || n_dot_l <= 0.0 || n_dot_h <= 0.0 || e_dot_h <= 0.0 {
-            return 0.0;
-        }
-        let inverse_cos_squared = 1.0 / (n_dot_h * n_dot_h);
-        // exp(-tan^2 / m^2) / (m^2 cos^4), tan^2 = 1 / cos^2 - 1.
-        let exponent = (1.0 - inverse_cos_squared) * self.inverse_m_squared;
-        if exponent < UNDERFLOW {
-            // Where exp underflows, libm takes a slow path (most of the
-            // lights of a shiny surface, most of the time) for a value that
-            // is zero or a subnormal number to the image.
-            return 0.0;
-        }
-        let distribution =
-            exponent.exp() * self.inverse_m_squared * inverse_cos_squared * inverse_cos_squared;
-        let attenuation = (2.0 * n_dot_h * self.cos_view.min(n_dot_l) / e_dot_h).clamp(0.0, 1.0);
-        distribution * attenuation * self.inverse_pi_cos_view
     }
 }
 
@@ -197,14 +151,6 @@ mod tests {
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
         for _ in 0..100_000 {
-            let (m, cos_view) = (0.02 + uniform(), uniform());
-            let (n_dot_h, n_dot_l, e_dot_h) = (uniform(), uniform(), uniform());
-            let expected = cook_torrance_geometry(n_dot_h, cos_view, n_dot_l, e_dot_h, m);
-            let found = Highlight::new(m, cos_view).geometry(n_dot_h, n_dot_l, e_dot_h);
-            assert!(
-                (found - expected).abs() <= 1e-12 * expected.abs().max(1e-300),
-                "{found} {expected}"
-            );
             let reflectance = uniform();
             let cos = uniform();
             assert_eq!(
