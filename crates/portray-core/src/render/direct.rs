@@ -8,6 +8,7 @@
 
 use std::f64::consts::PI;
 
+use super::light_buffer::cell_of_direction;
 use crate::geometry::Vector3;
 
 /// Below this, `exp` is under 1e-304: nothing a highlight's other factors
@@ -87,6 +88,9 @@ pub struct LightGeometry {
     /// The Fresnel reflectance at `cos_half` for `fresnel_index` (where
     /// `highlight` > 0).
     pub fresnel: Vec<f64>,
+    /// The light buffer cell of the direction from the light to the point
+    /// (`light_buffer::cell_of_direction`).
+    pub cell: Vec<u32>,
 }
 
 impl LightGeometry {
@@ -111,6 +115,7 @@ impl LightGeometry {
             ] {
                 values.resize(count, 0.0);
             }
+            self.cell.resize(count, u32::MAX);
         }
         let [px, py, pz] = surface.point.to_array();
         let [nx, ny, nz] = surface.normal.to_array();
@@ -142,6 +147,7 @@ impl LightGeometry {
         let cos_axes = &mut self.cos_axis[..count];
         let cos_halves = &mut self.cos_half[..count];
         let highlights = &mut self.highlight[..count];
+        let cells = &mut self.cell[..count];
         for i in 0..count {
             // Toward the light, and how far.
             let (ox, oy, oz) = (tx[i] - px, ty[i] - py, tz[i] - pz);
@@ -156,6 +162,7 @@ impl LightGeometry {
             dx[i] = lx;
             dy[i] = ly;
             dz[i] = lz;
+            cells[i] = cell_of_direction(-lx, -ly, -lz);
             distances[i] = if beam { f64::INFINITY } else { length };
             falloffs[i] = if beam { 1.0 } else { inverse * inverse };
             let cos_light = nx * lx + ny * ly + nz * lz;
@@ -200,7 +207,7 @@ impl LightGeometry {
     }
 
     /// Light `i`'s geometry, as [`LightGeometry::compute`] worked it out.
-    #[inline]
+    #[inline(always)]
     pub fn light(&self, i: usize) -> OneLight {
         OneLight {
             direction: Vector3::new(
@@ -215,6 +222,7 @@ impl LightGeometry {
             cos_half: self.cos_half[i],
             highlight: self.highlight[i],
             fresnel: self.fresnel[i],
+            cell: Some(self.cell[i]),
         }
     }
 }
@@ -230,6 +238,8 @@ pub struct OneLight {
     pub cos_half: f64,
     pub highlight: f64,
     pub fresnel: f64,
+    /// The light buffer cell, where it was worked out (four lights at a time).
+    pub cell: Option<u32>,
 }
 
 /// One light's geometry at `surface` as [`LightGeometry::compute`] works
@@ -265,6 +275,7 @@ pub fn light_at(
         cos_half: 0.0,
         highlight: 0.0,
         fresnel: 0.0,
+        cell: None,
     };
     let cos_view = if surface.specular {
         surface.cos_view

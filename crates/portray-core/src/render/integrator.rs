@@ -418,7 +418,10 @@ impl<const N: usize> Integrator<'_, N> {
                     continue;
                 }
                 let buffered = self.light_buffers[light_index].as_ref().and_then(|buffer| {
-                    let listed = buffer.candidates(point - buffer.position())?;
+                    let listed = match at.cell {
+                        Some(cell) => buffer.candidates_in(cell)?,
+                        None => buffer.candidates(point - buffer.position())?,
+                    };
                     Some((listed, buffer.margin))
                 });
                 let outcome = match buffered {

@@ -56,7 +56,53 @@ pub struct LightBuffer {
 #[inline]
 fn cell_of(coordinate: f64) -> usize {
     let scaled = (coordinate.clamp(-1.0, 1.0) + 1.0) * (0.5 * RESOLUTION as f64);
-    (scaled as usize).min(RESOLUTION - 1)
+    let whole = scaled.floor().min(RESOLUTION as f64 - 1.0);
+    // The integer read from the low bits of 2^52 + whole: Rust's saturating
+    // float-to-integer conversion is not vectorised, this is.
+    ((whole + 4_503_599_627_370_496.0).to_bits() & 0xffff_ffff) as usize
+}
+
+/// The cell of the cube (the same in every light's buffer) that the
+/// direction `(x, y, z)` from the light passes through, or `u32::MAX` for no
+/// direction (zero or not finite). Without branches, so that it is
+/// vectorised across lights, and a shading point's lights lie every which
+/// way (branches would mispredict).
+#[inline(always)]
+pub fn cell_of_direction(x: f64, y: f64, z: f64) -> u32 {
+    let (size_x, size_y, size_z) = (x.abs(), y.abs(), z.abs());
+    let x_largest = (size_x >= size_y) & (size_x >= size_z);
+    let y_largest = !x_largest & (size_y >= size_z);
+    // The face's depth, and the coordinates across it as `across` orders them.
+    let pick = |on_x: f64, on_y: f64, on_z: f64| {
+        if x_largest {
+            on_x
+        } else if y_largest {
+            on_y
+        } else {
+            on_z
+        }
+    };
+    let depth = pick(size_x, size_y, size_z);
+    let along = pick(x, y, z);
+    let (first, second) = (pick(y, z, x), pick(z, x, y));
+    let axis = if x_largest {
+        0
+    } else if y_largest {
+        1
+    } else {
+        2
+    };
+    let face = axis * 2 + u32::from(along < 0.0);
+    // One division: the padding covers the product's extra rounding.
+    let inverse = 1.0 / depth;
+    let resolution = RESOLUTION as u32;
+    let cell = (face * resolution + cell_of(first * inverse) as u32) * resolution
+        + cell_of(second * inverse) as u32;
+    if (depth > 0.0) & (depth < f64::INFINITY) {
+        cell
+    } else {
+        u32::MAX
+    }
 }
 
 /// The other two axes of a face whose axis is `axis`.
@@ -220,23 +266,13 @@ impl LightBuffer {
     /// position), or `None` when the ray must walk the hierarchy.
     #[inline]
     pub fn candidates(&self, direction: Vector3) -> Option<&[Candidate]> {
-        let d = direction.to_array();
-        let size = d.map(f64::abs);
-        // The largest component's axis, without branches: the lights of a
-        // shading point lie every which way, so branches would mispredict.
-        let not_x = usize::from(!((size[0] >= size[1]) & (size[0] >= size[2])));
-        let axis = not_x * (1 + usize::from(size[2] > size[1]));
-        let depth = size[axis];
-        if !(depth > 0.0 && depth.is_finite()) {
-            return None;
-        }
-        let face = axis * 2 + usize::from(d[axis] < 0.0);
-        let (first, second) = across(axis);
-        // One division: the padding covers the product's extra rounding.
-        let inverse = 1.0 / depth;
-        let cell = (face * RESOLUTION + cell_of(d[first] * inverse)) * RESOLUTION
-            + cell_of(d[second] * inverse);
-        let (start, end) = self.cells[cell];
+        self.candidates_in(cell_of_direction(direction.x, direction.y, direction.z))
+    }
+
+    /// [`LightBuffer::candidates`] for the cell [`cell_of_direction`] gives.
+    #[inline]
+    pub fn candidates_in(&self, cell: u32) -> Option<&[Candidate]> {
+        let (start, end) = *self.cells.get(cell as usize)?;
         (start != u32::MAX).then(|| &self.candidates[start as usize..end as usize])
     }
 
