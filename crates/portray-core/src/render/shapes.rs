@@ -73,24 +73,40 @@ pub fn shape_spans(shape: Shape, primitive: u32, origin: Vector3, direction: Vec
             }
         }
         Shape::Block => {
-            let faces = [
-                (origin.x, direction.x, Face::BlockLowX, Face::BlockHighX),
-                (origin.y, direction.y, Face::BlockLowY, Face::BlockHighY),
-                (origin.z, direction.z, Face::BlockLowZ, Face::BlockHighZ),
-            ];
-            let mut enter = (f64::NEG_INFINITY, Face::Open);
-            let mut exit = (f64::INFINITY, Face::Open);
-            for (o, d, low, high) in faces {
-                let Some((near, far)) = slab(o, d, -1.0, 1.0, low, high) else {
-                    return spans;
-                };
-                enter = max_crossing(enter, near);
-                exit = min_crossing(exit, far);
+            if let Some(span) = block_span(primitive, origin, direction) {
+                spans.push(span);
             }
-            push(enter, exit);
         }
     }
     spans
+}
+
+/// The span of the line inside the block `[-1, 1]^3`, if any: `shape_spans`
+/// for a block without the list (floors and walls are blocks).
+#[inline]
+pub fn block_span(primitive: u32, origin: Vector3, direction: Vector3) -> Option<Span> {
+    let faces = [
+        (origin.x, direction.x, Face::BlockLowX, Face::BlockHighX),
+        (origin.y, direction.y, Face::BlockLowY, Face::BlockHighY),
+        (origin.z, direction.z, Face::BlockLowZ, Face::BlockHighZ),
+    ];
+    let mut enter = (f64::NEG_INFINITY, Face::Open);
+    let mut exit = (f64::INFINITY, Face::Open);
+    for (o, d, low, high) in faces {
+        let (near, far) = slab(o, d, -1.0, 1.0, low, high)?;
+        enter = max_crossing(enter, near);
+        exit = min_crossing(exit, far);
+    }
+    let crossing = |(t, face): (f64, Face)| Crossing {
+        t,
+        primitive,
+        face,
+        flipped: false,
+    };
+    (enter.0 < exit.0).then(|| Span {
+        enter: crossing(enter),
+        exit: crossing(exit),
+    })
 }
 
 /// The span of the line inside the unit sphere, if any: `shape_spans` for

@@ -6,7 +6,7 @@ use smallvec::SmallVec;
 use super::bvh::Bvh;
 use super::csg::{clip, combine, Crossing, Span, Spans};
 use super::ray::Ray;
-use super::shapes::{outward_normal, shape_spans, sphere_span as sphere_span_of};
+use super::shapes::{block_span, outward_normal, shape_spans, sphere_span as sphere_span_of};
 use super::statistics::Counters;
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::scene::{CsgNode, CsgOperator, Scene, Shape};
@@ -207,16 +207,23 @@ impl World {
                 && (span.enter.t > t_min || span.exit.t < t_max)
         };
         let primitive_data = &self.primitives[primitive as usize];
-        if primitive_data.shape == Shape::Sphere {
-            let transform = &primitive_data.object_from_world;
-            return sphere_span_of(
+        let transform = &primitive_data.object_from_world;
+        match primitive_data.shape {
+            // One span at most: no list.
+            Shape::Sphere => sphere_span_of(
                 primitive,
                 transform.apply_point(ray.origin),
                 transform.apply_vector(ray.direction),
             )
-            .is_some_and(|span| meets(&span));
+            .is_some_and(|span| meets(&span)),
+            Shape::Block => block_span(
+                primitive,
+                transform.apply_point(ray.origin),
+                transform.apply_vector(ray.direction),
+            )
+            .is_some_and(|span| meets(&span)),
+            _ => self.primitive_spans(primitive, ray).iter().any(meets),
         }
-        self.primitive_spans(primitive, ray).iter().any(meets)
     }
 
     /// The first surface crossing of `object` in `(t_min, t_max)`: what
@@ -235,16 +242,21 @@ impl World {
         ray.clip_to_box(&self.object_bounds[object as usize], t_min, t_max)?;
         let primitive_data = &self.primitives[primitive as usize];
         let spans;
-        let sphere_span;
-        let span = if primitive_data.shape == Shape::Sphere {
-            // Most objects of big scenes: one span at most, no list.
+        let single_span;
+        let span = if matches!(primitive_data.shape, Shape::Sphere | Shape::Block) {
+            // Most objects of big scenes, and floors and walls: one span at
+            // most, no list.
             let transform = &primitive_data.object_from_world;
-            sphere_span = sphere_span_of(
-                primitive,
+            let (origin, direction) = (
                 transform.apply_point(ray.origin),
                 transform.apply_vector(ray.direction),
-            )?;
-            (sphere_span.exit.t > t_min && sphere_span.enter.t < t_max).then_some(&sphere_span)?
+            );
+            single_span = if primitive_data.shape == Shape::Sphere {
+                sphere_span_of(primitive, origin, direction)
+            } else {
+                block_span(primitive, origin, direction)
+            }?;
+            (single_span.exit.t > t_min && single_span.enter.t < t_max).then_some(&single_span)?
         } else {
             spans = self.primitive_spans(primitive, ray);
             spans
