@@ -221,7 +221,8 @@ def _primary_rays(settings: RenderSettings) -> tuple[int, int]:
 
 def _light_buffers(compiled: _core.CompiledScene, lights: list[dict[str, Any]]) -> str:
     """What the plan says of the light buffers the tracer builds: one for
-    each point or spot light that casts shadows, in scenes of at most
+    each point or spot light that casts shadows (the first
+    ``LIGHT_BUFFER_MOST_LIGHTS``), in scenes of at most
     ``LIGHT_BUFFER_MOST_OBJECTS`` objects."""
     buffered = sum(not light["fill"] and light["kind"] != "beam" for light in lights)
     if not buffered:
@@ -232,9 +233,16 @@ def _light_buffers(compiled: _core.CompiledScene, lights: list[dict[str, Any]]) 
             "shadow rays walk the hierarchy)"
         )
     side = _core.LIGHT_BUFFER_RESOLUTION
+    most = _core.LIGHT_BUFFER_MOST_LIGHTS
+    beyond = (
+        f" (the first {most:,}; the other {buffered - most:,} walk the hierarchy)"
+        if buffered > most
+        else ""
+    )
     return (
-        f"; a light buffer of 6 x {side} x {side} direction cells for each of {buffered} "
-        "point or spot light(s): shadow rays test only their cell's objects"
+        f"; a light buffer of 6 x {side} x {side} direction cells for each of "
+        f"{min(buffered, most)} point or spot light(s){beyond}: shadow rays test only their "
+        "cell's objects"
     )
 
 

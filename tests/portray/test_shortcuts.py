@@ -4,6 +4,7 @@ ones stay within their threshold."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 
 from portray import _core
+from portray.plan import plan_for
 from portray.rendering import RenderSettings, load_compiled, render_compiled
 
 if TYPE_CHECKING:
@@ -99,6 +101,21 @@ def test_the_light_buffer_changes_nothing_near_and_inside_objects() -> None:
     assert taken.xyz[..., 1].max() > 0.05 * taken.white[1]
     np.testing.assert_array_equal(taken.xyz, left.xyz)
     np.testing.assert_array_equal(render(shell).xyz, left.xyz)
+
+
+def test_lights_beyond_the_buffered_ones_walk_the_hierarchy() -> None:
+    most = _core.LIGHT_BUFFER_MOST_LIGHTS
+    lights = "".join(
+        f"light point intensity 2e3 white at ({(k % 20) * 40 - 400}, 500, {(k // 20) * 40 - 300})\n"
+        for k in range(most + 20)
+    )
+    many = _core.compile_text(EXERCISE + lights, "many.scn", ".")
+    settings = RenderSettings(width=24, height=24, aa_threshold=None)
+    taken = render_compiled(many, settings)
+    left = render_compiled(many, replace(settings, without=("light-buffer",)))
+    np.testing.assert_array_equal(taken.xyz, left.xyz)
+    assert 0 < taken.counters["light_buffered"] < taken.counters["shadow_rays"]
+    assert f"the first {most}" in plan_for(many, settings).describe()
 
 
 def test_each_shortcut_does_less_work(exercise: _core.CompiledScene) -> None:

@@ -170,5 +170,9 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
         "LIGHT_BUFFER_MOST_OBJECTS",
         portray_core::render::LIGHT_BUFFER_MOST_OBJECTS,
     )?;
+    module.add(
+        "LIGHT_BUFFER_MOST_LIGHTS",
+        portray_core::render::LIGHT_BUFFER_MOST_LIGHTS,
+    )?;
     Ok(())
 }

@@ -77,11 +77,23 @@ pub fn light_buffers<const N: usize>(
             })
         })
         .collect();
+    // The first `MOST_LIGHTS` lights that cast shadows from a point.
+    let mut taken = 0;
+    let chosen: Vec<bool> = lighting
+        .lights
+        .iter()
+        .map(|light| {
+            let chosen = buffered(light) && taken < super::light_buffer::MOST_LIGHTS;
+            taken += usize::from(chosen);
+            chosen
+        })
+        .collect();
     lighting
         .lights
         .par_iter()
-        .map(|light| {
-            buffered(light).then(|| {
+        .zip(chosen)
+        .map(|(light, chosen)| {
+            chosen.then(|| {
                 let size = light.position.to_array().map(f64::abs);
                 let largest = size[0].max(size[1]).max(size[2]).max(world.magnitude);
                 LightBuffer::new(

@@ -22,6 +22,10 @@ pub const RESOLUTION: usize = 64;
 /// would list too many objects to beat the hierarchy, and building them
 /// would cost more than it saves.
 pub const MOST_OBJECTS: usize = 4096;
+/// At most this many lights take a buffer (each holds 6 x 64 x 64 cells of
+/// 8 bytes, 196 KB, and its lists): about 50 MB for the most. The rest walk
+/// the hierarchy.
+pub const MOST_LIGHTS: usize = 256;
 /// A cell listing more objects than this leaves its rays to the hierarchy.
 const MOST_CANDIDATES: usize = 8;
 /// How far each projected box is widened, in face coordinates (-1 to 1):

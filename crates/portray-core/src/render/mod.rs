@@ -26,7 +26,8 @@ use rayon::prelude::*;
 
 pub use csg::{combine, Crossing, Face, Span, Spans};
 pub use light_buffer::{
-    MOST_OBJECTS as LIGHT_BUFFER_MOST_OBJECTS, RESOLUTION as LIGHT_BUFFER_RESOLUTION,
+    MOST_LIGHTS as LIGHT_BUFFER_MOST_LIGHTS, MOST_OBJECTS as LIGHT_BUFFER_MOST_OBJECTS,
+    RESOLUTION as LIGHT_BUFFER_RESOLUTION,
 };
 pub use materials::SpectralInput;
 pub use optics::{
