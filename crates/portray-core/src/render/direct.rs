@@ -370,6 +370,7 @@ pub fn exp_lanes(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::test_random::Random;
 
     /// Light `i` of `table` through [`light_at`].
     fn one_light(table: &LightTable, i: usize, surface: &SurfacePoint) -> OneLight {
@@ -490,13 +491,8 @@ mod tests {
 
     #[test]
     fn random_lights_and_surfaces_match_the_reference_formulas() {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut uniform = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut random = Random(0x9e37_79b9_7f4a_7c15);
+        let mut uniform = || random.uniform();
         let mut geometry = LightGeometry::default();
         let mut compared = 0;
         for _ in 0..2_000 {

@@ -288,21 +288,8 @@ impl LightBuffer {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::test_random::Random;
     use crate::render::Ray;
-
-    struct Random(u64);
-
-    impl Random {
-        fn uniform(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn within(&mut self, low: f64, high: f64) -> f64 {
-            low + (high - low) * self.uniform()
-        }
-    }
 
     /// Every box the segment from a point to the light passes through is
     /// among its cell's candidates, for boxes and points anywhere around

@@ -17,6 +17,8 @@ mod shapes;
 mod shortcuts;
 mod spectrum;
 mod statistics;
+#[cfg(test)]
+mod test_random;
 mod world;
 
 use std::collections::HashMap;

@@ -109,6 +109,7 @@ pub fn cook_torrance_geometry(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::test_random::Random;
 
     #[test]
     fn normal_incidence_reflectance() {
@@ -143,13 +144,8 @@ mod tests {
 
     #[test]
     fn the_precomputed_forms_agree_with_the_formulas() {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut uniform = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut random = Random(0x9e37_79b9_7f4a_7c15);
+        let mut uniform = || random.uniform();
         for _ in 0..100_000 {
             let reflectance = uniform();
             let cos = uniform();
