@@ -69,14 +69,6 @@ pub fn light_buffers<const N: usize>(
             && !matches!(light.shape, LightShape::Beam)
             && world.object_count() <= super::light_buffer::MOST_OBJECTS
     };
-    let opaque: Vec<bool> = (0..world.object_count() as u32)
-        .map(|object| {
-            world.every_primitive(object, |primitive| {
-                let material = world.primitives[primitive as usize].material;
-                lighting.materials[material as usize].transparency.is_none()
-            })
-        })
-        .collect();
     // The first `MOST_LIGHTS` lights that cast shadows from a point.
     let mut taken = 0;
     let chosen: Vec<bool> = lighting
@@ -86,6 +78,17 @@ pub fn light_buffers<const N: usize>(
             let chosen = buffered(light) && taken < super::light_buffer::MOST_LIGHTS;
             taken += usize::from(chosen);
             chosen
+        })
+        .collect();
+    if taken == 0 {
+        return lighting.lights.iter().map(|_| None).collect();
+    }
+    let opaque: Vec<bool> = (0..world.object_count() as u32)
+        .map(|object| {
+            world.every_primitive(object, |primitive| {
+                let material = world.primitives[primitive as usize].material;
+                lighting.materials[material as usize].transparency.is_none()
+            })
         })
         .collect();
     lighting
