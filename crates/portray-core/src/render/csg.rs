@@ -63,13 +63,26 @@ pub type Spans = SmallVec<[Span; 3]>;
 pub fn clip(spans: &mut Spans, t_min: f64, t_max: f64) {
     spans.retain(|span| span.exit.t > t_min && span.enter.t < t_max);
     for span in spans.iter_mut() {
-        if span.enter.t <= t_min {
-            span.enter = Crossing::open(t_min);
-        }
-        if span.exit.t >= t_max {
-            span.exit = Crossing::open(t_max);
-        }
+        *span = clip_inside(*span, t_min, t_max);
     }
+}
+
+/// The part of one span within `[t_min, t_max]`, if any, as [`clip`] has it.
+#[inline]
+pub fn clip_one(span: Span, t_min: f64, t_max: f64) -> Option<Span> {
+    (span.exit.t > t_min && span.enter.t < t_max).then(|| clip_inside(span, t_min, t_max))
+}
+
+/// A span that overlaps `[t_min, t_max]` with its ends cut there made open.
+#[inline]
+fn clip_inside(mut span: Span, t_min: f64, t_max: f64) -> Span {
+    if span.enter.t <= t_min {
+        span.enter = Crossing::open(t_min);
+    }
+    if span.exit.t >= t_max {
+        span.exit = Crossing::open(t_max);
+    }
+    span
 }
 
 /// Combines the spans of two operands. Boundaries at exactly the same t

@@ -35,23 +35,8 @@ pub fn shape_spans(shape: Shape, primitive: u32, origin: Vector3, direction: Vec
             }
         }
         Shape::Cylinder => {
-            let Some(slab) = slab(origin.x, direction.x, 0.0, 1.0, Face::CapLow, Face::CapHigh)
-            else {
-                return spans;
-            };
-            let side = if direction.y == 0.0 && direction.z == 0.0 {
-                if origin.y * origin.y + origin.z * origin.z <= 1.0 {
-                    Some((f64::NEG_INFINITY, f64::INFINITY))
-                } else {
-                    None
-                }
-            } else {
-                round_interval([origin.y, origin.z], [direction.y, direction.z])
-            };
-            if let Some((t0, t1)) = side {
-                let enter = max_crossing((t0, Face::Quadric), slab.0);
-                let exit = min_crossing((t1, Face::Quadric), slab.1);
-                push(enter, exit);
+            if let Some(span) = cylinder_span(primitive, origin, direction) {
+                spans.push(span);
             }
         }
         Shape::Cone => {
@@ -81,6 +66,55 @@ pub fn shape_spans(shape: Shape, primitive: u32, origin: Vector3, direction: Vec
     spans
 }
 
+/// The span of the line inside the unit cylinder (`0 <= x <= 1`,
+/// `y^2 + z^2 <= 1`), if any: `shape_spans` for a cylinder without the list.
+#[inline]
+pub fn cylinder_span(primitive: u32, origin: Vector3, direction: Vector3) -> Option<Span> {
+    let slab = slab(origin.x, direction.x, 0.0, 1.0, Face::CapLow, Face::CapHigh)?;
+    let (t0, t1) = if direction.y == 0.0 && direction.z == 0.0 {
+        (origin.y * origin.y + origin.z * origin.z <= 1.0)
+            .then_some((f64::NEG_INFINITY, f64::INFINITY))?
+    } else {
+        round_interval([origin.y, origin.z], [direction.y, direction.z])?
+    };
+    let enter = max_crossing((t0, Face::Quadric), slab.0);
+    let exit = min_crossing((t1, Face::Quadric), slab.1);
+    single_span(primitive, enter, exit)
+}
+
+/// The span from `enter` to `exit` of `primitive`, if it is not empty.
+#[inline]
+fn single_span(primitive: u32, enter: (f64, Face), exit: (f64, Face)) -> Option<Span> {
+    let crossing = |(t, face): (f64, Face)| Crossing {
+        t,
+        primitive,
+        face,
+        flipped: false,
+    };
+    (enter.0 < exit.0).then(|| Span {
+        enter: crossing(enter),
+        exit: crossing(exit),
+    })
+}
+
+/// The span of the line inside a convex primitive whose spans are computed
+/// without a list (sphere, block, cylinder), else `None`: a cone's two
+/// nappes give the list of `shape_spans`.
+#[inline]
+pub fn convex_span(
+    shape: Shape,
+    primitive: u32,
+    origin: Vector3,
+    direction: Vector3,
+) -> Option<Option<Span>> {
+    match shape {
+        Shape::Sphere => Some(sphere_span(primitive, origin, direction)),
+        Shape::Block => Some(block_span(primitive, origin, direction)),
+        Shape::Cylinder => Some(cylinder_span(primitive, origin, direction)),
+        Shape::Cone => None,
+    }
+}
+
 /// The span of the line inside the block `[-1, 1]^3`, if any: `shape_spans`
 /// for a block without the list (floors and walls are blocks).
 #[inline]
@@ -97,16 +131,7 @@ pub fn block_span(primitive: u32, origin: Vector3, direction: Vector3) -> Option
         enter = max_crossing(enter, near);
         exit = min_crossing(exit, far);
     }
-    let crossing = |(t, face): (f64, Face)| Crossing {
-        t,
-        primitive,
-        face,
-        flipped: false,
-    };
-    (enter.0 < exit.0).then(|| Span {
-        enter: crossing(enter),
-        exit: crossing(exit),
-    })
+    single_span(primitive, enter, exit)
 }
 
 /// The span of the line inside the unit sphere, if any: `shape_spans` for

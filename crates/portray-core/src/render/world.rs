@@ -4,9 +4,9 @@
 use smallvec::SmallVec;
 
 use super::bvh::Bvh;
-use super::csg::{clip, combine, Crossing, Span, Spans};
+use super::csg::{clip, clip_one, combine, Crossing, Span, Spans};
 use super::ray::Ray;
-use super::shapes::{block_span, outward_normal, shape_spans, sphere_span as sphere_span_of};
+use super::shapes::{convex_span, outward_normal, shape_spans};
 use super::statistics::Counters;
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::scene::{CsgNode, CsgOperator, Scene, Shape};
@@ -185,16 +185,6 @@ impl World {
         (primitive != u32::MAX).then_some(primitive)
     }
 
-    /// The spans of the whole line inside `primitive`, unclipped.
-    #[inline]
-    fn primitive_spans(&self, primitive: u32, ray: &Ray) -> Spans {
-        let primitive_data = &self.primitives[primitive as usize];
-        let transform = &primitive_data.object_from_world;
-        let origin = transform.apply_point(ray.origin);
-        let direction = transform.apply_vector(ray.direction);
-        shape_spans(primitive_data.shape, primitive, origin, direction)
-    }
-
     /// Whether the ray crosses a surface of the single primitive
     /// `primitive` in `(t_min, t_max)`: the any-hit test of shadow rays.
     #[inline]
@@ -208,21 +198,16 @@ impl World {
         };
         let primitive_data = &self.primitives[primitive as usize];
         let transform = &primitive_data.object_from_world;
-        match primitive_data.shape {
+        let (origin, direction) = (
+            transform.apply_point(ray.origin),
+            transform.apply_vector(ray.direction),
+        );
+        match convex_span(primitive_data.shape, primitive, origin, direction) {
             // One span at most: no list.
-            Shape::Sphere => sphere_span_of(
-                primitive,
-                transform.apply_point(ray.origin),
-                transform.apply_vector(ray.direction),
-            )
-            .is_some_and(|span| meets(&span)),
-            Shape::Block => block_span(
-                primitive,
-                transform.apply_point(ray.origin),
-                transform.apply_vector(ray.direction),
-            )
-            .is_some_and(|span| meets(&span)),
-            _ => self.primitive_spans(primitive, ray).iter().any(meets),
+            Some(span) => span.is_some_and(|span| meets(&span)),
+            None => shape_spans(primitive_data.shape, primitive, origin, direction)
+                .iter()
+                .any(meets),
         }
     }
 
@@ -241,27 +226,27 @@ impl World {
         };
         ray.clip_to_box(&self.object_bounds[object as usize], t_min, t_max)?;
         let primitive_data = &self.primitives[primitive as usize];
+        let transform = &primitive_data.object_from_world;
+        let (origin, direction) = (
+            transform.apply_point(ray.origin),
+            transform.apply_vector(ray.direction),
+        );
         let spans;
         let single_span;
-        let span = if matches!(primitive_data.shape, Shape::Sphere | Shape::Block) {
+        let span = match convex_span(primitive_data.shape, primitive, origin, direction) {
             // Most objects of big scenes, and floors and walls: one span at
             // most, no list.
-            let transform = &primitive_data.object_from_world;
-            let (origin, direction) = (
-                transform.apply_point(ray.origin),
-                transform.apply_vector(ray.direction),
-            );
-            single_span = if primitive_data.shape == Shape::Sphere {
-                sphere_span_of(primitive, origin, direction)
-            } else {
-                block_span(primitive, origin, direction)
-            }?;
-            (single_span.exit.t > t_min && single_span.enter.t < t_max).then_some(&single_span)?
-        } else {
-            spans = self.primitive_spans(primitive, ray);
-            spans
-                .iter()
-                .find(|span| span.exit.t > t_min && span.enter.t < t_max)?
+            Some(span) => {
+                single_span = span?;
+                (single_span.exit.t > t_min && single_span.enter.t < t_max)
+                    .then_some(&single_span)?
+            }
+            None => {
+                spans = shape_spans(primitive_data.shape, primitive, origin, direction);
+                spans
+                    .iter()
+                    .find(|span| span.exit.t > t_min && span.enter.t < t_max)?
+            }
         };
         if span.enter.t > t_min {
             Some(ObjectCrossing {
@@ -289,9 +274,28 @@ impl World {
         }
         match &self.nodes[node as usize] {
             Node::Leaf(primitive) => {
-                let mut spans = self.primitive_spans(*primitive, ray);
-                clip(&mut spans, t_min, t_max);
-                spans
+                let primitive_data = &self.primitives[*primitive as usize];
+                let transform = &primitive_data.object_from_world;
+                let (origin, direction) = (
+                    transform.apply_point(ray.origin),
+                    transform.apply_vector(ray.direction),
+                );
+                match convex_span(primitive_data.shape, *primitive, origin, direction) {
+                    // One span at most: no list to build and clip.
+                    Some(span) => {
+                        let mut spans = Spans::new();
+                        if let Some(span) = span.and_then(|span| clip_one(span, t_min, t_max)) {
+                            spans.push(span);
+                        }
+                        spans
+                    }
+                    None => {
+                        let mut spans =
+                            shape_spans(primitive_data.shape, *primitive, origin, direction);
+                        clip(&mut spans, t_min, t_max);
+                        spans
+                    }
+                }
             }
             Node::Branch {
                 operator,
