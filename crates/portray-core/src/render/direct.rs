@@ -372,6 +372,18 @@ mod tests {
     use super::*;
     use crate::render::test_random::Random;
 
+    /// The reference `D G / (pi (N.E))` for a light in direction `to_light`.
+    fn reference_highlight(surface: &SurfacePoint, to_light: Vector3) -> f64 {
+        let half = (to_light + surface.view) * (1.0 / (to_light + surface.view).length());
+        cook_torrance_geometry(
+            surface.normal.dot(half),
+            surface.cos_view,
+            surface.normal.dot(to_light),
+            surface.view.dot(half),
+            surface.roughness,
+        )
+    }
+
     /// Light `i` of `table` through [`light_at`].
     fn one_light(table: &LightTable, i: usize, surface: &SurfacePoint) -> OneLight {
         let at = |k: usize| {
@@ -465,13 +477,7 @@ mod tests {
             }
             let to_light = at(i).direction;
             let half = (to_light + view) * (1.0 / (to_light + view).length());
-            let expected = cook_torrance_geometry(
-                normal.dot(half),
-                surface.cos_view,
-                normal.dot(to_light),
-                view.dot(half),
-                0.3,
-            );
+            let expected = reference_highlight(&surface, to_light);
             assert!(close(at(i).highlight, expected), "{i}");
             if expected > 0.0 {
                 let fresnel = fresnel_of_index(view.dot(half), 1.9);
@@ -555,13 +561,7 @@ mod tests {
                 assert!(*beam || (at(i).distance - distance).abs() < 1e-12 * distance);
                 assert!((at(i).cos_axis + to_light.dot(*axis)).abs() < 1e-14);
                 let half = (to_light + view) * (1.0 / (to_light + view).length());
-                let expected = cook_torrance_geometry(
-                    normal.dot(half),
-                    surface.cos_view,
-                    normal.dot(to_light),
-                    view.dot(half),
-                    roughness,
-                );
+                let expected = reference_highlight(&surface, to_light);
                 let highlight = at(i).highlight;
                 // The exponent -tan^2 / m^2 magnifies the cosines' rounding
                 // (by 2 / (m^2 cos^3)): within 1e-10 for m >= 0.02.

@@ -435,7 +435,7 @@ impl<const N: usize> Integrator<'_, N> {
                 let buffered = self.light_buffers[light_index].as_ref().and_then(|buffer| {
                     let listed = match at.cell {
                         Some(cell) => buffer.candidates_in(cell)?,
-                        None => buffer.candidates(point - buffer.position())?,
+                        None => buffer.candidates(-to_light)?,
                     };
                     Some((listed, buffer.margin))
                 });

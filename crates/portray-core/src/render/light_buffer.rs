@@ -46,7 +46,6 @@ pub struct Candidate {
 }
 
 pub struct LightBuffer {
-    position: Vector3,
     /// Each cell's range of `candidates`, faces `+x, -x, +y, -y, +z, -z`
     /// one after another, rows of `RESOLUTION` cells in each.
     cells: Vec<(u32, u32)>,
@@ -258,7 +257,6 @@ impl LightBuffer {
             });
         }
         LightBuffer {
-            position,
             cells,
             candidates,
             margin: near_limit,
@@ -266,8 +264,8 @@ impl LightBuffer {
     }
 
     /// The objects that could block a shadow ray between the light and a
-    /// point `direction` away from it (the point less the light's
-    /// position), or `None` when the ray must walk the hierarchy.
+    /// point in `direction` from it (the point less the light's position,
+    /// at any length), or `None` when the ray must walk the hierarchy.
     #[inline]
     pub fn candidates(&self, direction: Vector3) -> Option<&[Candidate]> {
         self.candidates_in(cell_of_direction(direction.x, direction.y, direction.z))
@@ -278,10 +276,6 @@ impl LightBuffer {
     pub fn candidates_in(&self, cell: u32) -> Option<&[Candidate]> {
         let (start, end) = *self.cells.get(cell as usize)?;
         (start != u32::MAX).then(|| &self.candidates[start as usize..end as usize])
-    }
-
-    pub fn position(&self) -> Vector3 {
-        self.position
     }
 }
 

@@ -142,16 +142,7 @@ pub fn sphere_span(primitive: u32, origin: Vector3, direction: Vector3) -> Optio
         [origin.x, origin.y, origin.z],
         [direction.x, direction.y, direction.z],
     )?;
-    let crossing = |t: f64| Crossing {
-        t,
-        primitive,
-        face: Face::Quadric,
-        flipped: false,
-    };
-    (t0 < t1).then(|| Span {
-        enter: crossing(t0),
-        exit: crossing(t1),
-    })
+    single_span(primitive, (t0, Face::Quadric), (t1, Face::Quadric))
 }
 
 /// Where the line is within the unit ball (2 or 3 dimensions), found from
