@@ -2,6 +2,7 @@
 //! holding the interpreter lock only briefly, reports progress and watches
 //! for Ctrl-C, which cancels the render within a tile's time.
 
+use std::sync::{Condvar, Mutex};
 use std::time::Duration;
 
 use portray_core::render::{
@@ -72,8 +73,14 @@ pub fn render<'py>(
     };
     let compiled = scene.get();
     let control = RenderControl::default();
+    // The worker says when it is done, so that the end of a render is seen
+    // at once without this thread waking to poll meanwhile (on two cores, a
+    // thousand wake-ups a second take from the render).
+    let finished = Finished::default();
     let outcome: PyResult<core_render::Image> = std::thread::scope(|scope| {
         let worker = scope.spawn(|| {
+            // Said on the way out, a panic included.
+            let _finished = finished.on_drop();
             core_render::render_in(
                 || compiled.world(),
                 &compiled.scene,
@@ -89,18 +96,8 @@ pub fn render<'py>(
             error
         };
         loop {
-            let finished = py.allow_threads(|| {
-                // Poll often, so that the end of a short render is seen at
-                // once; report progress and look for Ctrl-C every 100 ms.
-                for _ in 0..100 {
-                    if worker.is_finished() {
-                        return true;
-                    }
-                    std::thread::sleep(Duration::from_millis(1));
-                }
-                worker.is_finished()
-            });
-            if finished {
+            // Report progress and look for Ctrl-C every 100 ms.
+            if py.allow_threads(|| finished.wait(Duration::from_millis(100))) {
                 break;
             }
             // Cancel first, then wait: the worker stops within a tile.
@@ -175,4 +172,45 @@ pub fn render<'py>(
         counters.set_item(name, value)?;
     }
     Ok((buffer, counters))
+}
+
+/// Whether the render's worker has finished, and a signal for the moment it
+/// does.
+#[derive(Default)]
+struct Finished {
+    flag: Mutex<bool>,
+    signal: Condvar,
+}
+
+/// Sets [`Finished`] when dropped.
+struct FinishedOnDrop<'a>(&'a Finished);
+
+impl Finished {
+    fn on_drop(&self) -> FinishedOnDrop<'_> {
+        FinishedOnDrop(self)
+    }
+
+    /// Waits up to `timeout` for the worker; says whether it has finished.
+    fn wait(&self, timeout: Duration) -> bool {
+        let flag = self
+            .flag
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        let (flag, _) = self
+            .signal
+            .wait_timeout_while(flag, timeout, |finished| !*finished)
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        *flag
+    }
+}
+
+impl Drop for FinishedOnDrop<'_> {
+    fn drop(&mut self) {
+        *self
+            .0
+            .flag
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner()) = true;
+        self.0.signal.notify_all();
+    }
 }
