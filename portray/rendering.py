@@ -160,7 +160,7 @@ def render_compiled(
     seconds = time.perf_counter() - started
     _, _, width, height = settings.region or (0, 0, settings.width, settings.height)
     # The bytearray is the array's own writable memory: no copy.
-    xyz = np.frombuffer(data, dtype="<f4").reshape(height, width, 3)
+    xyz = np.frombuffer(data, dtype=np.float32).reshape(height, width, 3)
     return RenderResult(xyz, bands.white_xyz, counters, settings, seconds)
 
 

@@ -1,13 +1,14 @@
-//! `render`: runs the core renderer on a worker thread while this thread,
-//! holding the interpreter lock only briefly, reports progress and watches
-//! for Ctrl-C, which cancels the render within a tile's time.
+//! `render`: runs the core renderer into a bytearray on a worker thread
+//! while this thread, holding the interpreter lock only briefly, reports
+//! progress and watches for Ctrl-C, which cancels the render within a
+//! tile's time.
 
 use std::sync::{Condvar, Mutex};
 use std::time::Duration;
 
 use portray_core::render::{
-    self as core_render, AntiAliasing, Region, RenderControl, RenderError, RenderSettings,
-    Shortcuts, SpectralInput,
+    self as core_render, AntiAliasing, Counters, Region, RenderControl, RenderError,
+    RenderSettings, Shortcuts, SpectralInput,
 };
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
@@ -15,7 +16,7 @@ use pyo3::types::{PyByteArray, PyDict};
 
 use crate::CompiledScene;
 
-/// Renders `scene`; returns the XYZ image as little-endian float32 (a bytearray)
+/// Renders `scene`; returns the XYZ image as float32 in the machine's byte order (a bytearray)
 /// (rows from the top, X Y Z per pixel) and a dict of work counters.
 #[pyfunction]
 #[pyo3(signature = (
@@ -72,84 +73,42 @@ pub fn render<'py>(
         shortcuts,
     };
     let compiled = scene.get();
+    core_render::validate(&compiled.scene, &input, &settings)
+        .map_err(|error| PyValueError::new_err(error.to_string()))?;
+    let region = settings.region();
+    let values = region.width as usize * region.height as usize * 3;
     let control = RenderControl::default();
-    // The worker says when it is done, so that the end of a render is seen
-    // at once without this thread waking to poll meanwhile (on two cores, a
-    // thousand wake-ups a second take from the render).
-    let finished = Finished::default();
-    let outcome: PyResult<core_render::Image> = std::thread::scope(|scope| {
-        let worker = scope.spawn(|| {
-            // Said on the way out, a panic included.
-            let _finished = finished.on_drop();
-            core_render::render_in(
-                || compiled.world(),
-                &compiled.scene,
-                &input,
-                &settings,
-                &control,
-            )
-        });
-        let stop = |error: PyErr| {
-            control
-                .cancel
-                .store(true, std::sync::atomic::Ordering::Relaxed);
-            error
-        };
-        loop {
-            // Report progress and look for Ctrl-C every 100 ms.
-            if py.allow_threads(|| finished.wait(Duration::from_millis(100))) {
-                break;
-            }
-            // Cancel first, then wait: the worker stops within a tile.
-            if let Err(error) = py.check_signals() {
-                let error = stop(error);
-                let _ = py.allow_threads(|| worker.join());
-                return Err(error);
-            }
-            if let Some(callback) = &progress {
-                let done = control
-                    .tiles_done
-                    .load(std::sync::atomic::Ordering::Relaxed);
-                let total = control
-                    .tiles_total
-                    .load(std::sync::atomic::Ordering::Relaxed);
-                if let Err(error) = callback.call1(py, (done, total)) {
-                    let error = stop(error);
-                    let _ = py.allow_threads(|| worker.join());
-                    return Err(error);
+    let mut counters = Counters::default();
+    // Rendered straight into the bytearray (writable, so numpy takes it
+    // without a copy), four bytes a value in the machine's byte order: no
+    // image of the core's own to allocate and copy. Nothing else holds the
+    // bytearray while it is filled without the interpreter lock.
+    let buffer = PyByteArray::new_with(py, values * 4, |bytes| {
+        counters = match bytemuck::try_cast_slice_mut::<u8, f32>(bytes) {
+            Ok(xyz) => render_watched(py, compiled, &input, &settings, &control, &progress, xyz)?,
+            // A bytearray is allocated with an alignment for any value, but
+            // if not: render apart and copy.
+            Err(_) => {
+                let mut xyz = vec![0.0f32; values];
+                let counters = render_watched(
+                    py, compiled, &input, &settings, &control, &progress, &mut xyz,
+                )?;
+                for (chunk, value) in bytes.chunks_exact_mut(4).zip(&xyz) {
+                    chunk.copy_from_slice(&value.to_ne_bytes());
                 }
+                counters
             }
-        }
-        match py.allow_threads(|| worker.join()) {
-            Ok(Ok(image)) => Ok(image),
-            Ok(Err(RenderError::Cancelled)) => {
-                Err(PyKeyboardInterrupt::new_err("render cancelled"))
-            }
-            Ok(Err(RenderError::Invalid(message))) => Err(PyValueError::new_err(message)),
-            Err(_) => Err(pyo3::exceptions::PyRuntimeError::new_err(
-                "the renderer panicked",
-            )),
-        }
-    });
-    let image = outcome?;
+        };
+        Ok(())
+    })?;
     if let Some(callback) = &progress {
         let total = control
             .tiles_total
             .load(std::sync::atomic::Ordering::Relaxed);
         callback.call1(py, (total, total))?;
     }
-    // Written straight into a bytearray (writable, so numpy takes it
-    // without a copy), four little-endian bytes a value.
-    let xyz = image.xyz;
-    let buffer = PyByteArray::new_with(py, xyz.len() * 4, |bytes| {
-        for (chunk, value) in bytes.chunks_exact_mut(4).zip(&xyz) {
-            chunk.copy_from_slice(&value.to_le_bytes());
-        }
-        Ok(())
-    })?;
-    drop(xyz);
+    let c = counters;
     let counters = PyDict::new(py);
-    let c = image.counters;
     for (name, value) in [
         ("primary_rays", c.primary_rays),
         ("reflection_rays", c.reflection_rays),
@@ -172,6 +131,79 @@ pub fn render<'py>(
         counters.set_item(name, value)?;
     }
     Ok((buffer, counters))
+}
+
+/// Runs the render on a worker thread while this one, holding the
+/// interpreter lock only briefly, reports progress and watches for Ctrl-C,
+/// which cancels the render within a tile's time.
+fn render_watched(
+    py: Python<'_>,
+    compiled: &CompiledScene,
+    input: &SpectralInput,
+    settings: &RenderSettings,
+    control: &RenderControl,
+    progress: &Option<PyObject>,
+    xyz: &mut [f32],
+) -> PyResult<Counters> {
+    // The worker says when it is done, so that the end of a render is seen
+    // at once without this thread waking to poll meanwhile (on two cores, a
+    // thousand wake-ups a second take from the render).
+    let finished = Finished::default();
+    std::thread::scope(|scope| {
+        let worker = scope.spawn(|| {
+            // Said on the way out, a panic included.
+            let _finished = finished.on_drop();
+            core_render::render_into(
+                || compiled.world(),
+                &compiled.scene,
+                input,
+                settings,
+                control,
+                xyz,
+            )
+        });
+        let stop = |error: PyErr| {
+            control
+                .cancel
+                .store(true, std::sync::atomic::Ordering::Relaxed);
+            error
+        };
+        loop {
+            // Report progress and look for Ctrl-C every 100 ms.
+            if py.allow_threads(|| finished.wait(Duration::from_millis(100))) {
+                break;
+            }
+            // Cancel first, then wait: the worker stops within a tile.
+            if let Err(error) = py.check_signals() {
+                let error = stop(error);
+                let _ = py.allow_threads(|| worker.join());
+                return Err(error);
+            }
+            if let Some(callback) = progress {
+                let done = control
+                    .tiles_done
+                    .load(std::sync::atomic::Ordering::Relaxed);
+                let total = control
+                    .tiles_total
+                    .load(std::sync::atomic::Ordering::Relaxed);
+                if let Err(error) = callback.call1(py, (done, total)) {
+                    let error = stop(error);
+                    let _ = py.allow_threads(|| worker.join());
+                    return Err(error);
+                }
+            }
+        }
+        match py.allow_threads(|| worker.join()) {
+            Ok(Ok(counters)) => Ok(counters),
+            Ok(Err(RenderError::Cancelled)) => {
+                Err(PyKeyboardInterrupt::new_err("render cancelled"))
+            }
+            Ok(Err(RenderError::Invalid(message))) => Err(PyValueError::new_err(message)),
+            Err(_) => Err(pyo3::exceptions::PyRuntimeError::new_err(
+                "the renderer panicked",
+            )),
+        }
+    })
 }
 
 /// Whether the render's worker has finished, and a signal for the moment it

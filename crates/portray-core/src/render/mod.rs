@@ -179,11 +179,45 @@ pub fn render_in<W: std::borrow::Borrow<World>>(
     control: &RenderControl,
 ) -> Result<Image, RenderError> {
     validate(scene, input, settings)?;
+    let region = settings.region();
+    let mut xyz = vec![0.0; region.width as usize * region.height as usize * 3];
+    let counters = render_into(world, scene, input, settings, control, &mut xyz)?;
+    Ok(Image {
+        width: region.width,
+        height: region.height,
+        xyz,
+        counters,
+    })
+}
+
+/// As [`render_in`], into `xyz`: the region's pixels, rows from the top,
+/// X Y Z each (its length must be three times the region's pixel count).
+/// A caller that hands its own memory saves the image's allocation and a
+/// copy (the Python binding: its bytearray).
+pub fn render_into<W: std::borrow::Borrow<World>>(
+    world: impl FnOnce() -> W + Send,
+    scene: &Scene,
+    input: &SpectralInput,
+    settings: &RenderSettings,
+    control: &RenderControl,
+    xyz: &mut [f32],
+) -> Result<Counters, RenderError> {
+    validate(scene, input, settings)?;
+    let region = settings.region();
+    let expected = region.width as usize * region.height as usize * 3;
+    if xyz.len() != expected {
+        return Err(RenderError::Invalid(format!(
+            "the image buffer holds {} values, not the {expected} of a {}x{} region",
+            xyz.len(),
+            region.width,
+            region.height
+        )));
+    }
     let bands = input.bands();
     macro_rules! dispatch {
         ($($capacity:literal),*) => {
             $(if bands <= $capacity {
-                return render_on_pool::<$capacity, W>(world, scene, input, settings, control);
+                return render_on_pool::<$capacity, W>(world, scene, input, settings, control, xyz);
             })*
         };
     }
@@ -201,7 +235,8 @@ fn render_on_pool<const N: usize, W: std::borrow::Borrow<World>>(
     input: &SpectralInput,
     settings: &RenderSettings,
     control: &RenderControl,
-) -> Result<Image, RenderError> {
+    xyz: &mut [f32],
+) -> Result<Counters, RenderError> {
     // Each level of the ray tree holds a few spectra on the stack: size the
     // worker stacks for the deepest tree and the widest spectra allowed.
     let stack_size = (8 << 20) + settings.max_depth as usize * (N * 8 * 24 + 4096);
@@ -212,10 +247,10 @@ fn render_on_pool<const N: usize, W: std::borrow::Borrow<World>>(
         .map_err(|error| {
             RenderError::Invalid(format!("cannot start the render threads: {error}"))
         })?;
-    pool.install(|| render_with::<N>(world().borrow(), scene, input, settings, control))
+    pool.install(|| render_with::<N>(world().borrow(), scene, input, settings, control, xyz))
 }
 
-fn validate(
+pub fn validate(
     scene: &Scene,
     input: &SpectralInput,
     settings: &RenderSettings,
@@ -308,7 +343,8 @@ fn render_with<const N: usize>(
     input: &SpectralInput,
     settings: &RenderSettings,
     control: &RenderControl,
-) -> Result<Image, RenderError> {
+    xyz: &mut [f32],
+) -> Result<Counters, RenderError> {
     let lighting = Lighting::<N>::new(scene, input);
     let camera = PinholeCamera::new(&scene.camera, settings.width, settings.height);
     let integrator = Integrator {
@@ -346,12 +382,7 @@ fn render_with<const N: usize>(
 
     // Each finished tile goes straight into the image, so that a big render
     // holds its picture once, not once more as a list of tiles.
-    let image = std::sync::Mutex::new(Image {
-        width: region.width,
-        height: region.height,
-        xyz: vec![0.0; region.width as usize * region.height as usize * 3],
-        counters: Counters::default(),
-    });
+    let image = std::sync::Mutex::new((xyz, Counters::default()));
     let work = || {
         // One tile a job: rayon's adaptive splitting otherwise leaves runs of
         // neighbouring tiles to one thread, and costly tiles lie together
@@ -361,18 +392,19 @@ fn render_with<const N: usize>(
                 return;
             }
             let (pixels, counters) = sampler.tile(tile);
-            let mut image = image
+            let mut guard = image
                 .lock()
                 .unwrap_or_else(|poisoned| poisoned.into_inner());
-            image.counters += counters;
+            let (xyz, total) = &mut *guard;
+            *total += counters;
             for row in 0..tile.height {
                 let start =
                     (((tile.y - region.y + row) * region.width + tile.x - region.x) * 3) as usize;
                 let source = (row * tile.width * 3) as usize;
-                image.xyz[start..start + (tile.width * 3) as usize]
+                xyz[start..start + (tile.width * 3) as usize]
                     .copy_from_slice(&pixels[source..source + (tile.width * 3) as usize]);
             }
-            drop(image);
+            drop(guard);
             control.tiles_done.fetch_add(1, Ordering::Relaxed);
         })
     };
@@ -381,10 +413,10 @@ fn render_with<const N: usize>(
     if control.cancel.load(Ordering::Relaxed) {
         return Err(RenderError::Cancelled);
     }
-    let image = image
+    let (_, counters) = image
         .into_inner()
         .unwrap_or_else(|poisoned| poisoned.into_inner());
-    Ok(image)
+    Ok(counters)
 }
 
 type Xyz = [f64; 3];
