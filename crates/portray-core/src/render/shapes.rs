@@ -97,9 +97,9 @@ fn single_span(primitive: u32, enter: (f64, Face), exit: (f64, Face)) -> Option<
     })
 }
 
-/// The span of the line inside a convex primitive whose spans are computed
-/// without a list (sphere, block, cylinder), else `None`: a cone's two
-/// nappes give the list of `shape_spans`.
+/// The span of the line inside a primitive (each is a convex solid), found
+/// without a list; `None` only for the rare cone that `cone_span` leaves to
+/// the list of `shape_spans`.
 #[inline]
 pub fn convex_span(
     shape: Shape,
@@ -111,8 +111,31 @@ pub fn convex_span(
         Shape::Sphere => Some(sphere_span(primitive, origin, direction)),
         Shape::Block => Some(block_span(primitive, origin, direction)),
         Shape::Cylinder => Some(cylinder_span(primitive, origin, direction)),
-        Shape::Cone => None,
+        Shape::Cone => cone_span(primitive, origin, direction),
     }
+}
+
+/// The span of the line inside the unit cone (`0 <= x <= 1`,
+/// `y^2 + z^2 <= x^2`): a convex solid, so one span at most, found as
+/// `shape_spans` finds it but without the list; `None` where round-off near
+/// the apex leaves both nappes a span (then `shape_spans` gives the two).
+#[inline]
+fn cone_span(primitive: u32, origin: Vector3, direction: Vector3) -> Option<Option<Span>> {
+    let Some(slab) = slab(origin.x, direction.x, 0.0, 1.0, Face::CapLow, Face::CapHigh) else {
+        return Some(None);
+    };
+    let mut found = None;
+    for (t0, t1) in cone_intervals(origin, direction) {
+        let enter = max_crossing((t0, Face::Quadric), slab.0);
+        let exit = min_crossing((t1, Face::Quadric), slab.1);
+        if enter.0 < exit.0 && origin.x + midpoint(enter.0, exit.0) * direction.x > 0.0 {
+            if found.is_some() {
+                return None;
+            }
+            found = single_span(primitive, enter, exit);
+        }
+    }
+    Some(found)
 }
 
 /// The span of the line inside the block `[-1, 1]^3`, if any: `shape_spans`
@@ -290,4 +313,47 @@ pub fn outward_normal(
         r[0][2] * n.x + r[1][2] * n.y + r[2][2] * n.z,
     );
     world * (1.0 / world.length())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::test_random::Random;
+
+    /// A cone's single span is the span list's one span, over rays from
+    /// everywhere around it, through its apex, along its side and its axis.
+    #[test]
+    fn a_cone_gives_its_span_list_as_one_span() {
+        let mut random = Random(0xc0_5eed);
+        let mut met = 0;
+        for trial in 0..200_000 {
+            let point = |random: &mut Random, spread: f64| {
+                Vector3::new(
+                    random.within(-spread, spread),
+                    random.within(-spread, spread),
+                    random.within(-spread, spread),
+                )
+            };
+            let origin = point(&mut random, 3.0);
+            let toward = match trial % 4 {
+                0 => Vector3::ZERO,
+                1 => Vector3::new(random.within(0.0, 1.0), 0.0, 0.0),
+                2 => {
+                    let x = random.within(0.0, 1.0);
+                    Vector3::new(x, x, 0.0)
+                }
+                _ => point(&mut random, 1.2),
+            };
+            let direction = (toward - origin) * random.within(0.1, 10.0);
+            let list = shape_spans(Shape::Cone, 3, origin, direction);
+            match cone_span(3, origin, direction) {
+                Some(span) => {
+                    assert_eq!(span.as_slice(), list.as_slice(), "{origin:?} {direction:?}");
+                    met += usize::from(span.is_some());
+                }
+                None => assert_eq!(list.len(), 2),
+            }
+        }
+        assert!(met > 50_000, "{met}");
+    }
 }
