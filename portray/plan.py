@@ -202,20 +202,21 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
 
 def _primary_rays(settings: RenderSettings) -> tuple[int, int]:
     """The fewest and the most primary rays: one per pixel without
-    supersampling; with it, each tile's corner rays, and at most every point
-    of the tile's refinement lattice (each traced once, 2^depth per pixel
-    side). Tiles trace their own borders."""
+    supersampling; with it, one through every pixel corner, and at most
+    every point of each tile's refinement lattice besides (2^depth points
+    per pixel side; the tiles' borders are traced once for the corners, by
+    each tile for the finer points)."""
     x, y, width, height = settings.region or (0, 0, settings.width, settings.height)
     if settings.aa_threshold is None:
         return width * height, width * height
     step = 1 << settings.aa_depth
-    low = high = 0
+    low = (width + 1) * (height + 1)
+    high = low
     for top in range(y, y + height, settings.tile_size):
         rows = min(settings.tile_size, y + height - top)
         for left in range(x, x + width, settings.tile_size):
             columns = min(settings.tile_size, x + width - left)
-            low += (columns + 1) * (rows + 1)
-            high += (step * columns + 1) * (step * rows + 1)
+            high += (step * columns + 1) * (step * rows + 1) - (columns + 1) * (rows + 1)
     return low, high
 
 

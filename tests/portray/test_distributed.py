@@ -60,7 +60,12 @@ def test_glass8_is_bit_identical_to_the_local_render(cluster: Cluster) -> None:
         [(compiled, settings)], progress=lambda d, t: seen.append((d, t)), unit=64
     )
     assert np.array_equal(distributed.xyz, local.xyz)
-    assert distributed.counters == local.counters
+    # Each unit traces the pixel corners on its own border: those the units
+    # share, twice (with what they lead to); nothing else differs.
+    twice = sum((w + 1) * (h + 1) for _, _, w, h in units_of(256, 192, 64)) - 257 * 193
+    assert distributed.counters["primary_rays"] == local.counters["primary_rays"] + twice
+    assert all(distributed.counters[k] >= local.counters[k] for k in local.counters)
+    assert distributed.counters["refined_pixels"] == local.counters["refined_pixels"]
     assert np.array_equal(distributed.white, local.white)
     assert seen[-1] == (12, 12) and [d for d, _ in seen] == list(range(1, 13))
     assert cluster.workers == 2

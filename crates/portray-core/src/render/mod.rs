@@ -383,6 +383,16 @@ fn render_with<const N: usize>(
     // Each finished tile goes straight into the image, so that a big render
     // holds its picture once, not once more as a list of tiles.
     let image = std::sync::Mutex::new((xyz, Counters::default()));
+    // The pixel corners on tiles' borders, traced once before the tiles
+    // (each tile traced its own: 6% of the corner rays twice at 32 x 32).
+    let borders = settings.antialiasing.map(|_| {
+        let (borders, counters) = TileBorders::trace(&sampler, region, size, control);
+        image
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .1 += counters;
+        borders
+    });
     let work = || {
         // One tile a job: rayon's adaptive splitting otherwise leaves runs of
         // neighbouring tiles to one thread, and costly tiles lie together
@@ -391,7 +401,7 @@ fn render_with<const N: usize>(
             if control.cancel.load(Ordering::Relaxed) {
                 return;
             }
-            let (pixels, counters) = sampler.tile(tile);
+            let (pixels, counters) = sampler.tile(tile, borders.as_ref());
             let mut guard = image
                 .lock()
                 .unwrap_or_else(|poisoned| poisoned.into_inner());
@@ -451,7 +461,7 @@ impl<const N: usize> Sampler<'_, N> {
         xyz
     }
 
-    fn tile(&self, tile: &Tile) -> (Vec<f32>, Counters) {
+    fn tile(&self, tile: &Tile, borders: Option<&TileBorders>) -> (Vec<f32>, Counters) {
         let mut trace = TraceState::new(self.integrator.lighting.lights.len());
         let mut pixels = Vec::with_capacity((tile.width * tile.height * 3) as usize);
         match self.antialiasing {
@@ -468,16 +478,21 @@ impl<const N: usize> Sampler<'_, N> {
                 }
             }
             Some(antialiasing) => {
-                // The corner rays, shared between neighbouring pixels.
+                // The corner rays, shared between neighbouring pixels; those
+                // on the tile's border, with the tiles beside it too.
+                let borders = borders.expect("anti-aliased tiles have their borders traced");
                 let corners_wide = (tile.width + 1) as usize;
                 let mut corners = Vec::with_capacity(corners_wide * (tile.height + 1) as usize);
                 for row in 0..=tile.height {
                     for column in 0..=tile.width {
-                        corners.push(self.sample(
-                            f64::from(tile.x + column),
-                            f64::from(tile.y + row),
-                            &mut trace,
-                        ));
+                        corners.push(match borders.corner(tile, column, row) {
+                            Some(xyz) => xyz,
+                            None => self.sample(
+                                f64::from(tile.x + column),
+                                f64::from(tile.y + row),
+                                &mut trace,
+                            ),
+                        });
                     }
                 }
                 let mut lattice = Lattice {
@@ -650,6 +665,107 @@ impl<const N: usize> Sampler<'_, N> {
             ),
         ];
         average(&quarters)
+    }
+}
+
+/// The samples at the pixel corners on the tiles' borders: the rows of
+/// corners along the tops and bottoms of the tiles, each the region's width
+/// and one, and the columns along their sides, each its height and one
+/// (the corners where a row crosses a column are the row's).
+struct TileBorders {
+    region: Region,
+    size: u32,
+    rows: Vec<Xyz>,
+    columns: Vec<Xyz>,
+}
+
+/// Border corners traced in a job (most of two tiles' sides at 32 x 32).
+const BORDER_JOB: usize = 64;
+
+impl TileBorders {
+    /// Traces the corners on the borders of the `size`-pixel tiles of
+    /// `region`, in parallel; returns them and the work's counters.
+    fn trace<const N: usize>(
+        sampler: &Sampler<'_, N>,
+        region: Region,
+        size: u32,
+        control: &RenderControl,
+    ) -> (TileBorders, Counters) {
+        let wide = region.width as usize + 1;
+        let high = region.height as usize + 1;
+        let row_count = region.height.div_ceil(size) as usize + 1;
+        let column_count = region.width.div_ceil(size) as usize + 1;
+        let mut borders = TileBorders {
+            region,
+            size,
+            rows: vec![[0.0; 3]; row_count * wide],
+            columns: vec![[0.0; 3]; column_count * high],
+        };
+        let line = |index: usize, length: u32| (index as u32 * size).min(length);
+        let lights = sampler.integrator.lighting.lights.len();
+        let total = std::sync::Mutex::new(Counters::default());
+        // Each job traces a stretch of a row or a column, into its own part
+        // of the arrays: rows first, then the columns between the rows.
+        let (rows, columns) = (&mut borders.rows, &mut borders.columns);
+        let jobs = rows
+            .chunks_mut(BORDER_JOB)
+            .enumerate()
+            .map(|(job, values)| (true, job * BORDER_JOB, values))
+            .chain(
+                columns
+                    .chunks_mut(BORDER_JOB)
+                    .enumerate()
+                    .map(|(job, values)| (false, job * BORDER_JOB, values)),
+            )
+            .collect::<Vec<_>>();
+        jobs.into_par_iter()
+            .with_max_len(1)
+            .for_each(|(along_row, first, values)| {
+                if control.cancel.load(Ordering::Relaxed) {
+                    return;
+                }
+                let mut trace = TraceState::new(lights);
+                for (offset, value) in values.iter_mut().enumerate() {
+                    let index = first + offset;
+                    let (x, y) = if along_row {
+                        (index % wide, line(index / wide, region.height) as usize)
+                    } else {
+                        let y = index % high;
+                        if y as u32 % size == 0 || y + 1 == high {
+                            continue; // on a row
+                        }
+                        (line(index / high, region.width) as usize, y)
+                    };
+                    *value = sampler.sample(
+                        f64::from(region.x) + x as f64,
+                        f64::from(region.y) + y as f64,
+                        &mut trace,
+                    );
+                }
+                *total
+                    .lock()
+                    .unwrap_or_else(|poisoned| poisoned.into_inner()) += trace.counters;
+            });
+        let counters = total
+            .into_inner()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        (borders, counters)
+    }
+
+    /// The sample at corner `(column, row)` of `tile` (a tile of the
+    /// region's grid), if it lies on the tile's border.
+    fn corner(&self, tile: &Tile, column: u32, row: u32) -> Option<Xyz> {
+        let x = (tile.x - self.region.x + column) as usize;
+        let y = (tile.y - self.region.y + row) as usize;
+        if row == 0 || row == tile.height {
+            let line = (tile.y - self.region.y + row).div_ceil(self.size) as usize;
+            return Some(self.rows[line * (self.region.width as usize + 1) + x]);
+        }
+        if column == 0 || column == tile.width {
+            let line = (tile.x - self.region.x + column).div_ceil(self.size) as usize;
+            return Some(self.columns[line * (self.region.height as usize + 1) + y]);
+        }
+        None
     }
 }
 
