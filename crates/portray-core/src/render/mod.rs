@@ -21,10 +21,10 @@ mod statistics;
 mod test_random;
 mod world;
 
-use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 
 pub use csg::{combine, Crossing, Face, Span, Spans};
 pub use light_buffer::{
@@ -498,7 +498,7 @@ impl<const N: usize> Sampler<'_, N> {
                 let mut lattice = Lattice {
                     origin: (f64::from(tile.x), f64::from(tile.y)),
                     scale: f64::from(1u32 << antialiasing.depth),
-                    values: HashMap::new(),
+                    values: FxHashMap::default(),
                     shared: self.shortcuts.shared_edges,
                 };
                 for row in 0..tile.height as usize {
@@ -774,7 +774,9 @@ impl TileBorders {
 struct Lattice {
     origin: (f64, f64),
     scale: f64,
-    values: HashMap<(u32, u32), Xyz>,
+    /// Hashed by Fx, not SipHash: the keys are ours, and a refined pixel
+    /// looks up four of them.
+    values: FxHashMap<(u32, u32), Xyz>,
     shared: bool,
 }
 
