@@ -74,8 +74,18 @@ impl Bvh {
     /// As [`Bvh::build`], building subtrees of `parallel_items` or more
     /// items in parallel.
     fn build_with(bounds: &[Bounds3], parallel_items: usize) -> Bvh {
-        let mut items: Vec<u32> = (0..bounds.len() as u32)
+        // Each item with its box and centre side by side: the build's passes
+        // read them in order rather than gathering them by index.
+        let mut items: Vec<Item> = (0..bounds.len() as u32)
             .filter(|&i| !bounds[i as usize].is_empty())
+            .map(|index| {
+                let bounds = bounds[index as usize];
+                Item {
+                    bounds,
+                    centre: (bounds.min + bounds.max) * 0.5,
+                    index,
+                }
+            })
             .collect();
         let mut bvh = Bvh {
             nodes: Vec::with_capacity(items.len() * 2),
@@ -84,8 +94,7 @@ impl Bvh {
         };
         if !items.is_empty() {
             let count = items.len();
-            let centres: Vec<Vector3> = bounds.iter().map(|b| (b.min + b.max) * 0.5).collect();
-            bvh.build_node(bounds, &centres, parallel_items, &mut items, 0, count);
+            bvh.build_node(parallel_items, &mut items, 0, count);
             bvh.root_bounds = bvh.nodes[0].bounds;
             bvh.collapse(0);
             bvh.nodes = Vec::new();
@@ -235,15 +244,13 @@ impl Bvh {
     /// building them one after the other.
     fn build_node(
         &mut self,
-        bounds: &[Bounds3],
-        centres: &[Vector3],
         parallel_items: usize,
-        items: &mut [u32],
+        items: &mut [Item],
         start: usize,
         end: usize,
     ) -> u32 {
         let slice = &mut items[start..end];
-        let (node_bounds, split) = choose_split(bounds, centres, slice);
+        let (node_bounds, split) = choose_split(slice);
         let index = self.nodes.len() as u32;
         self.nodes.push(Node {
             bounds: node_bounds,
@@ -253,7 +260,7 @@ impl Bvh {
         });
         let Some(middle) = split else {
             let first = self.order.len() as u32;
-            self.order.extend_from_slice(slice);
+            self.order.extend(slice.iter().map(|item| item.index));
             let node = &mut self.nodes[index as usize];
             node.first = first;
             node.count = slice.len() as u32;
@@ -263,26 +270,15 @@ impl Bvh {
             let (low, high) = slice.split_at_mut(middle);
             let (mut left, mut right) = (Bvh::default(), Bvh::default());
             rayon::join(
-                || left.build_node(bounds, centres, parallel_items, low, 0, middle),
-                || {
-                    let count = end - start - middle;
-                    right.build_node(bounds, centres, parallel_items, high, 0, count)
-                },
+                || left.build_node(parallel_items, low, 0, middle),
+                || right.build_node(parallel_items, high, 0, end - start - middle),
             );
             let left_root = self.splice(left);
             let right_root = self.splice(right);
             (left_root, right_root)
         } else {
-            let left = self.build_node(
-                bounds,
-                centres,
-                parallel_items,
-                items,
-                start,
-                start + middle,
-            );
-            let right =
-                self.build_node(bounds, centres, parallel_items, items, start + middle, end);
+            let left = self.build_node(parallel_items, items, start, start + middle);
+            let right = self.build_node(parallel_items, items, start + middle, end);
             (left, right)
         };
         let node = &mut self.nodes[index as usize];
@@ -339,25 +335,48 @@ const PARALLEL_ITEMS: usize = 4096;
 /// The box of `slice`'s items and where to split them (reordering
 /// `slice` so that the first part comes first), or `None` for a leaf: the
 /// split of least surface-area cost over binned centroids.
-fn choose_split(
-    bounds: &[Bounds3],
-    centres: &[Vector3],
-    slice: &mut [u32],
-) -> (Bounds3, Option<usize>) {
+/// An item of the build: its index, box and the box's centre.
+#[derive(Clone, Copy, Debug)]
+struct Item {
+    bounds: Bounds3,
+    centre: Vector3,
+    index: u32,
+}
+
+/// The union of two boxes that are each empty (`Bounds3::EMPTY`) or not,
+/// as every item's is: `Bounds3::union` without its branches.
+#[inline]
+fn merge(a: &Bounds3, b: &Bounds3) -> Bounds3 {
+    let low = |p: f64, q: f64| if q < p { q } else { p };
+    let high = |p: f64, q: f64| if q > p { q } else { p };
+    Bounds3::new(
+        Vector3::new(
+            low(a.min.x, b.min.x),
+            low(a.min.y, b.min.y),
+            low(a.min.z, b.min.z),
+        ),
+        Vector3::new(
+            high(a.max.x, b.max.x),
+            high(a.max.y, b.max.y),
+            high(a.max.z, b.max.z),
+        ),
+    )
+}
+
+fn choose_split(slice: &mut [Item]) -> (Bounds3, Option<usize>) {
     // The node's box and its items' centroids' box, in one pass.
     let (node_bounds, centroid_bounds) =
         slice
             .iter()
-            .fold((Bounds3::EMPTY, Bounds3::EMPTY), |(boxes, points), &i| {
+            .fold((Bounds3::EMPTY, Bounds3::EMPTY), |(boxes, points), item| {
                 (
-                    boxes.union(&bounds[i as usize]),
-                    points.union(&Bounds3::from_point(centres[i as usize])),
+                    merge(&boxes, &item.bounds),
+                    merge(&points, &Bounds3::from_point(item.centre)),
                 )
             });
     if slice.len() <= LEAF_ITEMS {
         return (node_bounds, None);
     }
-    let centre = |i: u32| centres[i as usize];
     let extent = centroid_bounds.max - centroid_bounds.min;
     let axis = if extent.x >= extent.y && extent.x >= extent.z {
         0
@@ -372,13 +391,14 @@ fn choose_split(
         return (node_bounds, None);
     }
     // Bin the centroids and pick the split of least surface-area cost.
+    let bins_per_unit = BINS as f64 / width;
     let bin_of =
-        |i: u32| (((component(centre(i)) - low) / width * BINS as f64) as usize).min(BINS - 1);
+        |item: &Item| (((component(item.centre) - low) * bins_per_unit) as usize).min(BINS - 1);
     let mut bin_bounds = [Bounds3::EMPTY; BINS];
     let mut bin_counts = [0usize; BINS];
-    for &i in slice.iter() {
-        let bin = bin_of(i);
-        bin_bounds[bin] = bin_bounds[bin].union(&bounds[i as usize]);
+    for item in slice.iter() {
+        let bin = bin_of(item);
+        bin_bounds[bin] = merge(&bin_bounds[bin], &item.bounds);
         bin_counts[bin] += 1;
     }
     // Sweep once from each side: the box and count left of every split.
@@ -410,12 +430,12 @@ fn choose_split(
         return (node_bounds, None);
     }
     let mut middle = if best.0.is_finite() {
-        partition(slice, |&i| bin_of(i) < best.1)
+        partition(slice, |item| bin_of(item) < best.1)
     } else {
         slice.len() / 2
     };
     if middle == 0 || middle == slice.len() {
-        slice.sort_by(|&a, &b| component(centre(a)).total_cmp(&component(centre(b))));
+        slice.sort_by(|a, b| component(a.centre).total_cmp(&component(b.centre)));
         middle = slice.len() / 2;
     }
     (node_bounds, Some(middle))
@@ -461,7 +481,7 @@ fn area(bounds: &Bounds3) -> f64 {
     2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
 }
 
-fn partition(slice: &mut [u32], predicate: impl Fn(&u32) -> bool) -> usize {
+fn partition<T>(slice: &mut [T], predicate: impl Fn(&T) -> bool) -> usize {
     let mut next = 0;
     for index in 0..slice.len() {
         if predicate(&slice[index]) {
