@@ -185,8 +185,14 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
         Item(
             "bounding volumes",
             True,
-            f"{compiled.object_count} object(s), {compiled.primitive_count} primitive(s) in a "
-            "four-wide bounding volume hierarchy" + _light_buffers(compiled, lights),
+            f"{compiled.object_count} object(s), {compiled.primitive_count} primitive(s) "
+            + (
+                "in a four-wide bounding volume hierarchy"
+                if compiled.object_count > _core.SCAN_MOST_OBJECTS
+                else "tested one by one, each by its box first (a hierarchy over at most "
+                f"{_core.SCAN_MOST_OBJECTS} objects is one four-wide node, and only adds work)"
+            )
+            + _light_buffers(compiled, lights),
         ),
     ]
     return RenderPlan(

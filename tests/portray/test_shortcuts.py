@@ -34,6 +34,7 @@ object is dull medium gray block at (0, -10, 0) scale (800, 10, 800)
 object is shiny smooth white sphere at (-150, 100, 0) scale (100, 100, 100)
 object is shiny smooth light yellow sphere at (150, 100, -100) scale (100, 100, 100)
 object is smoothest shiniest trans(300, 1.5) white sphere at (0, 80, 200) scale (80, 80, 80)
+object is dull light gray block at (-500, 60, -500) scale (60, 60, 60)
 """
 
 EXACT = [
@@ -71,6 +72,21 @@ def test_an_exact_shortcut_changes_nothing(exercise: _core.CompiledScene, shortc
     taken = render(exercise)
     left = render(exercise, shortcut)
     np.testing.assert_array_equal(taken.xyz, left.xyz)
+
+
+def test_a_scene_of_few_objects_is_searched_object_by_object() -> None:
+    # Spotlit's four objects: no hierarchy to walk, with or without the shortcut.
+    spotlit = load_compiled(SCENES / "spotlit.scn")
+    assert spotlit.object_count == _core.SCAN_MOST_OBJECTS
+    taken = render(spotlit)
+    assert taken.counters["boxes_tested"] == 0 < taken.counters["objects_tested"]
+    assert render(spotlit, "hierarchy").counters == taken.counters
+    assert "tested one by one" in plan_for(spotlit, RenderSettings()).describe()
+    # One more object, and rays walk the hierarchy.
+    exercise = _core.compile_text(EXERCISE, "exercise.scn", ".")
+    assert exercise.object_count > _core.SCAN_MOST_OBJECTS
+    assert render(exercise).counters["boxes_tested"] > 0
+    assert "four-wide bounding volume hierarchy" in plan_for(exercise, RenderSettings()).describe()
 
 
 # Opaque CSG only (so every cell may be listed): a light inside a shell

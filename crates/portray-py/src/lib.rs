@@ -162,6 +162,7 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add("MAX_DEPTH", portray_core::render::MAX_DEPTH)?;
     module.add("MAX_THREADS", portray_core::render::MAX_THREADS)?;
     module.add("SHORTCUTS", portray_core::render::Shortcuts::NAMES.to_vec())?;
+    module.add("SCAN_MOST_OBJECTS", portray_core::render::SCAN_MOST_OBJECTS)?;
     module.add(
         "LIGHT_BUFFER_RESOLUTION",
         portray_core::render::LIGHT_BUFFER_RESOLUTION,

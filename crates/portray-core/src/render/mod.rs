@@ -40,7 +40,7 @@ pub use ray::Ray;
 pub use shapes::{outward_normal, shape_spans};
 pub use shortcuts::Shortcuts;
 pub use statistics::Counters;
-pub use world::World;
+pub use world::{World, SCAN_MOST_OBJECTS};
 
 use camera::PinholeCamera;
 use integrator::{Integrator, Media, TraceState};

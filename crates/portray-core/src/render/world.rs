@@ -16,6 +16,11 @@ pub const RELATIVE_EPSILON: f64 = 1e-10;
 /// Crossings of different objects within this many epsilons of each other
 /// are one interface.
 pub const CLUSTER_FACTOR: f64 = 10.0;
+/// Scenes of at most this many objects are searched object by object: their
+/// hierarchy is one four-wide node, whose walk (a box around all, four boxes,
+/// a sort and a stack) only adds to the objects' own box tests (spotlit, 4
+/// objects: 6% of a render; glass8: 3%).
+pub const SCAN_MOST_OBJECTS: usize = 4;
 
 pub struct WorldPrimitive {
     pub shape: Shape,
@@ -344,7 +349,8 @@ impl World {
     /// Calls `visit(object, far)` for each object the ray may meet within
     /// `[t_min, far]`, `far` starting at `t_max` and narrowed to what each
     /// visit returns, until one returns `None`: through the hierarchy, or
-    /// (without it) every object in turn.
+    /// (without it, or for at most [`SCAN_MOST_OBJECTS`]) every object in
+    /// turn.
     fn visit_objects(
         &self,
         ray: &Ray,
@@ -354,7 +360,7 @@ impl World {
         counters: &mut Counters,
         mut visit: impl FnMut(u32, f64) -> Option<f64>,
     ) {
-        if hierarchy {
+        if hierarchy && self.object_count() > SCAN_MOST_OBJECTS {
             return self.bvh.traverse(ray, t_min, t_max, counters, visit);
         }
         let mut far = t_max;
