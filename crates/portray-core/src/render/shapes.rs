@@ -4,7 +4,7 @@
 use smallvec::SmallVec;
 
 use super::csg::{Crossing, Face, Span, Spans};
-use crate::geometry::Vector3;
+use crate::geometry::{Affine3, Vector3};
 use crate::scene::Shape;
 
 /// The spans of the line `origin + t direction` (LCS; `direction` need not
@@ -166,6 +166,53 @@ pub fn sphere_span(primitive: u32, origin: Vector3, direction: Vector3) -> Optio
         [direction.x, direction.y, direction.z],
     )?;
     single_span(primitive, (t0, Face::Quadric), (t1, Face::Quadric))
+}
+
+/// A sphere placed by a rotation, a uniform scale and a translation: a ball
+/// in world space, met without taking the ray into the sphere's
+/// coordinates (two matrix products and two divisions fewer a test).
+#[derive(Clone, Copy, Debug)]
+pub struct Ball {
+    pub centre: Vector3,
+    pub radius_squared: f64,
+}
+
+impl Ball {
+    /// The ball a unit sphere placed by `world_from_object` is, if the
+    /// placement is a similarity (its axes orthogonal and of one length, to
+    /// within a few ulps), else `None` (an ellipsoid).
+    pub fn of_placement(world_from_object: &Affine3) -> Option<Ball> {
+        let axes = [0, 1, 2].map(|index| world_from_object.axis(index));
+        let length_squared = axes[0].dot(axes[0]);
+        let tolerance = 8.0 * f64::EPSILON * length_squared;
+        let similar = (axes[1].dot(axes[1]) - length_squared).abs() <= tolerance
+            && (axes[2].dot(axes[2]) - length_squared).abs() <= tolerance
+            && axes[0].dot(axes[1]).abs() <= tolerance
+            && axes[0].dot(axes[2]).abs() <= tolerance
+            && axes[1].dot(axes[2]).abs() <= tolerance;
+        (similar && length_squared > 0.0 && length_squared.is_finite()).then(|| Ball {
+            centre: world_from_object.offset(),
+            radius_squared: length_squared,
+        })
+    }
+
+    /// `sphere_span` in world space, for a ray with a unit `direction`.
+    #[inline]
+    pub fn span(&self, primitive: u32, origin: Vector3, direction: Vector3) -> Option<Span> {
+        let offset = origin - self.centre;
+        let t_closest = -offset.dot(direction);
+        let foot = offset + direction * t_closest;
+        let half_squared = self.radius_squared - foot.dot(foot);
+        if half_squared <= 0.0 {
+            return None;
+        }
+        let half = half_squared.sqrt();
+        single_span(
+            primitive,
+            (t_closest - half, Face::Quadric),
+            (t_closest + half, Face::Quadric),
+        )
+    }
 }
 
 /// Where the line is within the unit ball (2 or 3 dimensions), found from
@@ -355,5 +402,82 @@ mod tests {
             }
         }
         assert!(met > 50_000, "{met}");
+    }
+
+    #[test]
+    fn a_ball_is_found_only_for_undistorted_spheres() {
+        let placement = |scale: Vector3| {
+            Affine3::instance(
+                Vector3::new(3.0, -2.0, 1e6),
+                scale,
+                Vector3::new(31.0, 47.0, 112.0),
+            )
+        };
+        let ball = Ball::of_placement(&placement(Vector3::new(2.5, 2.5, 2.5))).unwrap();
+        assert!((ball.radius_squared - 6.25).abs() < 1e-12);
+        assert_eq!(ball.centre, Vector3::new(3.0, -2.0, 1e6));
+        assert!(Ball::of_placement(&placement(Vector3::new(2.5, 2.5, 2.6))).is_none());
+        assert!(Ball::of_placement(&placement(Vector3::new(2.5, -2.5, 2.5))).is_some());
+    }
+
+    /// A ball's world-space span is its sphere's span in the sphere's own
+    /// coordinates, over random placements from 1e-6 to 1e6 and rays that
+    /// pass through, graze and miss.
+    #[test]
+    fn a_ball_meets_rays_as_its_sphere_does() {
+        let mut random = Random(0x5eed_ba11);
+        let mut compared = 0;
+        let point = |random: &mut Random, spread: f64| {
+            Vector3::new(
+                random.within(-spread, spread),
+                random.within(-spread, spread),
+                random.within(-spread, spread),
+            )
+        };
+        for _ in 0..20_000 {
+            let scale = 10f64.powf(random.within(-6.0, 6.0));
+            let at = point(&mut random, 1.0) * (scale * 10f64.powf(random.within(0.0, 3.0)));
+            let rotation = point(&mut random, 360.0);
+            let world_from_object =
+                Affine3::instance(at, Vector3::new(scale, scale, scale), rotation);
+            let object_from_world = world_from_object.inverse().unwrap();
+            let ball = Ball::of_placement(&world_from_object).unwrap();
+            let origin = at + point(&mut random, 5.0) * scale;
+            let toward = at + point(&mut random, 1.2) * scale;
+            let direction = (toward - origin) * (1.0 / (toward - origin).length());
+            let world = ball.span(7, origin, direction);
+            let local = sphere_span(
+                7,
+                object_from_world.apply_point(origin),
+                object_from_world.apply_vector(direction),
+            );
+            match (world, local) {
+                (Some(world), Some(local)) => {
+                    compared += 1;
+                    // The ends agree to a small multiple of the numbers' ulps,
+                    // but where the ray only grazes (the roots are then
+                    // ill-conditioned in any coordinates).
+                    let size = (origin - at).length() + scale;
+                    let half = 0.5 * (local.exit.t - local.enter.t);
+                    if half > 1e-3 * scale {
+                        let tolerance = 1e-12 * size * (scale / half).max(1.0);
+                        assert!((world.enter.t - local.enter.t).abs() <= tolerance);
+                        assert!((world.exit.t - local.exit.t).abs() <= tolerance);
+                    }
+                    assert_eq!(world.enter.primitive, 7);
+                    assert!(world.enter.face == Face::Quadric && !world.exit.flipped);
+                }
+                (None, None) => {}
+                (world, local) => {
+                    // Only a grazing ray may meet the one and miss the other.
+                    let span = world.or(local).unwrap();
+                    assert!(
+                        span.exit.t - span.enter.t <= 1e-5 * scale,
+                        "{world:?} {local:?}"
+                    );
+                }
+            }
+        }
+        assert!(compared > 5_000, "{compared}");
     }
 }

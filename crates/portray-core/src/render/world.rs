@@ -6,7 +6,7 @@ use smallvec::SmallVec;
 use super::bvh::Bvh;
 use super::csg::{clip, clip_one, combine, Crossing, Span, Spans};
 use super::ray::Ray;
-use super::shapes::{convex_span, outward_normal, shape_spans};
+use super::shapes::{convex_span, outward_normal, shape_spans, Ball};
 use super::statistics::Counters;
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::scene::{CsgNode, CsgOperator, Scene, Shape};
@@ -26,6 +26,8 @@ pub struct WorldPrimitive {
     pub shape: Shape,
     pub material: u32,
     pub object_from_world: Affine3,
+    /// A sphere placed without distortion, as a ball in world space.
+    pub ball: Option<Ball>,
 }
 
 enum Node {
@@ -132,6 +134,9 @@ impl World {
                     shape: primitive.shape,
                     material: primitive.material as u32,
                     object_from_world: primitive.object_from_world,
+                    ball: (primitive.shape == Shape::Sphere)
+                        .then(|| Ball::of_placement(&primitive.world_from_object))
+                        .flatten(),
                 });
                 self.nodes.push(Node::Leaf(primitive_index));
             }
@@ -190,6 +195,35 @@ impl World {
         (primitive != u32::MAX).then_some(primitive)
     }
 
+    /// The span of the ray inside a primitive, found without a list where
+    /// `convex_span` finds it: in world space for a ball.
+    #[inline]
+    fn primitive_convex_span(&self, primitive: u32, ray: &Ray) -> Option<Option<Span>> {
+        let primitive_data = &self.primitives[primitive as usize];
+        if let Some(ball) = &primitive_data.ball {
+            return Some(ball.span(primitive, ray.origin, ray.direction));
+        }
+        let transform = &primitive_data.object_from_world;
+        convex_span(
+            primitive_data.shape,
+            primitive,
+            transform.apply_point(ray.origin),
+            transform.apply_vector(ray.direction),
+        )
+    }
+
+    /// The spans of the ray inside `primitive`, in the primitive's coordinates.
+    fn primitive_spans(&self, primitive: u32, ray: &Ray) -> Spans {
+        let primitive_data = &self.primitives[primitive as usize];
+        let transform = &primitive_data.object_from_world;
+        shape_spans(
+            primitive_data.shape,
+            primitive,
+            transform.apply_point(ray.origin),
+            transform.apply_vector(ray.direction),
+        )
+    }
+
     /// Whether the ray crosses a surface of the single primitive
     /// `primitive` in `(t_min, t_max)`: the any-hit test of shadow rays.
     #[inline]
@@ -201,18 +235,10 @@ impl World {
                 && span.enter.t < t_max
                 && (span.enter.t > t_min || span.exit.t < t_max)
         };
-        let primitive_data = &self.primitives[primitive as usize];
-        let transform = &primitive_data.object_from_world;
-        let (origin, direction) = (
-            transform.apply_point(ray.origin),
-            transform.apply_vector(ray.direction),
-        );
-        match convex_span(primitive_data.shape, primitive, origin, direction) {
+        match self.primitive_convex_span(primitive, ray) {
             // One span at most: no list.
             Some(span) => span.is_some_and(|span| meets(&span)),
-            None => shape_spans(primitive_data.shape, primitive, origin, direction)
-                .iter()
-                .any(meets),
+            None => self.primitive_spans(primitive, ray).iter().any(meets),
         }
     }
 
@@ -230,15 +256,9 @@ impl World {
             return first_crossing(object, &self.object_spans(object, ray, t_min, t_max));
         };
         ray.clip_to_box(&self.object_bounds[object as usize], t_min, t_max)?;
-        let primitive_data = &self.primitives[primitive as usize];
-        let transform = &primitive_data.object_from_world;
-        let (origin, direction) = (
-            transform.apply_point(ray.origin),
-            transform.apply_vector(ray.direction),
-        );
         let spans;
         let single_span;
-        let span = match convex_span(primitive_data.shape, primitive, origin, direction) {
+        let span = match self.primitive_convex_span(primitive, ray) {
             // Most objects of big scenes, and floors and walls: one span at
             // most, no list.
             Some(span) => {
@@ -247,7 +267,7 @@ impl World {
                     .then_some(&single_span)?
             }
             None => {
-                spans = shape_spans(primitive_data.shape, primitive, origin, direction);
+                spans = self.primitive_spans(primitive, ray);
                 spans
                     .iter()
                     .find(|span| span.exit.t > t_min && span.enter.t < t_max)?
@@ -279,13 +299,7 @@ impl World {
         }
         match &self.nodes[node as usize] {
             Node::Leaf(primitive) => {
-                let primitive_data = &self.primitives[*primitive as usize];
-                let transform = &primitive_data.object_from_world;
-                let (origin, direction) = (
-                    transform.apply_point(ray.origin),
-                    transform.apply_vector(ray.direction),
-                );
-                match convex_span(primitive_data.shape, *primitive, origin, direction) {
+                match self.primitive_convex_span(*primitive, ray) {
                     // One span at most: no list to build and clip.
                     Some(span) => {
                         let mut spans = Spans::new();
@@ -295,8 +309,7 @@ impl World {
                         spans
                     }
                     None => {
-                        let mut spans =
-                            shape_spans(primitive_data.shape, *primitive, origin, direction);
+                        let mut spans = self.primitive_spans(*primitive, ray);
                         clip(&mut spans, t_min, t_max);
                         spans
                     }
