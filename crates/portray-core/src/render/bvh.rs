@@ -196,8 +196,10 @@ impl Bvh {
         let origin = [ray.origin.x, ray.origin.y, ray.origin.z];
         let inverse = ray.finite_inverse_direction();
         let mut stack: SmallVec<[(Child, f64); 64]> = SmallVec::new();
-        stack.push((Child { first: 0, count: 0 }, t_min));
-        while let Some((child, entry)) = stack.pop() {
+        // The nearest child hit is opened next without a trip through the
+        // stack; the order is the stack's all the same.
+        let mut next = Some((Child { first: 0, count: 0 }, t_min));
+        while let Some((child, entry)) = next.take().or_else(|| stack.pop()) {
             if entry > t_far {
                 continue;
             }
@@ -214,7 +216,7 @@ impl Bvh {
             }
             let node = &self.wide[child.first as usize];
             let (near, far) = slabs(node, &origin, &inverse, t_min, t_far);
-            // Push the hit children farthest first, so the nearest is on top:
+            // Push the hit children farthest first, the nearest last or next:
             // an insertion sort of at most four, by entry distance.
             let mut hits = [(0.0, 0usize); WIDTH];
             let mut count = 0;
@@ -231,8 +233,11 @@ impl Bvh {
             }
             counters.boxes_tested += u64::from(node.child_count);
             counters.boxes_missed += u64::from(node.child_count) - count as u64;
-            for &(distance, slot) in &hits[..count] {
-                stack.push((node.children[slot], distance));
+            if let Some((&(distance, slot), farther)) = hits[..count].split_last() {
+                for &(distance, slot) in farther {
+                    stack.push((node.children[slot], distance));
+                }
+                next = Some((node.children[slot], distance));
             }
         }
     }
