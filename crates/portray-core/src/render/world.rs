@@ -203,22 +203,26 @@ impl World {
         if let Some(ball) = &primitive_data.ball {
             return Some(ball.span(primitive, ray.origin, ray.direction));
         }
-        let transform = &primitive_data.object_from_world;
-        convex_span(
-            primitive_data.shape,
-            primitive,
-            transform.apply_point(ray.origin),
-            transform.apply_vector(ray.direction),
-        )
+        let (origin, direction) = self.local_ray(primitive, ray);
+        convex_span(primitive_data.shape, primitive, origin, direction)
     }
 
     /// The spans of the ray inside `primitive`, in the primitive's coordinates.
     fn primitive_spans(&self, primitive: u32, ray: &Ray) -> Spans {
-        let primitive_data = &self.primitives[primitive as usize];
-        let transform = &primitive_data.object_from_world;
+        let (origin, direction) = self.local_ray(primitive, ray);
         shape_spans(
-            primitive_data.shape,
+            self.primitives[primitive as usize].shape,
             primitive,
+            origin,
+            direction,
+        )
+    }
+
+    /// The ray's origin and direction in `primitive`'s coordinates.
+    #[inline]
+    fn local_ray(&self, primitive: u32, ray: &Ray) -> (Vector3, Vector3) {
+        let transform = &self.primitives[primitive as usize].object_from_world;
+        (
             transform.apply_point(ray.origin),
             transform.apply_vector(ray.direction),
         )
