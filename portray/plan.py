@@ -192,7 +192,7 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
                 else "tested one by one, each by its box first (a hierarchy over at most "
                 f"{_core.SCAN_MOST_OBJECTS} objects is one four-wide node, and only adds work)"
             )
-            + _light_buffers(compiled, lights),
+            + _buffers(compiled, lights, settings.without),
         ),
     ]
     return RenderPlan(
@@ -226,31 +226,53 @@ def _primary_rays(settings: RenderSettings) -> tuple[int, int]:
     return low, high
 
 
-def _light_buffers(compiled: _core.CompiledScene, lights: list[dict[str, Any]]) -> str:
-    """What the plan says of the light buffers the tracer builds: one for
-    each point or spot light that casts shadows (the first
-    ``LIGHT_BUFFER_MOST_LIGHTS``), in scenes of at most
-    ``LIGHT_BUFFER_MOST_OBJECTS`` objects."""
-    buffered = sum(not light["fill"] and light["kind"] != "beam" for light in lights)
-    if not buffered:
-        return ""
-    if compiled.object_count > _core.LIGHT_BUFFER_MOST_OBJECTS:
-        return (
-            f"; no light buffers (more than {_core.LIGHT_BUFFER_MOST_OBJECTS:,} objects: "
-            "shadow rays walk the hierarchy)"
+def _buffers(
+    compiled: _core.CompiledScene, lights: list[dict[str, Any]], without: tuple[str, ...]
+) -> str:
+    """What the plan says of the buffers the tracer builds: a camera buffer
+    for the primary rays wherever the hierarchy is walked; for shadow rays,
+    one light buffer for each point or spot light that casts shadows (in
+    scenes of at most ``LIGHT_BUFFER_MOST_OBJECTS`` objects) and one beam
+    buffer for each beam, the first ``LIGHT_BUFFER_MOST_LIGHTS`` of them."""
+    parts = []
+    if compiled.object_count > _core.SCAN_MOST_OBJECTS and "camera-buffer" not in without:
+        parts.append(
+            "; primary rays test only the objects of their cell of a camera buffer "
+            "(each cell of the image lists the objects whose boxes show there)"
         )
-    side = _core.LIGHT_BUFFER_RESOLUTION
+    if "light-buffer" in without or not compiled.object_count:
+        return "".join(parts)
+    many = compiled.object_count > _core.LIGHT_BUFFER_MOST_OBJECTS
+    shadowing = [light for light in lights if not light["fill"]]
+    if many and any(light["kind"] != "beam" for light in shadowing):
+        parts.append(
+            f"; no light buffers for point or spot lights (more than "
+            f"{_core.LIGHT_BUFFER_MOST_OBJECTS:,} objects: their shadow rays walk the hierarchy)"
+        )
+    # As the tracer takes them: the first LIGHT_BUFFER_MOST_LIGHTS in order.
     most = _core.LIGHT_BUFFER_MOST_LIGHTS
-    beyond = (
-        f" (the first {most:,}; the other {buffered - most:,} walk the hierarchy)"
-        if buffered > most
-        else ""
-    )
-    return (
-        f"; a light buffer of 6 x {side} x {side} direction cells for each of "
-        f"{min(buffered, most)} point or spot light(s){beyond}: shadow rays test only their "
-        "cell's objects"
-    )
+    buffered = [light for light in shadowing if light["kind"] == "beam" or not many]
+    beams = sum(light["kind"] == "beam" for light in buffered[:most])
+    points = min(len(buffered), most) - beams
+    if len(buffered) > most:
+        parts.append(
+            f"; buffers for the first {most:,} of {len(buffered):,} lights that could take one "
+            "(the others walk the hierarchy)"
+        )
+    if points:
+        side = _core.LIGHT_BUFFER_RESOLUTION
+        parts.append(
+            f"; a light buffer of 6 x {side} x {side} direction cells for each of "
+            f"{points} point or spot light(s)"
+        )
+    if beams:
+        parts.append(
+            f"; a beam buffer across each of {beams} beam(s), its cells listing "
+            "the objects in their column along the beam"
+        )
+    if points or beams:
+        parts.append(": shadow rays test only their cell's objects")
+    return "".join(parts)
 
 
 def explain_counters(counters: dict[str, int], seconds: float) -> str:
@@ -264,6 +286,7 @@ def explain_counters(counters: dict[str, int], seconds: float) -> str:
         ("boxes_missed", "bounding boxes missed (their contents never looked at)"),
         ("objects_tested", "objects intersected"),
         ("light_buffered", "shadow rays answered from a light buffer (no hierarchy walk)"),
+        ("camera_buffered", "primary rays answered from the camera buffer (no hierarchy walk)"),
         ("convex_skipped", "shadow rays not testing the convex primitive they leave"),
         ("refined_pixels", "pixels refined by supersampling"),
         ("depth_culled", "secondary rays not traced (adaptive depth control, depth limit)"),

@@ -41,6 +41,7 @@ EXACT = [
     "hierarchy",
     "shadow-cache",
     "light-buffer",
+    "camera-buffer",
     "convex-exit",
     "lights-behind",
     "spot-cones",
@@ -117,6 +118,66 @@ def test_the_light_buffer_changes_nothing_near_and_inside_objects() -> None:
     assert taken.xyz[..., 1].max() > 0.05 * taken.white[1]
     np.testing.assert_array_equal(taken.xyz, left.xyz)
     np.testing.assert_array_equal(render(shell).xyz, left.xyz)
+
+
+def crowd() -> str:
+    """Forty objects under two beams and a point light: a floor reaching
+    behind the camera (in every cell of the camera buffer), a glass sphere
+    around the camera and one among the others (whose cells defer to the
+    hierarchy), CSG objects, and spheres and blocks on a grid, some nearly
+    touching and one a hair from a beam's column of another."""
+    lines = [
+        "camera at (0, 150, 700)",
+        "target at (0, 50, 0)",
+        "ambient intensity 0.1 white",
+        "light beam intensity 0.8 white at (1, 2, 1) toward (0, 0, 0)",
+        "light beam intensity 0.5 light blue at (-2, 1, 0.5) toward (0, 0, 0)",
+        "light point intensity 1e5 light yellow at (0, 400, 300)",
+        "object is dull medium gray block at (0, -10, 0) scale (3000, 10, 3000)",
+        "object is smoothest shiniest trans(300, 1.5) white sphere at (0, 150, 700)"
+        " scale (20, 20, 20)",
+        "object is smoothest shiniest trans(300, 1.5) white sphere at (40, 60, 100)"
+        " scale (30, 30, 30)",
+        "object is (dull white sphere at (-200, 60, 0) scale (60, 60, 60)"
+        " - dull white block at (-200, 100, 0) scale (40, 40, 80))",
+        "object is shiny light red block at (200, 40, -50) scale (40, 40, 40)"
+        " & shiny light red sphere at (200, 40, -50) scale (50, 50, 50)",
+    ]
+    for row in range(5):
+        for column in range(7):
+            x, z = column * 70 - 210, row * 70 - 300
+            shape = "sphere" if (row + column) % 2 else "block"
+            lines.append(
+                f"object is shiny smooth light moderate blue {shape} at ({x}, 25, {z}) "
+                f"scale (25.000001, 25, 25)"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def test_the_camera_and_beam_buffers_change_nothing() -> None:
+    compiled = _core.compile_text(crowd(), "crowd.scn", ".")
+    assert compiled.object_count > _core.SCAN_MOST_OBJECTS
+    taken = render(compiled, "shadow-cache")
+    # Some primary rays answered from the camera buffer, some (those whose
+    # cells list too many objects) from the hierarchy; shadow rays toward
+    # the beams from the beam buffer, but not in the columns of the glass.
+    assert 0.5 * taken.counters["primary_rays"] < taken.counters["camera_buffered"]
+    assert 0.3 * taken.counters["shadow_rays"] < taken.counters["light_buffered"]
+    assert taken.counters["light_buffered"] < taken.counters["shadow_rays"]
+    for without in (["camera-buffer"], ["light-buffer"], ["camera-buffer", "light-buffer"]):
+        left = render(compiled, "shadow-cache", *without)
+        np.testing.assert_array_equal(taken.xyz, left.xyz, err_msg=str(without))
+    assert render(compiled, "camera-buffer").counters["camera_buffered"] == 0
+    described = plan_for(compiled, RenderSettings()).describe()
+    assert "camera buffer" in described and "a beam buffer across each of 2 beam(s)" in described
+
+
+def test_a_region_takes_the_camera_buffer_of_its_own_pixels() -> None:
+    compiled = _core.compile_text(crowd(), "crowd.scn", ".")
+    settings = RenderSettings(width=64, height=48)
+    whole = render_compiled(compiled, settings).xyz
+    part = render_compiled(compiled, replace(settings, region=(13, 7, 30, 25)))
+    np.testing.assert_array_equal(part.xyz, whole[7:32, 13:43])
 
 
 def test_lights_beyond_the_buffered_ones_walk_the_hierarchy() -> None:

@@ -122,6 +122,7 @@ pub fn render<'py>(
         ("fill_unshadowed", c.fill_unshadowed),
         ("convex_skipped", c.convex_skipped),
         ("light_buffered", c.light_buffered),
+        ("camera_buffered", c.camera_buffered),
         ("boxes_tested", c.boxes_tested),
         ("boxes_missed", c.boxes_missed),
         ("objects_tested", c.objects_tested),

@@ -72,6 +72,40 @@ impl Bounds3 {
         corner.map(f64::abs).fold(0.0, f64::max)
     }
 
+    /// The eight corners, `min` first and `max` last.
+    pub fn corners(&self) -> [Vector3; 8] {
+        std::array::from_fn(|corner| {
+            Vector3::new(
+                if corner & 1 == 0 {
+                    self.min.x
+                } else {
+                    self.max.x
+                },
+                if corner & 2 == 0 {
+                    self.min.y
+                } else {
+                    self.max.y
+                },
+                if corner & 4 == 0 {
+                    self.min.z
+                } else {
+                    self.max.z
+                },
+            )
+        })
+    }
+
+    /// The distance from `point` to the nearest point of the box (0 inside).
+    pub fn distance_to(&self, point: Vector3) -> f64 {
+        let gap = |low: f64, high: f64, at: f64| (low - at).max(at - high).max(0.0);
+        let (x, y, z) = (
+            gap(self.min.x, self.max.x, point.x),
+            gap(self.min.y, self.max.y, point.y),
+            gap(self.min.z, self.max.z, point.z),
+        );
+        (x * x + y * y + z * z).sqrt()
+    }
+
     pub fn to_array(&self) -> [f64; 6] {
         [
             self.min.x, self.min.y, self.min.z, self.max.x, self.max.y, self.max.z,
@@ -124,5 +158,15 @@ mod tests {
             Vector3::new(0.0, 0.0, 4.0),
         );
         assert_eq!(bounds.to_array(), [0.0, -3.0, -4.0, 0.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn corners_and_distances() {
+        let a = Bounds3::new(Vector3::ZERO, Vector3::new(1.0, 2.0, 3.0));
+        let corners = a.corners();
+        assert_eq!((corners[0], corners[7]), (a.min, a.max));
+        assert_eq!(corners[5], Vector3::new(1.0, 0.0, 3.0));
+        assert_eq!(a.distance_to(Vector3::new(0.5, 1.0, 1.0)), 0.0);
+        assert_eq!(a.distance_to(Vector3::new(4.0, 6.0, 1.0)), 5.0);
     }
 }

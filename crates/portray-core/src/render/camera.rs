@@ -55,6 +55,29 @@ impl PinholeCamera {
     pub fn position(&self) -> Vector3 {
         self.position
     }
+
+    /// `point` in the camera's frame: how far it lies to the right of the
+    /// camera, above it and in front of it.
+    #[inline]
+    pub fn frame_coordinates(&self, point: Vector3) -> [f64; 3] {
+        let relative = point - self.position;
+        [
+            relative.dot(self.right),
+            relative.dot(self.up),
+            relative.dot(self.forward),
+        ]
+    }
+
+    /// Where a point whose frame coordinates are `(right, up, depth)` shows
+    /// in the image, in pixels as [`PinholeCamera::ray`] takes them, from
+    /// its slopes `right / depth` and `up / depth`.
+    #[inline]
+    pub fn image_position(&self, right_slope: f64, up_slope: f64) -> (f64, f64) {
+        (
+            (self.focal_length * right_slope / self.film_width + 0.5) * self.width,
+            (0.5 - self.focal_length * up_slope / self.film_height) * self.height,
+        )
+    }
 }
 
 fn normalize(vector: Vector3) -> Vector3 {
@@ -97,5 +120,22 @@ mod tests {
         };
         let pinhole = PinholeCamera::new(&camera, 64, 64);
         assert!(pinhole.ray(64.0, 32.0).direction.x > 0.0);
+    }
+
+    #[test]
+    fn a_point_on_a_ray_shows_where_the_ray_was_aimed() {
+        let camera = Camera {
+            position: Vector3::new(3.0, -2.0, 7.0),
+            target: Vector3::new(-1.0, 0.5, 0.0),
+            focal_length: 35.0,
+        };
+        let pinhole = PinholeCamera::new(&camera, 320, 200);
+        for (x, y) in [(0.0, 0.0), (320.0, 200.0), (17.25, 150.5), (160.0, 100.0)] {
+            let ray = pinhole.ray(x, y);
+            let [right, up, depth] = pinhole.frame_coordinates(ray.at(12.5));
+            assert!(depth > 0.0);
+            let (shown_x, shown_y) = pinhole.image_position(right / depth, up / depth);
+            assert!((shown_x - x).abs() < 1e-9 && (shown_y - y).abs() < 1e-9);
+        }
     }
 }

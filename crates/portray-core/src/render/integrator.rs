@@ -3,6 +3,9 @@
 
 use smallvec::SmallVec;
 
+use super::beam_buffer::BeamBuffer;
+use super::camera::PinholeCamera;
+use super::camera_buffer::CameraBuffer;
 use super::csg::{Crossing, Span};
 use super::direct::{light_at, LightGeometry, SurfacePoint};
 use super::light_buffer::{Candidate, LightBuffer};
@@ -12,7 +15,8 @@ use super::ray::Ray;
 use super::shortcuts::Shortcuts;
 use super::spectrum::Spectrum;
 use super::statistics::Counters;
-use super::world::{ObjectCrossing, World};
+use super::world::{ObjectCrossing, Objects, World, SCAN_MOST_OBJECTS};
+use super::Region;
 use crate::geometry::Vector3;
 
 /// Transparent bodies the ray is inside: (object, material), innermost last.
@@ -51,25 +55,49 @@ pub struct Integrator<'a, const N: usize> {
     pub shortcuts: Shortcuts,
     /// Each light's buffer of shadow-ray candidates (point and spot
     /// lights that cast shadows), built by [`light_buffers`].
-    pub light_buffers: Vec<Option<LightBuffer>>,
+    pub light_buffers: Vec<Option<ShadowBuffer>>,
+    /// The primary rays' buffer of candidate objects, built by
+    /// [`camera_buffer`].
+    pub camera_buffer: Option<CameraBuffer>,
 }
 
-/// The light buffer of each light that casts shadows from a point (point
-/// and spot lights; beams come from no point, fill lights cast none), built
-/// on the render's threads.
+/// The camera buffer of a render's primary rays, in scenes whose objects
+/// are too many to test one by one.
+pub fn camera_buffer(
+    world: &World,
+    camera: &PinholeCamera,
+    region: Region,
+    shortcuts: Shortcuts,
+) -> Option<CameraBuffer> {
+    (shortcuts.camera_buffer && world.object_count() > SCAN_MOST_OBJECTS)
+        .then(|| CameraBuffer::new(camera, region, &world.object_bounds, world.magnitude))
+}
+
+/// A light's buffer of shadow-ray candidates.
+pub enum ShadowBuffer {
+    /// Around a point or spot light: cells of directions from it.
+    Point(LightBuffer),
+    /// Across a beam: cells of the columns along it.
+    Beam(BeamBuffer),
+}
+
+/// The light buffer of each light that casts shadows (point and spot lights
+/// in scenes of at most `light_buffer::MOST_OBJECTS` objects, beams in any;
+/// fill lights cast none), built on the render's threads.
 pub fn light_buffers<const N: usize>(
     world: &World,
     lighting: &Lighting<N>,
     shortcuts: Shortcuts,
-) -> Vec<Option<LightBuffer>> {
+) -> Vec<Option<ShadowBuffer>> {
     use rayon::prelude::*;
     let buffered = |light: &super::materials::RenderLight<N>| {
         shortcuts.light_buffer
             && !light.fill
-            && !matches!(light.shape, LightShape::Beam)
-            && world.object_count() <= super::light_buffer::MOST_OBJECTS
+            && world.object_count() > 0
+            && (matches!(light.shape, LightShape::Beam)
+                || world.object_count() <= super::light_buffer::MOST_OBJECTS)
     };
-    // The first `MOST_LIGHTS` lights that cast shadows from a point.
+    // The first `MOST_LIGHTS` lights that cast shadows.
     let mut taken = 0;
     let chosen: Vec<bool> = lighting
         .lights
@@ -83,28 +111,39 @@ pub fn light_buffers<const N: usize>(
     if taken == 0 {
         return lighting.lights.iter().map(|_| None).collect();
     }
+    let opaque_primitive = |primitive: u32| {
+        let material = world.primitives[primitive as usize].material;
+        lighting.materials[material as usize].transparency.is_none()
+    };
     let opaque: Vec<bool> = (0..world.object_count() as u32)
-        .map(|object| {
-            world.every_primitive(object, |primitive| {
-                let material = world.primitives[primitive as usize].material;
-                lighting.materials[material as usize].transparency.is_none()
-            })
+        .map(|object| match world.single_primitive(object) {
+            Some(primitive) => opaque_primitive(primitive),
+            None => world.every_primitive(object, opaque_primitive),
         })
         .collect();
+    let listable = |object: u32| opaque[object as usize];
     lighting
         .lights
         .par_iter()
         .zip(chosen)
         .map(|(light, chosen)| {
-            chosen.then(|| {
-                let size = light.position.to_array().map(f64::abs);
-                let largest = size[0].max(size[1]).max(size[2]).max(world.magnitude);
-                LightBuffer::new(
-                    light.position,
+            chosen.then(|| match light.shape {
+                LightShape::Beam => ShadowBuffer::Beam(BeamBuffer::new(
+                    -light.axis,
                     &world.object_bounds,
-                    |object| opaque[object as usize],
-                    4.0 * largest,
-                )
+                    listable,
+                    world.magnitude,
+                )),
+                _ => {
+                    let size = light.position.to_array().map(f64::abs);
+                    let largest = size[0].max(size[1]).max(size[2]).max(world.magnitude);
+                    ShadowBuffer::Point(LightBuffer::new(
+                        light.position,
+                        &world.object_bounds,
+                        listable,
+                        4.0 * largest,
+                    ))
+                }
             })
         })
         .collect()
@@ -153,6 +192,7 @@ impl<const N: usize> Integrator<'_, N> {
     /// The radiance arriving along `-ray.direction` at the ray's origin.
     /// `extent` is the size of the object the ray leaves (0 for the camera):
     /// it sets how near a hit may be before it is an echo of that surface.
+    #[inline]
     pub fn radiance(
         &self,
         ray: &Ray,
@@ -162,15 +202,61 @@ impl<const N: usize> Integrator<'_, N> {
         weight: f64,
         trace: &mut TraceState,
     ) -> Spectrum<N> {
-        let lighting = self.lighting;
+        self.radiance_among(ray, self.objects(), media, (extent, depth, weight), trace)
+    }
+
+    /// [`Integrator::radiance`] for the primary ray through image position
+    /// `(x, y)`, which starts at the camera: its camera buffer cell's
+    /// objects are all it can meet.
+    pub fn camera_radiance(
+        &self,
+        ray: &Ray,
+        (x, y): (f64, f64),
+        media: &Media,
+        trace: &mut TraceState,
+    ) -> Spectrum<N> {
+        let listed = self
+            .camera_buffer
+            .as_ref()
+            .and_then(|buffer| Some((buffer.candidates_at(x, y)?, buffer.margin)));
+        let objects = match listed {
+            Some((candidates, margin)) => {
+                trace.counters.camera_buffered += 1;
+                Objects::Listed { candidates, margin }
+            }
+            None => self.objects(),
+        };
+        self.radiance_among(ray, objects, media, (0.0, 0, 1.0), trace)
+    }
+
+    /// How rays that no buffer answers find their objects.
+    fn objects(&self) -> Objects<'static> {
+        if self.shortcuts.hierarchy {
+            Objects::Hierarchy
+        } else {
+            Objects::Every
+        }
+    }
+
+    /// [`Integrator::radiance`] with the ray meeting the objects `objects`
+    /// says.
+    fn radiance_among(
+        &self,
+        ray: &Ray,
+        objects: Objects,
+        media: &Media,
+        (extent, depth, weight): (f64, u32, f64),
+        trace: &mut TraceState,
+    ) -> Spectrum<N> {
         let epsilon = self.world.epsilon(ray.origin, extent);
         let hits = self.world.closest_crossings_counted(
             ray,
             epsilon,
             f64::INFINITY,
-            self.shortcuts.hierarchy,
+            objects,
             &mut trace.counters,
         );
+        let lighting = self.lighting;
         let Some(first) = hits.first() else {
             return lighting.background;
         };
@@ -432,17 +518,27 @@ impl<const N: usize> Integrator<'_, N> {
                 {
                     continue;
                 }
-                let buffered = self.light_buffers[light_index].as_ref().and_then(|buffer| {
-                    let listed = match at.cell {
-                        Some(cell) => buffer.candidates_in(cell)?,
-                        None => buffer.candidates(-to_light)?,
-                    };
-                    Some((listed, buffer.margin))
-                });
+                // The candidates, and how far from the light they may begin.
+                let buffered =
+                    self.light_buffers[light_index]
+                        .as_ref()
+                        .and_then(|buffer| match buffer {
+                            ShadowBuffer::Point(buffer) => {
+                                let listed = match at.cell {
+                                    Some(cell) => buffer.candidates_in(cell)?,
+                                    None => buffer.candidates(-to_light)?,
+                                };
+                                Some((listed, distance + buffer.margin))
+                            }
+                            ShadowBuffer::Beam(buffer) => {
+                                let (listed, depth) = buffer.candidates(point)?;
+                                Some((listed, depth + buffer.margin))
+                            }
+                        });
                 let outcome = match buffered {
-                    Some((listed, margin)) => {
+                    Some((listed, reach)) => {
                         trace.counters.light_buffered += 1;
-                        let within = (spawn, end, distance + margin);
+                        let within = (spawn, end, reach);
                         match self.first_blocker(listed, &shadow, within, skipped, trace) {
                             Some(blocker) => Err(blocker),
                             None => Ok(Spectrum::splat(1.0)),
@@ -628,7 +724,7 @@ impl<const N: usize> Integrator<'_, N> {
         let blocker = self.world.for_each_object_spans(
             ray,
             (t_min, t_max),
-            self.shortcuts.hierarchy,
+            self.objects(),
             counters,
             skipped,
             opaque,

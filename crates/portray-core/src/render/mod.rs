@@ -4,8 +4,11 @@
 //! pixels whose corners disagree. Every ray depends only on its position in
 //! the image, so the result is the same for any thread count or tile size.
 
+mod beam_buffer;
 mod bvh;
 mod camera;
+mod camera_buffer;
+mod cell_grid;
 mod csg;
 mod direct;
 mod integrator;
@@ -347,13 +350,19 @@ fn render_with<const N: usize>(
 ) -> Result<Counters, RenderError> {
     let lighting = Lighting::<N>::new(scene, input);
     let camera = PinholeCamera::new(&scene.camera, settings.width, settings.height);
+    // The buffers of big scenes take milliseconds each: on both threads.
+    let (light_buffers, camera_buffer) = rayon::join(
+        || integrator::light_buffers(world, &lighting, settings.shortcuts),
+        || integrator::camera_buffer(world, &camera, settings.region(), settings.shortcuts),
+    );
     let integrator = Integrator {
         world,
         lighting: &lighting,
         max_depth: settings.max_depth,
         depth_threshold: settings.depth_threshold,
         shortcuts: settings.shortcuts,
-        light_buffers: integrator::light_buffers(world, &lighting, settings.shortcuts),
+        light_buffers,
+        camera_buffer,
     };
     let media = integrator.media_at(camera.position());
 
@@ -443,9 +452,9 @@ impl<const N: usize> Sampler<'_, N> {
     fn sample(&self, x: f64, y: f64, trace: &mut TraceState) -> Xyz {
         trace.counters.primary_rays += 1;
         let ray = self.camera.ray(x, y);
-        let spectrum: Spectrum<N> = self
-            .integrator
-            .radiance(&ray, self.media, 0.0, 0, 1.0, trace);
+        let spectrum: Spectrum<N> =
+            self.integrator
+                .camera_radiance(&ray, (x, y), self.media, trace);
         let xyz = self.integrator.lighting.to_xyz(&spectrum);
         if !xyz.iter().all(|value| value.is_finite()) {
             trace.counters.non_finite_samples += 1;

@@ -15,6 +15,9 @@ pub struct Shortcuts {
     /// A shadow ray toward a point or spot light tests the objects its
     /// direction's cell of the light's buffer lists, not the hierarchy.
     pub light_buffer: bool,
+    /// A primary ray tests the objects its image position's cell of the
+    /// camera buffer lists, not the hierarchy.
+    pub camera_buffer: bool,
     /// A shadow ray leaving a convex primitive on the outside of its
     /// surface does not test that primitive.
     pub convex_exit: bool,
@@ -40,10 +43,11 @@ pub struct Shortcuts {
 
 impl Shortcuts {
     /// Every shortcut's name, as `portray render --without` takes it.
-    pub const NAMES: [&'static str; 11] = [
+    pub const NAMES: [&'static str; 12] = [
         "hierarchy",
         "shadow-cache",
         "light-buffer",
+        "camera-buffer",
         "convex-exit",
         "lights-behind",
         "spot-cones",
@@ -58,6 +62,7 @@ impl Shortcuts {
         hierarchy: true,
         shadow_cache: true,
         light_buffer: true,
+        camera_buffer: true,
         convex_exit: true,
         lights_behind: true,
         spot_cones: true,
@@ -77,6 +82,7 @@ impl Shortcuts {
                 "hierarchy" => &mut shortcuts.hierarchy,
                 "shadow-cache" => &mut shortcuts.shadow_cache,
                 "light-buffer" => &mut shortcuts.light_buffer,
+                "camera-buffer" => &mut shortcuts.camera_buffer,
                 "convex-exit" => &mut shortcuts.convex_exit,
                 "lights-behind" => &mut shortcuts.lights_behind,
                 "spot-cones" => &mut shortcuts.spot_cones,

@@ -26,6 +26,9 @@ pub struct Counters {
     /// Shadow rays that tested the objects of their light buffer cell
     /// rather than walking the hierarchy.
     pub light_buffered: u64,
+    /// Primary rays that tested the objects of their camera buffer cell
+    /// rather than walking the hierarchy.
+    pub camera_buffered: u64,
     /// Bounding boxes tested by the hierarchy's traversals, the ones the
     /// ray missed (whose subtrees were never looked at), and the objects
     /// the traversals handed on to be intersected.
@@ -54,6 +57,7 @@ impl AddAssign for Counters {
         self.fill_unshadowed += other.fill_unshadowed;
         self.convex_skipped += other.convex_skipped;
         self.light_buffered += other.light_buffered;
+        self.camera_buffered += other.camera_buffered;
         self.boxes_tested += other.boxes_tested;
         self.boxes_missed += other.boxes_missed;
         self.objects_tested += other.objects_tested;

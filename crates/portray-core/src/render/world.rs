@@ -5,6 +5,7 @@ use smallvec::SmallVec;
 
 use super::bvh::Bvh;
 use super::csg::{clip, clip_one, combine, Crossing, Span, Spans};
+use super::light_buffer::Candidate;
 use super::ray::Ray;
 use super::shapes::{convex_span, outward_normal, shape_spans, Ball};
 use super::statistics::Counters;
@@ -55,6 +56,22 @@ pub struct World {
     /// The size of the numbers in the scene: the largest coordinate of any
     /// object box or of the camera. Epsilons are relative to it.
     pub magnitude: f64,
+}
+
+/// Which objects a ray's search visits.
+#[derive(Clone, Copy, Debug)]
+pub enum Objects<'a> {
+    /// Those the hierarchy finds (every one, in scenes of at most
+    /// [`SCAN_MOST_OBJECTS`]).
+    Hierarchy,
+    /// Every object in turn.
+    Every,
+    /// These, nearest box first (a camera buffer's cell), while their box
+    /// is no farther than the search's reach by more than `margin`.
+    Listed {
+        candidates: &'a [Candidate],
+        margin: f64,
+    },
 }
 
 /// The first surface an object's solid presents along a ray.
@@ -360,32 +377,52 @@ impl World {
         t_min: f64,
         t_max: f64,
     ) -> SmallVec<[ObjectCrossing; 2]> {
-        self.closest_crossings_counted(ray, t_min, t_max, true, &mut Counters::default())
+        self.closest_crossings_counted(
+            ray,
+            t_min,
+            t_max,
+            Objects::Hierarchy,
+            &mut Counters::default(),
+        )
     }
 
     /// Calls `visit(object, far)` for each object the ray may meet within
     /// `[t_min, far]`, `far` starting at `t_max` and narrowed to what each
-    /// visit returns, until one returns `None`: through the hierarchy, or
-    /// (without it, or for at most [`SCAN_MOST_OBJECTS`]) every object in
-    /// turn.
+    /// visit returns, until one returns `None`: the objects `objects` says.
     fn visit_objects(
         &self,
         ray: &Ray,
         t_min: f64,
         t_max: f64,
-        hierarchy: bool,
+        objects: Objects,
         counters: &mut Counters,
         mut visit: impl FnMut(u32, f64) -> Option<f64>,
     ) {
-        if hierarchy && self.object_count() > SCAN_MOST_OBJECTS {
-            return self.bvh.traverse(ray, t_min, t_max, counters, visit);
-        }
         let mut far = t_max;
-        for object in 0..self.object_count() as u32 {
-            counters.objects_tested += 1;
-            match visit(object, far) {
-                Some(narrowed) => far = narrowed,
-                None => return,
+        match objects {
+            Objects::Hierarchy if self.object_count() > SCAN_MOST_OBJECTS => {
+                self.bvh.traverse(ray, t_min, t_max, counters, visit)
+            }
+            Objects::Hierarchy | Objects::Every => {
+                for object in 0..self.object_count() as u32 {
+                    counters.objects_tested += 1;
+                    match visit(object, far) {
+                        Some(narrowed) => far = narrowed,
+                        None => return,
+                    }
+                }
+            }
+            Objects::Listed { candidates, margin } => {
+                for candidate in candidates {
+                    if candidate.nearest > far + margin {
+                        return;
+                    }
+                    counters.objects_tested += 1;
+                    match visit(candidate.object, far) {
+                        Some(narrowed) => far = narrowed,
+                        None => return,
+                    }
+                }
             }
         }
     }
@@ -396,13 +433,13 @@ impl World {
         ray: &Ray,
         t_min: f64,
         t_max: f64,
-        hierarchy: bool,
+        objects: Objects,
         counters: &mut Counters,
     ) -> SmallVec<[ObjectCrossing; 2]> {
         let mut found: SmallVec<[ObjectCrossing; 2]> = SmallVec::new();
         let mut nearest = t_max;
         let mut cluster = 0.0;
-        self.visit_objects(ray, t_min, t_max, hierarchy, counters, |object, far| {
+        self.visit_objects(ray, t_min, t_max, objects, counters, |object, far| {
             if let Some(crossing) = self.first_object_crossing(object, ray, t_min, far) {
                 let t = crossing.crossing.t;
                 if t <= nearest + cluster {
@@ -417,7 +454,13 @@ impl World {
             }
             Some((nearest + cluster).min(t_max))
         });
-        found.sort_by(|a, b| a.crossing.t.total_cmp(&b.crossing.t));
+        // Ties in object order, whatever order the objects were visited in.
+        found.sort_by(|a, b| {
+            a.crossing
+                .t
+                .total_cmp(&b.crossing.t)
+                .then(a.object.cmp(&b.object))
+        });
         found
     }
 
@@ -432,14 +475,14 @@ impl World {
         &self,
         ray: &Ray,
         (t_min, t_max): (f64, f64),
-        hierarchy: bool,
+        objects: Objects,
         counters: &mut Counters,
         skipped: Option<u32>,
         blocks: impl Fn(u32) -> bool,
         mut visit: impl FnMut(u32, &Spans) -> bool,
     ) -> Option<u32> {
         let mut stopped = None;
-        self.visit_objects(ray, t_min, t_max, hierarchy, counters, |object, far| {
+        self.visit_objects(ray, t_min, t_max, objects, counters, |object, far| {
             if Some(object) == skipped {
                 return Some(far);
             }
