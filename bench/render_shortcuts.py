@@ -30,7 +30,9 @@ SCENES = Path(__file__).parents[1] / "scenes"
 
 # Each shortcut, the scene that exercises it, and what it may change.
 CASES = [
-    ("hierarchy", "spheres-1000", "exact"),
+    ("hierarchy", "mirrors-1000", "exact"),
+    ("camera-buffer", "spheres-1000", "exact"),
+    ("light-buffer", "spheres-1000", "exact"),
     ("shadow-cache", "32-lights", "exact"),
     ("light-buffer", "32-lights", "exact"),
     ("light-buffer", "spotlit", "exact"),
@@ -49,6 +51,9 @@ CASES = [
 def scene_text(name: str) -> tuple[str, str]:
     if name == "spheres-1000":
         return sphere_scene(1000), "."
+    if name == "mirrors-1000":
+        # Mirrors: their reflected rays, which no buffer answers, walk the hierarchy.
+        return sphere_scene(1000).replace("dull smooth", "shiny smoothest"), "."
     if name == "32-lights":
         return many_lights(), "."
     return (SCENES / f"{name}.scn").read_text(), str(SCENES)
@@ -67,10 +72,10 @@ def main() -> None:
     arguments = options.parse_args()
     print(f"machine: {describe_machine()}")
     size = arguments.size
-    # Without the hierarchy every ray tests all 1000 spheres: a smaller picture.
-    sizes = {"spheres-1000": size // 2}
+    # Without the hierarchy every reflected ray tests all 1000 spheres: a smaller picture.
+    sizes = {"mirrors-1000": size // 2}
     print(
-        f"{size}x{size} ({size // 2}x{size // 2} for spheres-1000), default settings, "
+        f"{size}x{size} ({size // 2}x{size // 2} for mirrors-1000), default settings, "
         f"{arguments.runs} alternating runs each, medians"
     )
     for shortcut, scene, may_change in CASES:

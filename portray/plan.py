@@ -187,7 +187,7 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
             True,
             f"{compiled.object_count} object(s), {compiled.primitive_count} primitive(s) "
             + (
-                "in a four-wide bounding volume hierarchy"
+                "in a four-wide bounding volume hierarchy (built only if some ray may walk it)"
                 if compiled.object_count > _core.SCAN_MOST_OBJECTS
                 else "tested one by one, each by its box first (a hierarchy over at most "
                 f"{_core.SCAN_MOST_OBJECTS} objects is one four-wide node, and only adds work)"

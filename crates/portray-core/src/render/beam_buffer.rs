@@ -16,7 +16,7 @@ use super::light_buffer::Candidate;
 use crate::geometry::{Bounds3, Vector3};
 
 /// A cell listing more objects than this leaves its rays to the hierarchy.
-const MOST_CANDIDATES: usize = 8;
+const MOST_CANDIDATES: usize = 24;
 /// About this many cells per object, up to `MOST_CELLS`.
 const CELLS_PER_OBJECT: usize = 4;
 const MOST_CELLS: usize = 1 << 16;
@@ -106,6 +106,11 @@ impl BeamBuffer {
             grid: CellGrid::new(&layout, &footprints, &nearest, listable),
             margin: padding,
         }
+    }
+
+    /// Whether some cell sends its rays to the hierarchy.
+    pub fn defers(&self) -> bool {
+        self.grid.defers
     }
 
     /// The objects that could block a shadow ray from `point` toward the

@@ -71,6 +71,11 @@ impl Bvh {
         Bvh::build_with(bounds, PARALLEL_ITEMS)
     }
 
+    /// As [`Bvh::build`], on the current thread alone.
+    pub fn build_serially(bounds: &[Bounds3]) -> Bvh {
+        Bvh::build_with(bounds, usize::MAX)
+    }
+
     /// As [`Bvh::build`], building subtrees of `parallel_items` or more
     /// items in parallel.
     fn build_with(bounds: &[Bounds3], parallel_items: usize) -> Bvh {
@@ -100,12 +105,6 @@ impl Bvh {
             bvh.nodes = Vec::new();
         }
         bvh
-    }
-
-    /// Items in the order the leaves hold them: neighbours in space are
-    /// neighbours here, so data laid out in this order is cache friendly.
-    pub fn leaf_order(&self) -> &[u32] {
-        &self.order
     }
 
     /// Makes the wide node for binary interior node `index`: its children
@@ -395,6 +394,12 @@ fn choose_split(slice: &mut [Item]) -> (Bounds3, Option<usize>) {
     if width <= 0.0 {
         return (node_bounds, None);
     }
+    if slice.len() <= EXACT_ITEMS {
+        return (
+            node_bounds,
+            exact_split(slice, &node_bounds, |item| component(item.centre)),
+        );
+    }
     // Bin the centroids and pick the split of least surface-area cost.
     let bins_per_unit = BINS as f64 / width;
     let bin_of =
@@ -444,6 +449,48 @@ fn choose_split(slice: &mut [Item]) -> (Bounds3, Option<usize>) {
         middle = slice.len() / 2;
     }
     (node_bounds, Some(middle))
+}
+
+/// Nodes of at most this many items are split by sorting their items:
+/// every split is priced, at less cost than setting up the bins.
+const EXACT_ITEMS: usize = 12;
+
+/// Where [`choose_split`] splits a node of at most [`EXACT_ITEMS`] items
+/// (or `None` for a leaf): sorted along the axis by `key`, every split
+/// between neighbours priced.
+fn exact_split(
+    slice: &mut [Item],
+    node_bounds: &Bounds3,
+    key: impl Fn(&Item) -> f64,
+) -> Option<usize> {
+    // By insertion: the runs are short, and ties keep their order.
+    for next in 1..slice.len() {
+        let mut at = next;
+        while at > 0 && key(&slice[at]) < key(&slice[at - 1]) {
+            slice.swap(at, at - 1);
+            at -= 1;
+        }
+    }
+    let count = slice.len();
+    let mut right_areas = [0.0; EXACT_ITEMS];
+    let mut running = Bounds3::EMPTY;
+    for index in (1..count).rev() {
+        running = merge(&running, &slice[index].bounds);
+        right_areas[index] = area(&running);
+    }
+    let mut best = (f64::INFINITY, 0);
+    let mut running = Bounds3::EMPTY;
+    for index in 1..count {
+        running = merge(&running, &slice[index - 1].bounds);
+        let cost = area(&running) * index as f64 + right_areas[index] * (count - index) as f64;
+        if cost < best.0 {
+            best = (cost, index);
+        }
+    }
+    if best.0 >= area(node_bounds) * count as f64 && count <= 8 {
+        return None;
+    }
+    Some(best.1)
 }
 
 /// The near and far ends of `[t_min, t_max]` within each child box of

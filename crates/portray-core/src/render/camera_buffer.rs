@@ -77,6 +77,11 @@ impl CameraBuffer {
         }
     }
 
+    /// Whether some cell sends its rays to the hierarchy.
+    pub fn defers(&self) -> bool {
+        self.grid.defers
+    }
+
     /// The objects, nearest box first, that the primary ray through image
     /// position `(x, y)` could meet, or `None` when it must walk the
     /// hierarchy.

@@ -48,6 +48,8 @@ pub struct CellGrid {
     cells: Vec<(u32, u32)>,
     /// Each cell's objects.
     candidates: Vec<Candidate>,
+    /// Whether some cell sends its rays to the hierarchy.
+    pub defers: bool,
 }
 
 impl CellGrid {
@@ -82,6 +84,7 @@ impl CellGrid {
                 rows: count(layout.size[1]),
                 cells: Vec::new(),
                 candidates: Vec::new(),
+                defers: false,
             };
             let rectangles: Vec<(u32, Rectangle)> = (0..footprints.len() as u32)
                 .filter_map(|object| Some((object, grid.rectangle(&footprints[object as usize])?)))
@@ -157,6 +160,7 @@ impl CellGrid {
                 }
             }
         }
+        grid.defers = cells.contains(&HIERARCHY);
         grid.cells = cells;
         grid.candidates = candidates;
         grid
@@ -287,6 +291,7 @@ mod tests {
         // Three objects in a cell (two cells): more than two, so the hierarchy.
         assert_eq!(objects(1.95, 0.1), None);
         assert_eq!(grid.cell_counts(), (100, 2));
+        assert!(grid.defers);
         let opaque = CellGrid::new(&layout, &footprints, &[3.0, 5.0, 0.0, 1.0], |o| o != 0);
         assert_eq!(opaque.candidates_at(0.7, 1.2), None);
         assert!(opaque.candidates_at(5.0, 5.0).is_some());
@@ -305,6 +310,7 @@ mod tests {
         let grid = CellGrid::new(&layout, &everywhere, &[0.0; 100], |_| true);
         // Every footprint in every cell: only one cell keeps within the entries.
         assert_eq!(grid.cell_counts(), (1, 0));
+        assert!(!grid.defers);
         assert_eq!(grid.candidates_at(50.0, 50.0).map(<[_]>::len), Some(100));
     }
 }

@@ -229,6 +229,34 @@ impl<const N: usize> Integrator<'_, N> {
         self.radiance_among(ray, objects, media, (0.0, 0, 1.0), trace)
     }
 
+    /// Whether some ray of the render may walk the hierarchy (a ray that
+    /// no buffer answers, in a scene of more objects than are tested one
+    /// by one): if none can, the render need not build it.
+    pub fn may_walk_hierarchy(&self) -> bool {
+        if !self.shortcuts.hierarchy || self.world.object_count() <= SCAN_MOST_OBJECTS {
+            return false;
+        }
+        let secondary = self
+            .lighting
+            .materials
+            .iter()
+            .any(|material| material.mirror || material.transparency.is_some());
+        let primary = self.camera_buffer.as_ref().is_none_or(CameraBuffer::defers);
+        let shadow =
+            self.lighting.lights.iter().zip(&self.light_buffers).any(
+                |(light, buffer)| match buffer {
+                    Some(ShadowBuffer::Point(buffer)) => buffer.defers(),
+                    Some(ShadowBuffer::Beam(buffer)) => buffer.defers(),
+                    None => !light.fill,
+                },
+            );
+        // Without these, shadow rays that no buffer answers are traced anyway.
+        let shortcuts = self.shortcuts;
+        let traced_anyway =
+            !(shortcuts.fill_lights && shortcuts.lights_behind && shortcuts.spot_cones);
+        secondary || primary || shadow || traced_anyway
+    }
+
     /// How rays that no buffer answers find their objects.
     fn objects(&self) -> Objects<'static> {
         if self.shortcuts.hierarchy {
@@ -341,7 +369,10 @@ impl<const N: usize> Integrator<'_, N> {
         }
     }
 
+    // Kept apart from the search for hits: inlined, the one big function
+    // spilled its registers (32 lights 5-7%, csg-heavy 10% slower).
     #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
     fn shade(
         &self,
         ray: &Ray,

@@ -263,6 +263,11 @@ impl LightBuffer {
         }
     }
 
+    /// Whether some cell sends its rays to the hierarchy.
+    pub fn defers(&self) -> bool {
+        self.cells.contains(&HIERARCHY)
+    }
+
     /// The objects that could block a shadow ray between the light and a
     /// point in `direction` from it (the point less the light's position,
     /// at any length), or `None` when the ray must walk the hierarchy.

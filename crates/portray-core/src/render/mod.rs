@@ -364,6 +364,11 @@ fn render_with<const N: usize>(
         light_buffers,
         camera_buffer,
     };
+    // The hierarchy takes milliseconds to build for big scenes: only when
+    // some ray will walk it, and on both threads before the tiles.
+    if integrator.may_walk_hierarchy() {
+        world.build_hierarchy();
+    }
     let media = integrator.media_at(camera.position());
 
     let size = settings.tile_size;

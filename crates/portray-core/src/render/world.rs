@@ -52,7 +52,9 @@ pub struct World {
     /// The primitive of each object that is a single primitive, else
     /// `u32::MAX`: such objects (most, in big scenes) skip the span lists.
     single_primitives: Vec<u32>,
-    bvh: Bvh,
+    /// Built when a render sees that some ray will walk it
+    /// ([`World::build_hierarchy`]), or else by the first ray that does.
+    bvh: std::sync::OnceLock<Bvh>,
     /// The size of the numbers in the scene: the largest coordinate of any
     /// object box or of the camera. Epsilons are relative to it.
     pub magnitude: f64,
@@ -93,7 +95,7 @@ impl World {
             object_bounds: Vec::with_capacity(scene.objects.len()),
             object_extents: Vec::with_capacity(scene.objects.len()),
             single_primitives: Vec::new(),
-            bvh: Bvh::default(),
+            bvh: std::sync::OnceLock::new(),
             magnitude: 0.0,
         };
         for object in &scene.objects {
@@ -107,17 +109,13 @@ impl World {
             world.object_bounds.push(bounds);
             world.object_extents.push(extent);
         }
-        world.bvh = Bvh::build(&world.object_bounds);
-        // Primitives and CSG nodes are stored in the BVH's leaf order, so
-        // that objects met one after another along a ray lie together in
-        // memory; objects the BVH leaves out (empty boxes) come last.
+        // Primitives and CSG nodes are stored in Morton order of the
+        // objects' centres, so that objects met one after another along a
+        // ray (or listed in one cell of a buffer) mostly lie together in
+        // memory; objects with empty boxes come last.
         world.roots = vec![u32::MAX; scene.objects.len()];
-        let mut placed = vec![false; scene.objects.len()];
-        let order: Vec<u32> = world.bvh.leaf_order().to_vec();
-        for object in order.into_iter().chain(0..scene.objects.len() as u32) {
-            if !std::mem::replace(&mut placed[object as usize], true) {
-                world.roots[object as usize] = world.add_node(&scene.objects[object as usize]);
-            }
+        for object in morton_order(&world.object_bounds) {
+            world.roots[object as usize] = world.add_node(&scene.objects[object as usize]);
         }
         world.single_primitives = world
             .roots
@@ -182,6 +180,26 @@ impl World {
 
     pub fn object_count(&self) -> usize {
         self.roots.len()
+    }
+
+    /// Builds the hierarchy over the objects now, on the current threads,
+    /// unless it is built already: a render does this before tracing when
+    /// some ray will walk it.
+    pub fn build_hierarchy(&self) {
+        self.bvh.get_or_init(|| Bvh::build(&self.object_bounds));
+    }
+
+    /// Whether the hierarchy is built.
+    pub fn has_hierarchy(&self) -> bool {
+        self.bvh.get().is_some()
+    }
+
+    /// The hierarchy, built here if no render has built it (on this thread
+    /// alone: a parallel build inside a render's tile would let the waiting
+    /// thread take up another tile that needs the hierarchy too).
+    fn hierarchy(&self) -> &Bvh {
+        self.bvh
+            .get_or_init(|| Bvh::build_serially(&self.object_bounds))
     }
 
     /// Whether `predicate` holds for every primitive of `object`'s tree.
@@ -400,9 +418,9 @@ impl World {
     ) {
         let mut far = t_max;
         match objects {
-            Objects::Hierarchy if self.object_count() > SCAN_MOST_OBJECTS => {
-                self.bvh.traverse(ray, t_min, t_max, counters, visit)
-            }
+            Objects::Hierarchy if self.object_count() > SCAN_MOST_OBJECTS => self
+                .hierarchy()
+                .traverse(ray, t_min, t_max, counters, visit),
             Objects::Hierarchy | Objects::Every => {
                 for object in 0..self.object_count() as u32 {
                     counters.objects_tested += 1;
@@ -544,6 +562,53 @@ impl World {
             .first()
             .is_some_and(|span: &Span| !span.enter.is_surface())
     }
+}
+
+/// The objects with boxes in Morton order of their boxes' centres (21 bits
+/// an axis over the box of all centres), then those without.
+fn morton_order(bounds: &[Bounds3]) -> Vec<u32> {
+    let centre = |box_: &Bounds3| (box_.min + box_.max) * 0.5;
+    let all = bounds
+        .iter()
+        .filter(|box_| !box_.is_empty())
+        .fold(Bounds3::EMPTY, |all, box_| {
+            all.union(&Bounds3::from_point(centre(box_)))
+        });
+    let size = all.max - all.min;
+    let scale = |side: f64| {
+        if side > 0.0 && side.is_finite() {
+            2_097_151.0 / side
+        } else {
+            0.0
+        }
+    };
+    let scales = [scale(size.x), scale(size.y), scale(size.z)];
+    // Every third bit of a 63-bit key from each of the three 21-bit coordinates.
+    let spread = |value: u64| {
+        let mut value = value & 0x1f_ffff;
+        value = (value | value << 32) & 0x1f_0000_0000_ffff;
+        value = (value | value << 16) & 0x1f_0000_ff00_00ff;
+        value = (value | value << 8) & 0x100f_00f0_0f00_f00f;
+        value = (value | value << 4) & 0x10c3_0c30_c30c_30c3;
+        (value | value << 2) & 0x1249_2492_4924_9249
+    };
+    let mut keyed: Vec<(u64, u32)> = bounds
+        .iter()
+        .enumerate()
+        .map(|(object, box_)| {
+            if box_.is_empty() {
+                return (u64::MAX, object as u32);
+            }
+            let point = (centre(box_) - all.min).to_array();
+            let cell = |axis: usize| (point[axis] * scales[axis]).clamp(0.0, 2_097_151.0) as u64;
+            (
+                spread(cell(0)) | spread(cell(1)) << 1 | spread(cell(2)) << 2,
+                object as u32,
+            )
+        })
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, object)| object).collect()
 }
 
 fn first_crossing(object: u32, spans: &Spans) -> Option<ObjectCrossing> {
