@@ -31,6 +31,7 @@ def read_csd(text: str, display: str, directory: str | None = None) -> CompiledS
 MAX_BANDS: int
 SHORTCUTS: list[str]
 SCAN_MOST_OBJECTS: int
+BEAM_BUFFER_MOST_BEAMS: int
 LIGHT_BUFFER_RESOLUTION: int
 LIGHT_BUFFER_MOST_OBJECTS: int
 LIGHT_BUFFER_MOST_LIGHTS: int

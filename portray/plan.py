@@ -249,15 +249,22 @@ def _buffers(
             f"; no light buffers for point or spot lights (more than "
             f"{_core.LIGHT_BUFFER_MOST_OBJECTS:,} objects: their shadow rays walk the hierarchy)"
         )
-    # As the tracer takes them: the first LIGHT_BUFFER_MOST_LIGHTS in order.
-    most = _core.LIGHT_BUFFER_MOST_LIGHTS
-    buffered = [light for light in shadowing if light["kind"] == "beam" or not many]
-    beams = sum(light["kind"] == "beam" for light in buffered[:most])
-    points = min(len(buffered), most) - beams
-    if len(buffered) > most:
+    # As the tracer takes them: the first LIGHT_BUFFER_MOST_LIGHTS in order,
+    # of them the first BEAM_BUFFER_MOST_BEAMS beams.
+    most, most_beams = _core.LIGHT_BUFFER_MOST_LIGHTS, _core.BEAM_BUFFER_MOST_BEAMS
+    candidates = [light for light in shadowing if light["kind"] == "beam" or not many]
+    buffered: list[dict[str, Any]] = []
+    beams = 0
+    for light in candidates:
+        beam = light["kind"] == "beam"
+        if len(buffered) < most and not (beam and beams >= most_beams):
+            buffered.append(light)
+            beams += beam
+    points = len(buffered) - beams
+    if len(buffered) < len(candidates):
         parts.append(
-            f"; buffers for the first {most:,} of {len(buffered):,} lights that could take one "
-            "(the others walk the hierarchy)"
+            f"; buffers for {len(buffered):,} of the {len(candidates):,} lights that could take "
+            f"one (at most {most:,}, of them {most_beams} beams; the others walk the hierarchy)"
         )
     if points:
         side = _core.LIGHT_BUFFER_RESOLUTION

@@ -172,6 +172,23 @@ def test_the_camera_and_beam_buffers_change_nothing() -> None:
     assert "camera buffer" in described and "a beam buffer across each of 2 beam(s)" in described
 
 
+def test_beams_beyond_the_buffered_ones_walk_the_hierarchy() -> None:
+    most = _core.BEAM_BUFFER_MOST_BEAMS
+    beams = "".join(
+        f"light beam intensity 0.1 white at ({k - 5}, 3, 1) toward (0, 0, 0)\n"
+        for k in range(most + 2)
+    )
+    compiled = _core.compile_text(crowd() + beams, "beams.scn", ".")
+    settings = RenderSettings(width=32, height=24, aa_threshold=None, without=("shadow-cache",))
+    taken = render_compiled(compiled, settings)
+    left = render_compiled(compiled, replace(settings, without=("shadow-cache", "light-buffer")))
+    np.testing.assert_array_equal(taken.xyz, left.xyz)
+    assert 0 < taken.counters["light_buffered"] < taken.counters["shadow_rays"]
+    described = plan_for(compiled, settings).describe()
+    assert f"of them {most} beams" in described
+    assert f"a beam buffer across each of {most} beam(s)" in described
+
+
 def test_a_region_takes_the_camera_buffer_of_its_own_pixels() -> None:
     compiled = _core.compile_text(crowd(), "crowd.scn", ".")
     settings = RenderSettings(width=64, height=48)
@@ -192,7 +209,7 @@ def test_lights_beyond_the_buffered_ones_walk_the_hierarchy() -> None:
     left = render_compiled(many, replace(settings, without=("light-buffer",)))
     np.testing.assert_array_equal(taken.xyz, left.xyz)
     assert 0 < taken.counters["light_buffered"] < taken.counters["shadow_rays"]
-    assert f"the first {most}" in plan_for(many, settings).describe()
+    assert f"at most {most}" in plan_for(many, settings).describe()
 
 
 def test_each_shortcut_does_less_work(exercise: _core.CompiledScene) -> None:

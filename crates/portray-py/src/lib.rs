@@ -164,6 +164,10 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add("SHORTCUTS", portray_core::render::Shortcuts::NAMES.to_vec())?;
     module.add("SCAN_MOST_OBJECTS", portray_core::render::SCAN_MOST_OBJECTS)?;
     module.add(
+        "BEAM_BUFFER_MOST_BEAMS",
+        portray_core::render::BEAM_BUFFER_MOST_BEAMS,
+    )?;
+    module.add(
         "LIGHT_BUFFER_RESOLUTION",
         portray_core::render::LIGHT_BUFFER_RESOLUTION,
     )?;

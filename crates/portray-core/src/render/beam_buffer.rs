@@ -15,6 +15,10 @@ use super::cell_grid::{CellGrid, Footprint, Layout};
 use super::light_buffer::Candidate;
 use crate::geometry::{Bounds3, Vector3};
 
+/// At most this many beams take a buffer (each up to 65,536 cells of 8
+/// bytes and 32 entries of 16 bytes a cell: 34 MB at the very most, about
+/// 2.5 MB over 10,000 small objects); the others walk the hierarchy.
+pub const MOST_BEAMS: usize = 8;
 /// A cell listing more objects than this leaves its rays to the hierarchy.
 const MOST_CANDIDATES: usize = 24;
 /// About this many cells per object, up to `MOST_CELLS`.

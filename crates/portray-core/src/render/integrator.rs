@@ -97,14 +97,19 @@ pub fn light_buffers<const N: usize>(
             && (matches!(light.shape, LightShape::Beam)
                 || world.object_count() <= super::light_buffer::MOST_OBJECTS)
     };
-    // The first `MOST_LIGHTS` lights that cast shadows.
-    let mut taken = 0;
+    // The first `MOST_LIGHTS` lights that cast shadows, of them the first
+    // `MOST_BEAMS` beams.
+    let (mut taken, mut beams) = (0, 0);
     let chosen: Vec<bool> = lighting
         .lights
         .iter()
         .map(|light| {
-            let chosen = buffered(light) && taken < super::light_buffer::MOST_LIGHTS;
+            let beam = matches!(light.shape, LightShape::Beam);
+            let chosen = buffered(light)
+                && taken < super::light_buffer::MOST_LIGHTS
+                && !(beam && beams >= super::beam_buffer::MOST_BEAMS);
             taken += usize::from(chosen);
+            beams += usize::from(chosen && beam);
             chosen
         })
         .collect();

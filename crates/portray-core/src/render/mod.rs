@@ -29,6 +29,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
+pub use beam_buffer::MOST_BEAMS as BEAM_BUFFER_MOST_BEAMS;
 pub use csg::{combine, Crossing, Face, Span, Spans};
 pub use light_buffer::{
     MOST_LIGHTS as LIGHT_BUFFER_MOST_LIGHTS, MOST_OBJECTS as LIGHT_BUFFER_MOST_OBJECTS,
