@@ -165,22 +165,7 @@ mod tests {
                 random.within(-1.0, 1.0),
             );
             let toward = toward * (1.0 / toward.length());
-            let boxes: Vec<Bounds3> = (0..300)
-                .map(|_| {
-                    let centre = Vector3::new(
-                        random.within(-10.0, 10.0),
-                        random.within(-10.0, 10.0),
-                        random.within(-10.0, 10.0),
-                    ) * scale
-                        + offset;
-                    let half = Vector3::new(
-                        random.within(0.01, 0.8),
-                        random.within(0.01, 0.8),
-                        random.within(0.01, 0.8),
-                    ) * scale;
-                    Bounds3::new(centre - half, centre + half)
-                })
-                .collect();
+            let boxes = random.boxes(300, scale, offset, 0.8);
             let magnitude = boxes.iter().map(Bounds3::magnitude).fold(0.0, f64::max);
             let buffer = BeamBuffer::new(toward, &boxes, |_| true, magnitude);
             let (mut rays, mut crossed, mut listed) = (0, 0, 0);

@@ -144,25 +144,6 @@ mod tests {
     use crate::render::test_random::Random;
     use crate::scene::Camera;
 
-    fn boxes(random: &mut Random, count: usize, scale: f64, offset: Vector3) -> Vec<Bounds3> {
-        (0..count)
-            .map(|_| {
-                let centre = Vector3::new(
-                    random.within(-10.0, 10.0),
-                    random.within(-10.0, 10.0),
-                    random.within(-10.0, 10.0),
-                ) * scale
-                    + offset;
-                let half = Vector3::new(
-                    random.within(0.01, 1.0),
-                    random.within(0.01, 1.0),
-                    random.within(0.01, 1.0),
-                ) * scale;
-                Bounds3::new(centre - half, centre + half)
-            })
-            .collect()
-    }
-
     /// Every box a primary ray meets is among its cell's candidates, for
     /// cameras inside the crowd of boxes and outside it, at several scales
     /// and offsets, with rays through pixel corners, cell borders and the
@@ -189,7 +170,7 @@ mod tests {
                     width: 96,
                     height: 64,
                 };
-                let bounds = boxes(&mut random, 60, scale, offset);
+                let bounds = random.boxes(60, scale, offset, 1.0);
                 let magnitude = bounds
                     .iter()
                     .map(Bounds3::magnitude)

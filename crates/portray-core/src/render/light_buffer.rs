@@ -300,22 +300,7 @@ mod tests {
         for (scale, offset) in [(1.0, 0.0), (1e-4, 3.0), (1e5, -2e7), (1.0, 1e6)] {
             let light =
                 Vector3::new(offset, offset * 0.5, -offset) + Vector3::new(0.3, 0.1, -0.2) * scale;
-            let boxes: Vec<Bounds3> = (0..14)
-                .map(|_| {
-                    let centre = Vector3::new(
-                        random.within(-10.0, 10.0),
-                        random.within(-10.0, 10.0),
-                        random.within(-10.0, 10.0),
-                    ) * scale
-                        + Vector3::new(offset, offset * 0.5, -offset);
-                    let half = Vector3::new(
-                        random.within(0.01, 1.5),
-                        random.within(0.01, 1.5),
-                        random.within(0.01, 1.5),
-                    ) * scale;
-                    Bounds3::new(centre - half, centre + half)
-                })
-                .collect();
+            let boxes = random.boxes(14, scale, Vector3::new(offset, offset * 0.5, -offset), 1.5);
             let size = 100.0 * scale + 4.0 * offset.abs();
             let buffer = LightBuffer::new(light, &boxes, |_| true, size);
             let (mut listed_somewhere, mut crossed, mut listed) = (0, 0, 0);

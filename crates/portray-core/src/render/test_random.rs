@@ -16,4 +16,32 @@ impl Random {
     pub fn within(&mut self, low: f64, high: f64) -> f64 {
         low + (high - low) * self.uniform()
     }
+
+    /// `count` boxes with centres in the cube of side 20 `scale` about
+    /// `offset`, each half side from 0.01 to `largest_half` times `scale`.
+    pub fn boxes(
+        &mut self,
+        count: usize,
+        scale: f64,
+        offset: crate::geometry::Vector3,
+        largest_half: f64,
+    ) -> Vec<crate::geometry::Bounds3> {
+        use crate::geometry::{Bounds3, Vector3};
+        (0..count)
+            .map(|_| {
+                let centre = Vector3::new(
+                    self.within(-10.0, 10.0),
+                    self.within(-10.0, 10.0),
+                    self.within(-10.0, 10.0),
+                ) * scale
+                    + offset;
+                let half = Vector3::new(
+                    self.within(0.01, largest_half),
+                    self.within(0.01, largest_half),
+                    self.within(0.01, largest_half),
+                ) * scale;
+                Bounds3::new(centre - half, centre + half)
+            })
+            .collect()
+    }
 }
