@@ -53,7 +53,7 @@ pub struct Integrator<'a, const N: usize> {
     /// the pixel is below this are not traced.
     pub depth_threshold: f64,
     pub shortcuts: Shortcuts,
-    /// Each light's buffer of shadow-ray candidates (point and spot
+    /// Each light's buffer of shadow-ray candidates (point, spot and beam
     /// lights that cast shadows), built by [`light_buffers`].
     pub light_buffers: Vec<Option<ShadowBuffer>>,
     /// The primary rays' buffer of candidate objects, built by
@@ -79,6 +79,16 @@ pub enum ShadowBuffer {
     Point(LightBuffer),
     /// Across a beam: cells of the columns along it.
     Beam(BeamBuffer),
+}
+
+impl ShadowBuffer {
+    /// Whether some cell sends its rays to the hierarchy.
+    pub fn defers(&self) -> bool {
+        match self {
+            ShadowBuffer::Point(buffer) => buffer.defers(),
+            ShadowBuffer::Beam(buffer) => buffer.defers(),
+        }
+    }
 }
 
 /// The light buffer of each light that casts shadows (point and spot lights
@@ -241,25 +251,25 @@ impl<const N: usize> Integrator<'_, N> {
         if !self.shortcuts.hierarchy || self.world.object_count() <= SCAN_MOST_OBJECTS {
             return false;
         }
-        let secondary = self
-            .lighting
-            .materials
-            .iter()
-            .any(|material| material.mirror || material.transparency.is_some());
-        let primary = self.camera_buffer.as_ref().is_none_or(CameraBuffer::defers);
-        let shadow =
-            self.lighting.lights.iter().zip(&self.light_buffers).any(
-                |(light, buffer)| match buffer {
-                    Some(ShadowBuffer::Point(buffer)) => buffer.defers(),
-                    Some(ShadowBuffer::Beam(buffer)) => buffer.defers(),
-                    None => !light.fill,
-                },
-            );
+        let secondary = || {
+            self.lighting
+                .materials
+                .iter()
+                .any(|material| material.mirror || material.transparency.is_some())
+        };
+        let primary = || self.camera_buffer.as_ref().is_none_or(CameraBuffer::defers);
+        let shadow = || {
+            self.lighting
+                .lights
+                .iter()
+                .zip(&self.light_buffers)
+                .any(|(light, buffer)| buffer.as_ref().map_or(!light.fill, ShadowBuffer::defers))
+        };
         // Without these, shadow rays that no buffer answers are traced anyway.
         let shortcuts = self.shortcuts;
         let traced_anyway =
             !(shortcuts.fill_lights && shortcuts.lights_behind && shortcuts.spot_cones);
-        secondary || primary || shadow || traced_anyway
+        traced_anyway || secondary() || primary() || shadow()
     }
 
     /// How rays that no buffer answers find their objects.

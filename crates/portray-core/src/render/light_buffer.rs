@@ -52,6 +52,8 @@ pub struct LightBuffer {
     candidates: Vec<Candidate>,
     /// Slack on distances compared with `nearest`: the near limit.
     pub margin: f64,
+    /// Whether some cell sends its rays to the hierarchy.
+    defers: bool,
 }
 
 /// Which cell of a face a coordinate from -1 to 1 falls in: monotonic, so a
@@ -138,14 +140,11 @@ impl LightBuffer {
             let (low, high) = (box_.min.to_array(), box_.max.to_array());
             let mut low_relative = [0.0; 3];
             let mut high_relative = [0.0; 3];
-            let mut gap_squared = 0.0;
             for axis in 0..3 {
                 low_relative[axis] = low[axis] - light[axis];
                 high_relative[axis] = high[axis] - light[axis];
-                let gap = low_relative[axis].max(-high_relative[axis]).max(0.0);
-                gap_squared += gap * gap;
             }
-            let distance = gap_squared.sqrt();
+            let distance = box_.distance_to(position);
             nearest[object] = distance;
             if distance <= near_limit {
                 for face in 0..6 {
@@ -257,6 +256,7 @@ impl LightBuffer {
             });
         }
         LightBuffer {
+            defers: cells.contains(&HIERARCHY),
             cells,
             candidates,
             margin: near_limit,
@@ -265,7 +265,7 @@ impl LightBuffer {
 
     /// Whether some cell sends its rays to the hierarchy.
     pub fn defers(&self) -> bool {
-        self.cells.contains(&HIERARCHY)
+        self.defers
     }
 
     /// The objects that could block a shadow ray between the light and a
