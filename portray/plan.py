@@ -230,12 +230,12 @@ def _buffers(
     compiled: _core.CompiledScene, lights: list[dict[str, Any]], without: tuple[str, ...]
 ) -> str:
     """What the plan says of the buffers the tracer builds: a camera buffer
-    for the primary rays wherever the hierarchy is walked; for shadow rays,
+    for the primary rays of any scene with objects; for shadow rays,
     one light buffer for each point or spot light that casts shadows (in
     scenes of at most ``LIGHT_BUFFER_MOST_OBJECTS`` objects) and one beam
     buffer for each beam, the first ``LIGHT_BUFFER_MOST_LIGHTS`` of them."""
     parts = []
-    if compiled.object_count > _core.SCAN_MOST_OBJECTS and "camera-buffer" not in without:
+    if compiled.object_count and "camera-buffer" not in without:
         parts.append(
             "; primary rays test only the objects of their cell of a camera buffer "
             "(each cell of the image lists the objects whose boxes show there)"

@@ -83,6 +83,12 @@ def test_a_scene_of_few_objects_is_searched_object_by_object() -> None:
     assert taken.counters["boxes_tested"] == 0 < taken.counters["objects_tested"]
     assert render(spotlit, "hierarchy").counters == taken.counters
     assert "tested one by one" in plan_for(spotlit, RenderSettings()).describe()
+    # Its primary rays test only the objects showing in their camera buffer cell.
+    assert taken.counters["camera_buffered"] == taken.counters["primary_rays"]
+    unbuffered = render(spotlit, "camera-buffer")
+    np.testing.assert_array_equal(unbuffered.xyz, taken.xyz)
+    assert unbuffered.counters["objects_tested"] > taken.counters["objects_tested"]
+    assert "camera buffer" in plan_for(spotlit, RenderSettings()).describe()
     # One more object, and rays walk the hierarchy.
     exercise = _core.compile_text(EXERCISE, "exercise.scn", ".")
     assert exercise.object_count > _core.SCAN_MOST_OBJECTS

@@ -24,9 +24,13 @@ use crate::geometry::Bounds3;
 
 /// A cell listing more objects than this leaves its rays to the hierarchy.
 const MOST_CANDIDATES: usize = 16;
-/// About this many cells per object, up to `MOST_CELLS`: a small object
-/// covers a few cells, so most cells list few objects.
+/// About this many cells per object, from `FEWEST_CELLS` to `MOST_CELLS`:
+/// a small object covers a few cells, so most cells list few objects. In
+/// scenes of few objects, cells of a few pixels leave more of the image to
+/// the background or a single object (spotlit: 4% faster with 4,096 cells
+/// than with 16; 16,384 gain nothing more).
 const CELLS_PER_OBJECT: usize = 4;
+const FEWEST_CELLS: usize = 1 << 12;
 const MOST_CELLS: usize = 1 << 18;
 /// Footprints are worked out on the render's threads in runs of this many.
 const PARALLEL_OBJECTS: usize = 2048;
@@ -67,7 +71,7 @@ impl CameraBuffer {
         let layout = Layout {
             corner: [f64::from(region.x), f64::from(region.y)],
             size: [f64::from(region.width), f64::from(region.height)],
-            cells: (bounds.len() * CELLS_PER_OBJECT).min(MOST_CELLS),
+            cells: (bounds.len() * CELLS_PER_OBJECT).clamp(FEWEST_CELLS, MOST_CELLS),
             most_candidates: MOST_CANDIDATES,
             nearest_first: true,
         };

@@ -61,15 +61,16 @@ pub struct Integrator<'a, const N: usize> {
     pub camera_buffer: Option<CameraBuffer>,
 }
 
-/// The camera buffer of a render's primary rays, in scenes whose objects
-/// are too many to test one by one.
+/// The camera buffer of a render's primary rays. Scenes of few objects take
+/// one too: a ray then tests only the objects whose boxes show at its cell
+/// (spotlit's four: 10% of its render).
 pub fn camera_buffer(
     world: &World,
     camera: &PinholeCamera,
     region: Region,
     shortcuts: Shortcuts,
 ) -> Option<CameraBuffer> {
-    (shortcuts.camera_buffer && world.object_count() > SCAN_MOST_OBJECTS)
+    (shortcuts.camera_buffer && world.object_count() > 0)
         .then(|| CameraBuffer::new(camera, region, &world.object_bounds, world.magnitude))
 }
 
