@@ -25,14 +25,23 @@ GAMUT_METHODS = ("desaturate", "clip")
 HIGHLIGHT_METHODS = ("desaturate", "scale", "clip")
 
 
+def luminance_of(rgb: np.ndarray, luminance_weights: np.ndarray) -> np.ndarray:
+    """``rgb @ luminance_weights``, summed in channel order without fused
+    multiply-adds, as ``portray._core.device_codes`` sums it."""
+    weights = np.asarray(luminance_weights, dtype=float)
+    result: np.ndarray = (
+        rgb[..., 0] * weights[0] + rgb[..., 1] * weights[1] + rgb[..., 2] * weights[2]
+    )
+    return result
+
+
 def desaturate_into_triangle(rgb: np.ndarray, luminance_weights: np.ndarray) -> np.ndarray:
     """Moves colours with a negative component toward the grey of equal
     luminance until none is negative; colours of zero or negative
     luminance become black. ``luminance_weights`` is the Y row of the
     device's RGB-to-XYZ matrix (it sums to 1)."""
     rgb = np.asarray(rgb, dtype=float)
-    luminance = rgb @ luminance_weights
-    grey = luminance[..., None]
+    grey = luminance_of(rgb, luminance_weights)[..., None]
     # Where the luminance is not positive the quotients are meaningless
     # (0/0, negative); those colours become black below.
     with np.errstate(all="ignore"):
@@ -49,8 +58,7 @@ def desaturate_highlights(rgb: np.ndarray, luminance_weights: np.ndarray) -> np.
     luminance until none is; colours brighter than white become white.
     Expects no negative components."""
     rgb = np.asarray(rgb, dtype=float)
-    luminance = rgb @ luminance_weights
-    grey = luminance[..., None]
+    grey = luminance_of(rgb, luminance_weights)[..., None]
     # Where the luminance is at or above white the quotients can be 0/0;
     # those colours become white below.
     with np.errstate(all="ignore"):

@@ -21,7 +21,7 @@ import numpy as np
 from portray.display.colorimetry import rgb_to_xyz_matrix, xyz_to_device_matrix
 from portray.display.gamut import map_gamut
 from portray.display.profile import DeviceProfile
-from portray.display.transfer import decode_channels, encode_channels
+from portray.display.transfer import code_thresholds, decode_channels, encode_channels
 
 EQUAL_ENERGY_WHITE = np.array([1.0, 1.0, 1.0])
 
@@ -46,9 +46,20 @@ def xyz_to_device_linear(
 ) -> np.ndarray:
     """Linear device RGB in [0, 1] of scene XYZ, gamut mapped."""
     matrix = xyz_to_device_matrix(profile, scene_white)
-    rgb = np.asarray(xyz, dtype=float) @ matrix.T
+    rgb = apply_matrix(matrix, np.asarray(xyz, dtype=float))
     weights = rgb_to_xyz_matrix(profile)[1]
     return map_gamut(rgb, weights, options.gamut, options.highlights)
+
+
+def apply_matrix(matrix: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """``values @ matrix.T`` for ``(..., 3)`` values, each row summed in
+    order without fused multiply-adds, as ``portray._core.device_codes``
+    sums it (a BLAS product may round differently)."""
+    columns = [values[..., index : index + 1] for index in range(3)]
+    result: np.ndarray = (
+        columns[0] * matrix[:, 0] + columns[1] * matrix[:, 1] + columns[2] * matrix[:, 2]
+    )
+    return result
 
 
 # Pixels converted at a time: a 4096 x 4096 picture in 16 pieces.
@@ -85,6 +96,8 @@ def xyz_to_device_codes(
     def codes_of(part: np.ndarray) -> np.ndarray:
         if profile.table_size:
             return quantize(_table_codes(part, profile, scene_white, options), bits)
+        if bits == 8:
+            return _eight_bit_codes(part, profile, scene_white, options)
         linear = xyz_to_device_linear(part, profile, scene_white, options)
         return quantize(encode_channels(linear, profile), bits)
 
@@ -98,6 +111,35 @@ def xyz_to_device_codes(
     for start in range(0, len(flat), CHUNK_PIXELS):
         result[start : start + CHUNK_PIXELS] = codes_of(flat[start : start + CHUNK_PIXELS])
     return result.reshape(xyz.shape)
+
+
+def _eight_bit_codes(
+    xyz: np.ndarray, profile: DeviceProfile, scene_white: np.ndarray, options: DisplayOptions
+) -> np.ndarray:
+    """What ``quantize(encode_channels(xyz_to_device_linear(...)), 8)``
+    gives, bit for bit, from ``portray._core.device_codes``: the same
+    arithmetic in one pass, and each curve's inverse as a search among the
+    linear values where its codes begin (a 512 x 512 picture: 2 ms against
+    45 ms, most of them the power function)."""
+    from portray import _core
+    from portray.display.gamut import GAMUT_METHODS, HIGHLIGHT_METHODS
+
+    if options.gamut not in GAMUT_METHODS or options.highlights not in HIGHLIGHT_METHODS:
+        # The numpy pipeline says what is wrong.
+        linear = xyz_to_device_linear(xyz, profile, scene_white, options)
+        return quantize(encode_channels(linear, profile), 8)
+    values = np.ascontiguousarray(xyz, dtype=np.float32 if xyz.dtype == np.float32 else float)
+    matrix = xyz_to_device_matrix(profile, scene_white)
+    codes = _core.device_codes(
+        values.tobytes(),
+        values.itemsize,
+        [float(value) for value in matrix.ravel()],
+        [float(value) for value in rgb_to_xyz_matrix(profile)[1]],
+        options.gamut,
+        options.highlights,
+        [code_thresholds(transfer, 8).tobytes() for transfer in profile.transfers],
+    )
+    return np.frombuffer(codes, dtype=np.uint8).reshape(values.shape)
 
 
 def _table_codes(

@@ -7,6 +7,7 @@ light is the linear value wanted.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -61,3 +62,29 @@ def decode_channels(codes: np.ndarray, profile: DeviceProfile) -> np.ndarray:
     for channel, transfer in enumerate(profile.transfers):
         out[..., channel] = decode(codes[..., channel], transfer)
     return out
+
+
+@lru_cache(maxsize=64)
+def code_thresholds(transfer: Transfer, bits: int) -> np.ndarray:
+    """For codes 1 to ``2**bits - 1``, the least light in [0, 1] that
+    encodes to that code or more: the code of any light is then the number
+    of thresholds at or below it, exactly as ``encode`` and rounding give
+    it, since both are monotonic. Found by bisecting the binary
+    representations of the floats between 0 and 1 (which order them)."""
+    top = (1 << bits) - 1
+    wanted = np.arange(1, top + 1)
+
+    def codes(bits_of_light: np.ndarray) -> np.ndarray:
+        light = bits_of_light.view(np.float64)
+        rounded: np.ndarray = np.round(np.clip(encode(light, transfer), 0.0, 1.0) * top)
+        return rounded
+
+    low = np.zeros(top, dtype=np.int64)  # code 0 at light 0: below each wanted
+    high = np.full(top, np.float64(1.0).view(np.int64))  # the top code at 1
+    while np.any(high - low > 1):
+        middle = low + (high - low) // 2
+        reaches = codes(middle) >= wanted
+        high = np.where(reaches, middle, high)
+        low = np.where(reaches, low, middle)
+    thresholds: np.ndarray = high.view(np.float64)
+    return thresholds

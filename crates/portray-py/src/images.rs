@@ -1,6 +1,7 @@
 //! The per-pixel image tools of `portray_core::images`: bytes in, bytes
 //! out, the interpreter lock released while they run.
 
+use portray_core::images::device_codes::{CodeSearch, DeviceCodes, GamutMethod, HighlightMethod};
 use portray_core::images::{palette, rle};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -93,4 +94,101 @@ pub fn error_diffusion<'py>(
     }
     let indices = py.allow_threads(|| palette::error_diffusion(&pixels, width, &palette));
     Ok(PyBytes::new(py, &indices))
+}
+
+/// Scene XYZ (native-order float32 or float64 triples, `value_bytes` 4 or
+/// 8) as 8-bit device codes: through the row-major 3 x 3 matrix `matrix`,
+/// gamut mapping with the Y row `luminance`, and each channel's ascending
+/// code thresholds (native-order float64, 255 of them).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub fn device_codes<'py>(
+    py: Python<'py>,
+    xyz: &[u8],
+    value_bytes: usize,
+    matrix: [f64; 9],
+    luminance: [f64; 3],
+    gamut: &str,
+    highlights: &str,
+    thresholds: [Vec<u8>; 3],
+) -> PyResult<Bound<'py, PyBytes>> {
+    let gamut = match gamut {
+        "desaturate" => GamutMethod::Desaturate,
+        "clip" => GamutMethod::Clip,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "gamut method {other:?}: expected desaturate or clip"
+            )))
+        }
+    };
+    let highlights = match highlights {
+        "desaturate" => HighlightMethod::Desaturate,
+        "scale" => HighlightMethod::Scale,
+        "clip" => HighlightMethod::Clip,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "highlight method {other:?}: expected desaturate, scale or clip"
+            )))
+        }
+    };
+    let mut channels = Vec::with_capacity(3);
+    for bytes in &thresholds {
+        let values = float64s(bytes, "thresholds")?;
+        let ascending = values.windows(2).all(|pair| pair[0] <= pair[1]);
+        if values.len() != 255 || !ascending {
+            return Err(PyValueError::new_err(
+                "each channel needs 255 ascending code thresholds",
+            ));
+        }
+        channels.push(CodeSearch::new(values));
+    }
+    let channels: [CodeSearch; 3] = channels.try_into().ok().expect("three channels");
+    let triple = 3 * value_bytes;
+    if !(value_bytes == 4 || value_bytes == 8) || xyz.len() % triple != 0 {
+        return Err(PyValueError::new_err(format!(
+            "{} bytes are not whole triples of {value_bytes}-byte floats",
+            xyz.len()
+        )));
+    }
+    let device = DeviceCodes {
+        device_from_xyz: [
+            [matrix[0], matrix[1], matrix[2]],
+            [matrix[3], matrix[4], matrix[5]],
+            [matrix[6], matrix[7], matrix[8]],
+        ],
+        luminance,
+        gamut,
+        highlights,
+        channels,
+    };
+    let codes = py.allow_threads(|| {
+        let value = |bytes: &[u8]| -> f64 {
+            if value_bytes == 4 {
+                f64::from(f32::from_ne_bytes(bytes.try_into().expect("4 bytes")))
+            } else {
+                f64::from_ne_bytes(bytes.try_into().expect("8 bytes"))
+            }
+        };
+        device.all_codes(xyz.chunks_exact(triple).map(|color| {
+            [
+                value(&color[..value_bytes]),
+                value(&color[value_bytes..2 * value_bytes]),
+                value(&color[2 * value_bytes..]),
+            ]
+        }))
+    });
+    Ok(PyBytes::new(py, &codes))
+}
+
+fn float64s(bytes: &[u8], what: &str) -> PyResult<Vec<f64>> {
+    if bytes.len() % 8 != 0 {
+        return Err(PyValueError::new_err(format!(
+            "{what}: {} bytes is not a whole number of float64 values",
+            bytes.len()
+        )));
+    }
+    Ok(bytes
+        .chunks_exact(8)
+        .map(|value| f64::from_ne_bytes(value.try_into().expect("8 bytes")))
+        .collect())
 }

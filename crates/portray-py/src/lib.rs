@@ -154,6 +154,7 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(compile_text, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd, module)?)?;
     module.add_function(wrap_pyfunction!(rendering::render, module)?)?;
+    module.add_function(wrap_pyfunction!(images::device_codes, module)?)?;
     module.add_function(wrap_pyfunction!(images::rle_encode, module)?)?;
     module.add_function(wrap_pyfunction!(images::rle_decode, module)?)?;
     module.add_function(wrap_pyfunction!(images::nearest_entries, module)?)?;

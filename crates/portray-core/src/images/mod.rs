@@ -1,7 +1,8 @@
-//! Image tools that run per pixel and would be slow in Python: the
-//! run-length codec of PORTRAY's LIBIMG files (docs/image-files.md) and
-//! colour-table mapping for 8-bit frame buffers (nearest entry, error
-//! diffusion).
+//! Image tools that run per pixel and would be slow in Python: scene XYZ
+//! to 8-bit device codes, the run-length codec of PORTRAY's LIBIMG files
+//! (docs/image-files.md) and colour-table mapping for 8-bit frame buffers
+//! (nearest entry, error diffusion).
 
+pub mod device_codes;
 pub mod palette;
 pub mod rle;

@@ -21,7 +21,7 @@ mod shortcuts;
 mod spectrum;
 mod statistics;
 #[cfg(test)]
-mod test_random;
+pub(crate) mod test_random;
 mod world;
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
