@@ -12,12 +12,20 @@ Examples
 (0.0, 1.0, 0.6)
 """
 
+from typing import TYPE_CHECKING
+
 from portray._core import __version__
 from portray.compiler import compile_scene
 from portray.errors import CsdError, PortrayError, SceneError
-from portray.scene import Scene, load, loads, read_csd
+
+if TYPE_CHECKING:
+    from portray.scene import Scene, load, loads, read_csd
 
 _LAZY = {
+    "Scene": "portray.scene",
+    "load": "portray.scene",
+    "loads": "portray.scene",
+    "read_csd": "portray.scene",
     "RenderResult": "portray.rendering",
     "RenderSettings": "portray.rendering",
     "render": "portray.rendering",
@@ -27,7 +35,8 @@ _LAZY = {
 
 
 def __getattr__(name: str) -> object:
-    # Rendering needs numpy; compiling does not, so it is imported on use.
+    # Rendering needs numpy and only loading needs the scene model; compiling
+    # needs neither, so they are imported on use.
     if name in _LAZY:
         import importlib
 

@@ -36,6 +36,9 @@ def write_image(path: Path, pixels: np.ndarray, attributes: dict[str, Any] | Non
         np.dtype("uint16"): "uint16",
     }
     spec = oiio.ImageSpec(width, height, channels, type_name[pixels.dtype])
+    # zlib's level 4 rather than OpenImageIO's 6: a 512 x 512 render's PNG
+    # is written in 13 ms rather than 22-24 ms, and is up to a fifth larger.
+    spec.attribute("png:compressionLevel", 4)
     for name, value in (attributes or {}).items():
         if isinstance(value, tuple):
             spec.attribute(name, oiio.TypeDesc(f"float[{len(value)}]"), value)

@@ -4,8 +4,6 @@ film recorder, one slide per frame (see ``recorder.shoot``)."""
 from __future__ import annotations
 
 import argparse
-import json
-import logging
 import sys
 from pathlib import Path
 from typing import Any
@@ -147,6 +145,8 @@ def run_shoot(arguments: argparse.Namespace) -> int:
         ) from None
     finally:
         exposures.close()
+    import json
+
     summary = roll_summary(journal)
     (roll / "roll.json").write_text(json.dumps(summary, indent=1) + "\n")
     if not arguments.quiet:
@@ -212,6 +212,9 @@ def _rig(arguments: argparse.Namespace, roll: Path) -> Any:
 
 
 def _log_to(path: Path) -> None:
+    # Here, not at the top: every portray command imports this module.
+    import logging
+
     handler = logging.FileHandler(path, encoding="utf-8")
     handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s %(message)s"))
     for name in ("devices", "recorder"):

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from portray import _core
 from portray.errors import CsdError, PortrayError
-from portray.scene.model import Scene
+
+if TYPE_CHECKING:
+    from portray.scene.model import Scene
 
 
 def compiled_from_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
@@ -49,6 +52,8 @@ def load(path: str | os.PathLike[str]) -> Scene:
     >>> scene.camera.position  # doctest: +SKIP
     (0.0, 1500.0, 4000.0)
     """
+    from portray.scene.model import Scene
+
     if Path(path).suffix.lower() == ".csd":
         return Scene.from_dict(compiled_from_csd(path).to_dict())
     return Scene.from_dict(compiled_from_file(path).to_dict())
@@ -72,12 +77,16 @@ def loads(text: str, *, name: str = "<string>", directory: str | os.PathLike[str
     >>> [round(component, 6) for component in color.hsv]
     [0.666667, 0.3, 0.4]
     """
+    from portray.scene.model import Scene
+
     compiled = _core.compile_text(text, name, os.fspath(Path(directory).resolve()))
     return Scene.from_dict(compiled.to_dict())
 
 
 def read_csd(path: str | os.PathLike[str]) -> Scene:
     """Reads a compiled scene description."""
+    from portray.scene.model import Scene
+
     return Scene.from_dict(compiled_from_csd(path).to_dict())
 
 
