@@ -119,8 +119,8 @@ def _eight_bit_codes(
     """What ``quantize(encode_channels(xyz_to_device_linear(...)), 8)``
     gives, bit for bit, from ``portray._core.device_codes``: the same
     arithmetic in one pass, and each curve's inverse as a search among the
-    linear values where its codes begin (a 512 x 512 picture: 2 ms against
-    45 ms, most of them the power function)."""
+    linear values where its codes begin (a 512 x 512 picture: 6 ms against
+    44 ms, most of them the power function)."""
     from portray import _core
     from portray.display.gamut import GAMUT_METHODS, HIGHLIGHT_METHODS
 

@@ -79,12 +79,18 @@ def code_thresholds(transfer: Transfer, bits: int) -> np.ndarray:
         rounded: np.ndarray = np.round(np.clip(encode(light, transfer), 0.0, 1.0) * top)
         return rounded
 
-    low = np.zeros(top, dtype=np.int64)  # code 0 at light 0: below each wanted
-    high = np.full(top, np.float64(1.0).view(np.int64))  # the top code at 1
+    low = np.zeros(top, dtype=np.int64)
+    high = np.full(top, np.float64(1.0).view(np.int64))
+    # Every curve takes light 0 to code 0 and light 1 to the top code, so
+    # each code's threshold lies between them.
+    ends = codes(np.array([low[0], high[0]]))
+    if ends[0] != 0 or ends[1] != top:
+        raise ValueError(f"the {transfer.kind} curve does not span codes 0 to {top}")
     while np.any(high - low > 1):
         middle = low + (high - low) // 2
         reaches = codes(middle) >= wanted
         high = np.where(reaches, middle, high)
         low = np.where(reaches, low, middle)
     thresholds: np.ndarray = high.view(np.float64)
+    thresholds.flags.writeable = False  # shared by every caller, through the cache
     return thresholds
