@@ -96,10 +96,7 @@ def xyz_to_device_codes(
     def codes_of(part: np.ndarray) -> np.ndarray:
         if profile.table_size:
             return quantize(_table_codes(part, profile, scene_white, options), bits)
-        if bits == 8:
-            return _eight_bit_codes(part, profile, scene_white, options)
-        linear = xyz_to_device_linear(part, profile, scene_white, options)
-        return quantize(encode_channels(linear, profile), bits)
+        return _direct_codes(part, profile, scene_white, options, bits)
 
     xyz = np.asarray(xyz)
     if xyz.size <= 3 * CHUNK_PIXELS:
@@ -113,21 +110,27 @@ def xyz_to_device_codes(
     return result.reshape(xyz.shape)
 
 
-def _eight_bit_codes(
-    xyz: np.ndarray, profile: DeviceProfile, scene_white: np.ndarray, options: DisplayOptions
+def _direct_codes(
+    xyz: np.ndarray,
+    profile: DeviceProfile,
+    scene_white: np.ndarray,
+    options: DisplayOptions,
+    bits: int,
 ) -> np.ndarray:
-    """What ``quantize(encode_channels(xyz_to_device_linear(...)), 8)``
+    """What ``quantize(encode_channels(xyz_to_device_linear(...)), bits)``
     gives, bit for bit, from ``portray._core.device_codes``: the same
     arithmetic in one pass, and each curve's inverse as a search among the
-    linear values where its codes begin (a 512 x 512 picture: 6 ms against
-    44 ms, most of them the power function)."""
+    linear values where its codes begin. spotlit's 512 x 512 render takes
+    7 ms against 44 ms in 8 bits (most of them the power function) and
+    12 ms against 52 ms in 16; the same picture tiled to 4096 x 4096, 0.46 s
+    and 0.66 s against 3.2 s and 3.1 s."""
     from portray import _core
     from portray.display.gamut import GAMUT_METHODS, HIGHLIGHT_METHODS
 
     if options.gamut not in GAMUT_METHODS or options.highlights not in HIGHLIGHT_METHODS:
         # The numpy pipeline says what is wrong.
         linear = xyz_to_device_linear(xyz, profile, scene_white, options)
-        return quantize(encode_channels(linear, profile), 8)
+        return quantize(encode_channels(linear, profile), bits)
     values = np.ascontiguousarray(xyz, dtype=np.float32 if xyz.dtype == np.float32 else float)
     matrix = xyz_to_device_matrix(profile, scene_white)
     codes = _core.device_codes(
@@ -137,9 +140,11 @@ def _eight_bit_codes(
         [float(value) for value in rgb_to_xyz_matrix(profile)[1]],
         options.gamut,
         options.highlights,
-        [code_thresholds(transfer, 8).tobytes() for transfer in profile.transfers],
+        [code_thresholds(transfer, bits).tobytes() for transfer in profile.transfers],
+        bits,
     )
-    return np.frombuffer(codes, dtype=np.uint8).reshape(values.shape)
+    dtype = np.uint8 if bits <= 8 else np.uint16
+    return np.frombuffer(codes, dtype=dtype).reshape(values.shape)
 
 
 def _table_codes(

@@ -70,7 +70,10 @@ def code_thresholds(transfer: Transfer, bits: int) -> np.ndarray:
     encodes to that code or more: the code of any light is then the number
     of thresholds at or below it, exactly as ``encode`` and rounding give
     it, since both are monotonic. Found by bisecting the binary
-    representations of the floats between 0 and 1 (which order them)."""
+    representations of floats (which order them) from a bracket a few
+    floats either side of where the curve itself puts each code's start,
+    or, where rounding leaves it outside, from all of [0, 1]: 16 bits in
+    10-30 ms rather than 130-180 ms."""
     top = (1 << bits) - 1
     wanted = np.arange(1, top + 1)
 
@@ -79,13 +82,17 @@ def code_thresholds(transfer: Transfer, bits: int) -> np.ndarray:
         rounded: np.ndarray = np.round(np.clip(encode(light, transfer), 0.0, 1.0) * top)
         return rounded
 
-    low = np.zeros(top, dtype=np.int64)
-    high = np.full(top, np.float64(1.0).view(np.int64))
+    zero, one = np.int64(0), np.float64(1.0).view(np.int64)
     # Every curve takes light 0 to code 0 and light 1 to the top code, so
     # each code's threshold lies between them.
-    ends = codes(np.array([low[0], high[0]]))
+    ends = codes(np.array([zero, one]))
     if ends[0] != 0 or ends[1] != top:
         raise ValueError(f"the {transfer.kind} curve does not span codes 0 to {top}")
+    guess = np.ascontiguousarray(decode((wanted - 0.5) / top, transfer)).view(np.int64)
+    low = np.clip(guess - 64, zero, one)
+    high = np.clip(guess + 64, zero, one)
+    outside = (codes(low) >= wanted) | (codes(high) < wanted)
+    low[outside], high[outside] = zero, one
     while np.any(high - low > 1):
         middle = low + (high - low) // 2
         reaches = codes(middle) >= wanted

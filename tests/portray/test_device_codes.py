@@ -1,6 +1,6 @@
-"""8-bit device codes from ``portray._core.device_codes`` are the numpy
+"""Device codes from ``portray._core.device_codes`` are the numpy
 pipeline's (matrix, gamut mapping, inverse curve, rounding) bit for bit,
-for every shipped profile, gamut option and input precision."""
+for every shipped profile, gamut option, code depth and input precision."""
 
 from __future__ import annotations
 
@@ -23,10 +23,11 @@ OPTIONS = [
 
 
 def numpy_codes(
-    xyz: np.ndarray, name: str, white: np.ndarray, options: DisplayOptions
+    xyz: np.ndarray, name: str, white: np.ndarray, options: DisplayOptions, bits: int = 8
 ) -> np.ndarray:
     profile = load_profile(name)
-    return quantize(encode_channels(xyz_to_device_linear(xyz, profile, white, options), profile), 8)
+    linear = xyz_to_device_linear(xyz, profile, white, options)
+    return quantize(encode_channels(linear, profile), bits)
 
 
 @settings(max_examples=30, deadline=None)
@@ -35,9 +36,10 @@ def numpy_codes(
     name=st.sampled_from(PROFILES),
     options=st.sampled_from(OPTIONS),
     single=st.booleans(),
+    bits=st.sampled_from([8, 10, 12, 16]),
 )
 def test_the_codes_are_the_numpy_pipelines(
-    seed: int, name: str, options: DisplayOptions, single: bool
+    seed: int, name: str, options: DisplayOptions, single: bool, bits: int
 ) -> None:
     # Colours dark, ordinary and far too bright, inside and outside the
     # gamut, with a scene white of the render's own or another.
@@ -46,9 +48,9 @@ def test_the_codes_are_the_numpy_pipelines(
     xyz = xyz.astype(np.float32 if single else np.float64)
     white = random.choice([np.ones(3), np.array([0.9505, 1.0, 1.089])])
     with np.errstate(invalid="ignore"):
-        expected = numpy_codes(xyz, name, white, options)
-    got = xyz_to_device_codes(xyz, load_profile(name), white, options)
-    assert got.dtype == np.uint8 and got.shape == xyz.shape
+        expected = numpy_codes(xyz, name, white, options, bits)
+    got = xyz_to_device_codes(xyz, load_profile(name), white, options, bits)
+    assert got.dtype == (np.uint8 if bits == 8 else np.uint16) and got.shape == xyz.shape
     np.testing.assert_array_equal(got, expected)
 
 
@@ -65,6 +67,7 @@ def test_unrepresentable_values_and_a_picture_keep_their_codes() -> None:
     assert xyz_to_device_codes(picture, load_profile("srgb")).shape == (7, 11, 3)
 
 
+@pytest.mark.parametrize("bits", [8, 16])
 @pytest.mark.parametrize(
     "transfer",
     [
@@ -73,15 +76,16 @@ def test_unrepresentable_values_and_a_picture_keep_their_codes() -> None:
         Transfer("table", table=(0.0, 0.01, 0.3, 1.0)),
     ],
 )
-def test_each_code_begins_at_its_threshold(transfer: Transfer) -> None:
-    thresholds = code_thresholds(transfer, 8)
-    assert thresholds.shape == (255,) and np.all(np.diff(thresholds) >= 0)
+def test_each_code_begins_at_its_threshold(transfer: Transfer, bits: int) -> None:
+    top = (1 << bits) - 1
+    thresholds = code_thresholds(transfer, bits)
+    assert thresholds.shape == (top,) and np.all(np.diff(thresholds) >= 0)
     below = np.nextafter(thresholds, -1.0)
     direct = np.round(
-        np.clip(encode(np.concatenate([thresholds, below]), transfer), 0.0, 1.0) * 255
+        np.clip(encode(np.concatenate([thresholds, below]), transfer), 0.0, 1.0) * top
     )
-    np.testing.assert_array_equal(direct[:255], np.arange(1, 256))
-    np.testing.assert_array_equal(direct[255:], np.arange(0, 255))
+    np.testing.assert_array_equal(direct[:top], np.arange(1, top + 1))
+    np.testing.assert_array_equal(direct[top:], np.arange(0, top))
 
 
 def test_a_bad_gamut_method_is_refused() -> None:

@@ -97,9 +97,10 @@ pub fn error_diffusion<'py>(
 }
 
 /// Scene XYZ (native-order float32 or float64 triples, `value_bytes` 4 or
-/// 8) as 8-bit device codes: through the row-major 3 x 3 matrix `matrix`,
-/// gamut mapping with the Y row `luminance`, and each channel's ascending
-/// code thresholds (native-order float64, 255 of them).
+/// 8) as `bits`-bit device codes (bytes up to 8 bits, else native-order
+/// 16-bit values): through the row-major 3 x 3 matrix `matrix`, gamut
+/// mapping with the Y row `luminance`, and each channel's ascending code
+/// thresholds (native-order float64, `2**bits - 1` of them).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 pub fn device_codes<'py>(
@@ -110,7 +111,8 @@ pub fn device_codes<'py>(
     luminance: [f64; 3],
     gamut: &str,
     highlights: &str,
-    thresholds: [Vec<u8>; 3],
+    thresholds: Vec<Bound<'py, PyBytes>>,
+    bits: u32,
 ) -> PyResult<Bound<'py, PyBytes>> {
     let gamut = match gamut {
         "desaturate" => GamutMethod::Desaturate,
@@ -131,14 +133,26 @@ pub fn device_codes<'py>(
             )))
         }
     };
+    if !(1..=16).contains(&bits) {
+        return Err(PyValueError::new_err(format!(
+            "codes of 1 to 16 bits, not {bits}"
+        )));
+    }
+    let count = (1usize << bits) - 1;
+    if thresholds.len() != 3 {
+        return Err(PyValueError::new_err(format!(
+            "thresholds for 3 channels, not {}",
+            thresholds.len()
+        )));
+    }
     let mut channels = Vec::with_capacity(3);
     for bytes in &thresholds {
-        let values = float64s(bytes, "thresholds")?;
+        let values = float64s(bytes.as_bytes(), "thresholds")?;
         let ascending = values.windows(2).all(|pair| pair[0] <= pair[1]);
-        if values.len() != 255 || !ascending {
-            return Err(PyValueError::new_err(
-                "each channel needs 255 ascending code thresholds",
-            ));
+        if values.len() != count || !ascending {
+            return Err(PyValueError::new_err(format!(
+                "each channel needs {count} ascending code thresholds"
+            )));
         }
         channels.push(CodeSearch::new(values));
     }
@@ -169,13 +183,18 @@ pub fn device_codes<'py>(
                 f64::from_ne_bytes(bytes.try_into().expect("8 bytes"))
             }
         };
-        device.all_codes(xyz.chunks_exact(triple).map(|color| {
+        let codes = device.all_codes(xyz.chunks_exact(triple).map(|color| {
             [
                 value(&color[..value_bytes]),
                 value(&color[value_bytes..2 * value_bytes]),
                 value(&color[2 * value_bytes..]),
             ]
-        }))
+        }));
+        if bits <= 8 {
+            codes.iter().map(|&code| code as u8).collect::<Vec<u8>>()
+        } else {
+            bytemuck::cast_slice::<u16, u8>(&codes).to_vec()
+        }
     });
     Ok(PyBytes::new(py, &codes))
 }

@@ -1,7 +1,7 @@
-//! Scene XYZ to a device's 8-bit code values, pixel by pixel: the fast
-//! path of `portray.display.pipeline.xyz_to_device_codes`, which a picture
-//! takes on its way to PNG, JPEG, LIBIMG files, frame buffers and film
-//! recorders. The arithmetic is that of the numpy pipeline, operation for
+//! Scene XYZ to a device's code values (up to 16 bits), pixel by pixel:
+//! the fast path of `portray.display.pipeline.xyz_to_device_codes`, which
+//! a picture takes on its way to PNG, JPEG, TIFF and LIBIMG files, frame
+//! buffers and film recorders. The arithmetic is that of the numpy pipeline, operation for
 //! operation (the same sums in the same order, no fused multiply-adds), so
 //! the codes are the same bit for bit:
 //!
@@ -11,8 +11,8 @@
 //!    then luminance (toward white, scaling, or clipping);
 //! 3. the transfer curve's inverse and rounding, as a search among the
 //!    linear values where each code begins. Python works those thresholds
-//!    out from its own curve, so no curve is written twice, and a search of
-//!    255 values costs less than the power function it replaces.
+//!    out from its own curve, so no curve is written twice, and the search
+//!    costs less than the power function it replaces.
 
 /// How colours outside the triangle of the primaries are brought in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,13 +49,13 @@ pub struct DeviceCodes {
 impl DeviceCodes {
     /// The codes of one colour.
     #[inline]
-    pub fn codes(&self, xyz: [f64; 3]) -> [u8; 3] {
+    pub fn codes(&self, xyz: [f64; 3]) -> [u16; 3] {
         let linear = self.linear(xyz);
         std::array::from_fn(|channel| self.channels[channel].code(linear[channel]))
     }
 
     /// The codes of every colour of `xyz`, in order.
-    pub fn all_codes(&self, xyz: impl Iterator<Item = [f64; 3]>) -> Vec<u8> {
+    pub fn all_codes(&self, xyz: impl Iterator<Item = [f64; 3]>) -> Vec<u16> {
         let mut codes = Vec::with_capacity(xyz.size_hint().0 * 3);
         for color in xyz {
             codes.extend(self.codes(color));
@@ -73,52 +73,70 @@ impl DeviceCodes {
     }
 }
 
-/// Buckets of equal width over [0, 1] in a channel's code search.
-const BUCKETS: usize = 4096;
+/// Buckets of equal width over [0, 1] in a channel's code search: at least
+/// this many, and at least one a code.
+const FEWEST_BUCKETS: usize = 4096;
 
-/// A channel's 8-bit code of a linear value: the number of its code
-/// thresholds at or below the value.
+/// A channel's code of a linear value: the number of its code thresholds
+/// at or below the value.
 pub struct CodeSearch {
     /// Ascending: code `k` begins at `thresholds[k - 1]`.
     thresholds: Vec<f64>,
-    /// The code at the start of each bucket, where the search begins; it
-    /// steps from there to the answer (a step or two: the thresholds of a
-    /// curve are rarely closer together than the buckets).
-    bucket_codes: Vec<u8>,
+    /// The code at the start of each bucket, and after the last, 1: a
+    /// value's code lies between those of its bucket's two ends, mostly a
+    /// step or two apart.
+    bucket_codes: Vec<u16>,
+    buckets: usize,
 }
 
 impl CodeSearch {
-    /// The search among `thresholds`: at most 255 ascending values.
+    /// The search among `thresholds`: at most 65,535 ascending values.
     pub fn new(thresholds: Vec<f64>) -> CodeSearch {
-        assert!(thresholds.len() <= 255 && thresholds.windows(2).all(|pair| pair[0] <= pair[1]));
-        let bucket_codes = (0..BUCKETS)
+        assert!(
+            thresholds.len() <= usize::from(u16::MAX)
+                && thresholds.windows(2).all(|pair| pair[0] <= pair[1])
+        );
+        let buckets = (thresholds.len() + 1)
+            .next_power_of_two()
+            .max(FEWEST_BUCKETS);
+        // One walk along buckets and thresholds together.
+        let mut code = 0;
+        let bucket_codes = (0..=buckets)
             .map(|bucket| {
-                let start = bucket as f64 / BUCKETS as f64;
-                thresholds.partition_point(|&threshold| threshold <= start) as u8
+                let start = bucket as f64 / buckets as f64;
+                while code < thresholds.len() && thresholds[code] <= start {
+                    code += 1;
+                }
+                code as u16
             })
             .collect();
         CodeSearch {
             thresholds,
             bucket_codes,
+            buckets,
         }
     }
 
-    /// The number of thresholds at or below `value` (0 for NaN): exact from
-    /// wherever the bucket's guess starts.
+    /// The number of thresholds at or below `value` (0 for NaN).
     #[inline]
-    pub fn code(&self, value: f64) -> u8 {
+    pub fn code(&self, value: f64) -> u16 {
         if value.is_nan() {
             return 0;
         }
-        let bucket = ((value * BUCKETS as f64) as usize).min(BUCKETS - 1);
-        let mut code = usize::from(self.bucket_codes[bucket]);
+        let bucket = ((value * self.buckets as f64) as usize).min(self.buckets - 1);
+        let low = usize::from(self.bucket_codes[bucket]);
+        let high = usize::from(self.bucket_codes[bucket + 1]);
+        let mut code =
+            low + self.thresholds[low..high].partition_point(|&threshold| threshold <= value);
+        // Exact even where rounding put the value in the bucket beside its
+        // own, or the value lies outside [0, 1].
         while code < self.thresholds.len() && self.thresholds[code] <= value {
             code += 1;
         }
         while code > 0 && self.thresholds[code - 1] > value {
             code -= 1;
         }
-        code as u8
+        code as u16
     }
 }
 
@@ -257,16 +275,17 @@ mod tests {
         // Thresholds far closer than the buckets, equal ones, and ones on
         // bucket borders: every value's code is the plain count.
         let mut random = crate::render::test_random::Random(7);
-        let mut thresholds: Vec<f64> = (0..255)
+        let mut thresholds: Vec<f64> = (0..4000)
             .map(|index| match index % 5 {
-                0 => (index / 5) as f64 / BUCKETS as f64,
+                0 => (index / 5) as f64 / FEWEST_BUCKETS as f64,
                 1 => 1e-7 * index as f64,
                 _ => random.uniform().powi(3),
             })
             .collect();
         thresholds.sort_by(f64::total_cmp);
-        thresholds[200] = thresholds[199];
+        thresholds[2000] = thresholds[1999];
         let search = CodeSearch::new(thresholds.clone());
+        let eight_bit = CodeSearch::new(thresholds[..255].to_vec());
         let values = thresholds
             .iter()
             .flat_map(|&t| {
@@ -283,6 +302,8 @@ mod tests {
         for value in values {
             let count = thresholds.iter().filter(|&&t| t <= value).count();
             assert_eq!(usize::from(search.code(value)), count, "at {value:e}");
+            let count = thresholds[..255].iter().filter(|&&t| t <= value).count();
+            assert_eq!(usize::from(eight_bit.code(value)), count, "at {value:e}");
         }
         assert_eq!(search.code(f64::NAN), 0);
     }

@@ -1,5 +1,5 @@
 //! Image tools that run per pixel and would be slow in Python: scene XYZ
-//! to 8-bit device codes, the run-length codec of PORTRAY's LIBIMG files
+//! to device codes, the run-length codec of PORTRAY's LIBIMG files
 //! (docs/image-files.md) and colour-table mapping for 8-bit frame buffers
 //! (nearest entry, error diffusion).
 
