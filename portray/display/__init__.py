@@ -6,7 +6,6 @@ from portray.display.pipeline import (
     DisplayOptions,
     device_codes_to_linear,
     device_codes_to_xyz,
-    quantize,
     xyz_to_device_codes,
     xyz_to_device_linear,
 )
@@ -20,6 +19,7 @@ from portray.display.profile import (
     shipped_profiles,
     write_profile,
 )
+from portray.display.transfer import quantize
 
 __all__ = [
     "EQUAL_ENERGY_WHITE",

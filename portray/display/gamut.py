@@ -76,6 +76,16 @@ def scale_highlights(rgb: np.ndarray) -> np.ndarray:
     return np.where(largest > 1.0, rgb / np.maximum(largest, 1.0), rgb)
 
 
+def check_methods(gamut: str, highlights: str) -> None:
+    """Refuses gamut and highlight methods that do not exist."""
+    if gamut not in GAMUT_METHODS:
+        raise ValueError(f"gamut method {gamut!r}: expected one of {', '.join(GAMUT_METHODS)}")
+    if highlights not in HIGHLIGHT_METHODS:
+        raise ValueError(
+            f"highlight method {highlights!r}: expected one of {', '.join(HIGHLIGHT_METHODS)}"
+        )
+
+
 def map_gamut(
     rgb: np.ndarray,
     luminance_weights: np.ndarray,
@@ -83,12 +93,7 @@ def map_gamut(
     highlights: str = "desaturate",
 ) -> np.ndarray:
     """Linear device RGB into [0, 1]: chromaticity first, then luminance."""
-    if gamut not in GAMUT_METHODS:
-        raise ValueError(f"gamut method {gamut!r}: expected one of {', '.join(GAMUT_METHODS)}")
-    if highlights not in HIGHLIGHT_METHODS:
-        raise ValueError(
-            f"highlight method {highlights!r}: expected one of {', '.join(HIGHLIGHT_METHODS)}"
-        )
+    check_methods(gamut, highlights)
     rgb = np.nan_to_num(np.asarray(rgb, dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
     # Most colours fit: only those that do not are worked on.
     flat = rgb.reshape(-1, 3)

@@ -21,7 +21,12 @@ import numpy as np
 from portray.display.colorimetry import rgb_to_xyz_matrix, xyz_to_device_matrix
 from portray.display.gamut import map_gamut
 from portray.display.profile import DeviceProfile
-from portray.display.transfer import code_thresholds, decode_channels, encode_channels
+from portray.display.transfer import (
+    code_thresholds,
+    decode_channels,
+    encode_channels,
+    quantize,
+)
 
 EQUAL_ENERGY_WHITE = np.array([1.0, 1.0, 1.0])
 
@@ -64,14 +69,6 @@ def apply_matrix(matrix: np.ndarray, values: np.ndarray) -> np.ndarray:
 
 # Pixels converted at a time: a 4096 x 4096 picture in 16 pieces.
 CHUNK_PIXELS = 1 << 20
-
-
-def quantize(codes: np.ndarray, bits: int) -> np.ndarray:
-    """Code values in [0, 1] as integers of ``bits`` bits (uint8 or uint16)."""
-    top = (1 << bits) - 1
-    dtype = np.uint8 if bits <= 8 else np.uint16
-    result: np.ndarray = np.round(np.clip(codes, 0.0, 1.0) * top).astype(dtype)
-    return result
 
 
 def xyz_to_device_codes(
@@ -125,12 +122,9 @@ def _direct_codes(
     12 ms against 52 ms in 16; the same picture tiled to 4096 x 4096, 0.46 s
     and 0.66 s against 3.2 s and 3.1 s."""
     from portray import _core
-    from portray.display.gamut import GAMUT_METHODS, HIGHLIGHT_METHODS
+    from portray.display.gamut import check_methods
 
-    if options.gamut not in GAMUT_METHODS or options.highlights not in HIGHLIGHT_METHODS:
-        # The numpy pipeline says what is wrong.
-        linear = xyz_to_device_linear(xyz, profile, scene_white, options)
-        return quantize(encode_channels(linear, profile), bits)
+    check_methods(options.gamut, options.highlights)
     values = np.ascontiguousarray(xyz, dtype=np.float32 if xyz.dtype == np.float32 else float)
     matrix = xyz_to_device_matrix(profile, scene_white)
     codes = _core.device_codes(

@@ -15,6 +15,14 @@ import numpy as np
 from portray.display.profile import DeviceProfile, Transfer
 
 
+def quantize(codes: np.ndarray, bits: int) -> np.ndarray:
+    """Code values in [0, 1] as integers of ``bits`` bits (uint8 or uint16)."""
+    top = (1 << bits) - 1
+    dtype = np.uint8 if bits <= 8 else np.uint16
+    result: np.ndarray = np.round(np.clip(codes, 0.0, 1.0) * top).astype(dtype)
+    return result
+
+
 def decode(codes: np.ndarray, transfer: Transfer) -> np.ndarray:
     """Relative light (0 to 1) of code values in [0, 1]."""
     return np.asarray(_decode(np.clip(np.asarray(codes, dtype=float), 0.0, 1.0), transfer))
@@ -78,9 +86,7 @@ def code_thresholds(transfer: Transfer, bits: int) -> np.ndarray:
     wanted = np.arange(1, top + 1)
 
     def codes(bits_of_light: np.ndarray) -> np.ndarray:
-        light = bits_of_light.view(np.float64)
-        rounded: np.ndarray = np.round(np.clip(encode(light, transfer), 0.0, 1.0) * top)
-        return rounded
+        return quantize(encode(bits_of_light.view(np.float64), transfer), bits)
 
     zero, one = np.int64(0), np.float64(1.0).view(np.int64)
     # Every curve takes light 0 to code 0 and light 1 to the top code, so

@@ -148,13 +148,15 @@ pub fn device_codes<'py>(
     let mut channels = Vec::with_capacity(3);
     for bytes in &thresholds {
         let values = float64s(bytes.as_bytes(), "thresholds")?;
-        let ascending = values.windows(2).all(|pair| pair[0] <= pair[1]);
-        if values.len() != count || !ascending {
-            return Err(PyValueError::new_err(format!(
-                "each channel needs {count} ascending code thresholds"
-            )));
-        }
-        channels.push(CodeSearch::new(values));
+        let search = (values.len() == count)
+            .then(|| CodeSearch::new(values))
+            .flatten()
+            .ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "each channel needs {count} ascending code thresholds"
+                ))
+            })?;
+        channels.push(search);
     }
     let channels: [CodeSearch; 3] = channels.try_into().ok().expect("three channels");
     let triple = 3 * value_bytes;

@@ -90,12 +90,13 @@ pub struct CodeSearch {
 }
 
 impl CodeSearch {
-    /// The search among `thresholds`: at most 65,535 ascending values.
-    pub fn new(thresholds: Vec<f64>) -> CodeSearch {
-        assert!(
-            thresholds.len() <= usize::from(u16::MAX)
-                && thresholds.windows(2).all(|pair| pair[0] <= pair[1])
-        );
+    /// The search among `thresholds`, or `None` unless they are at most
+    /// 65,535 ascending values.
+    pub fn new(thresholds: Vec<f64>) -> Option<CodeSearch> {
+        let ascending = thresholds.windows(2).all(|pair| pair[0] <= pair[1]);
+        if thresholds.len() > usize::from(u16::MAX) || !ascending {
+            return None;
+        }
         let buckets = (thresholds.len() + 1)
             .next_power_of_two()
             .max(FEWEST_BUCKETS);
@@ -110,11 +111,11 @@ impl CodeSearch {
                 code as u16
             })
             .collect();
-        CodeSearch {
+        Some(CodeSearch {
             thresholds,
             bucket_codes,
             buckets,
-        }
+        })
     }
 
     /// The number of thresholds at or below `value` (0 for NaN).
@@ -257,7 +258,9 @@ mod tests {
             luminance: SRGB_Y,
             gamut: GamutMethod::Desaturate,
             highlights: HighlightMethod::Desaturate,
-            channels: std::array::from_fn(|_| CodeSearch::new(thresholds.to_vec())),
+            channels: std::array::from_fn(|_| {
+                CodeSearch::new(thresholds.to_vec()).expect("ascending")
+            }),
         }
     }
 
@@ -284,8 +287,9 @@ mod tests {
             .collect();
         thresholds.sort_by(f64::total_cmp);
         thresholds[2000] = thresholds[1999];
-        let search = CodeSearch::new(thresholds.clone());
-        let eight_bit = CodeSearch::new(thresholds[..255].to_vec());
+        let search = CodeSearch::new(thresholds.clone()).expect("ascending");
+        let eight_bit = CodeSearch::new(thresholds[..255].to_vec()).expect("ascending");
+        assert!(CodeSearch::new(vec![0.5, 0.25]).is_none());
         let values = thresholds
             .iter()
             .flat_map(|&t| {
