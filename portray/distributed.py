@@ -44,6 +44,9 @@ frames want big units: 4096 x 4096 glass8 on two workers took 9.0 s in
 UNITS_PER_WORKER = 4
 CONNECT_TIMEOUT = 10.0
 _LOCAL = re.compile(r"local(?::(\d+))?")
+MAX_LOCAL_WORKERS = 256
+"""The most worker processes ``local:N`` starts: each is a Python process
+of its own, and more than a few per core only share the cores."""
 
 
 class ClusterError(PortrayError):
@@ -52,19 +55,62 @@ class ClusterError(PortrayError):
 
 def parse_scheduler(text: str) -> tuple[str, int]:
     """``("local", workers)`` for ``local`` / ``local:N``, else
-    ``(address, 0)`` for a running scheduler (``tcp://HOST:8786``)."""
+    ``(address, 0)`` for a running scheduler (``tcp://HOST:PORT``, or
+    ``HOST:PORT``, which Dask reads as TCP).
+
+    Every address is checked here, before any work starts, so that a
+    mistyped one is a message rather than an error from deep in Dask.
+
+    Examples
+    --------
+    >>> parse_scheduler("local:3")
+    ('local', 3)
+    >>> parse_scheduler("tcp://[::1]:8786")
+    ('tcp://[::1]:8786', 0)
+    >>> parse_scheduler("tcp://host:port")
+    Traceback (most recent call last):
+    ...
+    portray.errors.PortrayError: --scheduler 'tcp://host:port': the port must be a number ...
+    """
     match = _LOCAL.fullmatch(text)
     if match:
         workers = int(match.group(1)) if match.group(1) else 0
-        if match.group(1) and workers < 1:
-            raise PortrayError(f"--scheduler {text}: local:N needs at least one worker")
+        if match.group(1) and not 1 <= workers <= MAX_LOCAL_WORKERS:
+            raise PortrayError(
+                f"--scheduler {text}: local:N needs at least one worker, and at most "
+                f"{MAX_LOCAL_WORKERS}"
+            )
         return "local", workers
-    if "://" not in text and ":" not in text:
+    scheme, separator, rest = text.partition("://")
+    if not separator:
+        scheme, rest = "tcp", text
+    if scheme != "tcp":
+        raise PortrayError(
+            f"--scheduler {text!r}: portray reaches a Dask scheduler over tcp:// "
+            "(tcp://HOST:8786), or starts one here with local[:N]"
+        )
+    _check_host_port(text, rest)
+    return text, 0
+
+
+def _check_host_port(text: str, rest: str) -> None:
+    host, colon, port = rest.rpartition(":")
+    if not colon or not host:
         raise PortrayError(
             f"--scheduler {text!r}: expected a scheduler address such as tcp://HOST:8786, "
             "or local[:N]"
         )
-    return text, 0
+    if not (port.isascii() and port.isdigit() and 1 <= int(port) <= 65535):
+        raise PortrayError(
+            f"--scheduler {text!r}: the port must be a number from 1 to 65535, not {port!r}"
+        )
+    bracketed = host.startswith("[") and host.endswith("]") and len(host) > 2
+    if (":" in host or "[" in host) and not bracketed:
+        raise PortrayError(
+            f"--scheduler {text!r}: an IPv6 host goes in brackets, as in tcp://[::1]:8786"
+        )
+    if any(character in host for character in "/?#@ ") or not host.isprintable():
+        raise PortrayError(f"--scheduler {text!r}: {host!r} is not a host name or address")
 
 
 def choose_unit(sizes: Sequence[tuple[int, int]], workers: int) -> int:

@@ -53,6 +53,10 @@ class SceneError(PortrayError, ValueError):
         self.included_from = list(included_from or [])
 
 
+class SettingsError(PortrayError, ValueError):
+    """Render settings out of range (an image size, a depth, a thread count)."""
+
+
 class CsdError(PortrayError, ValueError):
     """A compiled scene description (``.csd``) that cannot be read."""
 

@@ -27,9 +27,13 @@ from typing import Any
 import numpy as np
 
 from portray import _core
+from portray.errors import SettingsError
 from portray.spectral import BandLayout, SampleLayout, SpectralBands
 
 DEFAULT_AA_THRESHOLD = 0.04
+MAX_AA_DEPTH = 6
+"""The most levels of supersampling refinement (the core's limit: 4**6
+sub-pixels a pixel at most)."""
 """Refine a pixel when a corner's X, Y or Z differs from the mean by more."""
 
 
@@ -67,35 +71,39 @@ class RenderSettings:
 
     def __post_init__(self) -> None:
         if self.width < 1 or self.height < 1:
-            raise ValueError(
+            raise SettingsError(
                 f"the image size must be at least 1 x 1, not {self.width} x {self.height}"
             )
         if self.bands.count > _core.MAX_BANDS:
-            raise ValueError(f"at most {_core.MAX_BANDS} bands, not {self.bands.count}")
+            raise SettingsError(f"at most {_core.MAX_BANDS} bands, not {self.bands.count}")
         if self.aa_threshold is not None and not self.aa_threshold >= 0:
-            raise ValueError(f"the anti-aliasing threshold must be >= 0, not {self.aa_threshold}")
-        if not 1 <= self.aa_depth <= 6:
-            raise ValueError(f"the anti-aliasing depth must be 1 to 6, not {self.aa_depth}")
+            raise SettingsError(
+                f"the anti-aliasing threshold must be >= 0, not {self.aa_threshold}"
+            )
+        if not 1 <= self.aa_depth <= MAX_AA_DEPTH:
+            raise SettingsError(
+                f"the anti-aliasing depth must be 1 to {MAX_AA_DEPTH}, not {self.aa_depth}"
+            )
         if not 0 <= self.max_depth <= _core.MAX_DEPTH:
-            raise ValueError(
+            raise SettingsError(
                 f"the depth limit must be 0 to {_core.MAX_DEPTH}, not {self.max_depth}"
             )
         if not 0 <= self.threads <= _core.MAX_THREADS:
-            raise ValueError(
+            raise SettingsError(
                 f"the thread count must be 0 to {_core.MAX_THREADS}, not {self.threads}"
             )
         if self.tile_size < 1:
-            raise ValueError(f"the tile size must be >= 1, not {self.tile_size}")
+            raise SettingsError(f"the tile size must be >= 1, not {self.tile_size}")
         unknown = [name for name in self.without if name not in _core.SHORTCUTS]
         if unknown:
-            raise ValueError(
+            raise SettingsError(
                 f"no shortcut is called {unknown[0]!r}; the shortcuts are "
                 + ", ".join(_core.SHORTCUTS)
             )
         if self.region is not None:
             x, y, width, height = self.region
             if not (0 <= x < x + width <= self.width and 0 <= y < y + height <= self.height):
-                raise ValueError(
+                raise SettingsError(
                     f"the region {width}x{height} at ({x}, {y}) is not inside the "
                     f"{self.width}x{self.height} image"
                 )

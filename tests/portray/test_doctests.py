@@ -7,7 +7,14 @@ import importlib
 
 import pytest
 
-MODULES = ["portray", "portray.errors", "portray.scene.model", "portray.scene.loader"]
+MODULES = [
+    "portray",
+    "portray.cli",
+    "portray.distributed",
+    "portray.errors",
+    "portray.scene.model",
+    "portray.scene.loader",
+]
 
 
 @pytest.mark.parametrize("name", MODULES)
