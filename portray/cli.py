@@ -113,7 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     render_parser.add_argument(
         "--aa-depth",
-        type=_positive_int,
+        type=_aa_depth,
         default=1,
         metavar="D",
         help="levels of recursive refinement (default 1: the report's 3x3 grid)",
@@ -305,6 +305,15 @@ def _positive_int(text: str) -> int:
     value = _integer(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, not {text!r}")
+    return value
+
+
+def _aa_depth(text: str) -> int:
+    from portray.rendering import MAX_AA_DEPTH
+
+    value = _integer(text)
+    if not 1 <= value <= MAX_AA_DEPTH:
+        raise argparse.ArgumentTypeError(f"expected 1 to {MAX_AA_DEPTH} levels, not {text!r}")
     return value
 
 
@@ -605,7 +614,7 @@ def run(argv: Sequence[str] | None = None) -> int:
         status: int = arguments.handler(arguments)
         return status
     except PortrayError as error:
-        print(f"portray: error: {error}", file=sys.stderr)
+        print(f"portray: error: {printable(str(error))}", file=sys.stderr)
         return EXIT_FAILED
     except KeyboardInterrupt:
         print("portray: interrupted", file=sys.stderr)
@@ -620,12 +629,33 @@ def run(argv: Sequence[str] | None = None) -> int:
         if os.environ.get("PORTRAY_DEBUG"):
             raise
         print(
-            f"portray: internal error: {type(error).__name__}: {error}\n"
+            f"portray: internal error: {type(error).__name__}: {printable(str(error))}\n"
             "This is a bug in portray; run again with PORTRAY_DEBUG=1 for a traceback "
             "and report it.",
             file=sys.stderr,
         )
         return EXIT_FAILED
+
+
+def printable(message: str) -> str:
+    """``message`` on one line (its lines joined by spaces) with every other
+    control or non-printing character escaped (``\\x1b``), so that a message
+    quoting a damaged file or an odd name cannot clear or retitle the user's
+    terminal.
+
+    Examples
+    --------
+    >>> print(printable("found '\\x1b[2J', expected a number"))
+    found '\\x1b[2J', expected a number
+    >>> print(printable("no film\\nload a roll"))
+    no film load a roll
+    """
+    if message.isprintable():
+        return message
+    message = " ".join(line.strip() for line in message.split("\n") if line.strip())
+    return "".join(
+        character if character.isprintable() else repr(character)[1:-1] for character in message
+    )
 
 
 def main() -> None:
