@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import logging
 import re
-import time
 
 from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
 from devices.transport import Transport
@@ -82,6 +81,12 @@ class Matrix3000:
                 code = int(reply[1:3], 16)
             except ValueError:
                 raise ProtocolError(f"a malformed error reply: {reply!r}") from None
+            if code == 0x80:
+                # The driver sends only well-formed commands: the line damaged it.
+                raise ProtocolError(
+                    f"matrix3000 {self.transport.name}: {text}: not understood (E80), "
+                    "damaged on the line"
+                )
             if code in ERRORS:
                 kind = ExposureInterrupted if code == 0x40 else RecorderError
                 raise kind(
@@ -96,8 +101,7 @@ class Matrix3000:
         for attempt in range(self.retries + 1):
             if attempt:
                 log.info("matrix3000 %s: resending %s (%s)", self.transport.name, text, problem)
-                time.sleep(0.05)
-                self.transport.discard_input()
+                self._resynchronise()
             try:
                 reply = self._send(text, duration)
             except (TransportTimeout, ProtocolError, Disconnected) as error:
@@ -109,6 +113,17 @@ class Matrix3000:
             f"matrix3000 {self.transport.name}: no valid reply to {text} after "
             f"{self.retries + 1} tries (last: {problem}); the recorder is not answering"
         )
+
+    def _resynchronise(self) -> None:
+        """Ends any partial line the recorder holds without carrying it out
+        (CAN CR makes it malformed), and reads past the E80 that answers it,
+        so that a late reply is not taken for the next one."""
+        try:
+            self.transport.discard_input()
+            self.transport.write(protocol.RESYNC)
+            self.transport.read_until(b"E80\r", limit=4096, timeout=self.reply_timeout)
+        except (TransportTimeout, Disconnected) as error:
+            log.info("matrix3000 %s: resynchronising: %s", self.transport.name, error)
 
     def _step(self, text: str, reply: str) -> None:
         self.steps.append(text)
@@ -200,8 +215,7 @@ class Matrix3000:
         try:
             return self._send(text, duration)
         except (TransportTimeout, ProtocolError, Disconnected) as error:
-            time.sleep(0.05)
-            self.transport.discard_input()
+            self._resynchronise()
             return f"(uncertain: {error})"
 
     def expose(self, letter: str, seconds_expected: float) -> None:

@@ -10,6 +10,10 @@ from dataclasses import dataclass
 from devices.errors import ProtocolError
 
 IDENTITY = "MATRIX 3000 V1.2"
+LINE_LIMIT = 80  # characters in a command line before its CR
+# CAN CR: makes whatever partial line the recorder holds malformed, so it is
+# answered E80 and never carried out (the resynchronisation of the protocol).
+RESYNC = b"\x18\r"
 CHANNEL_LETTERS = {"red": "R", "green": "G", "blue": "B", "neutral": "N"}
 FILTERS = {"blind": 0, "red": 1, "green": 2, "blue": 3, "clear": 4}
 

@@ -115,6 +115,17 @@ class ComtalDriver(FrameBuffer):
     def identify(self) -> str:
         return self.exchange(Code.READ, Mode.IDENTIFY, what="IDENTIFY").decode("ascii", "replace")
 
+    def check_identity(self) -> None:
+        """Refuses a device that is not a Vision One/20 of this protocol's
+        version: IDENTIFY must answer exactly its identity."""
+        name = self.identify()
+        if name != protocol.IDENTITY:
+            shown = name if len(name) <= 60 else name[:60] + "..."
+            raise DeviceError(
+                f"comtal {self.transport.name}: the device identifies itself as {shown!r}, not "
+                f"as a Comtal ({protocol.IDENTITY!r}); nothing was sent to it"
+            )
+
     def status(self) -> protocol.DeviceStatus:
         return protocol.parse_status(self.exchange(Code.READ, Mode.STATUS, what="STATUS"))
 
@@ -206,6 +217,7 @@ class ComtalDriver(FrameBuffer):
         maps: list[np.ndarray],
         route: tuple[int, int, int],
     ) -> None:
+        self.check_identity()
         trouble = ""
         for attempt in range(self.restarts + 1):
             if attempt:

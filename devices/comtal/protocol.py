@@ -19,6 +19,8 @@ IDENTITY = "COMTAL VISION ONE/20 512x512x24 OVERLAY V1"
 HEADER = struct.Struct("<HHII")  # code, mode, count, crc32
 REPLY = struct.Struct("<HHHHII")  # status, code, mode, reserved, count, crc32
 CHANNEL_ORDER = (1, 0, 2)  # colour maps are loaded green, red, blue
+# The most data a message may carry: a whole plane, and room to spare.
+LARGEST_DATA = WIDTH * HEIGHT + 64
 
 
 class Code(IntEnum):

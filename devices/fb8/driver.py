@@ -2,7 +2,8 @@
 only through a :class:`~devices.transport.Transport`.
 
 Every command is idempotent, so a command whose reply is lost, garbled or
-refused as busy is simply sent again. A load is finished only when the
+refused as busy is simply sent again. A load begins by checking that the
+device is an 8-bit frame buffer of this protocol (IDENT). A load is finished only when the
 device's own checksum of the memory and its lookup table read back match
 what was sent and it reports no power loss since the load began; otherwise
 the load starts again, and after a few tries fails with a message that
@@ -20,7 +21,7 @@ import numpy as np
 
 from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
 from devices.fb8 import protocol
-from devices.fb8.protocol import ACK, NAK, Opcode, Refusal, Status
+from devices.fb8.protocol import ACK, Opcode, Refusal, Status
 from devices.framebuffer import FrameBuffer, checked_bytes, grey_lut
 from devices.packbits import encode_rows
 from devices.transport import Transport
@@ -30,6 +31,10 @@ log = logging.getLogger("devices.fb8")
 
 class LoadFailed(DeviceError):
     """A picture could not be loaded and verified."""
+
+
+class NotAnFb8(DeviceError):
+    """The device on the line is not an 8-bit frame buffer."""
 
 
 class Fb8Driver(FrameBuffer):
@@ -58,70 +63,125 @@ class Fb8Driver(FrameBuffer):
         restarts: int = 2,
         seconds_per_byte: float = 0.0,
         resync_delay: float = 0.12,
+        busy_wait: float = 0.05,
+        busy_limit: float = 2.0,
     ) -> None:
         self.transport = transport
         self.retries = retries
         self.restarts = restarts
         self.seconds_per_byte = seconds_per_byte
         self.resync_delay = resync_delay
+        self.busy_wait = busy_wait
+        self.busy_limit = busy_limit
         self.resent = 0
 
     # The exchange of one packet and its reply, with retries.
 
     def exchange(self, opcode: Opcode, payload: bytes = b"", reply_size: int = 0) -> bytes:
-        """Sends one command and returns the payload of its ACK."""
+        """Sends one command and returns the payload of its ACK. A damaged,
+        missing or foreign reply, or NAK 01, is a line problem: the command
+        goes again after ``resync_delay``, up to ``retries`` times. NAK 05
+        is the device saying it is busy: the command goes again every
+        ``busy_wait`` seconds for up to ``busy_limit`` seconds."""
         data = protocol.packet(opcode, payload)
         timeout = self.transport.timeout + (len(data) + reply_size + 6) * self.seconds_per_byte
-        problem = ""
-        for attempt in range(self.retries + 1):
-            if attempt:
-                self.resent += 1
-                log.info("fb8 %s: resending %s (%s)", self.transport.name, opcode.name, problem)
-                time.sleep(self.resync_delay)
-                self.transport.discard_input()
-            try:
-                self.transport.write(data)
-                header = self.transport.read_exact(4, timeout)
-                length = struct.unpack(">H", header[2:4])[0]
-                if length > protocol.LARGEST_PAYLOAD:
-                    raise ProtocolError(f"a reply length of {length} bytes")
-                rest = self.transport.read_exact(length + 2, timeout)
-                answer = protocol.parse_reply(header, rest)
-            except TransportTimeout:
-                problem = "no complete reply"
+        problems: list[str] = []
+        busy_since: float | None = None
+        while True:
+            outcome = self._try(opcode, data, timeout)
+            if isinstance(outcome, str):
+                problems.append(outcome)
+                if len(problems) > self.retries:
+                    raise DeviceError(
+                        f"fb8 {self.transport.name}: no valid reply to {opcode.name} after "
+                        f"{len(problems)} tries (last: {outcome}); the device is not answering"
+                    )
+                self._resynchronise(opcode, outcome)
                 continue
-            except ProtocolError as error:
-                problem = str(error)
-                continue
-            except Disconnected as error:
-                problem = str(error)
-                continue
-            if answer.opcode != opcode:
-                problem = f"a reply to opcode 0x{answer.opcode:02x}"
-                continue
-            if answer.status == NAK:
-                code = answer.payload[0] if answer.payload else 0
-                if code in (Refusal.CHECKSUM, Refusal.BUSY):
-                    problem = "busy" if code == Refusal.BUSY else "the device saw a bad checksum"
-                    if code == Refusal.BUSY:
-                        time.sleep(self.resync_delay)
-                    continue
-                name = Refusal(code).name if code in {r.value for r in Refusal} else str(code)
+            if outcome.status == ACK:
+                return outcome.payload
+            # A NAK that is not a line problem: busy, or a refusal.
+            now = time.monotonic()
+            busy_since = now if busy_since is None else busy_since
+            if now - busy_since >= self.busy_limit:
                 raise DeviceError(
-                    f"fb8 {self.transport.name}: {opcode.name} refused ({name}): a driver bug or "
-                    "a device of another kind"
+                    f"fb8 {self.transport.name}: the device stayed busy (NAK 05 to "
+                    f"{opcode.name}) for {self.busy_limit:g} s; try again later"
                 )
-            assert answer.status == ACK
-            return answer.payload
+            self.resent += 1
+            time.sleep(self.busy_wait)
+
+    def _try(self, opcode: Opcode, data: bytes, timeout: float) -> protocol.Reply | str:
+        """One sending: the reply, or what was wrong with it. Refusals
+        other than NAK 01 and 05 raise."""
+        try:
+            self.transport.write(data)
+            header = self.transport.read_exact(4, timeout)
+            length = struct.unpack(">H", header[2:4])[0]
+            if length > protocol.LARGEST_PAYLOAD:
+                raise ProtocolError(f"a reply length of {length} bytes")
+            rest = self.transport.read_exact(length + 2, timeout)
+            answer = protocol.parse_reply(header, rest)
+        except TransportTimeout:
+            return "no complete reply"
+        except (ProtocolError, Disconnected) as error:
+            return str(error)
+        if answer.opcode != opcode:
+            return f"a reply to opcode 0x{answer.opcode:02x}"
+        if answer.status == ACK:
+            return answer
+        if len(answer.payload) != 1:
+            return f"a NAK with {len(answer.payload)} bytes of reason, not 1"
+        code = answer.payload[0]
+        if code == Refusal.CHECKSUM:
+            return "the device saw a bad checksum"
+        if code == Refusal.BUSY:
+            return answer
+        name = Refusal(code).name if code in {r.value for r in Refusal} else f"reason {code}"
         raise DeviceError(
-            f"fb8 {self.transport.name}: no valid reply to {opcode.name} after "
-            f"{self.retries + 1} tries (last: {problem}); the device is not answering"
+            f"fb8 {self.transport.name}: {opcode.name} refused ({name}): a driver bug or "
+            "a device of another kind"
         )
+
+    def _resynchronise(self, opcode: Opcode, problem: str) -> None:
+        """Waits out the device's inter-byte timeout, so that it has dropped
+        any partial packet, and drops whatever reply is still coming."""
+        self.resent += 1
+        log.info("fb8 %s: resending %s (%s)", self.transport.name, opcode.name, problem)
+        time.sleep(self.resync_delay)
+        self.transport.discard_input()
 
     # Single commands.
 
     def identify(self) -> str:
         return self.exchange(Opcode.IDENT, reply_size=64).decode("ascii", "replace")
+
+    def check_identity(self) -> None:
+        """Refuses a device that is not an 8-bit frame buffer of this
+        protocol's version: IDENT must answer exactly its identity."""
+        name = self.identify()
+        if name != protocol.IDENTITY:
+            shown = name if len(name) <= 60 else name[:60] + "..."
+            raise NotAnFb8(
+                f"fb8 {self.transport.name}: the device identifies itself as {shown!r}, not as "
+                f"an 8-bit frame buffer ({protocol.IDENTITY!r}); nothing was sent to it. Check "
+                "the port"
+            )
+
+    def wait_while_busy(self) -> Status:
+        """The status once the device is not busy (polled every
+        ``busy_wait`` seconds for up to ``busy_limit``)."""
+        deadline = time.monotonic() + self.busy_limit
+        status = self.status()
+        while status.busy:
+            if time.monotonic() >= deadline:
+                raise DeviceError(
+                    f"fb8 {self.transport.name}: the device stayed busy for "
+                    f"{self.busy_limit:g} s; try again later"
+                )
+            time.sleep(self.busy_wait)
+            status = self.status()
+        return status
 
     def status(self) -> Status:
         return protocol.parse_status(self.exchange(Opcode.STATUS, reply_size=6))
@@ -209,6 +269,7 @@ class Fb8Driver(FrameBuffer):
         rows, columns = plane.shape
         _check_region(x, y, rows, columns)
         expected = zlib.crc32(plane.tobytes())
+        self.check_identity()
         trouble = ""
         for attempt in range(self.restarts + 1):
             if attempt:
@@ -218,7 +279,7 @@ class Fb8Driver(FrameBuffer):
                     attempt,
                     trouble,
                 )
-            if self.status().lost:
+            if self.wait_while_busy().lost:
                 self.reset()
             self.set_mask(0xFF)
             self.write_lut(lut)

@@ -6,19 +6,24 @@ behind a pyusb backend."""
 
 from __future__ import annotations
 
+import math
 import struct
 import threading
 import time
 import zlib
 from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
 from devices.comtal import protocol
 from devices.comtal.protocol import COMMAND_BITS, HEADER, Code, Mode, Status
 from devices.sim.faults import Faults
+from devices.sim.pty import PtyLink
 
 INTER_TRANSFER_TIMEOUT = 0.05
+KNOWN_CODES = frozenset(code.value for code in Code)
 COLOR_MAP_SETTLE = 1.0  # seconds per channel on the real machine
 FRAME = 1 / 30
 
@@ -30,15 +35,21 @@ class ComtalSimulator:
     ``time_scale`` multiplies the real machine's settle times (1 for real
     time, 0 for none)."""
 
-    def __init__(self, faults: Faults | None = None, time_scale: float = 0.0) -> None:
+    def __init__(
+        self,
+        faults: Faults | None = None,
+        time_scale: float = 0.0,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         self.faults = faults or Faults()
         self.time_scale = time_scale
+        self.clock = clock
         self.lock = threading.Condition()
         self.frame_number = 0
         self.replies: deque[bytes] = deque()
         self._buffer = bytearray()
-        self._last = 0.0
-        self.absent_until = 0.0
+        self._last = -math.inf
+        self.absent_until = -math.inf
         self._power_on()
 
     def _power_on(self) -> None:
@@ -51,7 +62,7 @@ class ComtalSimulator:
 
     @property
     def present(self) -> bool:
-        return time.monotonic() >= self.absent_until
+        return self.clock() >= self.absent_until
 
     def video(self) -> np.ndarray:
         """The three guns' drive: each gun shows its routed plane through
@@ -62,24 +73,23 @@ class ComtalSimulator:
             picture[self.planes[protocol.OVERLAY] != 0] = 255
         return picture
 
-    def receive(self, data: bytes) -> None:
+    def receive(self, data: bytes, arrived: float | None = None) -> None:
+        """A bulk OUT transfer (or, served on a pseudo-terminal, a chunk of
+        the byte stream) that arrived at ``arrived`` (default now)."""
         with self.lock:
-            now = time.monotonic()
+            now = self.clock() if arrived is None else arrived
             data = self.faults.line(data)
             if self._buffer and now - self._last > INTER_TRANSFER_TIMEOUT:
-                self._buffer.clear()
+                self._buffer.clear()  # an incomplete message, abandoned
             self._last = now
             self._buffer += data
             while len(self._buffer) >= HEADER.size:
                 code, mode, count, crc = HEADER.unpack_from(self._buffer)
-                if (
-                    code not in {c.value for c in Code}
-                    or count > protocol.WIDTH * protocol.HEIGHT + 64
-                ):
+                if code not in KNOWN_CODES or count > protocol.LARGEST_DATA:
                     self._buffer.clear()  # lost framing: wait for the next message
-                    return
+                    break
                 if len(self._buffer) < HEADER.size + count:
-                    return
+                    break
                 body = bytes(self._buffer[HEADER.size : HEADER.size + count])
                 del self._buffer[: HEADER.size + count]
                 self._message(code, mode, body, crc)
@@ -103,7 +113,7 @@ class ComtalSimulator:
             self._buffer.clear()
             return
         if faults.happens(faults.disconnect):
-            self.absent_until = time.monotonic() + faults.outage
+            self.absent_until = self.clock() + faults.outage
             self._buffer.clear()
             return
         if faults.happens(faults.busy):
@@ -122,78 +132,83 @@ class ComtalSimulator:
         self._answer(Status.OK, code, mode, answer)
 
     def _execute(self, code: int, mode: int, data: bytes) -> bytes:
-        command, plane, channel = mode & COMMAND_BITS, (mode >> 11) & 3, (mode >> 8) & 3
-        rest = mode & ~(COMMAND_BITS | 0x1800)
+        """Checked in the documented order: the command (2), its data's
+        length (3), its values (4)."""
+        command = COMMANDS.get((code, mode & COMMAND_BITS))
+        if command is None or mode & ~(COMMAND_BITS | command.fields):
+            raise _Refused(Status.UNKNOWN)
+        plane, channel = (mode >> 11) & 3, (mode >> 8) & 3
+        _, _, width, height = self.rectangles[plane]
+        size = width * height if command.data == PIXEL_DATA else command.data
+        if len(data) != size:
+            raise _Refused(Status.BAD_LENGTH)
+        if command.fields & CHANNEL_FIELD and channel > 2:
+            raise _Refused(Status.OUT_OF_RANGE)
+        handler: Callable[[ComtalSimulator, int, int, int, bytes], bytes] = command.handler
+        return handler(self, mode, plane, channel, data)
 
-        def need(size: int, unused_bits: int = 0) -> None:
-            if len(data) != size or rest & ~unused_bits:
-                raise _Refused(Status.BAD_LENGTH if len(data) != size else Status.UNKNOWN)
+    def _set_rectangle(self, mode: int, plane: int, channel: int, data: bytes) -> bytes:
+        x, y, width, height = protocol.rectangle_from_words(data)
+        if width < 1 or height < 1 or x < 0 or y < 0 or x + width > 512 or y + height > 512:
+            raise _Refused(Status.OUT_OF_RANGE)
+        self.rectangles[plane] = (x, y, width, height)
+        return b""
 
-        def rectangle_block() -> np.ndarray:
-            x, y, width, height = self.rectangles[plane]
-            block: np.ndarray = self.planes[plane, y : y + height, x : x + width]
-            return block
+    def _rectangle_block(self, plane: int) -> np.ndarray:
+        x, y, width, height = self.rectangles[plane]
+        block: np.ndarray = self.planes[plane, y : y + height, x : x + width]
+        return block
 
-        if code == Code.WRITE and command == Mode.RECTANGLE:
-            need(8)
-            x, y, width, height = protocol.rectangle_from_words(data)
-            if width < 1 or height < 1 or x < 0 or y < 0 or x + width > 512 or y + height > 512:
-                raise _Refused(Status.OUT_OF_RANGE)
-            self.rectangles[plane] = (x, y, width, height)
-            return b""
-        if code == Code.WRITE and command == Mode.PIXELS:
-            x, y, width, height = self.rectangles[plane]
-            need(width * height)
-            rectangle_block()[...] = np.frombuffer(data, dtype=np.uint8).reshape(height, width)
-            self.frame_number += 1
-            return b""
-        if code == Code.COLOR_MAP and command == Mode.COLOR_MAP and plane == 0:
-            need(512, 0x0300)
-            if channel > 2:
-                raise _Refused(Status.OUT_OF_RANGE)
-            values = np.array(struct.unpack("<256h", data))
-            if values.min() < 0 or values.max() > 255:
-                raise _Refused(Status.OUT_OF_RANGE)
-            self.color_maps[channel] = values.astype(np.uint8)
-            self.frame_number += 1
-            self._settle(COLOR_MAP_SETTLE)
-            return b""
-        if code == Code.CONTROL and mode == Mode.RESET:
-            need(0)
-            self._power_on()
-            self.lost = False
-            return b""
-        if code == Code.CONTROL and mode == Mode.ROUTE:
-            need(6)
-            route = list(struct.unpack("<3h", data))
-            if any(not 0 <= r <= 2 for r in route):
-                raise _Refused(Status.OUT_OF_RANGE)
-            self.route = route
-            self.frame_number += 1
-            self._settle(FRAME)
-            return b""
-        if code == Code.CONTROL and command == Mode.CLEAR:
-            need(0, 0xFF)
-            self.planes[plane] = mode & 0xFF
-            self.frame_number += 1
-            self._settle(FRAME)
-            return b""
-        if code == Code.READ and command == Mode.READ_RECTANGLE:
-            need(0)
-            return np.ascontiguousarray(rectangle_block()).tobytes()
-        if code == Code.READ and command == Mode.CHECKSUM:
-            need(0)
-            return struct.pack("<I", zlib.crc32(np.ascontiguousarray(rectangle_block()).tobytes()))
-        if code == Code.READ and command == Mode.COLOR_MAP and plane == 0:
-            need(0, 0x0300)
-            if channel > 2:
-                raise _Refused(Status.OUT_OF_RANGE)
-            return struct.pack("<256h", *self.color_maps[channel].tolist())
-        if code == Code.READ and mode == Mode.STATUS:
-            return struct.pack("<8h", int(self.lost), 512, 512, protocol.PLANES, *self.route, 0)
-        if code == Code.READ and mode == Mode.IDENTIFY:
-            return protocol.IDENTITY.encode("ascii")
-        raise _Refused(Status.UNKNOWN)
+    def _pixels(self, mode: int, plane: int, channel: int, data: bytes) -> bytes:
+        block = self._rectangle_block(plane)
+        block[...] = np.frombuffer(data, dtype=np.uint8).reshape(block.shape)
+        self.frame_number += 1
+        return b""
+
+    def _color_map(self, mode: int, plane: int, channel: int, data: bytes) -> bytes:
+        values = np.array(struct.unpack("<256h", data))
+        if values.min() < 0 or values.max() > 255:
+            raise _Refused(Status.OUT_OF_RANGE)
+        self.color_maps[channel] = values.astype(np.uint8)
+        self.frame_number += 1
+        self._settle(COLOR_MAP_SETTLE)
+        return b""
+
+    def _reset(self, mode: int, plane: int, channel: int, data: bytes) -> bytes:
+        self._power_on()
+        self.lost = False
+        return b""
+
+    def _route(self, mode: int, plane: int, channel: int, data: bytes) -> bytes:
+        route = list(struct.unpack("<3h", data))
+        if any(not 0 <= r <= 2 for r in route):
+            raise _Refused(Status.OUT_OF_RANGE)
+        self.route = route
+        self.frame_number += 1
+        self._settle(FRAME)
+        return b""
+
+    def _clear(self, mode: int, plane: int, channel: int, data: bytes) -> bytes:
+        self.planes[plane] = mode & 0xFF
+        self.frame_number += 1
+        self._settle(FRAME)
+        return b""
+
+    def _read_rectangle(self, mode: int, plane: int, channel: int, data: bytes) -> bytes:
+        return np.ascontiguousarray(self._rectangle_block(plane)).tobytes()
+
+    def _checksum(self, mode: int, plane: int, channel: int, data: bytes) -> bytes:
+        block = np.ascontiguousarray(self._rectangle_block(plane))
+        return struct.pack("<I", zlib.crc32(block.tobytes()))
+
+    def _read_color_map(self, mode: int, plane: int, channel: int, data: bytes) -> bytes:
+        return struct.pack("<256h", *self.color_maps[channel].tolist())
+
+    def _status(self, mode: int, plane: int, channel: int, data: bytes) -> bytes:
+        return struct.pack("<8h", int(self.lost), 512, 512, protocol.PLANES, *self.route, 0)
+
+    def _identify(self, mode: int, plane: int, channel: int, data: bytes) -> bytes:
+        return protocol.IDENTITY.encode("ascii")
 
     def _settle(self, seconds: float) -> None:
         if self.time_scale > 0:
@@ -208,3 +223,61 @@ class _Refused(Exception):
     def __init__(self, status: Status) -> None:
         super().__init__(status.name)
         self.status = status
+
+
+PLANE_FIELD, CHANNEL_FIELD, VALUE_FIELD = 0x1800, 0x0300, 0x00FF
+PIXEL_DATA = -1  # the data of PIXELS is the current rectangle's size
+
+
+@dataclass(frozen=True)
+class _Command:
+    """A command: the mode-word fields it uses (every other bit below the
+    command field must be 0), its data's size, and what it does."""
+
+    fields: int
+    data: int
+    handler: Callable[..., bytes]
+
+
+COMMANDS: dict[tuple[int, int], _Command] = {
+    (Code.WRITE, Mode.RECTANGLE): _Command(PLANE_FIELD, 8, ComtalSimulator._set_rectangle),
+    (Code.WRITE, Mode.PIXELS): _Command(PLANE_FIELD, PIXEL_DATA, ComtalSimulator._pixels),
+    (Code.COLOR_MAP, Mode.COLOR_MAP): _Command(CHANNEL_FIELD, 512, ComtalSimulator._color_map),
+    (Code.CONTROL, Mode.RESET): _Command(0, 0, ComtalSimulator._reset),
+    (Code.CONTROL, Mode.ROUTE): _Command(0, 6, ComtalSimulator._route),
+    (Code.CONTROL, Mode.CLEAR): _Command(PLANE_FIELD | VALUE_FIELD, 0, ComtalSimulator._clear),
+    (Code.READ, Mode.READ_RECTANGLE): _Command(PLANE_FIELD, 0, ComtalSimulator._read_rectangle),
+    (Code.READ, Mode.CHECKSUM): _Command(PLANE_FIELD, 0, ComtalSimulator._checksum),
+    (Code.READ, Mode.COLOR_MAP): _Command(CHANNEL_FIELD, 0, ComtalSimulator._read_color_map),
+    (Code.READ, Mode.STATUS): _Command(0, 0, ComtalSimulator._status),
+    (Code.READ, Mode.IDENTIFY): _Command(0, 0, ComtalSimulator._identify),
+}
+
+
+class ComtalLine:
+    """The Comtal on a byte stream instead of USB: what arrives is the bulk
+    OUT data, what it sends the bulk IN data (docs/protocols/comtal.md,
+    "Served on a pseudo-terminal"). While the simulated device is away
+    (the ``disconnect`` fault) what arrives is lost."""
+
+    def __init__(self, send: Callable[[bytes], None], device: ComtalSimulator) -> None:
+        self.send = send
+        self.device = device
+
+    def receive(self, data: bytes, arrived: float | None = None) -> None:
+        if not self.device.present:
+            return
+        self.device.receive(data, arrived)
+        while self.device.replies:
+            self.send(self.device.replies.popleft())
+
+    def video(self) -> np.ndarray:
+        return self.device.video()
+
+
+class ComtalPtyServer(PtyLink):
+    """The Comtal simulator behind a pseudo-terminal; ``device`` is the
+    :class:`ComtalLine`, ``device.device`` the simulator."""
+
+    def __init__(self, faults: Faults | None = None, time_scale: float = 0.0) -> None:
+        super().__init__(lambda send: ComtalLine(send, ComtalSimulator(faults, time_scale)))

@@ -4,6 +4,7 @@ from a seeded generator so that a failing case can be replayed."""
 
 from __future__ import annotations
 
+import math
 import random
 from dataclasses import dataclass, field
 
@@ -21,7 +22,9 @@ class Faults:
     ignore_command
         Per command: the device never sees it (no execution, no reply).
     busy
-        Per command: the device refuses it as busy (NAK, try again).
+        Per command: the device refuses it as busy (try again). The 8-bit
+        frame buffer is then busy for ``busy_time`` seconds (at most 1, as
+        its protocol promises), refusing all but IDENT and STATUS.
     disconnect
         Per command: the device goes away for ``outage`` seconds, dropping
         everything sent meanwhile, then comes back with its memory.
@@ -38,6 +41,7 @@ class Faults:
     disconnect: float = 0.0
     power_cycle: float = 0.0
     outage: float = 0.3
+    busy_time: float = 0.05
     seed: int = 0
     random: random.Random = field(init=False, repr=False)
     injected: int = field(init=False, default=0)
@@ -86,5 +90,20 @@ class Faults:
                 values[name] = float(value)
             except ValueError:
                 raise ValueError(f"fault {name}: expected a number, not {value!r}") from None
+        for name, number in values.items():
+            _check_value(name, number)
         seed = int(values.pop("seed", 0))
         return cls(seed=seed, **values)
+
+
+def _check_value(name: str, value: float) -> None:
+    """Probabilities lie in 0..1, a busy spell lasts at most 1 s, an outage
+    is a finite time; anything else would make the fault mean nothing."""
+    if name in ("outage", "seed"):
+        ok = math.isfinite(value) and value >= 0
+        expected = "a number of 0 or more"
+    else:
+        ok = 0 <= value <= 1
+        expected = "seconds from 0 to 1" if name == "busy_time" else "a probability from 0 to 1"
+    if not ok:
+        raise ValueError(f"fault {name}: expected {expected}, not {value:g}")

@@ -9,6 +9,8 @@ driver, pyserial's miniterm or any terminal program can talk to it.
 
 from __future__ import annotations
 
+import math
+import re
 import struct
 import threading
 import time
@@ -28,11 +30,21 @@ from devices.sim.pty import PtyLink
 INTER_BYTE_TIMEOUT = 0.05
 # The lookup table changes at the next vertical blank (60 Hz).
 LUT_SETTLE = 1 / 60
+# The longest text line; the bytes a text line may hold (printable ASCII).
+TEXT_LIMIT = 80
+PRINTABLE = re.compile(rb"[\x20-\x7e]*")
+# What may begin a command (SOH or a letter), and what ends a text line
+# (CR or LF; SOH abandons it, for a packet begins).
+COMMAND_START = re.compile(rb"[\x01A-Za-z]")
+TEXT_END = re.compile(rb"[\x01\r\n]")
+# Commands answered even while the device is busy.
+ALWAYS_ANSWERED = (Opcode.IDENT, Opcode.STATUS)
 
 
 class Fb8Simulator:
     """The device. Feed it what arrives on the line; it calls ``send``
-    with what it answers.
+    with what it answers. Nothing on the line makes it raise: every byte
+    stream gets the answers docs/protocols/fb8.md gives.
 
     Parameters
     ----------
@@ -41,8 +53,11 @@ class Fb8Simulator:
     faults
         Fault injection (none by default).
     baudrate
-        When set, replies are paced at the line's rate (10 bits per byte)
-        and settle times are real; ``None`` answers at once (tests).
+        When set, input and replies take their time on the line (10 bits
+        per byte) and settle times are real; ``None`` answers at once.
+    clock
+        The time in seconds (``time.monotonic``; tests pass their own to
+        let the inter-byte timeout pass without waiting).
     """
 
     def __init__(
@@ -50,25 +65,32 @@ class Fb8Simulator:
         send: Callable[[bytes], None],
         faults: Faults | None = None,
         baudrate: int | None = None,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.send_raw = send
         self.faults = faults or Faults()
         self.baudrate = baudrate
+        self.clock = clock
         self.lock = threading.Lock()
         self.frame_number = 0
         self._power_on()
-        self.lost = True  # a device just switched on has no picture
         self._buffer = bytearray()
-        self._last_byte = 0.0
-        self._deaf_until = 0.0
+        # When the last byte received had finished arriving, on the line.
+        self._line_free = -math.inf
+        self._deaf_until = -math.inf
+        self.busy_until = -math.inf
 
     def _power_on(self) -> None:
         self.memory = np.zeros((protocol.HEIGHT, protocol.WIDTH), dtype=np.uint8)
         self.lut = GREY_RAMP.copy()
         self.mask = 0xFF
         self.x = self.y = 0
-        self.lost = True
+        self.lost = True  # a device just switched on has no picture
         self.frame_number += 1
+
+    @property
+    def busy(self) -> bool:
+        return self.clock() < self.busy_until
 
     # The video signal.
 
@@ -80,53 +102,82 @@ class Fb8Simulator:
 
     # Bytes in.
 
-    def receive(self, data: bytes) -> None:
-        """Bytes as they arrive on the line (possibly damaged by faults)."""
-        if self.baudrate:
-            # The bytes took this long to arrive on the real line.
-            time.sleep(len(data) * 10 / self.baudrate)
-        now = time.monotonic()
-        if now < self._deaf_until:
+    def receive(self, data: bytes, arrived: float | None = None) -> None:
+        """Bytes as they arrive on the line (possibly damaged by faults);
+        ``arrived`` is when they began to arrive (default: now)."""
+        byte_time = 10 / self.baudrate if self.baudrate else 0.0
+        # Bytes sent while earlier ones are still on the wire follow them
+        # without a gap: only silence on the line counts as one.
+        start = max(self.clock() if arrived is None else arrived, self._line_free)
+        gap = start - self._line_free
+        self._line_free = start + len(data) * byte_time
+        if start < self._deaf_until:
             return
-        data = self.faults.line(data)
-        if self._buffer and now - self._last_byte > INTER_BYTE_TIMEOUT:
+        if self._buffer[:1] == bytes((SOH,)) and gap > INTER_BYTE_TIMEOUT:
             self._buffer.clear()  # an incomplete packet, abandoned
-        self._last_byte = now
-        self._buffer += data
+        if byte_time:
+            self._wait_until(self._line_free)
+        self._buffer += self.faults.line(data)
         self._parse()
 
+    def _wait_until(self, moment: float) -> None:
+        delay = moment - self.clock()
+        if delay > 0:
+            time.sleep(delay)
+
     def _parse(self) -> None:
-        while self._buffer:
-            first = self._buffer[0]
+        buffer = self._buffer
+        while buffer:
+            first = buffer[0]
             if first == SOH:
-                if len(self._buffer) < 4:
+                if not self._take_packet():
                     return
-                opcode, length = struct.unpack(">BH", self._buffer[1:4])
-                if length > protocol.LARGEST_PAYLOAD:
-                    del self._buffer[0]  # not a real header: resynchronise
-                    continue
-                if len(self._buffer) < 4 + length + 2:
+            elif 0x41 <= first <= 0x5A or 0x61 <= first <= 0x7A:
+                if not self._take_text_line():
                     return
-                body = bytes(self._buffer[1 : 4 + length])
-                (check,) = struct.unpack(">H", self._buffer[4 + length : 6 + length])
-                del self._buffer[: 6 + length]
-                if check != protocol.crc16(body):
-                    self._send(protocol.reply(NAK, opcode, bytes((Refusal.CHECKSUM,))))
-                    continue
-                self._command(opcode, body[3:])
-            elif 0x20 < first < 0x7F and chr(first).isalpha():
-                end = next((i for i, b in enumerate(self._buffer) if b in (0x0D, 0x0A)), -1)
-                if end < 0:
-                    if len(self._buffer) > 80:
-                        self._buffer.clear()
-                    return
-                line = bytes(self._buffer[:end]).decode("ascii", "replace")
-                del self._buffer[: end + 1]
-                if end > 80:
-                    continue  # longer than a text line may be: discarded
-                self._send(self._text_command(line).encode("ascii") + b"\r\n")
             else:
-                del self._buffer[0]  # noise, LF, or the tail of a damaged packet
+                # Noise, a stray LF, the tail of a damaged packet: skipped.
+                found = COMMAND_START.search(buffer)
+                del buffer[: found.start() if found else len(buffer)]
+
+    def _take_packet(self) -> bool:
+        """Executes the packet at the start of the buffer; False while it
+        is incomplete."""
+        buffer = self._buffer
+        if len(buffer) < 4:
+            return False
+        opcode, length = struct.unpack_from(">BH", buffer, 1)
+        if length > protocol.LARGEST_PAYLOAD:
+            del buffer[0]  # not a real header: resynchronise
+            return True
+        if len(buffer) < 6 + length:
+            return False
+        body = bytes(buffer[1 : 4 + length])
+        (check,) = struct.unpack_from(">H", buffer, 4 + length)
+        del buffer[: 6 + length]
+        if check != protocol.crc16(body):
+            self._send(protocol.reply(NAK, opcode, bytes((Refusal.CHECKSUM,))))
+        else:
+            self._command(opcode, body[3:])
+        return True
+
+    def _take_text_line(self) -> bool:
+        """Answers the text line at the start of the buffer; False while it
+        has not ended."""
+        buffer = self._buffer
+        found = TEXT_END.search(buffer)
+        if found is None:
+            # Past the limit only the fact that the line is too long matters.
+            del buffer[TEXT_LIMIT + 1 :]
+            return False
+        end = found.start()
+        if buffer[end] == SOH:
+            del buffer[:end]  # the line is abandoned: a packet begins
+            return True
+        line = bytes(buffer[:end])
+        del buffer[: end + 1]
+        self._send(self._text_reply(line).encode("ascii") + b"\r\n")
+        return True
 
     def _send(self, data: bytes) -> None:
         if self.baudrate:
@@ -144,10 +195,12 @@ class Fb8Simulator:
                 self._power_on()
             return
         if faults.happens(faults.disconnect):
-            self._deaf_until = time.monotonic() + faults.outage
+            self._deaf_until = self.clock() + faults.outage
             self._buffer.clear()
             return
         if faults.happens(faults.busy):
+            self.busy_until = self.clock() + min(faults.busy_time, 1.0)
+        if opcode not in ALWAYS_ANSWERED and self.busy:
             self._send(protocol.reply(NAK, opcode, bytes((Refusal.BUSY,))))
             return
         try:
@@ -181,9 +234,10 @@ class Fb8Simulator:
             return protocol.IDENTITY.encode("ascii")
         if opcode == Opcode.STATUS:
             need(0)
-            return struct.pack(
-                ">BBHH", protocol.STATUS_LOST if self.lost else 0, self.mask, self.x, self.y
+            flags = (protocol.STATUS_LOST if self.lost else 0) | (
+                protocol.STATUS_BUSY if self.busy else 0
             )
+            return struct.pack(">BBHH", flags, self.mask, self.x, self.y)
         if opcode == Opcode.RESET:
             need(0)
             self._power_on()
@@ -288,32 +342,38 @@ class Fb8Simulator:
         if self.baudrate:
             time.sleep(seconds)
 
-    def _text_command(self, line: str) -> str:
-        words = line.strip().upper().split()
-        if not words:
-            return "ERR empty command"
+    def _text_reply(self, line: bytes) -> str:
+        """The answer to a text line (without its end), always ASCII."""
+        if len(line) > TEXT_LIMIT:
+            return f"ERR a text line holds at most {TEXT_LIMIT} characters"
+        if not PRINTABLE.fullmatch(line):
+            return "ERR a text line holds only printable ASCII (bytes 20 to 7E)"
+        words = line.decode("ascii").upper().split()
         with self.lock:
             if words == ["ID"]:
                 return protocol.IDENTITY
             if words == ["STATUS"]:
-                return f"READY LOST={int(self.lost)} MASK={self.mask:02X} X={self.x} Y={self.y}"
+                state = "BUSY" if self.busy else "READY"
+                return f"{state} LOST={int(self.lost)} MASK={self.mask:02X} X={self.x} Y={self.y}"
+            if words[0] in ("RESET", "READ") and self.busy:
+                return "ERR busy, try again"
             if words == ["RESET"]:
                 self._power_on()
                 self.lost = False
                 return "OK"
             if words[0] == "READ":
-                if len(words) != 3:
-                    return "ERR expected READ x y with whole numbers"
-                try:
-                    x, y = int(words[1]), int(words[2])
-                except ValueError:
-                    return "ERR expected READ x y with whole numbers"
-                if not (0 <= x < protocol.WIDTH and 0 <= y < protocol.HEIGHT):
-                    return "ERR x and y must be 0 to 511"
-                value = int(self.memory[y, x])
-                red, green, blue = (int(v) for v in self.lut[value])
-                return f"PIXEL {x} {y} {value} RGB {red} {green} {blue}"
-        return f"ERR unknown command {words[0]!r}: expected ID, STATUS, RESET or READ x y"
+                return self._text_read(words[1:])
+        return f"ERR unknown command '{words[0]}': expected ID, STATUS, RESET or READ x y"
+
+    def _text_read(self, numbers: list[str]) -> str:
+        if len(numbers) != 2 or not all(number.isdigit() for number in numbers):
+            return "ERR expected READ x y with whole numbers"
+        x, y = (int(number) for number in numbers)
+        if not (x < protocol.WIDTH and y < protocol.HEIGHT):
+            return "ERR x and y must be 0 to 511"
+        value = int(self.memory[y, x])
+        red, green, blue = (int(v) for v in self.lut[value])
+        return f"PIXEL {x} {y} {value} RGB {red} {green} {blue}"
 
 
 class _Refused(Exception):

@@ -12,6 +12,7 @@ fast as they like.
 from __future__ import annotations
 
 import math
+import re
 import threading
 import time
 from collections.abc import Callable
@@ -31,10 +32,16 @@ from recorder.sim.roll import Roll
 FILTER_CHANGE = 0.8
 SHUTTER = 0.05
 ADVANCE = 1.5
+LOAD = 2.0
 CRT_SETTLE = 0.3
 CRT_GAMMA = 2.4
 SPOT_SIGMA = (0.5, 0.6)  # the spot's spread, in lines and pixels
 INTERRUPTED_SHARE = 0.4  # how much of an exposure cut short reaches the film
+# The shapes of the commands with arguments (a line is upper case by then).
+ONE_DIGIT = re.compile(r"[0-9]")
+EXPOSURE_TIME = re.compile(r"[RGBN][0-9]{5}")
+THREE_DIGITS = re.compile(r"[0-9]{3}")
+FILM_LOAD = re.compile(r"[A-Z0-9]{3},[0-9]{2}")
 
 
 class SimClock:
@@ -100,6 +107,8 @@ class Matrix3000Simulator:
         self.commands = 0
         self.pending_sync_loss = False
         self._line = bytearray()
+        self._line_length = 0
+        self._line_printable = True
         self._video_frame = -1
         self._video_changed = 0.0
 
@@ -120,18 +129,31 @@ class Matrix3000Simulator:
 
     # The line.
 
-    def receive(self, data: bytes) -> None:
-        data = self.faults.line(data)
-        for byte in data:
+    def receive(self, data: bytes, arrived: float | None = None) -> None:
+        """Bytes as they arrive on the serial line. Nothing on the line
+        makes the recorder raise; a line without its CR waits, however long,
+        for the CR (the protocol has no partial-line timeout)."""
+        for byte in self.faults.line(data):
             if byte == 0x0D:
-                text = bytes(self._line).decode("ascii", "replace").strip()
-                self._line.clear()
-                if text:
-                    self._command(text)
-            elif byte != 0x0A and len(self._line) < 80:
-                self._line.append(byte)
+                self._end_line()
+            elif byte != 0x0A:
+                self._line_length += 1
+                if not 0x20 <= byte <= 0x7E:
+                    self._line_printable = False
+                elif self._line_length <= protocol.LINE_LIMIT:
+                    self._line.append(byte)
 
-    def _command(self, text: str) -> None:
+    def _end_line(self) -> None:
+        well_formed = self._line_printable and self._line_length <= protocol.LINE_LIMIT
+        text = self._line.decode("ascii").strip(" ").upper() if well_formed else None
+        self._line.clear()
+        self._line_length, self._line_printable = 0, True
+        if text != "":  # an empty line is no command: it only ends what came before
+            self._command(text)
+
+    def _command(self, text: str | None) -> None:
+        """Carries out one line (``None``: a line that breaks the rules of
+        lines, answered E80) and answers it."""
         with self.lock:
             self.commands += 1
         faults = self.faults
@@ -152,67 +174,81 @@ class Matrix3000Simulator:
 
     # Commands.
 
-    def _execute(self, text: str, scheduled: str | None) -> str:
+    def _execute(self, text: str | None, scheduled: str | None) -> str:
         if self._camera_fault("door", scheduled):
             self.flags |= Flags.DOOR_OPEN
             if self.roll is not None:
                 self.roll.fog()
-        letter, argument = text[0].upper(), text[1:].upper()
-        if letter == "V" and not argument:
-            return "R" + protocol.IDENTITY
-        if letter == "S" and not argument:
-            return protocol.status_line(self._status())
-        if letter == "Q" and not argument:
-            return "R " + " ".join(f"{k}={v:05d}" for k, v in self.exposure_ms.items())
-        if letter == "F" and not argument:
-            return f"RF={self._frame_number():03d}"
-        if letter == "Z" and not argument:
-            self.clock.sleep(FILTER_CHANGE * abs(self.filter))
-            self.filter, self.shutter_open = 0, False
-            self.flags &= ~(Flags.FILTER_JAMMED | Flags.NO_SYNC)
-            return "R"
-        if letter == "M" and argument in ("0", "1", "2", "3", "4"):
-            if self.flags & Flags.FILTER_JAMMED:
-                return "E10"
-            if self._camera_fault("jam", scheduled):
-                self.flags |= Flags.FILTER_JAMMED
-                return "E10"
-            target = int(argument)
-            self.clock.sleep(FILTER_CHANGE * abs(target - self.filter))
-            self.filter = target
-            return "R"
-        if (
-            letter == "E"
-            and len(argument) == 6
-            and argument[0] in "RGBN"
-            and argument[1:].isdigit()
-        ):
-            value = int(argument[1:])
-            if not 1 <= value <= 99999:
-                return "E81"
-            self.exposure_ms[argument[0]] = value
-            return "R"
-        if letter in "BC" and len(argument) == 3 and argument.isdigit():
-            value = int(argument)
-            if value > 255:
-                return "E81"
-            if letter == "B":
-                self.brightness = value
-            else:
-                self.contrast = value
-            return "R"
-        if letter == "L" and "," in argument:
-            code, _, count = argument.partition(",")
-            if code not in FILMS or not count.isdigit() or not 1 <= int(count) <= 99:
-                return "E81"
-            self.clock.sleep(2.0)
-            self._load(code, int(count))
-            return "R"
-        if letter == "X" and not argument:
-            return self._expose(scheduled)
-        if letter == "A" and not argument:
-            return self._advance()
+        if text is None:
+            return "E80"
+        letter, argument = text[0], text[1:]
+        if not argument and letter in "VSQFZXA":
+            return self._simple_command(letter, scheduled)
+        if letter == "M" and ONE_DIGIT.fullmatch(argument):
+            return self._select_filter(int(argument), scheduled)
+        if letter == "E" and EXPOSURE_TIME.fullmatch(argument):
+            return self._set_exposure(argument[0], int(argument[1:]))
+        if letter in ("B", "C") and THREE_DIGITS.fullmatch(argument):
+            return self._set_crt(letter, int(argument))
+        if letter == "L" and FILM_LOAD.fullmatch(argument):
+            return self._load_command(argument[:3], int(argument[4:]))
         return "E80"
+
+    def _simple_command(self, letter: str, scheduled: str | None) -> str:
+        """The commands of one letter alone."""
+        if letter == "V":
+            return "R" + protocol.IDENTITY
+        if letter == "S":
+            return protocol.status_line(self._status())
+        if letter == "Q":
+            return "R " + " ".join(f"{k}={v:05d}" for k, v in self.exposure_ms.items())
+        if letter == "F":
+            return f"RF={self._frame_number():03d}"
+        if letter == "Z":
+            return self._reset()
+        if letter == "X":
+            return self._expose(scheduled)
+        return self._advance()
+
+    def _reset(self) -> str:
+        self.clock.sleep(FILTER_CHANGE * abs(self.filter))
+        self.filter, self.shutter_open = 0, False
+        self.flags &= ~(Flags.FILTER_JAMMED | Flags.NO_SYNC)
+        return "R"
+
+    def _select_filter(self, target: int, scheduled: str | None) -> str:
+        if target > 4:
+            return "E81"
+        if self.flags & Flags.FILTER_JAMMED:
+            return "E10"
+        if self._camera_fault("jam", scheduled):
+            self.flags |= Flags.FILTER_JAMMED
+            return "E10"
+        self.clock.sleep(FILTER_CHANGE * abs(target - self.filter))
+        self.filter = target
+        return "R"
+
+    def _set_exposure(self, channel: str, milliseconds: int) -> str:
+        if milliseconds < 1:
+            return "E81"
+        self.exposure_ms[channel] = milliseconds
+        return "R"
+
+    def _set_crt(self, letter: str, value: int) -> str:
+        if value > 255:
+            return "E81"
+        if letter == "B":
+            self.brightness = value
+        else:
+            self.contrast = value
+        return "R"
+
+    def _load_command(self, code: str, frames: int) -> str:
+        if code not in FILMS or frames < 1:
+            return "E81"
+        self.clock.sleep(LOAD)
+        self._load(code, frames)
+        return "R"
 
     def _film_problem(self) -> str | None:
         if self.roll is None:
@@ -233,6 +269,8 @@ class Matrix3000Simulator:
     def _status(self) -> Status:
         roll = self.roll
         flags = self.flags | (Flags.NO_FILM if roll is None else 0)
+        if self.video_source is None:
+            flags |= Flags.NO_SYNC  # nothing feeds the CRT
         if roll is not None and roll.frames[roll.current].fogged:
             flags |= Flags.FOGGED
         return Status(

@@ -12,6 +12,7 @@ import pytest
 from devices.comtal import PRODUCT_ID, VENDOR_ID, ComtalDriver
 from devices.errors import DeviceError
 from devices.fb8 import Fb8Driver
+from devices.fb8.driver import LoadFailed
 from devices.serial_transport import SerialTransport
 from devices.sim.comtal import ComtalSimulator
 from devices.sim.faults import Faults
@@ -87,18 +88,25 @@ def test_each_fault_alone_is_survived(kind: str, fb8_line: tuple[Fb8Driver, PtyS
     generator = np.random.default_rng(5)
     plane = generator.integers(0, 256, (40, 100)).astype(np.uint8)
     rate = 3e-4 if kind in ("drop_byte", "corrupt_byte") else 0.08
-    # Loads until one has met the fault at least once; each must be exact.
+    # Loads until one that met the fault has been verified. A power cycle
+    # can cost all three loads of one try: that try must then say so.
     for seed in range(30):
         table = generator.integers(0, 256, (256, 3)).astype(np.uint8)
         faults = Faults(seed=seed, outage=0.15, **{kind: rate})
         server.device.faults = faults
-        driver.load_indexed(plane, table, 7, 9)
-        server.device.faults = Faults()
+        try:
+            driver.load_indexed(plane, table, 7, 9)
+        except LoadFailed as error:
+            assert kind == "power_cycle" and "does not show it" in str(error), str(error)
+            continue
+        finally:
+            server.device.faults = Faults()
         assert np.array_equal(server.device.memory[9:49, 7:107], plane)
         assert np.array_equal(server.device.lut, table)
         if faults.injected:
             break
-    assert faults.injected > 0, "the fault happened"
+    else:
+        pytest.fail("no load that met the fault was verified")
     assert np.array_equal(driver.read_back(7, 9, 40, 100), plane)
 
 
@@ -106,7 +114,7 @@ def test_a_dead_line_fails_with_the_state_said(fb8_line: tuple[Fb8Driver, PtySer
     driver, server = fb8_line
     server.device.faults = Faults(ignore_command=1.0)
     with pytest.raises(
-        DeviceError, match=r"no valid reply to STATUS after 6 tries .* not answering"
+        DeviceError, match=r"no valid reply to IDENT after 6 tries .* not answering"
     ):
         driver.load_indexed(np.zeros((4, 4), np.uint8), np.zeros((256, 3), np.uint8))
     # Power lost at every command: the load can never be verified.

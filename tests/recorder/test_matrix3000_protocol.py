@@ -9,7 +9,7 @@ import pytest
 from devices.errors import DeviceError
 from devices.scripted import ScriptedTransport
 from recorder.matrix3000 import ExposureInterrupted, Matrix3000, RecorderError, UnexpectedExposure
-from recorder.protocol import IDENTITY, Status, parse_status, status_line
+from recorder.protocol import IDENTITY, RESYNC, Status, parse_status, status_line
 from recorder.sim.camera import CameraFaults, Matrix3000Simulator
 
 
@@ -114,8 +114,8 @@ def test_crt_settings_and_film_commands() -> None:
 
 
 def test_refusals() -> None:
-    _, replies = answers("X", "A", "FROB", "E R1", "ER00000", "B300", "LXYZ,10", "M7")
-    assert replies == ["E20", "E20", "E80", "E80", "E81", "E81", "E81", "E80"]
+    _, replies = answers("X", "A", "FROB", "E R1", "ER00000", "B300", "LXYZ,10", "M7", "M12")
+    assert replies == ["E20", "E20", "E80", "E80", "E81", "E81", "E81", "E81", "E80"]
     _, replies = answers("LK25,36", "M1", faults=CameraFaults(at={2: "jam"}))
     assert replies == ["R", "E10"]
     _, replies = answers("LK25,36", "M1", "X", "S", faults=CameraFaults(at={3: "sync_loss"}))
@@ -130,15 +130,27 @@ def test_refusals() -> None:
 
 
 def test_state_commands_are_resent_but_film_commands_are_checked() -> None:
-    # A garbled reply to a state command: sent again.
-    transport = ScriptedTransport([(b"V\r", b"?\x99\r"), (b"V\r", b"RMATRIX 3000 V1.2\r")])
+    # A garbled reply to a state command: the line resynchronised, sent again.
+    transport = ScriptedTransport(
+        [(b"V\r", b"?\x99\r"), (RESYNC, b"E80\r"), (b"V\r", b"RMATRIX 3000 V1.2\r")]
+    )
     assert Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).identify() == IDENTITY
+    # E80 to a command the driver formed well: damage on the line, the same.
+    transport = ScriptedTransport([(b"S\r", b"E80\r"), (RESYNC, b"E80\r"), (b"S\r", line(FRESH))])
+    assert Matrix3000(transport, reply_timeout=0.05, action_time_scale=0).status().frame == 1
 
     def driver(dialogue: list[tuple[bytes, bytes | None]]) -> Matrix3000:
         return Matrix3000(ScriptedTransport(dialogue), reply_timeout=0.05, action_time_scale=0)
 
     # EXPOSE whose reply is lost, but the status shows the exposure: not re-sent.
-    recorder = driver([(line("S"), line(FRESH)), (line("X"), None), (line("S"), line(RED_DONE))])
+    recorder = driver(
+        [
+            (line("S"), line(FRESH)),
+            (line("X"), None),
+            (RESYNC, b"E80\r"),
+            (line("S"), line(RED_DONE)),
+        ]
+    )
     recorder.expose("R", 0.0)
     assert recorder.transport.finished  # type: ignore[attr-defined]
     # EXPOSE that never reached the film (lost, or garbled into Z): sent once more.
@@ -155,7 +167,9 @@ def test_state_commands_are_resent_but_film_commands_are_checked() -> None:
     assert recorder.transport.finished  # type: ignore[attr-defined]
     # An exposure cut short shows in lower case: the frame is spoiled.
     cut = "R F=001 L=035 W=1 H=0 E=r T=K25 B=128 C=200 X=00"
-    recorder = driver([(line("S"), line(FRESH)), (line("X"), b"\r"), (line("S"), line(cut))])
+    recorder = driver(
+        [(line("S"), line(FRESH)), (line("X"), b"\r"), (RESYNC, b"E80\r"), (line("S"), line(cut))]
+    )
     with pytest.raises(ExposureInterrupted, match="interrupted"):
         recorder.expose("R", 0.0)
     # Light through the wrong filter (an M1 garbled into M3) is refused.
@@ -164,14 +178,20 @@ def test_state_commands_are_resent_but_film_commands_are_checked() -> None:
     with pytest.raises(UnexpectedExposure, match="received 'B', not one R exposure"):
         recorder.expose("R", 0.0)
     # ADVANCE whose reply is lost but which moved the film: not re-sent.
-    recorder = driver([(line("S"), line(FRESH)), (line("A"), None), (line("S"), line(MOVED))])
+    recorder = driver(
+        [(line("S"), line(FRESH)), (line("A"), None), (RESYNC, b"E80\r"), (line("S"), line(MOVED))]
+    )
     assert recorder.advance() == 2
     # A damaged frame reply is only a damaged reply: the status decides.
     recorder = driver(
-        [(line("S"), line(FRESH)), (line("A"), line("RF=0O2")), (line("S"), line(MOVED))]
+        [
+            (line("S"), line(FRESH)),
+            (line("A"), line("RF=0O2")),
+            (line("S"), line(MOVED)),
+        ]
     )
     assert recorder.advance() == 2
     # A recorder that never answers.
-    transport = ScriptedTransport([(b"S\r", None)] * 5)
+    transport = ScriptedTransport([(b"S\r", None)] + [(RESYNC, None), (b"S\r", None)] * 4)
     with pytest.raises(DeviceError, match="no valid reply to S after 5 tries"):
         Matrix3000(transport, reply_timeout=0.02, action_time_scale=0).status()
