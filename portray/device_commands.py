@@ -4,9 +4,6 @@ buffers, real or simulated, and simulators for other programs to talk to."""
 from __future__ import annotations
 
 import argparse
-import signal
-import sys
-import threading
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -69,17 +66,36 @@ def add_commands(commands: Any, positive_int: Any) -> None:
         "serve",
         help="run a simulated device for other programs to talk to",
         description=(
-            "Run a simulated device until stopped (Ctrl-C). fb8: an 8-bit frame buffer behind "
-            "a pseudo-terminal; the port path is printed, and any serial program can open it, "
-            "e.g. python -m serial.tools.miniterm PORT, then type ID and Enter."
+            "Run a simulated device behind a pseudo-terminal until stopped (Ctrl-C): fb8, the "
+            "8-bit frame buffer; comtal, the Comtal's USB bulk channel as a byte stream; "
+            "matrix3000, the film recorder. Each device's port is printed as 'NAME simulator "
+            "on PORT', and any serial program can open it, e.g. python -m serial.tools.miniterm "
+            "PORT, then type ID (fb8) or V (matrix3000) and Enter. See docs/protocols/."
         ),
     )
-    serve.add_argument("device", choices=("fb8",))
+    serve.add_argument("device", choices=("fb8", "comtal", "matrix3000"))
     serve.add_argument(
         "--baud",
         type=positive_int,
         default=None,
-        help="pace replies at this line rate, with real settle times (default: at once)",
+        help="fb8: pace input and replies at this line rate, with real settle times "
+        "(default: at once)",
+    )
+    serve.add_argument(
+        "--framebuffer",
+        choices=("fb8", "comtal"),
+        help="matrix3000: also serve this frame buffer, whose video the recorder's CRT shows "
+        "(default: no video signal)",
+    )
+    serve.add_argument(
+        "--roll", metavar="DIR", help="matrix3000: keep the film in DIR (default: in memory)"
+    )
+    serve.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        metavar="X",
+        help="matrix3000: run the recorder's clock X times real time (default 1)",
     )
     serve.add_argument(
         "--faults",
@@ -198,35 +214,6 @@ class _open_framebuffer:
 
 
 def run_sim_serve(arguments: argparse.Namespace) -> int:
-    from devices.sim.faults import Faults
-    from devices.sim.fb8 import PtyServer
+    from portray.sim_serve import run
 
-    try:
-        faults = Faults.parse(arguments.faults)
-    except ValueError as error:
-        raise PortrayError(f"--faults: {error}") from None
-    stop = threading.Event()
-    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    server = PtyServer(faults=faults, baudrate=arguments.baud)
-    try:
-        print(f"fb8 simulator on {server.port}", flush=True)
-        print(
-            f"open it with: python -m serial.tools.miniterm {server.port} "
-            f"{arguments.baud or 38400}   (type ID and Enter; Ctrl-C here stops it)",
-            file=sys.stderr,
-            flush=True,
-        )
-        try:
-            while not stop.wait(0.2):
-                pass
-        except KeyboardInterrupt:
-            pass
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-        server.close()
-        if arguments.video:
-            from portray.imageio import write_image
-
-            write_image(Path(arguments.video), server.device.video())
-            print(f"wrote {arguments.video}", file=sys.stderr)
-    return 0
+    return run(arguments)

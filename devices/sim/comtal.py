@@ -49,6 +49,7 @@ class ComtalSimulator:
         self.replies: deque[bytes] = deque()
         self._buffer = bytearray()
         self._last = -math.inf
+        self._discarding = False
         self.absent_until = -math.inf
         self._power_on()
 
@@ -79,14 +80,20 @@ class ComtalSimulator:
         with self.lock:
             now = self.clock() if arrived is None else arrived
             data = self.faults.line(data)
-            if self._buffer and now - self._last > INTER_TRANSFER_TIMEOUT:
-                self._buffer.clear()  # an incomplete message, abandoned
+            if now - self._last > INTER_TRANSFER_TIMEOUT:
+                # After silence: an incomplete message is abandoned, and a
+                # message begins.
+                self._buffer.clear()
+                self._discarding = False
             self._last = now
-            self._buffer += data
+            if not self._discarding:
+                self._buffer += data
             while len(self._buffer) >= HEADER.size:
                 code, mode, count, crc = HEADER.unpack_from(self._buffer)
                 if code not in KNOWN_CODES or count > protocol.LARGEST_DATA:
-                    self._buffer.clear()  # lost framing: wait for the next message
+                    # Framing is lost: nothing is a message until silence.
+                    self._buffer.clear()
+                    self._discarding = True
                     break
                 if len(self._buffer) < HEADER.size + count:
                     break
@@ -270,9 +277,6 @@ class ComtalLine:
         self.device.receive(data, arrived)
         while self.device.replies:
             self.send(self.device.replies.popleft())
-
-    def video(self) -> np.ndarray:
-        return self.device.video()
 
 
 class ComtalPtyServer(PtyLink):

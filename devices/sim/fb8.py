@@ -349,6 +349,8 @@ class Fb8Simulator:
         if not PRINTABLE.fullmatch(line):
             return "ERR a text line holds only printable ASCII (bytes 20 to 7E)"
         words = line.decode("ascii").upper().split()
+        if words[0] in ("ID", "STATUS", "RESET") and len(words) > 1:
+            return f"ERR {words[0]} takes nothing after it"
         with self.lock:
             if words == ["ID"]:
                 return protocol.IDENTITY

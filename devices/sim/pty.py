@@ -47,7 +47,12 @@ class PtyLink:
         tty.setraw(self._slave)
         os.set_blocking(self._master, False)
         self.port = os.ttyname(self._slave)
-        self.device = make_device(self._send)
+        try:
+            self.device = make_device(self._send)
+        except BaseException:
+            os.close(self._master)
+            os.close(self._slave)
+            raise
         self.failures: list[str] = []
         self.dropped = 0  # reply bytes the host left unread until they were lost
         self._chunks: queue.Queue[tuple[float, bytes]] = queue.Queue()
