@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
+import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -383,13 +385,16 @@ def _display_choice(arguments: argparse.Namespace) -> tuple[DeviceProfile, Displ
 
 def _render(arguments: argparse.Namespace) -> int:
     from portray.errors import PortrayError
-    from portray.pictures import check_output_name
+    from portray.pictures import check_output, check_output_name
 
     output = Path(arguments.output)
     try:
         check_output_name(output)
     except PortrayError as error:
         return _usage_error("render", str(error))
+    # Before the render: a name or a folder that cannot take the picture
+    # should cost the user nothing.
+    check_output(arguments.output)
     profile, options = _display_choice(arguments)
 
     from portray import _core
@@ -502,13 +507,14 @@ def _render_on_cluster(
 def _convert(arguments: argparse.Namespace) -> int:
     from portray.display import load_profile
     from portray.errors import PortrayError
-    from portray.pictures import check_output_name, read_picture, write_picture
+    from portray.pictures import check_output, check_output_name, read_picture, write_picture
 
     output = Path(arguments.output)
     try:
         check_output_name(output)
     except PortrayError as error:
         return _usage_error("convert", str(error))
+    check_output(arguments.output)
     profile, options = _display_choice(arguments)
     picture = read_picture(Path(arguments.input), load_profile(arguments.from_display))
     attributes = {
@@ -533,12 +539,13 @@ def _convert(arguments: argparse.Namespace) -> int:
 
 
 def _reduce(arguments: argparse.Namespace, method: str) -> int:
+    from portray.atomic import atomic_group
     from portray.display import load_profile
     from portray.palette import diffused_dither, median_cut, ordered_dither, write_indexed
     from portray.pictures import check_output_name, device_codes, read_picture
 
     source = Path(arguments.input)
-    preview = Path(arguments.preview) if arguments.preview else None
+    preview = Path(arguments.preview) if arguments.preview is not None else None
     if preview is not None:
         from portray.errors import PortrayError
 
@@ -546,6 +553,7 @@ def _reduce(arguments: argparse.Namespace, method: str) -> int:
             check_output_name(preview)
         except PortrayError as error:
             return _usage_error(method, str(error))
+    name = _check_reduced_outputs(arguments, source)
     profile, options = _display_choice(arguments)
     picture = read_picture(source, load_profile(arguments.from_display))
     codes = device_codes(picture, profile, options, bits=8)
@@ -553,20 +561,39 @@ def _reduce(arguments: argparse.Namespace, method: str) -> int:
         image = diffused_dither(codes) if arguments.diffusion else ordered_dither(codes, profile)
     else:
         image = median_cut(codes, arguments.colors, diffusion=arguments.diffusion)
-    name = Path(arguments.output) if arguments.output else _beside(source)
-    index_path, table_path = write_indexed(name, image, run_length=arguments.rle)
-    written = [index_path, table_path]
-    if preview is not None:
-        from portray.pictures import Picture, write_picture
+    # The index, the table and the preview land together or not at all.
+    with atomic_group() as files:
+        written = list(write_indexed(name, image, run_length=arguments.rle, group=files))
+        if preview is not None:
+            from portray.pictures import Picture, write_picture
 
-        shown = Picture(codes=image.to_rgb(), bits=8, profile=profile)
-        written += write_picture(preview, shown, profile, explicit_display=True, options=options)
+            shown = Picture(codes=image.to_rgb(), bits=8, profile=profile)
+            written += write_picture(
+                preview, shown, profile, explicit_display=True, options=options, group=files
+            )
     if not arguments.quiet:
         print(
             f"wrote {', '.join(str(path) for path in written)} "
             f"({image.used} colours, {codes.shape[1]}x{codes.shape[0]}, {profile.name})"
         )
     return EXIT_OK
+
+
+def _check_reduced_outputs(arguments: argparse.Namespace, source: Path) -> Path:
+    """The NAME of NAME.idx and NAME.clut, once they and any preview can be
+    written."""
+    from portray.atomic import check_writable
+    from portray.palette.indexed import checked_indexed_paths
+    from portray.pictures import check_output
+
+    # An empty -o or --preview is a name to refuse, not one left out.
+    given = arguments.output is not None
+    name = Path(arguments.output) if given else _beside(source)
+    for path in checked_indexed_paths(arguments.output if given else name):
+        check_writable(path)
+    if arguments.preview is not None:
+        check_output(arguments.preview)
+    return name
 
 
 def _beside(source: Path) -> Path:
@@ -587,6 +614,11 @@ def _mclut(arguments: argparse.Namespace) -> int:
 def _compile(arguments: argparse.Namespace) -> int:
     from portray.compiler import compile_scene
 
+    if arguments.output is not None:
+        from portray.atomic import check_name
+
+        # As typed: "out/" names a folder, though Path("out/") is "out".
+        check_name(arguments.output)
     started = time.perf_counter()
     result = compile_scene(arguments.scene, arguments.output, force=arguments.force)
     if not arguments.quiet:
@@ -611,6 +643,7 @@ def run(argv: Sequence[str] | None = None) -> int:
     from portray.errors import PortrayError
 
     try:
+        _check_text(arguments)
         status: int = arguments.handler(arguments)
         return status
     except PortrayError as error:
@@ -625,16 +658,53 @@ def run(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return EXIT_FAILED
-    except Exception as error:
-        if os.environ.get("PORTRAY_DEBUG"):
-            raise
-        print(
-            f"portray: internal error: {type(error).__name__}: {printable(str(error))}\n"
-            "This is a bug in portray; run again with PORTRAY_DEBUG=1 for a traceback "
-            "and report it.",
-            file=sys.stderr,
-        )
+    except OSError as error:
+        # The file system's answer about a file the user named (a name too
+        # long, a folder that vanished): the user's to mend, not a bug.
+        if error.strerror is None or os.environ.get("PORTRAY_DEBUG"):
+            return _internal_error(error)
+        where = f"{printable(str(error.filename))}: " if error.filename is not None else ""
+        print(f"portray: error: {where}{error.strerror}", file=sys.stderr)
         return EXIT_FAILED
+    except Exception as error:
+        return _internal_error(error)
+
+
+def _internal_error(error: Exception) -> int:
+    if os.environ.get("PORTRAY_DEBUG"):
+        raise error
+    print(
+        f"portray: internal error: {type(error).__name__}: {printable(str(error))}\n"
+        "This is a bug in portray; run again with PORTRAY_DEBUG=1 for a traceback "
+        "and report it.",
+        file=sys.stderr,
+    )
+    return EXIT_FAILED
+
+
+def _check_text(arguments: argparse.Namespace) -> None:
+    """Refuses an argument that is not UTF-8 (Python carries such bytes as
+    lone surrogates, which no image or device library accepts)."""
+    from portray.errors import PortrayError
+
+    for name, value in vars(arguments).items():
+        for text in value if isinstance(value, list) else [value]:
+            if isinstance(text, str) and not _is_utf8(text):
+                raise PortrayError(
+                    f"the {name.replace('_', ' ')} {text!a}: not valid UTF-8 text; rename "
+                    "the file or give the name in UTF-8"
+                )
+
+
+def _is_utf8(text: str) -> bool:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
+_LONG_WORD = re.compile(r"\S{240,}")
 
 
 def printable(message: str) -> str:
@@ -650,6 +720,8 @@ def printable(message: str) -> str:
     >>> print(printable("no film\\nload a roll"))
     no film load a roll
     """
+    # A name of thousands of characters is shown by its two ends.
+    message = _LONG_WORD.sub(lambda m: f"{m[0][:60]}...{m[0][-60:]}", message)
     if message.isprintable():
         return message
     message = " ".join(line.strip() for line in message.split("\n") if line.strip())
@@ -663,4 +735,9 @@ def main() -> None:
     # portray's own BLAS work is tiny; OpenBLAS's worker threads would only
     # spin after it and take cores from the renderer.
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    # A file-size limit (ulimit -f) must be a write error that portray
+    # reports, not SIGXFSZ's death with a half-written file. CPython ignores
+    # the signal already; this keeps it so under any embedding.
+    if hasattr(signal, "SIGXFSZ"):
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     sys.exit(run())

@@ -17,12 +17,14 @@ What is written follows the output's name:
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from portray.atomic import AtomicGroup, check_name, check_writable
 from portray.display import (
     EQUAL_ENERGY_WHITE,
     DeviceProfile,
@@ -35,7 +37,14 @@ from portray.display import (
 from portray.display.colorimetry import bradford_adaptation, rgb_to_xyz_matrix
 from portray.errors import PortrayError
 from portray.imageio import XYZ_CHROMATICITIES, read_image_and_format, write_image, write_xyz_exr
-from portray.libimg import CHANNEL_SUFFIXES, channel_paths, libimg_stem, read_libimg, write_libimg
+from portray.libimg import (
+    CHANNEL_SUFFIXES,
+    channel_paths,
+    checked_channel_paths,
+    libimg_stem,
+    read_libimg,
+    write_libimg,
+)
 
 FLOAT_SUFFIXES = (".exr", ".hdr")
 EIGHT_BIT_SUFFIXES = (".png", ".jpg", ".jpeg")
@@ -83,15 +92,18 @@ def is_libimg_name(path: Path) -> bool:
 
 def read_picture(path: Path, source_display: DeviceProfile) -> Picture:
     """Reads any picture; code values are taken as ``source_display``'s."""
-    if path.suffix in CHANNEL_SUFFIXES or (path.suffix == "" and channel_paths(path)[0].exists()):
+    from portray.inputs import checked_input, checked_name
+
+    path = checked_name(path, "a picture")
+    if path.suffix in CHANNEL_SUFFIXES or (
+        path.suffix == "" and os.path.exists(channel_paths(path)[0])
+    ):
         return Picture(codes=read_libimg(libimg_stem(path)), bits=8, profile=source_display)
     if path.suffix in (".idx", ".clut"):
         from portray.palette import read_indexed
 
         return Picture(codes=read_indexed(path).to_rgb(), bits=8, profile=source_display)
-    if not path.exists():
-        raise PortrayError(f"{path}: no such file")
-    pixels, attributes, format_name = read_image_and_format(path)
+    pixels, attributes, format_name = read_image_and_format(checked_input(path, "the picture"))
     if pixels.shape[2] < 3:
         pixels = np.repeat(pixels[..., :1], 3, axis=2)
     pixels = pixels[..., :3]
@@ -157,6 +169,19 @@ def check_output_name(path: Path) -> None:
         )
 
 
+def check_output(output: str | Path) -> list[Path]:
+    """The check before long work: a usable name (as typed: a trailing slash
+    is a folder), a format portray writes (:func:`check_output_name`), and
+    every file the output is (three for LIBIMG) passes
+    :func:`portray.atomic.check_writable`. Returns those files."""
+    path = check_name(output)
+    check_output_name(path)
+    files = list(checked_channel_paths(path)) if is_libimg_name(path) else [path]
+    for file in files:
+        check_writable(file)
+    return files
+
+
 def write_picture(
     path: Path,
     picture: Picture,
@@ -165,8 +190,10 @@ def write_picture(
     options: DisplayOptions = DEFAULT_OPTIONS,
     run_length: bool = False,
     attributes: dict[str, Any] | None = None,
+    group: AtomicGroup | None = None,
 ) -> list[Path]:
-    """Writes ``picture`` for ``profile``; returns the files written."""
+    """Writes ``picture`` for ``profile``; returns the files written. With
+    ``group`` the files land with that group's (:mod:`portray.atomic`)."""
     check_output_name(path)
     attributes = dict(attributes or {})
     suffix = path.suffix.lower()
@@ -177,7 +204,10 @@ def write_picture(
             primaries = [v for xy in profile.primaries for v in xy]
             attributes["portray:display"] = f"{profile.describe()}, linear, {options.describe()}"
             write_image(
-                path, linear, {"chromaticities": (*primaries, *profile.white), **attributes}
+                path,
+                linear,
+                {"chromaticities": (*primaries, *profile.white), **attributes},
+                group,
             )
         else:
             # XYZ files are relative to equal-energy white, like renders.
@@ -188,14 +218,14 @@ def write_picture(
                 adapted = np.asarray(xyz, dtype=np.float32)
             else:
                 adapted = np.asarray(xyz, dtype=np.float32) @ adaptation.T.astype(np.float32)
-            write_xyz_exr(path, adapted, attributes)
+            write_xyz_exr(path, adapted, attributes, group)
         return [path]
     bits = output_bits(path)
     codes = device_codes(picture, profile, options, bits)
     if is_libimg_name(path):
-        return list(write_libimg(libimg_stem(path), codes, run_length=run_length))
+        return list(write_libimg(path, codes, run_length=run_length, group=group))
     attributes["portray:display"] = f"{profile.describe()}, {options.describe()}"
-    write_image(path, codes, attributes)
+    write_image(path, codes, attributes, group)
     return [path]
 
 
@@ -215,6 +245,7 @@ def device_codes(
 
 __all__ = [
     "Picture",
+    "check_output",
     "check_output_name",
     "device_codes",
     "is_libimg_name",

@@ -18,14 +18,18 @@ Examples
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from portray.errors import PortrayError
+
+if TYPE_CHECKING:
+    from portray.atomic import AtomicGroup
 
 FORMAT = "portray-display-profile"
 FORMAT_VERSION = 1
@@ -153,7 +157,9 @@ def load_profile(name_or_path: str | Path) -> DeviceProfile:
         resource = resources.files("portray").joinpath(f"data/profiles/{text_name}.json")
         return parse_profile(resource.read_text(encoding="utf-8"), f"shipped profile {text_name}")
     path = Path(name_or_path)
-    if not path.exists():
+    # os.path.exists, unlike Path.exists, answers False for a name the
+    # system cannot even look up (too long, not UTF-8).
+    if not os.path.exists(path):
         raise ProfileError(
             f"{text_name}: no such profile: neither a shipped one ("
             + ", ".join(shipped_profiles())
@@ -164,18 +170,21 @@ def load_profile(name_or_path: str | Path) -> DeviceProfile:
 
 def read_profile(path: Path) -> DeviceProfile:
     """Reads a profile file."""
+    from portray.inputs import read_input_text
+
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise ProfileError(f"{path}: cannot read the profile: {error}") from None
+        text = read_input_text(path, "the profile")
+    except PortrayError as error:
+        raise ProfileError(str(error)) from None
     return parse_profile(text, str(path))
 
 
-def write_profile(path: Path, profile: DeviceProfile) -> None:
-    """Writes a profile file atomically."""
+def write_profile(path: Path, profile: DeviceProfile, group: AtomicGroup | None = None) -> None:
+    """Writes a profile file through :mod:`portray.atomic`, alone or as one
+    file of ``group``."""
     from portray.atomic import write_text_atomically
 
-    write_text_atomically(path, json.dumps(profile.to_json(), indent=2) + "\n")
+    write_text_atomically(path, json.dumps(profile.to_json(), indent=2) + "\n", group)
 
 
 def parse_profile(text: str, where: str) -> DeviceProfile:
