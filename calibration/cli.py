@@ -6,9 +6,12 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from portray.errors import PortrayError
+
+if TYPE_CHECKING:
+    from portray.atomic import AtomicGroup
 
 
 def add_commands(commands: Any) -> None:
@@ -117,7 +120,8 @@ def run_calibrate(arguments: argparse.Namespace) -> int:
     output = Path(arguments.output)
     if output.suffix.lower() != ".json":
         raise PortrayError(f"{output}: a profile is written as .json")
-    report = Path(arguments.report) if arguments.report else output.with_suffix(".png")
+    report = Path(arguments.report) if arguments.report is not None else output.with_suffix(".png")
+    _check_outputs(arguments, output, report)
     if arguments.photos:
         if arguments.keep_photos:
             raise PortrayError("--keep-photos keeps simulated photographs; --photos reads yours")
@@ -127,6 +131,20 @@ def run_calibrate(arguments: argparse.Namespace) -> int:
             flag = "--" + option.replace("_", "-")
             raise PortrayError(f"{flag} goes with --photos")
     return _simulated(arguments, output, report)
+
+
+def _check_outputs(arguments: argparse.Namespace, output: Path, report: Path) -> None:
+    """Before the session, which takes a while: the profile, the report and
+    the folders asked for can all be written."""
+    from portray.atomic import check_folder, check_writable
+    from portray.imageio import check_image_name
+
+    check_writable(arguments.output)
+    check_writable(report if arguments.report is None else arguments.report)
+    check_image_name(report)
+    for folder in (arguments.keep_photos, arguments.diagnostics):
+        if folder:
+            check_folder(folder)
 
 
 def _verification_codes(profile: Any) -> Any:
@@ -145,6 +163,7 @@ def _simulated(arguments: argparse.Namespace, output: Path, report: Path) -> int
     import numpy as np
 
     from calibration.session import run_simulated_session
+    from portray.atomic import atomic_group
     from portray.display import load_profile, write_profile
 
     start = load_profile("film-recorder")
@@ -157,15 +176,17 @@ def _simulated(arguments: argparse.Namespace, output: Path, report: Path) -> int
         framebuffer=arguments.framebuffer,
     )
     rows = np.array(result.fitted.measurements.groups) == "verification"
-    _write_report(
-        report,
-        result.fitted.measurements.codes[rows],
-        result.profile,
-        result.verification_truth,
-        result.delta_e_calibrated,
-        result.delta_e_uncalibrated,
-    )
-    write_profile(output, result.profile)
+    with atomic_group() as files:
+        _write_report(
+            report,
+            result.fitted.measurements.codes[rows],
+            result.profile,
+            result.verification_truth,
+            result.delta_e_calibrated,
+            result.delta_e_uncalibrated,
+            files,
+        )
+        write_profile(output, result.profile, files)
     if not arguments.quiet:
         print("verification colours against the simulator's truth:")
         for label, values in (
@@ -180,6 +201,7 @@ def _simulated(arguments: argparse.Namespace, output: Path, report: Path) -> int
 
 def _from_photos(arguments: argparse.Namespace, output: Path, report: Path) -> int:
     from calibration.session import calibrate_from_photos
+    from portray.atomic import atomic_group
     from portray.display import write_profile
 
     folder = Path(arguments.photos)
@@ -195,15 +217,17 @@ def _from_photos(arguments: argparse.Namespace, output: Path, report: Path) -> i
 
     rows = np.array(measured.groups) == "verification"
     white = measured.group_xyz("grid")[-1]
-    _write_report(
-        report,
-        measured.codes[rows],
-        fitted.profile,
-        measured.xyz[rows] / white[1],
-        fitted.delta_e_verification,
-        None,
-    )
-    write_profile(output, fitted.profile)
+    with atomic_group() as files:
+        _write_report(
+            report,
+            measured.codes[rows],
+            fitted.profile,
+            measured.xyz[rows] / white[1],
+            fitted.delta_e_verification,
+            None,
+            files,
+        )
+        write_profile(output, fitted.profile, files)
     if not arguments.quiet:
         print(f"camera characterised on {measured.camera_source}")
         _print_fit(fitted, output, report, None)
@@ -248,6 +272,7 @@ def _shoot_targets(arguments: argparse.Namespace) -> int:
     file and the sheets' pictures into the roll folder."""
     from calibration.layout import plan_session, save_session
     from devices.errors import DeviceError
+    from portray.atomic import check_folder
     from portray.display import load_profile
     from portray.imageio import write_image
     from portray.progress import ProgressBar
@@ -257,6 +282,7 @@ def _shoot_targets(arguments: argparse.Namespace) -> int:
     from recorder.shoot import Shoot, write_roll_files
 
     roll = Path(arguments.shoot_targets)
+    check_folder(roll)
     journal = Journal.open(roll)
     header = journal.header()
     if header is not None and not arguments.resume:
@@ -327,6 +353,7 @@ def _write_report(
     reference: Any,
     calibrated: Any,
     uncalibrated: Any | None,
+    group: AtomicGroup,
 ) -> None:
     """Per verification colour: the slide's colour (``reference``, XYZ
     relative to the slide's white; top) and what the calibrated profile
@@ -356,4 +383,4 @@ def _write_report(
         height = min(bar_height, round(delta * 10))
         picture[base - height : base, left + size // 2 : left + size] = (60, 110, 200)
         picture[base + 2 : base + 2 + size, left : left + size] = colour_codes
-    write_image(path, picture)
+    write_image(path, picture, group=group)

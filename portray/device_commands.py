@@ -135,8 +135,10 @@ def run_display(arguments: argparse.Namespace) -> int:
     if arguments.framebuffer == "comtal" and arguments.port:
         raise PortrayError("the Comtal is on USB: use --usb VID:PID, not --port")
     simulated = not (arguments.port or arguments.usb)
-    if arguments.video and not simulated:
+    if arguments.video is not None and not simulated:
         raise PortrayError("--video saves a simulated device's picture: leave out --port/--usb")
+    if arguments.video is not None:
+        _check_video(arguments.video)
     codes = _picture_codes(arguments)
     started = time.perf_counter()
     try:
@@ -213,7 +215,18 @@ class _open_framebuffer:
             closer.close()
 
 
+def _check_video(video: str) -> None:
+    """Before the load: the video picture's name and folder can take it."""
+    from portray.atomic import check_writable
+    from portray.imageio import check_image_name
+
+    check_writable(video)
+    check_image_name(Path(video))
+
+
 def run_sim_serve(arguments: argparse.Namespace) -> int:
     from portray.sim_serve import run
 
+    if arguments.video is not None:
+        _check_video(arguments.video)
     return run(arguments)

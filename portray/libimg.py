@@ -10,8 +10,8 @@ Two forms, described byte by byte in ``docs/image-files.md``:
   CRC-32 of the plane) and rows coded with PackBits-style packets, which
   also allows non-square images.
 
-Readers tell the forms apart by the header. Every write goes to temporary
-files renamed into place, so a failure leaves no partial picture.
+Readers tell the forms apart by the header. Every write goes through
+:mod:`portray.atomic`: the three files land together or not at all.
 """
 
 from __future__ import annotations
@@ -19,12 +19,11 @@ from __future__ import annotations
 import math
 import struct
 import zlib
-from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
 
-from portray.atomic import atomic_path
+from portray.atomic import AtomicGroup, atomic_group, check_name, check_picture_name
 from portray.errors import PortrayError
 
 CHANNEL_SUFFIXES = (".red", ".grn", ".blu")
@@ -116,11 +115,13 @@ def read_plane(path: Path) -> tuple[np.ndarray, bool]:
     return decode_plane(data, str(path))
 
 
-def write_plane(path: Path, plane: np.ndarray, run_length: bool) -> None:
-    """Writes one channel (or index) file atomically."""
+def write_plane(
+    path: Path, plane: np.ndarray, run_length: bool, group: AtomicGroup | None = None
+) -> None:
+    """Writes one channel (or index) file, alone or as one file of ``group``."""
     data = encode_plane(plane, run_length)
-    with atomic_path(path) as temporary:
-        temporary.write_bytes(data)
+    with atomic_group(group) as files:
+        files.write_bytes(path, data)
 
 
 def read_libimg(stem: str | Path) -> np.ndarray:
@@ -137,19 +138,31 @@ def read_libimg(stem: str | Path) -> np.ndarray:
     return np.stack([plane for _, plane in planes], axis=-1)
 
 
-def write_libimg(stem: str | Path, rgb: np.ndarray, run_length: bool = False) -> tuple[Path, ...]:
+def write_libimg(
+    stem: str | Path,
+    rgb: np.ndarray,
+    run_length: bool = False,
+    group: AtomicGroup | None = None,
+) -> tuple[Path, ...]:
     """Writes ``(height, width, 3)`` uint8 as the three channel files; all
-    three appear together or none does."""
+    three appear together or none does (with ``group``: with its files)."""
     rgb = np.asarray(rgb)
     if rgb.ndim != 3 or rgb.shape[2] != 3:
         raise ImageFileError(f"expected (height, width, 3) pixels, not shape {rgb.shape}")
+    paths = checked_channel_paths(stem)
     encoded = [encode_plane(rgb[..., channel], run_length) for channel in range(3)]
-    paths = channel_paths(stem)
-    with ExitStack() as stack:
-        temporaries = [stack.enter_context(atomic_path(path)) for path in paths]
-        for temporary, data in zip(temporaries, encoded, strict=True):
-            temporary.write_bytes(data)
+    with atomic_group(group) as files:
+        for path, data in zip(paths, encoded, strict=True):
+            files.write_bytes(path, data)
     return paths
+
+
+def checked_channel_paths(stem: str | Path) -> tuple[Path, Path, Path]:
+    """The channel files of a picture to write, once the picture's own name
+    passes :func:`portray.atomic.check_picture_name` (``.exr`` names no
+    picture, nor does ``/dev/full``)."""
+    check_picture_name(libimg_stem(check_name(stem)))
+    return channel_paths(stem)
 
 
 def _checked_plane(plane: np.ndarray) -> np.ndarray:

@@ -64,6 +64,7 @@ def run_shoot(arguments: argparse.Namespace) -> int:
     import numpy as np
 
     from devices.errors import DeviceError
+    from portray.atomic import check_folder, write_text_atomically
     from portray.display import load_profile, xyz_to_device_codes
     from portray.progress import ProgressBar
     from recorder.films import DEFAULT_FILM, film_type
@@ -71,7 +72,9 @@ def run_shoot(arguments: argparse.Namespace) -> int:
     from recorder.shoot import Shoot, roll_summary, write_roll_files
 
     scenes = [Path(name) for name in arguments.scenes]
-    roll = Path(arguments.roll) if arguments.roll else Path(f"{scenes[0].stem}-roll")
+    roll = Path(arguments.roll) if arguments.roll is not None else Path(f"{scenes[0].stem}-roll")
+    # Before the renders: a roll folder that cannot be made or written.
+    check_folder(roll if arguments.roll is None else arguments.roll)
     journal = Journal.open(roll)
     header = journal.header()
     if header is not None and not arguments.resume:
@@ -148,7 +151,7 @@ def run_shoot(arguments: argparse.Namespace) -> int:
     import json
 
     summary = roll_summary(journal)
-    (roll / "roll.json").write_text(json.dumps(summary, indent=1) + "\n")
+    write_text_atomically(roll / "roll.json", json.dumps(summary, indent=1) + "\n")
     if not arguments.quiet:
         frames = ", ".join(
             f"picture {p + 1} on frame {f}" for p, f in sorted(outcome.frames.items())

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from portray.atomic import atomic_path
+from portray.atomic import AtomicGroup, atomic_group, check_name, check_picture_name
 from portray.libimg import ImageFileError, encode_plane, read_plane
 
 TABLE_ENTRIES = 256
@@ -40,24 +40,38 @@ def table_of(colors: np.ndarray) -> np.ndarray:
 
 def indexed_paths(name: str | Path) -> tuple[Path, Path]:
     """``NAME.idx`` and ``NAME.clut`` (a given .idx or .clut suffix is dropped)."""
-    path = Path(name)
-    if path.suffix in (".idx", ".clut"):
-        path = path.with_suffix("")
+    path = _picture_name(name)
     return path.with_name(path.name + ".idx"), path.with_name(path.name + ".clut")
 
 
+def checked_indexed_paths(name: str | Path) -> tuple[Path, Path]:
+    """The two files of a picture to write, once its own name passes
+    :func:`portray.atomic.check_picture_name` (``.idx`` names no picture)."""
+    check_picture_name(_picture_name(check_name(name)))
+    return indexed_paths(name)
+
+
+def _picture_name(name: str | Path) -> Path:
+    path = Path(name)
+    return path.with_suffix("") if path.suffix in (".idx", ".clut") else path
+
+
 def write_indexed(
-    name: str | Path, image: IndexedImage, run_length: bool = False
+    name: str | Path,
+    image: IndexedImage,
+    run_length: bool = False,
+    group: AtomicGroup | None = None,
 ) -> tuple[Path, Path]:
-    """Writes both files; a failure leaves neither."""
-    index_path, table_path = indexed_paths(name)
+    """Writes both files; a failure leaves neither (with ``group``: none of
+    its files)."""
+    index_path, table_path = checked_indexed_paths(name)
     index_data = encode_plane(image.indices, run_length)
     table = np.asarray(image.table, dtype=np.uint8)
     if table.shape != (TABLE_ENTRIES, 3):
         raise ImageFileError(f"a colour table has 256 RGB entries, not shape {table.shape}")
-    with atomic_path(index_path) as index_temporary, atomic_path(table_path) as table_temporary:
-        index_temporary.write_bytes(index_data)
-        table_temporary.write_bytes(table.tobytes())
+    with atomic_group(group) as files:
+        files.write_bytes(index_path, index_data)
+        files.write_bytes(table_path, table.tobytes())
     return index_path, table_path
 
 

@@ -5,16 +5,26 @@ into slides."""
 
 from __future__ import annotations
 
+import io
 import json
-import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from portray.atomic import WriteError, write_bytes_atomically
+from portray.errors import PortrayError
 from recorder.sim import physics
 
 STATE = "camera.json"
+
+
+class FilmStoreError(PortrayError):
+    """The simulated camera's film cannot be kept in its folder (a full
+    disk, a file-size limit, a read-only folder) or read back from it (a
+    damaged file); the message names the file."""
 
 
 @dataclass
@@ -47,8 +57,7 @@ class Roll:
         if index not in self._latent:
             path = self._frame_path(index)
             if path is not None and path.exists():
-                with np.load(path) as saved:
-                    self._latent[index] = saved["latent"]
+                self._latent[index] = _saved_frame(path)["latent"]
             else:
                 self._latent[index] = np.zeros((3, self.height, self.width), dtype=np.float32)
         return self._latent[index]
@@ -73,22 +82,20 @@ class Roll:
         path = self._frame_path(index)
         if path is None:
             return
-        self.store.mkdir(parents=True, exist_ok=True)  # type: ignore[union-attr]
         record = self.frames[index]
-        temporary = path.with_suffix(".tmp.npz")
+        data = io.BytesIO()
         np.savez(
-            temporary,
+            data,
             latent=self.latent(index),
             exposures=np.array(record.exposures),
             fogged=np.array(record.fogged),
         )
-        os.replace(temporary, path)
+        self._keep(path, data.getvalue())
 
     def save(self) -> None:
         """Writes the roll's state: film, length, the frame in the gate."""
         if self.store is None:
             return
-        self.store.mkdir(parents=True, exist_ok=True)
         state = {
             "film": self.film,
             "length": self.length,
@@ -96,9 +103,20 @@ class Roll:
             "width": self.width,
             "current": self.current,
         }
-        temporary_state = self.store / (STATE + ".tmp")
-        temporary_state.write_text(json.dumps(state, indent=1))
-        os.replace(temporary_state, self.store / STATE)
+        self._keep(self.store / STATE, json.dumps(state, indent=1).encode("utf-8"))
+
+    def _keep(self, path: Path, data: bytes) -> None:
+        """Writes one of the roll's files through portray's writer."""
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise FilmStoreError(
+                f"{path.parent}: cannot make the folder: {error.strerror}"
+            ) from None
+        try:
+            write_bytes_atomically(path, data)
+        except WriteError as error:
+            raise FilmStoreError(str(error)) from None
 
     @classmethod
     def open(cls, store: Path) -> Roll | None:
@@ -106,16 +124,23 @@ class Roll:
         path = store / STATE
         if not path.exists():
             return None
-        state = json.loads(path.read_text())
+        try:
+            state = json.loads(path.read_text(encoding="utf-8"))
+            length = int(state["length"])
+        except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as error:
+            raise FilmStoreError(f"{path}: cannot read the camera's state: {error}") from None
         frames = []
-        for index in range(state["length"]):
+        for index in range(length):
             frame_path = store / f"frame-{index + 1:03d}.npz"
             if frame_path.exists():
-                with np.load(frame_path) as saved:
-                    frames.append(FrameRecord(str(saved["exposures"]), bool(saved["fogged"])))
+                saved = _saved_frame(frame_path)
+                frames.append(FrameRecord(str(saved["exposures"]), bool(saved["fogged"])))
             else:
                 frames.append(FrameRecord())
-        return cls(frames=frames, store=store, **state)
+        try:
+            return cls(frames=frames, store=store, **state)
+        except TypeError as error:
+            raise FilmStoreError(f"{path}: cannot read the camera's state: {error}") from None
 
     # Development.
 
@@ -129,6 +154,15 @@ class Roll:
         densities = np.stack([physics.density_of(log_exposure[layer], layer) for layer in range(3)])
         result: np.ndarray = np.maximum(densities + grain * np.sqrt(densities), 0.0)
         return result
+
+
+def _saved_frame(path: Path) -> dict[str, Any]:
+    """A frame file's arrays, or a clear error naming a damaged one."""
+    try:
+        with np.load(path) as saved:
+            return {name: saved[name] for name in ("latent", "exposures", "fogged")}
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as error:
+        raise FilmStoreError(f"{path}: cannot read the frame: {error}") from None
 
 
 def projected_slide(densities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
