@@ -17,6 +17,22 @@ CHANNELS = {"red": 0, "green": 1, "blue": 2}
 FRAMEBUFFERS = ("comtal", "fb8")
 
 
+MOST_BAUD = 4_000_000
+"""The fastest line rate portray asks a serial port for (beyond what UARTs
+and USB-serial adaptors offer)."""
+
+
+def baud_rate(text: str) -> int:
+    """An ``argparse`` type: a serial line rate from 1 to :data:`MOST_BAUD`."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+    if not 1 <= value <= MOST_BAUD:
+        raise argparse.ArgumentTypeError(f"a line rate is 1 to {MOST_BAUD} baud, not {text!r}")
+    return value
+
+
 def add_commands(commands: Any, positive_int: Any) -> None:
     """Adds ``display`` and ``sim`` to the ``portray`` command line."""
     display = commands.add_parser(
@@ -36,7 +52,7 @@ def add_commands(commands: Any, positive_int: Any) -> None:
     where.add_argument("--port", metavar="URL", help="serial port or pyserial URL (fb8)")
     where.add_argument("--usb", metavar="VID:PID", help="USB vendor:product in hex (comtal)")
     display.add_argument(
-        "--baud", type=positive_int, default=38400, help="serial baud rate (default 38400)"
+        "--baud", type=baud_rate, default=38400, help="serial baud rate (default 38400)"
     )
     display.add_argument(
         "--channel",
@@ -76,7 +92,7 @@ def add_commands(commands: Any, positive_int: Any) -> None:
     serve.add_argument("device", choices=("fb8", "comtal", "matrix3000"))
     serve.add_argument(
         "--baud",
-        type=positive_int,
+        type=baud_rate,
         default=None,
         help="fb8: pace input and replies at this line rate, with real settle times "
         "(default: at once)",

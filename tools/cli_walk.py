@@ -267,10 +267,11 @@ def main() -> None:
         if outcome.verdict != "ok":
             command = " ".join(outcome.case.command)
             last = outcome.stderr.strip().splitlines()[-1:] or [""]
-            print(
-                f"{outcome.verdict}: {command} {outcome.case.option} {outcome.case.value!r}: "
-                f"{last[0][:200]}"
-            )
+            value = repr(outcome.case.value)
+            value = value if len(value) < 40 else f"{value[:18]}...{value[-18:]}"
+            errors = [line for line in outcome.stderr.splitlines() if "error" in line]
+            said = (errors or last)[0][:200]
+            print(f"{outcome.verdict}: {command} {outcome.case.option} {value}: {said}")
     print(f"{len(outcomes)} cases: " + ", ".join(f"{n} {v}" for v, n in verdicts.most_common()))
     sys.exit(0 if set(verdicts) <= {"ok"} else 1)
 
