@@ -127,7 +127,13 @@ class ComtalDriver(FrameBuffer):
             )
 
     def status(self) -> protocol.DeviceStatus:
-        return protocol.parse_status(self.exchange(Code.READ, Mode.STATUS, what="STATUS"))
+        data = self.exchange(Code.READ, Mode.STATUS, what="STATUS")
+        try:
+            return protocol.parse_status(data)
+        except ProtocolError as error:
+            raise ProtocolError(
+                f"comtal {self.transport.name}: {error}: a device of another kind, or a broken one"
+            ) from None
 
     def reset(self) -> None:
         self.exchange(Code.CONTROL, Mode.RESET, what="RESET")

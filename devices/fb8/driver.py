@@ -184,7 +184,13 @@ class Fb8Driver(FrameBuffer):
         return status
 
     def status(self) -> Status:
-        return protocol.parse_status(self.exchange(Opcode.STATUS, reply_size=6))
+        payload = self.exchange(Opcode.STATUS, reply_size=6)
+        try:
+            return protocol.parse_status(payload)
+        except ProtocolError as error:
+            raise ProtocolError(
+                f"fb8 {self.transport.name}: {error}: a device of another kind, or a broken one"
+            ) from None
 
     def reset(self) -> None:
         self.exchange(Opcode.RESET)
