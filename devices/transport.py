@@ -13,6 +13,7 @@ import logging
 import time
 from abc import ABC, abstractmethod
 from types import TracebackType
+from typing import TypeVar
 
 from devices.errors import TransportTimeout
 
@@ -25,6 +26,9 @@ def hex_dump(data: bytes, limit: int = 64) -> str:
     text = "".join(chr(b) if 32 <= b < 127 else "." for b in shown)
     more = f" ... ({len(data)} bytes)" if len(data) > limit else ""
     return f"{shown.hex(' ')} |{text}|{more}"
+
+
+_Transport = TypeVar("_Transport", bound="Transport")
 
 
 class Transport(ABC):
@@ -102,7 +106,7 @@ class Transport(ABC):
         if data and traffic.isEnabledFor(logging.DEBUG):
             traffic.debug("%s < %s", self.name, hex_dump(data))
 
-    def __enter__(self) -> Transport:
+    def __enter__(self: _Transport) -> _Transport:
         return self
 
     def __exit__(

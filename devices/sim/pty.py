@@ -21,13 +21,16 @@ import select
 import threading
 import time
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 log = logging.getLogger("devices.sim")
 
 # A reply that the host leaves unread this long is lost from where it stands,
 # as it would be on a line without flow control.
 WRITE_STALL = 1.0
+
+
+_Link = TypeVar("_Link", bound="PtyLink")
 
 
 class LineDevice(Protocol):
@@ -125,7 +128,7 @@ class PtyLink:
         os.close(self._master)
         os.close(self._slave)
 
-    def __enter__(self) -> PtyLink:
+    def __enter__(self: _Link) -> _Link:
         return self
 
     def __exit__(self, *_: object) -> None:
