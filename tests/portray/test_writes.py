@@ -24,10 +24,11 @@ import socket
 import stat
 import subprocess
 import sys
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pytest
@@ -38,6 +39,9 @@ from portray.display import load_profile, write_profile
 from portray.imageio import write_image
 from portray.libimg import write_libimg
 from portray.palette import IndexedImage, write_indexed
+
+if TYPE_CHECKING:
+    from conftest import Cli
 
 REPOSITORY = Path(__file__).resolve().parents[2]
 GLASS8 = str(REPOSITORY / "scenes" / "glass8.scn")
@@ -556,7 +560,7 @@ class FaultyOs:
         return faulty
 
 
-def _writes(rng: random.Random, folder: Path) -> list[tuple[list[str], Callable[..., None]]]:
+def _writes(rng: random.Random, folder: Path) -> list[tuple[list[str], Callable[..., object]]]:
     """Random outputs to write together: each the files it makes and how."""
     pixels8 = np.frombuffer(rng.randbytes(4 * 4 * 3), dtype=np.uint8)
     plane = np.frombuffer(rng.randbytes(16), dtype=np.uint8).reshape(4, 4)
@@ -564,7 +568,7 @@ def _writes(rng: random.Random, folder: Path) -> list[tuple[list[str], Callable[
     floats = np.asarray([rng.random() for _ in range(48)], dtype=np.float32).reshape(4, 4, 3)
     table = np.frombuffer(rng.randbytes(768), dtype=np.uint8).reshape(256, 3)
     data = rng.randbytes(rng.randint(0, 9000))
-    choices: list[tuple[list[str], Callable[..., None]]] = [
+    choices: list[tuple[list[str], Callable[..., object]]] = [
         (["b.bin"], lambda g: atomic.write_bytes_atomically(folder / "b.bin", data, g)),
         (["t.txt"], lambda g: atomic.write_text_atomically(folder / "t.txt", "é\n" * 40, g)),
         (["p.json"], lambda g: write_profile(folder / "p.json", load_profile("comtal-crt"), g)),
@@ -723,6 +727,81 @@ assert reopened is not None and reopened.frames[0].exposures == "R"
     )
     assert result.returncode == 0, result.stderr
     assert "frame-001.npz: cannot write: " + EFBIG in result.stdout
+
+
+CALIBRATE_WRITE = """
+import resource, sys
+from pathlib import Path
+import numpy as np
+from calibration.cli import _write_report
+from portray.atomic import WriteError, atomic_group
+from portray.display import load_profile, write_profile
+
+folder, limit = Path(sys.argv[1]), int(sys.argv[2])
+profile = load_profile("film-recorder")
+rng = np.random.default_rng(5)
+codes = rng.integers(0, 256, (24, 3))
+reference = rng.uniform(0.05, 0.9, (24, 3))
+if limit >= 0:
+    hard = resource.getrlimit(resource.RLIMIT_FSIZE)[1]
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, hard))
+try:
+    # calibrate's own block (calibration/cli.py, _simulated and _from_photos)
+    with atomic_group() as files:
+        delta_e = rng.uniform(0, 3, 24)
+        _write_report(folder / "p.png", codes, profile, reference, delta_e, None, files)
+        write_profile(folder / "p.json", profile, files)
+except WriteError as error:
+    print(error)
+"""
+
+
+def test_calibrate_writes_its_profile_and_report_together(tmp_path: Path) -> None:
+    """The profile (about 100 kB) and the report PNG (a few kB) under limits
+    between, below and above their sizes: both or neither, never the report
+    alone (the session itself takes a minute, so its write block runs alone)."""
+
+    def write(folder: Path, limit: int) -> str:
+        folder.mkdir()
+        result = subprocess.run(
+            [sys.executable, "-B", "-I", "-c", CALIBRATE_WRITE, str(folder), str(limit)],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        assert result.returncode == 0 and result.stderr == "", result.stderr
+        return result.stdout.strip()
+
+    assert write(tmp_path / "reference", -1) == ""
+    reference = _snapshot(tmp_path / "reference")
+    small, large = sorted(len(data) for data in reference.values())
+    rng = random.Random(11)
+    limits = [0, small - 1, small, (small + large) // 2, large - 1, large, large + 1]
+    limits += [rng.randint(small, large - 1) for _ in range(3)]
+    for number, limit in enumerate(limits):
+        folder = tmp_path / f"case-{number}"
+        message = write(folder, limit)
+        if limit >= large:
+            assert message == "" and _snapshot(folder) == reference, limit
+        else:
+            assert message.endswith(f"cannot write: {EFBIG}"), (limit, message)
+            assert os.listdir(folder) == [], (limit, os.listdir(folder))
+
+
+def test_calibrate_refuses_its_outputs_before_the_session(tmp_path: Path, cli: Cli) -> None:
+    """The session takes about a minute; these fail at once."""
+    for arguments in [
+        ["-o", str(tmp_path / "missing" / "p.json")],
+        ["-o", str(tmp_path / "p.json"), "--report", "/dev/full"],
+        ["-o", str(tmp_path / "p.json"), "--report", str(tmp_path / ".png")],
+        ["-o", str(tmp_path / "p.json"), "--keep-photos", "/dev/null"],
+    ]:
+        started = time.perf_counter()
+        result = cli("calibrate", *arguments)
+        assert time.perf_counter() - started < 20, arguments
+        assert result.returncode == 1 and result.stderr.startswith("portray: error: ")
+        assert result.stderr.count("\n") == 1, result.stderr
+    assert os.listdir(tmp_path) == []
 
 
 def test_permissions_follow_the_umask(tmp_path: Path) -> None:
