@@ -116,7 +116,7 @@ class Matrix3000:
 
     def _resynchronise(self) -> None:
         """Ends any partial line the recorder holds without carrying it out
-        (CAN CR makes it malformed), and reads past the E80 that answers it,
+        (ETX CR makes it malformed), and reads past the E80 that answers it,
         so that a late reply is not taken for the next one."""
         try:
             self.transport.discard_input()

@@ -11,9 +11,11 @@ from devices.errors import ProtocolError
 
 IDENTITY = "MATRIX 3000 V1.2"
 LINE_LIMIT = 80  # characters in a command line before its CR
-# CAN CR: makes whatever partial line the recorder holds malformed, so it is
+# ETX CR: makes whatever partial line the recorder holds malformed, so it is
 # answered E80 and never carried out (the resynchronisation of the protocol).
-RESYNC = b"\x18\r"
+# ETX because no one-bit error makes it a command: its neighbours are control
+# bytes, "#" and "C" (CAN's include "X", EXPOSE).
+RESYNC = b"\x03\r"
 CHANNEL_LETTERS = {"red": "R", "green": "G", "blue": "B", "neutral": "N"}
 FILTERS = {"blind": 0, "red": 1, "green": 2, "blue": 3, "clear": 4}
 

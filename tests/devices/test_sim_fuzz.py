@@ -277,7 +277,7 @@ class FlatVideo:
 
 
 def matrix_round_trip(device: Matrix3000Simulator, out: bytearray) -> None:
-    """Resynchronised as the protocol says (CAN CR, answered E80 whatever
+    """Resynchronised as the protocol says (ETX CR, answered E80 whatever
     the recorder held), then V and S answer exactly."""
     out.clear()
     device.receive(matrix.RESYNC)
@@ -415,3 +415,25 @@ def test_matrix3000_on_its_pty_survives_streams() -> None:
             line.write(b"V\r")
             assert line.read_until(b"\r", timeout=2.0) == b"R" + matrix.IDENTITY.encode() + b"\r"
         assert_serving(link)
+
+
+def test_a_resynchronisation_damaged_by_one_bit_never_acts_on_film() -> None:
+    """ETX CR with any one bit flipped, after any partial command the
+    recorder may hold, carries out nothing that acts on film."""
+    for held in (b"", b"X", b"A", b"x", b"M1", b"ER0", b"S"):
+        for position in range(2):
+            for bit in range(8):
+                damaged = bytearray(matrix.RESYNC)
+                damaged[position] ^= 1 << bit
+                out = bytearray()
+                device = Matrix3000Simulator(out.extend, FlatVideo())
+                device.receive(b"LK25,36\rM1\r")
+                before = device.status()
+                device.receive(held)
+                device.receive(bytes(damaged))
+                device.receive(b"S\r")
+                after = device.status()
+                assert (after.frame, after.exposures) == (before.frame, before.exposures), (
+                    held,
+                    bytes(damaged),
+                )
