@@ -209,23 +209,44 @@ def read_image(path: Path) -> tuple[np.ndarray, dict[str, Any]]:
 def read_image_and_format(path: Path) -> tuple[np.ndarray, dict[str, Any], str]:
     """As :func:`read_image`, and the file's pixel type (``"uint8"``,
     ``"uint16"``, ``"half"``, ``"float"``...); integer types are scaled to
-    [0, 1]."""
+    [0, 1].
+
+    Strict: any error or warning of the decoder refuses the file (a JPEG
+    cut short decodes, grey where the data ran out, with only a warning),
+    in one message; what the image libraries print themselves is kept out
+    of the user's terminal."""
     oiio = _oiio()
-    image = oiio.ImageInput.open(str(path))
-    if image is None:
-        raise PortrayError(f"{path}: cannot read the image: {oiio.geterror()}")
-    try:
-        spec = image.spec()
-        pixels = image.read_image("float")
-        error = image.geterror()
-        attributes = {attribute.name: attribute.value for attribute in spec.extra_attribs}
-        pixel_type = str(spec.format)
-    finally:
-        image.close()
-    if pixels is None:
-        raise PortrayError(f"{path}: cannot read the image: {error or 'unreadable pixels'}")
+    with _captured_stderr() as noise:
+        image = oiio.ImageInput.open(str(path))
+        if image is None:
+            problem = oiio.geterror()
+        else:
+            try:
+                spec = image.spec()
+                pixels = image.read_image("float")
+                problem = image.geterror() or oiio.geterror()
+                attributes = {attribute.name: attribute.value for attribute in spec.extra_attribs}
+                pixel_type = str(spec.format)
+            finally:
+                image.close()
+    problem = problem or _decoder_complaint("".join(noise))
+    if image is None or problem or pixels is None:
+        # The first line says it; OpenImageIO's further lines repeat it.
+        said = next((line.strip() for line in problem.splitlines() if line.strip()), "")
+        said = said or "unreadable pixels"
+        raise PortrayError(f"{path}: cannot read the image: {said}")
     shaped = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
     return shaped, attributes, pixel_type
+
+
+# What libpng says of many good files' colour profiles, about the profile
+# alone: the pixels are whole.
+_HARMLESS = ("iCCP: known incorrect sRGB profile", "iCCP: profile 'ICC Profile'")
+
+
+def _decoder_complaint(printed: str) -> str:
+    lines = [line for line in printed.splitlines() if line.strip()]
+    return "; ".join(line for line in lines if not any(h in line for h in _HARMLESS))
 
 
 def write_xyz_exr(
