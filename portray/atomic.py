@@ -255,14 +255,6 @@ def atomic_group(group: AtomicGroup | None = None) -> Iterator[AtomicGroup]:
         own.discard()
 
 
-@contextmanager
-def atomic_path(path: Path, group: AtomicGroup | None = None) -> Iterator[Path]:
-    """A temporary for one file that a library writes by name (see
-    :meth:`AtomicGroup.path`)."""
-    with atomic_group(group) as files, files.path(path) as temporary:
-        yield temporary
-
-
 def write_bytes_atomically(path: Path, data: bytes, group: AtomicGroup | None = None) -> None:
     """Writes ``data`` to ``path`` through the writer (alone, or in ``group``)."""
     with atomic_group(group) as files:
