@@ -271,12 +271,11 @@ def _shoot_targets(arguments: argparse.Namespace) -> int:
     """Shoots the session's sheets, a frame each, and writes the session
     file and the sheets' pictures into the roll folder."""
     from calibration.layout import plan_session, save_session
-    from devices.errors import DeviceError
     from portray.atomic import check_folder
     from portray.display import load_profile
     from portray.imageio import write_image
     from portray.progress import ProgressBar
-    from recorder.cli import _log_to, _rig
+    from recorder.cli import _log_to, check_rig_options, make_roll_folder, shoot_on_rig
     from recorder.films import FILMS
     from recorder.journal import Journal
     from recorder.shoot import Shoot, write_roll_files
@@ -296,10 +295,11 @@ def _shoot_targets(arguments: argparse.Namespace) -> int:
         raise PortrayError("--sim-speed must be positive")
     if header is not None:
         arguments.framebuffer = header.get("framebuffer", arguments.framebuffer)
+    check_rig_options(arguments)
     layout = plan_session(
         _verification_codes(load_profile("film-recorder")), framebuffer=arguments.framebuffer
     )
-    roll.mkdir(parents=True, exist_ok=True)
+    make_roll_folder(roll)
     save_session(roll / "session.json", layout)
     pictures = layout.pictures()
     for sheet, picture in zip(layout.sheets, pictures, strict=True):
@@ -312,25 +312,26 @@ def _shoot_targets(arguments: argparse.Namespace) -> int:
         done[0] += 1
         bar(done[0], 3 * len(pictures))
 
-    rig = _rig(arguments, roll)
+    def job(rig: Any) -> Any:
+        outcome = Shoot(
+            rig.recorder,
+            rig.framebuffer,
+            journal,
+            pictures,
+            len(pictures),
+            FILMS[layout.film],
+            on_exposure=exposed,
+            description={"job": "calibration targets", "framebuffer": arguments.framebuffer},
+        ).run()
+        if rig.camera is not None and rig.camera.roll is not None:
+            write_roll_files(roll, rig.camera.roll)
+        return outcome
+
+    def missing(sheets: list[int]) -> str:
+        return "the target sheets (" + ", ".join(str(sheet + 1) for sheet in sheets) + ")"
+
     try:
-        with rig:
-            outcome = Shoot(
-                rig.recorder,
-                rig.framebuffer,
-                journal,
-                pictures,
-                len(pictures),
-                FILMS[layout.film],
-                on_exposure=exposed,
-                description={"job": "calibration targets", "framebuffer": arguments.framebuffer},
-            ).run()
-            if rig.camera is not None and rig.camera.roll is not None:
-                write_roll_files(roll, rig.camera.roll)
-    except DeviceError as error:
-        raise PortrayError(
-            f"{error}\nThe journal is {journal.path}; run again with --resume to go on."
-        ) from None
+        outcome = shoot_on_rig(arguments, roll, journal, job, missing)
     finally:
         bar.close()
     if not arguments.quiet:

@@ -10,6 +10,11 @@ from typing import Any
 from devices.errors import BackendMissing, DeviceError, Disconnected
 from devices.transport import Transport
 
+try:
+    from termios import error as TermiosError
+except ImportError:  # not POSIX: pyserial raises only its own errors there
+    TermiosError = OSError  # type: ignore[misc,assignment]
+
 PARITIES = {"none": "N", "even": "E", "odd": "O", "mark": "M", "space": "S"}
 
 
@@ -68,7 +73,9 @@ class SerialTransport(Transport):
         try:
             self._port.write(data)
             self._port.flush()
-        except (self._serial_module.SerialException, OSError) as error:
+        # A line that hung up fails in termios calls too (tcdrain, tcflush),
+        # whose error is not an OSError.
+        except (self._serial_module.SerialException, OSError, TermiosError) as error:
             raise Disconnected(f"{self.name}: writing failed: {error}") from None
 
     def _read_some(self, limit: int, deadline: float) -> bytes:
@@ -79,14 +86,14 @@ class SerialTransport(Transport):
             self._port.timeout = min(remaining, 0.05)
             waiting = self._port.in_waiting
             data: bytes = self._port.read(min(limit, max(waiting, 1)))
-        except (self._serial_module.SerialException, OSError) as error:
+        except (self._serial_module.SerialException, OSError, TermiosError) as error:
             raise Disconnected(f"{self.name}: reading failed: {error}") from None
         return data
 
     def discard_input(self) -> None:
         try:
             self._port.reset_input_buffer()
-        except (self._serial_module.SerialException, OSError) as error:
+        except (self._serial_module.SerialException, OSError, TermiosError) as error:
             raise Disconnected(f"{self.name}: {error}") from None
 
     def close(self) -> None:

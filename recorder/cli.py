@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from portray.errors import PortrayError
+
+T = TypeVar("T")
 
 
 def add_commands(commands: Any, positive_int: Any) -> None:
@@ -63,13 +66,13 @@ def add_commands(commands: Any, positive_int: Any) -> None:
 def run_shoot(arguments: argparse.Namespace) -> int:
     import numpy as np
 
-    from devices.errors import DeviceError
     from portray.atomic import check_folder, write_text_atomically
     from portray.display import load_profile, xyz_to_device_codes
     from portray.progress import ProgressBar
     from recorder.films import DEFAULT_FILM, film_type
     from recorder.journal import Journal
-    from recorder.shoot import Shoot, roll_summary, write_roll_files
+    from recorder.rig import Rig
+    from recorder.shoot import Shoot, ShootResult, roll_summary, write_roll_files
 
     scenes = [Path(name) for name in arguments.scenes]
     roll = Path(arguments.roll) if arguments.roll is not None else Path(f"{scenes[0].stem}-roll")
@@ -97,23 +100,22 @@ def run_shoot(arguments: argparse.Namespace) -> int:
         arguments.profile = header.get("profile") or arguments.profile
     if not (arguments.sim_speed > 0):
         raise PortrayError("--sim-speed must be positive")
+    check_rig_options(arguments)
+    film = film_type(header["film"] if header else DEFAULT_FILM)
+    pictures = len(scenes) * arguments.frames
+    # Before the renders: pictures that the roll cannot hold.
+    _check_roll_length(journal, film, scenes, arguments.frames)
     profile = load_profile(arguments.profile or "film-recorder")
     # Every picture is rendered before anything is exposed.
     results = _render_all(scenes, arguments.scheduler)
     # The roll folder appears only once there is a picture to shoot.
-    roll.mkdir(parents=True, exist_ok=True)
+    make_roll_folder(roll)
     _log_to(roll / "shoot.log")
-    # Frame buffers hold 8 bits per channel, whatever the profile's depth.
-    pictures = len(scenes) * arguments.frames
+    # Frame buffers hold 8 bits per channel, whatever the profile's depth;
+    # one picture per scene, shown on each of its frames.
     codes = np.stack(
-        [
-            xyz_to_device_codes(result.xyz, profile, result.white, bits=8)
-            for result in results
-            for _ in range(arguments.frames)
-        ]
+        [xyz_to_device_codes(result.xyz, profile, result.white, bits=8) for result in results]
     )
-    film = film_type(DEFAULT_FILM)
-    rig = _rig(arguments, roll)
     exposures = ProgressBar(f"exposing {pictures} frame(s)")
     done = [0]
 
@@ -121,31 +123,29 @@ def run_shoot(arguments: argparse.Namespace) -> int:
         done[0] += 1
         exposures(done[0], 3 * pictures)
 
+    def job(rig: Rig) -> tuple[ShootResult, list[Path]]:
+        outcome = Shoot(
+            rig.recorder,
+            rig.framebuffer,
+            journal,
+            codes,
+            pictures,
+            film,
+            on_exposure=exposed,
+            description={
+                "scenes": [str(scene) for scene in scenes],
+                "framebuffer": arguments.framebuffer,
+                "profile": arguments.profile,
+            },
+        ).run()
+        if rig.camera is not None and rig.camera.roll is not None:
+            return outcome, write_roll_files(roll, rig.camera.roll)
+        return outcome, []
+
     try:
-        with rig:
-            shoot = Shoot(
-                rig.recorder,
-                rig.framebuffer,
-                journal,
-                codes if pictures > 1 else codes[0],
-                pictures,
-                film,
-                on_exposure=exposed,
-                description={
-                    "scenes": [str(scene) for scene in scenes],
-                    "framebuffer": arguments.framebuffer,
-                    "profile": arguments.profile,
-                },
-            )
-            outcome = shoot.run()
-            if rig.camera is not None and rig.camera.roll is not None:
-                written = write_roll_files(roll, rig.camera.roll)
-            else:
-                written = []
-    except DeviceError as error:
-        raise PortrayError(
-            f"{error}\nThe journal is {journal.path}; run again with --resume to go on."
-        ) from None
+        outcome, written = shoot_on_rig(
+            arguments, roll, journal, job, lambda missing: _scenes_of(missing, scenes, pictures)
+        )
     finally:
         exposures.close()
     import json
@@ -196,20 +196,135 @@ def _render_all(scenes: list[Path], scheduler: str | None) -> list[Any]:
         bar.close()
 
 
+def _check_roll_length(journal: Any, film: Any, scenes: list[Path], frames: int) -> None:
+    """Refuses, before anything is rendered, more pictures than the roll
+    can hold: a new roll's length, or what a resumed roll has left."""
+    pictures = len(scenes) * frames
+    done = journal.done_pictures()
+    missing = [picture for picture in range(pictures) if picture not in done]
+    left = journal.frames_left()
+    if left is None and len(missing) > film.frames:
+        raise PortrayError(
+            f"{pictures} pictures ({len(scenes)} scene(s) x --frames {frames}) do not fit on "
+            f"one roll: {film.name} has {film.frames} frames; shoot at most {film.frames} "
+            "pictures into this roll folder and the rest into another"
+        )
+    if left is not None and len(missing) > left:
+        raise PortrayError(
+            f"{journal.path.parent}: the roll has {left} frame(s) left for "
+            f"{len(missing)} picture(s) still to shoot: load a new roll of film and shoot "
+            f"{_scenes_of(missing, scenes, pictures)} into a new roll folder"
+        )
+
+
+def _scenes_of(missing: list[int], scenes: list[Path], pictures: int) -> str:
+    """Which scenes the ``missing`` pictures show, and on how many frames."""
+    frames = pictures // len(scenes)
+    counts: dict[Path, int] = {}
+    for picture in missing:
+        scene = scenes[picture // frames]
+        counts[scene] = counts.get(scene, 0) + 1
+    return ", ".join(f"{scene} (--frames {count})" for scene, count in counts.items())
+
+
+def make_roll_folder(roll: Path) -> None:
+    try:
+        roll.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise PortrayError(f"{roll}: cannot make the roll folder: {error.strerror}") from None
+
+
+def check_rig_options(arguments: argparse.Namespace) -> None:
+    """Options naming devices that do not go together, before any work."""
+    from devices.errors import DeviceError
+    from devices.usb_transport import parse_usb_id
+
+    port, usb = arguments.framebuffer_port, arguments.framebuffer_usb
+    if not arguments.port:
+        if port or usb:
+            raise PortrayError(
+                "--framebuffer-port and --framebuffer-usb go with a real recorder's --port"
+            )
+        return
+    if arguments.framebuffer == "fb8":
+        if not port:
+            raise PortrayError(
+                "a real 8-bit frame buffer needs its serial port: add --framebuffer-port"
+            )
+        if usb:
+            raise PortrayError("--framebuffer-usb names a Comtal, not the 8-bit frame buffer")
+    elif port:
+        raise PortrayError(
+            "--framebuffer-port is the 8-bit frame buffer's serial port: add --framebuffer fb8 "
+            "(a Comtal is found by its USB ids, --framebuffer-usb)"
+        )
+    elif usb:
+        try:
+            parse_usb_id(usb)
+        except DeviceError as error:
+            raise PortrayError(f"--framebuffer-usb {error}") from None
+
+
+def shoot_on_rig(
+    arguments: argparse.Namespace,
+    roll: Path,
+    journal: Any,
+    job: Callable[[Any], T],
+    missing: Callable[[list[int]], str],
+) -> T:
+    """Runs ``job`` on the rig the options name. Every way a shoot stops
+    becomes one message with one next step: fix the device and resume,
+    or, when the roll cannot hold the rest, shoot ``missing(pictures)``
+    on a new roll."""
+    from devices.errors import DeviceError
+    from recorder.shoot import OutOfFilm
+
+    try:
+        rig = _rig(arguments, roll)
+    except DeviceError as error:
+        raise PortrayError(
+            f"{error}: check the port and USB options and that the devices are connected and "
+            "switched on"
+        ) from None
+    try:
+        with rig:
+            return job(rig)
+    except OutOfFilm as error:
+        raise PortrayError(
+            f"{error}: load a new roll of film and shoot {missing(error.missing)} into a new "
+            "roll folder"
+        ) from None
+    except DeviceError as error:
+        # A simulated recorder that could not keep its film fell silent: the
+        # driver only saw the silence.
+        cause = rig.camera_failure() or error
+        if journal.header() is None:
+            raise PortrayError(f"{cause}; nothing was shot: put that right and run again") from None
+        raise PortrayError(
+            f"{cause}; put that right and run the same command again with --resume (the "
+            f"journal {journal.path} keeps what was done)"
+        ) from None
+    except KeyboardInterrupt:
+        if journal.header() is not None:
+            print(
+                f"portray: the shoot stopped; run the same command with --resume to finish it "
+                f"(the journal {journal.path} keeps what was done)",
+                file=sys.stderr,
+            )
+        raise
+
+
 def _rig(arguments: argparse.Namespace, roll: Path) -> Any:
     from recorder.rig import hardware_rig, simulated_rig
     from recorder.sim.camera import SimClock
 
+    check_rig_options(arguments)
     if arguments.port:
         return hardware_rig(
             arguments.port,
             arguments.framebuffer,
             arguments.framebuffer_port,
             arguments.framebuffer_usb,
-        )
-    if arguments.framebuffer_port or arguments.framebuffer_usb:
-        raise PortrayError(
-            "--framebuffer-port and --framebuffer-usb go with a real recorder's --port"
         )
     return simulated_rig(roll, arguments.framebuffer, clock=SimClock(arguments.sim_speed))
 
@@ -218,7 +333,15 @@ def _log_to(path: Path) -> None:
     # Here, not at the top: every portray command imports this module.
     import logging
 
-    handler = logging.FileHandler(path, encoding="utf-8")
+    class QuietFileHandler(logging.FileHandler):
+        """The log is a record for people; the journal is the shoot's own.
+        A log that cannot be written (a full disk) is not a reason to stop,
+        nor to print a traceback for each line."""
+
+        def handleError(self, record: logging.LogRecord) -> None:
+            pass
+
+    handler = QuietFileHandler(path, encoding="utf-8", delay=True)
     handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s %(message)s"))
     for name in ("devices", "recorder"):
         logger = logging.getLogger(name)

@@ -6,16 +6,41 @@ another process finds the same film."""
 
 from __future__ import annotations
 
+import contextlib
+import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from devices.errors import DeviceError
 from devices.framebuffer import FrameBuffer
 from devices.sim.faults import Faults
+from portray.errors import PortrayError
 from recorder.matrix3000 import Matrix3000
 from recorder.sim.camera import CameraFaults, Matrix3000Simulator, SimClock
+from recorder.sim.roll import FilmStoreError
 
 FRAMEBUFFERS = ("comtal", "fb8")
+log = logging.getLogger("recorder.rig")
+
+
+class StoredCamera(Matrix3000Simulator):
+    """The simulated recorder of a roll folder. When its film cannot be
+    kept there (a full disk, a file-size limit) it falls silent for good,
+    as a recorder whose film transport failed would: answering on from
+    film that is not on disk would make the roll folder disagree with the
+    journal. ``failure`` says why, for the message that stops the shoot."""
+
+    failure: FilmStoreError | None = None
+
+    def receive(self, data: bytes, arrived: float | None = None) -> None:
+        if self.failure is not None:
+            return
+        try:
+            super().receive(data, arrived)
+        except FilmStoreError as error:
+            log.warning("the simulated recorder stops: %s", error)
+            self.failure = error
 
 
 @dataclass
@@ -27,15 +52,27 @@ class Rig:
     closers: list[Any] = field(default_factory=list)
 
     def close(self) -> None:
-        for closer in self.closers:
-            closer.close()
-        self.closers.clear()
+        """Closes everything, even after a device went away: a port that
+        hung up cannot be closed cleanly, and nothing more can be done."""
+        closers, self.closers = self.closers, []
+        close_all(closers)
+
+    def camera_failure(self) -> FilmStoreError | None:
+        """Why the simulated recorder stopped answering, if it could not
+        keep its film."""
+        return getattr(self.camera, "failure", None)
 
     def __enter__(self) -> Rig:
         return self
 
     def __exit__(self, *_: object) -> None:
         self.close()
+
+
+def close_all(closers: list[Any]) -> None:
+    for closer in closers:
+        with contextlib.suppress(DeviceError, OSError):
+            closer.close()
 
 
 def simulated_rig(
@@ -71,16 +108,21 @@ def simulated_rig(
         usb = UsbTransport(VENDOR_ID, PRODUCT_ID, backend=SimulatedUsbBackend(device), timeout=0.2)
         closers.append(usb)
         driver = ComtalDriver(usb, resync_delay=0.05, reconnect_timeout=0.5)
-    link = PtyLink(
-        lambda send: Matrix3000Simulator(
-            send,
-            device,
-            store=roll / "camera",
-            clock=clock,
-            faults=line_faults,
-            camera_faults=camera_faults,
+    try:
+        # Nothing is left open when the camera cannot read its film.
+        link = PtyLink(
+            lambda send: StoredCamera(
+                send,
+                device,
+                store=roll / "camera",
+                clock=clock,
+                faults=line_faults,
+                camera_faults=camera_faults,
+            )
         )
-    )
+    except BaseException:
+        close_all(closers)
+        raise
     recorder_line = SerialTransport(link.port, baudrate=9600, timeout=0.3)
     closers = [recorder_line, link, *closers]
     speed = (clock or SimClock()).speed
@@ -98,27 +140,37 @@ def hardware_rig(
     """A real recorder on ``port`` and a real frame buffer."""
     from devices.serial_transport import SerialTransport
 
+    if framebuffer == "fb8" and framebuffer_port is None:
+        raise PortrayError(
+            "a real 8-bit frame buffer needs its serial port: add --framebuffer-port"
+        )
     closers: list[Any] = []
-    recorder_line = SerialTransport(port, baudrate=baud, timeout=2.0)
-    closers.append(recorder_line)
-    driver: FrameBuffer
+    try:
+        recorder_line = SerialTransport(port, baudrate=baud, timeout=2.0)
+        closers.append(recorder_line)
+        driver = _real_framebuffer(closers, framebuffer, framebuffer_port, framebuffer_usb)
+    except BaseException:
+        close_all(closers)
+        raise
+    return Rig(Matrix3000(recorder_line), driver, closers=closers)
+
+
+def _real_framebuffer(
+    closers: list[Any], framebuffer: str, framebuffer_port: str | None, framebuffer_usb: str | None
+) -> FrameBuffer:
+    from devices.serial_transport import SerialTransport
+
     if framebuffer == "fb8":
-        from devices.errors import DeviceError
         from devices.fb8 import Fb8Driver
 
-        if framebuffer_port is None:
-            raise DeviceError("a real 8-bit frame buffer needs --framebuffer-port")
+        assert framebuffer_port is not None
         line = SerialTransport(framebuffer_port, baudrate=38400, timeout=1.0)
         closers.append(line)
-        driver = Fb8Driver(line, seconds_per_byte=10 / 38400)
-    else:
-        from devices.comtal import PRODUCT_ID, VENDOR_ID, ComtalDriver
-        from devices.usb_transport import UsbTransport, parse_usb_id
+        return Fb8Driver(line, seconds_per_byte=10 / 38400)
+    from devices.comtal import PRODUCT_ID, VENDOR_ID, ComtalDriver
+    from devices.usb_transport import UsbTransport, parse_usb_id
 
-        vendor, product = (
-            parse_usb_id(framebuffer_usb) if framebuffer_usb else (VENDOR_ID, PRODUCT_ID)
-        )
-        usb = UsbTransport(vendor, product)
-        closers.append(usb)
-        driver = ComtalDriver(usb)
-    return Rig(Matrix3000(recorder_line), driver, closers=closers)
+    vendor, product = parse_usb_id(framebuffer_usb) if framebuffer_usb else (VENDOR_ID, PRODUCT_ID)
+    usb = UsbTransport(vendor, product)
+    closers.append(usb)
+    return ComtalDriver(usb)

@@ -23,16 +23,31 @@ import numpy as np
 from devices.errors import DeviceError
 from devices.framebuffer import FrameBuffer
 from recorder.films import FilmType
-from recorder.journal import Journal
+from recorder.journal import FORMAT, Journal, spoils
 from recorder.matrix3000 import ExposureInterrupted, Matrix3000, RecorderError, UnexpectedExposure
-from recorder.protocol import CHANNEL_LETTERS, Flags
+from recorder.protocol import CHANNEL_LETTERS, Flags, Status
 
 log = logging.getLogger("recorder.shoot")
 CHANNELS = ("red", "green", "blue")
 
 
 class ShootError(DeviceError):
-    """A shoot stopped; the message says where and how to go on."""
+    """A shoot stopped; the message says why and what to fix before going
+    on with --resume."""
+
+
+class OutOfFilm(ShootError):
+    """The roll cannot hold the pictures still to shoot (``missing``);
+    resuming would not help."""
+
+    def __init__(self, message: str, missing: list[int]) -> None:
+        super().__init__(message)
+        self.missing = missing
+
+
+# More spoiled frames than this in a row, with no picture between, and the
+# recorder is failing: going on would only spoil the rest of the roll.
+SPOILED_IN_A_ROW = 3
 
 
 @dataclass
@@ -43,10 +58,11 @@ class ShootResult:
 
 @dataclass
 class Shoot:
-    """One shoot job on ``film``: ``pictures`` copies of ``codes``
+    """One shoot job on ``film``: ``pictures`` frames showing ``codes``
     (``(512, 512, 3)`` uint8 in the recorder's channel space), or, when
-    ``codes`` is ``(pictures, 512, 512, 3)``, picture ``i`` shows
-    ``codes[i]`` (a calibration target's sheets)."""
+    ``codes`` is ``(n, 512, 512, 3)``, ``pictures / n`` frames of each
+    (picture ``i`` shows ``codes[i * n // pictures]``), so that a picture
+    shot on many frames is held once."""
 
     recorder: Matrix3000
     framebuffer: FrameBuffer
@@ -57,15 +73,14 @@ class Shoot:
     lut: np.ndarray | None = None
     on_exposure: Callable[[], None] = lambda: None
     description: dict[str, Any] = field(default_factory=dict)
+    spoiled_in_a_row: list[str] = field(default_factory=list, init=False)
 
     def run(self) -> ShootResult:
-        if self.codes.ndim == 4 and len(self.codes) != self.pictures:
+        if self.codes.ndim == 4 and (self.pictures % len(self.codes) or not len(self.codes)):
             raise ValueError(f"{len(self.codes)} pictures given for a shoot of {self.pictures}")
-        if self.journal.header() is None:
-            self.journal.add(
-                event="shoot", pictures=self.pictures, film=self.film.code, **self.description
-            )
         status = self.recorder.status()
+        self._record_start(status)
+        self._check_film_left(status)
         if status.flags & Flags.NO_FILM:
             self.recorder.load_film(self.film.code, self.film.frames)
             self.journal.add(event="loaded", film=self.film.code, frames=self.film.frames)
@@ -74,7 +89,7 @@ class Shoot:
         self.recorder.set_crt(128, 200)
         status = self.recorder.status()
         if status.flags & Flags.DOOR_OPEN:
-            raise ShootError("the camera door is open: close it and resume")
+            raise ShootError("the camera door is open: close it")
         if status.flags & Flags.FOGGED and status.frame not in self.journal.spoiled_frames():
             # Light reached the frame in the gate, finished or not.
             self._spoil(status.frame, "the door was opened while it was in the gate")
@@ -86,23 +101,65 @@ class Shoot:
                 self._shoot_picture(picture)
         return ShootResult(self.journal.done_pictures(), self.journal.spoiled_frames())
 
+    def _record_start(self, status: Status) -> None:
+        """A new journal starts from the recorder's state; a resumed one must
+        agree with it, and learns the one step a crash may have left out."""
+        if self.journal.header() is None:
+            self.journal.add(
+                event="shoot",
+                format=FORMAT,
+                pictures=self.pictures,
+                film=self.film.code,
+                frame=status.frame,
+                exposures=status.exposures,
+                left=None if status.flags & Flags.NO_FILM else status.left,
+                **self.description,
+            )
+            return
+        self.journal.check_recorder(status)
+        replay = self.journal.replay
+        if replay.position == 0 and not status.flags & Flags.NO_FILM:
+            self.journal.add(event="loaded", film=self.film.code, frames=status.left + 1)
+        elif replay.advance_pending and status.frame == replay.position + 1:
+            self.journal.add(event="advanced", frame=status.frame)
+
+    def _check_film_left(self, status: Status) -> None:
+        """Refuses, before anything is exposed, pictures the roll cannot hold."""
+        missing = [p for p in range(self.pictures) if p not in self.journal.done_pictures()]
+        if status.flags & Flags.NO_FILM:
+            left = self.film.frames
+        else:
+            usable = not (
+                status.flags & Flags.FOGGED
+                or status.interrupted
+                or status.frame in self.journal.spoiled_frames()
+                or status.frame in self.journal.done_pictures().values()
+                or self.journal.doomed(status.frame)
+                or (status.exposures and self.journal.frame_owner(status.frame) is None)
+            )
+            left = status.left + int(usable)
+        if len(missing) > left:
+            raise OutOfFilm(
+                f"the roll in the recorder has {left} frame(s) left for {len(missing)} picture(s)",
+                missing,
+            )
+
     def _shoot_picture(self, picture: int) -> None:
         while True:
             status = self.recorder.status()
             if status.flags & Flags.DOOR_OPEN:
                 raise ShootError(
                     "the camera door is open: the frame in the gate is fogged; close the door "
-                    "and resume (the frame will be marked spoiled)"
+                    "(the frame will be marked spoiled)"
                 )
             frame = status.frame
             owner = self.journal.frame_owner(frame)
             letters = status.exposures
             unexpected = (
-                status.interrupted
-                or any(letter not in "RGB" for letter in letters)
-                or len(set(letters)) != len(letters)
+                spoils(letters)
                 or (letters and owner != picture)
                 or frame in self.journal.spoiled_frames()
+                or self.journal.doomed(frame)
             )
             if unexpected or status.flags & Flags.FOGGED:
                 self._spoil(frame, f"exposures {letters or 'none'} on it")
@@ -116,6 +173,7 @@ class Shoot:
                     self._spoil(frame, f"it holds {final.exposures or 'nothing'}, not R, G, B")
                     continue
                 self.journal.add(event="done", picture=picture, frame=frame)
+                self.spoiled_in_a_row.clear()
                 self._advance(frame, needed=self._pending())
                 return
 
@@ -124,6 +182,10 @@ class Shoot:
             letter = CHANNEL_LETTERS[channel]
             if letter in already:
                 log.info("frame %d: %s already exposed, not again", frame, channel)
+                if self.journal.replay.in_flight == letter:
+                    # The exposure was made, but the shoot stopped before
+                    # the journal said so.
+                    self.journal.add(event="exposed", picture=picture, frame=frame, channel=channel)
                 continue
             milliseconds = self.film.exposure_ms[channel]
             log.info("frame %d: showing the %s channel as grey", frame, channel)
@@ -144,7 +206,7 @@ class Shoot:
 
     def _picture(self, picture: int) -> np.ndarray:
         if self.codes.ndim == 4:
-            result: np.ndarray = self.codes[picture]
+            result: np.ndarray = self.codes[picture * len(self.codes) // self.pictures]
             return result
         return self.codes
 
@@ -152,7 +214,15 @@ class Shoot:
         if frame not in self.journal.spoiled_frames():
             log.warning("frame %d is spoiled (%s); shooting on the next frame", frame, why)
             self.journal.add(event="spoiled", frame=frame, why=why)
+        self.spoiled_in_a_row.append(f"frame {frame}: {why}")
         self._advance(frame)
+        if len(self.spoiled_in_a_row) >= SPOILED_IN_A_ROW:
+            raise ShootError(
+                f"{len(self.spoiled_in_a_row)} frames in a row were spoiled ("
+                + "; ".join(self.spoiled_in_a_row)
+                + "): the recorder is not exposing reliably; check its video cable, sync "
+                "and camera back"
+            )
 
     def _pending(self) -> bool:
         return len(self.journal.done_pictures()) < self.pictures
@@ -165,9 +235,11 @@ class Shoot:
                 log.info("frame %d was the roll's last; nothing is left to shoot", frame)
                 return
             if error.code == 0x04:
-                raise ShootError(
-                    f"the roll is out of film after frame {frame}: load a new roll and shoot "
-                    "the rest with a new --roll folder"
+                done = self.journal.done_pictures()
+                raise OutOfFilm(
+                    f"the roll ran out of film after frame {frame} (spoiled frames used the "
+                    "frames to spare)",
+                    [p for p in range(self.pictures) if p not in done],
                 ) from None
             raise
         self.journal.add(event="advanced", frame=new)

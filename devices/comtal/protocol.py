@@ -122,7 +122,7 @@ class DeviceStatus:
 
 def parse_status(data: bytes) -> DeviceStatus:
     if len(data) != 16:
-        raise ProtocolError(f"a STATUS reply has 16 bytes, not {len(data)}")
+        raise ProtocolError(f"expected a STATUS reply of 16 bytes, got {len(data)}")
     flags, width, height, planes, red, green, blue, _ = struct.unpack("<8h", data)
     if (width, height, planes) != (WIDTH, HEIGHT, PLANES):
         raise ProtocolError(

@@ -102,6 +102,6 @@ class Status:
 
 def parse_status(payload: bytes) -> Status:
     if len(payload) != 6:
-        raise ProtocolError(f"a STATUS reply has 6 bytes, not {len(payload)}")
+        raise ProtocolError(f"expected a STATUS reply of 6 bytes, got {len(payload)}")
     flags, mask, x, y = struct.unpack(">BBHH", payload)
     return Status(bool(flags & STATUS_LOST), bool(flags & STATUS_BUSY), mask, x, y)

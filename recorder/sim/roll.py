@@ -54,8 +54,13 @@ class Roll:
         self._latent: dict[int, np.ndarray] = {}
 
     def latent(self, index: int) -> np.ndarray:
+        """A frame's latent image. A roll kept in a folder holds one frame in
+        memory (each change to a frame is saved at once), so that a shoot's
+        memory does not grow with the roll's length."""
         if index not in self._latent:
             path = self._frame_path(index)
+            if path is not None:
+                self._latent.clear()
             if path is not None and path.exists():
                 self._latent[index] = _saved_frame(path)["latent"]
             else:

@@ -170,13 +170,43 @@ def test_an_interrupted_process_is_resumed(tmp_path: Path, codes: np.ndarray) ->
         assert sorted(done.values()) == [1, 2], "an exposure finished cleanly spoils nothing"
 
 
-def test_out_of_film_stops_with_advice(tmp_path: Path, codes: np.ndarray) -> None:
+def test_a_roll_too_short_is_refused_before_any_exposure(tmp_path: Path, codes: np.ndarray) -> None:
+    from recorder.shoot import OutOfFilm
+
     roll = tmp_path / "short"
     with simulated_rig(roll) as rig:
-        assert rig.camera is not None
+        assert rig.camera is not None and rig.camera.roll is None
         rig.camera.load("K25", 2)
-        with pytest.raises(DeviceError, match="out of film after frame 2: load a new roll"):
+        with pytest.raises(OutOfFilm, match=r"has 2 frame\(s\) left for 3 picture") as stopped:
             Shoot(rig.recorder, rig.framebuffer, Journal.open(roll), codes, 3, FILMS["K25"]).run()
+        assert stopped.value.missing == [0, 1, 2]
+        assert rig.camera.roll is not None
+        assert all(not frame.exposures for frame in rig.camera.roll.frames)
+
+
+def test_spoiled_frames_that_use_up_the_roll_stop_with_one_next_step(
+    tmp_path: Path, codes: np.ndarray
+) -> None:
+    """Two pictures on a roll of two frames, the first exposure interrupted:
+    picture 1 goes on frame 2 and picture 2 has no frame left."""
+    from recorder.shoot import OutOfFilm
+
+    roll = tmp_path / "short"
+    with simulated_rig(roll) as rig:
+        camera = rig.camera
+        assert camera is not None
+        camera.load("K25", 2)
+        expose, exposures = camera._expose, [0]
+
+        def interrupt_the_first(scheduled: str | None) -> str:
+            exposures[0] += 1
+            return expose("sync_loss" if exposures[0] == 1 else scheduled)
+
+        camera._expose = interrupt_the_first  # type: ignore[method-assign]
+        with pytest.raises(OutOfFilm, match="ran out of film after frame 2") as stopped:
+            Shoot(rig.recorder, rig.framebuffer, Journal.open(roll), codes, 2, FILMS["K25"]).run()
+        assert stopped.value.missing == [1]
+    assert Journal.open(roll).done_pictures() == {0: 2}
 
 
 def test_shoot_command_line_resume(tmp_path: Path, cli: Cli) -> None:
@@ -255,13 +285,15 @@ def test_a_journal_cut_short_by_a_crash(tmp_path: Path) -> None:
     from recorder.journal import JournalError
 
     journal = Journal.open(tmp_path)
-    journal.add(event="shoot", pictures=1)
+    journal.add(event="shoot", pictures=1, film="K25", frame=1, exposures="", left=35)
     with (tmp_path / "journal.jsonl").open("a") as file:
         file.write('{"event": "begin", "pic')
     again = Journal.open(tmp_path)
-    assert len(again.entries) == 1
+    assert again.lines == 1 and again.frame_owner(1) is None
     again.add(event="begin", picture=0, frame=1)
-    assert [e["event"] for e in Journal.open(tmp_path).entries] == ["shoot", "begin"]
-    (tmp_path / "journal.jsonl").write_text('{"event": "shoot"}\nnot json\n{"event": "x"}\n')
+    lines = (tmp_path / "journal.jsonl").read_text().splitlines()
+    assert [json.loads(line)["event"] for line in lines] == ["shoot", "begin"]
+    assert Journal.open(tmp_path).frame_owner(1) == 0
+    (tmp_path / "journal.jsonl").write_text(lines[0] + "\nnot json\n" + lines[1] + "\n")
     with pytest.raises(JournalError, match=r"journal.jsonl:2: a damaged journal line"):
         Journal.open(tmp_path)
