@@ -473,6 +473,12 @@ def _render(arguments: argparse.Namespace) -> int:
             f"{result.seconds:.3f} s, {counters['primary_rays']} primary rays, "
             f"{counters['refined_pixels']} pixels refined"
         )
+    for name, fate in [
+        ("saturated_samples", "were brighter than 32-bit floats hold and were saturated"),
+        ("non_finite_samples", "were not finite (a light on a surface?) and were set to black"),
+    ]:
+        if result.counters.get(name, 0):
+            print(f"portray: warning: {result.counters[name]} samples {fate}", file=sys.stderr)
     return EXIT_OK
 
 

@@ -217,7 +217,7 @@ def write_picture(
             if np.allclose(adaptation, np.eye(3), rtol=0.0, atol=1e-12):
                 adapted = np.asarray(xyz, dtype=np.float32)
             else:
-                adapted = np.asarray(xyz, dtype=np.float32) @ adaptation.T.astype(np.float32)
+                adapted = _adapted_float32(np.asarray(xyz, dtype=np.float32), adaptation)
             write_xyz_exr(path, adapted, attributes, group)
         return [path]
     bits = output_bits(path)
@@ -227,6 +227,23 @@ def write_picture(
     attributes["portray:display"] = f"{profile.describe()}, {options.describe()}"
     write_image(path, codes, attributes, group)
     return [path]
+
+
+def _adapted_float32(xyz: np.ndarray, adaptation: np.ndarray) -> np.ndarray:
+    """``xyz @ adaptation.T`` in float32, never infinite: a render saturates
+    its brightest samples at float32's largest value, which the adaptation
+    may scale past it; those rows are worked out again in float64 and
+    saturated there."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        adapted: np.ndarray = xyz @ adaptation.T.astype(np.float32)
+    if np.isfinite(adapted).all():
+        return adapted
+    largest = float(np.finfo(np.float32).max)
+    flat_in, flat_out = xyz.reshape(-1, 3), adapted.reshape(-1, 3)
+    rows = np.flatnonzero(~np.isfinite(flat_out).all(axis=1))
+    exact = flat_in[rows].astype(np.float64) @ adaptation.T
+    flat_out[rows] = np.clip(np.nan_to_num(exact, nan=0.0), -largest, largest)
+    return adapted
 
 
 def device_codes(

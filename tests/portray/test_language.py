@@ -215,9 +215,10 @@ def test_more_than_sixteen_lights() -> None:
 
 
 def test_numbers_of_the_report() -> None:
-    scene = portray.loads("camera at (9.80, 345, 6e-8) target at (.50, 45.E41, -1000) fog 1.0e3")
+    # 45.E21 rather than the report's 45.E41: coordinates stop at 1e30.
+    scene = portray.loads("camera at (9.80, 345, 6e-8) target at (.50, 45.E21, -1000) fog 1.0e3")
     assert scene.camera.position == (9.8, 345.0, 6e-8)
-    assert scene.camera.target == (0.5, 4.5e42, -1000.0)
+    assert scene.camera.target == (0.5, 4.5e22, -1000.0)
     assert scene.fog == 1000.0
 
 

@@ -97,8 +97,9 @@ def test_a_camera_on_a_transparent_surface_is_inside_or_outside_not_neither() ->
 
 
 def test_lights_too_bright_for_float32_saturate_and_are_counted() -> None:
+    # The brightest intensity allowed (3.4e38), in a highlight: beyond float32.
     text = (
-        "camera at (0, 0, 10) light beam intensity 1e39 white at (0, 0, 1) toward (0, 0, 0) "
+        "camera at (0, 0, 10) light beam intensity 3.4e38 white at (0, 0, 1) toward (0, 0, 0) "
         "object is shiny white sphere at (0, 0, 0)"
     )
     result = render_text(text, RenderSettings(width=9, height=9, aa_threshold=None))

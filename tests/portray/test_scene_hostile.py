@@ -72,9 +72,10 @@ def test_signs_get_the_right_hint(text: str, column: int, words: str) -> None:
 
 
 def test_overflowing_placement_is_reported_at_the_scale() -> None:
-    error = error_of("object is sphere at (1e308, 0, 0) scale (1e308, 1, 1)")
-    assert (error.line, error.column) == (1, 41)
-    assert "too large or too small for 64-bit floats" in error.problem
+    # Each number within the 1e30 limit, the box they give beyond it.
+    error = error_of("object is sphere at (1e30, 0, 0) scale (1e30, 1, 1)")
+    assert (error.line, error.column) == (1, 40)
+    assert "beyond the 1e30 the tracer can represent" in error.problem
 
 
 def test_line_endings_and_byte_order_mark() -> None:

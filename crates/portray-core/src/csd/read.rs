@@ -3,10 +3,15 @@ use std::path::{Path, PathBuf};
 
 use super::{FORMAT_VERSION, MAGIC};
 use crate::geometry::{Affine3, Bounds3, Vector3};
+use crate::scene::limits::{
+    placement_problem, representable, representable_box, representable_intensity, separated, short,
+    INTENSITY_LIMIT, MAGNITUDE_LIMIT, SMALLEST_SEPARATION,
+};
 use crate::scene::model::{
     Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
     Scene, Shape, Transparency,
 };
+use crate::scene::resolve::MAX_CSG_DEPTH;
 
 /// A malformed `.csd`: which line and what is wrong with it.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -69,7 +74,8 @@ impl Reader<'_> {
         let mut lights = Vec::new();
         let mut materials: Vec<Material> = Vec::new();
         let mut objects = Vec::new();
-        let mut stack: Vec<CsgNode> = Vec::new();
+        // Each node with its depth: the tree's walks recurse that deep.
+        let mut stack: Vec<(CsgNode, usize)> = Vec::new();
 
         // S and I lines come before all others, so that the freshness check
         // can stop reading at the first other line.
@@ -102,17 +108,23 @@ impl Reader<'_> {
                 'C' => {
                     once(self, camera.is_some(), 'C')?;
                     let v = self.numbers(rest, 7, "camera x y z, target x y z, focal length")?;
+                    self.bounded(&v)?;
                     let position = Vector3::new(v[0], v[1], v[2]);
                     let target = Vector3::new(v[3], v[4], v[5]);
                     if position == target {
                         return Err(self.error("the camera and the target are the same point"));
+                    }
+                    if !separated(position, target) {
+                        return Err(self.error(format!("the camera and the target differ by less than {SMALLEST_SEPARATION:e} on every axis, too little to give a direction")));
                     }
                     camera = Some(Camera { position, target, focal_length: self.positive(v[6], "focal length")? });
                 }
                 'A' => {
                     once(self, ambient.is_some(), 'A')?;
                     let v = self.numbers(rest, 4, "intensity, red green blue")?;
-                    ambient = Some(Ambient { intensity: self.non_negative(v[0], "ambient intensity")?, color: self.color(&v[1..4])? });
+                    let color = self.color(&v[1..4])?;
+                    let intensity = self.intensity(v[0], &color, "ambient intensity")?;
+                    ambient = Some(Ambient { intensity, color });
                 }
                 'B' => {
                     once(self, background.is_some(), 'B')?;
@@ -126,7 +138,7 @@ impl Reader<'_> {
                 }
                 'L' => lights.push(self.light(rest)?),
                 'M' => materials.push(self.material(rest)?),
-                'P' => stack.push(self.primitive(rest, materials.len())?),
+                'P' => stack.push((self.primitive(rest, materials.len())?, 1)),
                 '+' | '&' | '-' => {
                     let operator = match kind {
                         '+' => CsgOperator::Union,
@@ -134,12 +146,16 @@ impl Reader<'_> {
                         _ => CsgOperator::Difference,
                     };
                     let bounds = self.bounds(rest)?;
-                    let (Some(right), Some(left)) = (stack.pop(), stack.pop()) else {
+                    let (Some((right, right_depth)), Some((left, left_depth))) = (stack.pop(), stack.pop()) else {
                         return Err(self.error(format!("the operator '{kind}' needs two operands before it, expected P or operator lines first")));
                     };
                     let computed = operator.combine_bounds(&left.bounds(), &right.bounds());
                     self.check_bounds(&bounds, &computed)?;
-                    stack.push(CsgNode::Branch { operator, left: Box::new(left), right: Box::new(right), bounds });
+                    let depth = 1 + left_depth.max(right_depth);
+                    if depth > MAX_CSG_DEPTH {
+                        return Err(self.error(format!("this operator makes a CSG tree {depth} levels deep; expected at most {MAX_CSG_DEPTH}, as the compiler allows")));
+                    }
+                    stack.push((CsgNode::Branch { operator, left: Box::new(left), right: Box::new(right), bounds }, depth));
                 }
                 'O' => {
                     let bounds = self.bounds(rest)?;
@@ -149,7 +165,7 @@ impl Reader<'_> {
                             stack.len()
                         )));
                     }
-                    let root = stack.pop().unwrap_or_else(|| unreachable!());
+                    let (root, _) = stack.pop().unwrap_or_else(|| unreachable!());
                     if bounds != root.bounds() {
                         return Err(self.error("the object's box differs from the box of its root node"));
                     }
@@ -255,6 +271,34 @@ impl Reader<'_> {
         Ok(values)
     }
 
+    /// Refuses a number beyond what the tracer can represent.
+    fn bounded(&self, values: &[f64]) -> Result<(), CsdError> {
+        match values.iter().find(|value| !representable(**value)) {
+            Some(bad) => Err(self.error(format!(
+                "found {}, beyond the {MAGNITUDE_LIMIT:e} that the tracer can represent (its squares and products must fit in 64-bit floats); expected a number from -{MAGNITUDE_LIMIT:e} to {MAGNITUDE_LIMIT:e}",
+                short(*bad)
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    /// `value` as the intensity of light of `color`, if its image values
+    /// fit in float32.
+    fn intensity(&self, value: f64, color: &Color, what: &str) -> Result<f64, CsdError> {
+        let value = self.non_negative(value, what)?;
+        // Colours of hand-edited files may exceed 1: the brighter governs.
+        let brightest = value * color.red.max(color.green).max(color.blue).max(1.0);
+        if representable_intensity(brightest) {
+            Ok(value)
+        } else {
+            Err(self.error(format!(
+                "the {what} {} times the colour's largest component (or 1) is {}, beyond the {INTENSITY_LIMIT:e} that the image's 32-bit floats hold; expected at most {INTENSITY_LIMIT:e}",
+                short(value),
+                short(brightest)
+            )))
+        }
+    }
+
     fn positive(&self, value: f64, what: &str) -> Result<f64, CsdError> {
         if value > 0.0 {
             Ok(value)
@@ -279,6 +323,7 @@ impl Reader<'_> {
         for value in values {
             self.non_negative(*value, "colour component")?;
         }
+        self.bounded(values)?;
         Ok(Color {
             red: values[0],
             green: values[1],
@@ -315,11 +360,16 @@ impl Reader<'_> {
         }
         let fill = self.flag(fields[1])?;
         let values = self.numbers(&fields[2..].join(" "), count - 2, "light numbers")?;
+        // Colour, position and toward point: the intensity has its own
+        // limit, a spot's concentration and angle need none.
+        self.bounded(&values[1..values.len().min(10)])?;
         let position = Vector3::new(values[4], values[5], values[6]);
         let toward = || {
             let toward = Vector3::new(values[7], values[8], values[9]);
             if toward == position {
                 Err(self.error("the light points toward its own position"))
+            } else if !separated(toward, position) {
+                Err(self.error(format!("the light points toward a point less than {SMALLEST_SEPARATION:e} from its position on every axis, too near to give a direction")))
             } else {
                 Ok(toward)
             }
@@ -341,11 +391,12 @@ impl Reader<'_> {
                 }
             }
         };
+        let color = self.color(&values[1..4])?;
         Ok(Light {
             kind,
             fill,
-            intensity: self.non_negative(values[0], "light intensity")?,
-            color: self.color(&values[1..4])?,
+            intensity: self.intensity(values[0], &color, "light intensity")?,
+            color,
             position,
         })
     }
@@ -371,8 +422,12 @@ impl Reader<'_> {
             )));
         }
         let head = self.numbers(&fields[1..4].join(" "), 3, "K_S, K_D, roughness")?;
+        self.bounded(&head)?;
         let pure = self.flag(fields[4])?;
         let tail = self.numbers(&fields[5..].join(" "), count - 5, "colour and transparency")?;
+        // The colour and any refractive index (a half-distance needs no limit).
+        self.bounded(&tail[..3])?;
+        self.bounded(tail.get(4..).unwrap_or_default())?;
         let transparency = if transparent {
             if tail[4] < 1.0 {
                 return Err(self.error(format!(
@@ -426,9 +481,15 @@ impl Reader<'_> {
         backward.copy_from_slice(&values[12..]);
         let world_from_object = Affine3::from_row_major(forward);
         let object_from_world = Affine3::from_row_major(backward);
-        self.check_inverse(&world_from_object, &object_from_world)?;
         let bounds = self.bounds(&fields[26..].join(" "))?;
-        self.check_bounds(&bounds, &shape.bounds(&world_from_object))?;
+        let computed = shape.bounds(&world_from_object);
+        if let Some(problem) =
+            placement_problem(&world_from_object, Some(&object_from_world), &computed)
+        {
+            return Err(self.error(format!("the primitive's matrices: the placement {problem}")));
+        }
+        self.check_inverse(&world_from_object, &object_from_world)?;
+        self.check_bounds(&bounds, &computed)?;
         Ok(CsgNode::Leaf(Primitive {
             shape,
             material,
@@ -448,6 +509,12 @@ impl Reader<'_> {
         }
         if values.iter().any(|value| !value.is_finite()) {
             return Err(self.error("a non-empty box must have finite bounds"));
+        }
+        if !representable_box(&bounds) {
+            return Err(self.error(format!(
+                "the box reaches {} from the origin, beyond the {MAGNITUDE_LIMIT:e} that the tracer can represent; expected every bound from -{MAGNITUDE_LIMIT:e} to {MAGNITUDE_LIMIT:e} (a box may be enlarged by hand up to that)",
+                short(bounds.magnitude())
+            )));
         }
         Ok(bounds)
     }

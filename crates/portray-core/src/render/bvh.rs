@@ -99,7 +99,7 @@ impl Bvh {
         };
         if !items.is_empty() {
             let count = items.len();
-            bvh.build_node(parallel_items, &mut items, 0, count);
+            bvh.build_node(parallel_items, &mut items, 0, count, 0);
             bvh.root_bounds = bvh.nodes[0].bounds;
             bvh.collapse(0);
             bvh.nodes = Vec::new();
@@ -243,18 +243,27 @@ impl Bvh {
 
     /// Builds the subtree over `items` into `self` (its nodes in pre-order,
     /// left before right, its leaves' items appended to `order`) and
-    /// returns its root's index. Big subtrees build their two halves on
-    /// two threads and splice them in: the same nodes in the same order as
-    /// building them one after the other.
+    /// returns its root's index; `depth` is the subtree root's depth. Big
+    /// subtrees build their two halves on two threads and splice them in:
+    /// the same nodes in the same order as building them one after the
+    /// other.
     fn build_node(
         &mut self,
         parallel_items: usize,
         items: &mut [Item],
         start: usize,
         end: usize,
+        depth: usize,
     ) -> u32 {
         let slice = &mut items[start..end];
-        let (node_bounds, split) = choose_split(slice);
+        let (node_bounds, split) = if depth < SAH_DEPTH {
+            choose_split(slice)
+        } else {
+            median_split(slice)
+        };
+        // Every split leaves items on both sides, so each level is smaller
+        // than its parent; the median splits below `SAH_DEPTH` halve them.
+        debug_assert!(split.is_none_or(|middle| 0 < middle && middle < slice.len()));
         let index = self.nodes.len() as u32;
         self.nodes.push(Node {
             bounds: node_bounds,
@@ -274,15 +283,15 @@ impl Bvh {
             let (low, high) = slice.split_at_mut(middle);
             let (mut left, mut right) = (Bvh::default(), Bvh::default());
             rayon::join(
-                || left.build_node(parallel_items, low, 0, middle),
-                || right.build_node(parallel_items, high, 0, end - start - middle),
+                || left.build_node(parallel_items, low, 0, middle, depth + 1),
+                || right.build_node(parallel_items, high, 0, end - start - middle, depth + 1),
             );
             let left_root = self.splice(left);
             let right_root = self.splice(right);
             (left_root, right_root)
         } else {
-            let left = self.build_node(parallel_items, items, start, start + middle);
-            let right = self.build_node(parallel_items, items, start + middle, end);
+            let left = self.build_node(parallel_items, items, start, start + middle, depth + 1);
+            let right = self.build_node(parallel_items, items, start + middle, end, depth + 1);
             (left, right)
         };
         let node = &mut self.nodes[index as usize];
@@ -335,10 +344,13 @@ impl Bvh {
 
 /// Subtrees of at least this many items build their halves in parallel.
 const PARALLEL_ITEMS: usize = 4096;
+/// Below this depth nodes split at their median instead of by the
+/// surface-area heuristic, which may cut off one item a level (centroids
+/// spread exponentially, boxes whose areas overflow): the tree is then at
+/// most this deep plus the 32 halvings of `u32` items, and its build and
+/// walks recurse no deeper however the boxes lie.
+const SAH_DEPTH: usize = 64;
 
-/// The box of `slice`'s items and where to split them (reordering
-/// `slice` so that the first part comes first), or `None` for a leaf: the
-/// split of least surface-area cost over binned centroids.
 /// An item of the build: its index, box and the box's centre.
 #[derive(Clone, Copy, Debug)]
 struct Item {
@@ -367,20 +379,20 @@ fn merge(a: &Bounds3, b: &Bounds3) -> Bounds3 {
     )
 }
 
-fn choose_split(slice: &mut [Item]) -> (Bounds3, Option<usize>) {
-    // The node's box and its items' centroids' box, in one pass.
-    let (node_bounds, centroid_bounds) =
-        slice
-            .iter()
-            .fold((Bounds3::EMPTY, Bounds3::EMPTY), |(boxes, points), item| {
-                (
-                    merge(&boxes, &item.bounds),
-                    merge(&points, &Bounds3::from_point(item.centre)),
-                )
-            });
-    if slice.len() <= LEAF_ITEMS {
-        return (node_bounds, None);
-    }
+/// The node's box and its items' centroids' box, in one pass.
+fn bounds_and_centroids(slice: &[Item]) -> (Bounds3, Bounds3) {
+    slice
+        .iter()
+        .fold((Bounds3::EMPTY, Bounds3::EMPTY), |(boxes, points), item| {
+            (
+                merge(&boxes, &item.bounds),
+                merge(&points, &Bounds3::from_point(item.centre)),
+            )
+        })
+}
+
+/// The coordinate, of a vector, along which the centroids spread most.
+fn widest_axis(centroid_bounds: &Bounds3) -> impl Fn(Vector3) -> f64 {
     let extent = centroid_bounds.max - centroid_bounds.min;
     let axis = if extent.x >= extent.y && extent.x >= extent.z {
         0
@@ -389,7 +401,19 @@ fn choose_split(slice: &mut [Item]) -> (Bounds3, Option<usize>) {
     } else {
         2
     };
-    let component = |v: Vector3| [v.x, v.y, v.z][axis];
+    move |v: Vector3| [v.x, v.y, v.z][axis]
+}
+
+/// The box of `slice`'s items and where to split them (reordering
+/// `slice` so that the first part comes first), or `None` for a leaf: the
+/// split of least surface-area cost over binned centroids.
+fn choose_split(slice: &mut [Item]) -> (Bounds3, Option<usize>) {
+    let (node_bounds, centroid_bounds) = bounds_and_centroids(slice);
+    if slice.len() <= LEAF_ITEMS {
+        return (node_bounds, None);
+    }
+    let component = widest_axis(&centroid_bounds);
+    let extent = centroid_bounds.max - centroid_bounds.min;
     let (low, width) = (component(centroid_bounds.min), component(extent));
     if width <= 0.0 {
         return (node_bounds, None);
@@ -490,7 +514,23 @@ fn exact_split(
     if best.0 >= area(node_bounds) * count as f64 && count <= 8 {
         return None;
     }
-    Some(best.1)
+    // No split was priced (areas that overflow or are NaN): the median of
+    // the sorted items, so that both sides keep some.
+    Some(if best.1 == 0 { count / 2 } else { best.1 })
+}
+
+/// The box of `slice`'s items and the split at their median along the
+/// axis their centroids spread most along (reordering `slice`), or `None`
+/// for a leaf of at most [`LEAF_ITEMS`]: a split that always halves,
+/// whatever the boxes (NaN and infinite coordinates sort by `total_cmp`).
+fn median_split(slice: &mut [Item]) -> (Bounds3, Option<usize>) {
+    let (node_bounds, centroid_bounds) = bounds_and_centroids(slice);
+    if slice.len() <= LEAF_ITEMS {
+        return (node_bounds, None);
+    }
+    let component = widest_axis(&centroid_bounds);
+    slice.sort_unstable_by(|a, b| component(a.centre).total_cmp(&component(b.centre)));
+    (node_bounds, Some(slice.len() / 2))
 }
 
 /// The near and far ends of `[t_min, t_max]` within each child box of
@@ -547,6 +587,153 @@ fn partition<T>(slice: &mut [T], predicate: impl Fn(&T) -> bool) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::test_random::Random;
+
+    /// A box of a hostile kind: huge, infinite, NaN, of zero size, equal to
+    /// others, or spread exponentially, mixed with ordinary ones.
+    fn hostile_box(random: &mut Random, kind: u32, index: usize) -> Bounds3 {
+        let coordinate = |random: &mut Random| match (random.uniform() * 8.0) as u32 {
+            0 => f64::NAN,
+            1 => f64::INFINITY,
+            2 => f64::NEG_INFINITY,
+            3 => random.within(-1.0, 1.0) * f64::MAX,
+            4 => random.within(-1e300, 1e300),
+            5 => random.within(-1e154, 1e154) * 10.0,
+            _ => random.within(-10.0, 10.0),
+        };
+        match kind {
+            // Every coordinate from the hostile list.
+            0 => {
+                let a = Vector3::new(coordinate(random), coordinate(random), coordinate(random));
+                let b = Vector3::new(coordinate(random), coordinate(random), coordinate(random));
+                Bounds3::new(a.min(b), a.max(b))
+            }
+            // All the same box.
+            1 => Bounds3::new(
+                Vector3::new(1e300, -1e300, 0.0),
+                Vector3::new(f64::MAX, 1e300, 1.0),
+            ),
+            // Points (zero size), many of them equal.
+            2 => Bounds3::from_point(Vector3::new(
+                (index % 3) as f64,
+                0.0,
+                f64::from(index as u32 % 2),
+            )),
+            // Centroids 2^k apart: the surface-area heuristic cuts one a level.
+            3 => {
+                let at = 2f64.powi((index % 1000) as i32 - 100);
+                Bounds3::new(Vector3::new(at, 0.0, 0.0), Vector3::new(at * 1.5, 1.0, 1.0))
+            }
+            // Boxes whose areas overflow, side by side.
+            4 => {
+                let x = index as f64 * 1e150;
+                Bounds3::new(
+                    Vector3::new(x, -1e154, -1e154),
+                    Vector3::new(x + 1e150, 1e154, 1e154),
+                )
+            }
+            _ => {
+                let centre = Vector3::new(
+                    random.within(-10.0, 10.0),
+                    random.within(-10.0, 10.0),
+                    random.within(-10.0, 10.0),
+                );
+                Bounds3::new(centre, centre + Vector3::new(1.0, 1.0, 1.0))
+            }
+        }
+    }
+
+    /// Thousands of hostile box sets: every build ends, holds each item
+    /// with a box once, stays shallow, and a walk visits every finite box
+    /// a ray meets.
+    #[test]
+    fn hostile_boxes_build_shallow_complete_trees() {
+        let mut random = Random(0x0bad_c0de_dead_beef);
+        let mut sets = 0;
+        for round in 0..3000 {
+            let kind = round % 6;
+            let count = match round % 5 {
+                0 => 1 + (random.uniform() * 12.0) as usize,
+                1 => 9 + (random.uniform() * 4.0) as usize,
+                2 => 13 + (random.uniform() * 100.0) as usize,
+                3 => 1000 + (random.uniform() * 1000.0) as usize,
+                _ => 2 + (random.uniform() * 30.0) as usize,
+            };
+            let bounds: Vec<Bounds3> = (0..count)
+                .map(|index| {
+                    // A few ordinary boxes among the hostile ones.
+                    let kind = if random.uniform() < 0.1 { 5 } else { kind };
+                    hostile_box(&mut random, kind as u32, index)
+                })
+                .collect();
+            let parallel = if round % 7 == 0 { 64 } else { usize::MAX };
+            let bvh = Bvh::build_with(&bounds, parallel);
+            let mut listed = bvh.order.clone();
+            listed.sort_unstable();
+            let expected: Vec<u32> = (0..count as u32)
+                .filter(|&i| !bounds[i as usize].is_empty())
+                .collect();
+            assert_eq!(listed, expected, "round {round}");
+            assert!(
+                bvh.depth() <= SAH_DEPTH + 33,
+                "round {round}: depth {}",
+                bvh.depth()
+            );
+            let ray = Ray::new(
+                Vector3::new(
+                    -20.0,
+                    random.within(-10.0, 10.0),
+                    random.within(-10.0, 10.0),
+                ),
+                Vector3::new(1.0, 0.0, 0.0),
+            );
+            let mut seen = vec![false; count];
+            bvh.traverse(
+                &ray,
+                0.0,
+                f64::INFINITY,
+                &mut Counters::default(),
+                |item, far| {
+                    seen[item as usize] = true;
+                    Some(far)
+                },
+            );
+            for (index, box_) in bounds.iter().enumerate() {
+                let finite = box_.min.is_finite() && box_.max.is_finite();
+                if finite && ray.clip_to_box(box_, 0.0, f64::INFINITY).is_some() {
+                    assert!(
+                        seen[index],
+                        "round {round}: box {index} {box_:?} not visited"
+                    );
+                }
+            }
+            sets += 1;
+        }
+        assert_eq!(sets, 3000);
+    }
+
+    /// The split of a node whose every cost overflows keeps items on both
+    /// sides (it returned 0, and the build recursed forever: SIGSEGV).
+    #[test]
+    fn a_node_of_overflowing_areas_splits_in_two() {
+        for count in 3..=EXACT_ITEMS {
+            let mut items: Vec<Item> = (0..count)
+                .map(|index| {
+                    let bounds = hostile_box(&mut Random(1), 4, index);
+                    Item {
+                        bounds,
+                        centre: (bounds.min + bounds.max) * 0.5,
+                        index: index as u32,
+                    }
+                })
+                .collect();
+            let (_, split) = choose_split(&mut items);
+            assert!(
+                split.is_none_or(|middle| 0 < middle && middle < count),
+                "{count}: {split:?}"
+            );
+        }
+    }
 
     #[test]
     fn the_parallel_build_makes_the_same_tree() {

@@ -11,6 +11,10 @@ const HIERARCHY: (u32, u32) = (u32::MAX, u32::MAX);
 /// The listing may take at most this many entries per cell; footprints too
 /// big for the cells take bigger cells.
 const ENTRIES_PER_CELL: usize = 32;
+/// At most this many cells along either side: a rectangle of the plane
+/// far longer than wide (a huge or infinite footprint beside a thin one)
+/// would otherwise ask for more columns than memory holds.
+const MOST_CELLS_ALONG: f64 = 65_536.0;
 
 /// Where an object's box lands on the grid's plane.
 #[derive(Clone, Copy, Debug)]
@@ -68,6 +72,8 @@ impl CellGrid {
         } else {
             f64::INFINITY
         };
+        // Then the grid has at most `cells + 2 MOST_CELLS_ALONG + 1` cells.
+        side = side.max(layout.size[0].max(layout.size[1]) / MOST_CELLS_ALONG);
         let (mut grid, rectangles) = loop {
             let count = |length: f64| {
                 let cells = (length / side).ceil();
@@ -295,6 +301,79 @@ mod tests {
         let opaque = CellGrid::new(&layout, &footprints, &[3.0, 5.0, 0.0, 1.0], |o| o != 0);
         assert_eq!(opaque.candidates_at(0.7, 1.2), None);
         assert!(opaque.candidates_at(5.0, 5.0).is_some());
+    }
+
+    /// Grids over hostile rectangles (huge, infinite, NaN, of zero size,
+    /// far longer than wide) stay small, and every point's cell lists
+    /// every finite footprint holding it.
+    #[test]
+    fn hostile_layouts_make_small_grids_that_miss_nothing() {
+        let mut random = crate::render::test_random::Random(0x1234_5678_9abc_def1);
+        let value = |random: &mut crate::render::test_random::Random| match (random.uniform() * 9.0)
+            as u32
+        {
+            0 => f64::NAN,
+            1 => f64::INFINITY,
+            2 => -f64::MAX,
+            3 => random.within(-1e300, 1e300),
+            4 => random.within(-1e-300, 1e-300),
+            5 => 0.0,
+            _ => random.within(-100.0, 100.0),
+        };
+        for round in 0..2000 {
+            let cells = 1 + (random.uniform() * 70_000.0) as usize;
+            let corner = [value(&mut random), value(&mut random)];
+            let size = [value(&mut random).abs(), value(&mut random).abs()];
+            let layout = Layout {
+                corner,
+                size,
+                cells,
+                most_candidates: 1 + round % 40,
+                nearest_first: round % 2 == 0,
+            };
+            let footprints: Vec<Footprint> = (0..1 + round % 50)
+                .map(|_| match (random.uniform() * 6.0) as u32 {
+                    0 => Footprint::Nowhere,
+                    1 => Footprint::Everywhere,
+                    _ => {
+                        let (a, b) = (value(&mut random), value(&mut random));
+                        let (c, d) = (value(&mut random), value(&mut random));
+                        Footprint::Within {
+                            low: [a.min(b), c.min(d)],
+                            high: [a.max(b), c.max(d)],
+                        }
+                    }
+                })
+                .collect();
+            let nearest: Vec<f64> = footprints.iter().map(|_| random.uniform()).collect();
+            let grid = CellGrid::new(&layout, &footprints, &nearest, |_| true);
+            let (count, _) = grid.cell_counts();
+            assert!(
+                count <= cells + 2 * MOST_CELLS_ALONG as usize + 1,
+                "round {round}: {count} cells for {cells}"
+            );
+            for _ in 0..20 {
+                let (u, v) = (value(&mut random), value(&mut random));
+                let Some(listed) = grid.candidates_at(u, v) else {
+                    continue;
+                };
+                for (object, footprint) in footprints.iter().enumerate() {
+                    let holds = match *footprint {
+                        Footprint::Nowhere => false,
+                        Footprint::Everywhere => true,
+                        Footprint::Within { low, high } => {
+                            low[0] <= u && u <= high[0] && low[1] <= v && v <= high[1]
+                        }
+                    };
+                    if holds {
+                        assert!(
+                            listed.iter().any(|c| c.object == object as u32),
+                            "round {round}: footprint {object} missing at ({u}, {v})"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]

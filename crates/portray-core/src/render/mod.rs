@@ -446,6 +446,19 @@ fn render_with<const N: usize>(
 
 type Xyz = [f64; 3];
 
+/// A sample's value as the float32 image holds it: finite whatever it is
+/// (samples are made finite and saturated already; this is where the
+/// image's guarantee is kept).
+#[inline]
+fn image_value(value: f64) -> f32 {
+    let largest = f64::from(f32::MAX);
+    if value.is_nan() {
+        0.0
+    } else {
+        value.clamp(-largest, largest) as f32
+    }
+}
+
 struct Sampler<'a, const N: usize> {
     integrator: &'a Integrator<'a, N>,
     camera: &'a PinholeCamera,
@@ -488,7 +501,7 @@ impl<const N: usize> Sampler<'_, N> {
                             f64::from(tile.y + row) + 0.5,
                             &mut trace,
                         );
-                        pixels.extend(xyz.map(|v| v as f32));
+                        pixels.extend(xyz.map(image_value));
                     }
                 }
             }
@@ -537,7 +550,7 @@ impl<const N: usize> Sampler<'_, N> {
                             &mut lattice,
                             &mut trace,
                         );
-                        pixels.extend(xyz.map(|v| v as f32));
+                        pixels.extend(xyz.map(image_value));
                     }
                 }
             }
@@ -803,4 +816,37 @@ fn average(values: &[Xyz; 4]) -> Xyz {
         }
     }
     sum.map(|v| v * 0.25)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{image_value, test_random};
+
+    #[test]
+    fn image_values_are_finite_and_keep_every_float32() {
+        let mut random = test_random::Random(0x5eed_f32f_32f3_2f32);
+        for _ in 0..100_000 {
+            let magnitude = 10f64.powf(random.within(-320.0, 309.0));
+            let value = if random.uniform() < 0.5 {
+                -magnitude
+            } else {
+                magnitude
+            };
+            let image = image_value(value);
+            assert!(image.is_finite(), "{value}");
+            if value.abs() <= f64::from(f32::MAX) {
+                assert_eq!(image, value as f32);
+            }
+        }
+        for value in [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+            3.4028236e38,
+        ] {
+            assert!(image_value(value).is_finite(), "{value}");
+        }
+        assert_eq!(image_value(f64::INFINITY), f32::MAX);
+    }
 }

@@ -47,7 +47,8 @@ pub struct World {
     /// Root node of each object.
     roots: Vec<u32>,
     pub object_bounds: Vec<Bounds3>,
-    /// The longest side of each object's box: the size of its numbers.
+    /// The longest side of each object's tight box (as the compiler gives
+    /// it, whatever box a `.csd` stored): the size of its numbers.
     object_extents: Vec<f64>,
     /// The primitive of each object that is a single primitive, else
     /// `u32::MAX`: such objects (most, in big scenes) skip the span lists.
@@ -56,8 +57,11 @@ pub struct World {
     /// ([`World::build_hierarchy`]), or else by the first ray that does.
     bvh: std::sync::OnceLock<Bvh>,
     /// The size of the numbers in the scene: the largest coordinate of any
-    /// object box or of the camera. Epsilons are relative to it.
+    /// object box or of the camera. The buffers' paddings are relative to it.
     pub magnitude: f64,
+    /// As `magnitude`, over the objects' tight boxes: epsilons are relative
+    /// to it, so that boxes enlarged by hand change no picture.
+    geometry_magnitude: f64,
 }
 
 /// Which objects a ray's search visits.
@@ -97,16 +101,19 @@ impl World {
             single_primitives: Vec::new(),
             bvh: std::sync::OnceLock::new(),
             magnitude: 0.0,
+            geometry_magnitude: 0.0,
         };
+        let mut geometry_magnitude: f64 = 0.0;
         for object in &scene.objects {
-            let bounds = object.bounds();
-            let extent = if bounds.is_empty() {
+            let tight = object.tight_bounds();
+            let extent = if tight.is_empty() {
                 0.0
             } else {
-                let side = bounds.max - bounds.min;
+                let side = tight.max - tight.min;
                 side.x.max(side.y).max(side.z)
             };
-            world.object_bounds.push(bounds);
+            geometry_magnitude = geometry_magnitude.max(tight.magnitude());
+            world.object_bounds.push(object.bounds());
             world.object_extents.push(extent);
         }
         // Primitives and CSG nodes are stored in Morton order of the
@@ -132,6 +139,7 @@ impl World {
             .into_iter()
             .map(f64::abs)
             .fold(0.0, f64::max);
+        world.geometry_magnitude = magnitude.max(geometry_magnitude).max(f64::MIN_POSITIVE);
         for bounds in &world.object_bounds {
             magnitude = magnitude.max(bounds.magnitude());
         }
@@ -378,7 +386,7 @@ impl World {
     /// nothing here. The tiny scene-relative floor keeps it above zero.
     pub fn epsilon(&self, point: Vector3, extent: f64) -> f64 {
         let size = point.x.abs().max(point.y.abs()).max(point.z.abs());
-        RELATIVE_EPSILON * (size + extent) + 1e-15 * self.magnitude
+        RELATIVE_EPSILON * (size + extent) + 1e-15 * self.geometry_magnitude
     }
 
     pub fn object_extent(&self, object: u32) -> f64 {

@@ -5,6 +5,7 @@ pub mod ast;
 pub mod color;
 pub mod error;
 pub mod lexer;
+pub mod limits;
 pub mod model;
 pub mod parse;
 pub mod resolve;

@@ -210,6 +210,20 @@ impl CsgNode {
         }
     }
 
+    /// The box the compiler gives this node, worked out again from its
+    /// primitives' placements: a hand-edited `.csd` may store larger ones.
+    pub fn tight_bounds(&self) -> Bounds3 {
+        match self {
+            CsgNode::Leaf(primitive) => primitive.shape.bounds(&primitive.world_from_object),
+            CsgNode::Branch {
+                operator,
+                left,
+                right,
+                ..
+            } => operator.combine_bounds(&left.tight_bounds(), &right.tight_bounds()),
+        }
+    }
+
     pub fn leaf_count(&self) -> usize {
         match self {
             CsgNode::Leaf(_) => 1,

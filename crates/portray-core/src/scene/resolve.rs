@@ -14,6 +14,10 @@ use super::color::{
     SMOOTHEST_ROUGHNESS,
 };
 use super::error::{SceneError, SourceLocation};
+use super::limits::{
+    placement_problem, representable, representable_intensity, separated, short, INTENSITY_LIMIT,
+    MAGNITUDE_LIMIT, SMALLEST_SEPARATION,
+};
 use super::model::{
     Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
     Scene, Shape, Transparency,
@@ -168,6 +172,23 @@ impl Template {
             right: Box::new(right),
             depth,
             leaves,
+        }
+    }
+
+    /// The first leaf whose placement is beyond the tracer's limits, as
+    /// [`placement_problem`] words it.
+    fn placement_problem(&self) -> Option<String> {
+        match self {
+            Template::Leaf {
+                shape, transform, ..
+            } => placement_problem(
+                transform,
+                transform.inverse().as_ref(),
+                &shape.bounds(transform),
+            ),
+            Template::Branch { left, right, .. } => left
+                .placement_problem()
+                .or_else(|| right.placement_problem()),
         }
     }
 
@@ -349,15 +370,16 @@ impl Resolver {
                 )
             }
             Statement::Target { point, span } => {
-                let target = Vector3::from_array(point.values());
+                let target = bounded_point(source, &point, "the target")?;
                 set_once(&mut self.target, target, source.location_of(span), "target")
             }
             Statement::Camera { point, span } => {
-                let camera = Vector3::from_array(point.values());
+                let camera = bounded_point(source, &point, "the camera")?;
                 set_once(&mut self.camera, camera, source.location_of(span), "camera")
             }
             Statement::FocalLength { value, span } => {
                 positive(source, value, "the focal length")?;
+                bounded(source, value, "the focal length")?;
                 set_once(
                     &mut self.focal_length,
                     value.value,
@@ -371,7 +393,7 @@ impl Resolver {
                 span,
             } => {
                 let ambient = Ambient {
-                    intensity: intensity.value,
+                    intensity: bounded_intensity(source, intensity, "the ambient intensity")?,
                     color: self.color(source, &color, false)?,
                 };
                 set_once(
@@ -463,7 +485,8 @@ impl Resolver {
             ));
         }
         let color = self.color(source, &light.color, true)?;
-        let position = Vector3::from_array(light.position.values());
+        let intensity = bounded_intensity(source, light.intensity, "a light's intensity")?;
+        let position = bounded_point(source, &light.position, "a light's position")?;
         let toward = |kind_name: &str| -> Result<Vector3, SceneError> {
             let toward = light.toward.ok_or_else(|| {
                 SceneError::new(
@@ -471,11 +494,17 @@ impl Resolver {
                     format!("a {kind_name} light needs a direction: expected 'toward (x, y, z)' after its 'at' point"),
                 )
             })?;
-            let point = Vector3::from_array(toward.values());
+            let point = bounded_point(source, &toward, "the point a light shines toward")?;
             if point == position {
                 return Err(SceneError::new(
                     source.location_of(toward.span),
                     format!("the {kind_name} light points toward its own position; expected a 'toward' point different from 'at'"),
+                ));
+            }
+            if !separated(point, position) {
+                return Err(SceneError::new(
+                    source.location_of(toward.span),
+                    format!("the {kind_name} light points toward a point less than {SMALLEST_SEPARATION:e} from its position on every axis, too near to give a direction; expected a 'toward' point farther from 'at'"),
                 ));
             }
             Ok(point)
@@ -516,7 +545,7 @@ impl Resolver {
         Ok(Light {
             kind,
             fill: light.fill,
-            intensity: light.intensity.value,
+            intensity,
             color,
             position,
         })
@@ -643,39 +672,51 @@ impl Resolver {
                 for number in &scale.coordinates {
                     positive(source, *number, "a scale factor")?;
                 }
-                Vector3::from_array(scale.values())
+                bounded_point(source, scale, "a scale factor")?
             }
             None => Vector3::new(1.0, 1.0, 1.0),
         };
+        // Angles need no limit: each is reduced to [0, 360) first.
         let rotate = instance
             .rotate
             .as_ref()
             .map_or(Vector3::ZERO, |rotate: &PointSyntax| {
                 Vector3::from_array(rotate.values())
             });
-        let transform = Affine3::instance(Vector3::from_array(instance.at.values()), scale, rotate);
-        // The unit cube holds every primitive's local shape: its box must be finite.
-        let reach = crate::geometry::Bounds3::of_transformed_cube(&transform);
-        if !transform.is_finite()
-            || transform.inverse().is_none()
-            || !(reach.min.is_finite() && reach.max.is_finite())
-        {
+        let at = bounded_point(source, &instance.at, "a position")?;
+        let transform = Affine3::instance(at, scale, rotate);
+        // Where a placement beyond the limits is reported: its scale, which
+        // is what usually takes it there.
+        let placement_error = |problem: String| {
             let span = instance.scale.map_or(instance.at.span, |scale| scale.span);
-            return Err(SceneError::new(
+            SceneError::new(
                 source.location_of(span),
-                "this placement is too large or too small for 64-bit floats (its transform overflows or cannot be inverted); expected smaller or larger numbers",
-            ));
-        }
+                format!("this placement {problem}"),
+            )
+        };
         let key = class_key(&instance.class.text);
         if let Some(shape) = Shape::from_name(&key) {
-            return Ok(Template::Leaf {
+            let leaf = Template::Leaf {
                 shape,
                 material,
                 transform,
-            });
+            };
+            return match leaf.placement_problem() {
+                Some(problem) => Err(placement_error(problem)),
+                None => Ok(leaf),
+            };
         }
         match self.classes.get(&key) {
-            Some(class) => Ok(class.body.instanced(&transform, &material)),
+            Some(class) => {
+                let placed = class.body.instanced(&transform, &material);
+                match placed.placement_problem() {
+                    Some(problem) => Err(placement_error(format!(
+                        "of class '{}' {problem}",
+                        class.name
+                    ))),
+                    None => Ok(placed),
+                }
+            }
             None => {
                 let mut known: Vec<&str> = Shape::ALL.iter().map(|shape| shape.name()).collect();
                 known.extend(self.classes.values().map(|class| class.name.as_str()));
@@ -729,6 +770,7 @@ impl Resolver {
                     let transparency = match trans {
                         Some(trans) => {
                             positive(source, trans.half_distance, "the half-distance of 'trans'")?;
+                            bounded(source, trans.refractive_index, "a refractive index")?;
                             if trans.refractive_index.value < 1.0 {
                                 return Err(SceneError::new(
                                     source.location_of(trans.refractive_index.span),
@@ -822,20 +864,26 @@ impl Resolver {
             .target
             .as_ref()
             .map_or(Vector3::from_array(DEFAULT_TARGET), |(point, _)| *point);
-        if camera == target {
-            // Blame the statement that made them equal: the later one given.
+        if !separated(camera, target) {
+            // Blame the statement that made them (nearly) equal: the later one given.
             let location = match (&self.camera, &self.target) {
                 (Some((_, a)), Some((_, b))) => later(a, b).clone(),
                 (Some((_, location)), None) | (None, Some((_, location))) => location.clone(),
                 (None, None) => main.location(0),
             };
-            return Err(SceneError::new(
-                location,
+            let message = if camera == target {
+                let [x, y, z] = camera.to_array().map(short);
                 format!(
-                    "the camera and the target are both at ({}, {}, {}), so the camera has no direction; expected a target different from the camera",
-                    camera.x, camera.y, camera.z
-                ),
-            ));
+                    "the camera and the target are both at ({x}, {y}, {z}), so the camera has no direction; expected a target different from the camera"
+                )
+            } else {
+                let [a, b, c, d, e, f] =
+                    [camera.x, camera.y, camera.z, target.x, target.y, target.z].map(short);
+                format!(
+                    "the camera at ({a}, {b}, {c}) and the target at ({d}, {e}, {f}) differ by less than {SMALLEST_SEPARATION:e} on every axis, too little to give the camera a direction; expected them farther apart"
+                )
+            };
+            return Err(SceneError::new(location, message));
         }
         Ok(Scene {
             camera: Camera {
@@ -887,6 +935,48 @@ fn set_once<T>(
     }
     *slot = Some((value, location));
     Ok(())
+}
+
+/// `number`'s value, if the tracer can represent it.
+fn bounded(source: &SourceFile, number: Number, what: &str) -> Result<f64, SceneError> {
+    if representable(number.value) {
+        Ok(number.value)
+    } else {
+        Err(SceneError::new(
+            source.location_of(number.span),
+            format!(
+                "found {} for {what}, beyond the {MAGNITUDE_LIMIT:e} that the tracer can represent (its squares and products must fit in 64-bit floats); expected a number from -{MAGNITUDE_LIMIT:e} to {MAGNITUDE_LIMIT:e}",
+                source.slice(number.span)
+            ),
+        ))
+    }
+}
+
+/// `point`'s coordinates, if the tracer can represent each.
+fn bounded_point(
+    source: &SourceFile,
+    point: &PointSyntax,
+    what: &str,
+) -> Result<Vector3, SceneError> {
+    for number in &point.coordinates {
+        bounded(source, *number, what)?;
+    }
+    Ok(Vector3::from_array(point.values()))
+}
+
+/// `number`'s value as an intensity, if its image values fit in float32.
+fn bounded_intensity(source: &SourceFile, number: Number, what: &str) -> Result<f64, SceneError> {
+    if representable_intensity(number.value) {
+        Ok(number.value)
+    } else {
+        Err(SceneError::new(
+            source.location_of(number.span),
+            format!(
+                "found {} for {what}, beyond the {INTENSITY_LIMIT:e} that the image's 32-bit floats hold (an intensity is the image value of a white surface facing the light at unit distance); expected an intensity of at most {INTENSITY_LIMIT:e}",
+                source.slice(number.span)
+            ),
+        ))
+    }
 }
 
 fn positive(source: &SourceFile, number: Number, what: &str) -> Result<(), SceneError> {
