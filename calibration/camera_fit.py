@@ -1,11 +1,8 @@
 """Characterising the camera from its photograph of a ColorChecker: the
-chart found with ``cv2.mcc`` on an 8-bit proxy, each patch sampled in the
-linear photograph itself, and a 3 x 3 matrix from camera RGB to XYZ fitted
-by least squares and refined on CIEDE2000 against the chart's reference
-colours under the same light.
-
-OpenCV 5.x API: ``CCheckerDetector_create()``, ``setColorChartType``,
-``process(image)``, and the chart's patch quads from ``getColorCharts``.
+chart found and verified by :mod:`calibration.chart`, each patch sampled
+in the linear photograph itself, and a 3 x 3 matrix from camera RGB to XYZ
+fitted by least squares and refined on CIEDE2000 against the chart's
+reference colours under the same light.
 """
 
 from __future__ import annotations
@@ -16,7 +13,6 @@ from typing import Any
 import numpy as np
 
 from calibration import spectra
-from calibration.geometry import MeasurementError, eight_bit_proxy
 
 FORMS = ("linear", "root-polynomial-2", "thin-plate")
 
@@ -53,49 +49,14 @@ class CameraModel:
         return result
 
 
-def find_colorchecker(photo: np.ndarray, name: str) -> np.ndarray:
-    """The 24 patches' sampling quads ``(24, 4, 2)`` that ``cv2.mcc``
-    finds in the photograph, in the chart's order (dark skin first)."""
-    import cv2
-
-    mcc: Any = cv2.mcc  # the stubs lag the 5.x module
-    detector = mcc.CCheckerDetector_create()
-    detector.setColorChartType(mcc.MCC24)
-    proxy = cv2.cvtColor(eight_bit_proxy(photo), cv2.COLOR_GRAY2BGR)
-    if not detector.process(proxy):
-        raise MeasurementError(f"{name}: no ColorChecker found (is this the chart photograph?)")
-    checker = detector.getBestColorChecker()
-    quads = np.asarray(checker.getColorCharts(), dtype=np.float32).reshape(-1, 4, 2)
-    if len(quads) != 24:
-        raise MeasurementError(f"{name}: the ColorChecker found has {len(quads)} patches, not 24")
-    return quads
-
-
-def sample_colorchecker(image: np.ndarray, quads: np.ndarray, name: str) -> np.ndarray:
-    """Each patch's robust mean ``(24, 3)`` over the central part of its quad."""
-    import cv2
-
-    values = []
-    for quad in quads:
-        mask = np.zeros(image.shape[:2], dtype=np.uint8)
-        # The central part of the sampling quad: shrink it toward its centre.
-        centre = quad.mean(axis=0)
-        inner = centre + 0.6 * (quad - centre)
-        cv2.fillConvexPoly(mask, np.round(inner).astype(np.int32), 1)
-        pixels = image[mask.astype(bool)]
-        if len(pixels) < 10:
-            raise MeasurementError(f"{name}: a ColorChecker patch is too small to sample")
-        median = np.median(pixels, axis=0)
-        deviation = 1.4826 * np.median(np.abs(pixels - median), axis=0)
-        keep = np.all(np.abs(pixels - median) <= 3 * np.maximum(deviation, 1e-6), axis=1)
-        values.append(pixels[keep].mean(axis=0))
-    return np.array(values)
-
-
-def read_colorchecker(photo: np.ndarray, name: str) -> np.ndarray:
+def read_colorchecker(photo: np.ndarray, name: str, encoding: str = "linear") -> np.ndarray:
     """The 24 patches' robust means ``(24, 3)`` in the photograph's linear
-    values, in the chart's order (dark skin first)."""
-    return sample_colorchecker(photo, find_colorchecker(photo, name), name)
+    values, in the chart's order (dark skin first), from the verified
+    registration of :func:`calibration.chart.find_chart`."""
+    from calibration.chart import find_chart
+
+    reading: np.ndarray = find_chart(photo, name, encoding).patches
+    return reading
 
 
 def reference_xyz() -> np.ndarray:

@@ -13,13 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from calibration.camera_fit import (
-    CameraModel,
-    find_colorchecker,
-    fit_camera,
-    reference_xyz,
-    sample_colorchecker,
-)
+from calibration.camera_fit import CameraModel, fit_camera, reference_xyz
+from calibration.chart import ChartError, ChartReading, find_chart
 from calibration.geometry import (
     MeasurementError,
     SheetReading,
@@ -84,7 +79,7 @@ def measure_photos(
             + _expected(layout)
         )
     # The ColorChecker comes first; a target sheet there means it is missing.
-    chart_photo, _ = read_photo(photos[0], encoding)
+    chart_photo, chart_encoding = read_photo(photos[0], encoding)
     name = photos[0].name
     ids = marker_ids(chart_photo)
     if ids:
@@ -93,9 +88,9 @@ def measure_photos(
             f"{_sheet_of_markers(ids)}; photograph the ColorChecker under the light box's light "
             "and name it to sort first"
         )
-    check_exposure(chart_photo, name)
-    # Found now, read once the flat field is known.
-    quads = find_colorchecker(chart_photo, f"missing ColorChecker shot: {name}")
+    # Found and verified now (exposure judged on its patches), read once
+    # the flat field is known.
+    chart = _find_chart(chart_photo, name, chart_encoding, diagnostics)
     expected = layout.photo_names()
     if len(photos) != len(expected):
         listed = ", ".join(p.name for p in photos)
@@ -121,7 +116,7 @@ def measure_photos(
     level = _flat_level(flat, name)
     # The chart corrected for the lens's fall-off as the sheets are.
     corrected = np.where(flat > 1e-6, chart_photo / np.maximum(flat, 1e-6), 0.0) * level
-    chart_rgb = sample_colorchecker(corrected, quads, photos[0].name)
+    chart_rgb = chart.sample(corrected)
     checker_model = fit_camera(chart_rgb, reference_xyz(), "linear")
     # Every sheet.
     readings: list[SheetReading] = []
@@ -174,6 +169,19 @@ def measure_photos(
         tuple(flagged),
         tuple(photos),
     )
+
+
+def _find_chart(
+    photo: np.ndarray, name: str, encoding: str, diagnostics: Path | None
+) -> ChartReading:
+    """The chart photograph's verified ColorChecker; a photograph with no
+    chart at all in it means the chart shot is missing."""
+    try:
+        return find_chart(photo, name, encoding, diagnostics)
+    except ChartError as error:
+        if error.found_nothing:
+            raise ChartError(f"missing ColorChecker shot: {error}", True) from None
+        raise
 
 
 def _precision(ratio: np.ndarray, brightness: float, encoding: str) -> np.ndarray:

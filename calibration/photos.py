@@ -46,14 +46,9 @@ def srgb_encode(values: np.ndarray) -> np.ndarray:
 
 def read_photo(path: Path, encoding: str = "auto") -> tuple[np.ndarray, str]:
     """``(h, w, 3)`` float32 linear camera RGB of a photograph, and the
-    encoding it was decoded from (``linear`` or ``srgb``)."""
-    from portray.errors import PortrayError
-    from portray.imageio import read_image_and_format
-
-    try:
-        pixels, _, pixel_type = read_image_and_format(path)
-    except PortrayError as error:
-        raise MeasurementError(str(error)) from None
+    encoding it was decoded from (``linear`` or ``srgb``). A file the
+    decoder complains of in any way is refused (:func:`read_strictly`)."""
+    pixels, pixel_type = read_strictly(path)
     if pixels.shape[2] < 3:
         raise MeasurementError(f"{path.name}: a colour photograph is needed, not grey")
     rgb = pixels[..., :3]
@@ -66,6 +61,139 @@ def read_photo(path: Path, encoding: str = "auto") -> tuple[np.ndarray, str]:
     elif encoding != "linear":
         raise ValueError(f"encoding {encoding!r}: expected one of {', '.join(ENCODINGS)}")
     return np.ascontiguousarray(rgb, dtype=np.float32), encoding
+
+
+class DamagedPhotoError(MeasurementError):
+    """A photograph file that is cut short or corrupt."""
+
+
+def _damaged(path: Path, why: str) -> DamagedPhotoError:
+    return DamagedPhotoError(
+        f"{path.name}: the file is damaged or cut short ({why}); copy it from the camera again"
+    )
+
+
+def read_strictly(path: Path) -> tuple[np.ndarray, str]:
+    """Pixels ``(h, w, channels)`` float32 (integer types scaled to [0, 1])
+    and the file's pixel type, through OpenImageIO, refusing the file on
+    any error or warning the decoder reports. libjpeg only warns of a
+    JPEG cut short ("Premature end of JPEG file") and fills the rest with
+    grey; OpenImageIO passes the warning on through ``geterror`` after the
+    read, not as a failure. A JPEG's markers are also walked, because
+    libjpeg stops reading at the last scan and leaves damage after it
+    unreported; a PNG's chunks are checked likewise (libpng would print
+    its complaint to the terminal besides)."""
+    from portray.imageio import _oiio
+
+    if not path.is_file():
+        raise MeasurementError(f"{path}: no such photograph")
+    checks = {".jpg": jpeg_structure_problem, ".jpeg": jpeg_structure_problem}
+    checks[".png"] = png_structure_problem
+    check = checks.get(path.suffix.lower())
+    if check is not None:
+        problem = check(path.read_bytes())
+        if problem:
+            raise _damaged(path, problem)
+    oiio = _oiio()
+    image = oiio.ImageInput.open(str(path))
+    if image is None:
+        raise _damaged(path, _first_line(oiio.geterror()) or "unreadable")
+    try:
+        spec = image.spec()
+        pixels = image.read_image("float")
+        error = image.geterror()
+        pixel_type = str(spec.format)
+        shape = (spec.height, spec.width, spec.nchannels)
+    finally:
+        image.close()
+    error = error or oiio.geterror()
+    if pixels is None or error:
+        raise _damaged(path, _first_line(error) or "unreadable pixels")
+    return np.asarray(pixels, dtype=np.float32).reshape(shape), pixel_type
+
+
+def _first_line(message: str) -> str:
+    return message.strip().splitlines()[0] if message and message.strip() else ""
+
+
+# Markers with no length field: start and end of image, the restart
+# markers, and TEM.
+_STANDALONE = {0xD8, 0xD9, 0x01, *range(0xD0, 0xD8)}
+
+
+def jpeg_structure_problem(data: bytes) -> str:
+    """What is wrong with a JPEG's marker structure, or ``""``: it must
+    start with SOI, every segment must fit in the file, every scan's
+    entropy-coded data must end at a marker, and the image must end with
+    EOI (bytes after EOI, such as a phone's appended data, are allowed)."""
+    if data[:2] != b"\xff\xd8":
+        return "not a JPEG: no start-of-image marker"
+    position = 2
+    while True:
+        if position + 2 > len(data):
+            return "premature end of the JPEG file: no end-of-image marker"
+        if data[position] != 0xFF:
+            return f"corrupt JPEG data: no marker at byte {position}"
+        marker = data[position + 1]
+        if marker == 0xFF:  # fill bytes before a marker
+            position += 1
+            continue
+        if marker == 0xD9:
+            return ""
+        if marker in _STANDALONE or marker == 0x00:
+            return f"corrupt JPEG data: marker 0x{marker:02x} out of place at byte {position}"
+        if position + 4 > len(data):
+            return "premature end of the JPEG file inside a segment header"
+        length = int.from_bytes(data[position + 2 : position + 4], "big")
+        end = position + 2 + length
+        if length < 2 or end > len(data):
+            return "premature end of the JPEG file inside a segment"
+        position = end
+        if marker == 0xDA:  # start of scan: entropy-coded data follows
+            position = _after_entropy_data(data, position)
+            if position < 0:
+                return "premature end of the JPEG file inside the image data"
+
+
+def png_structure_problem(data: bytes) -> str:
+    """What is wrong with a PNG's chunk structure, or ``""``: the
+    signature, every chunk whole with its CRC right, and IEND last."""
+    import zlib
+
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        return "not a PNG: no PNG signature"
+    position = 8
+    while position + 12 <= len(data):
+        length = int.from_bytes(data[position : position + 4], "big")
+        end = position + 12 + length
+        if end > len(data):
+            return "premature end of the PNG file inside a chunk"
+        kind = data[position + 4 : position + 8]
+        crc = int.from_bytes(data[end - 4 : end], "big")
+        if zlib.crc32(data[position + 4 : end - 4]) != crc:
+            return f"corrupt PNG data: CRC error in chunk at byte {position}"
+        if kind == b"IEND":
+            return ""
+        position = end
+    return "premature end of the PNG file: no IEND chunk"
+
+
+def _after_entropy_data(data: bytes, position: int) -> int:
+    """The offset of the marker that ends the entropy-coded data starting
+    at ``position`` (stuffed 0xFF00 and restart markers belong to it),
+    or -1 when the file ends first."""
+    while True:
+        position = data.find(b"\xff", position)
+        if position < 0 or position + 1 >= len(data):
+            return -1
+        following = data[position + 1]
+        if following == 0x00 or 0xD0 <= following <= 0xD7:
+            position += 2
+            continue
+        if following == 0xFF:
+            position += 1
+            continue
+        return position
 
 
 def code_step(level: np.ndarray, encoding: str) -> np.ndarray:
