@@ -315,8 +315,7 @@ def shoot_on_rig(
 
 
 def _rig(arguments: argparse.Namespace, roll: Path) -> Any:
-    from recorder.rig import hardware_rig, simulated_rig
-    from recorder.sim.camera import SimClock
+    from recorder.rig import StoppableClock, hardware_rig, simulated_rig
 
     check_rig_options(arguments)
     if arguments.port:
@@ -326,7 +325,7 @@ def _rig(arguments: argparse.Namespace, roll: Path) -> Any:
             arguments.framebuffer_port,
             arguments.framebuffer_usb,
         )
-    return simulated_rig(roll, arguments.framebuffer, clock=SimClock(arguments.sim_speed))
+    return simulated_rig(roll, arguments.framebuffer, clock=StoppableClock(arguments.sim_speed))
 
 
 def _log_to(path: Path) -> None:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,6 +24,22 @@ from recorder.sim.roll import FilmStoreError
 
 FRAMEBUFFERS = ("comtal", "fb8")
 log = logging.getLogger("recorder.rig")
+
+
+class StoppableClock(SimClock):
+    """Simulated time whose waits end at once when the rig is closed, so
+    that Ctrl-C in the middle of a simulated exposure or advance is not
+    held up until it ends. Only the wait is cut short: the simulated time
+    and what reaches the film are the same."""
+
+    def __init__(self, speed: float = math.inf) -> None:
+        super().__init__(speed)
+        self.stopped = threading.Event()
+
+    def sleep(self, seconds: float) -> None:
+        self.now += seconds
+        if math.isfinite(self.speed) and seconds > 0:
+            self.stopped.wait(seconds / self.speed)
 
 
 class StoredCamera(Matrix3000Simulator):
@@ -50,10 +68,13 @@ class Rig:
     camera: Matrix3000Simulator | None = None
     framebuffer_device: Any = None
     closers: list[Any] = field(default_factory=list)
+    clock: StoppableClock | None = None
 
     def close(self) -> None:
         """Closes everything, even after a device went away: a port that
         hung up cannot be closed cleanly, and nothing more can be done."""
+        if self.clock is not None:
+            self.clock.stopped.set()
         closers, self.closers = self.closers, []
         close_all(closers)
 
@@ -78,7 +99,7 @@ def close_all(closers: list[Any]) -> None:
 def simulated_rig(
     roll: Path,
     framebuffer: str = "comtal",
-    clock: SimClock | None = None,
+    clock: StoppableClock | None = None,
     line_faults: Faults | None = None,
     camera_faults: CameraFaults | None = None,
     framebuffer_faults: Faults | None = None,
@@ -88,6 +109,7 @@ def simulated_rig(
     from devices.serial_transport import SerialTransport
     from devices.sim.pty import PtyLink
 
+    clock = clock or StoppableClock()
     closers: list[Any] = []
     driver: FrameBuffer
     if framebuffer == "fb8":
@@ -125,9 +147,8 @@ def simulated_rig(
         raise
     recorder_line = SerialTransport(link.port, baudrate=9600, timeout=0.3)
     closers = [recorder_line, link, *closers]
-    speed = (clock or SimClock()).speed
-    recorder = Matrix3000(recorder_line, reply_timeout=0.3, action_time_scale=1.0 / speed)
-    return Rig(recorder, driver, link.device, device, closers)
+    recorder = Matrix3000(recorder_line, reply_timeout=0.3, action_time_scale=1.0 / clock.speed)
+    return Rig(recorder, driver, link.device, device, closers, clock)
 
 
 def hardware_rig(

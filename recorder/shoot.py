@@ -73,7 +73,7 @@ class Shoot:
     lut: np.ndarray | None = None
     on_exposure: Callable[[], None] = lambda: None
     description: dict[str, Any] = field(default_factory=dict)
-    spoiled_in_a_row: list[str] = field(default_factory=list, init=False)
+    spoiled_in_a_row: list[int] = field(default_factory=list, init=False)
 
     def run(self) -> ShootResult:
         if self.codes.ndim == 4 and (self.pictures % len(self.codes) or not len(self.codes)):
@@ -214,14 +214,14 @@ class Shoot:
         if frame not in self.journal.spoiled_frames():
             log.warning("frame %d is spoiled (%s); shooting on the next frame", frame, why)
             self.journal.add(event="spoiled", frame=frame, why=why)
-        self.spoiled_in_a_row.append(f"frame {frame}: {why}")
+        self.spoiled_in_a_row.append(frame)
         self._advance(frame)
         if len(self.spoiled_in_a_row) >= SPOILED_IN_A_ROW:
+            frames = ", ".join(map(str, self.spoiled_in_a_row))
             raise ShootError(
-                f"{len(self.spoiled_in_a_row)} frames in a row were spoiled ("
-                + "; ".join(self.spoiled_in_a_row)
-                + "): the recorder is not exposing reliably; check its video cable, sync "
-                "and camera back"
+                f"{len(self.spoiled_in_a_row)} frames in a row were spoiled ({frames}; the "
+                f"last: {why}): the recorder is not exposing reliably; check its video "
+                "cable, sync and camera back"
             )
 
     def _pending(self) -> bool:

@@ -40,8 +40,7 @@ if TYPE_CHECKING:
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 SCENE = str(SCENES / "glass8.scn")
 K25 = FILMS["K25"]
-# Two frames, slow enough to be interrupted in the middle.
-SLOW = ("--frames", "2", "--sim-speed", "10")
+FAST = ("--frames", "2", "--sim-speed", "1e9")
 
 
 def _one_error_line(result: subprocess.CompletedProcess[str]) -> str:
@@ -268,42 +267,139 @@ def test_a_frame_buffer_line_hanging_up_mid_load_is_a_device_error() -> None:
     assert len(points) == 16
 
 
+def _check_finished_roll(roll: Path, pictures: int) -> None:
+    """roll.json has every picture on its own frame, the film agrees, and
+    no frame holds a channel twice."""
+    summary = json.loads((roll / "roll.json").read_text())
+    assert sorted(summary["pictures"]) == [str(picture) for picture in range(pictures)]
+    assert len(set(summary["pictures"].values())) == pictures, summary
+    film = Roll.open(roll / "camera")
+    assert film is not None
+    for frame in summary["pictures"].values():
+        assert film.frames[frame - 1].exposures == "RGB", (frame, film.frames)
+    for index, record in enumerate(film.frames):
+        letters = record.exposures.upper()
+        assert len(set(letters)) == len(letters), f"frame {index + 1}: {record.exposures}"
+        if record.exposures:
+            assert index + 1 in summary["spoiled"] or index + 1 in summary["pictures"].values()
+
+
+def _resume(cli: Cli, roll: Path) -> None:
+    resumed = cli("shoot", SCENE, "--roll", str(roll), "--sim-speed", "1e9", "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    _check_finished_roll(roll, 2)
+
+
+def _stop_a_shoot(
+    roll: Path, lines: int, how: signal.Signals, speed: str
+) -> subprocess.CompletedProcess[str]:
+    """Starts a two-frame shoot with the simulated recorder's clock at
+    ``speed`` and sends ``how`` once its journal has ``lines`` lines;
+    returns how it ended."""
+    argv = [sys.executable, "-I", "-m", "portray", "shoot", SCENE, "--roll", str(roll)]
+    argv += ["--frames", "2", "--sim-speed", speed]
+    process = subprocess.Popen(
+        argv,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        # A shell that starts jobs in the background makes them ignore SIGINT.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    journal = roll / "journal.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and process.poll() is None:
+        if journal.exists() and journal.read_bytes().count(b"\n") >= lines:
+            break
+        time.sleep(0.01)
+    assert process.poll() is None, "the shoot ended before the signal"
+    process.send_signal(how)
+    sent = time.monotonic()
+    stdout, stderr = process.communicate(timeout=30)
+    # Not held up by a simulated exposure (1.6 s of red) or filter move.
+    assert time.monotonic() - sent < 1.0, f"{how.name} was not prompt"
+    return subprocess.CompletedProcess(argv, process.returncode, stdout, stderr)
+
+
 def test_ctrl_c_stops_a_shoot_promptly_and_resume_finishes_it(tmp_path: Path, cli: Cli) -> None:
-    """SIGINT at seeded moments of a two-frame shoot: the process ends
-    within a few seconds, says how to go on, and --resume finishes the
-    roll with every picture once."""
+    """SIGINT at seeded moments of a two-frame shoot in the recorder's real
+    time: the process ends within a second, says how to go on, and
+    --resume finishes the roll with every picture once."""
     chooser = random.Random(3)
+    # Four lines: the red exposure (1.6 s) has begun; then a seeded moment.
+    for case, lines in enumerate([4, chooser.randint(3, 7)]):
+        roll = tmp_path / f"roll-{case}"
+        stopped = _stop_a_shoot(roll, lines, signal.SIGINT, "1")
+        assert stopped.returncode == 130, stopped.stderr
+        assert "Traceback" not in stopped.stderr
+        assert "with --resume to finish it" in stopped.stderr
+        _resume(cli, roll)
+
+
+def test_a_shoot_killed_at_any_moment_is_resumed(tmp_path: Path, cli: Cli) -> None:
+    """SIGKILL (no clean-up at all: a line of the journal may be half
+    written, the recorder's film half saved) at seeded moments: --resume
+    finishes the roll with every frame exposed once."""
+    chooser = random.Random(23)
     for case in range(3):
         roll = tmp_path / f"roll-{case}"
-        process = subprocess.Popen(
-            [sys.executable, "-I", "-m", "portray", "shoot", SCENE, "--roll", str(roll), *SLOW],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
+        stopped = _stop_a_shoot(roll, chooser.randint(1, 17), signal.SIGKILL, "10")
+        assert stopped.returncode == -signal.SIGKILL
+        _resume(cli, roll)
+
+
+def _limited(limit: int) -> Any:
+    def apply() -> None:
+        import resource
+
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        hard = resource.getrlimit(resource.RLIMIT_FSIZE)[1]
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, hard))
+
+    return apply
+
+
+def test_a_full_disk_stops_a_shoot_with_one_line_and_resume_finishes_it(
+    tmp_path: Path, cli: Cli
+) -> None:
+    """A file-size limit stands for a disk that fills: at seeded sizes that
+    stop the journal's first line, a later line, the simulated film, or
+    nothing, the shoot ends with one error line (no traceback from the
+    recorder's thread) or succeeds; without the limit, --resume finishes
+    the roll."""
+    chooser = random.Random(18)
+    # The journal's first line has some 330 bytes, and about 750 have been
+    # written when the first exposure is made; a frame's film over 3 MB.
+    bands = [(100, 300), (450, 700), (10_000, 3_000_000), (8_000_000, 9_000_000)]
+    outcomes = []
+    for case, (low, high) in enumerate(bands):
+        roll = tmp_path / f"roll-{case}"
+        limit = chooser.randrange(low, high)
+        # -B: no bytecode written under the limit.
+        argv = [sys.executable, "-B", "-I", "-m", "portray", "shoot", SCENE, "--roll", str(roll)]
+        result = subprocess.run(
+            [*argv, *FAST],
+            capture_output=True,
             text=True,
-            # A shell that starts jobs in the background makes them ignore SIGINT.
-            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+            check=False,
+            timeout=300,
+            preexec_fn=_limited(limit),
         )
-        journal = roll / "journal.jsonl"
-        wanted = chooser.randint(2, 16)
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and process.poll() is None:
-            if journal.exists() and journal.read_text().count("\n") >= wanted:
-                break
-            time.sleep(0.02)
-        assert process.poll() is None, "the shoot ended before the interrupt"
-        process.send_signal(signal.SIGINT)
-        interrupted = time.monotonic()
-        _, stderr = process.communicate(timeout=30)
-        assert time.monotonic() - interrupted < 5, "Ctrl-C was not prompt"
-        assert process.returncode == 130, stderr
-        assert "Traceback" not in stderr and "with --resume to finish it" in stderr
-        resumed = cli("shoot", SCENE, "--roll", str(roll), "--sim-speed", "1e9", "--resume")
-        assert resumed.returncode == 0, resumed.stderr
-        summary = json.loads((roll / "roll.json").read_text())
-        assert sorted(summary["pictures"]) == ["0", "1"]
-        assert len(set(summary["pictures"].values())) == 2
-        film = Roll.open(roll / "camera")
-        assert film is not None
-        for index, frame in enumerate(film.frames):
-            letters = frame.exposures.upper()
-            assert len(set(letters)) == len(letters), f"frame {index + 1}: {frame.exposures}"
+        if result.returncode == 0:
+            outcomes.append("shot")
+            _check_finished_roll(roll, 2)
+            continue
+        message = _one_error_line(result)
+        assert "File too large" in message, message
+        again = "run it again" in message or "nothing was shot" in message
+        outcomes.append(f"{Path(message.split(':')[2]).name}, {'again' if again else 'resume'}")
+        if again:
+            # Nothing was shot: the same command, not --resume.
+            again = cli("shoot", SCENE, "--roll", str(roll), *FAST)
+            assert again.returncode == 0, again.stderr
+            _check_finished_roll(roll, 2)
+        else:
+            assert "--resume" in message, message
+            _resume(cli, roll)
+    print(outcomes)
+    assert outcomes[-1] == "shot" and len(set(outcomes)) == len(outcomes), outcomes
