@@ -411,9 +411,10 @@ fn extreme_primitive(random: &mut Random, resolvable: bool) -> (String, [f64; 3]
 
 /// Scenes whose every number lies anywhere from the smallest to the
 /// largest magnitude the limits allow: each compiles or is refused for a
-/// box beyond the limit or points too near to give a direction, and each
-/// renders with every sample finite in 64-bit arithmetic (the limit's
-/// reasoning in scene/limits.rs, tested).
+/// box beyond the limit or points too near to give a direction; each
+/// compiled one reads back from its `.csd` and renders with every sample
+/// finite in 64-bit arithmetic (the limit's reasoning in scene/limits.rs,
+/// tested).
 #[test]
 fn scenes_anywhere_within_the_limits_render_finite() {
     let mut random = Random(0x11a1_75e0_f5ca_1e00);
@@ -467,6 +468,9 @@ fn scenes_anywhere_within_the_limits_render_finite() {
         match compile_text(&text, "extreme.scn", Path::new(".")) {
             Ok(scene) => {
                 assert_within_limits(&scene, &what);
+                // The reader holds the compiler's output to the same limits.
+                let read = read_csd(&write_csd(&scene, None), "extreme.csd", None);
+                assert_eq!(read.as_ref(), Ok(&scene), "{what}");
                 let (picture, _) = finite_render(&scene, &what);
                 rendered += 1;
                 // Some pixel not the background's: a ray met an object.
