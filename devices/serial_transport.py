@@ -4,6 +4,7 @@ serial adapter, a pseudo-terminal) and pyserial URLs (``socket://host:port``,
 
 from __future__ import annotations
 
+import errno
 import time
 from typing import Any
 
@@ -76,7 +77,7 @@ class SerialTransport(Transport):
         # A line that hung up fails in termios calls too (tcdrain, tcflush),
         # whose error is not an OSError.
         except (self._serial_module.SerialException, OSError, TermiosError) as error:
-            raise Disconnected(f"{self.name}: writing failed: {error}") from None
+            raise Disconnected(f"{self.name}: writing failed: {_cause(error)}") from None
 
     def _read_some(self, limit: int, deadline: float) -> bytes:
         remaining = deadline - time.monotonic()
@@ -87,16 +88,33 @@ class SerialTransport(Transport):
             waiting = self._port.in_waiting
             data: bytes = self._port.read(min(limit, max(waiting, 1)))
         except (self._serial_module.SerialException, OSError, TermiosError) as error:
-            raise Disconnected(f"{self.name}: reading failed: {error}") from None
+            raise Disconnected(f"{self.name}: reading failed: {_cause(error)}") from None
         return data
 
     def discard_input(self) -> None:
         try:
             self._port.reset_input_buffer()
         except (self._serial_module.SerialException, OSError, TermiosError) as error:
-            raise Disconnected(f"{self.name}: {error}") from None
+            raise Disconnected(f"{self.name}: {_cause(error)}") from None
 
     def close(self) -> None:
         port = getattr(self, "_port", None)
         if port is not None:
             port.close()
+
+
+def _cause(error: Exception) -> str:
+    """The system's words for a failed port call: termios reports
+    ``(errno, text)`` and OSError its ``strerror``; an input/output error
+    on a serial line means it hung up (the device was switched off or
+    unplugged)."""
+    arguments = error.args
+    if isinstance(error, OSError) and error.strerror:
+        text, number = error.strerror, error.errno
+    elif len(arguments) == 2 and isinstance(arguments[0], int) and isinstance(arguments[1], str):
+        number, text = arguments
+    else:
+        return str(error)
+    if number == errno.EIO:
+        return f"{text}: the line hung up (is the device switched on and plugged in?)"
+    return text
