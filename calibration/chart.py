@@ -46,10 +46,12 @@ SHIFTS = tuple((dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1))
 # The grid cells sampled around a proposal: one beyond the chart all round.
 GRID_ROWS, GRID_COLUMNS = ROWS + 2, COLUMNS + 2
 # A 3 x 3 fit of a real camera (not colorimetric, JPEG, a phone's tone
-# curve, uneven light) to the chart leaves mean ΔE00 of 1-4; a placement
-# one patch off or turned leaves 10 or more.
-FIT_MEAN_LIMIT = 6.0
-FIT_MAX_LIMIT = 20.0
+# curve, uneven light) to the chart leaves CIEDE2000 residuals of mean
+# 1-6, max up to 21; a placement one patch off, turned or mirrored leaves
+# mean 23 or more, max 38 or more (1,000 seeded cameras, bench/
+# chart_registration.py). The limits sit between.
+FIT_MEAN_LIMIT = 11.0
+FIT_MAX_LIMIT = 29.0
 # The grey row must fall by at least this ratio from patch to patch.
 GREY_STEP = 0.97
 # A square's outer band may differ from its core by this share of its
@@ -118,11 +120,13 @@ class Verdict:
     fit_mean: float
     fit_max: float
     grey_in_order: bool
+    clipped: tuple[int, ...] = ()  # patch numbers at the white level
 
     @property
     def believed(self) -> bool:
         return (
             self.inside
+            and not self.clipped
             and not self.uneven
             and self.grey_in_order
             and self.fit_mean <= FIT_MEAN_LIMIT
@@ -132,11 +136,15 @@ class Verdict:
     def failure(self) -> str:
         if not self.inside:
             return "part of the chart lies outside the photograph; photograph all of it"
-        if self.uneven:
-            shown = ", ".join(map(str, self.uneven[:6])) + (" ..." if len(self.uneven) > 6 else "")
+        if self.clipped:
             return (
-                f"patch(es) {shown} are not uniform (blurred, in glare, or covered); "
-                "photograph it again, sharp and evenly lit"
+                f"ColorChecker patch(es) {_listed(self.clipped)} are clipped at the white level: "
+                "overexposed; photograph it with less exposure"
+            )
+        if self.uneven:
+            return (
+                f"patch(es) {_listed(self.uneven)} are not uniform (blurred, in glare, or "
+                "covered); photograph it again, sharp and evenly lit"
             )
         if self.fit_mean > FIT_MEAN_LIMIT or self.fit_max > FIT_MAX_LIMIT:
             return (
@@ -145,6 +153,18 @@ class Verdict:
                 "not all of it, or misread"
             )
         return "its grey row (patches 19-24) does not fall from white to black"
+
+
+def _listed(numbers: tuple[int, ...]) -> str:
+    return ", ".join(map(str, numbers[:6])) + (" ..." if len(numbers) > 6 else "")
+
+
+def patch_names() -> list[str]:
+    """The 24 patches' names, 1 dark skin ... 24 black."""
+    from calibration import spectra
+
+    names = spectra.colorchecker()[0]
+    return [name.split("_(")[0].replace("_", " ") for name in names]
 
 
 def placements() -> list[Placement]:
@@ -211,6 +231,7 @@ def judge(cells: Cells, placement: Placement, fit: np.ndarray) -> Verdict:
     if not inside or not cells.inside[r, c].all():
         return Verdict(placement, False, (), np.inf, np.inf, False)
     uneven = tuple(int(k) + 1 for k in np.flatnonzero(cells.uneven[r, c]))
+    clipped = tuple(int(k) + 1 for k in np.flatnonzero(cells.clipped[r, c] > CLIPPED_SHARE))
     return Verdict(
         placement,
         True,
@@ -218,6 +239,7 @@ def judge(cells: Cells, placement: Placement, fit: np.ndarray) -> Verdict:
         float(fit.mean()),
         float(fit.max()),
         grey_in_order(cells.means[r, c]),
+        clipped,
     )
 
 
@@ -270,7 +292,9 @@ def sample_cells(photo: np.ndarray, homography: np.ndarray, encoding: str = "lin
     for row, column in np.ndindex(shape):
         y, x = round((row + 0.5) * scale), round((column + 0.5) * scale)
         block = rectified[y - half : y + half, x - half : x + half]
-        inside[row, column] = bool(coverage[y - half : y + half, x - half : x + half].all())
+        # A patch cut by the frame's edge is not a patch to read.
+        reach = round(0.45 * scale)
+        inside[row, column] = bool(coverage[y - reach : y + reach, x - reach : x + reach].all())
         samples = block.reshape(-1, 3)
         median = np.median(samples, axis=0)
         spread = 1.4826 * np.median(np.abs(samples - median), axis=0)
@@ -494,6 +518,37 @@ class ChartReading:
     fit_max: float
     placement: str
 
+    def to_json(self) -> dict[str, Any]:
+        """What ``--chart --json`` prints: ``patches`` in the chart's order."""
+
+        def rounded(values: np.ndarray) -> list[list[float]]:
+            return [[round(float(v), 6) for v in row] for row in values]
+
+        return {
+            "photo": self.name,
+            "patches": rounded(self.patches),
+            "spreads": rounded(self.spreads),
+            "names": patch_names(),
+            "centres": [[round(float(v), 2) for v in point] for point in self.centres],
+            "placement": self.placement,
+            "fit_delta_e00": {"mean": round(self.fit_mean, 3), "max": round(self.fit_max, 3)},
+        }
+
+    def table(self) -> str:
+        """The patches as a table for a person."""
+        lines = [
+            f"{self.name}: ColorChecker found and verified ({self.placement}; one 3 x 3 camera "
+            f"matrix fits it to ΔE00 mean {self.fit_mean:.2f}, max {self.fit_max:.2f})",
+            f"{'':>3} {'patch':<16} {'R':>9} {'G':>9} {'B':>9}   {'x':>7} {'y':>7}"
+            "   (linear camera RGB; centre in pixels)",
+        ]
+        for number, (name, rgb, centre) in enumerate(
+            zip(patch_names(), self.patches, self.centres, strict=True), 1
+        ):
+            values = " ".join(f"{v:9.5f}" for v in rgb)
+            lines.append(f"{number:>3} {name:<16} {values}   {centre[0]:7.1f} {centre[1]:7.1f}")
+        return "\n".join(lines)
+
     def sample(self, image: np.ndarray) -> np.ndarray:
         """The same squares' robust means ``(24, 3)`` in another image of
         the same geometry (the photograph flat-fielded, say)."""
@@ -590,7 +645,9 @@ def find_chart(
     included. With ``diagnostics`` (a folder) the squares are drawn into
     ``NAME-chart.png`` there, whether the chart is believed or not."""
     found = search(photo, encoding)
-    drawing = _draw(photo, found, diagnostics, name) if diagnostics is not None else None
+    drawing = None
+    if diagnostics is not None and found.verdicts:
+        drawing = _draw(photo, found, diagnostics, name)
     if found.believed is None:
         reason = _reason(found)
         if drawing is not None:
@@ -636,25 +693,29 @@ def _reason(found: Search) -> str:
         )
     if not found.verdicts:
         return "no ColorChecker found (is the whole chart in the picture, sharp and lit?)"
-    # The placement closest to passing speaks for the photograph.
-    inside = [v for _, v in found.verdicts if v.inside]
-    if not inside:
-        return found.verdicts[0][1].failure()
-    best = min(inside, key=lambda v: (len(v.uneven) > 0, v.fit_mean))
-    return "the ColorChecker found fails verification: " + best.failure()
+    # The detector's own placement speaks first: if it runs off the
+    # frame, the chart does.
+    first = found.verdicts[0][1]
+    if not first.inside:
+        return first.failure()
+    closest = _closest(found)[1]
+    if closest.clipped:
+        return closest.failure()  # not a misreading: too much light
+    return "the ColorChecker found fails verification: " + closest.failure()
+
+
+def _closest(found: Search) -> tuple[Cells, Verdict]:
+    """The placement closest to passing: inside the frame, uniform, and
+    the best colour fit."""
+    inside = [item for item in found.verdicts if item[1].inside] or found.verdicts
+    return min(inside, key=lambda item: (len(item[1].uneven) > 0, item[1].fit_mean))
 
 
 def _check_exposure(cells: Cells, placement: Placement, name: str) -> None:
-    """Exposure judged on the chart's own patches, not the frame (a white
-    page or a screen beside the chart may well be at white)."""
+    """Underexposure judged on the chart's white patch, as overexposure is
+    on its patches (:class:`Verdict`), not on the frame: a white page or a
+    screen beside the chart may well be at white, or a dark table fill it."""
     r, c = placement.rows, placement.columns
-    clipped = np.flatnonzero(cells.clipped[r, c] > CLIPPED_SHARE)
-    if len(clipped):
-        shown = ", ".join(str(k + 1) for k in clipped)
-        raise ChartError(
-            f"{name}: ColorChecker patch(es) {shown} are clipped at the white level: "
-            "overexposed; photograph it with less exposure"
-        )
     white = float(cells.means[r[18], c[18]].max())
     if white < 0.1:
         raise ChartError(
@@ -664,39 +725,36 @@ def _check_exposure(cells: Cells, placement: Placement, name: str) -> None:
 
 
 def _draw(photo: np.ndarray, found: Search, folder: Path, name: str) -> Path:
-    """The photograph with the squares of the believed placement (or of
-    the proposal closest to passing) drawn and numbered 1-24: green when
-    uniform, red when not."""
+    """The photograph with the 24 squares of the believed placement (or,
+    when none is, of the detector's own placement if it runs off the
+    frame, else of the placement closest to passing) drawn and numbered
+    1-24: green when uniform, red when not."""
     import cv2
 
     from portray.imageio import write_image
 
-    picture = (
-        next(colour_proxies(photo)).copy()
-        if np.max(photo) > 0
-        else np.zeros((*photo.shape[:2], 3), np.uint8)
-    )
+    picture = next(colour_proxies(photo), None)
+    picture = np.zeros((*photo.shape[:2], 3), np.uint8) if picture is None else picture.copy()
     chosen = found.believed
-    if chosen is None and found.verdicts:
-        inside = [item for item in found.verdicts if item[1].inside] or found.verdicts
-        chosen = min(inside, key=lambda item: (len(item[1].uneven) > 0, item[1].fit_mean))
-    if chosen is not None:
-        cells, verdict = chosen
-        squares = _square_corners(cells.homography, verdict.placement)
-        thickness = max(1, round(min(picture.shape[:2]) / 600))
-        for number, square in enumerate(squares, 1):
-            colour = (0, 0, 255) if number in verdict.uneven else (0, 255, 0)
-            cv2.polylines(picture, [np.round(square).astype(np.int32)], True, colour, thickness)
-            centre = square.mean(axis=0)
-            cv2.putText(
-                picture,
-                str(number),
-                (int(centre[0]) - 6 * thickness, int(centre[1]) + 4 * thickness),
-                cv2.FONT_HERSHEY_SIMPLEX,
-                0.4 * thickness,
-                (255, 255, 255),
-                thickness,
-            )
+    if chosen is None:
+        first = found.verdicts[0]
+        chosen = first if not first[1].inside else _closest(found)
+    cells, verdict = chosen
+    thickness = max(1, round(min(picture.shape[:2]) / 600))
+    squares = _square_corners(cells.homography, verdict.placement)
+    for number, square in enumerate(squares, 1):
+        colour = (0, 0, 255) if number in verdict.uneven else (0, 255, 0)
+        cv2.polylines(picture, [np.round(square).astype(np.int32)], True, colour, thickness)
+        x, y = square.mean(axis=0)
+        cv2.putText(
+            picture,
+            str(number),
+            (int(x) - 6 * thickness, int(y) + 4 * thickness),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.4 * thickness,
+            (255, 255, 255),
+            thickness,
+        )
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{Path(name).stem}-chart.png"
     write_image(path, np.ascontiguousarray(picture[..., ::-1]))

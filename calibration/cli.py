@@ -27,7 +27,8 @@ def add_commands(commands: Any) -> None:
             "simulator's ground truth. Prints mean, 95th percentile and max CIEDE2000 on the "
             "fitting set and on the verification colours (the 24 ColorChecker colours, never "
             "fitted), the grey balance and the white point, and writes a PNG of the "
-            "verification patches."
+            "verification patches. With --chart PHOTO it finds and verifies the ColorChecker in "
+            "one photograph and prints its 24 patches, as --photos reads them."
         ),
     )
     calibrate.add_argument("--recorder", choices=("matrix3000",), default="matrix3000")
@@ -58,6 +59,15 @@ def add_commands(commands: Any) -> None:
         "then each slide)",
     )
     real.add_argument(
+        "--chart",
+        metavar="PHOTO",
+        help="find and verify the ColorChecker in one photograph and print its 24 patches' "
+        "linear camera RGB (check chart photographs before a session)",
+    )
+    real.add_argument(
+        "--json", action="store_true", help="with --chart: print one JSON object, not a table"
+    )
+    real.add_argument(
         "--session", metavar="FILE", help="the session file (default DIR/session.json)"
     )
     real.add_argument(
@@ -76,7 +86,8 @@ def add_commands(commands: Any) -> None:
     real.add_argument(
         "--diagnostics",
         metavar="DIR",
-        help="write each slide photograph with its markers and sampled patches drawn on it",
+        help="write each slide photograph with its markers and sampled patches drawn on it, "
+        "and the chart photograph with its 24 sampled squares numbered",
     )
     simulated = calibrate.add_argument_group("the simulated session")
     simulated.add_argument(
@@ -103,6 +114,10 @@ def add_commands(commands: Any) -> None:
 
 
 def run_calibrate(arguments: argparse.Namespace) -> int:
+    if arguments.chart:
+        return _chart(arguments)
+    if arguments.json:
+        raise PortrayError("--json goes with --chart")
     if arguments.shoot_targets:
         for option in ("output", "photos", "keep_photos"):
             if getattr(arguments, option):
@@ -131,6 +146,41 @@ def run_calibrate(arguments: argparse.Namespace) -> int:
             flag = "--" + option.replace("_", "-")
             raise PortrayError(f"{flag} goes with --photos")
     return _simulated(arguments, output, report)
+
+
+# What a --chart run takes no part in.
+CHART_ALONE = (
+    "output",
+    "report",
+    "photos",
+    "shoot_targets",
+    "keep_photos",
+    "session",
+    "reference_xyz",
+    "port",
+    "framebuffer_port",
+    "framebuffer_usb",
+    "resume",
+)
+
+
+def _chart(arguments: argparse.Namespace) -> int:
+    """``--chart PHOTO``: the verified ColorChecker's patches, as JSON or a table."""
+    import json
+
+    from calibration.chart import measure_chart
+
+    for option in CHART_ALONE:
+        if getattr(arguments, option):
+            flag = "--" + option.replace("_", "-")
+            raise PortrayError(f"--chart checks one chart photograph; {flag} goes with another run")
+    diagnostics = Path(arguments.diagnostics) if arguments.diagnostics else None
+    reading = measure_chart(Path(arguments.chart), arguments.photo_encoding, diagnostics)
+    if arguments.json:
+        print(json.dumps(reading.to_json()))
+    elif not arguments.quiet:
+        print(reading.table())
+    return 0
 
 
 def _check_outputs(arguments: argparse.Namespace, output: Path, report: Path) -> None:

@@ -255,9 +255,14 @@ def measure_sheet(
     return SheetReading(sheet, homography, found, tuple(readings))
 
 
-def check_exposure(photo: np.ndarray, name: str, white_level: float = 1.0) -> None:
-    """Refuses photographs that are mostly clipped, or so dark that the
-    camera's quantisation and noise would swamp the patches."""
+def check_exposure(
+    photo: np.ndarray, name: str, white_level: float = 1.0, whole_frame: bool = True
+) -> None:
+    """Refuses photographs so dark that the camera's quantisation and
+    noise would swamp the patches, or, when the subject fills the frame
+    (``whole_frame``: the blank light box), mostly clipped. A target's
+    clipping is judged on its patches instead (:func:`clipped_patches`):
+    the bare light box around a slide may well be at white."""
     grey = np.asarray(photo, dtype=float).mean(axis=2)
     top = float(np.percentile(grey, 99.5))
     if top < 0.1 * white_level:
@@ -266,11 +271,38 @@ def check_exposure(photo: np.ndarray, name: str, white_level: float = 1.0) -> No
             "underexposed; photograph it with more exposure (the bare light box near 80%)"
         )
     clipped = float((grey >= 0.995 * white_level).mean())
-    if clipped > 0.2:
+    if whole_frame and clipped > 0.2:
         raise MeasurementError(
             f"{name}: {clipped:.0%} of the photograph is at its white level: overexposed; "
             "photograph it with less exposure"
         )
+
+
+# A patch with more than this share of its sampled box at the white
+# level (in any channel) is clipped.
+CLIPPED_SHARE = 0.02
+
+
+def clipped_patches(photo: np.ndarray, reading: SheetReading, white_level: float = 1.0) -> int:
+    """How many of the sheet's patches are clipped in the photograph as
+    taken (before flat-fielding)."""
+    import cv2
+
+    clipped = (np.asarray(photo).max(axis=2) >= 0.995 * white_level).astype(np.float32)
+    scale = 4
+    to_target = np.diag([scale, scale, 1.0]) @ np.linalg.inv(reading.homography)
+    side = 512 * scale
+    warped = cv2.warpPerspective(clipped, to_target, (side, side), flags=cv2.INTER_NEAREST)
+    count = 0
+    for patch in reading.sheet.patches:
+        centre = (patch.x + patch.size / 2 - 0.5) * scale, (patch.y + patch.size / 2 - 0.5) * scale
+        half = patch.size * SAMPLED_SHARE * scale / 2
+        block = warped[
+            int(centre[1] - half) : int(centre[1] + half),
+            int(centre[0] - half) : int(centre[0] + half),
+        ]
+        count += bool(block.size and block.mean() > CLIPPED_SHARE)
+    return count
 
 
 def draw_diagnostics(photo: np.ndarray, reading: SheetReading, path: Path) -> None:

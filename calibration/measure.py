@@ -19,6 +19,7 @@ from calibration.geometry import (
     MeasurementError,
     SheetReading,
     check_exposure,
+    clipped_patches,
     draw_diagnostics,
     marker_ids,
     measure_sheet,
@@ -123,7 +124,7 @@ def measure_photos(
     flagged: list[str] = []
     for photo_path, sheet in zip(photos[2:], layout.sheets, strict=True):
         photo, decoded = read_photo(photo_path, encoding)
-        check_exposure(photo, photo_path.name)
+        check_exposure(photo, photo_path.name, whole_frame=False)
         if photo.shape != flat.shape:
             raise MeasurementError(
                 f"{photo_path.name}: {photo.shape[1]}x{photo.shape[0]}, but the blank light box "
@@ -132,6 +133,12 @@ def measure_photos(
             )
         precision = partial(_precision, brightness=float(level.mean()), encoding=decoded)
         reading = measure_sheet(photo, sheet, photo_path.name, flat=flat, precision=precision)
+        clipped = clipped_patches(photo, reading)
+        if clipped:
+            raise MeasurementError(
+                f"{photo_path.name}: {clipped} of {len(sheet.patches)} patches are clipped at the "
+                "white level: overexposed; photograph it with less exposure"
+            )
         if diagnostics is not None:
             diagnostics.mkdir(parents=True, exist_ok=True)
             draw_diagnostics(photo, reading, diagnostics / f"{photo_path.stem}-patches.png")

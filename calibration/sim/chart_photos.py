@@ -42,9 +42,6 @@ KINDS = (
     "cut-by-frame",
     "heavy-blur",
 )
-# Kinds whose chart must not be accepted: part of it is outside the
-# picture, or it is too blurred for any patch to be read alone.
-MUST_REFUSE = ("cut-by-frame", "heavy-blur")
 
 
 @dataclass(frozen=True)
@@ -86,7 +83,7 @@ class ChartGeometry:
         return np.stack([columns + offset, rows + offset], axis=1).astype(float)
 
 
-def _chart_colours(rng: np.random.Generator) -> np.ndarray:
+def chart_colours(rng: np.random.Generator) -> np.ndarray:
     """The 24 patches' linear camera RGB, before exposure: the simulated
     camera's raw values, mixed by a random cross-talk matrix and put off
     white balance as a phone's automatic guess would."""
@@ -338,7 +335,7 @@ def _lighting(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:
     return result.astype(np.float32)
 
 
-def _tone(rng: np.random.Generator, linear: np.ndarray) -> np.ndarray:
+def phone_tone(rng: np.random.Generator, linear: np.ndarray) -> np.ndarray:
     """A phone's rendering: sRGB-encoded, then a gentle S-curve and a
     slight gamma change, as camera apps apply."""
     from calibration.photos import srgb_encode
@@ -381,7 +378,7 @@ def _encode(rng: np.random.Generator, linear: np.ndarray) -> tuple[bytes, str]:
         ok, buffer = cv2.imencode(".tif", codes[..., ::-1])
         suffix = ".tif"
     else:
-        encoded = _sharpen(rng, _tone(rng, linear).astype(np.float32))
+        encoded = _sharpen(rng, phone_tone(rng, linear).astype(np.float32))
         codes8 = np.round(np.clip(encoded, 0, 1) * 255).astype(np.uint8)[..., ::-1]
         if choice < 0.2:
             ok, buffer = cv2.imencode(".png", codes8)
@@ -420,7 +417,7 @@ def chart_photo(
     width, height = frame
     big = (height * SUPERSAMPLE, width * SUPERSAMPLE)
     geometry = ChartGeometry(gap=rng.uniform(0.1, 0.28), border=rng.uniform(0.2, 0.5))
-    colours = _chart_colours(rng)
+    colours = chart_colours(rng)
     body = float(rng.uniform(0.01, 0.05))
     quarter_turns = int(rng.integers(4))
     fill = {"small": rng.uniform(0.18, 0.28), "plain": rng.uniform(0.4, 0.8)}.get(

@@ -38,6 +38,19 @@ def _blur(pixels: np.ndarray) -> np.ndarray:
     return blurred
 
 
+def _cut_short(folder: Path, name: str) -> None:
+    # A copy interrupted at 80%: libjpeg or libtiff would fill the rest.
+    data = (folder / name).read_bytes()
+    (folder / name).write_bytes(data[: len(data) * 8 // 10])
+
+
+def _white_page(pixels: np.ndarray) -> np.ndarray:
+    # A white page all round the chart, clipped: half the frame at white.
+    paged: np.ndarray = pixels.copy()
+    paged[:180] = paged[-180:] = paged[:, :230] = paged[:, -230:] = 1.0
+    return paged
+
+
 def _crop(pixels: np.ndarray) -> np.ndarray:
     # The camera moved: the slide's right part is out of the frame.
     moved = np.zeros_like(pixels)
@@ -90,6 +103,22 @@ CASES = {
         lambda f: _edit(f, "01-colorchecker.tif", lambda p: p * 0.05),
         r"01-colorchecker.tif: .*underexposed",
     ),
+    "overexposed-colorchecker": (
+        lambda f: _edit(f, "01-colorchecker.tif", lambda p: np.clip(p * 3, 0, 1)),
+        r"01-colorchecker.tif: ColorChecker patch\(es\) .*19.* clipped .*overexposed",
+    ),
+    "light-box-cut-short": (
+        lambda f: _cut_short(f, "02-light-box.tif"),
+        r"02-light-box.tif: the file is damaged or cut short",
+    ),
+    "colorchecker-cut-short": (
+        lambda f: _cut_short(f, "01-colorchecker.tif"),
+        r"^01-colorchecker.tif: the file is damaged or cut short",
+    ),
+    "sheet-cut-short": (
+        lambda f: _cut_short(f, "06-sheet-4.tif"),
+        r"06-sheet-4.tif: the file is damaged or cut short",
+    ),
 }
 
 
@@ -102,6 +131,29 @@ def test_unusable_photographs_are_refused_by_name(
     spoil(folder)
     with pytest.raises(MeasurementError, match=message):
         calibrate_from_photos(folder)
+
+
+def _bright_surround(pixels: np.ndarray) -> np.ndarray:
+    # The bare light box either side of the slide, at white.
+    bright: np.ndarray = pixels.copy()
+    bright[:, :170] = bright[:, -170:] = 1.0
+    return bright
+
+
+def test_white_beside_the_chart_or_the_slide_is_not_overexposure(
+    simulated_session: tuple[SessionResult, Path], tmp_path: Path
+) -> None:
+    # Exposure is judged on the chart's and the sheet's patches, not on
+    # the frame.
+    folder = _copy(simulated_session[1], tmp_path / "photos")
+    _edit(folder, "01-colorchecker.tif", _white_page)
+    _edit(folder, "03-sheet-1.tif", _bright_surround)
+    for name, share in (("01-colorchecker.tif", 0.35), ("03-sheet-1.tif", 0.25)):
+        pixels, _ = read_photo(folder / name)
+        assert (pixels.max(axis=2) >= 0.995).mean() > share
+    fitted = calibrate_from_photos(folder)
+    expected = simulated_session[0].fitted.measurements.colorchecker_fit
+    assert fitted.measurements.colorchecker_fit == pytest.approx(expected, abs=0.05)
 
 
 def test_the_command_writes_no_profile_from_bad_photographs(
