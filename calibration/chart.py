@@ -25,7 +25,7 @@ refused, with the reason and, on request, a picture of the squares tried.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -47,18 +47,23 @@ SHIFTS = tuple((dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1))
 GRID_ROWS, GRID_COLUMNS = ROWS + 2, COLUMNS + 2
 # A 3 x 3 fit of a real camera (not colorimetric, JPEG, a phone's tone
 # curve, uneven light) to the chart leaves CIEDE2000 residuals of mean
-# 1-6, max up to 21; a placement one patch off, turned or mirrored leaves
-# mean 23 or more, max 38 or more (1,000 seeded cameras, bench/
+# at most 7, max at most 26; a placement one patch off, turned or mirrored
+# leaves mean 23 or more, max 35 or more (1,000 seeded cameras, bench/
 # chart_registration.py). The limits sit between.
 FIT_MEAN_LIMIT = 11.0
-FIT_MAX_LIMIT = 29.0
+FIT_MAX_LIMIT = 30.0
 # The grey row must fall by at least this ratio from patch to patch.
 GREY_STEP = 0.97
 # A square's outer band may differ from its core by this share of its
 # level (the neighbours' colours creeping in under blur are more) ...
 UNEVENNESS_LIMIT = 0.02
-# ... over and above this many times the noise of that difference.
+# ... over and above this many times the noise of that difference, and
+# this many code steps of an 8-bit file.
 NOISE_FACTOR = 4.0
+CODE_STEPS = 2
+# Blur that mixes more than this share of a patch's neighbours into the
+# edges of its sampled square refuses the chart.
+BLEEDING_LIMIT = 0.01
 # A patch with more than this share of samples at the white level is clipped.
 CLIPPED_SHARE = 0.02
 CLIP_LEVEL = 0.995
@@ -76,13 +81,14 @@ class ChartError(MeasurementError):
 @dataclass(frozen=True)
 class Cells:
     """The grid cells around a proposal, sampled: per cell its robust
-    mean, spread and unevenness (per channel, linear), whether it lies
-    wholly inside the photograph, and its share of clipped samples."""
+    mean and spread (per channel, linear), its unevenness (of its
+    brightness), whether it lies wholly inside the photograph, and its
+    share of clipped samples."""
 
     homography: np.ndarray  # chart grid (column, row) -> photograph pixels
     means: np.ndarray  # (GRID_ROWS, GRID_COLUMNS, 3)
     spreads: np.ndarray
-    unevenness: np.ndarray
+    unevenness: np.ndarray  # (GRID_ROWS, GRID_COLUMNS)
     uneven: np.ndarray  # (GRID_ROWS, GRID_COLUMNS) bool: more than noise allows
     inside: np.ndarray  # (GRID_ROWS, GRID_COLUMNS) bool
     clipped: np.ndarray  # (GRID_ROWS, GRID_COLUMNS)
@@ -121,11 +127,17 @@ class Verdict:
     fit_max: float
     grey_in_order: bool
     clipped: tuple[int, ...] = ()  # patch numbers at the white level
+    # Blur measured on the chart's edges (settled placements only): its
+    # sigma in pitches, and the share of the neighbours it mixes into the
+    # edges of the sampled squares.
+    blur: float = 0.0
+    bleeding: float = 0.0
 
     @property
     def believed(self) -> bool:
         return (
             self.inside
+            and self.bleeding <= BLEEDING_LIMIT
             and not self.clipped
             and not self.uneven
             and self.grey_in_order
@@ -136,6 +148,17 @@ class Verdict:
     def failure(self) -> str:
         if not self.inside:
             return "part of the chart lies outside the photograph; photograph all of it"
+        if self.bleeding > BLEEDING_LIMIT and not np.isfinite(self.blur):
+            return (
+                "its patches' edges cannot be told from the gaps between them (out of focus?); "
+                "photograph it sharp"
+            )
+        if self.bleeding > BLEEDING_LIMIT:
+            return (
+                f"it is out of focus: the patches' edges are blurred over {self.blur:.0%} of a "
+                f"patch pitch (sigma), which mixes about {self.bleeding:.0%} of their neighbours "
+                "into the squares read; photograph it sharp"
+            )
         if self.clipped:
             return (
                 f"ColorChecker patch(es) {_listed(self.clipped)} are clipped at the white level: "
@@ -287,8 +310,8 @@ def sample_cells(photo: np.ndarray, homography: np.ndarray, encoding: str = "lin
     rectified, coverage = _rectify(np.asarray(photo, dtype=np.float32), homography, scale)
     half = max(2, round(HALF_SIDE * scale))
     shape = (GRID_ROWS, GRID_COLUMNS)
-    means, spreads, unevenness = (np.zeros((*shape, 3)) for _ in range(3))
-    inside, clipped = np.zeros(shape, bool), np.zeros(shape)
+    means, spreads = np.zeros((*shape, 3)), np.zeros((*shape, 3))
+    unevenness, inside, clipped = np.zeros(shape), np.zeros(shape, bool), np.zeros(shape)
     for row, column in np.ndindex(shape):
         y, x = round((row + 0.5) * scale), round((column + 0.5) * scale)
         block = rectified[y - half : y + half, x - half : x + half]
@@ -304,7 +327,7 @@ def sample_cells(photo: np.ndarray, homography: np.ndarray, encoding: str = "lin
         unevenness[row, column] = _edge_creep(block, scale)
         clipped[row, column] = float((samples >= CLIP_LEVEL).any(axis=1).mean())
     allowed = _creep_allowed(means, spreads, inside, homography, encoding)
-    uneven: np.ndarray = np.asarray((unevenness > allowed).any(axis=2))
+    uneven: np.ndarray = np.asarray(unevenness > allowed)
     return Cells(homography, means, spreads, unevenness, uneven, inside, clipped)
 
 
@@ -315,39 +338,44 @@ def _creep_allowed(
     homography: np.ndarray,
     encoding: str,
 ) -> np.ndarray:
-    """The edge creep a sharp patch may show: a share of its level, the
-    noise of a difference of two medians over the photograph pixels the
-    core and the band cover (the photograph's noise being the typical
-    spread of the cells), and two code steps of an 8-bit file."""
+    """The edge creep a sharp patch may show in its brightness: a share of
+    its level, the noise of a difference of two medians over the
+    photograph pixels the core and the band cover (the photograph's noise
+    being the typical spread of the cells), and two code steps of an
+    8-bit file."""
     from calibration.photos import code_step
 
-    noise = np.median(spreads[inside], axis=0) if inside.any() else np.zeros(3)
+    noise = float(np.median(spreads[inside].mean(axis=1))) if inside.any() else 0.0
     pitch = _pixels_per_pitch_raw(homography)
     core_pixels = max(1.0, (0.2 * pitch) ** 2)
     band_pixels = max(1.0, (2 * HALF_SIDE * pitch) ** 2 - (0.28 * pitch) ** 2)
     difference = 1.25 * noise * np.sqrt(1 / core_pixels + 1 / band_pixels)
-    level = np.maximum(means, 0.0)
+    level = np.maximum(means.mean(axis=2), 0.0)
     result: np.ndarray = (
-        UNEVENNESS_LIMIT * level + NOISE_FACTOR * difference + 2 * code_step(level, encoding)
+        UNEVENNESS_LIMIT * level
+        + NOISE_FACTOR * difference
+        + CODE_STEPS * code_step(level, encoding)
     )
     return result
 
 
-def _edge_creep(block: np.ndarray, scale: int) -> np.ndarray:
-    """How far the outer band of a sampled square differs from its core
-    (per channel): blur brings the neighbours' colours in from the
-    patch's edges, more at the band than at the core; noise, a lighting
-    gradient or vignetting (symmetric about the middle) do not."""
+def _edge_creep(block: np.ndarray, scale: int) -> float:
+    """How far the brightness of a sampled square's outer band differs
+    from its core's: blur brings the neighbours in from the patch's
+    edges, more at the band than at the core; noise, a lighting gradient
+    or vignetting (symmetric about the middle) do not. Brightness, not
+    each channel: JPEG keeps it at full resolution, but colour at half, in
+    blocks that wander by several code steps near a saturated edge."""
     side = block.shape[0]
     middle = side / 2
     core = max(1, round(0.1 * scale))
     inner = max(core + 1, round(0.14 * scale))
     ys, xs = np.mgrid[0:side, 0:side]
     distance = np.maximum(np.abs(ys + 0.5 - middle), np.abs(xs + 0.5 - middle))
-    centre = np.median(block[distance <= core], axis=0)
-    band = np.median(block[distance > inner], axis=0)
-    result: np.ndarray = np.abs(band - centre)
-    return result
+    brightness = block.mean(axis=2)
+    centre = np.median(brightness[distance <= core])
+    band = np.median(brightness[distance > inner])
+    return float(abs(band - centre))
 
 
 def grid_homography(quads: np.ndarray) -> np.ndarray | None:
@@ -586,37 +614,152 @@ class Search:
     verdicts: list[tuple[Cells, Verdict]]
     believed: tuple[Cells, Verdict] | None
     ambiguous: bool
+    # How the believed chart lay on the proposal it was found on.
+    found_as: str = ""
+    # Placements believed on their proposal but not once settled (blurred,
+    # say): what speaks for the photograph when nothing else is believed.
+    unsettled: tuple[Verdict, ...] = ()
 
 
 def search(photo: np.ndarray, encoding: str = "linear") -> Search:
-    """Proposals from each colour proxy in turn, every placement on each
-    judged, until one placement alone is believed."""
+    """Proposals, from ``cv2.mcc`` on each colour proxy and then from
+    lattices of patch-like squares, every placement on each judged, until
+    one placement alone is believed."""
     verdicts: list[tuple[Cells, Verdict]] = []
+    unsettled: list[Verdict] = []
     seen: list[np.ndarray] = []
+    for homography in _proposed_grids(photo):
+        refined = refine_grid(photo, homography)
+        if refined is None or any(_same_cells(refined, h) for h in seen):
+            continue
+        seen.append(refined)
+        judged = _judge_all(photo, refined, encoding)
+        verdicts += judged
+        good = [v for v in judged if v[1].believed]
+        if len(good) > 1:
+            return Search(verdicts, None, True)
+        if not good:
+            continue
+        settled = _settle(photo, *good[0], encoding)
+        if settled is not None and settled[1].believed:
+            return Search(verdicts, settled, False, good[0][1].placement.describe())
+        unsettled.append(good[0][1] if settled is None else settled[1])
+        verdicts.append(settled or good[0])
+    return Search(verdicts, None, False, unsettled=tuple(unsettled))
+
+
+# A believed grid has settled when refining it again moves no patch by
+# more than this share of a pitch.
+SETTLED = 0.05
+
+
+def _settle(
+    photo: np.ndarray, cells: Cells, verdict: Verdict, encoding: str
+) -> tuple[Cells, Verdict] | None:
+    """The believed placement's grid refined on the chart's own patches,
+    labelled as the chart is, until it no longer moves, and judged again:
+    a proposal far off in scale or perspective can be believed with its
+    squares a fifth of a pitch off the patches' centres, which refining
+    it on the right labels corrects; and the chart's blur measured on its
+    settled edges. ``None`` when it does not settle."""
+    identity = placements()[0]
+    rows, columns = np.divmod(np.arange(PATCHES), COLUMNS)
+    grid = np.stack([columns, rows], axis=1).astype(float)
+    homography = _grid_in_chart_order(cells.homography, verdict.placement)
+    for _ in range(3):
+        refined = refine_grid(photo, homography)
+        if refined is None:
+            return None
+        moved = np.linalg.norm(_apply(refined, grid) - _apply(homography, grid), axis=1).max()
+        homography = refined
+        if moved < SETTLED * _pixels_per_pitch_raw(refined):
+            settled = sample_cells(photo, homography, encoding)
+            fit = fit_errors(settled.means[identity.rows, identity.columns])
+            blur, bleeding = measure_blur(photo, homography)
+            again = replace(judge(settled, identity, fit), blur=blur, bleeding=bleeding)
+            return settled, again
+    return None
+
+
+def measure_blur(photo: np.ndarray, homography: np.ndarray) -> tuple[float, float]:
+    """The chart's blur from its patches' edges (a chart grid in its own
+    order): across each side of each patch, the brightness profile from
+    the patch's middle to the middle of the gap; the edge where it falls
+    fastest, and its width (the fall over the steepest slope: sigma times
+    the root of two pi for a blurred step). Returns the median sigma in
+    pitches and the share of the neighbour it mixes into the edge of the
+    sampled square, from the median distance of the edges beyond it."""
+    from statistics import NormalDist
+
+    scale = _pixels_per_pitch(homography)
+    rectified, _ = _rectify(np.asarray(photo, dtype=np.float32), homography, scale)
+    brightness = rectified.mean(axis=2)
+    rows, columns = np.divmod(np.arange(PATCHES), COLUMNS)
+    sigmas, edges = [], []
+    reach, across = round(0.5 * scale), max(1, round(0.15 * scale))
+    for row, column in zip(rows + 1, columns + 1, strict=True):
+        y, x = round((row + 0.5) * scale), round((column + 0.5) * scale)
+        window = brightness[y - reach : y + reach + 1, x - reach : x + reach + 1]
+        if window.shape != (2 * reach + 1, 2 * reach + 1):
+            continue
+        middle = window[reach - across : reach + across + 1]
+        centre = window[:, reach - across : reach + across + 1]
+        for profile in (
+            middle[:, reach:].mean(axis=0),
+            middle[:, reach::-1].mean(axis=0),
+            centre[reach:].mean(axis=1),
+            centre[reach::-1].mean(axis=1),
+        ):
+            found = _edge(profile)
+            if found is not None:
+                edges.append(found[0] / scale)
+                sigmas.append(found[1] / scale)
+    if len(sigmas) < 8:
+        # A chart with no edges to tell from its gaps is too blurred to read.
+        return float("nan"), 1.0
+    sigma, edge = float(np.median(sigmas)), float(np.median(edges))
+    bleeding = 1 - NormalDist().cdf((edge - HALF_SIDE) / max(sigma, 1e-6))
+    return sigma, bleeding
+
+
+def _edge(profile: np.ndarray) -> tuple[float, float] | None:
+    """Where a profile from a patch's middle outward falls (or rises)
+    fastest, and the blur sigma its width says, in rectified pixels;
+    ``None`` when the patch hardly differs from the gap."""
+    step = float(profile[0] - profile[-1])
+    if abs(step) < 0.1 * max(float(np.abs(profile).max()), 1e-6):
+        return None
+    slope = -np.diff(profile) * np.sign(step)
+    steepest = int(np.argmax(slope))
+    if slope[steepest] <= 0:
+        return None
+    width = float(np.clip(slope, 0, None).sum() / slope[steepest])
+    return steepest + 1.0, width / np.sqrt(2 * np.pi)
+
+
+def _proposed_grids(photo: np.ndarray) -> Iterator[np.ndarray]:
+    """Grid homographies, the likeliest first: mcc's (on the photograph
+    as it is, then brightened), then the lattices' (only if mcc's fail:
+    they take longer)."""
+    from calibration import lattice
+
     for proxy in colour_proxies(photo):
         for quads in proposals(proxy):
             homography = grid_homography(quads)
             if homography is not None:
-                homography = refine_grid(photo, homography)
-            if homography is None or any(_same_grid(homography, h) for h in seen):
-                continue
-            seen.append(homography)
-            judged = _judge_all(photo, homography, encoding)
-            verdicts += judged
-            good = [v for v in judged if v[1].believed]
-            if len(good) == 1:
-                return Search(verdicts, good[0], False)
-            if len(good) > 1:
-                return Search(verdicts, None, True)
-    return Search(verdicts, None, False)
+                yield homography
+    for proxy in colour_proxies(photo):
+        yield from lattice.proposals(proxy)
 
 
-def _same_grid(a: np.ndarray, b: np.ndarray) -> bool:
-    points = np.array([[0, 0], [5, 0], [0, 3], [5, 3]], float)
-    return bool(
-        np.linalg.norm(_apply(a, points) - _apply(b, points), axis=1).max()
-        < 0.1 * _pixels_per_pitch_raw(a)
-    )
+def _same_cells(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two grids put their 24 patches on the same places in the
+    photograph, in whatever order (a grid turned half round, say)."""
+    rows, columns = np.divmod(np.arange(PATCHES), COLUMNS)
+    grid = np.stack([columns, rows], axis=1).astype(float)
+    here, there = _apply(a, grid), _apply(b, grid)
+    distance = np.linalg.norm(here[:, None] - there[None], axis=2).min(axis=1)
+    return bool((distance < 0.1 * _pixels_per_pitch_raw(a)).all())
 
 
 def _judge_all(
@@ -669,7 +812,7 @@ def find_chart(
         _grid_in_chart_order(cells.homography, placement),
         verdict.fit_mean,
         verdict.fit_max,
-        placement.describe(),
+        found.found_as,
     )
 
 
@@ -693,6 +836,9 @@ def _reason(found: Search) -> str:
         )
     if not found.verdicts:
         return "no ColorChecker found (is the whole chart in the picture, sharp and lit?)"
+    # A chart believed but for what settling found (blur) says so.
+    if found.unsettled:
+        return "the ColorChecker found fails verification: " + found.unsettled[0].failure()
     # The detector's own placement speaks first: if it runs off the
     # frame, the chart does.
     first = found.verdicts[0][1]

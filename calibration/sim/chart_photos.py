@@ -448,7 +448,7 @@ def chart_photo(
     # Heavy blur: a good share of a patch pitch, so that neighbours bleed
     # into every patch's middle.
     pitch = pitch_big / SUPERSAMPLE
-    blur = rng.uniform(0.25, 0.5) * pitch if kind == "heavy-blur" else rng.uniform(0.3, 1.6)
+    blur = rng.uniform(0.15, 0.4) * pitch if kind == "heavy-blur" else rng.uniform(0.3, 1.6)
     canvas = cv2.GaussianBlur(canvas, (0, 0), blur * SUPERSAMPLE)
     linear = cv2.resize(canvas, (width, height), interpolation=cv2.INTER_AREA)
     # Exposure: the white patch well below clipping, as a careful shot is.
