@@ -198,22 +198,23 @@ def _render_all(scenes: list[Path], scheduler: str | None) -> list[Any]:
 
 def _check_roll_length(journal: Any, film: Any, scenes: list[Path], frames: int) -> None:
     """Refuses, before anything is rendered, more pictures than the roll
-    can hold: a new roll's length, or what a resumed roll has left."""
+    can hold: a new roll's length, or what a resumed roll has left. Counted
+    without listing the pictures, so that any --frames is answered at once."""
     pictures = len(scenes) * frames
-    done = journal.done_pictures()
-    missing = [picture for picture in range(pictures) if picture not in done]
+    done = {picture for picture in journal.done_pictures() if 0 <= picture < pictures}
+    missing = pictures - len(done)
     left = journal.frames_left()
-    if left is None and len(missing) > film.frames:
+    if left is None and missing > film.frames:
         raise PortrayError(
             f"{pictures} pictures ({len(scenes)} scene(s) x --frames {frames}) do not fit on "
             f"one roll: {film.name} has {film.frames} frames; shoot at most {film.frames} "
             "pictures into this roll folder and the rest into another"
         )
-    if left is not None and len(missing) > left:
+    if left is not None and missing > left:
         raise PortrayError(
             f"{journal.path.parent}: the roll has {left} frame(s) left for "
-            f"{len(missing)} picture(s) still to shoot: load a new roll of film and shoot "
-            f"{_scenes_of(missing, scenes, pictures)} into a new roll folder"
+            f"{missing} picture(s) still to shoot: load a new roll of film and shoot "
+            f"{_scenes_not_done(done, scenes, frames)} into a new roll folder"
         )
 
 
@@ -224,6 +225,17 @@ def _scenes_of(missing: list[int], scenes: list[Path], pictures: int) -> str:
     for picture in missing:
         scene = scenes[picture // frames]
         counts[scene] = counts.get(scene, 0) + 1
+    return ", ".join(f"{scene} (--frames {count})" for scene, count in counts.items())
+
+
+def _scenes_not_done(done: set[int], scenes: list[Path], frames: int) -> str:
+    """As :func:`_scenes_of` for the pictures not ``done``, counted without
+    listing them."""
+    counts: dict[Path, int] = {}
+    for index, scene in enumerate(scenes):
+        shot = sum(1 for picture in done if picture // frames == index)
+        if frames - shot:
+            counts[scene] = counts.get(scene, 0) + frames - shot
     return ", ".join(f"{scene} (--frames {count})" for scene, count in counts.items())
 
 

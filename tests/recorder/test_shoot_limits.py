@@ -81,6 +81,8 @@ def _bad_inputs(folder: Path) -> list[tuple[list[str], str]]:
         ([*real, *fb8, "--framebuffer-port", "/dev/null", "--framebuffer-usb", "1:2"], "a Comtal"),
         ([*shoot, "--frames", "100000"], "100000 pictures (1 scene(s) x --frames 100000) do not"),
         ([*shoot, "--frames", "37"], "Kodachrome 25 (35 mm slide) has 36 frames"),
+        # Counted, not listed: a 20-digit count is answered at once.
+        ([*shoot, "--frames", "9" * 20], f"{'9' * 20} pictures (1 scene(s) x --frames"),
         (["shoot", SCENE, *shoot[1:], "--frames", "19"], "38 pictures (2 scene(s) x --frames 19)"),
         ([*shoot, "--sim-speed", "0"], "--sim-speed must be positive"),
         ([*shoot, "--resume"], "no shoot here to resume"),
