@@ -98,7 +98,7 @@ def test_every_bad_shoot_input_is_one_error_line(tmp_path: Path, cli: Cli) -> No
         # Refused before the render, or straight after it: never hours of work.
         assert time.monotonic() - started < 60, arguments
     assert not (tmp_path / "roll" / "journal.jsonl").exists()
-    assert len(cases) == 18
+    assert len(cases) == 19
 
 
 @pytest.fixture(scope="module")
