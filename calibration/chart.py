@@ -1,25 +1,31 @@
 """Finding a ColorChecker Classic in a photograph, and believing it only
-once it is verified.
+once it is verified (docs/calibration.md).
 
-OpenCV's ``cv2.mcc`` proposes where the chart is: it is given the
-photograph in colour (its orientation comes from the patches' colours; on
-a grey copy a chart can come out one patch off or turned). A proposal is
-only a grid: the 24 patch centres give a homography from the chart's own
-grid (one unit per patch pitch) to the photograph, and every placement of
-the chart on that grid near the proposal is tried: as proposed, turned
-180 degrees, mirrored either way, each also shifted by a patch in any
-direction. A placement is believed only when
+Proposals come from OpenCV's ``cv2.mcc``, given the photograph in colour
+(it takes a chart's orientation from the patches' colours; on a grey copy
+a chart can come out one patch off or turned), and, when none of mcc's
+is believed, from lattices of patch-like squares
+(:mod:`calibration.lattice`). A proposal is only a grid: a homography
+from the chart's own grid (one unit per patch pitch) to the photograph,
+refined on the patches' own centroids. On it the chart is laid every way
+it could lie: as proposed, turned 180 degrees, mirrored either way, each
+also shifted by a patch in any direction. A placement is believed only
+when
 
-* every sampled square lies inside the photograph and is uniform (a
-  square straddling an edge, a blurred chart, glare, are not),
-* the 24 colours are those of the chart under one 3 x 3 camera matrix
-  (a least-squares fit from the measured camera RGB to the chart's
-  published XYZ leaves small CIEDE2000 residuals; a shifted or turned
-  placement leaves large ones),
-* the grey row (patches 19-24) falls in luminance, white to black,
+* every patch lies inside the photograph, none is clipped, and every
+  sampled square is uniform (one straddling an edge, glare, blur are not),
+* the 24 colours are the chart's under one 3 x 3 camera matrix (a
+  least-squares fit from the measured camera RGB to the chart's published
+  XYZ leaves small CIEDE2000 residuals; a shifted or turned placement
+  leaves large ones),
+* the grey row (patches 19-24) falls from white to black,
+* no other placement on its proposal is believed too, and, its grid
+  settled on the chart's own labels, it is judged so again and its blur,
+  measured on the patches' edges, mixes little of the neighbours into
+  the squares read.
 
-and no other placement is believed too. Otherwise the photograph is
-refused, with the reason and, on request, a picture of the squares tried.
+Otherwise the photograph is refused, with the reason and, on request, a
+picture of the squares tried.
 """
 
 from __future__ import annotations
@@ -132,11 +138,14 @@ class Verdict:
     # edges of the sampled squares.
     blur: float = 0.0
     bleeding: float = 0.0
+    # Whether refining its grid on the chart's own patches converged.
+    located: bool = True
 
     @property
     def believed(self) -> bool:
         return (
             self.inside
+            and self.located
             and self.bleeding <= BLEEDING_LIMIT
             and not self.clipped
             and not self.uneven
@@ -148,6 +157,11 @@ class Verdict:
     def failure(self) -> str:
         if not self.inside:
             return "part of the chart lies outside the photograph; photograph all of it"
+        if not self.located:
+            return (
+                "its patches cannot be located to a twentieth of a pitch (out of focus, or "
+                "the chart bent?); photograph it again, sharp and flat"
+            )
         if self.bleeding > BLEEDING_LIMIT and not np.isfinite(self.blur):
             return (
                 "its patches' edges cannot be told from the gaps between them (out of focus?); "
@@ -267,12 +281,10 @@ def judge(cells: Cells, placement: Placement, fit: np.ndarray) -> Verdict:
 
 
 def _pixels_per_pitch(homography: np.ndarray) -> int:
-    corners = _apply(homography, np.array([[0, 0], [COLUMNS - 1, 0], [0, ROWS - 1]], float))
-    pitch = min(
-        np.linalg.norm(corners[1] - corners[0]) / (COLUMNS - 1),
-        np.linalg.norm(corners[2] - corners[0]) / (ROWS - 1),
-    )
-    return int(np.clip(round(pitch), 20, 60))
+    """The rectified pictures' scale: the chart's pitch in the photograph,
+    but at least 20 pixels (a small chart's squares need samples) and at
+    most 60 (a large one's need no more)."""
+    return int(np.clip(round(_pixels_per_pitch_raw(homography)), 20, 60))
 
 
 def _apply(homography: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -487,6 +499,8 @@ def _robust_homography(grid: np.ndarray, located: np.ndarray, pitch: float) -> n
 
 
 def _pixels_per_pitch_raw(homography: np.ndarray) -> float:
+    """The chart's pitch in photograph pixels, at its smallest along the
+    first row and column."""
     corners = _apply(homography, np.array([[0, 0], [COLUMNS - 1, 0], [0, ROWS - 1]], float))
     return float(
         min(
@@ -643,8 +657,10 @@ def search(photo: np.ndarray, encoding: str = "linear") -> Search:
         settled = _settle(photo, *good[0], encoding)
         if settled is not None and settled[1].believed:
             return Search(verdicts, settled, False, good[0][1].placement.describe())
-        unsettled.append(good[0][1] if settled is None else settled[1])
-        verdicts.append(settled or good[0])
+        if settled is None:
+            settled = (good[0][0], replace(good[0][1], located=False))
+        unsettled.append(settled[1])
+        verdicts.append(settled)
     return Search(verdicts, None, False, unsettled=tuple(unsettled))
 
 

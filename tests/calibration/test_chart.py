@@ -152,4 +152,4 @@ def test_synthetic_photographs_are_registered_right_or_refused() -> None:
     assert not wrong, f"registered wrong: {wrong}"
     assert not accepted_bad, f"accepted though it must be refused: {accepted_bad}"
     # The goal is all; this guards against the finder getting worse.
-    assert found >= 0.7 * should, f"found {found} of {should}"
+    assert found >= 0.85 * should, f"found {found} of {should}"
