@@ -91,21 +91,32 @@ def test_the_colour_check_rejects_every_wrong_order_and_placement() -> None:
     assert not wrong.any(), f"{wrong.sum()} of {len(shifted)} shifted or turned placements believed"
 
 
-def test_a_chart_beside_a_white_page_is_not_overexposed() -> None:
-    photo = chart_photo(98, "white-page")
-    found = _find(photo)
-    assert found is not None and _registered_right(found, photo)
-    image = _decode(photo)
-    # Most of the frame is at white, as a page beside the chart is.
-    assert (image.max(axis=2) >= 0.995).mean() > 0.2
+EXPOSURE_CASES = 4
 
 
-def test_a_clipped_chart_is_overexposed() -> None:
-    image = np.clip(_decode(chart_photo(21, "plain")) * 2.5, 0, 1)
-    with pytest.raises(
-        chart.ChartError, match=r"over\.jpg: ColorChecker patch\(es\) .*19.* clipped"
-    ):
-        chart.find_chart(image, "over.jpg", "srgb")
+def test_charts_beside_a_white_page_are_not_overexposed() -> None:
+    """Seeded photographs with a page (or a screen) beside the chart
+    clipped over a fifth of the frame or more: each chart measured."""
+    cases = 0
+    for seed in range(3000, 3100):
+        photo = chart_photo(seed, ("white-page", "screen")[seed % 2], frame=(1200, 900))
+        image = _decode(photo)
+        if (image.max(axis=2) >= 0.995).mean() < 0.2:
+            continue  # the page not bright enough to clip: not this case
+        found = _find(photo)
+        assert found is not None and _registered_right(found, photo), photo.describe()
+        cases += 1
+        if cases == EXPOSURE_CASES:
+            return
+    pytest.fail(f"only {cases} photographs with a fifth of the frame clipped")
+
+
+def test_clipped_charts_are_overexposed() -> None:
+    for seed in range(EXPOSURE_CASES):
+        photo = chart_photo(4000 + seed, KINDS[seed], frame=(1200, 900))
+        image = np.clip(_decode(photo) * 3.0, 0, 1)
+        with pytest.raises(chart.ChartError, match=r"over\.jpg: .*clipped at the white level"):
+            chart.find_chart(image, "over.jpg", "srgb")
 
 
 def _decode(photo: ChartPhoto) -> np.ndarray:
