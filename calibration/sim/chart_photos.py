@@ -49,7 +49,8 @@ class ChartPhoto:
     """An encoded photograph and its truth: each patch's centre in chart
     order (dark skin first) in photograph pixels, and the patch pitch
     there (the distance between neighbouring patch centres, at its
-    smallest)."""
+    smallest); ``must_refuse`` when a patch centre lies outside the frame
+    or the chart is far out of focus, so that no reading may be accepted."""
 
     data: bytes
     suffix: str
