@@ -75,15 +75,13 @@ def _damaged(path: Path, why: str) -> DamagedPhotoError:
 
 def read_strictly(path: Path) -> tuple[np.ndarray, str]:
     """Pixels ``(h, w, channels)`` float32 (integer types scaled to [0, 1])
-    and the file's pixel type, through OpenImageIO, refusing the file on
-    any error or warning the decoder reports. libjpeg only warns of a
-    JPEG cut short ("Premature end of JPEG file") and fills the rest with
-    grey; OpenImageIO passes the warning on through ``geterror`` after the
-    read, not as a failure. A JPEG's markers are also walked, because
+    and the file's pixel type, through the strict reader every command
+    uses (:func:`portray.imageio.read_image_and_format`, which refuses any
+    error or warning of the decoder). A JPEG's markers are also walked, because
     libjpeg stops reading at the last scan and leaves damage after it
     unreported; a PNG's chunks are checked likewise (libpng would print
     its complaint to the terminal besides)."""
-    from portray.imageio import _oiio
+    from portray.imageio import ImageReadError, read_image_and_format
 
     if not path.is_file():
         raise MeasurementError(f"{path}: no such photograph")
@@ -94,26 +92,11 @@ def read_strictly(path: Path) -> tuple[np.ndarray, str]:
         problem = check(path.read_bytes())
         if problem:
             raise _damaged(path, problem)
-    oiio = _oiio()
-    image = oiio.ImageInput.open(str(path))
-    if image is None:
-        raise _damaged(path, _first_line(oiio.geterror()) or "unreadable")
     try:
-        spec = image.spec()
-        pixels = image.read_image("float")
-        error = image.geterror()
-        pixel_type = str(spec.format)
-        shape = (spec.height, spec.width, spec.nchannels)
-    finally:
-        image.close()
-    error = error or oiio.geterror()
-    if pixels is None or error:
-        raise _damaged(path, _first_line(error) or "unreadable pixels")
-    return np.asarray(pixels, dtype=np.float32).reshape(shape), pixel_type
-
-
-def _first_line(message: str) -> str:
-    return message.strip().splitlines()[0] if message and message.strip() else ""
+        pixels, _, pixel_type = read_image_and_format(path)
+    except ImageReadError as error:
+        raise _damaged(path, error.problem) from None
+    return pixels, pixel_type
 
 
 # Markers with no length field: start and end of image, the restart

@@ -34,6 +34,16 @@ _TYPE_NAMES = {
 }
 
 
+class ImageReadError(PortrayError):
+    """A picture the decoder could not read whole; ``problem`` is the
+    decoder's own word for it."""
+
+    def __init__(self, path: Path, problem: str) -> None:
+        super().__init__(f"{path}: cannot read the image: {problem}")
+        self.path = path
+        self.problem = problem
+
+
 def _oiio() -> Any:
     try:
         import OpenImageIO
@@ -233,8 +243,7 @@ def read_image_and_format(path: Path) -> tuple[np.ndarray, dict[str, Any], str]:
     if image is None or problem or pixels is None:
         # The first line says it; OpenImageIO's further lines repeat it.
         said = next((line.strip() for line in problem.splitlines() if line.strip()), "")
-        said = said or "unreadable pixels"
-        raise PortrayError(f"{path}: cannot read the image: {said}")
+        raise ImageReadError(path, said or "unreadable pixels")
     shaped = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
     return shaped, attributes, pixel_type
 
