@@ -13,8 +13,9 @@ from types import ModuleType
 import pytest
 
 TOOL = Path(__file__).resolve().parent.parent / "tools" / "cli_walk.py"
-# A seeded sample keeps CI's time in bounds; the tool runs all of them.
-SAMPLE = 160
+# A seeded sample keeps CI's time in bounds (one case of every option, the
+# rest at random); the tool runs all of them.
+SAMPLE = 240
 SEED = 18
 
 

@@ -9,8 +9,9 @@ death by a signal, no traceback, no "internal error", no hang, and at most
 one ``portray: error:`` line.
 
 ``python tools/cli_walk.py`` runs every case and prints the counts that
-bench/RESULTS.md records; ``--sample K --seed S`` runs K of them, chosen by
-the seed (the test suite's way), ``--jobs N`` runs N at a time.
+bench/RESULTS.md records; ``--sample K --seed S`` runs K of them, one of
+each option's and the rest chosen by the seed (the test suite's way),
+``--jobs N`` runs N at a time.
 """
 
 from __future__ import annotations
@@ -245,10 +246,21 @@ def _verdict(returncode: int, stderr: str) -> str:
     return "ok"
 
 
+def sampled(every: list[Case], count: int, chooser: random.Random) -> list[Case]:
+    """``count`` cases (at least one of each option's), chosen by ``chooser``:
+    every option is walked in every sampled run."""
+    by_option: dict[tuple[tuple[str, ...], str], list[Case]] = {}
+    for case in every:
+        by_option.setdefault((case.command, case.option), []).append(case)
+    chosen = [chooser.choice(options) for options in by_option.values()]
+    rest = [case for case in every if case not in chosen]
+    return chosen + chooser.sample(rest, max(0, min(count - len(chosen), len(rest))))
+
+
 def walk(sample: int | None, seed: int, jobs: int) -> list[Outcome]:
     chosen = cases()
     if sample is not None and sample < len(chosen):
-        chosen = random.Random(seed).sample(chosen, sample)
+        chosen = sampled(chosen, sample, random.Random(seed))
     with tempfile.TemporaryDirectory(prefix="cli-walk-fixtures-") as name:
         files = fixtures(Path(name))
         with ThreadPoolExecutor(max_workers=jobs) as pool:
