@@ -1,11 +1,36 @@
 """Type stub of the Rust extension module ``portray._core``."""
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, final
+
+__all__ = [
+    "BEAM_BUFFER_MOST_BEAMS",
+    "CSD_FORMAT_VERSION",
+    "LIGHT_BUFFER_MOST_LIGHTS",
+    "LIGHT_BUFFER_MOST_OBJECTS",
+    "LIGHT_BUFFER_RESOLUTION",
+    "MAX_BANDS",
+    "MAX_DEPTH",
+    "MAX_THREADS",
+    "SCAN_MOST_OBJECTS",
+    "SHORTCUTS",
+    "CompiledScene",
+    "__version__",
+    "compile_file",
+    "compile_text",
+    "device_codes",
+    "error_diffusion",
+    "nearest_entries",
+    "read_csd",
+    "render",
+    "rle_decode",
+    "rle_encode",
+]
 
 __version__: str
 CSD_FORMAT_VERSION: int
 
+@final
 class CompiledScene:
     """A compiled scene held in Rust."""
 
@@ -20,8 +45,8 @@ class CompiledScene:
     def transformed(
         self,
         scale: float = 1.0,
-        rotate: tuple[float, float, float] = (0.0, 0.0, 0.0),
-        translate: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        rotate: tuple[float, float, float] = ...,
+        translate: tuple[float, float, float] = ...,
     ) -> CompiledScene: ...
 
 def compile_file(path: str, display: str) -> CompiledScene: ...
