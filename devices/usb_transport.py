@@ -3,8 +3,10 @@ serial number), one interface claimed, bulk OUT and IN endpoints, control
 transfers and clearing a halted endpoint.
 
 The backend is libusb unless one is given (the simulated Comtal passes its
-own pyusb backend); a machine without libusb gets an actionable error when
-the device is opened, never at import.
+own pyusb backend): the copy that the ``libusb-package`` wheel ships, so that
+a fresh machine needs no system libusb, else the system's. A machine where
+neither loads gets an actionable error when the device is opened, never at
+import.
 """
 
 from __future__ import annotations
@@ -33,6 +35,20 @@ def parse_usb_id(text: str) -> tuple[int, int]:
             f"{text!r}: expected VENDOR:PRODUCT in hexadecimal, such as 1f1e:0120"
         ) from None
     return vendor, product
+
+
+def libusb_backend() -> Any:
+    """pyusb's libusb 1.0 backend on the library the ``libusb-package`` wheel
+    ships; ``None`` (pyusb then searches the system) where that package is
+    missing or its library does not load."""
+    try:
+        import libusb_package
+    except ImportError:
+        return None
+    try:
+        return libusb_package.get_libusb1_backend()
+    except (OSError, ValueError):
+        return None
 
 
 class UsbTransport(Transport):
@@ -91,12 +107,13 @@ class UsbTransport(Transport):
                 idVendor=self._vendor,
                 idProduct=self._product,
                 custom_match=wanted,
-                backend=self._backend,
+                backend=self._backend if self._backend is not None else libusb_backend(),
             )
         except usb.core.NoBackendError:
             raise BackendMissing(
-                f"{self.name}: no USB backend: install libusb (Debian/Ubuntu: apt install "
-                "libusb-1.0-0; macOS: brew install libusb) or use the simulated device"
+                f"{self.name}: no USB backend: pip install libusb-package (portray's own "
+                "dependency: reinstall portray), or install libusb (Debian/Ubuntu: apt install "
+                "libusb-1.0-0; macOS: brew install libusb), or use the simulated device"
             ) from None
         if device is None:
             raise Disconnected(f"{self.name}: no such device is connected")

@@ -60,6 +60,21 @@ def test_missing_libusb_is_an_actionable_error_at_open(monkeypatch: pytest.Monke
         UsbTransport(0x1F1E, 0x0120)
 
 
+def test_libusb_comes_with_portray() -> None:
+    """The libusb-package wheel's library loads, so pyusb searches the bus
+    on a machine without a system libusb: an absent device is 'not
+    connected', not a missing backend."""
+    import usb.core
+
+    from devices.usb_transport import libusb_backend
+
+    backend = libusb_backend()
+    assert backend is not None
+    assert usb.core.find(idVendor=0xFFFF, idProduct=0xFFFE, backend=backend) is None
+    with pytest.raises(Disconnected, match="no such device is connected"):
+        UsbTransport(0xFFFF, 0xFFFE)
+
+
 def test_usb_ids_and_absent_devices() -> None:
     assert parse_usb_id("1f1e:0120") == (0x1F1E, 0x0120)
     assert parse_usb_id("0x1F1E:0x0120") == (0x1F1E, 0x0120)
