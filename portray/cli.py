@@ -503,9 +503,8 @@ def _render_on_cluster(
 
     compiled = load_compiled(arguments.scene)
     with Cluster(arguments.scheduler) as cluster:
-        link = cluster.dashboard_link
-        if link and not arguments.quiet:
-            print(f"Dask dashboard: {link}", file=sys.stderr)
+        if not arguments.quiet:
+            print(cluster.describe(), file=sys.stderr)
         [result] = cluster.render([(compiled, settings)], progress=bar, unit=arguments.unit)
     return result
 

@@ -253,6 +253,31 @@ class Cluster:
     def workers(self) -> int:
         return len(self.client.scheduler_info().get("workers", {}))
 
+    def describe(self) -> str:
+        """One line for the user, as Dask users expect to see it: the
+        scheduler's address, its workers and their threads, the dashboard.
+
+        Examples
+        --------
+        >>> with Cluster("local:2") as cluster:  # doctest: +SKIP
+        ...     print(cluster.describe())
+        Dask scheduler tcp://127.0.0.1:40113 (local): 2 workers, 2 threads; dashboard ...
+        """
+        try:
+            info = self.client.scheduler_info()
+        except Exception:
+            info = {}
+        workers = info.get("workers", {})
+        threads = sum(int(worker.get("nthreads", 0)) for worker in workers.values())
+        address = info.get("address") or self.scheduler
+        where = f"{address} (local)" if self._local is not None else str(address)
+        link = self.dashboard_link
+        dashboard = f"dashboard {link}" if link else "no dashboard (pip install bokeh for one)"
+        return (
+            f"Dask scheduler {where}: {_count(len(workers), 'worker')}, "
+            f"{_count(threads, 'thread')}; {dashboard}"
+        )
+
     def close(self) -> None:
         client = getattr(self, "client", None)
         if client is not None:
@@ -346,6 +371,10 @@ class Cluster:
             RenderResult(image, SpectralBands(settings.bands).white_xyz, count, settings, seconds)
             for image, count, (_, settings) in zip(images, counters, frames, strict=True)
         ]
+
+
+def _count(number: int, noun: str) -> str:
+    return f"{number} {noun}" + ("" if number == 1 else "s")
 
 
 def _connect_timeout() -> float:

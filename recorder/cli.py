@@ -107,7 +107,7 @@ def run_shoot(arguments: argparse.Namespace) -> int:
     _check_roll_length(journal, film, scenes, arguments.frames)
     profile = load_profile(arguments.profile or "film-recorder")
     # Every picture is rendered before anything is exposed.
-    results = _render_all(scenes, arguments.scheduler)
+    results = _render_all(scenes, arguments.scheduler, quiet=arguments.quiet)
     # The roll folder appears only once there is a picture to shoot.
     make_roll_folder(roll)
     _log_to(roll / "shoot.log")
@@ -163,7 +163,7 @@ def run_shoot(arguments: argparse.Namespace) -> int:
     return 0
 
 
-def _render_all(scenes: list[Path], scheduler: str | None) -> list[Any]:
+def _render_all(scenes: list[Path], scheduler: str | None, quiet: bool = False) -> list[Any]:
     """Every scene at the frame buffer's 512 x 512, in process or on a Dask
     cluster; nothing is returned unless every render is complete."""
     from portray.progress import ProgressBar
@@ -188,9 +188,8 @@ def _render_all(scenes: list[Path], scheduler: str | None) -> list[Any]:
         from portray.distributed import Cluster
 
         with Cluster(scheduler) as cluster:
-            link = cluster.dashboard_link
-            if link and bar.enabled:
-                print(f"Dask dashboard: {link}", file=sys.stderr)
+            if not quiet:
+                print(cluster.describe(), file=sys.stderr)
             return cluster.render([(scene, settings) for scene in compiled], progress=bar)
     finally:
         bar.close()

@@ -5,6 +5,7 @@ that is not there or goes away."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -164,8 +165,29 @@ def test_the_command_line_renders_on_a_local_cluster(tmp_path: Path, cli: Cli) -
             "render", str(SCENES / "glass8.scn"), "-o", str(output), "--size", "200x150", *extra
         )
         assert result.returncode == 0, result.stderr
-        assert result.stderr == ""
+        # On a cluster, one line says which and how big; in process, nothing.
+        said = result.stderr.splitlines()
+        if extra:
+            assert len(said) == 1, said
+            assert re.fullmatch(
+                r"Dask scheduler tcp://\S+ \(local\): 2 workers, 2 threads; .*dashboard.*",
+                said[0],
+            ), said
+        else:
+            assert said == []
     assert np.array_equal(read_image(here)[0], read_image(there)[0])
+    quiet = cli(
+        "render",
+        str(SCENES / "glass8.scn"),
+        "-o",
+        str(there),
+        "--size",
+        "8x8",
+        "-q",
+        "--scheduler",
+        "local:1",
+    )
+    assert quiet.returncode == 0 and quiet.stderr == "", quiet.stderr
 
 
 def test_an_unreachable_scheduler_is_a_clear_error(
