@@ -15,7 +15,7 @@ from pathlib import Path
 from portray import _core
 from portray.atomic import write_text_atomically
 from portray.errors import PortrayError
-from portray.scene.loader import compiled_from_file
+from portray.scene.loader import checked_scene_path, compiled_from_file
 
 CSD_MAGIC = "portray-csd"
 
@@ -103,25 +103,6 @@ def compile_scene(
     text = compiled.to_csd(os.fspath(target.parent))
     write_text_atomically(target, text)
     return CompileResult(csd, compiled=True, reason=reason, scene=compiled)
-
-
-def checked_scene_path(path: str | os.PathLike[str]) -> Path:
-    """The scene path, or a clear error if it cannot be one."""
-    text = os.fspath(path)
-    try:
-        text.encode("utf-8")
-    except UnicodeEncodeError:
-        raise PortrayError(f"{text!r}: the file name is not valid UTF-8; rename the file") from None
-    scene = Path(text)
-    if text == "" or scene.name in ("", ".", ".."):
-        raise PortrayError(f"{text!r}: expected the name of a scene description file")
-    try:
-        scene.resolve(strict=False)
-    except (OSError, RuntimeError) as error:
-        raise PortrayError(f"{scene}: cannot follow the path: {error}") from None
-    if scene.is_dir():
-        raise PortrayError(f"{scene}: cannot read the scene file: it is a directory")
-    return scene
 
 
 def _writable_csd_path(csd: Path, scene: Path) -> Path:

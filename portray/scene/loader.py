@@ -13,10 +13,27 @@ if TYPE_CHECKING:
     from portray.scene.model import Scene
 
 
+def checked_scene_path(path: str | os.PathLike[str]) -> Path:
+    """The scene path, or a clear error if it cannot be one."""
+    text = os.fspath(path)
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        raise PortrayError(f"{text!r}: the file name is not valid UTF-8; rename the file") from None
+    scene = Path(text)
+    if text == "" or scene.name in ("", ".", ".."):
+        raise PortrayError(f"{text!r}: expected the name of a scene description file")
+    try:
+        scene.resolve(strict=False)
+    except (OSError, RuntimeError) as error:
+        raise PortrayError(f"{scene}: cannot follow the path: {error}") from None
+    if scene.is_dir():
+        raise PortrayError(f"{scene}: cannot read the scene file: it is a directory")
+    return scene
+
+
 def compiled_from_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
     """Compiles a ``.scn`` file in the core, keeping the result in Rust."""
-    from portray.compiler import checked_scene_path
-
     scene = checked_scene_path(path)
     return _core.compile_file(os.fspath(scene), os.fspath(scene))
 
