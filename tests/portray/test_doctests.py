@@ -6,7 +6,9 @@ from __future__ import annotations
 import doctest
 import importlib
 import pkgutil
+from typing import Any
 
+import numpy as np
 import pytest
 
 PACKAGES = ["portray", "devices", "recorder", "calibration"]
@@ -26,18 +28,35 @@ def _modules() -> list[str]:
 MODULES = _modules()
 
 
+def _numpy_printing() -> Any:
+    """numpy's default printing, whatever an earlier import left it as
+    (colour-science sets a sign column)."""
+    return np.printoptions(
+        precision=8,
+        threshold=1000,
+        edgeitems=3,
+        linewidth=75,
+        suppress=False,
+        sign="-",
+        floatmode="maxprec",
+        legacy=False,
+    )
+
+
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name: str) -> None:
     module = importlib.import_module(name)
     # A failing example is printed in full; pytest shows it with the failure.
-    failures, _ = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+    with _numpy_printing():
+        failures, _ = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert failures == 0
 
 
 def test_the_packages_have_examples() -> None:
-    attempted = sum(
-        doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)[1]
-        for name in MODULES
-    )
+    with _numpy_printing():
+        attempted = sum(
+            doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)[1]
+            for name in MODULES
+        )
     # The count today is 35: a module that lost its examples would show here.
     assert attempted >= 30
