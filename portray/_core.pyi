@@ -12,6 +12,7 @@ __all__ = [
     "MAX_BANDS",
     "MAX_DEPTH",
     "MAX_THREADS",
+    "MIRROR_ROUGHNESS",
     "SCAN_MOST_OBJECTS",
     "SHORTCUTS",
     "CompiledScene",
@@ -54,6 +55,7 @@ def compile_text(text: str, display: str, directory: str) -> CompiledScene: ...
 def read_csd(text: str, display: str, directory: str | None = None) -> CompiledScene: ...
 
 MAX_BANDS: int
+MIRROR_ROUGHNESS: float
 SHORTCUTS: list[str]
 SCAN_MOST_OBJECTS: int
 BEAM_BUFFER_MOST_BEAMS: int

@@ -34,7 +34,7 @@ from portray.display import (
     xyz_to_device_codes,
     xyz_to_device_linear,
 )
-from portray.display.colorimetry import bradford_adaptation, rgb_to_xyz_matrix
+from portray.display.colorimetry import bradford_adaptation
 from portray.errors import PortrayError
 from portray.imageio import XYZ_CHROMATICITIES, read_image_and_format, write_image, write_xyz_exr
 from portray.libimg import (
@@ -82,7 +82,7 @@ class Picture:
             )[0]
             return (xyz - black) / (1.0 - black[1]), self.profile.white_xyz
         linear = device_codes_to_linear(self.codes, self.profile, self.bits)
-        return linear @ rgb_to_xyz_matrix(self.profile).T, self.profile.white_xyz
+        return linear @ self.profile.rgb_to_xyz_matrix().T, self.profile.white_xyz
 
 
 def is_libimg_name(path: Path) -> bool:
@@ -116,7 +116,7 @@ def read_picture(path: Path, source_display: DeviceProfile) -> Picture:
                 xyz=pixels.astype(float), white=EQUAL_ENERGY_WHITE, attributes=attributes
             )
         profile = _linear_profile(chromaticities, str(path))
-        xyz = pixels.astype(float) @ rgb_to_xyz_matrix(profile).T
+        xyz = pixels.astype(float) @ profile.rgb_to_xyz_matrix().T
         return Picture(xyz=xyz, white=profile.white_xyz, attributes=attributes)
     bits = 16 if format_name in ("uint16", "int16") else 8
     scale = (1 << bits) - 1
@@ -140,7 +140,7 @@ def _linear_profile(chromaticities: tuple[float, ...], where: str) -> DeviceProf
             white=(values[6], values[7]),
             transfers=(transfer, transfer, transfer),
         )
-        rgb_to_xyz_matrix(profile)
+        profile.rgb_to_xyz_matrix()
     except (np.linalg.LinAlgError, ZeroDivisionError):
         raise PortrayError(
             f"{where}: its chromaticities attribute is not a usable RGB space"

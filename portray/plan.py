@@ -36,7 +36,8 @@ from portray.rendering import RenderSettings, all_grey, planned_bands
 from portray.spectral import BandLayout, SampleLayout
 from portray.spectral_bound import BOUND_DEPTH, FEWER_SAMPLES_BOUND
 
-MIRROR_ROUGHNESS = 0.05  # `smoothest`: the only smoothness that mirrors (conventions)
+# `smoothest`: the only smoothness that mirrors (conventions); the core's.
+MIRROR_ROUGHNESS = _core.MIRROR_ROUGHNESS
 SINGLE_BAND_BOUND = 0.01
 """What the single band may change, in ΔE00: nothing but float rounding and
 the sample rule's own white (its X and Z sums are fitted, not integrated)."""

@@ -10,12 +10,9 @@ time; the tests check them against colour-science.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from portray.display.profile import DeviceProfile
 
 BRADFORD = np.array(
     [
@@ -32,16 +29,17 @@ def xy_to_xyz(xy: tuple[float, float] | np.ndarray) -> np.ndarray:
     return np.array([x / y, 1.0, (1.0 - x - y) / y])
 
 
-def rgb_to_xyz_matrix(profile: DeviceProfile) -> np.ndarray:
-    """The matrix from the device's linear RGB to XYZ: each primary at the
-    strength that makes RGB = (1, 1, 1) the device white with Y = 1.
+def rgb_to_xyz_matrix(
+    primaries: Sequence[tuple[float, float]], white: tuple[float, float]
+) -> np.ndarray:
+    """The matrix from a device's linear RGB to XYZ, for its ``primaries``'
+    chromaticities (red, green, blue) and its ``white``'s: each primary at
+    the strength that makes RGB = (1, 1, 1) the white with Y = 1.
 
     Raises ``numpy.linalg.LinAlgError`` for collinear primaries.
     """
-    columns = np.column_stack(
-        [np.array([x / y, 1.0, (1.0 - x - y) / y]) for x, y in profile.primaries]
-    )
-    strengths = np.linalg.solve(columns, xy_to_xyz(profile.white))
+    columns = np.column_stack([xy_to_xyz(primary) for primary in primaries])
+    strengths = np.linalg.solve(columns, xy_to_xyz(white))
     if np.any(strengths <= 0):
         raise np.linalg.LinAlgError("the white lies outside the primaries' triangle")
     matrix: np.ndarray = columns * strengths
@@ -57,11 +55,16 @@ def bradford_adaptation(source_white: np.ndarray, target_white: np.ndarray) -> n
     return matrix
 
 
-def xyz_to_device_matrix(profile: DeviceProfile, scene_white: np.ndarray) -> np.ndarray:
-    """From scene XYZ (white ``scene_white``, Y = 1) to the device's linear
-    RGB, adapting the scene white to the device white."""
-    adaptation = bradford_adaptation(scene_white, profile.white_xyz)
-    matrix: np.ndarray = np.linalg.inv(rgb_to_xyz_matrix(profile)) @ adaptation
+def xyz_to_device_matrix(
+    primaries: Sequence[tuple[float, float]],
+    white: tuple[float, float],
+    scene_white: np.ndarray,
+) -> np.ndarray:
+    """From scene XYZ (white ``scene_white``, Y = 1) to the linear RGB of a
+    device of ``primaries`` and ``white`` (chromaticities), adapting the
+    scene white to the device white."""
+    adaptation = bradford_adaptation(scene_white, xy_to_xyz(white))
+    matrix: np.ndarray = np.linalg.inv(rgb_to_xyz_matrix(primaries, white)) @ adaptation
     return matrix
 
 

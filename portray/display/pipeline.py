@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from portray.display.colorimetry import rgb_to_xyz_matrix, xyz_to_device_matrix
 from portray.display.gamut import map_gamut
 from portray.display.profile import DeviceProfile
 from portray.display.transfer import (
@@ -50,9 +49,9 @@ def xyz_to_device_linear(
     options: DisplayOptions = DisplayOptions(),
 ) -> np.ndarray:
     """Linear device RGB in [0, 1] of scene XYZ, gamut mapped."""
-    matrix = xyz_to_device_matrix(profile, scene_white)
+    matrix = profile.xyz_to_device_matrix(scene_white)
     rgb = apply_matrix(matrix, np.asarray(xyz, dtype=float))
-    weights = rgb_to_xyz_matrix(profile)[1]
+    weights = profile.rgb_to_xyz_matrix()[1]
     return map_gamut(rgb, weights, options.gamut, options.highlights)
 
 
@@ -126,12 +125,12 @@ def _direct_codes(
 
     check_methods(options.gamut, options.highlights)
     values = np.ascontiguousarray(xyz, dtype=np.float32 if xyz.dtype == np.float32 else float)
-    matrix = xyz_to_device_matrix(profile, scene_white)
+    matrix = profile.xyz_to_device_matrix(scene_white)
     codes = _core.device_codes(
         values.tobytes(),
         values.itemsize,
         [float(value) for value in matrix.ravel()],
-        [float(value) for value in rgb_to_xyz_matrix(profile)[1]],
+        [float(value) for value in profile.rgb_to_xyz_matrix()[1]],
         options.gamut,
         options.highlights,
         [code_thresholds(transfer, bits).tobytes() for transfer in profile.transfers],
@@ -159,7 +158,7 @@ def _table_codes(
     adapted = np.where(luminance > 1.0, adapted / np.maximum(luminance, 1e-12), adapted)
     wanted = black + (1.0 - black[1]) * np.maximum(adapted, 0.0)
     start = encode_channels(
-        np.clip(adapted @ np.linalg.inv(rgb_to_xyz_matrix(profile)).T, 0.0, 1.0), profile
+        np.clip(adapted @ np.linalg.inv(profile.rgb_to_xyz_matrix()).T, 0.0, 1.0), profile
     )
     return inverse(wanted, values, start)
 
@@ -189,11 +188,11 @@ def device_codes_to_xyz(
         light = device_codes_to_linear(codes, profile, bits)
         black = profile.black_level
         emitted = black + (1.0 - black) * light
-        xyz = emitted @ rgb_to_xyz_matrix(profile).T
+        xyz = emitted @ profile.rgb_to_xyz_matrix().T
     if scene_white is None:
         return np.asarray(xyz)
-    back = np.linalg.inv(xyz_to_device_matrix(profile, scene_white)) @ np.linalg.inv(
-        rgb_to_xyz_matrix(profile)
+    back = np.linalg.inv(profile.xyz_to_device_matrix(scene_white)) @ np.linalg.inv(
+        profile.rgb_to_xyz_matrix()
     )
     result: np.ndarray = xyz @ back.T
     return result

@@ -102,8 +102,23 @@ class DeviceProfile:
     @property
     def white_xyz(self) -> np.ndarray:
         """The device white as XYZ with Y = 1."""
-        x, y = self.white
-        return np.array([x / y, 1.0, (1.0 - x - y) / y])
+        from portray.display.colorimetry import xy_to_xyz
+
+        return xy_to_xyz(self.white)
+
+    def rgb_to_xyz_matrix(self) -> np.ndarray:
+        """The matrix from the device's linear RGB to XYZ
+        (:func:`portray.display.colorimetry.rgb_to_xyz_matrix`)."""
+        from portray.display.colorimetry import rgb_to_xyz_matrix
+
+        return rgb_to_xyz_matrix(self.primaries, self.white)
+
+    def xyz_to_device_matrix(self, scene_white: np.ndarray) -> np.ndarray:
+        """From scene XYZ of white ``scene_white`` to the device's linear RGB
+        (:func:`portray.display.colorimetry.xyz_to_device_matrix`)."""
+        from portray.display.colorimetry import xyz_to_device_matrix
+
+        return xyz_to_device_matrix(self.primaries, self.white, scene_white)
 
     def describe(self) -> str:
         """A one-line identification for image metadata."""
@@ -282,10 +297,8 @@ class _Reader:
             **self.table(document.get("table")),
             extra=self.calibration(document.get("calibration")),
         )
-        from portray.display.colorimetry import rgb_to_xyz_matrix
-
         try:
-            rgb_to_xyz_matrix(profile)
+            profile.rgb_to_xyz_matrix()
         except np.linalg.LinAlgError:
             raise self.fail("primaries", "the three primaries lie on one line") from None
         return profile

@@ -26,8 +26,6 @@ from portray.display import (
 )
 from portray.display.colorimetry import (
     bradford_adaptation,
-    rgb_to_xyz_matrix,
-    xyz_to_device_matrix,
 )
 from portray.display.gamut import desaturate_highlights, desaturate_into_triangle, map_gamut
 from portray.display.profile import Transfer
@@ -49,7 +47,7 @@ def test_the_three_profiles_ship() -> None:
 
 def test_srgb_matrix_is_colour_sciences() -> None:
     space = colour.RGB_COLOURSPACES["sRGB"]
-    ours = rgb_to_xyz_matrix(load_profile("srgb"))
+    ours = load_profile("srgb").rgb_to_xyz_matrix()
     derived = colour.normalised_primary_matrix(space.primaries, space.whitepoint)
     assert ours == pytest.approx(derived, abs=1e-12)
     # The standard's own matrix is this one rounded to four digits.
@@ -77,7 +75,7 @@ def test_xyz_to_srgb_matches_colour_science() -> None:
         chromatic_adaptation_transform="Bradford",
         apply_cctf_encoding=False,
     )
-    ours = xyz @ xyz_to_device_matrix(load_profile("srgb"), EQUAL_ENERGY_WHITE).T
+    ours = xyz @ load_profile("srgb").xyz_to_device_matrix(EQUAL_ENERGY_WHITE).T
     # colour-science uses the standard's four-digit matrix.
     assert ours == pytest.approx(theirs, abs=5e-4)
 
@@ -131,7 +129,7 @@ rgb_values = st.tuples(*[st.floats(-0.8, 1.6, allow_nan=False)] * 3)
 @given(rgb=rgb_values, name=st.sampled_from(PROFILES))
 def test_gamut_mapping_keeps_luminance_and_hue(rgb: tuple[float, float, float], name: str) -> None:
     profile = load_profile(name)
-    matrix = rgb_to_xyz_matrix(profile)
+    matrix = profile.rgb_to_xyz_matrix()
     weights = matrix[1]
     source = np.array(rgb)
     luminance = source @ weights
@@ -163,7 +161,7 @@ def test_gamut_mapping_keeps_luminance_and_hue(rgb: tuple[float, float, float], 
 @given(rgb=st.tuples(*[st.floats(0.0, 3.0, allow_nan=False)] * 3), name=st.sampled_from(PROFILES))
 def test_highlights_burn_toward_white(rgb: tuple[float, float, float], name: str) -> None:
     profile = load_profile(name)
-    weights = rgb_to_xyz_matrix(profile)[1]
+    weights = profile.rgb_to_xyz_matrix()[1]
     source = np.array(rgb)
     mapped = desaturate_highlights(source, weights)
     assert np.all(mapped <= 1.0) and np.all(mapped >= 0.0)
@@ -185,7 +183,7 @@ def test_highlights_burn_toward_white(rgb: tuple[float, float, float], name: str
 
 
 def test_clipping_options() -> None:
-    weights = rgb_to_xyz_matrix(load_profile("srgb"))[1]
+    weights = load_profile("srgb").rgb_to_xyz_matrix()[1]
     rgb = np.array([[1.5, 0.5, -0.2]])
     assert map_gamut(rgb, weights, "clip", "clip").tolist() == [[1.0, 0.5, 0.0]]
     scaled = map_gamut(rgb, weights, "clip", "scale")

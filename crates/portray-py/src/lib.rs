@@ -160,6 +160,10 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(images::nearest_entries, module)?)?;
     module.add_function(wrap_pyfunction!(images::error_diffusion, module)?)?;
     module.add("MAX_BANDS", portray_core::render::MAX_BANDS)?;
+    module.add(
+        "MIRROR_ROUGHNESS",
+        portray_core::scene::model::SMOOTHEST_ROUGHNESS,
+    )?;
     module.add("MAX_DEPTH", portray_core::render::MAX_DEPTH)?;
     module.add("MAX_THREADS", portray_core::render::MAX_THREADS)?;
     module.add("SHORTCUTS", portray_core::render::Shortcuts::NAMES.to_vec())?;

@@ -1,9 +1,7 @@
 //! Colour and surface words of the scene language and their numbers
 //! (report 5.1.3 and 5.2, with the conventions file).
 
-use super::model::Color;
-
-pub const SMOOTHEST_ROUGHNESS: f64 = 0.05;
+use super::model::{Color, SMOOTHEST_ROUGHNESS};
 
 /// Value names, evenly spaced from very dark 0.2 to very light 1.0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

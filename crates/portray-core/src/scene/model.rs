@@ -95,10 +95,15 @@ pub struct Material {
     pub transparency: Option<Transparency>,
 }
 
+/// The roughness of `smoothest`, the only smoothness whose surfaces mirror
+/// (the conventions file): a material property, which the scene
+/// language's surface words name.
+pub const SMOOTHEST_ROUGHNESS: f64 = 0.05;
+
 impl Material {
     /// Whether the surface also gets a traced mirror reflection (`smoothest`).
     pub fn is_mirror(&self) -> bool {
-        self.roughness <= crate::scene::color::SMOOTHEST_ROUGHNESS
+        self.roughness <= SMOOTHEST_ROUGHNESS
     }
 }
 

@@ -9,10 +9,7 @@ use super::ast::{
     Attribute, ColorSyntax, Instance, LightKindSyntax, LightSyntax, Number, PointSyntax, Solid,
     Span, Statement,
 };
-use super::color::{
-    diffuse_of_specular, hsv_to_rgb, roughness_of_word, specular_of_word, HueName,
-    SMOOTHEST_ROUGHNESS,
-};
+use super::color::{diffuse_of_specular, hsv_to_rgb, roughness_of_word, specular_of_word, HueName};
 use super::error::{SceneError, SourceLocation};
 use super::limits::{
     placement_problem, representable, representable_intensity, separated, short, INTENSITY_LIMIT,
@@ -20,7 +17,7 @@ use super::limits::{
 };
 use super::model::{
     Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
-    Scene, Shape, Transparency,
+    Scene, Shape, Transparency, SMOOTHEST_ROUGHNESS,
 };
 use super::parse::parse_statements;
 use super::source::{ReadProblem, SourceFile};
