@@ -56,7 +56,7 @@ TEXTS = [
 
 @dataclass(frozen=True)
 class Case:
-    """One invocation: ``words`` with ``{placeholders}`` filled by :func:`run_case`."""
+    """One invocation: ``words``, whose ``{scene}``-style fields :func:`run_case` fills."""
 
     command: tuple[str, ...]
     option: str
@@ -90,8 +90,8 @@ def _commands(
 
 
 # A quick, valid invocation of each subcommand, its positional arguments
-# apart from its options; every case changes one of them. Placeholders are
-# filled in the case's own folder.
+# apart from its options; every case changes one of them.
+# {scene} and {out} are filled in the case's own folder.
 BASE: dict[tuple[str, ...], tuple[list[str], list[str]]] = {
     ("compile",): (["{scene}"], ["-o", "{out}/x.csd"]),
     ("render",): (["{scene}"], ["-o", "{out}/x.png", "--size", "8x8"]),
