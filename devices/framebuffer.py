@@ -11,6 +11,19 @@ import numpy as np
 GREY_RAMP = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 3, axis=1)
 
 
+def identity_problem(driver: str, port: str, name: str, expected: str, kind: str) -> str | None:
+    """Why a device that answers its identity query with ``name`` is not the
+    ``kind`` of device a driver speaks to (``expected``, exactly), or
+    ``None`` when it is; an overlong answer is cut for the message."""
+    if name == expected:
+        return None
+    shown = name if len(name) <= 60 else name[:60] + "..."
+    return (
+        f"{driver} {port}: the device identifies itself as {shown!r}, not as {kind} "
+        f"({expected!r}); nothing was sent to it"
+    )
+
+
 class FrameBuffer(ABC):
     """A frame buffer behind some transport."""
 

@@ -20,7 +20,7 @@ import numpy as np
 from devices.comtal import protocol
 from devices.comtal.protocol import Code, Mode, Status, channel_bits, plane_bits
 from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
-from devices.framebuffer import FrameBuffer, checked_bytes, grey_lut
+from devices.framebuffer import FrameBuffer, checked_bytes, grey_lut, identity_problem
 from devices.transport import Transport
 
 log = logging.getLogger("devices.comtal")
@@ -118,13 +118,11 @@ class ComtalDriver(FrameBuffer):
     def check_identity(self) -> None:
         """Refuses a device that is not a Vision One/20 of this protocol's
         version: IDENTIFY must answer exactly its identity."""
-        name = self.identify()
-        if name != protocol.IDENTITY:
-            shown = name if len(name) <= 60 else name[:60] + "..."
-            raise DeviceError(
-                f"comtal {self.transport.name}: the device identifies itself as {shown!r}, not "
-                f"as a Comtal ({protocol.IDENTITY!r}); nothing was sent to it"
-            )
+        problem = identity_problem(
+            "comtal", self.transport.name, self.identify(), protocol.IDENTITY, "a Comtal"
+        )
+        if problem is not None:
+            raise DeviceError(problem)
 
     def status(self) -> protocol.DeviceStatus:
         data = self.exchange(Code.READ, Mode.STATUS, what="STATUS")

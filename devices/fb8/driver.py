@@ -22,7 +22,7 @@ import numpy as np
 from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
 from devices.fb8 import protocol
 from devices.fb8.protocol import ACK, Opcode, Refusal, Status
-from devices.framebuffer import FrameBuffer, checked_bytes, grey_lut
+from devices.framebuffer import FrameBuffer, checked_bytes, grey_lut, identity_problem
 from devices.packbits import encode_rows
 from devices.transport import Transport
 
@@ -159,14 +159,11 @@ class Fb8Driver(FrameBuffer):
     def check_identity(self) -> None:
         """Refuses a device that is not an 8-bit frame buffer of this
         protocol's version: IDENT must answer exactly its identity."""
-        name = self.identify()
-        if name != protocol.IDENTITY:
-            shown = name if len(name) <= 60 else name[:60] + "..."
-            raise NotAnFb8(
-                f"fb8 {self.transport.name}: the device identifies itself as {shown!r}, not as "
-                f"an 8-bit frame buffer ({protocol.IDENTITY!r}); nothing was sent to it. Check "
-                "the port"
-            )
+        problem = identity_problem(
+            "fb8", self.transport.name, self.identify(), protocol.IDENTITY, "an 8-bit frame buffer"
+        )
+        if problem is not None:
+            raise NotAnFb8(f"{problem}. Check the port")
 
     def wait_while_busy(self) -> Status:
         """The status once the device is not busy (polled every
