@@ -1,10 +1,21 @@
-"""The errors devices report. Messages say what failed and what state the
-device is left in, so that nobody mistakes a partial load for a picture."""
+"""The errors devices report, and the root of every error portray reports.
+
+Messages say what failed and what state the device is left in, so that
+nobody mistakes a partial load for a picture. :class:`PortrayError` is
+defined here, in the lowest package, so that every package's errors share
+one root without any package importing one above it; the command line turns
+it into one ``portray: error:`` line, in one place.
+"""
 
 from __future__ import annotations
 
 
-class DeviceError(Exception):
+class PortrayError(Exception):
+    """A failure caused by input or by a device, reported by message rather
+    than traceback. Every package's errors derive from it."""
+
+
+class DeviceError(PortrayError):
     """A device operation failed; the message says what and where."""
 
 

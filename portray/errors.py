@@ -7,9 +7,9 @@ prints its message and exits with status 1, never with a traceback.
 
 from __future__ import annotations
 
+from devices.errors import PortrayError
 
-class PortrayError(Exception):
-    """A failure caused by input, reported by message rather than traceback."""
+__all__ = ["CsdError", "PortrayError", "SceneError", "SettingsError"]
 
 
 class SceneError(PortrayError, ValueError):
