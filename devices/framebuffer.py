@@ -10,6 +10,12 @@ import numpy as np
 
 GREY_RAMP = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 3, axis=1)
 
+FRAMEBUFFERS = ("comtal", "fb8")
+"""The frame buffers portray drives, by the name the command line takes."""
+
+CHANNELS = ("red", "green", "blue")
+"""The colour channels, in order: a channel's index is its position here."""
+
 
 def identity_problem(driver: str, port: str, name: str, expected: str, kind: str) -> str | None:
     """Why a device that answers its identity query with ``name`` is not the
