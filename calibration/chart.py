@@ -222,9 +222,11 @@ def placements() -> list[Placement]:
 
 
 def reference_xyz() -> np.ndarray:
-    from calibration.camera_fit import reference_xyz as chart_xyz
+    """The chart's XYZ on the light box (Y = 1 for a perfect white)."""
+    from calibration import spectra
 
-    return chart_xyz()
+    _, reflectances = spectra.colorchecker()
+    return spectra.xyz_under_light_box(reflectances)
 
 
 def fit_errors(measured: np.ndarray) -> np.ndarray:
