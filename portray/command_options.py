@@ -1,0 +1,319 @@
+"""What several ``portray`` subcommands share, each defined once: the
+``argparse`` value types (a bad value is a usage error naming what was
+expected) and the option groups (display, rig, quiet, scene, size, cluster).
+
+The subcommands themselves are added by ``add_commands`` functions in the
+packages that run them (see :mod:`portray.cli`).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+MOST_BAUD = 4_000_000
+"""The fastest line rate portray asks a serial port for (beyond what UARTs
+and USB-serial adaptors offer)."""
+
+# Not devices.framebuffer.FRAMEBUFFERS: that module imports numpy, which
+# would cost ``portray --help`` some 90 ms.
+FRAMEBUFFERS = ("comtal", "fb8")
+"""The frame buffers portray drives, by the name the command line takes."""
+
+RECORDERS = ("matrix3000",)
+"""The film recorders portray drives, by the name the command line takes."""
+
+MOST_PIXELS = 65536
+"""The longest side of an image, in pixels."""
+
+
+def integer(text: str) -> int:
+    """An ``argparse`` type: a whole number.
+
+    Examples
+    --------
+    >>> integer("-3")
+    -3
+    >>> integer("2.5")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: expected a whole number, not '2.5'
+    """
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+
+
+def positive_int(text: str) -> int:
+    """An ``argparse`` type: a whole number of at least 1.
+
+    Examples
+    --------
+    >>> positive_int("4")
+    4
+    >>> positive_int("0")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: expected a whole number of at least 1, not '0'
+    """
+    value = integer(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, not {text!r}")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    """An ``argparse`` type: a whole number of at least 0.
+
+    Examples
+    --------
+    >>> non_negative_int("0")
+    0
+    >>> non_negative_int("-1")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: expected a whole number of at least 0, not '-1'
+    """
+    value = integer(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number of at least 0, not {text!r}")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    """An ``argparse`` type: a finite number of at least 0.
+
+    Examples
+    --------
+    >>> non_negative_float("0.04")
+    0.04
+    >>> non_negative_float("inf")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: expected a finite number of at least 0, not 'inf'
+    """
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, not {text!r}") from None
+    # ``not value >= 0`` also refuses NaN, which every comparison fails.
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number of at least 0, not {text!r}")
+    return value
+
+
+def image_size(text: str) -> tuple[int, int]:
+    """An ``argparse`` type: an image size, ``WIDTHxHEIGHT``, each side 1 to
+    :data:`MOST_PIXELS`.
+
+    Examples
+    --------
+    >>> image_size("640X480")
+    (640, 480)
+    >>> image_size("0x10")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: each side must be 1 to 65536 pixels, not '0x10'
+    """
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(part.isdigit() for part in parts):
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 512x512, not {text!r}")
+    width, height = int(parts[0]), int(parts[1])
+    if not (1 <= width <= MOST_PIXELS and 1 <= height <= MOST_PIXELS):
+        raise argparse.ArgumentTypeError(
+            f"each side must be 1 to {MOST_PIXELS} pixels, not {text!r}"
+        )
+    return width, height
+
+
+def aa_depth(text: str) -> int:
+    """An ``argparse`` type: levels of recursive anti-aliasing refinement,
+    1 to :data:`portray.rendering.MAX_AA_DEPTH`.
+
+    Examples
+    --------
+    >>> aa_depth("2")
+    2
+    >>> aa_depth("0")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: expected 1 to ... levels, not '0'
+    """
+    # Imported on use: the rendering module needs numpy, and --help does not.
+    from portray.rendering import MAX_AA_DEPTH
+
+    value = integer(text)
+    if not 1 <= value <= MAX_AA_DEPTH:
+        raise argparse.ArgumentTypeError(f"expected 1 to {MAX_AA_DEPTH} levels, not {text!r}")
+    return value
+
+
+def table_entries(text: str) -> int:
+    """An ``argparse`` type: the entries of a colour lookup table, 1 to 256.
+
+    Examples
+    --------
+    >>> table_entries("16")
+    16
+    >>> table_entries("257")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: a colour table has 1 to 256 entries, not '257'
+    """
+    value = integer(text)
+    if not 1 <= value <= 256:
+        raise argparse.ArgumentTypeError(f"a colour table has 1 to 256 entries, not {text!r}")
+    return value
+
+
+def baud_rate(text: str) -> int:
+    """An ``argparse`` type: a serial line rate from 1 to :data:`MOST_BAUD`.
+
+    Examples
+    --------
+    >>> baud_rate("38400")
+    38400
+    >>> baud_rate("0")
+    Traceback (most recent call last):
+    argparse.ArgumentTypeError: a line rate is 1 to 4000000 baud, not '0'
+    """
+    value = integer(text)
+    if not 1 <= value <= MOST_BAUD:
+        raise argparse.ArgumentTypeError(f"a line rate is 1 to {MOST_BAUD} baud, not {text!r}")
+    return value
+
+
+def add_display_options(parser: argparse.ArgumentParser, *, source: bool) -> None:
+    """Adds the ``display`` group: the profile the output's code values are
+    for, how out-of-gamut and too-bright colours are mapped, and LIBIMG's
+    run-length form; with ``source``, also ``--from-display``, the profile
+    of an input picture's code values.
+
+    Examples
+    --------
+    >>> parser = argparse.ArgumentParser()
+    >>> add_display_options(parser, source=True)
+    >>> options = parser.parse_args(["--display", "comtal-crt", "--gamut", "clip"])
+    >>> options.display, options.from_display, options.gamut, options.highlights, options.rle
+    ('comtal-crt', 'srgb', 'clip', 'desaturate', False)
+    """
+    group = parser.add_argument_group("display")
+    group.add_argument(
+        "--display",
+        metavar="PROFILE",
+        default=None,
+        help="the display profile: srgb (default), comtal-crt, film-recorder, or a profile file",
+    )
+    if source:
+        group.add_argument(
+            "--from-display",
+            metavar="PROFILE",
+            default="srgb",
+            help="the profile that the input's code values are for (default srgb)",
+        )
+    group.add_argument(
+        "--gamut",
+        choices=("desaturate", "clip"),
+        default="desaturate",
+        help="colours outside the primaries: toward white keeping hue (default), or clip",
+    )
+    group.add_argument(
+        "--highlights",
+        choices=("desaturate", "scale", "clip"),
+        default="desaturate",
+        help="colours brighter than white: burn toward white (default), scale down, or clip",
+    )
+    group.add_argument(
+        "--rle", action="store_true", help="LIBIMG and .idx files in the run-length form"
+    )
+
+
+def add_rig_options(
+    parser: argparse.ArgumentParser, *, ports: argparse._ActionsContainer | None = None
+) -> None:
+    """Adds the options that pick a film-recording rig: ``--recorder`` and
+    ``--framebuffer`` to ``parser``, and the real devices' ``--port``,
+    ``--framebuffer-port`` and ``--framebuffer-usb`` to ``ports`` (an
+    argument group of ``parser``; by default ``parser`` itself). Without
+    ports the rig is the simulated one.
+
+    Examples
+    --------
+    >>> parser = argparse.ArgumentParser()
+    >>> add_rig_options(parser, ports=parser.add_argument_group("real hardware"))
+    >>> options = parser.parse_args(["--framebuffer", "fb8", "--port", "/dev/ttyUSB0"])
+    >>> options.recorder, options.framebuffer, options.port, options.framebuffer_port
+    ('matrix3000', 'fb8', '/dev/ttyUSB0', None)
+    """
+    parser.add_argument("--recorder", choices=RECORDERS, default=RECORDERS[0])
+    parser.add_argument(
+        "--framebuffer",
+        choices=FRAMEBUFFERS,
+        default="comtal",
+        help="the frame buffer that shows the recorder each picture (default comtal)",
+    )
+    where = parser if ports is None else ports
+    where.add_argument("--port", metavar="URL", help="the recorder's serial port (real hardware)")
+    where.add_argument("--framebuffer-port", metavar="URL", help="a real 8-bit frame buffer's port")
+    where.add_argument("--framebuffer-usb", metavar="VID:PID", help="a real Comtal's USB ids")
+
+
+def add_quiet_option(parser: argparse.ArgumentParser) -> None:
+    """Adds ``-q``/``--quiet``: print nothing on success (errors and
+    warnings still go to standard error).
+
+    Examples
+    --------
+    >>> parser = argparse.ArgumentParser()
+    >>> add_quiet_option(parser)
+    >>> parser.parse_args(["-q"]).quiet
+    True
+    """
+    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+
+
+def add_scene_argument(parser: argparse.ArgumentParser) -> None:
+    """Adds the positional ``scene``: a scene description or a compiled
+    scene, as the renderer takes it.
+
+    Examples
+    --------
+    >>> parser = argparse.ArgumentParser()
+    >>> add_scene_argument(parser)
+    >>> parser.parse_args(["scenes/glass8.scn"]).scene
+    'scenes/glass8.scn'
+    """
+    parser.add_argument("scene", help="a scene description (.scn) or compiled scene (.csd)")
+
+
+def add_size_option(parser: argparse.ArgumentParser) -> None:
+    """Adds ``--size WxH``, the image size (default 512x512).
+
+    Examples
+    --------
+    >>> parser = argparse.ArgumentParser()
+    >>> add_size_option(parser)
+    >>> parser.parse_args(["--size", "64x48"]).size
+    (64, 48)
+    >>> parser.parse_args([]).size
+    (512, 512)
+    """
+    parser.add_argument(
+        "--size",
+        type=image_size,
+        default=(512, 512),
+        metavar="WxH",
+        help="image size (default 512x512)",
+    )
+
+
+def add_scheduler_option(parser: argparse.ArgumentParser, *, promise: str) -> None:
+    """Adds ``--scheduler ADDRESS``, a Dask cluster to render on; its help
+    ends with ``promise``, what the subcommand guarantees of such a render.
+
+    Examples
+    --------
+    >>> parser = argparse.ArgumentParser()
+    >>> add_scheduler_option(parser, promise="the image is bit-identical")
+    >>> parser.parse_args(["--scheduler", "local:2"]).scheduler
+    'local:2'
+    """
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="render on a Dask cluster: tcp://HOST:8786 (a running `dask scheduler`), or "
+        f"local[:N] to start N worker processes here; {promise}",
+    )
