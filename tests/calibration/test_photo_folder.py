@@ -38,6 +38,13 @@ def _blur(pixels: np.ndarray) -> np.ndarray:
     return blurred
 
 
+def _swap(folder: Path, first: str, second: str) -> None:
+    """Two photographs' names exchanged: shot in the wrong order."""
+    (folder / first).rename(folder / "x.tmp")
+    (folder / second).rename(folder / first)
+    (folder / "x.tmp").rename(folder / second)
+
+
 def _cut_short(folder: Path, name: str) -> None:
     # A copy interrupted at 80%: libjpeg or libtiff would fill the rest.
     data = (folder / name).read_bytes()
@@ -72,19 +79,11 @@ CASES = {
         r"6 photographs .* but the session needs 7, in name order: 1. the ColorChecker",
     ),
     "sheets-swapped": (
-        lambda f: [
-            (f / "03-sheet-1.tif").rename(f / "x.tmp"),
-            (f / "04-sheet-2.tif").rename(f / "03-sheet-1.tif"),
-            (f / "x.tmp").rename(f / "04-sheet-2.tif"),
-        ],
+        lambda f: _swap(f, "03-sheet-1.tif", "04-sheet-2.tif"),
         r"03-sheet-1.tif: it shows sheet 2, not sheet 1: .*wrong order",
     ),
     "slide-where-the-light-box-goes": (
-        lambda f: [
-            (f / "02-light-box.tif").rename(f / "x.tmp"),
-            (f / "03-sheet-1.tif").rename(f / "02-light-box.tif"),
-            (f / "x.tmp").rename(f / "03-sheet-1.tif"),
-        ],
+        lambda f: _swap(f, "02-light-box.tif", "03-sheet-1.tif"),
         r"02-light-box.tif: it shows target sheet 1 where the blank light box was expected",
     ),
     "cropped": (
