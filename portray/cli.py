@@ -3,22 +3,44 @@
 Exit status: 0 on success, 1 when a job fails (bad scene, unreadable file),
 2 for a usage error, 130 when interrupted. Errors are one clear message on
 standard error, never a traceback (set ``PORTRAY_DEBUG=1`` to see one).
+
+This module adds the picture commands (compile, render, plan, convert,
+dither, mclut) itself. The packages above portray add theirs through the
+``portray.commands`` entry points in pyproject.toml, so that portray never
+imports them: each entry point names an ``add_commands(commands)`` function
+that adds its subcommands to the ``argparse`` subparsers.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import re
 import signal
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
+
+from portray.command_options import (
+    aa_depth,
+    add_display_options,
+    add_quiet_option,
+    add_scene_argument,
+    add_scheduler_option,
+    add_size_option,
+    non_negative_float,
+    non_negative_int,
+    positive_int,
+    table_entries,
+)
+from portray.errors import PortrayError
 
 if TYPE_CHECKING:
     from portray.display import DeviceProfile, DisplayOptions
+    from portray.pictures import Picture
     from portray.progress import ProgressBar
     from portray.rendering import RenderResult, RenderSettings
 
@@ -26,6 +48,22 @@ EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+
+COMMANDS_GROUP = "portray.commands"
+"""The entry-point group of the subcommands that other packages add."""
+
+COMMANDS_ORDER = ("display", "shoot", "calibrate")
+"""The order of the entry points in ``portray --help``, after this module's
+commands (display also adds sim); any other entry point follows, by name."""
+
+
+class _UsageError(PortrayError):
+    """A value the parser let through but the command cannot take: reported
+    as ``portray COMMAND: error: ...`` with the usage exit status."""
+
+    def __init__(self, command: str, message: str) -> None:
+        super().__init__(message)
+        self.command = command
 
 
 def _version() -> str:
@@ -35,13 +73,29 @@ def _version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The parser of every subcommand: this module's, then the entry points'
+    in :data:`COMMANDS_ORDER`. Raises :class:`PortrayError` when an entry
+    point cannot be loaded (an installation to repair)."""
     parser = argparse.ArgumentParser(
         prog="portray",
         description=("PORTRAY: ray-traced image synthesis and film output, after Peachey (1984)."),
     )
     parser.add_argument("--version", action="version", version=f"portray {_version()}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for add_commands in [
+        _add_compile,
+        _add_render,
+        _add_plan,
+        _add_convert,
+        _add_dither,
+        _add_mclut,
+        *_entry_point_commands(),
+    ]:
+        add_commands(commands)
+    return parser
 
+
+def _add_compile(commands: Any) -> None:
     compile_parser = commands.add_parser(
         "compile",
         help="compile a scene description (.scn) to a compiled scene (.csd)",
@@ -58,11 +112,11 @@ def build_parser() -> argparse.ArgumentParser:
     compile_parser.add_argument(
         "-f", "--force", action="store_true", help="compile even if the .csd is up to date"
     )
-    compile_parser.add_argument(
-        "-q", "--quiet", action="store_true", help="print nothing on success"
-    )
+    add_quiet_option(compile_parser)
     compile_parser.set_defaults(handler=_compile)
 
+
+def _add_render(commands: Any) -> None:
     render_parser = commands.add_parser(
         "render",
         help="ray-trace a scene into CIE XYZ (.exr), a picture for a display, or LIBIMG files",
@@ -74,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
             "profile (default srgb), through gamut mapping and transfer compensation."
         ),
     )
-    render_parser.add_argument("scene", help="a scene description (.scn) or compiled scene (.csd)")
+    add_scene_argument(render_parser)
     render_parser.add_argument(
         "-o",
         "--output",
@@ -82,13 +136,11 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="IMAGE",
         help="the image to write: .exr, .png, .jpg, .tif, or NAME for LIBIMG NAME.red/.grn/.blu",
     )
-    render_parser.add_argument(
-        "--size", type=_size, default=(512, 512), metavar="WxH", help="image size (default 512x512)"
-    )
+    add_size_option(render_parser)
     spectral = render_parser.add_mutually_exclusive_group()
     spectral.add_argument(
         "--bands",
-        type=_positive_int,
+        type=positive_int,
         default=None,
         metavar="N",
         help="N equal spectral bands over 380-780 nm (8: the report's 50 nm bands)",
@@ -104,52 +156,38 @@ def build_parser() -> argparse.ArgumentParser:
     sampling = render_parser.add_mutually_exclusive_group()
     sampling.add_argument(
         "--aa-threshold",
-        type=_non_negative_float,
+        type=non_negative_float,
         default=None,
         metavar="T",
         help="refine a pixel when a corner's X, Y or Z strays from the mean by more than T "
         "(default 0.04; white has Y = 1)",
     )
-    sampling.add_argument(
-        "--no-aa", action="store_true", help="no supersampling: one ray through each pixel centre"
-    )
-    render_parser.add_argument(
-        "--aa-depth",
-        type=_aa_depth,
-        default=1,
-        metavar="D",
-        help="levels of recursive refinement (default 1: the report's 3x3 grid)",
-    )
-    render_parser.add_argument(
-        "--max-depth",
-        type=_non_negative_int,
-        default=10,
-        metavar="N",
-        help="ray depth limit (default 10)",
-    )
-    render_parser.add_argument(
-        "--depth-threshold",
-        type=_non_negative_float,
-        default=1 / 512,
-        metavar="W",
-        help="adaptive depth control: skip rays that could contribute less than W (default 1/512)",
-    )
-    render_parser.add_argument(
-        "--threads",
-        type=_non_negative_int,
-        default=0,
-        metavar="N",
-        help="worker threads (default: all cores)",
-    )
-    render_parser.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="render on a Dask cluster: tcp://HOST:8786 (a running `dask scheduler`), or "
-        "local[:N] to start N worker processes here; the image is bit-identical",
-    )
+    _add_no_aa_option(sampling, help="no supersampling: one ray through each pixel centre")
+    for option, kind, default, metavar, help_text in [
+        (
+            "--aa-depth",
+            aa_depth,
+            1,
+            "D",
+            "levels of recursive refinement (default 1: the report's 3x3 grid)",
+        ),
+        ("--max-depth", non_negative_int, 10, "N", "ray depth limit (default 10)"),
+        (
+            "--depth-threshold",
+            non_negative_float,
+            1 / 512,
+            "W",
+            "adaptive depth control: skip rays that could contribute less than W (default 1/512)",
+        ),
+        ("--threads", non_negative_int, 0, "N", "worker threads (default: all cores)"),
+    ]:
+        render_parser.add_argument(
+            option, type=kind, default=default, metavar=metavar, help=help_text
+        )
+    add_scheduler_option(render_parser, promise="the image is bit-identical")
     render_parser.add_argument(
         "--unit",
-        type=_positive_int,
+        type=positive_int,
         default=None,
         metavar="PIXELS",
         help="with --scheduler: the side of a work unit (default: the largest of 512, 256, "
@@ -165,21 +203,26 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="do not apply the plan's whole-scene skips (one band for a grey scene)",
     )
+    shortcuts = _core_shortcuts()
     render_parser.add_argument(
         "--without",
         action="append",
         default=[],
-        choices=_core_shortcuts(),
+        choices=shortcuts,
         metavar="SHORTCUT",
         help="do the work a shortcut of the tracer leaves out, to time what it saves (repeat "
-        "for several): " + ", ".join(_core_shortcuts()),
+        "for several): " + ", ".join(shortcuts),
     )
-    _add_display_options(render_parser, source=False)
-    render_parser.add_argument(
-        "-q", "--quiet", action="store_true", help="print nothing on success"
-    )
+    add_display_options(render_parser, source=False)
+    add_quiet_option(render_parser)
     render_parser.set_defaults(handler=_render)
 
+
+def _add_no_aa_option(parser: argparse._ActionsContainer, *, help: str) -> None:
+    parser.add_argument("--no-aa", action="store_true", help=help)
+
+
+def _add_plan(commands: Any) -> None:
     plan_parser = commands.add_parser(
         "plan",
         help="what a render of a scene needs and skips, and why",
@@ -189,13 +232,13 @@ def build_parser() -> argparse.ArgumentParser:
             "--explain` prints it and the work measured afterwards."
         ),
     )
-    plan_parser.add_argument("scene", help="a scene description (.scn) or compiled scene (.csd)")
-    plan_parser.add_argument(
-        "--size", type=_size, default=(512, 512), metavar="WxH", help="image size (default 512x512)"
-    )
-    plan_parser.add_argument("--no-aa", action="store_true", help="as portray render --no-aa")
+    add_scene_argument(plan_parser)
+    add_size_option(plan_parser)
+    _add_no_aa_option(plan_parser, help="as portray render --no-aa")
     plan_parser.set_defaults(handler=_plan)
 
+
+def _add_convert(commands: Any) -> None:
     convert_parser = commands.add_parser(
         "convert",
         help="convert a picture between formats and displays",
@@ -208,156 +251,140 @@ def build_parser() -> argparse.ArgumentParser:
     )
     convert_parser.add_argument("input", help="the picture to read")
     convert_parser.add_argument("output", help="the picture to write (its name picks the format)")
-    _add_display_options(convert_parser, source=True)
-    convert_parser.add_argument(
-        "-q", "--quiet", action="store_true", help="print nothing on success"
-    )
+    add_display_options(convert_parser, source=True)
+    add_quiet_option(convert_parser)
     convert_parser.set_defaults(handler=_convert)
 
-    for name, handler, summary in [
-        ("dither", _dither, "DITHER: the fixed 216-colour palette with clustered-dot dithering"),
-        ("mclut", _mclut, "MCLUT: Heckbert's median-cut palette of 256 colours"),
-    ]:
-        command = commands.add_parser(
-            name,
-            help=f"{summary}, for an 8-bit frame buffer",
-            description=(
-                f"{summary}. Writes NAME.idx (8-bit indices, a LIBIMG plane) and NAME.clut "
-                "(256 RGB entries, 768 bytes), the form an 8-bit frame buffer with a colour "
-                "lookup table loads."
-            ),
-        )
-        command.add_argument("input", help="the picture to reduce (see portray convert)")
+
+def _add_dither(commands: Any) -> None:
+    _add_palette_command(
+        commands,
+        "dither",
+        "DITHER: the fixed 216-colour palette with clustered-dot dithering",
+        diffusion_replaces="the ordered pattern",
+    )
+
+
+def _add_mclut(commands: Any) -> None:
+    _add_palette_command(
+        commands,
+        "mclut",
+        "MCLUT: Heckbert's median-cut palette of 256 colours",
+        diffusion_replaces="the nearest entry",
+    )
+
+
+def _add_palette_command(
+    commands: Any, name: str, summary: str, *, diffusion_replaces: str
+) -> None:
+    """A command that reduces a picture to an 8-bit index and colour table."""
+    command = commands.add_parser(
+        name,
+        help=f"{summary}, for an 8-bit frame buffer",
+        description=(
+            f"{summary}. Writes NAME.idx (8-bit indices, a LIBIMG plane) and NAME.clut "
+            "(256 RGB entries, 768 bytes), the form an 8-bit frame buffer with a colour "
+            "lookup table loads."
+        ),
+    )
+    command.add_argument("input", help="the picture to reduce (see portray convert)")
+    command.add_argument(
+        "-o",
+        "--output",
+        metavar="NAME",
+        help="NAME.idx and NAME.clut (default: beside the input)",
+    )
+    command.add_argument(
+        "--diffusion",
+        action="store_true",
+        help=f"Floyd-Steinberg error diffusion instead of {diffusion_replaces}",
+    )
+    if name == "mclut":
         command.add_argument(
-            "-o",
-            "--output",
-            metavar="NAME",
-            help="NAME.idx and NAME.clut (default: beside the input)",
+            "--colors",
+            type=table_entries,
+            default=256,
+            metavar="N",
+            help="palette entries to choose (default 256)",
         )
-        command.add_argument(
-            "--diffusion",
-            action="store_true",
-            help="Floyd-Steinberg error diffusion instead of "
-            + ("the ordered pattern" if name == "dither" else "the nearest entry"),
-        )
-        if name == "mclut":
-            command.add_argument(
-                "--colors",
-                type=_table_entries,
-                default=256,
-                metavar="N",
-                help="palette entries to choose (default 256)",
-            )
-        command.add_argument(
-            "--preview", metavar="IMAGE", help="also write the picture as the frame buffer shows it"
-        )
-        _add_display_options(command, source=True)
-        command.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
-        command.set_defaults(handler=handler)
-
-    from calibration.cli import add_commands as add_calibration_commands
-    from portray.device_commands import add_commands
-    from recorder.cli import add_commands as add_recorder_commands
-
-    add_commands(commands, _positive_int)
-    add_recorder_commands(commands, _positive_int)
-    add_calibration_commands(commands)
-    return parser
+    command.add_argument(
+        "--preview", metavar="IMAGE", help="also write the picture as the frame buffer shows it"
+    )
+    add_display_options(command, source=True)
+    add_quiet_option(command)
+    command.set_defaults(handler=lambda arguments: _reduce(arguments, name))
 
 
-def _add_display_options(parser: argparse.ArgumentParser, source: bool) -> None:
-    group = parser.add_argument_group("display")
-    group.add_argument(
-        "--display",
-        metavar="PROFILE",
-        default=None,
-        help="the display profile: srgb (default), comtal-crt, film-recorder, or a profile file",
-    )
-    if source:
-        group.add_argument(
-            "--from-display",
-            metavar="PROFILE",
-            default="srgb",
-            help="the profile that the input's code values are for (default srgb)",
+def _entry_point_commands() -> list[Callable[[Any], None]]:
+    """The ``add_commands`` function of each :data:`COMMANDS_GROUP` entry
+    point, in :data:`COMMANDS_ORDER`."""
+    found = _entry_points(COMMANDS_GROUP)
+    if not found:
+        raise PortrayError(
+            f"portray's installation declares no {COMMANDS_GROUP} entry points (it was "
+            f"installed before they were added?): {_REINSTALL}"
         )
-    group.add_argument(
-        "--gamut",
-        choices=("desaturate", "clip"),
-        default="desaturate",
-        help="colours outside the primaries: toward white keeping hue (default), or clip",
-    )
-    group.add_argument(
-        "--highlights",
-        choices=("desaturate", "scale", "clip"),
-        default="desaturate",
-        help="colours brighter than white: burn toward white (default), scale down, or clip",
-    )
-    group.add_argument(
-        "--rle", action="store_true", help="LIBIMG and .idx files in the run-length form"
-    )
+    known = {name: rank for rank, name in enumerate(COMMANDS_ORDER)}
+    ordered = sorted(found.items(), key=lambda item: (known.get(item[0], len(known)), item[0]))
+    loaded: list[Callable[[Any], None]] = []
+    for name, target in ordered:
+        module, _, function = target.partition(":")
+        try:
+            add_commands = getattr(importlib.import_module(module), function)
+        except (ImportError, AttributeError) as error:
+            raise PortrayError(
+                f"the {name!r} commands ({target}) cannot be loaded: {error}; {_REINSTALL}"
+            ) from None
+        loaded.append(add_commands)
+    return loaded
+
+
+_REINSTALL = (
+    "reinstall portray (pip install --force-reinstall portray, or maturin develop in a checkout)"
+)
+
+
+def _entry_points(group: str) -> dict[str, str]:
+    """Name -> ``module:function`` of the entry points in ``group`` that
+    portray's installation record (``portray-*.dist-info``, the first on
+    ``sys.path``) declares.
+
+    Read here rather than through ``importlib.metadata``, whose import alone
+    (email, csv, zipfile) costs some 20 ms: a third of ``portray --help``.
+    """
+    for folder in sys.path:
+        try:
+            names = sorted(os.listdir(folder or "."))
+        except OSError:
+            continue
+        for name in names:
+            if name.endswith(".dist-info") and name.split("-")[0].lower() == "portray":
+                return _entry_point_group(Path(folder or ".", name, "entry_points.txt"), group)
+    raise PortrayError(f"portray's installation record is not on the Python path: {_REINSTALL}")
+
+
+def _entry_point_group(path: Path, group: str) -> dict[str, str]:
+    """One group of an ``entry_points.txt`` (INI: ``[group]`` headings,
+    then ``name = value`` lines)."""
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except OSError:
+        return {}
+    entries: dict[str, str] = {}
+    section = None
+    for line in (line.strip() for line in lines):
+        if line.startswith("["):
+            section = line.strip("[]").strip()
+        elif section == group and "=" in line and not line.startswith(("#", ";")):
+            name, _, value = line.partition("=")
+            entries[name.strip()] = value.strip()
+    return entries
 
 
 def _core_shortcuts() -> list[str]:
     from portray._core import SHORTCUTS
 
     return list(SHORTCUTS)
-
-
-def _positive_int(text: str) -> int:
-    value = _integer(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, not {text!r}")
-    return value
-
-
-def _aa_depth(text: str) -> int:
-    from portray.rendering import MAX_AA_DEPTH
-
-    value = _integer(text)
-    if not 1 <= value <= MAX_AA_DEPTH:
-        raise argparse.ArgumentTypeError(f"expected 1 to {MAX_AA_DEPTH} levels, not {text!r}")
-    return value
-
-
-def _table_entries(text: str) -> int:
-    value = _integer(text)
-    if not 1 <= value <= 256:
-        raise argparse.ArgumentTypeError(f"a colour table has 1 to 256 entries, not {text!r}")
-    return value
-
-
-def _non_negative_int(text: str) -> int:
-    value = _integer(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number of at least 0, not {text!r}")
-    return value
-
-
-def _integer(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
-
-
-def _non_negative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, not {text!r}") from None
-    if not value >= 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a finite number of at least 0, not {text!r}")
-    return value
-
-
-def _size(text: str) -> tuple[int, int]:
-    parts = text.lower().split("x")
-    if len(parts) != 2 or not all(part.isdigit() for part in parts):
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 512x512, not {text!r}")
-    width, height = int(parts[0]), int(parts[1])
-    if not (1 <= width <= 65536 and 1 <= height <= 65536):
-        raise argparse.ArgumentTypeError(f"each side must be 1 to 65536 pixels, not {text!r}")
-    return width, height
 
 
 def _output_kind(output: Path, display: str | None) -> str:
@@ -371,9 +398,47 @@ def _output_kind(output: Path, display: str | None) -> str:
     return f"{bits}-bit {display or 'srgb'}"
 
 
-def _usage_error(command: str, message: str) -> int:
-    print(f"portray {command}: error: {message}", file=sys.stderr)
-    return EXIT_USAGE
+def _output_named(command: str, name: str) -> Path:
+    """The output ``name`` as a path, once its name and folder can take the
+    picture; a name no picture can have is a usage error of ``command``."""
+    from portray.pictures import check_output
+
+    output = Path(name)
+    _check_picture_name(command, output)
+    check_output(name)
+    return output
+
+
+def _check_picture_name(command: str, output: Path) -> None:
+    from portray.pictures import check_output_name
+
+    try:
+        check_output_name(output)
+    except PortrayError as error:
+        raise _UsageError(command, str(error)) from None
+
+
+def _write_output(
+    arguments: argparse.Namespace,
+    output: Path,
+    picture: Picture,
+    display: tuple[DeviceProfile, DisplayOptions],
+    attributes: dict[str, Any],
+) -> list[Path]:
+    """Writes ``picture`` for the display chosen (:func:`_display_choice`)
+    to ``output``, in the form and with the metadata the options ask for."""
+    from portray.pictures import write_picture
+
+    profile, options = display
+    return write_picture(
+        output,
+        picture,
+        profile,
+        explicit_display=arguments.display is not None,
+        options=options,
+        run_length=arguments.rle,
+        attributes=attributes,
+    )
 
 
 def _display_choice(arguments: argparse.Namespace) -> tuple[DeviceProfile, DisplayOptions]:
@@ -384,21 +449,13 @@ def _display_choice(arguments: argparse.Namespace) -> tuple[DeviceProfile, Displ
 
 
 def _render(arguments: argparse.Namespace) -> int:
-    from portray.errors import PortrayError
-    from portray.pictures import check_output, check_output_name
-
-    output = Path(arguments.output)
-    try:
-        check_output_name(output)
-    except PortrayError as error:
-        return _usage_error("render", str(error))
     # Before the render: a name or a folder that cannot take the picture
     # should cost the user nothing.
-    check_output(arguments.output)
+    output = _output_named("render", arguments.output)
     profile, options = _display_choice(arguments)
 
     from portray import _core
-    from portray.pictures import Picture, write_picture
+    from portray.pictures import Picture
     from portray.progress import ProgressBar
     from portray.rendering import DEFAULT_AA_THRESHOLD, RenderSettings, render
     from portray.spectral import DEFAULT_SAMPLES, BandLayout, SampleLayout
@@ -409,8 +466,7 @@ def _render(arguments: argparse.Namespace) -> int:
         (arguments.threads, _core.MAX_THREADS, "--threads"),
     ]:
         if value > limit:
-            print(f"portray render: error: {what} is at most {limit}, not {value}", file=sys.stderr)
-            return EXIT_USAGE
+            raise _UsageError("render", f"{what} is at most {limit}, not {value}")
     threshold = (
         None
         if arguments.no_aa
@@ -451,15 +507,7 @@ def _render(arguments: argparse.Namespace) -> int:
         "portray:settings": settings.describe(),
     }
     picture = Picture(xyz=result.xyz, white=result.white)
-    written = write_picture(
-        output,
-        picture,
-        profile,
-        explicit_display=arguments.display is not None,
-        options=options,
-        run_length=arguments.rle,
-        attributes=attributes,
-    )
+    written = _write_output(arguments, output, picture, (profile, options), attributes)
     if arguments.explain:
         from portray.plan import explain_counters
 
@@ -511,15 +559,9 @@ def _render_on_cluster(
 
 def _convert(arguments: argparse.Namespace) -> int:
     from portray.display import load_profile
-    from portray.errors import PortrayError
-    from portray.pictures import check_output, check_output_name, read_picture, write_picture
+    from portray.pictures import read_picture
 
-    output = Path(arguments.output)
-    try:
-        check_output_name(output)
-    except PortrayError as error:
-        return _usage_error("convert", str(error))
-    check_output(arguments.output)
+    output = _output_named("convert", arguments.output)
     profile, options = _display_choice(arguments)
     picture = read_picture(Path(arguments.input), load_profile(arguments.from_display))
     attributes = {
@@ -528,15 +570,7 @@ def _convert(arguments: argparse.Namespace) -> int:
         if key.startswith("portray:") and key != "portray:display"
     }
     attributes["Software"] = f"portray {_version()}"
-    written = write_picture(
-        output,
-        picture,
-        profile,
-        explicit_display=arguments.display is not None,
-        options=options,
-        run_length=arguments.rle,
-        attributes=attributes,
-    )
+    written = _write_output(arguments, output, picture, (profile, options), attributes)
     if not arguments.quiet:
         names = ", ".join(str(path) for path in written)
         print(f"wrote {names} ({_output_kind(output, arguments.display)})")
@@ -547,17 +581,12 @@ def _reduce(arguments: argparse.Namespace, method: str) -> int:
     from portray.atomic import atomic_group
     from portray.display import load_profile
     from portray.palette import diffused_dither, median_cut, ordered_dither, write_indexed
-    from portray.pictures import check_output_name, device_codes, read_picture
+    from portray.pictures import device_codes, read_picture
 
     source = Path(arguments.input)
     preview = Path(arguments.preview) if arguments.preview is not None else None
     if preview is not None:
-        from portray.errors import PortrayError
-
-        try:
-            check_output_name(preview)
-        except PortrayError as error:
-            return _usage_error(method, str(error))
+        _check_picture_name(method, preview)
     name = _check_reduced_outputs(arguments, source)
     profile, options = _display_choice(arguments)
     picture = read_picture(source, load_profile(arguments.from_display))
@@ -608,14 +637,6 @@ def _beside(source: Path) -> Path:
     return stem.with_suffix("") if stem.suffix else stem
 
 
-def _dither(arguments: argparse.Namespace) -> int:
-    return _reduce(arguments, "dither")
-
-
-def _mclut(arguments: argparse.Namespace) -> int:
-    return _reduce(arguments, "mclut")
-
-
 def _compile(arguments: argparse.Namespace) -> int:
     from portray.compiler import compile_scene
 
@@ -640,17 +661,17 @@ def _compile(arguments: argparse.Namespace) -> int:
 
 def run(argv: Sequence[str] | None = None) -> int:
     """Runs the command line and returns the exit status."""
-    parser = build_parser()
     try:
-        arguments = parser.parse_args(argv)
-    except SystemExit as exit_request:
-        return exit_request.code if isinstance(exit_request.code, int) else EXIT_USAGE
-    from portray.errors import PortrayError
-
-    try:
+        arguments = build_parser().parse_args(argv)
         _check_text(arguments)
         status: int = arguments.handler(arguments)
         return status
+    except SystemExit as exit_request:
+        # argparse's way out: a usage error, --help or --version.
+        return exit_request.code if isinstance(exit_request.code, int) else EXIT_USAGE
+    except _UsageError as error:
+        print(f"portray {error.command}: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
     except PortrayError as error:
         print(f"portray: error: {printable(str(error))}", file=sys.stderr)
         return EXIT_FAILED
@@ -690,8 +711,6 @@ def _internal_error(error: Exception) -> int:
 def _check_text(arguments: argparse.Namespace) -> None:
     """Refuses an argument that is not UTF-8 (Python carries such bytes as
     lone surrogates, which no image or device library accepts)."""
-    from portray.errors import PortrayError
-
     for name, value in vars(arguments).items():
         for text in value if isinstance(value, list) else [value]:
             if isinstance(text, str) and not _is_utf8(text):

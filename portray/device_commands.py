@@ -8,33 +8,17 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from portray.command_options import add_quiet_option, baud_rate
+from devices.framebuffer import CHANNELS, FRAMEBUFFERS
 from portray.errors import PortrayError
 
 if TYPE_CHECKING:
     import numpy as np
 
-CHANNELS = {"red": 0, "green": 1, "blue": 2}
-FRAMEBUFFERS = ("comtal", "fb8")
 
-
-MOST_BAUD = 4_000_000
-"""The fastest line rate portray asks a serial port for (beyond what UARTs
-and USB-serial adaptors offer)."""
-
-
-def baud_rate(text: str) -> int:
-    """An ``argparse`` type: a serial line rate from 1 to :data:`MOST_BAUD`."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
-    if not 1 <= value <= MOST_BAUD:
-        raise argparse.ArgumentTypeError(f"a line rate is 1 to {MOST_BAUD} baud, not {text!r}")
-    return value
-
-
-def add_commands(commands: Any, positive_int: Any) -> None:
-    """Adds ``display`` and ``sim`` to the ``portray`` command line."""
+def add_commands(commands: Any) -> None:
+    """Adds ``display`` and ``sim`` to the ``portray`` command line (the
+    ``portray.commands`` entry point ``display``; see :mod:`portray.cli`)."""
     display = commands.add_parser(
         "display",
         help="load a picture into a frame buffer (real or simulated)",
@@ -56,7 +40,7 @@ def add_commands(commands: Any, positive_int: Any) -> None:
     )
     display.add_argument(
         "--channel",
-        choices=tuple(CHANNELS),
+        choices=CHANNELS,
         help="show only this channel, as a grey picture (what a film recorder exposes)",
     )
     display.add_argument(
@@ -73,7 +57,7 @@ def add_commands(commands: Any, positive_int: Any) -> None:
         metavar="IMAGE",
         help="save the simulated device's video picture (simulation only)",
     )
-    display.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    add_quiet_option(display)
     display.set_defaults(handler=run_display)
 
     sim = commands.add_parser("sim", help="simulated devices", description="Simulated devices.")
@@ -144,7 +128,9 @@ def _picture_codes(arguments: argparse.Namespace) -> np.ndarray:
 
 
 def run_display(arguments: argparse.Namespace) -> int:
-    from devices.errors import DeviceError
+    from devices.comtal import ComtalDriver
+    from devices.connection import open_framebuffer
+    from devices.fb8 import Fb8Driver
 
     if arguments.framebuffer == "fb8" and arguments.usb:
         raise PortrayError("the 8-bit frame buffer is on a serial line: use --port, not --usb")
@@ -157,27 +143,32 @@ def run_display(arguments: argparse.Namespace) -> int:
         _check_video(arguments.video)
     codes = _picture_codes(arguments)
     started = time.perf_counter()
-    try:
-        with _open_framebuffer(arguments) as (driver, video_source):
-            if arguments.channel:
-                driver.show_channel_grey(codes, CHANNELS[arguments.channel])
-                what = f"the {arguments.channel} channel as grey"
-            elif arguments.framebuffer == "comtal":
-                driver.load_image(codes)
-                what = "the picture"
-            else:
-                from portray.palette import median_cut
+    with open_framebuffer(
+        arguments.framebuffer,
+        simulated=simulated,
+        port=arguments.port,
+        usb=arguments.usb,
+        baud=arguments.baud,
+    ) as connection:
+        driver = connection.driver
+        if arguments.channel:
+            driver.show_channel_grey(codes, CHANNELS.index(arguments.channel))
+            what = f"the {arguments.channel} channel as grey"
+        elif isinstance(driver, ComtalDriver):
+            driver.load_image(codes)
+            what = "the picture"
+        else:
+            from portray.palette import median_cut
 
-                indexed = median_cut(codes)
-                driver.load_indexed(indexed.indices, indexed.table)
-                what = f"the picture in {indexed.used} colours"
-            name = driver.identify()
-            if arguments.video and video_source is not None:
-                from portray.imageio import write_image
+            assert isinstance(driver, Fb8Driver)
+            indexed = median_cut(codes)
+            driver.load_indexed(indexed.indices, indexed.table)
+            what = f"the picture in {indexed.used} colours"
+        name = driver.identify()
+        if arguments.video and connection.device is not None:
+            from portray.imageio import write_image
 
-                write_image(Path(arguments.video), video_source.video())
-    except DeviceError as error:
-        raise PortrayError(str(error)) from None
+            write_image(Path(arguments.video), connection.device.video())
     if not arguments.quiet:
         device = "simulated " + name if simulated else name
         extra = f"; video saved to {arguments.video}" if arguments.video else ""
@@ -185,50 +176,6 @@ def run_display(arguments: argparse.Namespace) -> int:
             f"loaded {what} into {device}, verified ({time.perf_counter() - started:.2f} s){extra}"
         )
     return 0
-
-
-class _open_framebuffer:
-    """The driver and (for simulations) the device, closed on exit."""
-
-    def __init__(self, arguments: argparse.Namespace) -> None:
-        self.arguments = arguments
-        self.closers: list[Any] = []
-
-    def __enter__(self) -> tuple[Any, Any]:
-        arguments = self.arguments
-        if arguments.framebuffer == "fb8":
-            from devices.fb8 import Fb8Driver
-            from devices.serial_transport import SerialTransport
-
-            video_source = None
-            port = arguments.port
-            if port is None:
-                from devices.sim.fb8 import PtyServer
-
-                server = PtyServer()
-                self.closers.append(server)
-                port, video_source = server.port, server.device
-            transport = SerialTransport(port, baudrate=arguments.baud, timeout=1.0)
-            self.closers.insert(0, transport)
-            return Fb8Driver(transport, seconds_per_byte=10 / arguments.baud), video_source
-        from devices.comtal import PRODUCT_ID, VENDOR_ID, ComtalDriver
-        from devices.usb_transport import UsbTransport, parse_usb_id
-
-        if arguments.usb:
-            vendor, product = parse_usb_id(arguments.usb)
-            usb_transport = UsbTransport(vendor, product)
-            self.closers.append(usb_transport)
-            return ComtalDriver(usb_transport), None
-        from devices.sim.usb_backend import SimulatedUsbBackend
-
-        backend = SimulatedUsbBackend()
-        usb_transport = UsbTransport(VENDOR_ID, PRODUCT_ID, backend=backend)
-        self.closers.append(usb_transport)
-        return ComtalDriver(usb_transport), backend.device
-
-    def __exit__(self, *_: object) -> None:
-        for closer in self.closers:
-            closer.close()
 
 
 def _check_video(video: str) -> None:
