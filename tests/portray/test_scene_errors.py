@@ -306,15 +306,24 @@ def test_a_fifth_include_level_is_an_error(tmp_path: Path) -> None:
     assert "in the file included from" in str(error)
 
 
-def test_include_cycle(tmp_path: Path) -> None:
-    (tmp_path / "a.inc").write_text('include "sub/b.inc"\n')
-    (tmp_path / "sub").mkdir()
-    (tmp_path / "sub" / "b.inc").write_text('\n  include "../a.inc"\n')
+def include_error(
+    tmp_path: Path, files: dict[str, str], main_text: str
+) -> tuple[Path, portray.SceneError]:
+    """main.scn (``main_text``) loaded beside ``files`` (paths relative to
+    it, and their text): the file's path and the error it gives."""
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
     main = tmp_path / "main.scn"
-    main.write_text('include "a.inc"\n')
+    main.write_text(main_text)
     with pytest.raises(portray.SceneError) as caught:
         portray.load(main)
-    error = caught.value
+    return main, caught.value
+
+
+def test_include_cycle(tmp_path: Path) -> None:
+    files = {"a.inc": 'include "sub/b.inc"\n', "sub/b.inc": '\n  include "../a.inc"\n'}
+    main, error = include_error(tmp_path, files, 'include "a.inc"\n')
     assert error.file.endswith("sub/b.inc") and (error.line, error.column) == (2, 3)
     assert error.problem.startswith("include cycle: ")
     chain = [main, tmp_path / "a.inc", tmp_path / "sub" / "b.inc", tmp_path / "a.inc"]
@@ -322,19 +331,13 @@ def test_include_cycle(tmp_path: Path) -> None:
 
 
 def test_self_include(tmp_path: Path) -> None:
-    main = tmp_path / "main.scn"
-    main.write_text('include "main.scn"\n')
-    with pytest.raises(portray.SceneError, match="include cycle"):
-        portray.load(main)
+    _, error = include_error(tmp_path, {}, 'include "main.scn"\n')
+    assert "include cycle" in str(error)
 
 
 def test_missing_include(tmp_path: Path) -> None:
-    (tmp_path / "a.inc").write_text('fog 10\n\ninclude "nowhere.inc"\n')
-    main = tmp_path / "main.scn"
-    main.write_text('include "a.inc"\n')
-    with pytest.raises(portray.SceneError) as caught:
-        portray.load(main)
-    error = caught.value
+    files = {"a.inc": 'fog 10\n\ninclude "nowhere.inc"\n'}
+    _, error = include_error(tmp_path, files, 'include "a.inc"\n')
     assert error.file.endswith("a.inc") and (error.line, error.column) == (3, 1)
     assert 'cannot read the include file "nowhere.inc"' in error.problem
     assert "no such file" in error.problem
@@ -342,13 +345,8 @@ def test_missing_include(tmp_path: Path) -> None:
 
 
 def test_error_inside_an_included_file_names_the_chain(tmp_path: Path) -> None:
-    (tmp_path / "lib").mkdir()
-    (tmp_path / "lib" / "bad.inc").write_text("object is sphere at (0, 0)\n")
-    main = tmp_path / "main.scn"
-    main.write_text('\n\ninclude "lib/bad.inc"\n')
-    with pytest.raises(portray.SceneError) as caught:
-        portray.load(main)
-    error = caught.value
+    files = {"lib/bad.inc": "object is sphere at (0, 0)\n"}
+    main, error = include_error(tmp_path, files, '\n\ninclude "lib/bad.inc"\n')
     assert error.file == str(tmp_path / "lib" / "bad.inc")
     assert (error.line, error.column) == (1, 26)
     assert error.included_from == [(str(main), 3, 1)]
