@@ -8,8 +8,8 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from portray.command_options import add_quiet_option, baud_rate
 from devices.framebuffer import CHANNELS, FRAMEBUFFERS
+from portray.command_options import add_quiet_option, baud_rate
 from portray.errors import PortrayError
 
 if TYPE_CHECKING:
