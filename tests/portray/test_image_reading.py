@@ -5,6 +5,7 @@ portray writes, through the reader every command uses."""
 from __future__ import annotations
 
 import random
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -46,11 +47,23 @@ def encoded(tmp_path_factory: pytest.TempPathFactory) -> dict[str, bytes]:
     return files
 
 
-@pytest.mark.parametrize("suffix", FORMATS)
-def test_a_file_cut_short_is_refused(
-    suffix: str, encoded: dict[str, bytes], tmp_path: Path, capfd: pytest.CaptureFixture[str]
-) -> None:
-    whole = encoded[suffix]
+@pytest.fixture(params=list(FORMATS))
+def suffix(request: pytest.FixtureRequest) -> str:
+    name: str = request.param
+    return name
+
+
+@pytest.fixture
+def whole(
+    suffix: str, encoded: dict[str, bytes], capfd: pytest.CaptureFixture[str]
+) -> Iterator[bytes]:
+    """The picture's file in the format of ``suffix``; after the test, a
+    check that nothing of the libraries' own reached the terminal."""
+    yield encoded[suffix]
+    assert capfd.readouterr().err == ""
+
+
+def test_a_file_cut_short_is_refused(suffix: str, whole: bytes, tmp_path: Path) -> None:
     generator = random.Random(f"cut{suffix}")
     for cut in sorted(generator.randrange(1, len(whole)) for _ in range(CUTS)):
         path = tmp_path / f"cut-{cut}{suffix}"
@@ -58,15 +71,11 @@ def test_a_file_cut_short_is_refused(
         with pytest.raises(PortrayError, match=f"{path.name}: cannot read the image: ") as caught:
             read_image_and_format(path)
         assert "\n" not in str(caught.value)
-    # Nothing of the libraries' own reached the terminal.
-    assert capfd.readouterr().err == ""
 
 
-@pytest.mark.parametrize("suffix", FORMATS)
 def test_changed_bytes_are_refused_or_read_as_finite_pixels(
-    suffix: str, encoded: dict[str, bytes], tmp_path: Path, capfd: pytest.CaptureFixture[str]
+    suffix: str, whole: bytes, tmp_path: Path
 ) -> None:
-    whole = encoded[suffix]
     generator = random.Random(f"flip{suffix}")
     for case in range(FLIPS):
         damaged = bytearray(whole)
@@ -84,7 +93,6 @@ def test_changed_bytes_are_refused_or_read_as_finite_pixels(
         # no checksum); what is read must still be pixels.
         if suffix != ".exr":
             assert np.all(np.isfinite(pixels))
-    assert capfd.readouterr().err == ""
 
 
 def test_the_whole_files_read_back(encoded: dict[str, bytes], tmp_path: Path) -> None:
