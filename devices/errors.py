@@ -37,3 +37,8 @@ class Disconnected(DeviceError):
 
 class ProtocolError(DeviceError):
     """A reply that breaks the device's documented protocol."""
+
+
+class LoadFailed(DeviceError):
+    """A picture could not be loaded into a frame buffer and verified; the
+    message says what the frame buffer now shows."""

@@ -17,6 +17,7 @@ except ImportError:  # not POSIX: pyserial raises only its own errors there
     TermiosError = OSError  # type: ignore[misc,assignment]
 
 PARITIES = {"none": "N", "even": "E", "odd": "O", "mark": "M", "space": "S"}
+TIMEOUT = 1.0  # seconds a read waits, unless told otherwise
 
 
 class SerialTransport(Transport):
@@ -42,7 +43,7 @@ class SerialTransport(Transport):
         stopbits: float = 1,
         rtscts: bool = False,
         xonxoff: bool = False,
-        timeout: float = 1.0,
+        timeout: float = TIMEOUT,
     ) -> None:
         super().__init__(timeout)
         self.name = port

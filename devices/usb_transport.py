@@ -21,6 +21,7 @@ from devices.transport import Transport, hex_dump, traffic
 # errno values pyusb reports for a device that has gone away.
 GONE = {19, 5}  # ENODEV, EIO
 TIMED_OUT = {110, 60}  # ETIMEDOUT (Linux, BSD)
+TIMEOUT = 2.0  # seconds a read waits, unless told otherwise
 
 
 def parse_usb_id(text: str) -> tuple[int, int]:
@@ -71,7 +72,7 @@ class UsbTransport(Transport):
         product: int,
         serial_number: str | None = None,
         interface: int = 0,
-        timeout: float = 2.0,
+        timeout: float = TIMEOUT,
         backend: Any = None,
     ) -> None:
         super().__init__(timeout)

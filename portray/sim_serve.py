@@ -110,14 +110,15 @@ def _start(
 
 
 def _recorder(arguments: argparse.Namespace, faults: Any, video: Any) -> Any:
+    from devices.sim.matrix3000 import SimClock
     from devices.sim.pty import PtyLink
-    from recorder.sim.camera import Matrix3000Simulator, SimClock
+    from recorder.sim.camera_back import SimulatedRecorder
 
     store = Path(arguments.roll) if arguments.roll else None
     clock = SimClock(arguments.speed)
     # A damaged film store raises its own one-line error here.
     return PtyLink(
-        lambda send: Matrix3000Simulator(send, video, store=store, clock=clock, faults=faults)
+        lambda send: SimulatedRecorder(send, video, store=store, clock=clock, faults=faults)
     )
 
 

@@ -14,16 +14,29 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from devices.connection import Timing, open_framebuffer
 from devices.errors import DeviceError
+from devices.film_recorder import Recorder
 from devices.framebuffer import FrameBuffer
+from devices.matrix3000 import Matrix3000
 from devices.sim.faults import Faults
+from devices.sim.matrix3000 import CameraFaults, SimClock
 from portray.errors import PortrayError
-from recorder.matrix3000 import Matrix3000
-from recorder.sim.camera import CameraFaults, Matrix3000Simulator, SimClock
+from recorder.sim.camera_back import SimulatedRecorder
 from recorder.sim.roll import FilmStoreError
 
-FRAMEBUFFERS = ("comtal", "fb8")
 log = logging.getLogger("recorder.rig")
+# The simulated frame buffers answer at once: short timeouts and pauses make
+# a shoot through injected faults quick, and no reply waits for line time.
+SIMULATED_TIMING = Timing(
+    serial_timeout=0.2,
+    usb_timeout=0.2,
+    paced=False,
+    fb8_resync_delay=0.06,
+    comtal_resync_delay=0.05,
+    reconnect_timeout=0.5,
+)
+SIMULATED_FB8_BAUD = 115200
 
 
 class StoppableClock(SimClock):
@@ -42,7 +55,7 @@ class StoppableClock(SimClock):
             self.stopped.wait(seconds / self.speed)
 
 
-class StoredCamera(Matrix3000Simulator):
+class StoredCamera(SimulatedRecorder):
     """The simulated recorder of a roll folder. When its film cannot be
     kept there (a full disk, a file-size limit) it falls silent for good,
     as a recorder whose film transport failed would: answering on from
@@ -63,9 +76,9 @@ class StoredCamera(Matrix3000Simulator):
 
 @dataclass
 class Rig:
-    recorder: Matrix3000
+    recorder: Recorder
     framebuffer: FrameBuffer
-    camera: Matrix3000Simulator | None = None
+    camera: SimulatedRecorder | None = None
     framebuffer_device: Any = None
     closers: list[Any] = field(default_factory=list)
     clock: StoppableClock | None = None
@@ -110,26 +123,15 @@ def simulated_rig(
     from devices.sim.pty import PtyLink
 
     clock = clock or StoppableClock()
-    closers: list[Any] = []
-    driver: FrameBuffer
-    if framebuffer == "fb8":
-        from devices.fb8 import Fb8Driver
-        from devices.sim.fb8 import PtyServer
-
-        server = PtyServer(faults=framebuffer_faults)
-        line = SerialTransport(server.port, baudrate=115200, timeout=0.2)
-        closers += [line, server]
-        driver, device = Fb8Driver(line, resync_delay=0.06), server.device
-    else:
-        from devices.comtal import PRODUCT_ID, VENDOR_ID, ComtalDriver
-        from devices.sim.comtal import ComtalSimulator
-        from devices.sim.usb_backend import SimulatedUsbBackend
-        from devices.usb_transport import UsbTransport
-
-        device = ComtalSimulator(faults=framebuffer_faults)
-        usb = UsbTransport(VENDOR_ID, PRODUCT_ID, backend=SimulatedUsbBackend(device), timeout=0.2)
-        closers.append(usb)
-        driver = ComtalDriver(usb, resync_delay=0.05, reconnect_timeout=0.5)
+    connection = open_framebuffer(
+        framebuffer,
+        simulated=True,
+        baud=SIMULATED_FB8_BAUD,
+        timing=SIMULATED_TIMING,
+        faults=framebuffer_faults,
+    )
+    device = connection.device
+    closers: list[Any] = [connection]
     try:
         # Nothing is left open when the camera cannot read its film.
         link = PtyLink(
@@ -148,7 +150,7 @@ def simulated_rig(
     recorder_line = SerialTransport(link.port, baudrate=9600, timeout=0.3)
     closers = [recorder_line, link, *closers]
     recorder = Matrix3000(recorder_line, reply_timeout=0.3, action_time_scale=1.0 / clock.speed)
-    return Rig(recorder, driver, link.device, device, closers, clock)
+    return Rig(recorder, connection.driver, link.device, device, closers, clock)
 
 
 def hardware_rig(
@@ -169,29 +171,9 @@ def hardware_rig(
     try:
         recorder_line = SerialTransport(port, baudrate=baud, timeout=2.0)
         closers.append(recorder_line)
-        driver = _real_framebuffer(closers, framebuffer, framebuffer_port, framebuffer_usb)
+        connection = open_framebuffer(framebuffer, port=framebuffer_port, usb=framebuffer_usb)
+        closers.append(connection)
     except BaseException:
         close_all(closers)
         raise
-    return Rig(Matrix3000(recorder_line), driver, closers=closers)
-
-
-def _real_framebuffer(
-    closers: list[Any], framebuffer: str, framebuffer_port: str | None, framebuffer_usb: str | None
-) -> FrameBuffer:
-    from devices.serial_transport import SerialTransport
-
-    if framebuffer == "fb8":
-        from devices.fb8 import Fb8Driver
-
-        assert framebuffer_port is not None
-        line = SerialTransport(framebuffer_port, baudrate=38400, timeout=1.0)
-        closers.append(line)
-        return Fb8Driver(line, seconds_per_byte=10 / 38400)
-    from devices.comtal import PRODUCT_ID, VENDOR_ID, ComtalDriver
-    from devices.usb_transport import UsbTransport, parse_usb_id
-
-    vendor, product = parse_usb_id(framebuffer_usb) if framebuffer_usb else (VENDOR_ID, PRODUCT_ID)
-    usb = UsbTransport(vendor, product)
-    closers.append(usb)
-    return ComtalDriver(usb)
+    return Rig(Matrix3000(recorder_line), connection.driver, closers=closers)

@@ -19,16 +19,15 @@ import numpy as np
 
 from devices.comtal import protocol
 from devices.comtal.protocol import Code, Mode, Status, channel_bits, plane_bits
-from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
+from devices.errors import DeviceError, Disconnected, LoadFailed, ProtocolError
+from devices.exchange import Resend, exchange_with_retries
 from devices.framebuffer import FrameBuffer, checked_bytes, grey_lut, identity_problem
 from devices.transport import Transport
 
 log = logging.getLogger("devices.comtal")
 IDENTITY_MAP = np.arange(256, dtype=np.uint8)
-
-
-class LoadFailed(DeviceError):
-    """A picture could not be loaded and verified."""
+RESYNC_DELAY = 0.08  # seconds before a message is sent again after a line problem
+RECONNECT_TIMEOUT = 2.0  # seconds to wait for a device that went away to come back
 
 
 class ComtalDriver(FrameBuffer):
@@ -43,8 +42,8 @@ class ComtalDriver(FrameBuffer):
         transport: Transport,
         retries: int = 5,
         restarts: int = 2,
-        resync_delay: float = 0.08,
-        reconnect_timeout: float = 2.0,
+        resync_delay: float = RESYNC_DELAY,
+        reconnect_timeout: float = RECONNECT_TIMEOUT,
     ) -> None:
         self.transport = transport
         self.reconnect_timeout = reconnect_timeout
@@ -57,38 +56,37 @@ class ComtalDriver(FrameBuffer):
         """Sends one message and returns its reply's data."""
         message = protocol.message(code, mode, data)
         name = what or f"code {code} mode 0x{mode:04x}"
-        problem = ""
-        for attempt in range(self.retries + 1):
-            if attempt:
-                self.resent += 1
-                log.info("comtal %s: resending %s (%s)", self.transport.name, name, problem)
-                time.sleep(self.resync_delay)
-                self._recover()
-            try:
-                self.transport.write(message)
-                header = self.transport.read_exact(protocol.REPLY.size)
-                status, echo_code, echo_mode, count, crc = protocol.parse_reply_header(header)
-                body = self.transport.read_exact(count) if count else b""
-            except (TransportTimeout, ProtocolError, Disconnected) as error:
-                problem = str(error) or type(error).__name__
-                continue
+
+        def send() -> bytes:
+            self.transport.write(message)
+            header = self.transport.read_exact(protocol.REPLY.size)
+            status, echo_code, echo_mode, count, crc = protocol.parse_reply_header(header)
+            body = self.transport.read_exact(count) if count else b""
             if (echo_code, echo_mode) != (code, mode):
-                problem = f"a reply to code {echo_code} mode 0x{echo_mode:04x}"
-                continue
+                raise Resend(f"a reply to code {echo_code} mode 0x{echo_mode:04x}")
             if (zlib.crc32(body) if body else 0) != crc:
-                problem = "the reply's CRC-32 does not match"
-                continue
+                raise Resend("the reply's CRC-32 does not match")
             if status in (Status.CHECKSUM, Status.BUSY):
-                problem = "busy" if status == Status.BUSY else "the device saw a bad CRC"
-                continue
+                raise Resend("busy" if status == Status.BUSY else "the device saw a bad CRC")
             if status != Status.OK:
                 label = Status(status).name if status in {s.value for s in Status} else str(status)
                 raise DeviceError(f"comtal {self.transport.name}: {name} refused ({label})")
             return body
-        raise DeviceError(
-            f"comtal {self.transport.name}: no valid reply to {name} after {self.retries + 1} "
-            f"tries (last: {problem}); the device is not answering"
+
+        return exchange_with_retries(
+            send,
+            device="comtal",
+            port=self.transport.name,
+            what=name,
+            retries=self.retries,
+            recover=self._resend,
+            log=log,
         )
+
+    def _resend(self) -> None:
+        self.resent += 1
+        time.sleep(self.resync_delay)
+        self._recover()
 
     def _recover(self) -> None:
         """Drops stale replies; if the device went away, waits up to

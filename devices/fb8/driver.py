@@ -19,7 +19,8 @@ import zlib
 
 import numpy as np
 
-from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTimeout
+from devices.errors import DeviceError, LoadFailed, ProtocolError, TransportTimeout
+from devices.exchange import Resend, exchange_with_retries
 from devices.fb8 import protocol
 from devices.fb8.protocol import ACK, Opcode, Refusal, Status
 from devices.framebuffer import FrameBuffer, checked_bytes, grey_lut, identity_problem
@@ -27,10 +28,7 @@ from devices.packbits import encode_rows
 from devices.transport import Transport
 
 log = logging.getLogger("devices.fb8")
-
-
-class LoadFailed(DeviceError):
-    """A picture could not be loaded and verified."""
+RESYNC_DELAY = 0.12  # seconds before a command is sent again after a line problem
 
 
 class NotAnFb8(DeviceError):
@@ -62,7 +60,7 @@ class Fb8Driver(FrameBuffer):
         retries: int = 5,
         restarts: int = 2,
         seconds_per_byte: float = 0.0,
-        resync_delay: float = 0.12,
+        resync_delay: float = RESYNC_DELAY,
         busy_wait: float = 0.05,
         busy_limit: float = 2.0,
     ) -> None:
@@ -85,35 +83,38 @@ class Fb8Driver(FrameBuffer):
         ``busy_wait`` seconds for up to ``busy_limit`` seconds."""
         data = protocol.packet(opcode, payload)
         timeout = self.transport.timeout + (len(data) + reply_size + 6) * self.seconds_per_byte
-        problems: list[str] = []
         busy_since: float | None = None
-        while True:
-            outcome = self._try(opcode, data, timeout)
-            if isinstance(outcome, str):
-                problems.append(outcome)
-                if len(problems) > self.retries:
-                    raise DeviceError(
-                        f"fb8 {self.transport.name}: no valid reply to {opcode.name} after "
-                        f"{len(problems)} tries (last: {outcome}); the device is not answering"
-                    )
-                self._resynchronise(opcode, outcome)
-                continue
-            if outcome.status == ACK:
-                return outcome.payload
-            # A NAK that is not a line problem: busy, or a refusal.
-            now = time.monotonic()
-            busy_since = now if busy_since is None else busy_since
-            if now - busy_since >= self.busy_limit:
-                raise DeviceError(
-                    f"fb8 {self.transport.name}: the device stayed busy (NAK 05 to "
-                    f"{opcode.name}) for {self.busy_limit:g} s; try again later"
-                )
-            self.resent += 1
-            time.sleep(self.busy_wait)
 
-    def _try(self, opcode: Opcode, data: bytes, timeout: float) -> protocol.Reply | str:
-        """One sending: the reply, or what was wrong with it. Refusals
-        other than NAK 01 and 05 raise."""
+        def send() -> bytes:
+            nonlocal busy_since
+            while True:
+                outcome = self._try(opcode, data, timeout)
+                if outcome.status == ACK:
+                    return outcome.payload
+                # A NAK that is not a line problem: busy, which is no try of the line.
+                now = time.monotonic()
+                busy_since = now if busy_since is None else busy_since
+                if now - busy_since >= self.busy_limit:
+                    raise DeviceError(
+                        f"fb8 {self.transport.name}: the device stayed busy (NAK 05 to "
+                        f"{opcode.name}) for {self.busy_limit:g} s; try again later"
+                    )
+                self.resent += 1
+                time.sleep(self.busy_wait)
+
+        return exchange_with_retries(
+            send,
+            device="fb8",
+            port=self.transport.name,
+            what=opcode.name,
+            retries=self.retries,
+            recover=self._resynchronise,
+            log=log,
+        )
+
+    def _try(self, opcode: Opcode, data: bytes, timeout: float) -> protocol.Reply:
+        """One sending: the reply (an ACK or NAK 05), or :class:`Resend`
+        saying what was wrong with it. Other refusals raise."""
         try:
             self.transport.write(data)
             header = self.transport.read_exact(4, timeout)
@@ -123,18 +124,16 @@ class Fb8Driver(FrameBuffer):
             rest = self.transport.read_exact(length + 2, timeout)
             answer = protocol.parse_reply(header, rest)
         except TransportTimeout:
-            return "no complete reply"
-        except (ProtocolError, Disconnected) as error:
-            return str(error)
+            raise Resend("no complete reply") from None
         if answer.opcode != opcode:
-            return f"a reply to opcode 0x{answer.opcode:02x}"
+            raise Resend(f"a reply to opcode 0x{answer.opcode:02x}")
         if answer.status == ACK:
             return answer
         if len(answer.payload) != 1:
-            return f"a NAK with {len(answer.payload)} bytes of reason, not 1"
+            raise Resend(f"a NAK with {len(answer.payload)} bytes of reason, not 1")
         code = answer.payload[0]
         if code == Refusal.CHECKSUM:
-            return "the device saw a bad checksum"
+            raise Resend("the device saw a bad checksum")
         if code == Refusal.BUSY:
             return answer
         name = Refusal(code).name if code in {r.value for r in Refusal} else f"reason {code}"
@@ -143,11 +142,10 @@ class Fb8Driver(FrameBuffer):
             "a device of another kind"
         )
 
-    def _resynchronise(self, opcode: Opcode, problem: str) -> None:
+    def _resynchronise(self) -> None:
         """Waits out the device's inter-byte timeout, so that it has dropped
         any partial packet, and drops whatever reply is still coming."""
         self.resent += 1
-        log.info("fb8 %s: resending %s (%s)", self.transport.name, opcode.name, problem)
         time.sleep(self.resync_delay)
         self.transport.discard_input()
 

@@ -3,7 +3,8 @@ spectral grid (380-780 nm, 5 nm). docs/film-simulation.md gives the
 sources and the approximations.
 
 * CRT: a P4-like white phosphor, two Gaussian bands (blue near 450 nm,
-  yellow near 555 nm) weighted to P4's chromaticity x, y = 0.270, 0.300.
+  yellow near 555 nm) weighted to P4's chromaticity x, y = 0.270, 0.300;
+  the tube's gamma, contrast and brightness, and the spot's spread.
 * Filters: Kodak Wratten 25, 58, 47 (Eastman Kodak 1945 tables).
 * Film: Kodachrome 25: three layers with asymmetric Gaussian spectral
   sensitivities at the published peaks and 0.3-log widths; the published
@@ -15,10 +16,13 @@ sources and the approximations.
 
 from __future__ import annotations
 
+import math
 from functools import cache
 from importlib import resources
 
 import numpy as np
+
+from recorder.films import FILMS
 
 WAVELENGTHS = np.arange(380.0, 781.0, 5.0)
 STEP_NM = 5.0
@@ -35,6 +39,8 @@ RECIPROCITY_STOPS = np.array([0.0, 0.5, 1.0, 1.3, 1.5, 2.0, 2.5, 3.5])
 # the simulator's units (phosphor radiance x filter x sensitivity x s).
 REFERENCE_EXPOSURE = 1.72
 BASE_DENSITY = 0.05
+CRT_GAMMA = 2.4
+SPOT_SIGMA = (0.5, 0.6)  # the CRT spot's spread, in lines and pixels
 
 
 def _csv(name: str) -> np.ndarray:
@@ -170,4 +176,59 @@ def projected_xyz(dye_densities: np.ndarray) -> np.ndarray:
 def lamp_white_xyz() -> np.ndarray:
     weights = observer() * lamp()
     result: np.ndarray = weights.sum(axis=1) / weights[1].sum()
+    return result
+
+
+def crt_light(video: np.ndarray, brightness: int = 128, contrast: int = 200) -> np.ndarray:
+    """Relative light of the monochrome CRT (1 at full drive, default
+    settings) for a video picture: the drive (mean of the three
+    signals), contrast and brightness, the tube's gamma, and the spot."""
+    drive = np.asarray(video, dtype=float).mean(axis=2) / 255.0
+    signal = np.clip(drive * (contrast / 200.0) + (brightness - 128) / 1280.0, 0.0, 1.0)
+    return _blur(np.power(signal, CRT_GAMMA), SPOT_SIGMA)
+
+
+def exposure_of(
+    video: np.ndarray, position: int, seconds: float, brightness: int = 128, contrast: int = 200
+) -> np.ndarray:
+    """The ``(3, h, w)`` exposure one shot of the CRT showing ``video``
+    through the filter at ``position`` for ``seconds`` adds to each layer."""
+    light = crt_light(video, brightness, contrast)
+    rates = layer_response(position) * seconds * reciprocity_factor(seconds)
+    result: np.ndarray = rates[:, None, None] * light[None, :, :]
+    return result
+
+
+def flat_patch_densities(codes: np.ndarray, film: str = "K25") -> np.ndarray:
+    """Layer densities ``(3, ...)`` of flat patches of code values ``(..., 3)``
+    exposed as a shoot exposes them (each channel through its filter for
+    the film's time, CRT at its default settings) and developed without
+    grain: the recorder's response, for profiles and benchmarks."""
+    exposure_ms = FILMS[film].exposure_ms
+    light = np.power(np.asarray(codes, dtype=float) / 255.0, CRT_GAMMA)
+    exposure = np.zeros((*light.shape[:-1], 3))
+    for position, channel in ((1, "red"), (2, "green"), (3, "blue")):
+        seconds = exposure_ms[channel] / 1000
+        rates = layer_response(position) * seconds * reciprocity_factor(seconds)
+        exposure += rates * light[..., position - 1, None]
+    log_h = np.log10(np.maximum(exposure, 1e-12) / REFERENCE_EXPOSURE)
+    return np.stack([density_of(log_h[..., layer], layer) for layer in range(3)])
+
+
+def _blur(image: np.ndarray, sigmas: tuple[float, float]) -> np.ndarray:
+    out = image
+    for axis, sigma in enumerate(sigmas):
+        radius = max(1, math.ceil(3 * sigma))
+        offsets = np.arange(-radius, radius + 1)
+        kernel = np.exp(-0.5 * (offsets / sigma) ** 2)
+        kernel /= kernel.sum()
+        padded = np.pad(
+            out, [(radius, radius) if a == axis else (0, 0) for a in range(2)], mode="edge"
+        )
+        size = out.shape[axis]
+        out = sum(
+            weight * np.take(padded, np.arange(i, i + size), axis=axis)
+            for i, weight in enumerate(kernel)
+        )
+    result: np.ndarray = np.asarray(out)
     return result

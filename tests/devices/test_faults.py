@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 
 from devices.comtal import PRODUCT_ID, VENDOR_ID, ComtalDriver
-from devices.errors import DeviceError
+from devices.errors import DeviceError, LoadFailed
 from devices.fb8 import Fb8Driver
-from devices.fb8.driver import LoadFailed
 from devices.serial_transport import SerialTransport
 from devices.sim.comtal import ComtalSimulator
 from devices.sim.faults import Faults

@@ -19,7 +19,7 @@ from devices.comtal.protocol import Code, Mode
 from devices.fb8.protocol import Opcode, Refusal
 from devices.sim.comtal import ComtalSimulator
 from devices.sim.fb8 import Fb8Simulator
-from recorder.sim.camera import Matrix3000Simulator
+from devices.sim.matrix3000 import Matrix3000Simulator
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "protocols"
 BLOCK = re.compile(r"^```exchange([^\n]*)\n(.*?)^```", re.MULTILINE | re.DOTALL)

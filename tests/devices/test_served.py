@@ -21,9 +21,9 @@ from devices.comtal import ComtalDriver
 from devices.comtal import protocol as comtal
 from devices.fb8 import Fb8Driver
 from devices.fb8 import protocol as fb8
+from devices.matrix3000 import Matrix3000
+from devices.matrix3000 import protocol as matrix
 from devices.serial_transport import SerialTransport
-from recorder import protocol as matrix
-from recorder.matrix3000 import Matrix3000
 
 COMMAND = [sys.executable, "-I", "-m", "portray", "sim", "serve"]
 

@@ -22,13 +22,13 @@ from devices.comtal import protocol as comtal
 from devices.comtal.protocol import Code, Mode
 from devices.fb8 import protocol as fb8
 from devices.fb8.protocol import ACK, Opcode
+from devices.matrix3000 import protocol as matrix
 from devices.serial_transport import SerialTransport
 from devices.sim.comtal import ComtalLine, ComtalPtyServer, ComtalSimulator
 from devices.sim.fb8 import Fb8Simulator, PtyServer
+from devices.sim.matrix3000 import Matrix3000Simulator
 from devices.sim.pty import PtyLink
 from devices.transport import Transport
-from recorder import protocol as matrix
-from recorder.sim.camera import Matrix3000Simulator
 
 CLASSES = ("random", "mutated", "truncated", "burst", "text")
 STREAMS_PER_SIMULATOR = 300

@@ -9,12 +9,7 @@ import pytest
 
 from recorder.films import FILMS
 from recorder.sim import physics
-from recorder.sim.camera import Matrix3000Simulator
 from recorder.sim.roll import Roll, projected_slide
-
-
-def camera() -> Matrix3000Simulator:
-    return Matrix3000Simulator(lambda data: None, None)
 
 
 def grey_video(levels: np.ndarray) -> np.ndarray:
@@ -24,11 +19,10 @@ def grey_video(levels: np.ndarray) -> np.ndarray:
 
 
 def shoot_frame(roll: Roll, video: np.ndarray, filters: tuple[int, ...] = (1, 2, 3)) -> None:
-    recorder = camera()
     for position in filters:
         name = physics.FILTER_POSITIONS[position]
         seconds = FILMS["K25"].exposure_ms[name] / 1000
-        roll.expose(recorder.exposure_of(video, position, seconds), name[0].upper())
+        roll.expose(physics.exposure_of(video, position, seconds), name[0].upper())
 
 
 def test_phosphor_is_p4_white() -> None:
@@ -72,8 +66,7 @@ def test_a_grey_wedge_gives_a_monotone_density_wedge() -> None:
 
 
 def test_a_red_exposure_reaches_other_layers_only_by_crosstalk() -> None:
-    recorder = camera()
-    exposure = recorder.exposure_of(grey_video([255]), 1, 1.0)
+    exposure = physics.exposure_of(grey_video([255]), 1, 1.0)
     response = physics.layer_response(1)
     ratios = exposure[:, 100, 100] / exposure[0, 100, 100]
     assert ratios == pytest.approx(response / response[0])
@@ -91,11 +84,10 @@ def test_reciprocity_failure_follows_the_table() -> None:
     assert physics.reciprocity_factor(60.0) == pytest.approx(2**-3.5)
     # One eighth of the light for eight times as long gives less exposure
     # by the difference of the corrections, 1.5 - 0.5 = 1 stop.
-    recorder = camera()
-    short = recorder.exposure_of(grey_video([255]), 2, 1.0)
+    short = physics.exposure_of(grey_video([255]), 2, 1.0)
     dim = grey_video([round(255 * (1 / 8) ** (1 / 2.4))])
-    long = recorder.exposure_of(dim, 2, 8.0)
-    light_ratio = recorder.crt_light(dim)[100, 100] * 8
+    long = physics.exposure_of(dim, 2, 8.0)
+    light_ratio = physics.crt_light(dim)[100, 100] * 8
     assert long[1, 100, 100] / short[1, 100, 100] == pytest.approx(light_ratio * 2**-1.0, rel=1e-6)
     # On film that stop is a density step along the curve.
     roll = Roll(film="K25", length=2)

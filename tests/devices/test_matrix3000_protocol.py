@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from devices.errors import DeviceError
+from devices.film_recorder import ExposureInterrupted, RecorderError, UnexpectedExposure
+from devices.matrix3000 import Matrix3000
+from devices.matrix3000.protocol import IDENTITY, RESYNC, Status, parse_status, status_line
 from devices.scripted import ScriptedTransport
-from recorder.matrix3000 import ExposureInterrupted, Matrix3000, RecorderError, UnexpectedExposure
-from recorder.protocol import IDENTITY, RESYNC, Status, parse_status, status_line
-from recorder.sim.camera import CameraFaults, Matrix3000Simulator
+from devices.sim.matrix3000 import CameraFaults, Matrix3000Simulator
 
 
 class FlatVideo:
