@@ -354,12 +354,12 @@ def _entry_points(group: str) -> dict[str, str]:
     """
     for folder in sys.path:
         try:
-            names = sorted(os.listdir(folder or "."))
+            names = os.listdir(folder or ".")
         except OSError:
             continue
-        for name in names:
-            if name.endswith(".dist-info") and name.split("-")[0].lower() == "portray":
-                return _entry_point_group(Path(folder or ".", name, "entry_points.txt"), group)
+        records = [n for n in names if n.endswith(".dist-info") and n.split("-")[0] == "portray"]
+        if records:
+            return _entry_point_group(Path(folder or ".", min(records), "entry_points.txt"), group)
     raise PortrayError(f"portray's installation record is not on the Python path: {_REINSTALL}")
 
 

@@ -6,6 +6,8 @@ import shutil
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import pytest
+
 import portray
 
 if TYPE_CHECKING:
@@ -65,3 +67,96 @@ def test_unwritable_output_is_a_clear_error(tmp_path: Path, cli: Cli) -> None:
     assert result.returncode == 1
     assert result.stderr.startswith("portray: error: ") and "cannot write" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_help_lists_subcommands_in_their_order(cli: Cli) -> None:
+    lines = cli("--help").stdout.splitlines()
+    listed = [line.split()[0] for line in lines if line.startswith("    ") and line[4] != " "]
+    assert listed == [
+        "compile",
+        "render",
+        "plan",
+        "convert",
+        "dither",
+        "mclut",
+        "display",
+        "sim",
+        "shoot",
+        "calibrate",
+    ]
+
+
+def test_the_commands_entry_points_are_read_as_importlib_reads_them() -> None:
+    from importlib.metadata import entry_points
+
+    from portray.cli import COMMANDS_GROUP, COMMANDS_ORDER, _entry_points
+
+    declared = {point.name: point.value for point in entry_points(group=COMMANDS_GROUP)}
+    assert _entry_points(COMMANDS_GROUP) == declared
+    assert set(declared) == set(COMMANDS_ORDER)
+
+
+def test_an_entry_points_file_is_read_by_group(tmp_path: Path) -> None:
+    from portray.cli import _entry_point_group
+
+    path = tmp_path / "entry_points.txt"
+    path.write_text(
+        "[console_scripts]\nportray=portray.cli:main\n\n"
+        "[portray.commands]\n# a comment\n shoot = recorder.cli:add_commands \n"
+        "display=portray.device_commands:add_commands\n"
+    )
+    assert _entry_point_group(path, "portray.commands") == {
+        "shoot": "recorder.cli:add_commands",
+        "display": "portray.device_commands:add_commands",
+    }
+    assert _entry_point_group(path, "other") == {}
+    assert _entry_point_group(tmp_path / "missing.txt", "portray.commands") == {}
+
+
+@pytest.mark.parametrize(
+    ("found", "message"),
+    [
+        (
+            {"shoot": "no_such_module:add_commands"},
+            "portray: error: the 'shoot' commands (no_such_module:add_commands) cannot be "
+            "loaded: No module named 'no_such_module'; reinstall portray (pip install "
+            "--force-reinstall portray, or maturin develop in a checkout)\n",
+        ),
+        (
+            {"display": "portray.device_commands:no_such_function"},
+            "portray: error: the 'display' commands (portray.device_commands:no_such_function) "
+            "cannot be loaded: module 'portray.device_commands' has no attribute "
+            "'no_such_function'; reinstall portray",
+        ),
+        (
+            {},
+            "portray: error: portray's installation declares no portray.commands entry points "
+            "(it was installed before they were added?): reinstall portray",
+        ),
+    ],
+)
+def test_commands_that_cannot_be_loaded_are_one_error_line(
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    found: dict[str, str],
+    message: str,
+) -> None:
+    from portray import cli
+
+    monkeypatch.setattr(cli, "_entry_points", lambda group: found)
+    assert cli.run(["compile", "--help"]) == cli.EXIT_FAILED
+    error = capsys.readouterr().err
+    assert error.startswith(message) and error.count("\n") == 1
+
+
+def test_an_installation_without_its_record_is_one_error_line(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    from portray import cli
+
+    monkeypatch.setattr("sys.path", [str(tmp_path)])
+    assert cli.run(["--help"]) == cli.EXIT_FAILED
+    assert capsys.readouterr().err == (
+        "portray: error: portray's installation record is not on the Python path: reinstall "
+        "portray (pip install --force-reinstall portray, or maturin develop in a checkout)\n"
+    )
