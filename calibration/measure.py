@@ -7,6 +7,7 @@ from a set with any photograph missing, misplaced or unmeasurable."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -60,6 +61,35 @@ def _sheet_of_markers(ids: list[int]) -> str:
     return ", ".join(str(n + 1) for n in sorted({i // 4 for i in ids}))
 
 
+def _read_without_sheet(
+    path: Path, encoding: str, refusal: Callable[[str, str], str]
+) -> tuple[np.ndarray, str]:
+    """A photograph that must show no target sheet (the ColorChecker's,
+    the bare light box's) and its encoding; one that shows a sheet is
+    refused with ``refusal(name, sheets)``, ``sheets`` the numbers of those
+    shown."""
+    photo, photo_encoding = read_photo(path, encoding)
+    ids = marker_ids(photo)
+    if ids:
+        raise MeasurementError(refusal(path.name, _sheet_of_markers(ids)))
+    return photo, photo_encoding
+
+
+def _chart_missing(name: str, sheets: str) -> str:
+    return (
+        f"missing ColorChecker shot: the first photograph, {name}, shows target sheet "
+        f"{sheets}; photograph the ColorChecker under the light box's light and name it to "
+        "sort first"
+    )
+
+
+def _sheet_for_light_box(name: str, sheets: str) -> str:
+    return (
+        f"{name}: it shows target sheet {sheets} where the blank light box was expected "
+        "(photos in the wrong order?)"
+    )
+
+
 def _expected(layout: SessionLayout) -> str:
     return "; ".join(f"{n}. {what}" for n, what in enumerate(layout.photo_names(), 1))
 
@@ -80,15 +110,8 @@ def measure_photos(
             + _expected(layout)
         )
     # The ColorChecker comes first; a target sheet there means it is missing.
-    chart_photo, chart_encoding = read_photo(photos[0], encoding)
     name = photos[0].name
-    ids = marker_ids(chart_photo)
-    if ids:
-        raise MeasurementError(
-            f"missing ColorChecker shot: the first photograph, {name}, shows target sheet "
-            f"{_sheet_of_markers(ids)}; photograph the ColorChecker under the light box's light "
-            "and name it to sort first"
-        )
+    chart_photo, chart_encoding = _read_without_sheet(photos[0], encoding, _chart_missing)
     # Found and verified now (exposure judged on its patches), read once
     # the flat field is known.
     chart = _find_chart(chart_photo, name, chart_encoding, diagnostics)
@@ -100,14 +123,8 @@ def measure_photos(
             f"{len(expected)}, in name order: {_expected(layout)}"
         )
     # The flat field: the bare light box, lit and even.
-    flat, _ = read_photo(photos[1], encoding)
     name = photos[1].name
-    ids = marker_ids(flat)
-    if ids:
-        raise MeasurementError(
-            f"{name}: it shows target sheet {_sheet_of_markers(ids)} where the blank light box "
-            "was expected (photos in the wrong order?)"
-        )
+    flat, _ = _read_without_sheet(photos[1], encoding, _sheet_for_light_box)
     check_exposure(flat, name)
     if flat.shape != chart_photo.shape:
         raise MeasurementError(
