@@ -56,6 +56,10 @@ COMMANDS_ORDER = ("display", "shoot", "calibrate")
 """The order of the entry points in ``portray --help``, after this module's
 commands (display also adds sim); any other entry point follows, by name."""
 
+_REINSTALL = (
+    "reinstall portray (pip install --force-reinstall portray, or maturin develop in a checkout)"
+)
+
 
 class _UsageError(PortrayError):
     """A value the parser let through but the command cannot take: reported
@@ -162,28 +166,37 @@ def _add_render(commands: Any) -> None:
         help="refine a pixel when a corner's X, Y or Z strays from the mean by more than T "
         "(default 0.04; white has Y = 1)",
     )
-    _add_no_aa_option(sampling, help="no supersampling: one ray through each pixel centre")
-    for option, kind, default, metavar, help_text in [
-        (
-            "--aa-depth",
-            aa_depth,
-            1,
-            "D",
-            "levels of recursive refinement (default 1: the report's 3x3 grid)",
-        ),
-        ("--max-depth", non_negative_int, 10, "N", "ray depth limit (default 10)"),
-        (
-            "--depth-threshold",
-            non_negative_float,
-            1 / 512,
-            "W",
-            "adaptive depth control: skip rays that could contribute less than W (default 1/512)",
-        ),
-        ("--threads", non_negative_int, 0, "N", "worker threads (default: all cores)"),
-    ]:
-        render_parser.add_argument(
-            option, type=kind, default=default, metavar=metavar, help=help_text
-        )
+    sampling.add_argument(
+        "--no-aa", action="store_true", help="no supersampling: one ray through each pixel centre"
+    )
+    render_parser.add_argument(
+        "--aa-depth",
+        type=aa_depth,
+        default=1,
+        metavar="D",
+        help="levels of recursive refinement (default 1: the report's 3x3 grid)",
+    )
+    render_parser.add_argument(
+        "--max-depth",
+        type=non_negative_int,
+        default=10,
+        metavar="N",
+        help="ray depth limit (default 10)",
+    )
+    render_parser.add_argument(
+        "--depth-threshold",
+        type=non_negative_float,
+        default=1 / 512,
+        metavar="W",
+        help="adaptive depth control: skip rays that could contribute less than W (default 1/512)",
+    )
+    render_parser.add_argument(
+        "--threads",
+        type=non_negative_int,
+        default=0,
+        metavar="N",
+        help="worker threads (default: all cores)",
+    )
     add_scheduler_option(render_parser, promise="the image is bit-identical")
     render_parser.add_argument(
         "--unit",
@@ -218,10 +231,6 @@ def _add_render(commands: Any) -> None:
     render_parser.set_defaults(handler=_render)
 
 
-def _add_no_aa_option(parser: argparse._ActionsContainer, *, help: str) -> None:
-    parser.add_argument("--no-aa", action="store_true", help=help)
-
-
 def _add_plan(commands: Any) -> None:
     plan_parser = commands.add_parser(
         "plan",
@@ -234,7 +243,7 @@ def _add_plan(commands: Any) -> None:
     )
     add_scene_argument(plan_parser)
     add_size_option(plan_parser)
-    _add_no_aa_option(plan_parser, help="as portray render --no-aa")
+    plan_parser.add_argument("--no-aa", action="store_true", help="as portray render --no-aa")
     plan_parser.set_defaults(handler=_plan)
 
 
@@ -262,6 +271,7 @@ def _add_dither(commands: Any) -> None:
         "dither",
         "DITHER: the fixed 216-colour palette with clustered-dot dithering",
         diffusion_replaces="the ordered pattern",
+        chooses_palette=False,
     )
 
 
@@ -271,13 +281,15 @@ def _add_mclut(commands: Any) -> None:
         "mclut",
         "MCLUT: Heckbert's median-cut palette of 256 colours",
         diffusion_replaces="the nearest entry",
+        chooses_palette=True,
     )
 
 
 def _add_palette_command(
-    commands: Any, name: str, summary: str, *, diffusion_replaces: str
+    commands: Any, name: str, summary: str, *, diffusion_replaces: str, chooses_palette: bool
 ) -> None:
-    """A command that reduces a picture to an 8-bit index and colour table."""
+    """A command that reduces a picture to an 8-bit index and colour table
+    (with ``chooses_palette``, a table of ``--colors`` entries it picks)."""
     command = commands.add_parser(
         name,
         help=f"{summary}, for an 8-bit frame buffer",
@@ -299,7 +311,7 @@ def _add_palette_command(
         action="store_true",
         help=f"Floyd-Steinberg error diffusion instead of {diffusion_replaces}",
     )
-    if name == "mclut":
+    if chooses_palette:
         command.add_argument(
             "--colors",
             type=table_entries,
@@ -337,11 +349,6 @@ def _entry_point_commands() -> list[Callable[[Any], None]]:
             ) from None
         loaded.append(add_commands)
     return loaded
-
-
-_REINSTALL = (
-    "reinstall portray (pip install --force-reinstall portray, or maturin develop in a checkout)"
-)
 
 
 def _entry_points(group: str) -> dict[str, str]:
