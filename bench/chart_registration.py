@@ -11,14 +11,13 @@ Usage: python bench/chart_registration.py [--photos 200] [--first 5000] [--camer
 
 from __future__ import annotations
 
-import argparse
 import collections
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from machine import describe_machine  # bench/ is on sys.path when run as a script
+from common import bench_arguments  # bench/ is on sys.path when run as a script
 
 from calibration import chart
 from calibration.photos import srgb_decode
@@ -103,12 +102,7 @@ def margins(cameras: int) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--photos", type=int, default=200)
-    parser.add_argument("--first", type=int, default=5000)
-    parser.add_argument("--cameras", type=int, default=1000)
-    arguments = parser.parse_args()
-    print(f"machine: {describe_machine()}")
+    arguments = bench_arguments(__doc__, photos=200, first=5000, cameras=1000)
     photographs(arguments.photos, arguments.first)
     margins(arguments.cameras)
 

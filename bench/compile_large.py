@@ -13,7 +13,6 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import random
 import statistics
 import subprocess
@@ -22,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from machine import describe_machine  # bench/ is on sys.path when run as a script
+from common import bench_arguments  # bench/ is on sys.path when run as a script
 
 HERE = Path(__file__).resolve().parent
 COLOURS = ["red", "light moderate blue", "dark grayish green", "very light vivid orange", "white"]
@@ -95,13 +94,7 @@ def time_lark_parse(text: str, repeat: int) -> list[float] | None:
 
 
 def main() -> None:
-    options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    options.add_argument("--primitives", type=int, default=100_000)
-    options.add_argument("--lark-primitives", type=int, default=20_000)
-    options.add_argument("--repeat", type=int, default=3)
-    arguments = options.parse_args()
-
-    print(f"machine: {describe_machine()}")
+    arguments = bench_arguments(__doc__, primitives=100_000, lark_primitives=20_000, repeat=3)
     with tempfile.TemporaryDirectory() as folder:
         large = Path(folder) / "large.scn"
         large.write_text(generate_scene(arguments.primitives))

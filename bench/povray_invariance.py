@@ -19,7 +19,8 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-from machine import describe_machine  # bench/ is on sys.path when run as a script
+from common import write_sheet  # bench/ is on sys.path when run as a script
+from machine import describe_machine
 from pov_scene import pov_text
 from povray_scenes import run_povray
 
@@ -37,7 +38,7 @@ def main() -> None:
     import colour
 
     from portray.display import DisplayOptions, load_profile
-    from portray.imageio import read_image, write_image
+    from portray.imageio import read_image
     from portray.pictures import Picture, device_codes
     from portray.rendering import RenderSettings, load_compiled, render_compiled
 
@@ -87,10 +88,7 @@ def main() -> None:
             )
         print(f"  {label:>15}: " + "; ".join(parts))
     rows = [np.concatenate([pictures[label][0], pictures[label][1]], axis=0) for label in CASES]
-    sheet = Path(arguments.sheet)
-    sheet.parent.mkdir(parents=True, exist_ok=True)
-    write_image(sheet, np.round(np.concatenate(rows, axis=1) * 255).astype(np.uint8))
-    print(f"pictures (columns: {', '.join(CASES)}; portray above POV-Ray): {sheet}")
+    write_sheet(arguments.sheet, rows, 1, f"columns: {', '.join(CASES)}; portray above POV-Ray")
 
 
 if __name__ == "__main__":

@@ -24,7 +24,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from machine import describe_machine  # bench/ is on sys.path when run as a script
+from common import write_sheet  # bench/ is on sys.path when run as a script
+from machine import describe_machine
 from pov_scene import pov_text
 from time_vs_error import csg_heavy, many_lights
 
@@ -86,7 +87,7 @@ def run_povray(
 
 
 def main() -> None:
-    from portray.imageio import read_image, write_image
+    from portray.imageio import read_image
     from portray.rendering import load_compiled
 
     options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -136,10 +137,7 @@ def main() -> None:
             )
             pictures = [read_image(p)[0][..., :3] for p in (mine_png, theirs_png)]
             rows.append(np.concatenate(pictures, axis=1)[::2, ::2])
-    sheet = Path(arguments.sheet)
-    sheet.parent.mkdir(parents=True, exist_ok=True)
-    write_image(sheet, np.round(np.concatenate(rows, axis=0) * 255).astype(np.uint8))
-    print(f"pictures (portray left, POV-Ray right): {sheet}")
+    write_sheet(arguments.sheet, rows, 0, "portray left, POV-Ray right")
 
 
 if __name__ == "__main__":

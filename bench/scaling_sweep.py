@@ -7,13 +7,12 @@ Usage: python bench/scaling_sweep.py [--runs 3] [--plot bench/figures/scaling.pn
 
 from __future__ import annotations
 
-import argparse
 import os
 import statistics
 import tempfile
 from pathlib import Path
 
-from machine import describe_machine  # bench/ is on sys.path when run as a script
+from common import bench_arguments, finish_axes, save_figure  # bench/ is on sys.path
 from scaling_spheres import sphere_scene
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -25,11 +24,9 @@ SIZES = (128, 256, 512, 1024, 2048)
 def main() -> None:
     from portray.rendering import RenderSettings, load_compiled, render_compiled
 
-    options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    options.add_argument("--runs", type=int, default=3)
-    options.add_argument("--plot", default=str(Path(__file__).parent / "figures/scaling.png"))
-    arguments = options.parse_args()
-    print(f"machine: {describe_machine()}")
+    arguments = bench_arguments(
+        __doc__, runs=3, plot=str(Path(__file__).parent / "figures/scaling.png")
+    )
 
     def measure(path: Path, settings: RenderSettings) -> tuple[float, int]:
         times, rays = [], 0
@@ -101,20 +98,16 @@ def plot(
         "k:",
         label="∝ log n (from 10)",
     )
-    left.set_xlabel("spheres (equal projected coverage)")
-    left.set_ylabel("ns per ray (all kinds)")
-    left.set_title("Cost per ray against scene size, 512 x 512")
-    left.legend()
-    left.grid(True, which="both", alpha=0.3)
+    finish_axes(
+        left,
+        "Cost per ray against scene size, 512 x 512",
+        "spheres (equal projected coverage)",
+        "ns per ray (all kinds)",
+    )
     right.loglog([r[0] ** 2 for r in by_size], [r[2] for r in by_size], "o-", label="ns per ray")
     right.loglog([r[0] ** 2 for r in by_size], [r[1] * 1e3 for r in by_size], "s-", label="ms")
-    right.set_xlabel("pixels")
-    right.set_title("glass8 against resolution (default settings)")
-    right.legend()
-    right.grid(True, which="both", alpha=0.3)
-    figure.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=110)
+    finish_axes(right, "glass8 against resolution (default settings)", "pixels")
+    save_figure(figure, path)
 
 
 if __name__ == "__main__":

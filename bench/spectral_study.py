@@ -11,48 +11,32 @@ Usage: python bench/spectral_study.py [--runs 3] [--plot bench/figures/spectral.
 
 from __future__ import annotations
 
-import argparse
 import colorsys
 import os
 import statistics
+import sys
 import warnings
 from pathlib import Path
 
 import numpy as np
-from machine import describe_machine  # bench/ is on sys.path when run as a script
+from common import bench_arguments, finish_axes, save_figure  # bench/ is on sys.path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 COLUMNS, ROWS = 6, 5  # 24 patches and a white one
 
 
+# The lights as the results name them.
+LIGHT_LABELS = {"incandescent": "incandescent (A)", "fluorescent": "fluorescent (F2)"}
+
+
 def colours() -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """The ColorChecker in linear Rec.709, and the three lights' colours."""
-    import colour
+    """The ColorChecker in linear Rec.709, and the three lights' colours:
+    those the optimised sample rules were fitted to."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+    from make_spectral_samples import colorchecker_and_lights
 
-    checker = colour.CCS_COLOURCHECKERS["ColorChecker24 - After November 2014"]
-    xyz = colour.xyY_to_XYZ(np.array(list(checker.data.values())))
-    patches = colour.XYZ_to_RGB(
-        xyz,
-        "sRGB",
-        illuminant=checker.illuminant,
-        chromatic_adaptation_transform="Bradford",
-        apply_cctf_encoding=False,
-    )
-
-    def light(name: str) -> np.ndarray:
-        spectrum = colour.SDS_ILLUMINANTS[name]
-        rgb = colour.XYZ_to_RGB(
-            colour.sd_to_XYZ(spectrum) / 100,
-            "sRGB",
-            illuminant=np.array([1 / 3, 1 / 3]),
-            chromatic_adaptation_transform=None,
-            apply_cctf_encoding=False,
-        )
-        rgb = np.clip(rgb, 1e-4, None)
-        return np.asarray(rgb / rgb.max())
-
-    lights = {"white": np.ones(3), "incandescent (A)": light("A"), "fluorescent (F2)": light("FL2")}
-    return np.clip(patches, 0.0, 1.0), lights
+    patches, lights = colorchecker_and_lights()
+    return patches, {LIGHT_LABELS.get(name, name): rgb for name, rgb in lights.items()}
 
 
 def hsv(rgb: np.ndarray) -> str:
@@ -101,11 +85,9 @@ def main() -> None:
     from portray.spectral import BandLayout, SampleLayout
 
     warnings.filterwarnings("ignore", module="colour")
-    options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    options.add_argument("--runs", type=int, default=3)
-    options.add_argument("--plot", default=str(Path(__file__).parent / "figures/spectral.png"))
-    arguments = options.parse_args()
-    print(f"machine: {describe_machine()}")
+    arguments = bench_arguments(
+        __doc__, runs=3, plot=str(Path(__file__).parent / "figures/spectral.png")
+    )
     patches, lights = colours()
     layouts: dict[str, BandLayout | SampleLayout] = {
         **{f"{n} equal bands": BandLayout.equal(n) for n in (3, 4, 6, 8, 12, 16, 32)},
@@ -174,14 +156,13 @@ def plot(path: Path, rows: list[tuple[str, float, dict[str, tuple[float, float, 
                 fontsize=8,
             )
     axes.axhline(0.5, color="k", linestyle=":", label="target: mean ΔE00 0.5")
-    axes.set_xlabel("spectral values per ray (bands or samples); labels: time at 512 x 512")
-    axes.set_ylabel("mean ΔE00, worst of the three lights")
-    axes.set_title("ColorChecker patches: spectral sampling against 400 bands (1 nm)")
-    axes.legend()
-    axes.grid(True, which="both", alpha=0.3)
-    figure.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=110)
+    finish_axes(
+        axes,
+        "ColorChecker patches: spectral sampling against 400 bands (1 nm)",
+        "spectral values per ray (bands or samples); labels: time at 512 x 512",
+        "mean ΔE00, worst of the three lights",
+    )
+    save_figure(figure, path)
 
 
 if __name__ == "__main__":

@@ -29,7 +29,8 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from machine import describe_machine  # bench/ is on sys.path when run as a script
+from common import save_figure  # bench/ is on sys.path when run as a script
+from machine import describe_machine
 from scaling_spheres import sphere_scene
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -262,9 +263,7 @@ def plot(
         axis.legend(fontsize=7)
     for axis in flat[len(table) :]:
         axis.axis("off")
-    figure.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=100)
+    save_figure(figure, path, dpi=100)
 
 
 if __name__ == "__main__":

@@ -30,6 +30,38 @@ OUTPUT = Path(__file__).parents[1] / "portray/data/spectral-samples.json"
 COUNTS = (4, 6, 8)
 
 
+def colorchecker_and_lights() -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The 24 ColorChecker colours in linear Rec. 709 (clipped to [0, 1]),
+    and the three lights' colours, each scaled to a largest channel of 1:
+    white, incandescent (CIE A) and fluorescent (CIE F2). The rules are
+    fitted on these; bench/spectral_study.py judges them on them."""
+    import colour
+
+    checker = colour.CCS_COLOURCHECKERS["ColorChecker24 - After November 2014"]
+    xyz = colour.xyY_to_XYZ(np.array(list(checker.data.values())))
+    colours = colour.XYZ_to_RGB(
+        xyz,
+        "sRGB",
+        illuminant=checker.illuminant,
+        chromatic_adaptation_transform="Bradford",
+        apply_cctf_encoding=False,
+    )
+
+    def light(illuminant: str) -> np.ndarray:
+        rgb = colour.XYZ_to_RGB(
+            colour.sd_to_XYZ(colour.SDS_ILLUMINANTS[illuminant]) / 100,
+            "sRGB",
+            illuminant=np.array([1 / 3, 1 / 3]),
+            chromatic_adaptation_transform=None,
+            apply_cctf_encoding=False,
+        )
+        rgb = np.clip(rgb, 1e-4, None)
+        return np.asarray(rgb / rgb.max())
+
+    lights = {"white": np.ones(3), "incandescent": light("A"), "fluorescent": light("FL2")}
+    return np.clip(colours, 0.0, 1.0), lights
+
+
 def main() -> None:
     import colour
     from scipy.optimize import minimize, nnls
@@ -66,35 +98,7 @@ def main() -> None:
         white = np.trapezoid(cmf, wavelengths, axis=0)
         return at, weights * (white / white[1] / (weights @ np.ones(len(samples))))[:, None]
 
-    checker = colour.CCS_COLOURCHECKERS["ColorChecker24 - After November 2014"]
-    xyz = colour.xyY_to_XYZ(np.array(list(checker.data.values())))
-    colours = np.clip(
-        colour.XYZ_to_RGB(
-            xyz,
-            "sRGB",
-            illuminant=checker.illuminant,
-            chromatic_adaptation_transform="Bradford",
-            apply_cctf_encoding=False,
-        ),
-        0.0,
-        1.0,
-    )
-
-    def light(name: str) -> np.ndarray:
-        if name == "white":
-            return np.ones(3)
-        spectrum = colour.SDS_ILLUMINANTS["A" if name == "incandescent" else "FL2"]
-        rgb = colour.XYZ_to_RGB(
-            colour.sd_to_XYZ(spectrum) / 100,
-            "sRGB",
-            illuminant=np.array([1 / 3, 1 / 3]),
-            chromatic_adaptation_transform=None,
-            apply_cctf_encoding=False,
-        )
-        rgb = np.clip(rgb, 1e-4, None)
-        return rgb / rgb.max()
-
-    lights = {name: light(name) for name in ("white", "incandescent", "fluorescent")}
+    colours, lights = colorchecker_and_lights()
 
     def exact_xyz(material: np.ndarray, lamp: np.ndarray) -> np.ndarray:
         spectrum = (basis @ material) * (basis @ lamp)
