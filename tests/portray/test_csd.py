@@ -58,29 +58,35 @@ def glass_text(tmp_path: Path) -> str:
     return compile_scene(SCENES / "glass8.scn", tmp_path / "glass8.csd").csd.read_text()
 
 
+# Damage to glass8's compiled scene, one case a line: the line changed (a
+# regular expression), what replaces it (nothing, for an empty field) and
+# what the error must say (a regular expression), separated by " | ".
+DAMAGE = r"""
+^V portray-csd 1 | V portray-csd 9 | format version 9
+^V portray-csd 1 | hello | not a compiled scene description
+^C .*$ | C 0 1 2 | found 3 fields, expected 7
+^C 0 1500 | C zero 1500 | found 'zero', expected a number
+^B .*$ | B 0.8 nan 0.8 | found 'nan', expected a number
+^B .*$ | B 0.8 1e400 0.8 | expected a finite number
+^B .*$ | B 0.8 +0.5 0.8 | found '\+0.5', expected a number
+^C .*$\n | \g<0>I extra.inc\n | S and I lines come right after the V line
+^L beam 0 | L laser 0 | expected point, beam or spot
+^M opaque | M shiny | expected opaque or transparent
+^P cone 0 | P torus 0 | expected sphere, cylinder, cone or block
+^P cone 0 | P cone 7 | uses material 7, but only 3 M line
+^P cone 0 0 200 | P cone 0 0 300 | not the inverse
+^\+ -200(?= 0 -200 200 100 200$) | + -100 | does not contain its geometry
+^O -210 .*$ |  | exactly one finished CSG tree before it, found 2
+^O -2000 0 -2020 .*$ |  | ends with 1 CSG node
+^- .*$ |  | does not contain its geometry
+^O -300.*$ | Q | unknown type 'Q'
+^S .*$ | S | expected a path
+"""
+
+
 @pytest.mark.parametrize(
     ("pattern", "replacement", "words"),
-    [
-        (r"^V portray-csd 1", "V portray-csd 9", "format version 9"),
-        (r"^V portray-csd 1", "hello", "not a compiled scene description"),
-        (r"^C .*$", "C 0 1 2", "found 3 fields, expected 7"),
-        (r"^C 0 1500", "C zero 1500", "found 'zero', expected a number"),
-        (r"^B .*$", "B 0.8 nan 0.8", "found 'nan', expected a number"),
-        (r"^B .*$", "B 0.8 1e400 0.8", "expected a finite number"),
-        (r"^B .*$", "B 0.8 +0.5 0.8", "found '\\+0.5', expected a number"),
-        (r"^C .*$\n", r"\g<0>I extra.inc\n", "S and I lines come right after the V line"),
-        (r"^L beam 0", "L laser 0", "expected point, beam or spot"),
-        (r"^M opaque", "M shiny", "expected opaque or transparent"),
-        (r"^P cone 0", "P torus 0", "expected sphere, cylinder, cone or block"),
-        (r"^P cone 0", "P cone 7", "uses material 7, but only 3 M line"),
-        (r"^P cone 0 0 200", "P cone 0 0 300", "not the inverse"),
-        (r"^\+ -200(?= 0 -200 200 100 200$)", "+ -100", "does not contain its geometry"),
-        (r"^O -210 .*$", "", "exactly one finished CSG tree before it, found 2"),
-        (r"^O -2000 0 -2020 .*$", "", "ends with 1 CSG node"),
-        (r"^- .*$", "", "does not contain its geometry"),
-        (r"^O -300.*$", "Q", "unknown type 'Q'"),
-        (r"^S .*$", "S", "expected a path"),
-    ],
+    [tuple(case.split(" | ")) for case in DAMAGE.strip().splitlines()],
 )
 def test_damage_is_reported_with_its_line(
     tmp_path: Path, pattern: str, replacement: str, words: str
