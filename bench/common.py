@@ -5,6 +5,8 @@ contact sheets."""
 from __future__ import annotations
 
 import argparse
+import shutil
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -12,14 +14,19 @@ import numpy as np
 from machine import describe_machine  # bench/ is on sys.path when run as a script
 
 
-def bench_arguments(doc: str, **defaults: int | str) -> argparse.Namespace:
+def bench_arguments(
+    doc: str, needs_povray: bool = False, **defaults: int | str
+) -> argparse.Namespace:
     """The script's options, described by the first line of ``doc``: one
     ``--name`` per keyword (underscores written as dashes), of its
-    default's type; parsed, then the machine line printed."""
+    default's type; parsed, then (POV-Ray found, where it ``needs_povray``)
+    the machine line printed."""
     options = argparse.ArgumentParser(description=doc.splitlines()[0])
     for name, default in defaults.items():
         options.add_argument("--" + name.replace("_", "-"), type=type(default), default=default)
     arguments = options.parse_args()
+    if needs_povray and shutil.which("povray") is None:
+        sys.exit("povray is not installed (Debian: apt-get install povray)")
     print(f"machine: {describe_machine()}")
     return arguments
 

@@ -11,14 +11,11 @@ Usage: python bench/povray_glass8.py [--runs 5] [--size 512]
 
 from __future__ import annotations
 
-import argparse
-import shutil
 import statistics
-import sys
 import tempfile
 from pathlib import Path
 
-from machine import describe_machine  # bench/ is on sys.path when run as a script
+from common import bench_arguments  # bench/ is on sys.path when run as a script
 from povray_scenes import run_portray, run_povray
 
 HERE = Path(__file__).resolve().parent
@@ -27,13 +24,7 @@ POV_SCENE = HERE / "povray" / "glass8.pov"
 
 
 def main() -> None:
-    options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    options.add_argument("--runs", type=int, default=5)
-    options.add_argument("--size", type=int, default=512)
-    arguments = options.parse_args()
-    if shutil.which("povray") is None:
-        sys.exit("povray is not installed (Debian: apt-get install povray)")
-    print(f"machine: {describe_machine()}")
+    arguments = bench_arguments(__doc__, needs_povray=True, runs=5, size=512)
     portray_runs: list[tuple[float, float]] = []
     povray_runs: list[tuple[float, float]] = []
     with tempfile.TemporaryDirectory() as name:

@@ -11,16 +11,12 @@ Usage: python bench/povray_invariance.py [--size 256]
 
 from __future__ import annotations
 
-import argparse
-import shutil
-import sys
 import tempfile
 import warnings
 from pathlib import Path
 
 import numpy as np
-from common import write_sheet  # bench/ is on sys.path when run as a script
-from machine import describe_machine
+from common import bench_arguments, write_sheet  # bench/ is on sys.path when run as a script
 from pov_scene import pov_text
 from povray_scenes import run_povray
 
@@ -43,13 +39,9 @@ def main() -> None:
     from portray.rendering import RenderSettings, load_compiled, render_compiled
 
     warnings.filterwarnings("ignore", module="colour")
-    options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    options.add_argument("--size", type=int, default=256)
-    options.add_argument("--sheet", default=str(HERE / "figures/invariance.png"))
-    arguments = options.parse_args()
-    if shutil.which("povray") is None:
-        sys.exit("povray is not installed (Debian: apt-get install povray)")
-    print(f"machine: {describe_machine()}")
+    arguments = bench_arguments(
+        __doc__, needs_povray=True, size=256, sheet=str(HERE / "figures/invariance.png")
+    )
     size = arguments.size
     compiled = load_compiled(HERE.parent / "scenes/glass8.scn")
     srgb = load_profile("srgb")

@@ -13,9 +13,7 @@ Usage: python bench/povray_scenes.py [--runs 5] [--size 512]
 
 from __future__ import annotations
 
-import argparse
 import re
-import shutil
 import statistics
 import subprocess
 import sys
@@ -24,8 +22,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from common import write_sheet  # bench/ is on sys.path when run as a script
-from machine import describe_machine
+from common import bench_arguments, write_sheet  # bench/ is on sys.path when run as a script
 from pov_scene import pov_text
 from time_vs_error import csg_heavy, many_lights
 
@@ -90,14 +87,9 @@ def main() -> None:
     from portray.imageio import read_image
     from portray.rendering import load_compiled
 
-    options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    options.add_argument("--runs", type=int, default=5)
-    options.add_argument("--size", type=int, default=512)
-    options.add_argument("--sheet", default=str(HERE / "figures/povray-scenes.png"))
-    arguments = options.parse_args()
-    if shutil.which("povray") is None:
-        sys.exit("povray is not installed (Debian: apt-get install povray)")
-    print(f"machine: {describe_machine()}")
+    arguments = bench_arguments(
+        __doc__, needs_povray=True, runs=5, size=512, sheet=str(HERE / "figures/povray-scenes.png")
+    )
     size = arguments.size
     rows = []
     with tempfile.TemporaryDirectory() as name:
