@@ -16,10 +16,11 @@ from pathlib import Path
 import numpy as np
 from machine import describe_machine  # bench/ is on sys.path when run as a script
 
+from portray.compiler import compiled_scene
 from portray.display import load_profile, quantize, xyz_to_device_codes
 from portray.display.pipeline import CHUNK_PIXELS, xyz_to_device_linear
 from portray.display.transfer import code_thresholds, encode_channels
-from portray.rendering import RenderSettings, load_compiled, render_compiled
+from portray.rendering import RenderSettings, render_compiled
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 
@@ -47,7 +48,7 @@ def main() -> None:
     print(f"machine: {describe_machine()}")
     profile = load_profile("srgb")
     rendered = render_compiled(
-        load_compiled(SCENES / "spotlit.scn"), RenderSettings(width=512, height=512)
+        compiled_scene(SCENES / "spotlit.scn"), RenderSettings(width=512, height=512)
     ).xyz
     pictures = {"512x512": rendered, "4096x4096 (tiled)": np.tile(rendered, (8, 8, 1))}
     for bits in (8, 16):

@@ -22,8 +22,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def main() -> None:
+    from portray.compiler import compiled_scene
     from portray.distributed import Cluster, _render_unit, _Scene, choose_unit, units_of
-    from portray.rendering import RenderSettings, load_compiled, render_compiled
+    from portray.rendering import RenderSettings, render_compiled
 
     options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     options.add_argument("--scene", default=str(Path(__file__).parents[1] / "scenes/glass8.scn"))
@@ -33,7 +34,7 @@ def main() -> None:
     options.add_argument("--unit", type=int, default=None, help="default: portray's choice")
     arguments = options.parse_args()
     print(f"machine: {describe_machine()}")
-    compiled = load_compiled(arguments.scene)
+    compiled = compiled_scene(arguments.scene)
     started = time.perf_counter()
     with Cluster(f"local:{arguments.workers}") as cluster:
         print(

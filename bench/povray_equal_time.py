@@ -42,10 +42,11 @@ def main() -> None:
     import colour
 
     from portray import _core
+    from portray.compiler import compiled_scene
     from portray.display import DisplayOptions, load_profile
     from portray.imageio import read_image
     from portray.pictures import Picture, device_codes
-    from portray.rendering import RenderSettings, load_compiled, render_compiled
+    from portray.rendering import RenderSettings, render_compiled
     from portray.spectral import BandLayout
 
     warnings.filterwarnings("ignore", module="colour")
@@ -79,9 +80,9 @@ def main() -> None:
         return codes.astype(float) / ((1 << bits) - 1)
 
     scenes = {
-        "glass8": load_compiled(SCENES / "glass8.scn"),
-        "everything": load_compiled(SCENES / "everything.scn"),
-        "spotlit": load_compiled(SCENES / "spotlit.scn"),
+        "glass8": compiled_scene(SCENES / "glass8.scn"),
+        "everything": compiled_scene(SCENES / "everything.scn"),
+        "spotlit": compiled_scene(SCENES / "spotlit.scn"),
         "csg-heavy": _core.compile_text(csg_heavy(), "csg-heavy.scn", "."),
     }
     base = RenderSettings(width=size, height=size)

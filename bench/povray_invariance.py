@@ -33,17 +33,18 @@ CASES = {
 def main() -> None:
     import colour
 
+    from portray.compiler import compiled_scene
     from portray.display import DisplayOptions, load_profile
     from portray.imageio import read_image
     from portray.pictures import Picture, device_codes
-    from portray.rendering import RenderSettings, load_compiled, render_compiled
+    from portray.rendering import RenderSettings, render_compiled
 
     warnings.filterwarnings("ignore", module="colour")
     arguments = bench_arguments(
         __doc__, needs_povray=True, size=256, sheet=str(HERE / "figures/invariance.png")
     )
     size = arguments.size
-    compiled = load_compiled(HERE.parent / "scenes/glass8.scn")
+    compiled = compiled_scene(HERE.parent / "scenes/glass8.scn")
     srgb = load_profile("srgb")
 
     def lab(picture: np.ndarray) -> np.ndarray:

@@ -84,8 +84,8 @@ def run_povray(
 
 
 def main() -> None:
+    from portray.compiler import compiled_scene
     from portray.imageio import read_image
-    from portray.rendering import load_compiled
 
     arguments = bench_arguments(
         __doc__, needs_povray=True, runs=5, size=512, sheet=str(HERE / "figures/povray-scenes.png")
@@ -109,7 +109,7 @@ def main() -> None:
         )
         for label, scene in scenes.items():
             pov = folder / f"{label}.pov"
-            pov.write_text(pov_text(load_compiled(scene).to_dict(), size, size))
+            pov.write_text(pov_text(compiled_scene(scene).to_dict(), size, size))
             mine_png, theirs_png = folder / f"{label}-portray.png", folder / f"{label}-pov.png"
             run_portray(scene, size, mine_png)  # compile the .csd, warm the caches
             run_povray(pov, size, theirs_png)

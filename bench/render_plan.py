@@ -30,7 +30,8 @@ def main() -> None:
     import colour
 
     from portray import _core
-    from portray.rendering import RenderSettings, load_compiled, render_compiled
+    from portray.compiler import compiled_scene
+    from portray.rendering import RenderSettings, render_compiled
 
     warnings.filterwarnings("ignore", module="colour")
     options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -58,7 +59,7 @@ def main() -> None:
     scenes = Path(__file__).parents[1] / "scenes"
     print("the core's own skips, 512x512 (default settings):")
     for name in ("glass8.scn", "everything.scn", "spotlit.scn"):
-        counters = render_compiled(load_compiled(scenes / name), RenderSettings()).counters
+        counters = render_compiled(compiled_scene(scenes / name), RenderSettings()).counters
         traced = counters["shadow_rays"]
         skipped = {
             "behind": counters["lights_behind"],

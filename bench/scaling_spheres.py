@@ -50,8 +50,8 @@ def sphere_scene(count: int, seed: int = 7, backdrop: bool = False) -> str:
 
 def main() -> None:
     import portray
+    from portray.compiler import compiled_scene
     from portray.rendering import RenderSettings
-    from portray.scene.loader import compiled_from_file
 
     options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     options.add_argument("--runs", type=int, default=3)
@@ -70,7 +70,7 @@ def main() -> None:
         for count in (10, 10_000):
             paths[count] = Path(name) / f"spheres{count}.scn"
             paths[count].write_text(sphere_scene(count, backdrop=arguments.backdrop))
-            compiled_from_file(paths[count])  # the .csd, compiled once
+            compiled_scene(paths[count])  # the .csd, compiled once
         for label, settings in variants.items():
             times: dict[int, list[float]] = {10: [], 10_000: []}
             rays: dict[int, int] = {}
@@ -79,7 +79,7 @@ def main() -> None:
                     # A fresh scene each run, as `portray render` has: the
                     # render time includes building its world (the BVH),
                     # which a scene keeps after its first render.
-                    compiled = compiled_from_file(path)
+                    compiled = compiled_scene(path)
                     result = portray.rendering.render_compiled(compiled, settings)
                     times[count].append(result.seconds)
                     rays[count] = sum(v for k, v in result.counters.items() if k.endswith("_rays"))

@@ -22,7 +22,8 @@ SIZES = (128, 256, 512, 1024, 2048)
 
 
 def main() -> None:
-    from portray.rendering import RenderSettings, load_compiled, render_compiled
+    from portray.compiler import compiled_scene
+    from portray.rendering import RenderSettings, render_compiled
 
     arguments = bench_arguments(
         __doc__, runs=3, plot=str(Path(__file__).parent / "figures/scaling.png")
@@ -32,7 +33,7 @@ def main() -> None:
         times, rays = [], 0
         for _ in range(arguments.runs):
             # A fresh scene each run: the time includes building its world.
-            result = render_compiled(load_compiled(path), settings)
+            result = render_compiled(compiled_scene(path), settings)
             times.append(result.seconds)
             rays = sum(v for k, v in result.counters.items() if k.endswith("_rays"))
         return statistics.median(times), rays
@@ -47,7 +48,7 @@ def main() -> None:
         for count in COUNTS:
             path = Path(folder) / f"spheres{count}.scn"
             path.write_text(sphere_scene(count))
-            load_compiled(path)  # the .csd, compiled once
+            compiled_scene(path)  # the .csd, compiled once
             for label, settings in (
                 ("default", RenderSettings()),
                 ("no-aa", RenderSettings(aa_threshold=None)),

@@ -115,9 +115,10 @@ def main() -> None:
     import flip_evaluator
 
     from portray import _core
+    from portray.compiler import compiled_scene
     from portray.display import DisplayOptions, load_profile
     from portray.pictures import Picture, device_codes
-    from portray.rendering import RenderSettings, load_compiled, render_compiled
+    from portray.rendering import RenderSettings, render_compiled
     from portray.spectral import BandLayout
 
     warnings.filterwarnings("ignore", module="colour")
@@ -135,9 +136,9 @@ def main() -> None:
     left = (size - crop) // 2
     window = (slice(left, left + crop), slice(left, left + crop))
     makers = {
-        "glass8": lambda: load_compiled(SCENES / "glass8.scn"),
-        "everything": lambda: load_compiled(SCENES / "everything.scn"),
-        "spotlit": lambda: load_compiled(SCENES / "spotlit.scn"),
+        "glass8": lambda: compiled_scene(SCENES / "glass8.scn"),
+        "everything": lambda: compiled_scene(SCENES / "everything.scn"),
+        "spotlit": lambda: compiled_scene(SCENES / "spotlit.scn"),
         "csg-heavy": lambda: _core.compile_text(csg_heavy(), "csg-heavy.scn", "."),
         "32-lights": lambda: _core.compile_text(many_lights(), "32-lights.scn", "."),
         "spheres-10k": lambda: _core.compile_text(sphere_scene(10_000), "s10k.scn", "."),

@@ -4,6 +4,12 @@ The package compiles scene descriptions (``.scn``) into compiled scenes
 (``.csd``); later stages ray-trace them into CIE XYZ images and send them
 to frame buffers and film recorders.
 
+A scene comes three ways: :func:`compile_scene` compiles a ``.scn`` and
+writes its ``.csd``; :func:`compiled_scene` gives the compiled scene the
+renderer takes (from a ``.scn``, compiled when its ``.csd`` is stale, or a
+``.csd``); :func:`load` and :func:`loads` give the Python scene model
+(:class:`Scene`) of a file or of text, writing nothing.
+
 Examples
 --------
 >>> import portray
@@ -15,19 +21,22 @@ Examples
 from typing import TYPE_CHECKING
 
 from portray._core import __version__
-from portray.compiler import compile_scene
-from portray.errors import CsdError, PortrayError, SceneError
+from portray.compiler import compile_scene, compiled_scene
+from portray.errors import CsdError, PortrayError, SceneError, SettingsError
 
 if TYPE_CHECKING:
+    from portray.rendering import RenderResult, render, render_text
     from portray.scene import Scene, load, loads, read_csd
+    from portray.settings import RenderSettings
 
 _LAZY = {
     "Scene": "portray.scene",
     "load": "portray.scene",
     "loads": "portray.scene",
+    # Temporary alias (issue 19): removed when the callers are updated.
     "read_csd": "portray.scene",
     "RenderResult": "portray.rendering",
-    "RenderSettings": "portray.rendering",
+    "RenderSettings": "portray.settings",
     "render": "portray.rendering",
     "render_text": "portray.rendering",
     "spectral": "portray.spectral",
@@ -54,8 +63,10 @@ __all__ = [
     "RenderSettings",
     "Scene",
     "SceneError",
+    "SettingsError",
     "__version__",
     "compile_scene",
+    "compiled_scene",
     "load",
     "loads",
     "read_csd",

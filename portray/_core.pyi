@@ -3,12 +3,15 @@
 from collections.abc import Callable
 from typing import Any, final
 
+from portray.settings import RenderSettings
+
 __all__ = [
     "BEAM_BUFFER_MOST_BEAMS",
     "CSD_FORMAT_VERSION",
     "LIGHT_BUFFER_MOST_LIGHTS",
     "LIGHT_BUFFER_MOST_OBJECTS",
     "LIGHT_BUFFER_RESOLUTION",
+    "MAX_AA_DEPTH",
     "MAX_BANDS",
     "MAX_DEPTH",
     "MAX_THREADS",
@@ -17,12 +20,14 @@ __all__ = [
     "SHORTCUTS",
     "CompiledScene",
     "__version__",
+    "check_settings",
     "compile_file",
     "compile_text",
     "device_codes",
     "error_diffusion",
     "nearest_entries",
     "read_csd",
+    "read_csd_text",
     "render",
     "rle_decode",
     "rle_encode",
@@ -52,7 +57,10 @@ class CompiledScene:
 
 def compile_file(path: str, display: str) -> CompiledScene: ...
 def compile_text(text: str, display: str, directory: str) -> CompiledScene: ...
-def read_csd(text: str, display: str, directory: str | None = None) -> CompiledScene: ...
+def read_csd_text(text: str, display: str, directory: str | None = None) -> CompiledScene: ...
+
+# Temporary alias (issue 19): removed when the callers are updated.
+read_csd = read_csd_text
 
 MAX_BANDS: int
 MIRROR_ROUGHNESS: float
@@ -63,8 +71,10 @@ LIGHT_BUFFER_RESOLUTION: int
 LIGHT_BUFFER_MOST_OBJECTS: int
 LIGHT_BUFFER_MOST_LIGHTS: int
 MAX_DEPTH: int
+MAX_AA_DEPTH: int
 MAX_THREADS: int
 
+def check_settings(settings: RenderSettings) -> None: ...
 def render(
     scene: CompiledScene,
     *,
@@ -73,16 +83,7 @@ def render(
     lights: list[list[float]],
     ambient: list[float],
     background: list[float],
-    width: int,
-    height: int,
-    aa_threshold: float | None,
-    aa_depth: int,
-    max_depth: int,
-    depth_threshold: float,
-    threads: int,
-    tile_size: int,
-    region: tuple[int, int, int, int] | None = None,
-    without: list[str] = ...,
+    settings: RenderSettings,
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[bytearray, dict[str, int]]: ...
 def device_codes(

@@ -3,6 +3,10 @@
 As in PORTRAY (report 6.2), every command that takes a scene description
 compiles it only when its ``.csd`` is missing or older than the ``.scn`` or
 any file the ``.scn`` includes; otherwise the ``.csd`` is reused.
+
+:func:`compile_scene` compiles and writes the ``.csd``; :func:`compiled_scene`
+gives the compiled scene the renderer takes, through the same rule
+(``portray.load`` gives the Python scene model instead).
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from pathlib import Path
 from portray import _core
 from portray.atomic import write_text_atomically
 from portray.errors import PortrayError
-from portray.scene.loader import checked_scene_path, compiled_from_file
+from portray.scene.loader import checked_scene_path, compile_file, read_csd_file
 
 CSD_MAGIC = "portray-csd"
 
@@ -99,10 +103,37 @@ def compile_scene(
     reason = "--force was given" if force else staleness(scene, target)
     if reason is None:
         return CompileResult(csd, compiled=False, reason=f"{csd} is up to date")
-    compiled = compiled_from_file(scene)
+    compiled = compile_file(scene)
     text = compiled.to_csd(os.fspath(target.parent))
     write_text_atomically(target, text)
     return CompileResult(csd, compiled=True, reason=reason, scene=compiled)
+
+
+def compiled_scene(path: str | os.PathLike[str]) -> _core.CompiledScene:
+    """The compiled scene the renderer takes, of a ``.scn`` (compiled and its
+    ``.csd`` written first when stale, by :func:`compile_scene`) or a ``.csd``.
+
+    Raises
+    ------
+    SceneError
+        The description is malformed; nothing is written.
+    CsdError
+        The ``.csd`` is malformed.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "ball.scn").write_text("object is red sphere at (0, 0, 0)")
+    >>> compiled_scene(folder / "ball.scn").object_count
+    1
+    >>> compiled_scene(folder / "ball.csd").primitive_count  # written beside it
+    1
+    """
+    if Path(path).suffix.lower() == ".csd":
+        return read_csd_file(path)
+    result = compile_scene(path)
+    return result.scene if result.scene is not None else read_csd_file(result.csd)
 
 
 def _writable_csd_path(csd: Path, scene: Path) -> Path:

@@ -32,7 +32,8 @@ import numpy as np
 
 from portray import _core
 from portray.errors import PortrayError
-from portray.rendering import RenderResult, RenderSettings
+from portray.rendering import RenderResult
+from portray.settings import RenderSettings
 
 UNIT_SIDES = (512, 256, 128, 64)
 """Sides a work unit may have, in pixels: the largest that still gives
@@ -70,7 +71,7 @@ def parse_scheduler(text: str) -> tuple[str, int]:
     >>> parse_scheduler("tcp://host:port")
     Traceback (most recent call last):
     ...
-    portray.errors.PortrayError: --scheduler 'tcp://host:port': the port must be a number ...
+    devices.errors.PortrayError: --scheduler 'tcp://host:port': the port must be a number ...
     """
     match = _LOCAL.fullmatch(text)
     if match:
@@ -164,7 +165,7 @@ def _render_unit(scene: _Scene, settings: RenderSettings) -> tuple[np.ndarray, d
 
     compiled = _WORKER_SCENES.get(scene.key)
     if compiled is None:
-        compiled = _core.read_csd(scene.csd, f"{scene.key[:12]}.csd", scene.directory)
+        compiled = _core.read_csd_text(scene.csd, f"{scene.key[:12]}.csd", scene.directory)
         while len(_WORKER_SCENES) >= _WORKER_SCENES_KEPT:
             _WORKER_SCENES.pop(next(iter(_WORKER_SCENES)))
         _WORKER_SCENES[scene.key] = compiled
@@ -307,7 +308,7 @@ class Cluster:
         distributed = _dask()
         started = time.perf_counter()
         # The plan's whole-scene decisions, made once here for every unit.
-        from portray.rendering import planned_settings
+        from portray.plan import planned_settings
 
         frames = [(compiled, planned_settings(compiled, s)) for compiled, s in frames]
         if unit is None:

@@ -17,7 +17,7 @@ for the scene's colours, worked out for light meeting up to three surfaces
 
 Examples
 --------
->>> from portray.rendering import RenderSettings
+>>> from portray.settings import RenderSettings
 >>> import portray
 >>> plan = plan_for(portray._core.compile_text(
 ...     "object is gray sphere at (0, 0, 0) light point intensity 1 white at (0, 5, 5)",
@@ -32,9 +32,9 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from portray import _core
-from portray.rendering import RenderSettings, all_grey, planned_bands
-from portray.spectral import BandLayout, SampleLayout
-from portray.spectral_bound import BOUND_DEPTH, FEWER_SAMPLES_BOUND
+from portray.settings import RenderSettings
+from portray.spectral import SAMPLE_COUNTS, BandLayout, SampleLayout
+from portray.spectral_bound import BOUND_DEPTH, FEWER_SAMPLES_BOUND, fewest_samples
 
 # `smoothest`: the only smoothness that mirrors (conventions); the core's.
 MIRROR_ROUGHNESS = _core.MIRROR_ROUGHNESS
@@ -54,6 +54,8 @@ class Item:
 
 @dataclass(frozen=True)
 class RenderPlan:
+    """What a render of one scene needs and skips (:func:`plan_for`)."""
+
     items: tuple[Item, ...]
     single_band: bool
     settings: RenderSettings
@@ -67,9 +69,7 @@ class RenderPlan:
     def applied(self) -> RenderSettings:
         """The settings the plan renders with (what ``render_compiled``
         does itself when ``settings.plan`` holds)."""
-        if self.bands != self.settings.bands:
-            return replace(self.settings, bands=self.bands, plan=False)
-        return self.settings
+        return _with_bands(self.settings, self.bands)
 
     def describe(self) -> str:
         lines = [f"render plan ({self.settings.width}x{self.settings.height}):"]
@@ -205,6 +205,59 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
         _primary_rays(settings),
         len(lights) - fill,
     )
+
+
+def planned_settings(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderSettings:
+    """The settings a render uses: with ``settings.plan``, the spectral
+    layout the plan chooses (:func:`planned_bands`); otherwise ``settings``.
+
+    Examples
+    --------
+    >>> grey = _core.compile_text("object is gray sphere at (0, 0, 0)", "<string>", ".")
+    >>> planned_settings(grey, RenderSettings()).bands.count
+    1
+    >>> planned_settings(grey, RenderSettings(plan=False)).bands.count
+    6
+    """
+    if not settings.plan:
+        return settings
+    bands, _ = planned_bands(compiled.colors(), settings)
+    return _with_bands(settings, bands)
+
+
+def _with_bands(settings: RenderSettings, bands: BandLayout | SampleLayout) -> RenderSettings:
+    """``settings`` with the plan's ``bands`` applied (and the plan then
+    off, as it has been made), or as they are when the plan keeps theirs."""
+    return settings if bands == settings.bands else replace(settings, bands=bands, plan=False)
+
+
+def all_grey(colors: dict[str, Any]) -> bool:
+    """Whether every colour of a scene (``compiled.colors()``: materials,
+    lights, ambient, background) is grey, so that every spectrum is flat."""
+    everything = [*colors["materials"], *colors["lights"], colors["ambient"], colors["background"]]
+    return all(r == g == b for r, g, b in everything)
+
+
+def planned_bands(
+    colors: dict[str, Any], settings: RenderSettings, *, bound_kept: bool = False
+) -> tuple[BandLayout | SampleLayout, float | None]:
+    """The plan's spectral layout for a scene of these colours, and the
+    bound of its spectral error relative to white (0 for one band of a grey
+    scene; ``None`` when not worked out: equal bands, too many colours, or a
+    rule kept without ``bound_kept``).
+
+    One band when every colour is grey (flat spectra: any layout gives the
+    same picture, to rounding); a shipped rule of fewer samples than the one
+    asked for when its error for these colours is proven within
+    ``portray.spectral_bound.FEWER_SAMPLES_BOUND`` of white."""
+    if settings.bands.count == 1:
+        return settings.bands, None
+    if all_grey(colors):
+        return BandLayout.equal(1), 0.0
+    shipped = [SampleLayout.optimised(count) for count in SAMPLE_COUNTS]
+    if not isinstance(settings.bands, SampleLayout) or settings.bands not in shipped:
+        return settings.bands, None
+    return fewest_samples(colors, settings.bands, bound_kept=bound_kept)
 
 
 def _primary_rays(settings: RenderSettings) -> tuple[int, int]:

@@ -32,6 +32,7 @@ __all__ = [
     "Transparency",
     "load",
     "loads",
+    # Temporary alias (issue 19): removed when the callers are updated.
     "read_csd",
 ]
 

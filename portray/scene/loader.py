@@ -1,4 +1,11 @@
-"""Reading scenes: ``.scn`` text through the compiler, or a ``.csd``."""
+"""Reading scenes into the Python scene model (:func:`load`, :func:`loads`),
+and the checks and readers of scene files that the compiler shares.
+
+Three public names get a scene (``portray.compile_scene`` writes the
+``.csd``; ``portray.compiled_scene`` gives the core's compiled scene, which
+the renderer takes); the two here give the Python model,
+:class:`~portray.scene.model.Scene`, and write nothing.
+"""
 
 from __future__ import annotations
 
@@ -32,19 +39,20 @@ def checked_scene_path(path: str | os.PathLike[str]) -> Path:
     return scene
 
 
-def compiled_from_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
-    """Compiles a ``.scn`` file in the core, keeping the result in Rust."""
+def compile_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
+    """Compiles a ``.scn`` file in the core, writing nothing (the compiler's
+    step and :func:`load`'s)."""
     scene = checked_scene_path(path)
     return _core.compile_file(os.fspath(scene), os.fspath(scene))
 
 
-def compiled_from_csd(path: str | os.PathLike[str]) -> _core.CompiledScene:
-    """Reads a ``.csd`` file in the core, keeping the result in Rust."""
+def read_csd_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
+    """Reads a ``.csd`` file in the core."""
     if Path(path).is_dir():
         raise PortrayError(f"{path}: cannot read the compiled scene description: it is a directory")
     text = _read_text(Path(path), "compiled scene description")
     directory = Path(path).resolve().parent
-    return _core.read_csd(text, os.fspath(path), os.fspath(directory))
+    return _core.read_csd_text(text, os.fspath(path), os.fspath(directory))
 
 
 def load(path: str | os.PathLike[str]) -> Scene:
@@ -71,9 +79,8 @@ def load(path: str | os.PathLike[str]) -> Scene:
     """
     from portray.scene.model import Scene
 
-    if Path(path).suffix.lower() == ".csd":
-        return Scene.from_dict(compiled_from_csd(path).to_dict())
-    return Scene.from_dict(compiled_from_file(path).to_dict())
+    read = read_csd_file if Path(path).suffix.lower() == ".csd" else compile_file
+    return Scene.from_dict(read(path).to_dict())
 
 
 def loads(text: str, *, name: str = "<string>", directory: str | os.PathLike[str] = ".") -> Scene:
@@ -100,11 +107,8 @@ def loads(text: str, *, name: str = "<string>", directory: str | os.PathLike[str
     return Scene.from_dict(compiled.to_dict())
 
 
-def read_csd(path: str | os.PathLike[str]) -> Scene:
-    """Reads a compiled scene description."""
-    from portray.scene.model import Scene
-
-    return Scene.from_dict(compiled_from_csd(path).to_dict())
+# Temporary alias (issue 19): removed when the callers are updated.
+read_csd = load
 
 
 def _read_text(path: Path, what: str) -> str:

@@ -84,7 +84,7 @@ def test_output_elsewhere_records_paths_relative_to_it(project: Path) -> None:
     head = out.read_text().splitlines()[:5]
     assert "S ../everything.scn" in head and "I ../lib/furniture.inc" in head
     assert staleness(project / "everything.scn", out) is None
-    scene = portray.read_csd(out)
+    scene = portray.load(out)
     assert scene.source == project / "everything.scn"
     assert scene.includes == (project / "lib" / "furniture.inc", project / "lib" / "leg.inc")
 

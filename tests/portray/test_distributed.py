@@ -18,9 +18,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pytest
 
+from portray.compiler import compiled_scene
 from portray.distributed import Cluster, ClusterError, parse_scheduler, units_of
 from portray.errors import PortrayError
-from portray.rendering import RenderSettings, load_compiled, render_compiled
+from portray.rendering import RenderSettings, render_compiled
 
 if TYPE_CHECKING:
     from conftest import Cli
@@ -53,7 +54,7 @@ def cluster() -> Iterator[Cluster]:
 
 
 def test_glass8_is_bit_identical_to_the_local_render(cluster: Cluster) -> None:
-    compiled = load_compiled(SCENES / "glass8.scn")
+    compiled = compiled_scene(SCENES / "glass8.scn")
     settings = RenderSettings(width=256, height=192)
     local = render_compiled(compiled, settings)
     seen: list[tuple[int, int]] = []
@@ -75,7 +76,7 @@ def test_glass8_is_bit_identical_to_the_local_render(cluster: Cluster) -> None:
 def test_a_roll_of_frames_is_bit_identical(cluster: Cluster) -> None:
     settings = RenderSettings(width=160, height=120)
     frames = [
-        (load_compiled(SCENES / name), settings)
+        (compiled_scene(SCENES / name), settings)
         for name in ("glass8.scn", "spotlit.scn", "everything.scn", "glass8.scn")
     ]
     results = cluster.render(frames, unit=48)
@@ -84,7 +85,7 @@ def test_a_roll_of_frames_is_bit_identical(cluster: Cluster) -> None:
 
 
 def test_a_worker_killed_mid_render_loses_only_its_units(cluster: Cluster) -> None:
-    compiled = load_compiled(SCENES / "glass8.scn")
+    compiled = compiled_scene(SCENES / "glass8.scn")
     settings = RenderSettings(width=512, height=512)
     victim = min(cluster.client.run(os.getpid).values())
 
@@ -141,7 +142,7 @@ def test_a_scheduler_that_goes_away_stops_the_render_with_a_clear_error(tmp_path
                 break
             cluster.close()
             time.sleep(0.5)
-        compiled = load_compiled(SCENES / "glass8.scn")
+        compiled = compiled_scene(SCENES / "glass8.scn")
 
         def progress(done: int, total: int) -> None:
             if done == 2:

@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 import portray
+from portray.compiler import compiled_scene
 from portray.plan import SINGLE_BAND_BOUND, plan_for
-from portray.rendering import RenderSettings, load_compiled, render_compiled
+from portray.rendering import RenderSettings, render_compiled
 
 if TYPE_CHECKING:
     from conftest import Cli
@@ -33,10 +34,10 @@ def _needed(plan: object) -> dict[str, bool]:
 
 def test_the_plan_finds_what_each_scene_needs() -> None:
     settings = RenderSettings(width=64, height=64)
-    glass = _needed(plan_for(load_compiled(SCENES / "glass8.scn"), settings))
+    glass = _needed(plan_for(compiled_scene(SCENES / "glass8.scn"), settings))
     assert glass["refraction rays"] and glass["mirror rays"] and not glass["fog"]
     assert glass["spectral samples"] and not glass["spot cones"]
-    spotlit = _needed(plan_for(load_compiled(SCENES / "spotlit.scn"), settings))
+    spotlit = _needed(plan_for(compiled_scene(SCENES / "spotlit.scn"), settings))
     assert spotlit["fog"] and spotlit["spot cones"] and not spotlit["refraction rays"]
     assert not spotlit["mirror rays"]
     grey = plan_for(portray._core.compile_text(GREY, "grey.scn", "."), settings)
@@ -56,13 +57,13 @@ def test_one_band_for_a_grey_scene_changes_nothing_beyond_its_bound() -> None:
     ]
     assert float(np.max(colour.delta_E(lab[0], lab[1], method="CIE 2000"))) < SINGLE_BAND_BOUND
     # A coloured scene keeps its samples.
-    coloured = render_compiled(load_compiled(SCENES / "glass8.scn"), RenderSettings(16, 16))
+    coloured = render_compiled(compiled_scene(SCENES / "glass8.scn"), RenderSettings(16, 16))
     assert coloured.settings.bands.count == 6
 
 
 def test_the_core_counts_the_shadow_rays_it_does_not_need() -> None:
     result = render_compiled(
-        load_compiled(SCENES / "spotlit.scn"), RenderSettings(width=64, height=64)
+        compiled_scene(SCENES / "spotlit.scn"), RenderSettings(width=64, height=64)
     )
     counters = result.counters
     # spotlit has two spots (points outside their cones skip them) and a fill light.
@@ -93,7 +94,7 @@ def test_plan_and_explain_on_the_command_line(tmp_path: Path, cli: Cli) -> None:
 
 @pytest.mark.parametrize("depth", [1, 2])
 def test_the_estimated_primary_rays_are_the_counted_extremes(depth: int) -> None:
-    compiled = load_compiled(SCENES / "spotlit.scn")
+    compiled = compiled_scene(SCENES / "spotlit.scn")
     settings = RenderSettings(width=100, height=70, aa_depth=depth, tile_size=32)
     low, high = plan_for(compiled, settings).primary_rays
     # No pixel refined (a threshold nothing exceeds), and every pixel refined.

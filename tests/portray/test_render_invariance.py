@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from portray.compiler import compiled_scene
 from portray.rendering import RenderSettings, render_compiled
-from portray.scene.loader import compiled_from_file
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 
@@ -25,7 +25,7 @@ def delta_e_2000(xyz_a: np.ndarray, xyz_b: np.ndarray, white: np.ndarray) -> np.
 
 
 def test_same_image_for_any_thread_count_and_tile_size() -> None:
-    compiled = compiled_from_file(SCENES / "glass8.scn")
+    compiled = compiled_scene(SCENES / "glass8.scn")
     base = RenderSettings(width=96, height=80, aa_threshold=0.02, aa_depth=2)
     reference = render_compiled(
         compiled, RenderSettings(**{**base.__dict__, "threads": 1, "tile_size": 16})
@@ -76,7 +76,7 @@ def test_same_image_for_any_thread_count_and_tile_size() -> None:
     ],
 )
 def test_moved_scene_renders_the_same(scale: float, rotate: tuple, translate: tuple) -> None:  # type: ignore[type-arg]
-    compiled = compiled_from_file(SCENES / "glass8.scn")
+    compiled = compiled_scene(SCENES / "glass8.scn")
     settings = RenderSettings(width=96, height=96)
     original = render_compiled(compiled, settings)
     moved = render_compiled(compiled.transformed(scale, rotate, translate), settings)
@@ -89,7 +89,7 @@ def test_no_speckle_where_liquid_and_glass_share_a_surface() -> None:
     # Speckle is isolated pixels unlike all their neighbours. Count them over
     # the orange liquid, which is seen through its cone shared with the glass,
     # away from the liquid's outline.
-    compiled = compiled_from_file(SCENES / "glass8.scn")
+    compiled = compiled_scene(SCENES / "glass8.scn")
     result = render_compiled(compiled, RenderSettings(width=256, height=256, aa_threshold=None))
     x, y, z = (result.xyz[..., k].astype(float) for k in range(3))
     liquid = (x - z) > 0.08

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from portray.compiler import compiled_scene
 from portray.rendering import RenderSettings, render_compiled, render_text
-from portray.scene.loader import compiled_from_file
 from portray.spectral import BandLayout
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
@@ -17,7 +17,7 @@ SCENES = Path(__file__).resolve().parents[2] / "scenes"
 
 @pytest.mark.parametrize("bands", [1, 2, 5, 28, 40, 199, 200, 256, 401, 512])
 def test_any_band_count_renders(bands: int) -> None:
-    compiled = compiled_from_file(SCENES / "glass8.scn")
+    compiled = compiled_scene(SCENES / "glass8.scn")
     settings = RenderSettings(width=12, height=12, bands=BandLayout.equal(bands), aa_threshold=None)
     result = render_compiled(compiled, settings)
     assert np.isfinite(result.xyz).all() and result.xyz.min() >= 0

@@ -137,7 +137,7 @@ def test_non_ascii_file_names(tmp_path: Path) -> None:
     scene.write_text('include "ünï/x.inc"\nobject is sphere at (0,0,0)\n')
     result = compile_scene(scene)
     assert result.compiled
-    assert portray.read_csd(result.csd).fog == 9
+    assert portray.load(result.csd).fog == 9
     assert not compile_scene(scene).compiled, "fresh on the second run"
 
 
@@ -175,5 +175,5 @@ def test_blank_and_whitespace_lines_in_a_csd_are_ignored(tmp_path: Path) -> None
     csd = compile_scene(scene).csd
     lines = csd.read_text().splitlines()
     csd.write_text("\n".join([lines[0], "", "   ", *lines[1:]]) + "\n")
-    assert portray.read_csd(csd).objects
+    assert portray.load(csd).objects
     assert not compile_scene(scene).compiled, "still fresh"

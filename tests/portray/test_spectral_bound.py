@@ -10,14 +10,9 @@ import numpy as np
 import pytest
 
 from portray import _core
-from portray.plan import plan_for
-from portray.rendering import (
-    RenderSettings,
-    load_compiled,
-    planned_bands,
-    planned_settings,
-    render_compiled,
-)
+from portray.compiler import compiled_scene
+from portray.plan import plan_for, planned_bands, planned_settings
+from portray.rendering import RenderSettings, render_compiled
 from portray.spectral import BandLayout, SampleLayout, SpectralBands
 from portray.spectral_bound import BOUND_DEPTH, FEWER_SAMPLES_BOUND, spectral_error_bound
 
@@ -104,7 +99,7 @@ def test_the_plan_takes_fewer_samples_only_where_proven() -> None:
     # Asked for 8: the vivid scene keeps them, spotlit is proven with 6.
     eight = RenderSettings(bands=SampleLayout.optimised(8))
     assert planned_settings(vivid, eight).bands == SampleLayout.optimised(8)
-    spotlit = load_compiled(Path(__file__).parents[2] / "scenes/spotlit.scn")
+    spotlit = compiled_scene(Path(__file__).parents[2] / "scenes/spotlit.scn")
     assert planned_settings(spotlit, eight).bands == SampleLayout.optimised(6)
     assert planned_settings(spotlit, RenderSettings()).bands == SampleLayout.optimised(6)
     # Equal bands and --no-plan are kept as asked.

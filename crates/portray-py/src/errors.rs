@@ -47,6 +47,11 @@ pub fn csd_error(py: Python<'_>, error: &CsdError) -> PyErr {
     raise(py, "CsdError", &error.to_string(), fields)
 }
 
+/// Render settings out of range: `SettingsError`.
+pub fn settings_error(py: Python<'_>, error: &portray_core::render::RenderError) -> PyErr {
+    raise(py, "SettingsError", &error.to_string(), Ok(PyDict::new(py)))
+}
+
 /// A damaged run-length stream: `ValueError`, which `portray.libimg` turns
 /// into an error naming the file.
 pub fn rle_error(error: &portray_core::images::rle::RleError) -> PyErr {

@@ -10,14 +10,7 @@ use pyo3::types::PyBytes;
 use crate::errors;
 
 fn colors_from(bytes: &[u8], what: &str) -> PyResult<Vec<[f32; 3]>> {
-    if bytes.len() % 12 != 0 {
-        return Err(PyValueError::new_err(format!(
-            "{what}: {} bytes is not a whole number of float32 RGB triples",
-            bytes.len()
-        )));
-    }
-    Ok(bytes
-        .chunks_exact(12)
+    Ok(values_of(bytes, 12, what, "float32 RGB triples")?
         .map(|triple| {
             let value = |index: usize| {
                 f32::from_le_bytes(
@@ -29,6 +22,23 @@ fn colors_from(bytes: &[u8], what: &str) -> PyResult<Vec<[f32; 3]>> {
             [value(0), value(1), value(2)]
         })
         .collect())
+}
+
+/// `bytes` cut into values of `size` bytes each, or an error naming `what`
+/// when they do not divide (`values`: what a value is, for the message).
+fn values_of<'a>(
+    bytes: &'a [u8],
+    size: usize,
+    what: &str,
+    values: &str,
+) -> PyResult<std::slice::ChunksExact<'a, u8>> {
+    if bytes.len() % size != 0 {
+        return Err(PyValueError::new_err(format!(
+            "{what}: {} bytes is not a whole number of {values}",
+            bytes.len()
+        )));
+    }
+    Ok(bytes.chunks_exact(size))
 }
 
 fn palette_from(bytes: &[u8]) -> PyResult<Vec<[f32; 3]>> {
@@ -202,14 +212,7 @@ pub fn device_codes<'py>(
 }
 
 fn float64s(bytes: &[u8], what: &str) -> PyResult<Vec<f64>> {
-    if bytes.len() % 8 != 0 {
-        return Err(PyValueError::new_err(format!(
-            "{what}: {} bytes is not a whole number of float64 values",
-            bytes.len()
-        )));
-    }
-    Ok(bytes
-        .chunks_exact(8)
+    Ok(values_of(bytes, 8, what, "float64 values")?
         .map(|value| f64::from_ne_bytes(value.try_into().expect("8 bytes")))
         .collect())
 }

@@ -12,6 +12,7 @@ mod rendering;
 use std::path::{Path, PathBuf};
 
 use portray_core::csd;
+use portray_core::render;
 use portray_core::scene::{self, Scene};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -23,7 +24,7 @@ pub struct CompiledScene {
     pub scene: Scene,
     /// The renderer's world, built at the first render and kept, so that
     /// rendering the scene part by part builds it once.
-    pub world: std::sync::OnceLock<portray_core::render::World>,
+    pub world: std::sync::OnceLock<render::World>,
 }
 
 impl CompiledScene {
@@ -34,9 +35,8 @@ impl CompiledScene {
         }
     }
 
-    pub fn world(&self) -> &portray_core::render::World {
-        self.world
-            .get_or_init(|| portray_core::render::World::new(&self.scene))
+    pub fn world(&self) -> &render::World {
+        self.world.get_or_init(|| render::World::new(&self.scene))
     }
 }
 
@@ -129,10 +129,11 @@ fn compile_text(
         .map_err(|error| errors::scene_error(py, &error))
 }
 
-/// Reads `.csd` text; relative source paths start from `directory`.
+/// Reads `.csd` text (not a file: `portray.load` reads files); relative
+/// source paths start from `directory`.
 #[pyfunction]
 #[pyo3(signature = (text, display, directory=None))]
-fn read_csd(
+fn read_csd_text(
     py: Python<'_>,
     text: String,
     display: String,
@@ -152,37 +153,38 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_class::<CompiledScene>()?;
     module.add_function(wrap_pyfunction!(compile_file, module)?)?;
     module.add_function(wrap_pyfunction!(compile_text, module)?)?;
-    module.add_function(wrap_pyfunction!(read_csd, module)?)?;
+    module.add_function(wrap_pyfunction!(read_csd_text, module)?)?;
+    // Temporary alias (issue 19): removed when the callers are updated.
+    module.add("read_csd", module.getattr("read_csd_text")?)?;
+    module.add_function(wrap_pyfunction!(rendering::check_settings, module)?)?;
     module.add_function(wrap_pyfunction!(rendering::render, module)?)?;
     module.add_function(wrap_pyfunction!(images::device_codes, module)?)?;
     module.add_function(wrap_pyfunction!(images::rle_encode, module)?)?;
     module.add_function(wrap_pyfunction!(images::rle_decode, module)?)?;
     module.add_function(wrap_pyfunction!(images::nearest_entries, module)?)?;
     module.add_function(wrap_pyfunction!(images::error_diffusion, module)?)?;
-    module.add("MAX_BANDS", portray_core::render::MAX_BANDS)?;
     module.add(
         "MIRROR_ROUGHNESS",
         portray_core::scene::model::SMOOTHEST_ROUGHNESS,
     )?;
-    module.add("MAX_DEPTH", portray_core::render::MAX_DEPTH)?;
-    module.add("MAX_THREADS", portray_core::render::MAX_THREADS)?;
-    module.add("SHORTCUTS", portray_core::render::Shortcuts::NAMES.to_vec())?;
-    module.add("SCAN_MOST_OBJECTS", portray_core::render::SCAN_MOST_OBJECTS)?;
-    module.add(
-        "BEAM_BUFFER_MOST_BEAMS",
-        portray_core::render::BEAM_BUFFER_MOST_BEAMS,
-    )?;
-    module.add(
-        "LIGHT_BUFFER_RESOLUTION",
-        portray_core::render::LIGHT_BUFFER_RESOLUTION,
-    )?;
-    module.add(
-        "LIGHT_BUFFER_MOST_OBJECTS",
-        portray_core::render::LIGHT_BUFFER_MOST_OBJECTS,
-    )?;
-    module.add(
-        "LIGHT_BUFFER_MOST_LIGHTS",
-        portray_core::render::LIGHT_BUFFER_MOST_LIGHTS,
-    )?;
+    module.add("SHORTCUTS", render::Shortcuts::NAMES.to_vec())?;
+    // The core's limits, which the plan's account and the command line's
+    // checks name.
+    for (name, value) in [
+        ("MAX_BANDS", render::MAX_BANDS),
+        ("MAX_DEPTH", render::MAX_DEPTH as usize),
+        ("MAX_AA_DEPTH", render::MAX_AA_DEPTH as usize),
+        ("MAX_THREADS", render::MAX_THREADS),
+        ("SCAN_MOST_OBJECTS", render::SCAN_MOST_OBJECTS),
+        ("BEAM_BUFFER_MOST_BEAMS", render::BEAM_BUFFER_MOST_BEAMS),
+        ("LIGHT_BUFFER_RESOLUTION", render::LIGHT_BUFFER_RESOLUTION),
+        (
+            "LIGHT_BUFFER_MOST_OBJECTS",
+            render::LIGHT_BUFFER_MOST_OBJECTS,
+        ),
+        ("LIGHT_BUFFER_MOST_LIGHTS", render::LIGHT_BUFFER_MOST_LIGHTS),
+    ] {
+        module.add(name, value)?;
+    }
     Ok(())
 }

@@ -7,22 +7,82 @@ use std::sync::{Condvar, Mutex};
 use std::time::Duration;
 
 use portray_core::render::{
-    self as core_render, AntiAliasing, Counters, Region, RenderControl, RenderError,
-    RenderSettings, Shortcuts, SpectralInput,
+    self as core_render, Counters, RenderControl, RenderError, RenderSettings, SettingsRequest,
+    SpectralInput,
 };
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyDict};
 
-use crate::CompiledScene;
+use crate::{errors, CompiledScene};
+
+/// `portray.RenderSettings` as the core asks for it, read from its
+/// attributes.
+#[derive(FromPyObject)]
+pub struct Settings {
+    #[pyo3(attribute)]
+    width: i64,
+    #[pyo3(attribute)]
+    height: i64,
+    #[pyo3(attribute("bands"), from_py_with = "band_count")]
+    bands: usize,
+    #[pyo3(attribute)]
+    aa_threshold: Option<f64>,
+    #[pyo3(attribute)]
+    aa_depth: i64,
+    #[pyo3(attribute)]
+    max_depth: i64,
+    #[pyo3(attribute)]
+    depth_threshold: f64,
+    #[pyo3(attribute)]
+    threads: i64,
+    #[pyo3(attribute)]
+    tile_size: i64,
+    #[pyo3(attribute)]
+    region: Option<(i64, i64, i64, i64)>,
+    #[pyo3(attribute)]
+    without: Vec<String>,
+}
+
+fn band_count(layout: &Bound<'_, PyAny>) -> PyResult<usize> {
+    layout.getattr("count")?.extract()
+}
+
+impl Settings {
+    /// The core's settings, or `SettingsError` (the one check of them:
+    /// `SettingsRequest::check`).
+    fn check(self, py: Python<'_>) -> PyResult<RenderSettings> {
+        let request = SettingsRequest {
+            width: self.width,
+            height: self.height,
+            bands: self.bands,
+            aa_threshold: self.aa_threshold,
+            aa_depth: self.aa_depth,
+            max_depth: self.max_depth,
+            depth_threshold: self.depth_threshold,
+            threads: self.threads,
+            tile_size: self.tile_size,
+            region: self.region,
+            without: self.without,
+        };
+        request
+            .check()
+            .map_err(|error| errors::settings_error(py, &error))
+    }
+}
+
+/// Checks `portray.RenderSettings` (from its `__post_init__`); raises
+/// `SettingsError`.
+#[pyfunction]
+pub fn check_settings(py: Python<'_>, settings: Settings) -> PyResult<()> {
+    settings.check(py).map(|_| ())
+}
 
 /// Renders `scene`; returns the XYZ image as float32 in the machine's byte order (a bytearray)
 /// (rows from the top, X Y Z per pixel) and a dict of work counters.
 #[pyfunction]
 #[pyo3(signature = (
-    scene, *, xyz_weights, materials, lights, ambient, background,
-    width, height, aa_threshold, aa_depth, max_depth, depth_threshold, threads, tile_size,
-    region=None, without=Vec::new(), progress=None,
+    scene, *, xyz_weights, materials, lights, ambient, background, settings, progress=None,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn render<'py>(
@@ -33,16 +93,7 @@ pub fn render<'py>(
     lights: Vec<Vec<f64>>,
     ambient: Vec<f64>,
     background: Vec<f64>,
-    width: u32,
-    height: u32,
-    aa_threshold: Option<f64>,
-    aa_depth: u32,
-    max_depth: u32,
-    depth_threshold: f64,
-    threads: usize,
-    tile_size: u32,
-    region: Option<(u32, u32, u32, u32)>,
-    without: Vec<String>,
+    settings: Settings,
     progress: Option<PyObject>,
 ) -> PyResult<(Bound<'py, PyByteArray>, Bound<'py, PyDict>)> {
     let input = SpectralInput {
@@ -52,26 +103,7 @@ pub fn render<'py>(
         ambient,
         background,
     };
-    let shortcuts = Shortcuts::without(&without).map_err(PyValueError::new_err)?;
-    let settings = RenderSettings {
-        width,
-        height,
-        antialiasing: aa_threshold.map(|threshold| AntiAliasing {
-            threshold,
-            depth: aa_depth,
-        }),
-        max_depth,
-        depth_threshold,
-        threads,
-        tile_size,
-        region: region.map(|(x, y, width, height)| Region {
-            x,
-            y,
-            width,
-            height,
-        }),
-        shortcuts,
-    };
+    let settings = settings.check(py)?;
     let compiled = scene.get();
     core_render::validate(&compiled.scene, &input, &settings)
         .map_err(|error| PyValueError::new_err(error.to_string()))?;

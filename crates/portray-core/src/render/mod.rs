@@ -16,6 +16,7 @@ mod light_buffer;
 mod materials;
 mod optics;
 mod ray;
+mod settings;
 mod shapes;
 mod shortcuts;
 mod spectrum;
@@ -41,6 +42,10 @@ pub use optics::{
     fresnel_from_normal_reflectance, geometric_attenuation,
 };
 pub use ray::Ray;
+pub use settings::{
+    AntiAliasing, Region, RenderSettings, SettingsRequest, MAX_AA_DEPTH, MAX_BANDS, MAX_DEPTH,
+    MAX_THREADS,
+};
 pub use shapes::{outward_normal, shape_spans};
 pub use shortcuts::Shortcuts;
 pub use statistics::Counters;
@@ -52,80 +57,6 @@ use materials::Lighting;
 use spectrum::Spectrum;
 
 use crate::scene::Scene;
-
-/// The largest number of spectral bands a render takes.
-pub const MAX_BANDS: usize = 512;
-/// The deepest ray tree a render takes (the report's limit is 10).
-pub const MAX_DEPTH: u32 = 256;
-/// The most worker threads a render starts.
-pub const MAX_THREADS: usize = 1024;
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AntiAliasing {
-    /// Refine a square when a corner's X, Y or Z differs from the corners'
-    /// mean by more than this (white has Y = 1).
-    pub threshold: f64,
-    /// Levels of refinement: 1 is the report's 3 x 3 grid.
-    pub depth: u32,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RenderSettings {
-    pub width: u32,
-    pub height: u32,
-    pub antialiasing: Option<AntiAliasing>,
-    pub max_depth: u32,
-    pub depth_threshold: f64,
-    /// Worker threads; 0 lets rayon choose.
-    pub threads: usize,
-    pub tile_size: u32,
-    /// Only this part of the image (a distributed render's work unit);
-    /// `None` for all of it. Every pixel comes out exactly as in the whole.
-    pub region: Option<Region>,
-    /// The work-saving shortcuts taken; all of them unless a benchmark
-    /// turns some off to time them.
-    pub shortcuts: Shortcuts,
-}
-
-/// A rectangle of pixels: left column, top row, width and height.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Region {
-    pub x: u32,
-    pub y: u32,
-    pub width: u32,
-    pub height: u32,
-}
-
-impl RenderSettings {
-    /// The part of the image rendered.
-    pub fn region(&self) -> Region {
-        self.region.unwrap_or(Region {
-            x: 0,
-            y: 0,
-            width: self.width,
-            height: self.height,
-        })
-    }
-}
-
-impl Default for RenderSettings {
-    fn default() -> Self {
-        RenderSettings {
-            width: 512,
-            height: 512,
-            antialiasing: Some(AntiAliasing {
-                threshold: 0.04,
-                depth: 1,
-            }),
-            max_depth: 10,
-            depth_threshold: 1.0 / 512.0,
-            threads: 0,
-            tile_size: 32,
-            region: None,
-            shortcuts: Shortcuts::ALL,
-        }
-    }
-}
 
 /// Shared between the render and whoever watches it.
 #[derive(Debug, Default)]
@@ -218,10 +149,16 @@ pub fn render_into<W: std::borrow::Borrow<World>>(
         )));
     }
     let bands = input.bands();
+    let job = Job {
+        scene,
+        input,
+        settings,
+        control,
+    };
     macro_rules! dispatch {
         ($($capacity:literal),*) => {
             $(if bands <= $capacity {
-                return render_on_pool::<$capacity, W>(world, scene, input, settings, control, xyz);
+                return render_on_pool::<$capacity, W>(world, job, xyz);
             })*
         };
     }
@@ -231,16 +168,24 @@ pub fn render_into<W: std::borrow::Borrow<World>>(
     )))
 }
 
+/// What one render is asked for, checked (by [`validate`]), as the steps
+/// below [`render_into`] pass it on.
+#[derive(Clone, Copy)]
+struct Job<'a> {
+    scene: &'a Scene,
+    input: &'a SpectralInput,
+    settings: &'a RenderSettings,
+    control: &'a RenderControl,
+}
+
 /// Starts the render's threads and renders with spectra of `N` bands on
 /// them, the world built there first.
 fn render_on_pool<const N: usize, W: std::borrow::Borrow<World>>(
     world: impl FnOnce() -> W + Send,
-    scene: &Scene,
-    input: &SpectralInput,
-    settings: &RenderSettings,
-    control: &RenderControl,
+    job: Job<'_>,
     xyz: &mut [f32],
 ) -> Result<Counters, RenderError> {
+    let settings = job.settings;
     // Each level of the ray tree holds a few spectra on the stack: size the
     // worker stacks for the deepest tree and the widest spectra allowed.
     let stack_size = (8 << 20) + settings.max_depth as usize * (N * 8 * 24 + 4096);
@@ -251,21 +196,19 @@ fn render_on_pool<const N: usize, W: std::borrow::Borrow<World>>(
         .map_err(|error| {
             RenderError::Invalid(format!("cannot start the render threads: {error}"))
         })?;
-    pool.install(|| render_with::<N>(world().borrow(), scene, input, settings, control, xyz))
+    pool.install(|| render_with::<N>(world().borrow(), job, xyz))
 }
 
+/// Checks a render's settings and spectral input against each other and
+/// the scene.
 pub fn validate(
     scene: &Scene,
     input: &SpectralInput,
     settings: &RenderSettings,
 ) -> Result<(), RenderError> {
     let bands = input.bands();
-    let invalid = |message: String| Err(RenderError::Invalid(message));
-    if bands == 0 || bands > MAX_BANDS {
-        return invalid(format!(
-            "the number of bands must be 1 to {MAX_BANDS}, not {bands}"
-        ));
-    }
+    settings.request(bands).check()?;
+    let invalid = |message: &str| Err(RenderError::Invalid(message.into()));
     if input.xyz_weights.iter().any(|row| row.len() != bands)
         || input.materials.len() != scene.materials.len()
         || input.lights.len() != scene.lights.len()
@@ -277,7 +220,7 @@ pub fn validate(
         || input.ambient.len() != bands
         || input.background.len() != bands
     {
-        return invalid("the spectral input does not match the scene or the band count".into());
+        return invalid("the spectral input does not match the scene or the band count");
     }
     let all = input
         .xyz_weights
@@ -290,46 +233,7 @@ pub fn validate(
         .chain(&input.background)
         .any(|v| !v.is_finite() || *v < 0.0)
     {
-        return invalid("spectral values must be finite and not negative".into());
-    }
-    if settings.width == 0 || settings.height == 0 {
-        return invalid(format!(
-            "the image size must be at least 1 x 1, not {} x {}",
-            settings.width, settings.height
-        ));
-    }
-    if settings.max_depth > MAX_DEPTH {
-        return invalid(format!(
-            "the depth limit must be at most {MAX_DEPTH}, not {}",
-            settings.max_depth
-        ));
-    }
-    if settings.threads > MAX_THREADS {
-        return invalid(format!(
-            "at most {MAX_THREADS} threads, not {}",
-            settings.threads
-        ));
-    }
-    if settings.tile_size == 0 {
-        return invalid("the tile size must be at least 1".into());
-    }
-    if let Some(region) = settings.region {
-        let fits = |start: u32, length: u32, whole: u32| {
-            length > 0 && start.checked_add(length).is_some_and(|end| end <= whole)
-        };
-        if !fits(region.x, region.width, settings.width)
-            || !fits(region.y, region.height, settings.height)
-        {
-            return invalid(format!(
-                "the region {}x{} at ({}, {}) is not inside the {}x{} image",
-                region.width, region.height, region.x, region.y, settings.width, settings.height
-            ));
-        }
-    }
-    if let Some(aa) = settings.antialiasing {
-        if aa.threshold.is_nan() || aa.threshold < 0.0 || aa.depth == 0 || aa.depth > 6 {
-            return invalid("anti-aliasing needs a threshold >= 0 and a depth of 1 to 6".into());
-        }
+        return invalid("spectral values must be finite and not negative");
     }
     Ok(())
 }
@@ -343,12 +247,15 @@ struct Tile {
 
 fn render_with<const N: usize>(
     world: &World,
-    scene: &Scene,
-    input: &SpectralInput,
-    settings: &RenderSettings,
-    control: &RenderControl,
+    job: Job<'_>,
     xyz: &mut [f32],
 ) -> Result<Counters, RenderError> {
+    let Job {
+        scene,
+        input,
+        settings,
+        control,
+    } = job;
     let lighting = Lighting::<N>::new(scene, input);
     let camera = PinholeCamera::new(&scene.camera, settings.width, settings.height);
     // The buffers of big scenes take milliseconds each: on both threads.
@@ -650,48 +557,26 @@ impl<const N: usize> Sampler<'_, N> {
     ) -> Xyz {
         let half = size * 0.5;
         let [top_left, top_right, bottom_left, bottom_right] = square;
+        // Top left, top right, bottom left, bottom right, in this order.
         let quarters = [
+            (0.0, 0.0, [top_left, top, left, centre]),
+            (half, 0.0, [top, top_right, centre, right]),
+            (0.0, half, [left, centre, bottom_left, bottom]),
+            (half, half, [centre, right, bottom, bottom_right]),
+        ]
+        .map(|(dx, dy, corners)| {
+            let level = level + 1;
             self.refine(
-                x,
-                y,
+                x + dx,
+                y + dy,
                 half,
-                [top_left, top, left, centre],
-                level + 1,
+                corners,
+                level,
                 antialiasing,
                 lattice,
                 trace,
-            ),
-            self.refine(
-                x + half,
-                y,
-                half,
-                [top, top_right, centre, right],
-                level + 1,
-                antialiasing,
-                lattice,
-                trace,
-            ),
-            self.refine(
-                x,
-                y + half,
-                half,
-                [left, centre, bottom_left, bottom],
-                level + 1,
-                antialiasing,
-                lattice,
-                trace,
-            ),
-            self.refine(
-                x + half,
-                y + half,
-                half,
-                [centre, right, bottom, bottom_right],
-                level + 1,
-                antialiasing,
-                lattice,
-                trace,
-            ),
-        ];
+            )
+        });
         average(&quarters)
     }
 }

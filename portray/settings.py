@@ -1,0 +1,113 @@
+"""What a render is asked to do: :class:`RenderSettings`.
+
+The ranges are checked once, in the core (``_core.check_settings``, which
+the renderer applies too), and raise :class:`~portray.errors.SettingsError`;
+here only the types are checked.
+
+Examples
+--------
+>>> settings = RenderSettings(width=64, height=48)
+>>> settings.bands.count, settings.max_depth
+(6, 10)
+>>> RenderSettings(max_depth=300)
+Traceback (most recent call last):
+...
+portray.errors.SettingsError: the depth limit must be 0 to 256, not 300
+"""
+
+from __future__ import annotations
+
+import numbers
+from dataclasses import dataclass, field
+
+from portray import _core
+from portray.spectral import BandLayout, SampleLayout
+
+DEFAULT_AA_THRESHOLD = 0.04
+"""Refine a pixel when a corner's X, Y or Z differs from the mean by more."""
+MAX_AA_DEPTH = _core.MAX_AA_DEPTH
+"""The most levels of supersampling refinement (the core's limit: 4**6
+sub-pixels a pixel at most)."""
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """What a render is asked to do (report 6.2.2 and the conventions)."""
+
+    width: int = 512
+    height: int = 512
+    bands: BandLayout | SampleLayout = field(default_factory=SampleLayout.optimised)
+    """How spectra are sampled: by default the 6-sample optimised rule; the
+    report's eight 50 nm bands are ``BandLayout.equal(8)``."""
+    aa_threshold: float | None = DEFAULT_AA_THRESHOLD
+    """``None`` turns adaptive supersampling off (one ray per pixel centre)."""
+    aa_depth: int = 1
+    """Levels of refinement; 1 is the report's 3 x 3 grid."""
+    max_depth: int = 10
+    depth_threshold: float = 1 / 512
+    """Adaptive depth control: secondary rays that could contribute less
+    than this to the pixel are not traced."""
+    threads: int = 0
+    """0: one per core."""
+    tile_size: int = 32
+    plan: bool = True
+    """Apply the render plan's whole-scene decisions (portray.plan): one
+    spectral band when every spectrum is flat."""
+    region: tuple[int, int, int, int] | None = None
+    """Only this part of the image, ``(x, y, width, height)`` in pixels from
+    the top left (a distributed render's work unit); every pixel comes out
+    exactly as in the whole image."""
+    without: tuple[str, ...] = ()
+    """Work-saving shortcuts of the core not to take (names in
+    ``portray._core.SHORTCUTS``; ``portray render --without``): the work they
+    leave out is done after all, so that benchmarks can time each one."""
+
+    def __post_init__(self) -> None:
+        _check_types(self)
+        _core.check_settings(self)
+
+    def describe(self) -> str:
+        aa = (
+            "off"
+            if self.aa_threshold is None
+            else f"threshold {self.aa_threshold:g}, depth {self.aa_depth}"
+        )
+        return (
+            f"{self.width}x{self.height}, {self.bands.describe()}, anti-aliasing {aa}, "
+            f"depth limit {self.max_depth}, depth threshold {self.depth_threshold:g}"
+            + (f", without {', '.join(self.without)}" if self.without else "")
+        )
+
+
+def _check_types(settings: RenderSettings) -> None:
+    """A ``TypeError`` naming the first field of the wrong type (the core
+    checks the values)."""
+    whole = (numbers.Integral,)
+    real = (numbers.Real,)
+    expected: dict[str, tuple[tuple[type, ...], str]] = {
+        "width": (whole, "a whole number"),
+        "height": (whole, "a whole number"),
+        "bands": ((BandLayout, SampleLayout), "a BandLayout or SampleLayout"),
+        "aa_threshold": ((*real, type(None)), "a number or None"),
+        "aa_depth": (whole, "a whole number"),
+        "max_depth": (whole, "a whole number"),
+        "depth_threshold": (real, "a number"),
+        "threads": (whole, "a whole number"),
+        "tile_size": (whole, "a whole number"),
+        "plan": ((bool,), "True or False"),
+        "region": ((tuple, type(None)), "a tuple (x, y, width, height) or None"),
+        "without": ((tuple,), "a tuple of shortcut names"),
+    }
+    for name, (types, words) in expected.items():
+        value = getattr(settings, name)
+        if not isinstance(value, types):
+            raise TypeError(f"RenderSettings.{name} must be {words}, not {type(value).__name__}")
+    if settings.region is not None and not (
+        len(settings.region) == 4 and all(isinstance(v, numbers.Integral) for v in settings.region)
+    ):
+        raise TypeError("RenderSettings.region must be four whole numbers (x, y, width, height)")
+    if not all(isinstance(name, str) for name in settings.without):
+        raise TypeError("RenderSettings.without must hold shortcut names (str)")
+
+
+__all__ = ["DEFAULT_AA_THRESHOLD", "MAX_AA_DEPTH", "RenderSettings"]
