@@ -21,6 +21,17 @@ def luminance(text: str, settings: RenderSettings = NO_AA) -> np.ndarray:
     return render_text(text, settings).xyz[..., 1].astype(float)
 
 
+def over_a_floor(camera: str, ambient: float, *statements: str, floor: int = 5000) -> str:
+    """A scene seen from ``camera`` looking at the origin, with ambient
+    light ``ambient`` and ``statements``, over a white floor ``floor``
+    wide whose top is at y = 0."""
+    return (
+        f"camera at {camera} target at (0, 0, 0) ambient intensity {ambient} white "
+        + " ".join(statements)
+        + f" object is white block at (0, -1, 0) scale ({floor}, 1, {floor})"
+    )
+
+
 def test_sphere_covers_its_exact_disc() -> None:
     # A sphere of radius r seen from distance d subtends asin(r / d); on a
     # 36 mm film behind a 50 mm lens its image radius is f tan(asin(r/d)).
@@ -37,12 +48,8 @@ def test_sphere_covers_its_exact_disc() -> None:
 
 
 def test_lambertian_plane_under_a_unit_beam_has_y_one() -> None:
-    text = (
-        "camera at (300, 1000, 800) target at (0, 0, 0) ambient intensity 0 white "
-        "light beam intensity 1 white at (0, 10, 0) toward (0, 0, 0) "
-        "object is white block at (0, -1, 0) scale (5000, 1, 5000)"
-    )
-    y = luminance(text)
+    beam = "light beam intensity 1 white at (0, 10, 0) toward (0, 0, 0)"
+    y = luminance(over_a_floor("(300, 1000, 800)", 0, beam))
     assert np.allclose(y, 1.0, atol=1e-6)
 
 
@@ -57,11 +64,8 @@ def test_ambient_is_scaled_by_kd() -> None:
 
 def test_inverse_square_fall_off() -> None:
     def at_foot(height: float) -> float:
-        text = (
-            "camera at (0, 50, 1) target at (0, 0, 0) ambient intensity 0 white "
-            f"light point intensity 100 white at (0, {height}, 0) "
-            "object is white block at (0, -1, 0) scale (1000, 1, 1000)"
-        )
+        light = f"light point intensity 100 white at (0, {height}, 0)"
+        text = over_a_floor("(0, 50, 1)", 0, light, floor=1000)
         y = luminance(text, RenderSettings(width=33, height=33, aa_threshold=None))
         return float(y[16, 16])
 
@@ -83,17 +87,13 @@ def test_fog_halves_contrast_at_its_distance(background: str) -> None:
 
 
 def test_shadow_and_fill_light() -> None:
-    scene = (
-        "camera at (0, 2000, 10) target at (0, 0, 0) ambient intensity 0.1 white "
-        "object is white block at (0, -1, 0) scale (5000, 1, 5000) "
-        "object is white sphere at (0, 300, 0) scale (100, 100, 100) "
-    )
+    sphere = "object is white sphere at (0, 300, 0) scale (100, 100, 100)"
     # Light at 45 degrees casts the shadow 300 units to -x, beside the sphere.
-    lit = "light beam intensity 1 white at (1, 1, 0) toward (0, 0, 0) "
-    filled = "light fill beam intensity 1 white at (1, 1, 0) toward (0, 0, 0) "
+    lit = "light beam intensity 1 white at (1, 1, 0) toward (0, 0, 0)"
+    filled = "light fill beam intensity 1 white at (1, 1, 0) toward (0, 0, 0)"
     settings = RenderSettings(width=65, height=65, aa_threshold=None)
-    shadowed = luminance(scene + lit, settings)
-    unshadowed = luminance(scene + filled, settings)
+    shadowed = luminance(over_a_floor("(0, 2000, 10)", 0.1, sphere, lit), settings)
+    unshadowed = luminance(over_a_floor("(0, 2000, 10)", 0.1, sphere, filled), settings)
     row, column = 32, 19
     lit_floor = 0.1 + math.cos(math.pi / 4)
     assert shadowed[row, column] == pytest.approx(0.1, abs=1e-6)
@@ -102,11 +102,8 @@ def test_shadow_and_fill_light() -> None:
 
 
 def test_spot_light_is_dark_outside_its_cone() -> None:
-    text = (
-        "camera at (0, 1000, 1) target at (0, 0, 0) ambient intensity 0 white "
-        "light spot(1, 10) intensity 1e6 white at (0, 1000, 0) toward (0, 0, 0) "
-        "object is white block at (0, -1, 0) scale (5000, 1, 5000)"
-    )
+    spot = "light spot(1, 10) intensity 1e6 white at (0, 1000, 0) toward (0, 0, 0)"
+    text = over_a_floor("(0, 1000, 1)", 0, spot)
     y = luminance(text, RenderSettings(width=65, height=65, aa_threshold=None))
     assert y[32, 32] == pytest.approx(1e6 / 1000**2, rel=1e-3)
     assert y[0, 0] == 0.0 and y[32, 0] == 0.0
