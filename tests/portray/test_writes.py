@@ -147,17 +147,29 @@ def _argv(command: str, inputs: Path) -> list[str]:
     return [part.replace("{in}", str(inputs)) for part in COMMANDS[command][0]]
 
 
+# One of COMMANDS run in a folder, under a file-size limit when one is given.
+Run = Callable[[str, Path, int | None], Result]
+# What each command writes, file by file.
+References = dict[str, dict[str, bytes]]
+
+
 @pytest.fixture(scope="module")
-def references(
-    driver: Driver, inputs: Path, tmp_path_factory: pytest.TempPathFactory
-) -> dict[str, dict[str, bytes]]:
+def run(driver: Driver, inputs: Path) -> Run:
+    def run_command(command: str, folder: Path, limit: int | None = None) -> Result:
+        return driver.run(_argv(command, inputs), folder, limit)
+
+    return run_command
+
+
+@pytest.fixture(scope="module")
+def references(run: Run, tmp_path_factory: pytest.TempPathFactory) -> References:
     """What each command writes without a limit (twice: it must be the same)."""
-    found: dict[str, dict[str, bytes]] = {}
+    found: References = {}
     for command, (_, outputs) in COMMANDS.items():
         runs = []
         for _ in range(2):
             folder = tmp_path_factory.mktemp("reference")
-            result = driver.run(_argv(command, inputs), folder)
+            result = run(command, folder, None)
             assert result.status == 0, (command, result.stderr)
             assert sorted(os.listdir(folder)) == sorted(outputs), command
             runs.append(_snapshot(folder))
@@ -221,18 +233,14 @@ def _count(command: str, what: str) -> None:
 
 @pytest.mark.parametrize("command", list(COMMANDS))
 def test_a_file_size_limit_fails_cleanly_or_writes_everything(
-    command: str,
-    driver: Driver,
-    inputs: Path,
-    references: dict[str, dict[str, bytes]],
-    tmp_path: Path,
+    command: str, run: Run, references: References, tmp_path: Path
 ) -> None:
     rng = random.Random(f"limits {command}")
     # Every case in one folder, where the reference is written too: a
     # compiled scene names its source relative to its own folder.
     folder = tmp_path / "case"
     folder.mkdir()
-    assert driver.run(_argv(command, inputs), folder).status == 0
+    assert run(command, folder, None).status == 0
     expected = _snapshot(folder)
     assert expected == references[command] or command == "compile"
     shutil.rmtree(folder)
@@ -244,7 +252,7 @@ def test_a_file_size_limit_fails_cleanly_or_writes_everything(
             for name in outputs:
                 (folder / name).write_bytes(_earlier(name, rng))
         before = _snapshot(folder)
-        result = driver.run(_argv(command, inputs), folder, limit)
+        result = run(command, folder, limit)
         after = _snapshot(folder)
         shutil.rmtree(folder)
         assert result.status >= 0, f"{command} under {limit} bytes died by signal {-result.status}"
@@ -332,11 +340,7 @@ def _fill(disk: Path, leave: int) -> None:
     ["render .png", "render .exr", "render .tif", "render LIBIMG", "mclut --preview .exr"],
 )
 def test_a_full_disk_fails_cleanly_or_writes_everything(
-    command: str,
-    driver: Driver,
-    inputs: Path,
-    references: dict[str, dict[str, bytes]],
-    small_disk: Path,
+    command: str, run: Run, references: References, small_disk: Path
 ) -> None:
     rng = random.Random(f"full disk {command}")
     expected = references[command]
@@ -358,7 +362,7 @@ def test_a_full_disk_fails_cleanly_or_writes_everything(
                 (folder / name).write_bytes(_earlier(name, rng))
         before = _snapshot(folder)
         _fill(small_disk, leave)
-        result = driver.run(_argv(command, inputs), folder)
+        result = run(command, folder, None)
         (small_disk / "filler").unlink()
         after = _snapshot(folder)
         if result.status == 0:
