@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -160,3 +162,18 @@ def test_an_installation_without_its_record_is_one_error_line(
         "portray: error: portray's installation record is not on the Python path: reinstall "
         "portray (pip install --force-reinstall portray, or maturin develop in a checkout)\n"
     )
+
+
+def test_the_parser_imports_no_heavy_library() -> None:
+    # `portray --help` (and every command's parsing) starts fast: the
+    # libraries that take tens of milliseconds to import are imported by the
+    # work that needs them (docs/architecture.md).
+    heavy = ["OpenImageIO", "colour", "cv2", "dask", "numpy", "scipy", "serial", "usb"]
+    code = (
+        "import sys\nfrom portray.cli import build_parser\nbuild_parser()\n"
+        f"print(sorted(name for name in {heavy!r} if name in sys.modules))"
+    )
+    result = subprocess.run(
+        [sys.executable, "-I", "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout == "[]\n"
