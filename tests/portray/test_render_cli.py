@@ -152,3 +152,29 @@ def test_ctrl_c_stops_a_render_promptly_and_writes_nothing(tmp_path: Path) -> No
     assert "interrupted" in stderr and "Traceback" not in stderr
     assert not out.exists()
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("arguments", "line"),
+    [
+        (
+            ["render", str(SCENES / "glass8.scn"), "-o", "{out}/x.exr", "--max-depth", "257"],
+            "portray render: error: --max-depth is at most 256, not 257",
+        ),
+        (
+            ["render", str(SCENES / "glass8.scn"), "-o", "{out}/x.exr", "--bands", "513"],
+            "portray render: error: bands is at most 512, not 513",
+        ),
+        (
+            ["dither", "{out}/none.exr", "--preview", "{out}/x.gif"],
+            "portray dither: error: {out}/x.gif: cannot write '.gif' files: expected .exr",
+        ),
+    ],
+)
+def test_values_refused_after_parsing_are_one_usage_line(
+    tmp_path: Path, arguments: list[str], line: str, cli: Cli
+) -> None:
+    result = cli(*(argument.format(out=tmp_path) for argument in arguments))
+    assert result.returncode == 2
+    assert result.stderr.startswith(line.format(out=tmp_path)) and result.stderr.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
