@@ -198,12 +198,7 @@ def add_display_options(parser: argparse.ArgumentParser, *, source: bool) -> Non
         help="the display profile: srgb (default), comtal-crt, film-recorder, or a profile file",
     )
     if source:
-        group.add_argument(
-            "--from-display",
-            metavar="PROFILE",
-            default="srgb",
-            help="the profile that the input's code values are for (default srgb)",
-        )
+        add_from_display_option(group)
     group.add_argument(
         "--gamut",
         choices=("desaturate", "clip"),
@@ -218,6 +213,25 @@ def add_display_options(parser: argparse.ArgumentParser, *, source: bool) -> Non
     )
     group.add_argument(
         "--rle", action="store_true", help="LIBIMG and .idx files in the run-length form"
+    )
+
+
+def add_from_display_option(parser: argparse._ActionsContainer) -> None:
+    """Adds ``--from-display PROFILE``: the display profile that an input
+    picture's code values are for (default srgb).
+
+    Examples
+    --------
+    >>> parser = argparse.ArgumentParser()
+    >>> add_from_display_option(parser)
+    >>> parser.parse_args([]).from_display
+    'srgb'
+    """
+    parser.add_argument(
+        "--from-display",
+        metavar="PROFILE",
+        default="srgb",
+        help="the profile that the input's code values are for (default srgb)",
     )
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from devices.framebuffer import CHANNELS, FRAMEBUFFERS
-from portray.command_options import add_quiet_option, baud_rate
+from portray.command_options import add_from_display_option, add_quiet_option, baud_rate
 from portray.errors import PortrayError
 
 if TYPE_CHECKING:
@@ -46,12 +46,7 @@ def add_commands(commands: Any) -> None:
     display.add_argument(
         "--display", metavar="PROFILE", default="srgb", help="display profile for colour pictures"
     )
-    display.add_argument(
-        "--from-display",
-        metavar="PROFILE",
-        default="srgb",
-        help="profile of the input's code values",
-    )
+    add_from_display_option(display)
     display.add_argument(
         "--video",
         metavar="IMAGE",
