@@ -17,13 +17,8 @@ from pathlib import Path
 from machine import describe_machine  # bench/ is on sys.path when run as a script
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-GREY = """camera at (0, 300, 1200)
-light point intensity 4e5 white at (400, 800, 600)
-light fill point intensity 1e4 white at (0, 500, 1000)
-object is shiny smooth light gray sphere at (0, 100, 0) scale (100, 100, 100)
-object is dull gray block at (0, -10, 0) scale (800, 10, 800)
-object is smoothest shiniest dark gray cylinder at (200, 0, 0) scale (200, 50, 50)
-"""
+# The grey scene of the plan's test: every colour grey.
+GREY = (Path(__file__).parents[1] / "tests/portray/grey.scn").read_text()
 
 
 def main() -> None:

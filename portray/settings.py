@@ -18,9 +18,11 @@ portray.errors.SettingsError: the depth limit must be 0 to 256, not 300
 from __future__ import annotations
 
 import numbers
+import operator
 from dataclasses import dataclass, field
 
 from portray import _core
+from portray.errors import SettingsError
 from portray.spectral import BandLayout, SampleLayout
 
 DEFAULT_AA_THRESHOLD = 0.04
@@ -79,33 +81,44 @@ class RenderSettings:
         )
 
 
+_WHOLE = ((numbers.Integral,), "a whole number")
+_NUMBER = (numbers.Real,)
+_TYPES: dict[str, tuple[tuple[type, ...], str]] = {
+    "width": _WHOLE,
+    "height": _WHOLE,
+    "bands": ((BandLayout, SampleLayout), "a BandLayout or SampleLayout"),
+    "aa_threshold": ((*_NUMBER, type(None)), "a number or None"),
+    "aa_depth": _WHOLE,
+    "max_depth": _WHOLE,
+    "depth_threshold": (_NUMBER, "a number"),
+    "threads": _WHOLE,
+    "tile_size": _WHOLE,
+    "plan": ((bool,), "True or False"),
+    "region": ((tuple, type(None)), "a tuple (x, y, width, height) or None"),
+    "without": ((tuple, list), "a tuple of shortcut names"),
+}
+
+
+def _fits(value: object) -> bool:
+    """A whole number of 64 bits, as the core takes them."""
+    return isinstance(value, numbers.Integral) and -(2**63) <= operator.index(value) < 2**63
+
+
 def _check_types(settings: RenderSettings) -> None:
-    """A ``TypeError`` naming the first field of the wrong type (the core
-    checks the values)."""
-    whole = (numbers.Integral,)
-    real = (numbers.Real,)
-    expected: dict[str, tuple[tuple[type, ...], str]] = {
-        "width": (whole, "a whole number"),
-        "height": (whole, "a whole number"),
-        "bands": ((BandLayout, SampleLayout), "a BandLayout or SampleLayout"),
-        "aa_threshold": ((*real, type(None)), "a number or None"),
-        "aa_depth": (whole, "a whole number"),
-        "max_depth": (whole, "a whole number"),
-        "depth_threshold": (real, "a number"),
-        "threads": (whole, "a whole number"),
-        "tile_size": (whole, "a whole number"),
-        "plan": ((bool,), "True or False"),
-        "region": ((tuple, type(None)), "a tuple (x, y, width, height) or None"),
-        "without": ((tuple,), "a tuple of shortcut names"),
-    }
-    for name, (types, words) in expected.items():
+    """A ``TypeError`` naming the first field of the wrong type; the core
+    checks the values (it takes whole numbers of 64 bits, so that a larger
+    one is refused here: it has no 64-bit value to report)."""
+    for name, (types, words) in _TYPES.items():
         value = getattr(settings, name)
         if not isinstance(value, types):
             raise TypeError(f"RenderSettings.{name} must be {words}, not {type(value).__name__}")
-    if settings.region is not None and not (
-        len(settings.region) == 4 and all(isinstance(v, numbers.Integral) for v in settings.region)
-    ):
-        raise TypeError("RenderSettings.region must be four whole numbers (x, y, width, height)")
+        if types is _WHOLE[0] and not _fits(value):
+            raise SettingsError(f"RenderSettings.{name} is {value}: beyond 64 bits")
+    region = settings.region
+    if region is not None and not (len(region) == 4 and all(_fits(v) for v in region)):
+        raise TypeError(
+            "RenderSettings.region must be four 64-bit whole numbers (x, y, width, height)"
+        )
     if not all(isinstance(name, str) for name in settings.without):
         raise TypeError("RenderSettings.without must hold shortcut names (str)")
 

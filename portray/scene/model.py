@@ -52,6 +52,8 @@ class Color:
 
 @dataclass(frozen=True)
 class Camera:
+    """Where the camera stands, what it looks at, and its lens."""
+
     position: Vector
     target: Vector
     focal_length: float
@@ -60,12 +62,16 @@ class Camera:
 
 @dataclass(frozen=True)
 class Ambient:
+    """Light from everywhere, scaled by each surface's K_D."""
+
     intensity: float
     color: Color
 
 
 @dataclass(frozen=True)
 class Light:
+    """A point, beam or spot light source."""
+
     kind: Literal["point", "beam", "spot"]
     fill: bool
     """Fill lights cast no shadows."""
@@ -82,6 +88,8 @@ class Light:
 
 @dataclass(frozen=True)
 class Transparency:
+    """How a transparent body takes light in: attenuation and refraction."""
+
     half_distance: float
     """Distance inside the body that halves the light."""
     refractive_index: float
@@ -89,6 +97,8 @@ class Transparency:
 
 @dataclass(frozen=True)
 class Material:
+    """A surface's reflection: Cook-Torrance specular with a Lambertian rest."""
+
     specular: float
     """K_S: shiniest 1.0 down to dullest 0.0."""
     diffuse: float
@@ -107,6 +117,8 @@ class Material:
 
 @dataclass(frozen=True)
 class Primitive:
+    """A shape placed in the world, with its material and bounds."""
+
     shape: Literal["sphere", "cylinder", "cone", "block"]
     material: Material
     world_from_object: Affine
@@ -116,6 +128,8 @@ class Primitive:
 
 @dataclass(frozen=True)
 class CsgBranch:
+    """A union (``+``), intersection (``&``) or difference (``-``) of two nodes."""
+
     operator: Literal["+", "&", "-"]
     left: CsgNode
     right: CsgNode
@@ -144,6 +158,8 @@ def structure(node: CsgNode) -> str:
 
 @dataclass(frozen=True)
 class Scene:
+    """A whole resolved scene, as the ``.csd`` holds it."""
+
     camera: Camera
     ambient: Ambient
     background: Color

@@ -19,13 +19,8 @@ if TYPE_CHECKING:
     from conftest import Cli
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
-GREY = """camera at (0, 300, 1200)
-light point intensity 4e5 white at (400, 800, 600)
-light fill point intensity 1e4 white at (0, 500, 1000)
-object is shiny smooth light gray sphere at (0, 100, 0) scale (100, 100, 100)
-object is dull gray block at (0, -10, 0) scale (800, 10, 800)
-object is smoothest shiniest dark gray cylinder at (200, 0, 0) scale (200, 50, 50)
-"""
+# Every colour grey; bench/render_plan.py times it.
+GREY = (Path(__file__).parent / "grey.scn").read_text()
 
 
 def _needed(plan: object) -> dict[str, bool]:
