@@ -429,14 +429,14 @@ def _write_output(
     arguments: argparse.Namespace,
     output: Path,
     picture: Picture,
-    display: tuple[DeviceProfile, DisplayOptions],
+    profile: DeviceProfile,
+    options: DisplayOptions,
     attributes: dict[str, Any],
 ) -> list[Path]:
     """Writes ``picture`` for the display chosen (:func:`_display_choice`)
     to ``output``, in the form and with the metadata the options ask for."""
     from portray.pictures import write_picture
 
-    profile, options = display
     return write_picture(
         output,
         picture,
@@ -514,7 +514,7 @@ def _render(arguments: argparse.Namespace) -> int:
         "portray:settings": settings.describe(),
     }
     picture = Picture(xyz=result.xyz, white=result.white)
-    written = _write_output(arguments, output, picture, (profile, options), attributes)
+    written = _write_output(arguments, output, picture, profile, options, attributes)
     if arguments.explain:
         from portray.plan import explain_counters
 
@@ -577,7 +577,7 @@ def _convert(arguments: argparse.Namespace) -> int:
         if key.startswith("portray:") and key != "portray:display"
     }
     attributes["Software"] = f"portray {_version()}"
-    written = _write_output(arguments, output, picture, (profile, options), attributes)
+    written = _write_output(arguments, output, picture, profile, options, attributes)
     if not arguments.quiet:
         names = ", ".join(str(path) for path in written)
         print(f"wrote {names} ({_output_kind(output, arguments.display)})")
