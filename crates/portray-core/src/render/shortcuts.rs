@@ -43,20 +43,15 @@ pub struct Shortcuts {
 
 impl Shortcuts {
     /// Every shortcut's name, as `portray render --without` takes it.
-    pub const NAMES: [&'static str; 12] = [
-        "hierarchy",
-        "shadow-cache",
-        "light-buffer",
-        "camera-buffer",
-        "convex-exit",
-        "lights-behind",
-        "spot-cones",
-        "fill-lights",
-        "faint-lights",
-        "adaptive-depth",
-        "edges-only",
-        "shared-edges",
-    ];
+    pub const NAMES: [&'static str; 12] = {
+        let mut names = [""; 12];
+        let mut index = 0;
+        while index < names.len() {
+            names[index] = FLAGS[index].0;
+            index += 1;
+        }
+        names
+    };
 
     pub const ALL: Shortcuts = Shortcuts {
         hierarchy: true,
@@ -78,31 +73,37 @@ impl Shortcuts {
     pub fn without<S: AsRef<str>>(names: &[S]) -> Result<Shortcuts, String> {
         let mut shortcuts = Shortcuts::ALL;
         for name in names {
-            let flag = match name.as_ref() {
-                "hierarchy" => &mut shortcuts.hierarchy,
-                "shadow-cache" => &mut shortcuts.shadow_cache,
-                "light-buffer" => &mut shortcuts.light_buffer,
-                "camera-buffer" => &mut shortcuts.camera_buffer,
-                "convex-exit" => &mut shortcuts.convex_exit,
-                "lights-behind" => &mut shortcuts.lights_behind,
-                "spot-cones" => &mut shortcuts.spot_cones,
-                "fill-lights" => &mut shortcuts.fill_lights,
-                "faint-lights" => &mut shortcuts.faint_lights,
-                "adaptive-depth" => &mut shortcuts.adaptive_depth,
-                "edges-only" => &mut shortcuts.edges_only,
-                "shared-edges" => &mut shortcuts.shared_edges,
-                other => {
-                    return Err(format!(
-                        "no shortcut is called {other:?}; the shortcuts are {}",
-                        Shortcuts::NAMES.join(", ")
-                    ))
-                }
+            let name = name.as_ref();
+            let Some((_, flag)) = FLAGS.iter().find(|(known, _)| *known == name) else {
+                return Err(format!(
+                    "no shortcut is called {name:?}; the shortcuts are {}",
+                    Shortcuts::NAMES.join(", ")
+                ));
             };
-            *flag = false;
+            *flag(&mut shortcuts) = false;
         }
         Ok(shortcuts)
     }
 }
+
+/// A shortcut's flag in a set of shortcuts.
+type Flag = fn(&mut Shortcuts) -> &mut bool;
+
+/// Each shortcut's name with its flag: the one place a name is spelled.
+const FLAGS: [(&str, Flag); 12] = [
+    ("hierarchy", |shortcuts| &mut shortcuts.hierarchy),
+    ("shadow-cache", |shortcuts| &mut shortcuts.shadow_cache),
+    ("light-buffer", |shortcuts| &mut shortcuts.light_buffer),
+    ("camera-buffer", |shortcuts| &mut shortcuts.camera_buffer),
+    ("convex-exit", |shortcuts| &mut shortcuts.convex_exit),
+    ("lights-behind", |shortcuts| &mut shortcuts.lights_behind),
+    ("spot-cones", |shortcuts| &mut shortcuts.spot_cones),
+    ("fill-lights", |shortcuts| &mut shortcuts.fill_lights),
+    ("faint-lights", |shortcuts| &mut shortcuts.faint_lights),
+    ("adaptive-depth", |shortcuts| &mut shortcuts.adaptive_depth),
+    ("edges-only", |shortcuts| &mut shortcuts.edges_only),
+    ("shared-edges", |shortcuts| &mut shortcuts.shared_edges),
+];
 
 impl Default for Shortcuts {
     fn default() -> Self {

@@ -122,17 +122,20 @@ pub fn hsv_to_rgb(hue: f64, saturation: f64, value: f64) -> Color {
     Color { red, green, blue }
 }
 
-/// Shininess words: K_S from shiniest 1.0 down to dullest 0.0.
+/// Shininess words and their K_S, from shiniest 1.0 down to dullest 0.0:
+/// the lexer's words and the material's numbers in one table.
+pub const SHININESS_WORDS: [(&str, f64); 6] = [
+    ("shiniest", 1.0),
+    ("shinier", 0.8),
+    ("shiny", 0.6),
+    ("dull", 0.4),
+    ("duller", 0.2),
+    ("dullest", 0.0),
+];
+
+/// The K_S of a shininess word.
 pub fn specular_of_word(word: &str) -> Option<f64> {
-    Some(match word {
-        "shiniest" => 1.0,
-        "shinier" => 0.8,
-        "shiny" => 0.6,
-        "dull" => 0.4,
-        "duller" => 0.2,
-        "dullest" => 0.0,
-        _ => return None,
-    })
+    value_of_word(&SHININESS_WORDS, word)
 }
 
 /// K_D = 1 - K_S, exact in decimal for the table's tenths (0.8 gives 0.2,
@@ -146,17 +149,28 @@ pub fn diffuse_of_specular(specular: f64) -> f64 {
     }
 }
 
-/// Smoothness words: Beckmann m from smoothest 0.05 to roughest 0.5.
+/// Smoothness words and their Beckmann m, from smoothest 0.05 to
+/// roughest 0.5.
+pub const SMOOTHNESS_WORDS: [(&str, f64); 6] = [
+    ("smoothest", SMOOTHEST_ROUGHNESS),
+    ("smoother", 0.1),
+    ("smooth", 0.2),
+    ("rough", 0.3),
+    ("rougher", 0.4),
+    ("roughest", 0.5),
+];
+
+/// The Beckmann m of a smoothness word.
 pub fn roughness_of_word(word: &str) -> Option<f64> {
-    Some(match word {
-        "smoothest" => SMOOTHEST_ROUGHNESS,
-        "smoother" => 0.1,
-        "smooth" => 0.2,
-        "rough" => 0.3,
-        "rougher" => 0.4,
-        "roughest" => 0.5,
-        _ => return None,
-    })
+    value_of_word(&SMOOTHNESS_WORDS, word)
+}
+
+/// The number a word of `table` stands for.
+fn value_of_word(table: &[(&str, f64)], word: &str) -> Option<f64> {
+    table
+        .iter()
+        .find(|(known, _)| *known == word)
+        .map(|&(_, value)| value)
 }
 
 #[cfg(test)]

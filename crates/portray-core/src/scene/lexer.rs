@@ -5,6 +5,8 @@
 
 use logos::Logos;
 
+use super::color::{SHININESS_WORDS, SMOOTHNESS_WORDS};
+
 /// The longest identifier or number accepted. Only ten characters of a
 /// class name matter; a longer token is almost surely garbage.
 pub const MAX_TOKEN_BYTES: usize = 256;
@@ -158,16 +160,6 @@ pub struct ShininessWord(pub &'static str);
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmoothnessWord(pub &'static str);
 
-const SHININESS_WORDS: [&str; 6] = ["shiniest", "shinier", "shiny", "dull", "duller", "dullest"];
-const SMOOTHNESS_WORDS: [&str; 6] = [
-    "smoothest",
-    "smoother",
-    "smooth",
-    "rough",
-    "rougher",
-    "roughest",
-];
-
 /// Comments are `/* ... */`, not nested (conventions, "Language").
 fn skip_comment<'source>(
     lexer: &mut logos::Lexer<'source, Token<'source>>,
@@ -222,103 +214,71 @@ impl Token<'_> {
 
     /// The spelling of a keyword token, lower case.
     pub fn keyword(&self) -> Option<&'static str> {
-        Some(match self {
-            Token::Include => "include",
-            Token::Background => "background",
-            Token::Target => "target",
-            Token::Camera => "camera",
-            Token::Focal => "focal",
-            Token::Length => "length",
-            Token::Ambient => "ambient",
-            Token::Intensity => "intensity",
-            Token::Light => "light",
-            Token::Fill => "fill",
-            Token::Point => "point",
-            Token::Beam => "beam",
-            Token::Spot => "spot",
-            Token::Toward => "toward",
-            Token::At => "at",
-            Token::Fog => "fog",
-            Token::Object => "object",
-            Token::Is => "is",
-            Token::Class => "class",
-            Token::Scale => "scale",
-            Token::Rotate => "rotate",
-            Token::Trans => "trans",
-            Token::Pure => "pure",
-            Token::Hsv => "hsv",
-            Token::Very => "very",
-            Token::Medium => "medium",
-            Token::Dark => "dark",
-            Token::Vivid => "vivid",
-            Token::Strong => "strong",
-            Token::Moderate => "moderate",
-            Token::Grayish => "grayish",
-            Token::Red => "red",
-            Token::Orange => "orange",
-            Token::Brown => "brown",
-            Token::Yellow => "yellow",
-            Token::Green => "green",
-            Token::Blue => "blue",
-            Token::Purple => "purple",
-            Token::Gray => "gray",
-            Token::Black => "black",
-            Token::White => "white",
-            Token::Shininess(ShininessWord(word)) | Token::Smoothness(SmoothnessWord(word)) => word,
-            _ => return None,
-        })
+        match self {
+            Token::Shininess(ShininessWord(word)) | Token::Smoothness(SmoothnessWord(word)) => {
+                Some(word)
+            }
+            _ => PLAIN_KEYWORDS
+                .iter()
+                .find(|(token, _)| token == self)
+                .map(|&(_, word)| word),
+        }
     }
 }
 
+/// The keywords that are a token each, with their spelling: the spelling
+/// is written once, here, for messages and suggestions alike.
+const PLAIN_KEYWORDS: [(Token<'static>, &str); 41] = [
+    (Token::Include, "include"),
+    (Token::Background, "background"),
+    (Token::Target, "target"),
+    (Token::Camera, "camera"),
+    (Token::Focal, "focal"),
+    (Token::Length, "length"),
+    (Token::Ambient, "ambient"),
+    (Token::Intensity, "intensity"),
+    (Token::Light, "light"),
+    (Token::Fill, "fill"),
+    (Token::Point, "point"),
+    (Token::Beam, "beam"),
+    (Token::Spot, "spot"),
+    (Token::Toward, "toward"),
+    (Token::At, "at"),
+    (Token::Fog, "fog"),
+    (Token::Object, "object"),
+    (Token::Is, "is"),
+    (Token::Class, "class"),
+    (Token::Scale, "scale"),
+    (Token::Rotate, "rotate"),
+    (Token::Trans, "trans"),
+    (Token::Pure, "pure"),
+    (Token::Hsv, "hsv"),
+    (Token::Very, "very"),
+    (Token::Medium, "medium"),
+    (Token::Dark, "dark"),
+    (Token::Vivid, "vivid"),
+    (Token::Strong, "strong"),
+    (Token::Moderate, "moderate"),
+    (Token::Grayish, "grayish"),
+    (Token::Red, "red"),
+    (Token::Orange, "orange"),
+    (Token::Brown, "brown"),
+    (Token::Yellow, "yellow"),
+    (Token::Green, "green"),
+    (Token::Blue, "blue"),
+    (Token::Purple, "purple"),
+    (Token::Gray, "gray"),
+    (Token::Black, "black"),
+    (Token::White, "white"),
+];
+
 /// Every keyword of the language, for "did you mean" suggestions.
 pub fn keywords() -> impl Iterator<Item = &'static str> {
-    const OTHERS: [&str; 41] = [
-        "include",
-        "background",
-        "target",
-        "camera",
-        "focal",
-        "length",
-        "ambient",
-        "intensity",
-        "light",
-        "fill",
-        "point",
-        "beam",
-        "spot",
-        "toward",
-        "at",
-        "fog",
-        "object",
-        "is",
-        "class",
-        "scale",
-        "rotate",
-        "trans",
-        "pure",
-        "hsv",
-        "very",
-        "medium",
-        "dark",
-        "vivid",
-        "strong",
-        "moderate",
-        "grayish",
-        "red",
-        "orange",
-        "brown",
-        "yellow",
-        "green",
-        "blue",
-        "purple",
-        "gray",
-        "black",
-        "white",
-    ];
-    OTHERS
+    PLAIN_KEYWORDS
         .into_iter()
-        .chain(SHININESS_WORDS)
-        .chain(SMOOTHNESS_WORDS)
+        .map(|(_, word)| word)
+        .chain(SHININESS_WORDS.map(|(word, _)| word))
+        .chain(SMOOTHNESS_WORDS.map(|(word, _)| word))
 }
 
 /// Shortens a long token for display.
@@ -372,5 +332,25 @@ fn refine(text: &str, start: usize, kind: LexErrorKind) -> LexErrorKind {
         LexErrorKind::UnclosedString
     } else {
         kind
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each keyword's spelling lexes, in any case, to a token that gives
+    /// the spelling back: the table and the lexer's patterns agree.
+    #[test]
+    fn every_keyword_lexes_to_the_token_that_spells_it() {
+        for word in keywords() {
+            for text in [word.to_string(), word.to_ascii_uppercase()] {
+                let mut lexer = Token::lexer(&text);
+                let token = lexer.next().expect("a token").expect("a keyword");
+                assert_eq!(token.keyword(), Some(word), "{text}");
+                assert!(lexer.next().is_none(), "{text} is one token");
+            }
+        }
+        assert_eq!(keywords().count(), 53);
     }
 }
