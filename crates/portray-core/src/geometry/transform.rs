@@ -34,20 +34,26 @@ impl Affine3 {
         values
     }
 
+    /// The map `p -> p + offset`.
     pub fn translation(offset: Vector3) -> Self {
-        let mut result = Self::IDENTITY;
-        result.rows[0][3] = offset.x;
-        result.rows[1][3] = offset.y;
-        result.rows[2][3] = offset.z;
-        result
+        Self {
+            rows: [
+                [1.0, 0.0, 0.0, offset.x],
+                [0.0, 1.0, 0.0, offset.y],
+                [0.0, 0.0, 1.0, offset.z],
+            ],
+        }
     }
 
+    /// The map that multiplies each coordinate by its factor.
     pub fn scaling(factors: Vector3) -> Self {
-        let mut result = Self::IDENTITY;
-        result.rows[0][0] = factors.x;
-        result.rows[1][1] = factors.y;
-        result.rows[2][2] = factors.z;
-        result
+        Self {
+            rows: [
+                [factors.x, 0.0, 0.0, 0.0],
+                [0.0, factors.y, 0.0, 0.0],
+                [0.0, 0.0, factors.z, 0.0],
+            ],
+        }
     }
 
     /// Right-handed rotation about the X axis by `degrees`.

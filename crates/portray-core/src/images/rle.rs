@@ -102,14 +102,7 @@ pub fn decode(data: &[u8], width: usize, height: usize) -> Result<Vec<u8>, RleEr
                             ),
                         });
                     };
-                    if pixels.len() + count > row_end {
-                        return Err(RleError {
-                            offset: at - 1,
-                            message: format!(
-                                "a literal of {count} bytes runs past the end of row {row}"
-                            ),
-                        });
-                    }
+                    check_within_row(&pixels, count, row_end, "literal", row, at - 1)?;
                     pixels.extend_from_slice(literal);
                     at += count;
                 }
@@ -129,14 +122,7 @@ pub fn decode(data: &[u8], width: usize, height: usize) -> Result<Vec<u8>, RleEr
                             ),
                         });
                     };
-                    if pixels.len() + count > row_end {
-                        return Err(RleError {
-                            offset: at - 1,
-                            message: format!(
-                                "a run of {count} bytes runs past the end of row {row}"
-                            ),
-                        });
-                    }
+                    check_within_row(&pixels, count, row_end, "run", row, at - 1)?;
                     pixels.resize(pixels.len() + count, value);
                     at += 1;
                 }
@@ -150,6 +136,26 @@ pub fn decode(data: &[u8], width: usize, height: usize) -> Result<Vec<u8>, RleEr
         });
     }
     Ok(pixels)
+}
+
+/// A packet (`packet` in messages) of `count` bytes that starts at
+/// `offset` must end within row `row`, which ends at pixel `row_end`: rows
+/// are coded apart.
+fn check_within_row(
+    pixels: &[u8],
+    count: usize,
+    row_end: usize,
+    packet: &str,
+    row: usize,
+    offset: usize,
+) -> Result<(), RleError> {
+    if pixels.len() + count > row_end {
+        return Err(RleError {
+            offset,
+            message: format!("a {packet} of {count} bytes runs past the end of row {row}"),
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -89,6 +89,31 @@ pub struct ObjectCrossing {
     pub entering: bool,
 }
 
+impl ObjectCrossing {
+    /// `span`'s entry as `object`'s crossing if the entry counts, else its
+    /// exit if that counts.
+    #[inline]
+    fn entry_or_exit(
+        object: u32,
+        span: &Span,
+        entry_counts: bool,
+        exit_counts: bool,
+    ) -> Option<ObjectCrossing> {
+        let (crossing, entering) = if entry_counts {
+            (span.enter, true)
+        } else if exit_counts {
+            (span.exit, false)
+        } else {
+            return None;
+        };
+        Some(ObjectCrossing {
+            object,
+            crossing,
+            entering,
+        })
+    }
+}
+
 impl World {
     pub fn new(scene: &Scene) -> World {
         let mut world = World {
@@ -320,21 +345,7 @@ impl World {
                     .find(|span| span.exit.t > t_min && span.enter.t < t_max)?
             }
         };
-        if span.enter.t > t_min {
-            Some(ObjectCrossing {
-                object,
-                crossing: span.enter,
-                entering: true,
-            })
-        } else if span.exit.t < t_max {
-            Some(ObjectCrossing {
-                object,
-                crossing: span.exit,
-                entering: false,
-            })
-        } else {
-            None
-        }
+        ObjectCrossing::entry_or_exit(object, span, span.enter.t > t_min, span.exit.t < t_max)
     }
 
     fn node_spans(&self, node: u32, ray: &Ray, t_min: f64, t_max: f64) -> Spans {
@@ -621,19 +632,10 @@ fn morton_order(bounds: &[Bounds3]) -> Vec<u32> {
 
 fn first_crossing(object: u32, spans: &Spans) -> Option<ObjectCrossing> {
     let span = spans.first()?;
-    if span.enter.is_surface() {
-        Some(ObjectCrossing {
-            object,
-            crossing: span.enter,
-            entering: true,
-        })
-    } else if span.exit.is_surface() {
-        Some(ObjectCrossing {
-            object,
-            crossing: span.exit,
-            entering: false,
-        })
-    } else {
-        None
-    }
+    ObjectCrossing::entry_or_exit(
+        object,
+        span,
+        span.enter.is_surface(),
+        span.exit.is_surface(),
+    )
 }

@@ -936,17 +936,13 @@ fn set_once<T>(
 
 /// `number`'s value, if the tracer can represent it.
 fn bounded(source: &SourceFile, number: Number, what: &str) -> Result<f64, SceneError> {
-    if representable(number.value) {
-        Ok(number.value)
-    } else {
-        Err(SceneError::new(
-            source.location_of(number.span),
-            format!(
-                "found {} for {what}, beyond the {MAGNITUDE_LIMIT:e} that the tracer can represent (its squares and products must fit in 64-bit floats); expected a number from -{MAGNITUDE_LIMIT:e} to {MAGNITUDE_LIMIT:e}",
-                source.slice(number.span)
-            ),
-        ))
-    }
+    accepted(
+        source,
+        number,
+        what,
+        representable(number.value),
+        format_args!("beyond the {MAGNITUDE_LIMIT:e} that the tracer can represent (its squares and products must fit in 64-bit floats); expected a number from -{MAGNITUDE_LIMIT:e} to {MAGNITUDE_LIMIT:e}"),
+    )
 }
 
 /// `point`'s coordinates, if the tracer can represent each.
@@ -963,29 +959,41 @@ fn bounded_point(
 
 /// `number`'s value as an intensity, if its image values fit in float32.
 fn bounded_intensity(source: &SourceFile, number: Number, what: &str) -> Result<f64, SceneError> {
-    if representable_intensity(number.value) {
+    accepted(
+        source,
+        number,
+        what,
+        representable_intensity(number.value),
+        format_args!("beyond the {INTENSITY_LIMIT:e} that the image's 32-bit floats hold (an intensity is the image value of a white surface facing the light at unit distance); expected an intensity of at most {INTENSITY_LIMIT:e}"),
+    )
+}
+
+/// `number`'s value, if it is greater than 0.
+fn positive(source: &SourceFile, number: Number, what: &str) -> Result<f64, SceneError> {
+    accepted(
+        source,
+        number,
+        what,
+        number.value > 0.0,
+        format_args!("expected a number greater than 0"),
+    )
+}
+
+/// `number`'s value if `acceptable`, else an error that quotes the number
+/// as written, says what it is for and then `why` not.
+fn accepted(
+    source: &SourceFile,
+    number: Number,
+    what: &str,
+    acceptable: bool,
+    why: std::fmt::Arguments,
+) -> Result<f64, SceneError> {
+    if acceptable {
         Ok(number.value)
     } else {
         Err(SceneError::new(
             source.location_of(number.span),
-            format!(
-                "found {} for {what}, beyond the {INTENSITY_LIMIT:e} that the image's 32-bit floats hold (an intensity is the image value of a white surface facing the light at unit distance); expected an intensity of at most {INTENSITY_LIMIT:e}",
-                source.slice(number.span)
-            ),
-        ))
-    }
-}
-
-fn positive(source: &SourceFile, number: Number, what: &str) -> Result<(), SceneError> {
-    if number.value > 0.0 {
-        Ok(())
-    } else {
-        Err(SceneError::new(
-            source.location_of(number.span),
-            format!(
-                "found {} for {what}, expected a number greater than 0",
-                source.slice(number.span)
-            ),
+            format!("found {} for {what}, {why}", source.slice(number.span)),
         ))
     }
 }
