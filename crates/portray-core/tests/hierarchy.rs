@@ -4,8 +4,11 @@
 
 use std::path::Path;
 
-use portray_core::render::{render_in, RenderControl, RenderSettings, SpectralInput, World};
+use portray_core::render::{render_in, RenderControl, RenderSettings, World};
 use portray_core::scene::compile_text;
+
+mod common;
+use common::flat_input;
 
 fn scene_text(material: &str) -> String {
     let mut text = String::from(
@@ -21,16 +24,6 @@ fn scene_text(material: &str) -> String {
         text += &format!("object is {material} sphere at ({x}, {y}, {z}) scale (20, 20, 20)\n");
     }
     text
-}
-
-fn flat_input(scene: &portray_core::scene::Scene) -> SpectralInput {
-    SpectralInput {
-        xyz_weights: [vec![0.9], vec![1.0], vec![1.1]],
-        materials: vec![vec![0.7]; scene.materials.len()],
-        lights: vec![vec![1.0]; scene.lights.len()],
-        ambient: vec![1.0],
-        background: vec![0.1],
-    }
 }
 
 fn render(text: &str, settings: &RenderSettings) -> (bool, Vec<f32>) {

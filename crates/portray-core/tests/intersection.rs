@@ -33,63 +33,36 @@ fn unit_sphere_hits_at_known_distances() {
 
 #[test]
 fn cylinder_cone_and_block_spans() {
-    let along = |shape, origin, direction| {
-        shape_spans(shape, 0, origin, direction)
-            .iter()
-            .map(|s| (s.enter.t, s.exit.t))
-            .collect::<Vec<_>>()
+    // The spans' (enter, exit) distances along a ray `origin + t direction`.
+    let along = |shape, origin: [f64; 3], direction: [f64; 3]| {
+        shape_spans(
+            shape,
+            0,
+            Vector3::from_array(origin),
+            Vector3::from_array(direction),
+        )
+        .iter()
+        .map(|s| (s.enter.t, s.exit.t))
+        .collect::<Vec<_>>()
     };
+    let (x, z) = ([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]);
     // Along the axis: through both caps.
     assert_eq!(
-        along(
-            Shape::Cylinder,
-            Vector3::new(-1.0, 0.0, 0.0),
-            Vector3::new(1.0, 0.0, 0.0)
-        ),
+        along(Shape::Cylinder, [-1.0, 0.0, 0.0], x),
         vec![(1.0, 2.0)]
     );
     // Across: through the side at x = 0.5.
     assert_eq!(
-        along(
-            Shape::Cylinder,
-            Vector3::new(0.5, 0.0, -3.0),
-            Vector3::new(0.0, 0.0, 1.0)
-        ),
+        along(Shape::Cylinder, [0.5, 0.0, -3.0], z),
         vec![(2.0, 4.0)]
     );
     // The cone at x = 0.5 has radius 0.5.
-    assert_eq!(
-        along(
-            Shape::Cone,
-            Vector3::new(0.5, 0.0, -3.0),
-            Vector3::new(0.0, 0.0, 1.0)
-        ),
-        vec![(2.5, 3.5)]
-    );
+    assert_eq!(along(Shape::Cone, [0.5, 0.0, -3.0], z), vec![(2.5, 3.5)]);
     // Along the cone's axis from behind the apex: apex to base cap.
-    assert_eq!(
-        along(
-            Shape::Cone,
-            Vector3::new(-2.0, 0.0, 0.0),
-            Vector3::new(1.0, 0.0, 0.0)
-        ),
-        vec![(2.0, 3.0)]
-    );
+    assert_eq!(along(Shape::Cone, [-2.0, 0.0, 0.0], x), vec![(2.0, 3.0)]);
     // The other nappe (x < 0) is not part of the solid.
-    assert!(along(
-        Shape::Cone,
-        Vector3::new(-0.5, 0.0, -3.0),
-        Vector3::new(0.0, 0.0, 1.0)
-    )
-    .is_empty());
-    assert_eq!(
-        along(
-            Shape::Block,
-            Vector3::new(0.5, 0.5, -3.0),
-            Vector3::new(0.0, 0.0, 1.0)
-        ),
-        vec![(2.0, 4.0)]
-    );
+    assert!(along(Shape::Cone, [-0.5, 0.0, -3.0], z).is_empty());
+    assert_eq!(along(Shape::Block, [0.5, 0.5, -3.0], z), vec![(2.0, 4.0)]);
 }
 
 fn world_of(text: &str) -> World {

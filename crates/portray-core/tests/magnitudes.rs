@@ -6,24 +6,14 @@
 use std::path::{Path, PathBuf};
 
 use portray_core::csd::{read_csd, write_csd};
-use portray_core::render::{render, Counters, RenderControl, RenderSettings, SpectralInput};
+use portray_core::render::{render, Counters, RenderControl, RenderSettings};
 use portray_core::scene::limits::{
     placement_problem, representable, representable_box, INTENSITY_LIMIT,
 };
 use portray_core::scene::{compile_file, compile_text, CsgNode, Scene};
 
 mod common;
-use common::Random;
-
-fn flat_input(scene: &Scene) -> SpectralInput {
-    SpectralInput {
-        xyz_weights: [vec![0.9], vec![1.0], vec![1.1]],
-        materials: vec![vec![0.7]; scene.materials.len()],
-        lights: vec![vec![1.0]; scene.lights.len()],
-        ambient: vec![1.0],
-        background: vec![0.1],
-    }
-}
+use common::{flat_input, Random};
 
 /// A tiny render of `scene`, which must be finite, and every sample of
 /// it finite in the tracer's own 64-bit arithmetic.

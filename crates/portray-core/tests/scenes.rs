@@ -4,12 +4,26 @@
 use std::path::{Path, PathBuf};
 
 use portray_core::csd::{read_csd, write_csd};
-use portray_core::scene::{compile_file, compile_text, CsgNode, CsgOperator, Shape};
+use portray_core::scene::{compile_file, compile_text, CsgNode, CsgOperator, Scene, Shape};
 
 fn scene_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../scenes")
         .join(name)
+}
+
+/// The scene `text` compiles to, as a file `t.scn` in this folder.
+fn compiled(text: &str) -> Scene {
+    compile_text(text, "t.scn", Path::new(".")).unwrap()
+}
+
+/// Each object's box, as `[min x, min y, min z, max x, max y, max z]`.
+fn object_bounds(scene: &Scene) -> Vec<[f64; 6]> {
+    scene
+        .objects
+        .iter()
+        .map(|object| object.bounds().to_array())
+        .collect()
 }
 
 fn round_trip(name: &str) {
@@ -61,20 +75,13 @@ fn glass8_is_one_tree_of_five_leaves() {
 
 #[test]
 fn bounds_follow_the_operators() {
-    let scene = compile_text(
+    let scene = compiled(
         "object is block at (0,0,0) & block at (3,0,0)\n\
          object is block at (0,0,0) & block at (1,0,0)\n\
          object is block at (0,0,0) scale (2,2,2) - sphere at (5,0,0) scale (4,4,4)\n\
          object is sphere at (10,0,0) + sphere at (-10,0,0)",
-        "t.scn",
-        Path::new("."),
-    )
-    .unwrap();
-    let bounds: Vec<[f64; 6]> = scene
-        .objects
-        .iter()
-        .map(|object| object.bounds().to_array())
-        .collect();
+    );
+    let bounds = object_bounds(&scene);
     assert!(
         scene.objects[0].bounds().is_empty(),
         "disjoint intersection is empty"
@@ -94,19 +101,12 @@ fn bounds_follow_the_operators() {
 
 #[test]
 fn primitive_bounds_are_tight_under_rotation() {
-    let scene = compile_text(
+    let scene = compiled(
         "object is cylinder at (0,0,0) scale (10,2,2) rotate (0,0,90)\n\
          object is cone at (0,0,0) scale (10,2,2) rotate (0,90,0)\n\
          object is sphere at (1,2,3) scale (1,2,3) rotate (0,0,90)",
-        "t.scn",
-        Path::new("."),
-    )
-    .unwrap();
-    let bounds: Vec<[f64; 6]> = scene
-        .objects
-        .iter()
-        .map(|object| object.bounds().to_array())
-        .collect();
+    );
+    let bounds = object_bounds(&scene);
     assert_eq!(bounds[0], [-2.0, 0.0, -2.0, 2.0, 10.0, 2.0]);
     // Ry(90) takes +X to -Z: apex at the origin, base disc at z = -10.
     assert_eq!(bounds[1], [-2.0, -2.0, -10.0, 2.0, 2.0, 0.0]);
@@ -115,14 +115,11 @@ fn primitive_bounds_are_tight_under_rotation() {
 
 #[test]
 fn class_instances_compose_transforms_and_override_attributes() {
-    let scene = compile_text(
+    let scene = compiled(
         "class thing is shiny red sphere at (1, 0, 0) scale (2, 1, 1)\n\
          object is blue thing at (0, 10, 0) rotate (0, 0, 90)\n\
          object is thing at (0, 0, 0)",
-        "t.scn",
-        Path::new("."),
-    )
-    .unwrap();
+    );
     let CsgNode::Leaf(first) = &scene.objects[0] else {
         panic!()
     };

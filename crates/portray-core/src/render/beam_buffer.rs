@@ -170,19 +170,7 @@ mod tests {
             let buffer = BeamBuffer::new(toward, &boxes, |_| true, magnitude);
             let (mut rays, mut crossed, mut listed) = (0, 0, 0);
             for index in 0..20_000 {
-                let box_ = boxes[index % boxes.len()];
-                let pick = |random: &mut Random, low: f64, high: f64| match (random.uniform() * 3.0)
-                    as u32
-                {
-                    0 => low,
-                    1 => high,
-                    _ => random.within(low, high),
-                };
-                let point = Vector3::new(
-                    pick(&mut random, box_.min.x, box_.max.x),
-                    pick(&mut random, box_.min.y, box_.max.y),
-                    pick(&mut random, box_.min.z, box_.max.z),
-                );
+                let point = random.point_of(&boxes[index % boxes.len()]);
                 let ray = Ray::new(point, toward);
                 let Some((candidates, depth)) = buffer.candidates(point) else {
                     continue;

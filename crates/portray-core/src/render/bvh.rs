@@ -589,6 +589,22 @@ mod tests {
     use super::*;
     use crate::render::test_random::Random;
 
+    /// The items a walk along all of `ray` visits, in the order visited.
+    fn visited(bvh: &Bvh, ray: &Ray) -> Vec<u32> {
+        let mut items = Vec::new();
+        bvh.traverse(
+            ray,
+            0.0,
+            f64::INFINITY,
+            &mut Counters::default(),
+            |item, far| {
+                items.push(item);
+                Some(far)
+            },
+        );
+        items
+    }
+
     /// A box of a hostile kind: huge, infinite, NaN, of zero size, equal to
     /// others, or spread exponentially, mixed with ordinary ones.
     fn hostile_box(random: &mut Random, kind: u32, index: usize) -> Bounds3 {
@@ -688,16 +704,9 @@ mod tests {
                 Vector3::new(1.0, 0.0, 0.0),
             );
             let mut seen = vec![false; count];
-            bvh.traverse(
-                &ray,
-                0.0,
-                f64::INFINITY,
-                &mut Counters::default(),
-                |item, far| {
-                    seen[item as usize] = true;
-                    Some(far)
-                },
-            );
+            for item in visited(&bvh, &ray) {
+                seen[item as usize] = true;
+            }
             for (index, box_) in bounds.iter().enumerate() {
                 let finite = box_.min.is_finite() && box_.max.is_finite();
                 if finite && ray.clip_to_box(box_, 0.0, f64::INFINITY).is_some() {
@@ -785,19 +794,13 @@ mod tests {
         assert_eq!(sorted, (0..1000).collect::<Vec<u32>>());
         // A ray along x through the row y = z = 0.5 meets exactly ten boxes.
         let ray = Ray::new(Vector3::new(-5.0, 0.5, 0.5), Vector3::new(1.0, 0.0, 0.0));
-        let mut seen = Vec::new();
-        bvh.traverse(
-            &ray,
-            0.0,
-            f64::INFINITY,
-            &mut Counters::default(),
-            |item, far| {
-                if ray.clip_to_box(&bounds[item as usize], 0.0, far).is_some() {
-                    seen.push(item);
-                }
-                Some(far)
-            },
-        );
+        let mut seen: Vec<u32> = visited(&bvh, &ray)
+            .into_iter()
+            .filter(|&item| {
+                ray.clip_to_box(&bounds[item as usize], 0.0, f64::INFINITY)
+                    .is_some()
+            })
+            .collect();
         seen.sort_unstable();
         assert_eq!(seen, (0..10).collect::<Vec<u32>>());
     }

@@ -88,14 +88,26 @@ fn normalize(vector: Vector3) -> Vector3 {
 mod tests {
     use super::*;
 
+    /// The camera of a `width` x `height` image from `position` toward
+    /// `target`.
+    fn pinhole_camera(
+        position: Vector3,
+        target: Vector3,
+        focal_length: f64,
+        width: u32,
+        height: u32,
+    ) -> PinholeCamera {
+        let camera = Camera {
+            position,
+            target,
+            focal_length,
+        };
+        PinholeCamera::new(&camera, width, height)
+    }
+
     #[test]
     fn looks_at_the_target_with_y_up() {
-        let camera = Camera {
-            position: Vector3::new(0.0, 0.0, 10.0),
-            target: Vector3::ZERO,
-            focal_length: 50.0,
-        };
-        let pinhole = PinholeCamera::new(&camera, 100, 100);
+        let pinhole = pinhole_camera(Vector3::new(0.0, 0.0, 10.0), Vector3::ZERO, 50.0, 100, 100);
         let centre = pinhole.ray(50.0, 50.0);
         assert!((centre.direction - Vector3::new(0.0, 0.0, -1.0)).length() < 1e-15);
         assert!(
@@ -113,23 +125,19 @@ mod tests {
 
     #[test]
     fn straight_down_keeps_x_horizontal() {
-        let camera = Camera {
-            position: Vector3::new(0.0, 10.0, 0.0),
-            target: Vector3::ZERO,
-            focal_length: 50.0,
-        };
-        let pinhole = PinholeCamera::new(&camera, 64, 64);
+        let pinhole = pinhole_camera(Vector3::new(0.0, 10.0, 0.0), Vector3::ZERO, 50.0, 64, 64);
         assert!(pinhole.ray(64.0, 32.0).direction.x > 0.0);
     }
 
     #[test]
     fn a_point_on_a_ray_shows_where_the_ray_was_aimed() {
-        let camera = Camera {
-            position: Vector3::new(3.0, -2.0, 7.0),
-            target: Vector3::new(-1.0, 0.5, 0.0),
-            focal_length: 35.0,
-        };
-        let pinhole = PinholeCamera::new(&camera, 320, 200);
+        let pinhole = pinhole_camera(
+            Vector3::new(3.0, -2.0, 7.0),
+            Vector3::new(-1.0, 0.5, 0.0),
+            35.0,
+            320,
+            200,
+        );
         for (x, y) in [(0.0, 0.0), (320.0, 200.0), (17.25, 150.5), (160.0, 100.0)] {
             let ray = pinhole.ray(x, y);
             let [right, up, depth] = pinhole.frame_coordinates(ray.at(12.5));

@@ -315,20 +315,7 @@ mod tests {
                 } else {
                     // Beyond a point of a box's boundary (its edges and
                     // corners often): the segment grazes the box.
-                    let box_ = boxes[index / 2 % boxes.len()];
-                    let pick = |random: &mut Random, low: f64, high: f64| match (random.uniform()
-                        * 3.0)
-                        as u32
-                    {
-                        0 => low,
-                        1 => high,
-                        _ => random.within(low, high),
-                    };
-                    let on = Vector3::new(
-                        pick(&mut random, box_.min.x, box_.max.x),
-                        pick(&mut random, box_.min.y, box_.max.y),
-                        pick(&mut random, box_.min.z, box_.max.z),
-                    );
+                    let on = random.point_of(&boxes[index / 2 % boxes.len()]);
                     light + (on - light) * random.within(1.000_001, 3.0)
                 };
                 let offset_to_light = light - point;

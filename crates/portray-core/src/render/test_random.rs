@@ -17,6 +17,26 @@ impl Random {
         low + (high - low) * self.uniform()
     }
 
+    /// A point of `bounds` whose every coordinate is its low side, its high
+    /// side or uniform between, a third of the time each: often on a face,
+    /// an edge or a corner.
+    pub fn point_of(&mut self, bounds: &crate::geometry::Bounds3) -> crate::geometry::Vector3 {
+        crate::geometry::Vector3::new(
+            self.side_or_between(bounds.min.x, bounds.max.x),
+            self.side_or_between(bounds.min.y, bounds.max.y),
+            self.side_or_between(bounds.min.z, bounds.max.z),
+        )
+    }
+
+    /// `low`, `high` or uniform between, a third of the time each.
+    fn side_or_between(&mut self, low: f64, high: f64) -> f64 {
+        match (self.uniform() * 3.0) as u32 {
+            0 => low,
+            1 => high,
+            _ => self.within(low, high),
+        }
+    }
+
     /// `count` boxes with centres in the cube of side 20 `scale` about
     /// `offset`, each half side from 0.01 to `largest_half` times `scale`.
     pub fn boxes(

@@ -328,45 +328,46 @@ mod tests {
     use super::*;
     use std::path::Path;
 
-    fn error_of(text: &str) -> String {
+    /// Checks that `text` fails to parse with a message that starts with
+    /// `start` and contains each of `parts`.
+    fn assert_error(text: &str, start: &str, parts: &[&str]) {
         let source = SourceFile::from_text("t.scn", Path::new("."), text.to_string());
-        parse_statements(&source)
+        let message = parse_statements(&source)
             .expect_err("must fail")
-            .to_string()
+            .to_string();
+        assert!(message.starts_with(start), "{message}");
+        for part in parts {
+            assert!(message.contains(part), "{message}");
+        }
     }
 
     #[test]
     fn keyword_as_class_name_is_named() {
-        let message = error_of("class red is sphere at (0,0,0)");
-        assert!(
-            message.starts_with("t.scn:1:7: found the keyword 'red', expected a class name"),
-            "{message}"
-        );
-        assert!(
-            message.contains("keywords cannot be class names"),
-            "{message}"
+        assert_error(
+            "class red is sphere at (0,0,0)",
+            "t.scn:1:7: found the keyword 'red', expected a class name",
+            &["keywords cannot be class names"],
         );
     }
 
     #[test]
     fn colour_words_out_of_order() {
-        let message = error_of("background vivid very light red");
-        assert!(
-            message.starts_with("t.scn:1:18: found the keyword 'very', expected a hue name"),
-            "{message}"
+        assert_error(
+            "background vivid very light red",
+            "t.scn:1:18: found the keyword 'very', expected a hue name",
+            &[],
         );
     }
 
     #[test]
     fn unclosed_parenthesis_points_at_the_opening() {
-        let message = error_of("object is (sphere at (0,0,0) + cone at (1,1,1)\n");
-        assert!(
-            message.contains("found the end of the file, expected"),
-            "{message}"
-        );
-        assert!(
-            message.contains("the '(' at line 1, column 11 is not closed"),
-            "{message}"
+        assert_error(
+            "object is (sphere at (0,0,0) + cone at (1,1,1)\n",
+            "t.scn:",
+            &[
+                "found the end of the file, expected",
+                "the '(' at line 1, column 11 is not closed",
+            ],
         );
     }
 

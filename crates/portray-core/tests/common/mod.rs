@@ -1,7 +1,23 @@
 //! What the integration tests share: a small deterministic generator
-//! (SplitMix64), so that a failure reproduces from its seed.
+//! (SplitMix64), so that a failure reproduces from its seed, and the flat
+//! spectral input of a render without colours.
+// Each test file compiles this module on its own and uses part of it.
+#![allow(dead_code)]
 
 use portray_core::geometry::Vector3;
+use portray_core::render::SpectralInput;
+use portray_core::scene::Scene;
+
+/// One band: a grey world, the same for every material and light.
+pub fn flat_input(scene: &Scene) -> SpectralInput {
+    SpectralInput {
+        xyz_weights: [vec![0.9], vec![1.0], vec![1.1]],
+        materials: vec![vec![0.7]; scene.materials.len()],
+        lights: vec![vec![1.0]; scene.lights.len()],
+        ambient: vec![1.0],
+        background: vec![0.1],
+    }
+}
 
 pub struct Random(pub u64);
 
@@ -26,7 +42,6 @@ impl Random {
         self.range(low.ln(), high.ln()).exp()
     }
 
-    #[allow(dead_code)] // not every test file picks
     pub fn pick<'a>(&mut self, choices: &[&'a str]) -> &'a str {
         choices[(self.next() % choices.len() as u64) as usize]
     }
