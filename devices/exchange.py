@@ -30,9 +30,7 @@ class Resend(Exception):
 
 def exchange_with_retries(
     send: Callable[[], T],
-    *,
-    device: str,
-    port: str,
+    who: str,
     what: str,
     retries: int,
     recover: Callable[[], None],
@@ -42,7 +40,8 @@ def exchange_with_retries(
     """``send()``'s result, trying it up to ``retries + 1`` times.
 
     A try that raises :class:`Resend` or one of :data:`LINE_ERRORS` is
-    logged (``DEVICE PORT: resending WHAT (problem)``) and, after
+    logged (``WHO: resending WHAT (problem)``, ``who`` being the driver and
+    its port, e.g. ``fb8 /dev/ttyS0``) and, after
     ``recover()`` (resynchronise the line, reconnect), tried again; after
     the last, :class:`~devices.errors.DeviceError` says that no valid reply
     came and ends with ``nobody``. Anything else ``send`` raises (a
@@ -57,14 +56,13 @@ def exchange_with_retries(
     ...     if isinstance(reply, Exception):
     ...         raise reply
     ...     return reply
-    >>> exchange_with_retries(send, device="demo", port="pipe", what="V", retries=2,
-    ...                       recover=lambda: None, log=logging.getLogger("demo"))
+    >>> exchange_with_retries(send, "demo pipe", "V", 2, lambda: None, logging.getLogger("demo"))
     'R'
     """
     problem = ""
     for attempt in range(retries + 1):
         if attempt:
-            log.info("%s %s: resending %s (%s)", device, port, what, problem)
+            log.info("%s: resending %s (%s)", who, what, problem)
             recover()
         try:
             return send()
@@ -73,6 +71,5 @@ def exchange_with_retries(
         except LINE_ERRORS as error:
             problem = str(error) or type(error).__name__
     raise DeviceError(
-        f"{device} {port}: no valid reply to {what} after {retries + 1} tries "
-        f"(last: {problem}); {nobody}"
+        f"{who}: no valid reply to {what} after {retries + 1} tries (last: {problem}); {nobody}"
     )

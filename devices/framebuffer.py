@@ -3,10 +3,14 @@ film recorder plugs into."""
 
 from __future__ import annotations
 
+import logging
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
+
+from devices.errors import LoadFailed
 
 GREY_RAMP = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 3, axis=1)
 
@@ -15,6 +19,9 @@ FRAMEBUFFERS = ("comtal", "fb8")
 
 CHANNELS = ("red", "green", "blue")
 """The colour channels, in order: a channel's index is its position here."""
+
+LOST_IN_LOAD = "the device lost its memory (power cycle) during the load"
+LOST_IN_VERIFICATION = "the device lost its memory (power cycle) during verification"
 
 
 def identity_problem(driver: str, port: str, name: str, expected: str, kind: str) -> str | None:
@@ -27,6 +34,40 @@ def identity_problem(driver: str, port: str, name: str, expected: str, kind: str
     return (
         f"{driver} {port}: the device identifies itself as {shown!r}, not as {kind} "
         f"({expected!r}); nothing was sent to it"
+    )
+
+
+def load_verified(
+    who: str, restarts: int, load_once: Callable[[], str | None], log: logging.Logger
+) -> None:
+    """Loads a picture with ``load_once`` (one load and its verification,
+    returning what was wrong, or ``None`` when the frame buffer shows the
+    picture) up to ``restarts + 1`` times; then :class:`LoadFailed`, whose
+    message, beginning with ``who`` (the driver and its port), says why.
+
+    Examples
+    --------
+    >>> import logging
+    >>> outcomes = iter(["a colour map read back differs", None])
+    >>> load_verified("demo pipe", 2, lambda: next(outcomes), logging.getLogger("demo"))
+    >>> load_verified("demo pipe", 0, lambda: LOST_IN_LOAD, logging.getLogger("demo"))
+    Traceback (most recent call last):
+    ...
+    devices.errors.LoadFailed: demo pipe: the picture could not be loaded and verified in 1 \
+tries (the device lost its memory (power cycle) during the load); the frame buffer does not \
+show it
+    """
+    trouble = ""
+    for attempt in range(restarts + 1):
+        if attempt:
+            log.warning("%s: load %d failed (%s); loading again", who, attempt, trouble)
+        problem = load_once()
+        if problem is None:
+            return
+        trouble = problem
+    raise LoadFailed(
+        f"{who}: the picture could not be loaded and verified in {restarts + 1} tries "
+        f"({trouble}); the frame buffer does not show it"
     )
 
 

@@ -15,7 +15,31 @@ class DialogueMismatch(AssertionError):
     """The driver sent something other than the dialogue's next message."""
 
 
-class ScriptedTransport(Transport):
+class InProcessTransport(Transport):
+    """A transport to something in this process that answers each write at
+    once: its answers wait in ``pending`` until read (a read with nothing
+    pending waits out its timeout). Subclasses say what a write does."""
+
+    def __init__(self, timeout: float) -> None:
+        super().__init__(timeout)
+        self.pending = bytearray()
+
+    def _read_some(self, limit: int, deadline: float) -> bytes:
+        if not self.pending:
+            time.sleep(max(0.0, min(0.01, deadline - time.monotonic())))
+            return b""
+        chunk = bytes(self.pending[:limit])
+        del self.pending[:limit]
+        return chunk
+
+    def discard_input(self) -> None:
+        self.pending.clear()
+
+    def close(self) -> None:
+        pass
+
+
+class ScriptedTransport(InProcessTransport):
     """``ScriptedTransport([(sent, answered), ...])``; ``answered`` may be
     ``None`` for no answer (the read then times out)."""
 
@@ -26,7 +50,6 @@ class ScriptedTransport(Transport):
     ) -> None:
         super().__init__(timeout)
         self.dialogue = list(dialogue)
-        self.pending = bytearray()
         self.step = 0
 
     def _write(self, data: bytes) -> None:
@@ -43,20 +66,6 @@ class ScriptedTransport(Transport):
         self.step += 1
         if answer:
             self.pending += answer
-
-    def _read_some(self, limit: int, deadline: float) -> bytes:
-        if not self.pending:
-            time.sleep(max(0.0, min(0.01, deadline - time.monotonic())))
-            return b""
-        chunk = bytes(self.pending[:limit])
-        del self.pending[:limit]
-        return chunk
-
-    def discard_input(self) -> None:
-        self.pending.clear()
-
-    def close(self) -> None:
-        pass
 
     @property
     def finished(self) -> bool:

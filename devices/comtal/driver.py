@@ -19,9 +19,17 @@ import numpy as np
 
 from devices.comtal import protocol
 from devices.comtal.protocol import Code, Mode, Status, channel_bits, plane_bits
-from devices.errors import DeviceError, Disconnected, LoadFailed, ProtocolError
+from devices.errors import DeviceError, Disconnected, ProtocolError
 from devices.exchange import Resend, exchange_with_retries
-from devices.framebuffer import FrameBuffer, checked_bytes, grey_lut, identity_problem
+from devices.framebuffer import (
+    LOST_IN_LOAD,
+    LOST_IN_VERIFICATION,
+    FrameBuffer,
+    checked_bytes,
+    grey_lut,
+    identity_problem,
+    load_verified,
+)
 from devices.transport import Transport
 
 log = logging.getLogger("devices.comtal")
@@ -73,15 +81,8 @@ class ComtalDriver(FrameBuffer):
                 raise DeviceError(f"comtal {self.transport.name}: {name} refused ({label})")
             return body
 
-        return exchange_with_retries(
-            send,
-            device="comtal",
-            port=self.transport.name,
-            what=name,
-            retries=self.retries,
-            recover=self._resend,
-            log=log,
-        )
+        who = f"comtal {self.transport.name}"
+        return exchange_with_retries(send, who, name, self.retries, self._resend, log)
 
     def _resend(self) -> None:
         self.resent += 1
@@ -220,59 +221,55 @@ class ComtalDriver(FrameBuffer):
         route: tuple[int, int, int],
     ) -> None:
         self.check_identity()
-        trouble = ""
-        for attempt in range(self.restarts + 1):
-            if attempt:
-                log.warning(
-                    "comtal %s: load %d failed (%s); loading again",
-                    self.transport.name,
-                    attempt,
-                    trouble,
-                )
-            if self.status().lost:
-                self.reset()
-            self.clear_plane(protocol.OVERLAY, 0)
-            for plane, pixels in planes.items():
-                self.write_plane(plane, pixels)
-            for channel in protocol.CHANNEL_ORDER:
-                self.write_color_map(channel, maps[channel])
-            self.route(*route)
-            status = self.status()
-            if status.lost:
-                trouble = "the device lost its memory (power cycle) during the load"
-                continue
-            if status.route != route:
-                trouble = f"the video routing reads back as {status.route}"
-                continue
-            wrong = [
-                plane
-                for plane, pixels in {
-                    **planes,
-                    protocol.OVERLAY: np.zeros((512, 512), np.uint8),
-                }.items()
-                if self.plane_checksum(plane, 0, 0, pixels.shape[1], pixels.shape[0])
-                != zlib.crc32(np.ascontiguousarray(pixels).tobytes())
-            ]
-            if wrong:
-                trouble = f"the checksum of plane {wrong[0]} does not match the picture sent"
-                continue
-            if any(not np.array_equal(self.read_color_map(c), maps[c]) for c in range(3)):
-                trouble = "a colour map read back differs"
-                continue
-            if self.status().lost:
-                trouble = "the device lost its memory (power cycle) during verification"
-                continue
-            log.info(
-                "comtal %s: loaded and verified planes %s, routing %s",
-                self.transport.name,
-                sorted(planes),
-                route,
-            )
-            return
-        raise LoadFailed(
-            f"comtal {self.transport.name}: the picture could not be loaded and verified in "
-            f"{self.restarts + 1} tries ({trouble}); the frame buffer does not show it"
+        load_verified(
+            f"comtal {self.transport.name}",
+            self.restarts,
+            lambda: self._load_once(planes, maps, route),
+            log,
         )
+        log.info(
+            "comtal %s: loaded and verified planes %s, routing %s",
+            self.transport.name,
+            sorted(planes),
+            route,
+        )
+
+    def _load_once(
+        self,
+        planes: dict[int, np.ndarray],
+        maps: list[np.ndarray],
+        route: tuple[int, int, int],
+    ) -> str | None:
+        """One load and its verification: what was wrong, or ``None``."""
+        if self.status().lost:
+            self.reset()
+        self.clear_plane(protocol.OVERLAY, 0)
+        for plane, pixels in planes.items():
+            self.write_plane(plane, pixels)
+        for channel in protocol.CHANNEL_ORDER:
+            self.write_color_map(channel, maps[channel])
+        self.route(*route)
+        status = self.status()
+        if status.lost:
+            return LOST_IN_LOAD
+        if status.route != route:
+            return f"the video routing reads back as {status.route}"
+        wrong = [
+            plane
+            for plane, pixels in {
+                **planes,
+                protocol.OVERLAY: np.zeros((512, 512), np.uint8),
+            }.items()
+            if self.plane_checksum(plane, 0, 0, pixels.shape[1], pixels.shape[0])
+            != zlib.crc32(np.ascontiguousarray(pixels).tobytes())
+        ]
+        if wrong:
+            return f"the checksum of plane {wrong[0]} does not match the picture sent"
+        if any(not np.array_equal(self.read_color_map(c), maps[c]) for c in range(3)):
+            return "a colour map read back differs"
+        if self.status().lost:
+            return LOST_IN_VERIFICATION
+        return None
 
     def load_image(self, rgb: np.ndarray, color_maps: np.ndarray | None = None) -> None:
         """Loads a ``(512, 512, 3)`` uint8 picture into the red, green and

@@ -48,6 +48,21 @@ class Mode(IntEnum):
 
 COMMAND_BITS = 0xE000
 
+COMMANDS = (
+    (Code.WRITE, Mode.RECTANGLE),
+    (Code.WRITE, Mode.PIXELS),
+    (Code.COLOR_MAP, Mode.COLOR_MAP),
+    (Code.CONTROL, Mode.RESET),
+    (Code.CONTROL, Mode.ROUTE),
+    (Code.CONTROL, Mode.CLEAR),
+    (Code.READ, Mode.READ_RECTANGLE),
+    (Code.READ, Mode.CHECKSUM),
+    (Code.READ, Mode.COLOR_MAP),
+    (Code.READ, Mode.STATUS),
+    (Code.READ, Mode.IDENTIFY),
+)
+"""Every command of the protocol: its code and command field."""
+
 
 def plane_bits(plane: int) -> int:
     return plane << 11

@@ -19,11 +19,19 @@ import zlib
 
 import numpy as np
 
-from devices.errors import DeviceError, LoadFailed, ProtocolError, TransportTimeout
+from devices.errors import DeviceError, ProtocolError, TransportTimeout
 from devices.exchange import Resend, exchange_with_retries
 from devices.fb8 import protocol
 from devices.fb8.protocol import ACK, Opcode, Refusal, Status
-from devices.framebuffer import FrameBuffer, checked_bytes, grey_lut, identity_problem
+from devices.framebuffer import (
+    LOST_IN_LOAD,
+    LOST_IN_VERIFICATION,
+    FrameBuffer,
+    checked_bytes,
+    grey_lut,
+    identity_problem,
+    load_verified,
+)
 from devices.packbits import encode_rows
 from devices.transport import Transport
 
@@ -102,15 +110,8 @@ class Fb8Driver(FrameBuffer):
                 self.resent += 1
                 time.sleep(self.busy_wait)
 
-        return exchange_with_retries(
-            send,
-            device="fb8",
-            port=self.transport.name,
-            what=opcode.name,
-            retries=self.retries,
-            recover=self._resynchronise,
-            log=log,
-        )
+        who = f"fb8 {self.transport.name}"
+        return exchange_with_retries(send, who, opcode.name, self.retries, self._resynchronise, log)
 
     def _try(self, opcode: Opcode, data: bytes, timeout: float) -> protocol.Reply:
         """One sending: the reply (an ACK or NAK 05), or :class:`Resend`
@@ -271,46 +272,40 @@ class Fb8Driver(FrameBuffer):
         _check_region(x, y, rows, columns)
         expected = zlib.crc32(plane.tobytes())
         self.check_identity()
-        trouble = ""
-        for attempt in range(self.restarts + 1):
-            if attempt:
-                log.warning(
-                    "fb8 %s: load %d failed (%s); loading again",
-                    self.transport.name,
-                    attempt,
-                    trouble,
-                )
-            if self.wait_while_busy().lost:
-                self.reset()
-            self.set_mask(0xFF)
-            self.write_lut(lut)
-            self.write_rectangle(plane, x, y)
-            status = self.status()
-            if status.lost:
-                trouble = "the device lost its memory (power cycle) during the load"
-                continue
-            if self.checksum(x, y, rows, columns) != expected:
-                trouble = "the memory's checksum does not match the picture sent"
-                continue
-            if not np.array_equal(self.read_lut(), lut):
-                trouble = "the lookup table read back differs"
-                continue
-            if self.status().lost:
-                trouble = "the device lost its memory (power cycle) during verification"
-                continue
-            log.info(
-                "fb8 %s: loaded and verified a %dx%d picture at (%d, %d)",
-                self.transport.name,
-                columns,
-                rows,
-                x,
-                y,
-            )
-            return
-        raise LoadFailed(
-            f"fb8 {self.transport.name}: the picture could not be loaded and verified in "
-            f"{self.restarts + 1} tries ({trouble}); the frame buffer does not show it"
+        load_verified(
+            f"fb8 {self.transport.name}",
+            self.restarts,
+            lambda: self._load_once(plane, lut, x, y, expected),
+            log,
         )
+        log.info(
+            "fb8 %s: loaded and verified a %dx%d picture at (%d, %d)",
+            self.transport.name,
+            columns,
+            rows,
+            x,
+            y,
+        )
+
+    def _load_once(
+        self, plane: np.ndarray, lut: np.ndarray, x: int, y: int, expected: int
+    ) -> str | None:
+        """One load and its verification: what was wrong, or ``None``."""
+        rows, columns = plane.shape
+        if self.wait_while_busy().lost:
+            self.reset()
+        self.set_mask(0xFF)
+        self.write_lut(lut)
+        self.write_rectangle(plane, x, y)
+        if self.status().lost:
+            return LOST_IN_LOAD
+        if self.checksum(x, y, rows, columns) != expected:
+            return "the memory's checksum does not match the picture sent"
+        if not np.array_equal(self.read_lut(), lut):
+            return "the lookup table read back differs"
+        if self.status().lost:
+            return LOST_IN_VERIFICATION
+        return None
 
     def show_grey(self, plane: np.ndarray, lut: np.ndarray | None = None) -> None:
         self.load_indexed(plane, grey_lut(lut))

@@ -90,12 +90,11 @@ class Matrix3000(Recorder):
     def _state_command(self, text: str, duration: float = 0.0) -> str:
         reply = exchange_with_retries(
             lambda: self._send(text, duration),
-            device="matrix3000",
-            port=self.transport.name,
-            what=text,
-            retries=self.retries,
-            recover=self._resynchronise,
-            log=log,
+            f"matrix3000 {self.transport.name}",
+            text,
+            self.retries,
+            self._resynchronise,
+            log,
             nobody="the recorder is not answering",
         )
         self._step(text, reply)

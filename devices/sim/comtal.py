@@ -113,19 +113,17 @@ class ComtalSimulator:
 
     def _message(self, code: int, mode: int, data: bytes, crc: int) -> None:
         faults = self.faults
-        if faults.happens(faults.ignore_command):
-            return
-        if faults.happens(faults.power_cycle):
+        fault = faults.command_fault()
+        if fault == "power_cycle":
             self._power_on()
             self._buffer.clear()
-            return
-        if faults.happens(faults.disconnect):
+        elif fault == "disconnect":
             self.absent_until = self.clock() + faults.outage
             self._buffer.clear()
-            return
-        if faults.happens(faults.busy):
+        elif fault == "busy":
             self._answer(Status.BUSY, code, mode)
-            return
+        if fault is not None:
+            return  # the command is lost, or refused as busy
         if (zlib.crc32(data) if data else 0) != crc:
             self._answer(Status.CHECKSUM, code, mode)
             return

@@ -55,6 +55,15 @@ class Faults:
         self.injected += happened
         return happened
 
+    def command_fault(self) -> str | None:
+        """Which fault strikes a command arriving now: ``ignore_command``,
+        ``power_cycle``, ``disconnect`` or ``busy`` (drawn in that order,
+        the first that happens), or ``None``."""
+        for kind in ("ignore_command", "power_cycle", "disconnect", "busy"):
+            if self.happens(getattr(self, kind)):
+                return kind
+        return None
+
     def line(self, data: bytes) -> bytes:
         """What arrives of ``data`` after the line faults."""
         if not (self.drop_byte or self.corrupt_byte) or not data:

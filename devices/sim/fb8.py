@@ -188,18 +188,18 @@ class Fb8Simulator:
 
     def _command(self, opcode: int, payload: bytes) -> None:
         faults = self.faults
-        if faults.happens(faults.ignore_command):
-            return
-        if faults.happens(faults.power_cycle):
+        fault = faults.command_fault()
+        if fault == "power_cycle":
             with self.lock:
                 self._power_on()
-            return
-        if faults.happens(faults.disconnect):
+        elif fault == "disconnect":
             self._deaf_until = self.clock() + faults.outage
             self._buffer.clear()
-            return
-        if faults.happens(faults.busy):
+        elif fault == "busy":
+            # Busy for a while, so that this command is refused below.
             self.busy_until = self.clock() + min(faults.busy_time, 1.0)
+        if fault in ("ignore_command", "power_cycle", "disconnect"):
+            return  # the command is lost
         if opcode not in ALWAYS_ANSWERED and self.busy:
             self._send(protocol.reply(NAK, opcode, bytes((Refusal.BUSY,))))
             return

@@ -38,20 +38,50 @@ class _Descriptor:
             raise AttributeError(name) from None
 
 
-def _endpoint(address: int) -> _Descriptor:
+def _descriptor(length: int, kind: int, **fields: Any) -> _Descriptor:
+    """A descriptor of ``length`` bytes and type ``kind`` (USB 2.0, 9.6)
+    with no class- or vendor-specific descriptors after it."""
     return _Descriptor(
-        {
-            "bLength": 7,
-            "bDescriptorType": 5,
-            "bEndpointAddress": address,
-            "bmAttributes": 2,  # bulk
-            "wMaxPacketSize": 512,
-            "bInterval": 0,
-            "bRefresh": 0,
-            "bSynchAddress": 0,
-            "extra_descriptors": [],
-        }
+        {"bLength": length, "bDescriptorType": kind, **fields, "extra_descriptors": []}
     )
+
+
+# One configuration (self-powered, 100 mA) of one vendor-specific interface
+# with two bulk endpoints of 512 bytes.
+CONFIGURATION = _descriptor(
+    9,
+    2,
+    wTotalLength=32,
+    bNumInterfaces=1,
+    bConfigurationValue=1,
+    iConfiguration=0,
+    bmAttributes=0xC0,
+    bMaxPower=50,
+)
+INTERFACE = _descriptor(
+    9,
+    4,
+    bInterfaceNumber=0,
+    bAlternateSetting=0,
+    bNumEndpoints=2,
+    bInterfaceClass=0xFF,
+    bInterfaceSubClass=0,
+    bInterfaceProtocol=0,
+    iInterface=0,
+)
+ENDPOINTS = tuple(
+    _descriptor(
+        7,
+        5,
+        bEndpointAddress=address,
+        bmAttributes=2,
+        wMaxPacketSize=512,
+        bInterval=0,
+        bRefresh=0,
+        bSynchAddress=0,
+    )
+    for address in (BULK_OUT, BULK_IN)
+)
 
 
 class SimulatedUsbBackend(usb.backend.IBackend):  # type: ignore[misc]
@@ -103,44 +133,19 @@ class SimulatedUsbBackend(usb.backend.IBackend):  # type: ignore[misc]
     def get_configuration_descriptor(self, dev: str, config: int) -> _Descriptor:
         if config != 0:
             raise IndexError("one configuration")
-        return _Descriptor(
-            {
-                "bLength": 9,
-                "bDescriptorType": 2,
-                "wTotalLength": 32,
-                "bNumInterfaces": 1,
-                "bConfigurationValue": 1,
-                "iConfiguration": 0,
-                "bmAttributes": 0xC0,
-                "bMaxPower": 50,
-                "extra_descriptors": [],
-            }
-        )
+        return CONFIGURATION
 
     def get_interface_descriptor(self, dev: str, intf: int, alt: int, config: int) -> _Descriptor:
         if config != 0 or intf != 0 or alt != 0:
             raise IndexError("one interface, one alternate setting")
-        return _Descriptor(
-            {
-                "bLength": 9,
-                "bDescriptorType": 4,
-                "bInterfaceNumber": 0,
-                "bAlternateSetting": 0,
-                "bNumEndpoints": 2,
-                "bInterfaceClass": 0xFF,
-                "bInterfaceSubClass": 0,
-                "bInterfaceProtocol": 0,
-                "iInterface": 0,
-                "extra_descriptors": [],
-            }
-        )
+        return INTERFACE
 
     def get_endpoint_descriptor(
         self, dev: str, ep: int, intf: int, alt: int, config: int
     ) -> _Descriptor:
         if ep not in (0, 1):
             raise IndexError("two endpoints")
-        return _endpoint((BULK_OUT, BULK_IN)[ep])
+        return ENDPOINTS[ep]
 
     # Handles, configuration, interfaces.
 

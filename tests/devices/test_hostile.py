@@ -19,9 +19,9 @@ from devices.comtal.protocol import Code, Mode
 from devices.errors import DeviceError
 from devices.fb8 import Fb8Driver, protocol
 from devices.fb8.protocol import ACK, NAK, Opcode
+from devices.scripted import InProcessTransport
 from devices.sim.comtal import ComtalSimulator
 from devices.sim.fb8 import Fb8Simulator
-from devices.transport import Transport
 
 DEVICES = 60
 WRITES = (Opcode.PIXELS, Opcode.RUNS, Opcode.LUTBLK, Opcode.FLOOD, Opcode.RESET)
@@ -94,7 +94,7 @@ LIES: dict[str, Lie] = {
 }
 
 
-class HostileLine(Transport):
+class HostileLine(InProcessTransport):
     """A true device behind a lying front: writes that the front swallows
     are acknowledged without reaching the device."""
 
@@ -104,7 +104,6 @@ class HostileLine(Transport):
         super().__init__(timeout=0.01)
         self.chooser, self.lies, self.swallow = chooser, lies, swallow
         self.answers = bytearray()
-        self.pending = bytearray()
         self.device = Fb8Simulator(self.answers.extend)
         self.stale = b""
 
@@ -121,17 +120,6 @@ class HostileLine(Transport):
                 reply = LIES[name](self.chooser, opcode, data, reply)
         if reply is not None:
             self.pending += reply
-
-    def _read_some(self, limit: int, deadline: float) -> bytes:
-        chunk = bytes(self.pending[:limit])
-        del self.pending[:limit]
-        return chunk
-
-    def discard_input(self) -> None:
-        self.pending.clear()
-
-    def close(self) -> None:
-        pass
 
 
 def hostile(seed: int) -> HostileLine:
@@ -238,13 +226,12 @@ COMTAL_LIES = (
 )
 
 
-class HostileComtal(Transport):
+class HostileComtal(InProcessTransport):
     name = "hostile"
 
     def __init__(self, chooser: random.Random, lies: dict[str, float], swallow: float) -> None:
         super().__init__(timeout=0.01)
         self.chooser, self.lies, self.swallow = chooser, lies, swallow
-        self.pending = bytearray()
         self.device = ComtalSimulator()
 
     def _write(self, data: bytes) -> None:
@@ -260,17 +247,6 @@ class HostileComtal(Transport):
                     reply = comtal_lie(self.chooser, kind, reply)
             if reply is not None:
                 self.pending += reply
-
-    def _read_some(self, limit: int, deadline: float) -> bytes:
-        chunk = bytes(self.pending[:limit])
-        del self.pending[:limit]
-        return chunk
-
-    def discard_input(self) -> None:
-        self.pending.clear()
-
-    def close(self) -> None:
-        pass
 
 
 def test_hostile_comtals_give_no_false_success() -> None:

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from devices.comtal.protocol import Code, Mode
+from devices.comtal.protocol import COMMANDS, Code, Mode
 from devices.fb8.protocol import Opcode, Refusal
 from devices.sim.comtal import ComtalSimulator
 from devices.sim.fb8 import Fb8Simulator
@@ -168,18 +168,7 @@ def test_the_fb8_examples_show_every_opcode_and_refusal() -> None:
 
 def test_the_comtal_examples_show_every_command() -> None:
     shown = {(data[0], (data[2] | data[3] << 8) & 0xE000) for data in sent("comtal.md")}
-    expected = {
-        (Code.WRITE, Mode.RECTANGLE),
-        (Code.WRITE, Mode.PIXELS),
-        (Code.COLOR_MAP, Mode.COLOR_MAP),
-        (Code.CONTROL, Mode.RESET),
-        (Code.CONTROL, Mode.ROUTE),
-        (Code.CONTROL, Mode.CLEAR),
-        (Code.READ, Mode.READ_RECTANGLE),
-        (Code.READ, Mode.CHECKSUM),
-        (Code.READ, Mode.STATUS),
-        (Code.READ, Mode.IDENTIFY),
-    }
+    expected = set(COMMANDS) - {(Code.READ, Mode.COLOR_MAP)}
     assert {(int(code), int(mode)) for code, mode in expected} <= shown
 
 

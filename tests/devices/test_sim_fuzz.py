@@ -87,21 +87,7 @@ def fb8_command(chooser: random.Random) -> bytes:
 
 
 def comtal_command(chooser: random.Random) -> bytes:
-    code, mode = chooser.choice(
-        [
-            (Code.WRITE, Mode.RECTANGLE),
-            (Code.WRITE, Mode.PIXELS),
-            (Code.COLOR_MAP, Mode.COLOR_MAP),
-            (Code.CONTROL, Mode.RESET),
-            (Code.CONTROL, Mode.ROUTE),
-            (Code.CONTROL, Mode.CLEAR),
-            (Code.READ, Mode.READ_RECTANGLE),
-            (Code.READ, Mode.CHECKSUM),
-            (Code.READ, Mode.COLOR_MAP),
-            (Code.READ, Mode.STATUS),
-            (Code.READ, Mode.IDENTIFY),
-        ]
-    )
+    code, mode = chooser.choice(comtal.COMMANDS)
     word = int(mode) | chooser.choice((0, 0x0800, 0x1000, 0x1800, 0x0100, 0x0300, 0x0042))
     size = chooser.choice((0, 6, 8, 512, chooser.randint(0, 3000)))
     if code == Code.WRITE and mode == Mode.RECTANGLE and chooser.random() < 0.7:
