@@ -5,9 +5,11 @@ whole session on the simulated recorder and camera (docs/calibration.md)."""
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from portray.command_options import add_quiet_option, add_rig_options
 from portray.errors import PortrayError
 
 if TYPE_CHECKING:
@@ -15,6 +17,52 @@ if TYPE_CHECKING:
 
 
 def add_commands(commands: Any) -> None:
+    """Adds the calibration's subcommands to the ``portray`` subparsers."""
+    add_calibrate_command(commands)
+
+
+# The options of a session's files and folders: flag, metavar, group, help.
+PATH_OPTIONS = (
+    (
+        "--photos",
+        "DIR",
+        "real",
+        "measure the photographs in DIR (in name order: ColorChecker, blank light box, then "
+        "each slide)",
+    ),
+    (
+        "--chart",
+        "PHOTO",
+        "real",
+        "find and verify the ColorChecker in one photograph and print its 24 patches' linear "
+        "camera RGB (check chart photographs before a session)",
+    ),
+    ("--session", "FILE", "real", "the session file (default DIR/session.json)"),
+    (
+        "--reference-xyz",
+        "FILE",
+        "real",
+        "the transparency reference slide's measured colours (default DIR/reference-xyz.json "
+        "if present; without, the camera is characterised on the ColorChecker)",
+    ),
+    (
+        "--diagnostics",
+        "DIR",
+        "real",
+        "write each slide photograph with its markers and sampled patches drawn on it, and the "
+        "chart photograph with its 24 sampled squares numbered",
+    ),
+    (
+        "--keep-photos",
+        "DIR",
+        "simulated",
+        "keep the simulated photographs (and session files) in DIR; --photos DIR reads them again",
+    ),
+)
+
+
+def add_calibrate_command(commands: Any) -> None:
+    """Adds ``portray calibrate``."""
     calibrate = commands.add_parser(
         "calibrate",
         help="calibrate the film recorder: shoot, photograph and measure targets, fit a profile",
@@ -31,77 +79,39 @@ def add_commands(commands: Any) -> None:
             "one photograph and prints its 24 patches, as --photos reads them."
         ),
     )
-    calibrate.add_argument("--recorder", choices=("matrix3000",), default="matrix3000")
-    calibrate.add_argument(
-        "--framebuffer",
-        choices=("comtal", "fb8"),
-        default="comtal",
-        help="the frame buffer the targets are shown on (default comtal)",
-    )
-    calibrate.add_argument("-o", "--output", metavar="PROFILE", help="the profile to write (.json)")
-    calibrate.add_argument(
-        "--report", metavar="PNG", help="verification patches and ΔE00 bars (default: beside -o)"
-    )
     real = calibrate.add_argument_group("a session on real hardware")
+    groups = {"real": real, "simulated": calibrate.add_argument_group("the simulated session")}
     real.add_argument(
         "--shoot-targets",
         metavar="ROLL",
         help="shoot the target slides into the roll folder ROLL and write ROLL/session.json",
     )
-    real.add_argument("--port", metavar="URL", help="the recorder's serial port (real hardware)")
-    real.add_argument("--framebuffer-port", metavar="URL", help="a real 8-bit frame buffer's port")
-    real.add_argument("--framebuffer-usb", metavar="VID:PID", help="a real Comtal's USB ids")
+    add_rig_options(calibrate, ports=real)
     real.add_argument("--resume", action="store_true", help="finish a target shoot cut short")
-    real.add_argument(
-        "--photos",
-        metavar="DIR",
-        help="measure the photographs in DIR (in name order: ColorChecker, blank light box, "
-        "then each slide)",
+    calibrate.add_argument("-o", "--output", metavar="PROFILE", help="the profile to write (.json)")
+    calibrate.add_argument(
+        "--report", metavar="PNG", help="verification patches and ΔE00 bars (default: beside -o)"
     )
-    real.add_argument(
-        "--chart",
-        metavar="PHOTO",
-        help="find and verify the ColorChecker in one photograph and print its 24 patches' "
-        "linear camera RGB (check chart photographs before a session)",
-    )
+    for flag, metavar, group, text in PATH_OPTIONS:
+        groups[group].add_argument(flag, metavar=metavar, help=text)
     real.add_argument(
         "--json", action="store_true", help="with --chart: print one JSON object, not a table"
     )
-    real.add_argument(
-        "--session", metavar="FILE", help="the session file (default DIR/session.json)"
-    )
-    real.add_argument(
-        "--reference-xyz",
-        metavar="FILE",
-        help="the transparency reference slide's measured colours (default "
-        "DIR/reference-xyz.json if present; without, the camera is characterised on the "
-        "ColorChecker)",
-    )
-    real.add_argument(
-        "--photo-encoding",
-        choices=("auto", "linear", "srgb"),
-        default="auto",
-        help="how the photographs' values are encoded (auto: 8-bit files sRGB, others linear)",
-    )
-    real.add_argument(
-        "--diagnostics",
-        metavar="DIR",
-        help="write each slide photograph with its markers and sampled patches drawn on it, "
-        "and the chart photograph with its 24 sampled squares numbered",
-    )
-    simulated = calibrate.add_argument_group("the simulated session")
-    simulated.add_argument(
-        "--keep-photos",
-        metavar="DIR",
-        help="keep the simulated photographs (and session files) in DIR; --photos DIR reads "
-        "them again",
-    )
-    simulated.add_argument(
-        "--photo-format",
-        choices=("tif", "jpg", "png"),
-        default="tif",
-        help="the simulated camera's files: 16-bit linear TIFF or 8-bit sRGB (default tif)",
-    )
+    for flag, choices, group, text in (
+        (
+            "--photo-encoding",
+            ("auto", "linear", "srgb"),
+            "real",
+            "how the photographs' values are encoded (auto: 8-bit files sRGB, others linear)",
+        ),
+        (
+            "--photo-format",
+            ("tif", "jpg", "png"),
+            "simulated",
+            "the simulated camera's files: 16-bit linear TIFF or 8-bit sRGB (default tif)",
+        ),
+    ):
+        groups[group].add_argument(flag, choices=choices, default=choices[0], help=text)
     calibrate.add_argument(
         "--sim-speed",
         type=float,
@@ -109,7 +119,7 @@ def add_commands(commands: Any) -> None:
         metavar="X",
         help="with --shoot-targets on the simulator: its clock's speed (default: no waiting)",
     )
-    calibrate.add_argument("-q", "--quiet", action="store_true", help="print only errors")
+    add_quiet_option(calibrate)
     calibrate.set_defaults(handler=run_calibrate)
 
 
@@ -317,71 +327,71 @@ def _print_fit(fitted: Any, output: Path, report: Path, photos: Path | None) -> 
     print(f"white point x, y = {white[0]:.4f}, {white[1]:.4f}; wrote {output} and {report}{kept}")
 
 
+# The journal's name for a shoot of the calibration targets.
+TARGETS_JOB = "calibration targets"
+
+
 def _shoot_targets(arguments: argparse.Namespace) -> int:
     """Shoots the session's sheets, a frame each, and writes the session
     file and the sheets' pictures into the roll folder."""
     from calibration.layout import plan_session, save_session
-    from portray.atomic import check_folder
     from portray.display import load_profile
     from portray.imageio import write_image
     from portray.progress import ProgressBar
-    from recorder.cli import _log_to, check_rig_options, make_roll_folder, shoot_on_rig
     from recorder.films import FILMS
-    from recorder.journal import Journal
-    from recorder.shoot import Shoot, write_roll_files
+    from recorder.roll_folder import (
+        RigChoice,
+        ShootInterrupted,
+        make_roll_folder,
+        open_roll,
+        shoot_pictures,
+    )
 
     roll = Path(arguments.shoot_targets)
-    check_folder(roll)
-    journal = Journal.open(roll)
+    journal = open_roll(
+        roll,
+        arguments.resume,
+        job=TARGETS_JOB,
+        what="calibration target shoot",
+        other="another folder",
+    )
     header = journal.header()
-    if header is not None and not arguments.resume:
-        raise PortrayError(
-            f"{roll}: this roll folder already holds a shoot: add --resume to finish it, or give "
-            "another folder"
-        )
-    if arguments.resume and (header is None or header.get("job") != "calibration targets"):
-        raise PortrayError(f"{roll}: there is no calibration target shoot here to resume")
-    if not (arguments.sim_speed > 0):
-        raise PortrayError("--sim-speed must be positive")
+    # A resumed shoot shows its sheets on the frame buffer it began with.
+    framebuffer = arguments.framebuffer
     if header is not None:
-        arguments.framebuffer = header.get("framebuffer", arguments.framebuffer)
-    check_rig_options(arguments)
+        framebuffer = header.get("framebuffer", framebuffer)
+    rig = RigChoice(
+        framebuffer,
+        arguments.port,
+        arguments.framebuffer_port,
+        arguments.framebuffer_usb,
+        arguments.sim_speed,
+    )
+    rig.check()
     layout = plan_session(
-        _verification_codes(load_profile("film-recorder")), framebuffer=arguments.framebuffer
+        _verification_codes(load_profile("film-recorder")), framebuffer=rig.framebuffer
     )
     make_roll_folder(roll)
     save_session(roll / "session.json", layout)
     pictures = layout.pictures()
     for sheet, picture in zip(layout.sheets, pictures, strict=True):
         write_image(roll / f"target-sheet-{sheet.index + 1}.png", picture)
-    _log_to(roll / "shoot.log")
     bar = ProgressBar(f"exposing {len(pictures)} target slides")
-    done = [0]
-
-    def exposed() -> None:
-        done[0] += 1
-        bar(done[0], 3 * len(pictures))
-
-    def job(rig: Any) -> Any:
-        outcome = Shoot(
-            rig.recorder,
-            rig.framebuffer,
+    try:
+        outcome = shoot_pictures(
+            roll,
             journal,
             pictures,
             len(pictures),
             FILMS[layout.film],
-            on_exposure=exposed,
-            description={"job": "calibration targets", "framebuffer": arguments.framebuffer},
-        ).run()
-        if rig.camera is not None and rig.camera.roll is not None:
-            write_roll_files(roll, rig.camera.roll)
-        return outcome
-
-    def missing(sheets: list[int]) -> str:
-        return "the target sheets (" + ", ".join(str(sheet + 1) for sheet in sheets) + ")"
-
-    try:
-        outcome = shoot_on_rig(arguments, roll, journal, job, missing)
+            rig,
+            description={"job": TARGETS_JOB, "framebuffer": rig.framebuffer},
+            missing=_sheets,
+            on_exposure=bar,
+        )
+    except ShootInterrupted as stopped:
+        print(f"portray: {stopped}", file=sys.stderr)
+        raise
     finally:
         bar.close()
     if not arguments.quiet:
@@ -395,6 +405,11 @@ def _shoot_targets(arguments: argparse.Namespace) -> int:
         print("colours were measured (XYZ on the light box, bare light box Y = 1), save them as")
         print("reference-xyz.json there; then run: portray calibrate --photos DIR -o profile.json")
     return 0
+
+
+def _sheets(missing: list[int]) -> str:
+    """The target sheets a new roll must take."""
+    return "the target sheets (" + ", ".join(str(sheet + 1) for sheet in missing) + ")"
 
 
 def _write_report(

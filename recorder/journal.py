@@ -2,7 +2,7 @@
 disk before and after every step that touches film, so that a shoot cut
 short (a fault, Ctrl-C, a crash) can be resumed without exposing anything
 twice. The recorder's own status (frame counter, this frame's exposures)
-is the other half of the truth; :mod:`recorder.shoot` reconciles both.
+is the other half of the truth; :mod:`recorder.exposure` reconciles both.
 
 The journal checks itself (docs/shoot.md). Each line carries a digest of
 the line before it and of its own content, so that a line changed,
@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from devices.matrix3000.protocol import CHANNEL_LETTERS, Flags, Status
 from portray.errors import PortrayError
 from recorder.films import FILMS
-from recorder.protocol import CHANNEL_LETTERS, Flags, Status
 
 NAME = "journal.jsonl"
 FORMAT = 2
@@ -376,3 +376,22 @@ class Journal:
 
     def frames_left(self) -> int | None:
         return self.replay.frames_left()
+
+    def summary(self) -> dict[str, Any]:
+        """The roll as the journal has it, what ``roll.json`` holds: which
+        frame each finished picture is on (picture numbers from 0, as
+        strings) and the spoiled frames.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     journal = Journal.open(Path(folder))
+        ...     journal.add(event="shoot", pictures=1, film="K25", frame=0, exposures="", left=None)
+        ...     journal.summary()
+        {'pictures': {}, 'spoiled': []}
+        """
+        return {
+            "pictures": {str(p): f for p, f in sorted(self.done_pictures().items())},
+            "spoiled": sorted(self.spoiled_frames()),
+        }

@@ -1,7 +1,7 @@
 """The film in the simulated camera back: a roll of frames whose latent
 images accumulate every exposure, kept in a folder so that it survives
 the process (a shoot resumed later finds the same film), then developed
-into slides."""
+into slides (:func:`write_roll_files`)."""
 
 from __future__ import annotations
 
@@ -180,3 +180,43 @@ def projected_slide(densities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     clearest = physics.projected_xyz(np.maximum(curves[:, -1] - physics.BASE_DENSITY, 0.0))
     scale = 1.0 / clearest[1]
     return xyz * scale, clearest * scale
+
+
+def write_roll_files(folder: Path, roll: Roll) -> list[Path]:
+    """Develops every frame of a simulated roll that saw light into
+    ``folder``: per frame an XYZ ``.exr`` and an sRGB ``.png`` of the
+    projected slide, and a contact sheet of the roll; returns the files
+    written."""
+    # Imported on use: the camera simulator needs the roll, not the writers.
+    from portray.display import DisplayOptions, load_profile
+    from portray.imageio import write_image
+    from portray.pictures import Picture, device_codes, write_picture
+
+    srgb = load_profile("srgb")
+    written: list[Path] = []
+    thumbnails = []
+    for index, record in enumerate(roll.frames):
+        if not record.exposures and not record.fogged:
+            continue
+        xyz, white = projected_slide(roll.develop(index))
+        picture = Picture(xyz=xyz, white=white)
+        stem = folder / f"frame-{index + 1:03d}"
+        written += write_picture(stem.with_suffix(".exr"), picture, srgb, explicit_display=False)
+        written += write_picture(stem.with_suffix(".png"), picture, srgb, explicit_display=True)
+        codes = device_codes(picture, srgb, DisplayOptions())
+        thumbnails.append(codes[::4, ::4])
+    if thumbnails:
+        columns = min(6, len(thumbnails))
+        rows = -(-len(thumbnails) // columns)
+        tile = thumbnails[0].shape
+        sheet = np.full(
+            (rows * (tile[0] + 4) + 4, columns * (tile[1] + 4) + 4, 3), 24, dtype=np.uint8
+        )
+        for number, thumbnail in enumerate(thumbnails):
+            row, column = divmod(number, columns)
+            top, left = 4 + row * (tile[0] + 4), 4 + column * (tile[1] + 4)
+            sheet[top : top + tile[0], left : left + tile[1]] = thumbnail
+        path = folder / "contact-sheet.png"
+        write_image(path, sheet)
+        written.append(path)
+    return written

@@ -23,11 +23,11 @@ import numpy as np
 import pytest
 
 from devices.errors import DeviceError
+from devices.sim.matrix3000 import CameraFaults
+from recorder.exposure import OutOfFilm, Shoot
 from recorder.films import FILMS
 from recorder.journal import CHAIN_START, NAME, Journal, JournalError, chained
 from recorder.rig import simulated_rig
-from recorder.shoot import OutOfFilm, Shoot
-from recorder.sim.camera import CameraFaults
 from recorder.sim.roll import Roll
 
 if TYPE_CHECKING:

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 from devices.errors import DeviceError
+from devices.sim.matrix3000 import CameraFaults
+from recorder.exposure import Shoot
 from recorder.films import FILMS
 from recorder.journal import Journal
 from recorder.rig import simulated_rig
-from recorder.shoot import Shoot
-from recorder.sim.camera import CameraFaults
 from recorder.sim.roll import Roll
 
 if TYPE_CHECKING:
@@ -171,7 +171,7 @@ def test_an_interrupted_process_is_resumed(tmp_path: Path, codes: np.ndarray) ->
 
 
 def test_a_roll_too_short_is_refused_before_any_exposure(tmp_path: Path, codes: np.ndarray) -> None:
-    from recorder.shoot import OutOfFilm
+    from recorder.exposure import OutOfFilm
 
     roll = tmp_path / "short"
     with simulated_rig(roll) as rig:
@@ -189,7 +189,7 @@ def test_spoiled_frames_that_use_up_the_roll_stop_with_one_next_step(
 ) -> None:
     """Two pictures on a roll of two frames, the first exposure interrupted:
     picture 1 goes on frame 2 and picture 2 has no frame left."""
-    from recorder.shoot import OutOfFilm
+    from recorder.exposure import OutOfFilm
 
     roll = tmp_path / "short"
     with simulated_rig(roll) as rig:
@@ -231,11 +231,11 @@ def test_the_hardware_path_through_serial_ports(tmp_path: Path, codes: np.ndarra
     from devices.sim.fb8 import PtyServer
     from devices.sim.pty import PtyLink
     from recorder.rig import hardware_rig
-    from recorder.sim.camera import Matrix3000Simulator
+    from recorder.sim.camera_back import SimulatedRecorder
 
     with PtyServer() as framebuffer:
         camera = PtyLink(
-            lambda send: Matrix3000Simulator(send, framebuffer.device, store=tmp_path / "film")
+            lambda send: SimulatedRecorder(send, framebuffer.device, store=tmp_path / "film")
         )
         with camera, hardware_rig(camera.port, "fb8", framebuffer.port, None) as rig:
             rig.recorder.action_time_scale = 0.0

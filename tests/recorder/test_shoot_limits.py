@@ -8,7 +8,6 @@ shoot promptly with a journal that --resume finishes."""
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import pty
@@ -26,12 +25,12 @@ import numpy as np
 import pytest
 
 from devices.errors import DeviceError
+from devices.sim.matrix3000 import CameraFaults
 from portray.errors import PortrayError
+from recorder.exposure import SPOILED_IN_A_ROW, Shoot, ShootError
 from recorder.films import FILMS
 from recorder.journal import Journal
 from recorder.rig import simulated_rig
-from recorder.shoot import SPOILED_IN_A_ROW, Shoot, ShootError
-from recorder.sim.camera import CameraFaults
 from recorder.sim.roll import Roll
 
 if TYPE_CHECKING:
@@ -168,24 +167,13 @@ def test_a_recorder_that_spoils_every_frame_is_stopped(
     assert Journal.open(tmp_path).done_pictures() == {0: 4, 1: 5}
 
 
-def _shoot_arguments(roll: Path, **options: Any) -> argparse.Namespace:
-    defaults = {
-        "port": None,
-        "framebuffer": "comtal",
-        "framebuffer_port": None,
-        "framebuffer_usb": None,
-        "sim_speed": 1e9,
-    }
-    return argparse.Namespace(**{**defaults, **options})
-
-
 def test_a_stopped_shoot_says_one_next_step(tmp_path: Path, two_pictures: np.ndarray) -> None:
-    """How the command line words each way a shoot on the rig stops."""
-    from recorder.cli import shoot_on_rig
-    from recorder.shoot import OutOfFilm
+    """How the shoot job words each way a shoot on the rig stops."""
+    from recorder.exposure import OutOfFilm
+    from recorder.roll_folder import RigChoice, shoot_on_rig
 
     journal = Journal.open(tmp_path)
-    arguments = _shoot_arguments(tmp_path)
+    rig = RigChoice(sim_speed=1e9)
 
     def stop(error: Exception) -> Any:
         def job(rig: Any) -> None:
@@ -194,7 +182,7 @@ def test_a_stopped_shoot_says_one_next_step(tmp_path: Path, two_pictures: np.nda
             raise error
 
         with pytest.raises(PortrayError) as stopped:
-            shoot_on_rig(arguments, tmp_path, journal, job, lambda missing: f"pictures {missing}")
+            shoot_on_rig(rig, tmp_path, journal, job, lambda missing: f"pictures {missing}")
         message = str(stopped.value)
         assert "\n" not in message
         return message

@@ -15,17 +15,17 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from devices.errors import DeviceError
+from devices.film_recorder import ExposureInterrupted, RecorderError, UnexpectedExposure
 from devices.framebuffer import FrameBuffer
+from devices.matrix3000 import Matrix3000
+from devices.matrix3000.protocol import CHANNEL_LETTERS, Flags, Status
 from recorder.films import FilmType
 from recorder.journal import FORMAT, Journal, spoils
-from recorder.matrix3000 import ExposureInterrupted, Matrix3000, RecorderError, UnexpectedExposure
-from recorder.protocol import CHANNEL_LETTERS, Flags, Status
 
 log = logging.getLogger("recorder.shoot")
 CHANNELS = ("red", "green", "blue")
@@ -243,50 +243,3 @@ class Shoot:
                 ) from None
             raise
         self.journal.add(event="advanced", frame=new)
-
-
-def roll_summary(journal: Journal) -> dict[str, Any]:
-    """Which picture each frame holds and which frames are spoiled."""
-    return {
-        "pictures": {str(p): f for p, f in sorted(journal.done_pictures().items())},
-        "spoiled": sorted(journal.spoiled_frames()),
-    }
-
-
-def write_roll_files(folder: Path, roll: Any) -> list[Path]:
-    """Develops every frame of a simulated roll that saw light: per frame
-    an XYZ ``.exr`` and an sRGB ``.png`` of the projected slide, and a
-    contact sheet of the roll."""
-    from portray.display import DisplayOptions, load_profile
-    from portray.imageio import write_image
-    from portray.pictures import Picture, device_codes, write_picture
-    from recorder.sim.roll import projected_slide
-
-    srgb = load_profile("srgb")
-    written: list[Path] = []
-    thumbnails = []
-    for index, record in enumerate(roll.frames):
-        if not record.exposures and not record.fogged:
-            continue
-        xyz, white = projected_slide(roll.develop(index))
-        picture = Picture(xyz=xyz, white=white)
-        stem = folder / f"frame-{index + 1:03d}"
-        written += write_picture(stem.with_suffix(".exr"), picture, srgb, explicit_display=False)
-        written += write_picture(stem.with_suffix(".png"), picture, srgb, explicit_display=True)
-        codes = device_codes(picture, srgb, DisplayOptions())
-        thumbnails.append(codes[::4, ::4])
-    if thumbnails:
-        columns = min(6, len(thumbnails))
-        rows = -(-len(thumbnails) // columns)
-        tile = thumbnails[0].shape
-        sheet = np.full(
-            (rows * (tile[0] + 4) + 4, columns * (tile[1] + 4) + 4, 3), 24, dtype=np.uint8
-        )
-        for number, thumbnail in enumerate(thumbnails):
-            row, column = divmod(number, columns)
-            top, left = 4 + row * (tile[0] + 4), 4 + column * (tile[1] + 4)
-            sheet[top : top + tile[0], left : left + tile[1]] = thumbnail
-        path = folder / "contact-sheet.png"
-        write_image(path, sheet)
-        written.append(path)
-    return written

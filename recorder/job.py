@@ -1,0 +1,264 @@
+"""The shoot job: scenes rendered and photographed onto film, one slide
+per frame, into a roll folder (``portray shoot`` calls :func:`shoot`;
+docs/shoot.md)."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from portray.errors import PortrayError
+
+if TYPE_CHECKING:
+    from recorder.films import FilmType
+    from recorder.journal import Journal
+
+Progress = Callable[[str, int, int], None]
+"""``(stage, done, total)``: how far a stage of the job (its label, e.g.
+``"exposing 2 frame(s)"``) has come."""
+
+
+def shoot(
+    scenes: Sequence[str | os.PathLike[str]],
+    roll: str | os.PathLike[str],
+    *,
+    frames: int = 1,
+    framebuffer: str = "comtal",
+    profile: str | os.PathLike[str] | None = None,
+    resume: bool = False,
+    sim_speed: float = 1.0,
+    scheduler: str | None = None,
+    port: str | None = None,
+    framebuffer_port: str | None = None,
+    framebuffer_usb: str | None = None,
+    on_progress: Progress | None = None,
+    on_scheduler: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Renders ``scenes`` and shoots each onto ``frames`` frames of film in
+    the roll folder ``roll``; returns the roll's summary, what it writes
+    to ``roll.json``: which frame holds each picture (picture ``i`` is
+    scene ``i // frames``) and the frames spoiled on the way.
+
+    Every scene is rendered at the frame buffer's 512 x 512 (a ``.scn``
+    compiled first when its ``.csd`` is stale) before anything is
+    exposed, and mapped to the recorder's code values by ``profile`` (a
+    profile name or file; by default ``film-recorder``). A journal in the
+    roll folder records every step, so that a shoot cut short (a device
+    fault, Ctrl-C) is finished with ``resume=True`` and the same
+    ``scenes``, exposing nothing twice; a resumed shoot keeps the frames,
+    frame buffer and profile it began with.
+
+    Parameters
+    ----------
+    scenes
+        Scene descriptions (``.scn``) or compiled scenes (``.csd``).
+    roll
+        The roll folder: new, or for ``resume`` the one the shoot began in.
+    frames
+        Slides of each scene.
+    framebuffer
+        ``"comtal"`` or ``"fb8"``, the frame buffer the recorder photographs.
+    profile
+        The recorder's display profile.
+    resume
+        Finish the shoot in ``roll``.
+    sim_speed
+        The simulated recorder's clock, in times real time.
+    scheduler
+        Render on a Dask cluster: ``tcp://HOST:8786``, or ``local[:N]``
+        for N worker processes here.
+    port, framebuffer_port, framebuffer_usb
+        A real recorder's serial port, and a real 8-bit frame buffer's
+        port or a Comtal's USB ids (``VID:PID``). Without ``port`` the
+        simulated recorder shoots and the developed slides are written to
+        the roll folder (``frame-NNN.exr``, ``.png``, ``contact-sheet.png``).
+    on_progress
+        Called with ``(stage, done, total)`` as the renders and the
+        exposures go on; nothing is printed.
+    on_scheduler
+        Called with one line naming the cluster, its workers and its
+        dashboard once the renders' cluster is connected.
+
+    Raises
+    ------
+    portray.errors.PortrayError
+        With one message and one next step: the inputs or devices refused
+        before any work, the roll too short, a device fault (``resume``
+        finishes the roll), a journal that cannot be trusted.
+    recorder.roll_folder.ShootInterrupted
+        Ctrl-C after the shoot began (a ``KeyboardInterrupt``).
+
+    Examples
+    --------
+    One frame of a scene on the simulated recorder, its clock run fast:
+
+    >>> import json, tempfile
+    >>> from pathlib import Path
+    >>> import recorder
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     scene = Path(folder, "ball.scn")
+    ...     _ = scene.write_text(
+    ...         "Camera at (0, 0, 1000)\\nTarget at (0, 0, 0)\\n"
+    ...         "Light point intensity 1e6 white at (0, 1000, 1000)\\n"
+    ...         "Object is red sphere at (0, 0, 0) scale (200, 200, 200)\\n"
+    ...     )
+    ...     roll = Path(folder, "roll")
+    ...     summary = recorder.shoot([scene], roll, sim_speed=1e9)
+    ...     saved = json.loads((roll / "roll.json").read_text())
+    ...     slide = (roll / "frame-001.png").exists()
+    >>> summary, summary == saved, slide
+    ({'pictures': {'0': 1}, 'spoiled': []}, True, True)
+    """
+    import json
+
+    import numpy as np
+
+    from portray.atomic import write_text_atomically
+    from portray.display import load_profile, xyz_to_device_codes
+    from recorder.films import DEFAULT_FILM, film_type
+    from recorder.roll_folder import RigChoice, open_roll, shoot_pictures
+
+    if isinstance(scenes, (str, os.PathLike)):
+        raise TypeError("scenes: a list of scene files, not one name")
+    named = [Path(scene) for scene in scenes]
+    if not named:
+        raise PortrayError("no scenes to shoot")
+    if frames < 1:
+        raise PortrayError(f"--frames {frames}: shoot each scene on 1 frame or more")
+    journal = open_roll(roll, resume)
+    folder = Path(roll)
+    header = journal.header()
+    profile_name = None if profile is None else os.fspath(profile)
+    if header is not None:
+        # Journals before several scenes per roll name one "scene".
+        shot = header.get("scenes") or [header.get("scene")]
+        if shot != [str(scene) for scene in named]:
+            raise PortrayError(
+                f"{folder}: this roll holds a shoot of {', '.join(map(str, shot))}, not "
+                + ", ".join(map(str, named))
+            )
+        # A resumed shoot is the one that began.
+        frames = header["pictures"] // len(named)
+        framebuffer = header.get("framebuffer", framebuffer)
+        profile_name = header.get("profile") or profile_name
+    rig = RigChoice(framebuffer, port, framebuffer_port, framebuffer_usb, sim_speed)
+    rig.check()
+    film = film_type(header["film"] if header else DEFAULT_FILM)
+    pictures = len(named) * frames
+    # Before the renders: pictures that the roll cannot hold.
+    _check_roll_length(journal, film, named, frames)
+    device = load_profile(profile_name or "film-recorder")
+    results = _render_all(named, scheduler, on_progress, on_scheduler)
+    # Frame buffers hold 8 bits per channel, whatever the profile's depth;
+    # one picture per scene, shown on each of its frames.
+    codes = np.stack(
+        [xyz_to_device_codes(result.xyz, device, result.white, bits=8) for result in results]
+    )
+    stage = f"exposing {pictures} frame(s)"
+    shoot_pictures(
+        folder,
+        journal,
+        codes,
+        pictures,
+        film,
+        rig,
+        description={
+            "scenes": [str(scene) for scene in named],
+            "framebuffer": framebuffer,
+            "profile": profile_name,
+        },
+        missing=lambda missing: _scenes_of(missing, named, pictures),
+        on_exposure=None if on_progress is None else _stage(on_progress, stage),
+    )
+    summary = journal.summary()
+    write_text_atomically(folder / "roll.json", json.dumps(summary, indent=1) + "\n")
+    return summary
+
+
+def _stage(on_progress: Progress, stage: str) -> Callable[[int, int], None]:
+    """``on_progress`` for one stage, as a ``(done, total)`` callback."""
+
+    def progress(done: int, total: int) -> None:
+        on_progress(stage, done, total)
+
+    return progress
+
+
+def _render_all(
+    scenes: list[Path],
+    scheduler: str | None,
+    on_progress: Progress | None,
+    on_scheduler: Callable[[str], None] | None,
+) -> list[Any]:
+    """Every scene at the frame buffer's 512 x 512, in process or on a Dask
+    cluster; nothing is returned unless every render is complete."""
+    from portray.rendering import RenderSettings, load_compiled, render_compiled
+
+    settings = RenderSettings(width=512, height=512)
+    compiled = [load_compiled(scene) for scene in scenes]
+    label = f"rendering {scenes[0].name}" + (
+        f" and {len(scenes) - 1} more" if len(scenes) > 1 else ""
+    )
+    progress = _stage(on_progress or (lambda *_: None), label)
+    progress(0, len(compiled))
+    if scheduler is None:
+        results = []
+        for number, scene in enumerate(compiled):
+
+            def scene_progress(done: int, total: int, number: int = number) -> None:
+                progress(number * total + done, len(compiled) * total)
+
+            results.append(render_compiled(scene, settings, progress=scene_progress))
+        return results
+    from portray.distributed import Cluster
+
+    with Cluster(scheduler) as cluster:
+        if on_scheduler is not None:
+            on_scheduler(cluster.describe())
+        return cluster.render([(scene, settings) for scene in compiled], progress=progress)
+
+
+def _check_roll_length(journal: Journal, film: FilmType, scenes: list[Path], frames: int) -> None:
+    """Refuses, before anything is rendered, more pictures than the roll
+    can hold: a new roll's length, or what a resumed roll has left. Counted
+    without listing the pictures, so that any number of frames is
+    answered at once."""
+    pictures = len(scenes) * frames
+    done = {picture for picture in journal.done_pictures() if 0 <= picture < pictures}
+    missing = pictures - len(done)
+    left = journal.frames_left()
+    if left is None and missing > film.frames:
+        raise PortrayError(
+            f"{pictures} pictures ({len(scenes)} scene(s) x --frames {frames}) do not fit on "
+            f"one roll: {film.name} has {film.frames} frames; shoot at most {film.frames} "
+            "pictures into this roll folder and the rest into another"
+        )
+    if left is not None and missing > left:
+        raise PortrayError(
+            f"{journal.path.parent}: the roll has {left} frame(s) left for "
+            f"{missing} picture(s) still to shoot: load a new roll of film and shoot "
+            f"{_scenes_not_done(done, scenes, frames)} into a new roll folder"
+        )
+
+
+def _scenes_of(missing: list[int], scenes: list[Path], pictures: int) -> str:
+    """Which scenes the ``missing`` pictures show, and on how many frames."""
+    frames = pictures // len(scenes)
+    counts: dict[Path, int] = {}
+    for picture in missing:
+        scene = scenes[picture // frames]
+        counts[scene] = counts.get(scene, 0) + 1
+    return ", ".join(f"{scene} (--frames {count})" for scene, count in counts.items())
+
+
+def _scenes_not_done(done: set[int], scenes: list[Path], frames: int) -> str:
+    """As :func:`_scenes_of` for the pictures not ``done``, counted without
+    listing them."""
+    counts: dict[Path, int] = {}
+    for index, scene in enumerate(scenes):
+        shot = sum(1 for picture in done if picture // frames == index)
+        if frames - shot:
+            counts[scene] = counts.get(scene, 0) + frames - shot
+    return ", ".join(f"{scene} (--frames {count})" for scene, count in counts.items())
