@@ -6,11 +6,13 @@ from __future__ import annotations
 import logging
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
 from devices.errors import LoadFailed
+from devices.transport import Transport
 
 GREY_RAMP = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 3, axis=1)
 
@@ -101,6 +103,19 @@ class FrameBuffer(ABC):
         if channel not in (0, 1, 2):
             raise ValueError(f"channel {channel}: expected 0, 1 or 2")
         self.show_grey(np.ascontiguousarray(rgb[..., channel]), lut)
+
+
+@dataclass(eq=False)
+class FrameBufferDriver(FrameBuffer):
+    """A frame buffer driver on ``transport``: a command whose reply is lost
+    or damaged is sent up to ``retries`` times more, a load whose
+    verification fails starts up to ``restarts`` times more; ``resent``
+    counts the commands sent again."""
+
+    transport: Transport
+    retries: int = 5
+    restarts: int = 2
+    resent: int = field(default=0, init=False)
 
 
 def checked_bytes(pixels: np.ndarray, shape: tuple[int, ...] | None = None) -> np.ndarray:

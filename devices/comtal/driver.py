@@ -14,6 +14,7 @@ import logging
 import struct
 import time
 import zlib
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,13 +25,12 @@ from devices.exchange import Resend, exchange_with_retries
 from devices.framebuffer import (
     LOST_IN_LOAD,
     LOST_IN_VERIFICATION,
-    FrameBuffer,
+    FrameBufferDriver,
     checked_bytes,
     grey_lut,
     identity_problem,
     load_verified,
 )
-from devices.transport import Transport
 
 log = logging.getLogger("devices.comtal")
 IDENTITY_MAP = np.arange(256, dtype=np.uint8)
@@ -38,27 +38,16 @@ RESYNC_DELAY = 0.08  # seconds before a message is sent again after a line probl
 RECONNECT_TIMEOUT = 2.0  # seconds to wait for a device that went away to come back
 
 
-class ComtalDriver(FrameBuffer):
+@dataclass(eq=False)
+class ComtalDriver(FrameBufferDriver):
     """A 24-bit Comtal Vision One/20 (red, green, blue planes, an overlay,
     a colour map per gun)."""
 
     width = protocol.WIDTH
     height = protocol.HEIGHT
 
-    def __init__(
-        self,
-        transport: Transport,
-        retries: int = 5,
-        restarts: int = 2,
-        resync_delay: float = RESYNC_DELAY,
-        reconnect_timeout: float = RECONNECT_TIMEOUT,
-    ) -> None:
-        self.transport = transport
-        self.reconnect_timeout = reconnect_timeout
-        self.retries = retries
-        self.restarts = restarts
-        self.resync_delay = resync_delay
-        self.resent = 0
+    resync_delay: float = RESYNC_DELAY
+    reconnect_timeout: float = RECONNECT_TIMEOUT
 
     def exchange(self, code: int, mode: int, data: bytes = b"", what: str = "") -> bytes:
         """Sends one message and returns its reply's data."""

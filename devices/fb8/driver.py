@@ -16,6 +16,7 @@ import logging
 import struct
 import time
 import zlib
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,14 +27,13 @@ from devices.fb8.protocol import ACK, Opcode, Refusal, Status
 from devices.framebuffer import (
     LOST_IN_LOAD,
     LOST_IN_VERIFICATION,
-    FrameBuffer,
+    FrameBufferDriver,
     checked_bytes,
     grey_lut,
     identity_problem,
     load_verified,
 )
 from devices.packbits import encode_rows
-from devices.transport import Transport
 
 log = logging.getLogger("devices.fb8")
 RESYNC_DELAY = 0.12  # seconds before a command is sent again after a line problem
@@ -43,7 +43,8 @@ class NotAnFb8(DeviceError):
     """The device on the line is not an 8-bit frame buffer."""
 
 
-class Fb8Driver(FrameBuffer):
+@dataclass(eq=False)
+class Fb8Driver(FrameBufferDriver):
     """An 8-bit frame buffer with a 256-entry lookup table.
 
     Parameters
@@ -62,24 +63,10 @@ class Fb8Driver(FrameBuffer):
     width = protocol.WIDTH
     height = protocol.HEIGHT
 
-    def __init__(
-        self,
-        transport: Transport,
-        retries: int = 5,
-        restarts: int = 2,
-        seconds_per_byte: float = 0.0,
-        resync_delay: float = RESYNC_DELAY,
-        busy_wait: float = 0.05,
-        busy_limit: float = 2.0,
-    ) -> None:
-        self.transport = transport
-        self.retries = retries
-        self.restarts = restarts
-        self.seconds_per_byte = seconds_per_byte
-        self.resync_delay = resync_delay
-        self.busy_wait = busy_wait
-        self.busy_limit = busy_limit
-        self.resent = 0
+    seconds_per_byte: float = 0.0
+    resync_delay: float = RESYNC_DELAY
+    busy_wait: float = 0.05
+    busy_limit: float = 2.0
 
     # The exchange of one packet and its reply, with retries.
 
