@@ -1,10 +1,10 @@
 """Reading scenes into the Python scene model (:func:`load`, :func:`loads`),
 and the checks and readers of scene files that the compiler shares.
 
-Three public names get a scene (``portray.compile_scene`` writes the
-``.csd``; ``portray.compiled_scene`` gives the core's compiled scene, which
-the renderer takes); the two here give the Python model,
-:class:`~portray.scene.model.Scene`, and write nothing.
+A scene comes three ways: ``portray.compile_scene`` writes the ``.csd``;
+``portray.compiled_scene`` gives the core's compiled scene, which the
+renderer takes; :func:`load` and :func:`loads`, here, give the Python model
+(:class:`~portray.scene.model.Scene`) and write nothing.
 """
 
 from __future__ import annotations
