@@ -22,7 +22,6 @@ from typing import Any
 
 from portray.errors import PortrayError
 
-DEVICES = ("fb8", "comtal", "matrix3000")
 HINTS = {
     "fb8": "python -m serial.tools.miniterm {port} {baud}   (type ID and Enter)",
     "comtal": "a program that writes the messages of docs/protocols/comtal.md to {port}",
