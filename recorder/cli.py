@@ -102,7 +102,7 @@ def run_shoot(arguments: argparse.Namespace) -> int:
         )
         spoiled = f"; spoiled frames {summary['spoiled']}" if summary["spoiled"] else ""
         # Only the simulated recorder's film is developed here.
-        slides = f"; developed slides in {Path(roll)}" if arguments.port is None else ""
+        slides = f"; developed slides in {Path(roll)}" if not arguments.port else ""
         names = ", ".join(scene.name for scene in scenes)
         print(f"shot {names}: {frames}{spoiled}{slides}")
     return 0
