@@ -496,10 +496,10 @@ def _render(arguments: argparse.Namespace) -> int:
         without=tuple(arguments.without),
     )
     if arguments.explain:
+        from portray.compiler import compiled_scene
         from portray.plan import plan_for
-        from portray.rendering import load_compiled
 
-        print(plan_for(load_compiled(arguments.scene), settings).describe())
+        print(plan_for(compiled_scene(arguments.scene), settings).describe())
     bar = ProgressBar(f"rendering {Path(arguments.scene).name}")
     try:
         if arguments.scheduler is None:
@@ -538,25 +538,26 @@ def _render(arguments: argparse.Namespace) -> int:
 
 
 def _plan(arguments: argparse.Namespace) -> int:
+    from portray.compiler import compiled_scene
     from portray.plan import plan_for
-    from portray.rendering import RenderSettings, load_compiled
+    from portray.settings import RenderSettings
 
     settings = RenderSettings(
         width=arguments.size[0],
         height=arguments.size[1],
         aa_threshold=None if arguments.no_aa else RenderSettings().aa_threshold,
     )
-    print(plan_for(load_compiled(arguments.scene), settings).describe())
+    print(plan_for(compiled_scene(arguments.scene), settings).describe())
     return EXIT_OK
 
 
 def _render_on_cluster(
     arguments: argparse.Namespace, settings: RenderSettings, bar: ProgressBar
 ) -> RenderResult:
+    from portray.compiler import compiled_scene
     from portray.distributed import Cluster
-    from portray.rendering import load_compiled
 
-    compiled = load_compiled(arguments.scene)
+    compiled = compiled_scene(arguments.scene)
     with Cluster(arguments.scheduler) as cluster:
         if not arguments.quiet:
             print(cluster.describe(), file=sys.stderr)

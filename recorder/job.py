@@ -194,10 +194,11 @@ def _render_all(
 ) -> list[Any]:
     """Every scene at the frame buffer's 512 x 512, in process or on a Dask
     cluster; nothing is returned unless every render is complete."""
-    from portray.rendering import RenderSettings, load_compiled, render_compiled
+    from portray.compiler import compiled_scene
+    from portray.rendering import RenderSettings, render_compiled
 
     settings = RenderSettings(width=512, height=512)
-    compiled = [load_compiled(scene) for scene in scenes]
+    compiled = [compiled_scene(scene) for scene in scenes]
     label = f"rendering {scenes[0].name}" + (
         f" and {len(scenes) - 1} more" if len(scenes) > 1 else ""
     )

@@ -31,7 +31,7 @@ def shoot_sheets(pictures: np.ndarray, roll: Path, framebuffer: str = "comtal") 
     from recorder.films import FILMS
     from recorder.journal import Journal
     from recorder.rig import simulated_rig
-    from recorder.shoot import Shoot
+    from recorder.exposure import Shoot
 
     with simulated_rig(roll, framebuffer) as rig:
         Shoot(
