@@ -4,11 +4,16 @@ exposures, development and projection."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
+from devices.matrix3000.protocol import Flags
+from devices.sim.matrix3000 import CameraFaults, Matrix3000Simulator
 from recorder.films import FILMS
 from recorder.sim import physics
+from recorder.sim.camera_back import CameraBack
 from recorder.sim.roll import Roll, projected_slide
 
 
@@ -128,3 +133,37 @@ def test_a_white_frame_projects_near_white_and_black_dark() -> None:
     assert xyz[256, 100, 1] < 0.002
     # The white is near neutral under the xenon lamp.
     assert white[:2] / white.sum() == pytest.approx([0.32, 0.34], abs=0.02)
+
+
+def test_the_film_physics_answers_the_protocol_as_the_protocol_film_does(tmp_path: Path) -> None:
+    """The same dialogue, faults included, on the protocol simulator's own
+    film and on the film physics (kept in a folder): the same replies, and
+    the physics' film holds the light."""
+
+    class Video:
+        frame_number = 1
+
+        def video(self) -> np.ndarray:
+            return grey_video([64, 255])
+
+    lines = ["S", "X", "LK25,03", "LXYZ,03", "M1", "ER00100", "X", "S", "M3", "X", "S", "A"]
+    lines += ["X", "S", "A", "A", "S", "X", "LK25,02", "M4", "X", "S"]
+    replies = []
+    for physical in (False, True):
+        out = bytearray()
+        faults = CameraFaults(at={10: "sync_loss", 13: "door"})
+        film = CameraBack(tmp_path) if physical else None
+        device = Matrix3000Simulator(out.extend, Video(), film, camera_faults=faults)
+        for line in lines:
+            device.receive(line.encode("ascii") + b"\r")
+            if line == "S" and device.status().flags & Flags.DOOR_OPEN:
+                device.close_door()
+        replies.append(dict(enumerate(out.decode("ascii").split("\r"))))
+    assert replies[0] == replies[1]
+    refusals = [replies[1][n] for n in (1, 3, 9, 12, 15, 17)]
+    assert refusals == ["E20", "E81", "E40", "E08", "E04", "E04"]
+    assert replies[1][10] == "R F=001 L=002 W=3 H=0 E=Rb T=K25 B=128 C=200 X=00"
+    assert replies[1][13].endswith("X=48"), "the door open, the frame fogged"
+    roll = Roll.open(tmp_path)
+    assert roll is not None and roll.length == 2 and roll.frames[0].exposures == "N"
+    assert roll.latent(0)[:, :, 300].min() > roll.latent(0)[:, :, 100].max() > 0
