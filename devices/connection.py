@@ -80,6 +80,20 @@ def open_framebuffer(
         Comtal's own ids).
     baud
         The 8-bit frame buffer's line rate.
+    timing
+        The timeouts and pauses (default :class:`Timing`'s, the drivers' own).
+    faults
+        Fault injection for the simulated device.
+
+    Returns
+    -------
+    FrameBufferConnection
+        The driver and, when simulated, the device; close it when done.
+
+    Raises
+    ------
+    DeviceError
+        The hardware could not be opened (nothing is left open).
 
     Examples
     --------
