@@ -20,7 +20,7 @@ from machine import describe_machine  # bench/ is on sys.path when run as a scri
 
 def slide_xyz(codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """XYZ of the projected slide for ``(n, 3)`` code values, and its white."""
-    from recorder.sim.camera import flat_patch_densities
+    from recorder.sim.physics import flat_patch_densities
     from recorder.sim.roll import projected_slide
 
     xyz, white = projected_slide(flat_patch_densities(np.asarray(codes))[:, None, :])

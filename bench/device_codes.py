@@ -32,7 +32,8 @@ def numpy_codes(xyz: np.ndarray, bits: int) -> np.ndarray:
     parts = [
         quantize(
             encode_channels(
-                xyz_to_device_linear(flat[start : start + CHUNK_PIXELS], profile), profile
+                xyz_to_device_linear(flat[start : start + CHUNK_PIXELS], profile),
+                profile.transfers,
             ),
             bits,
         )

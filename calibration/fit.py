@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from portray.display import DeviceProfile, Transfer
+from portray.display import DeviceProfile, ShaperMatrixProfile, Transfer
 
 
 @dataclass(frozen=True)
@@ -35,10 +35,8 @@ class ShaperMatrix:
         result: np.ndarray = light @ self.matrix.T + self.black
         return result
 
-    def to_profile(self, base: DeviceProfile, name: str) -> DeviceProfile:
-        """The model as a profile's primaries, white, black level and curves."""
-        from dataclasses import replace
-
+    def to_profile(self, name: str, description: str, source: str) -> ShaperMatrixProfile:
+        """The model as a profile: its primaries, white, black level and curves."""
         white = self.matrix.sum(axis=1) + self.black
         primaries = [(float(c[0] / c.sum()), float(c[1] / c.sum())) for c in self.matrix.T]
         transfers = tuple(
@@ -47,13 +45,14 @@ class ShaperMatrix:
             )
             for c in range(3)
         )
-        return replace(
-            base,
+        return ShaperMatrixProfile(
             name=name,
             primaries=(primaries[0], primaries[1], primaries[2]),
             white=(float(white[0] / white.sum()), float(white[1] / white.sum())),
-            black_level=float(np.clip(self.black[1] / white[1], 0.0, 0.99)),
             transfers=(transfers[0], transfers[1], transfers[2]),
+            black_level=float(np.clip(self.black[1] / white[1], 0.0, 0.99)),
+            description=description,
+            source=source,
         )
 
 

@@ -26,7 +26,7 @@ from calibration.layout import (
 )
 from calibration.measure import SessionMeasurements, measure_photos
 from calibration.sim.camera import Camera
-from portray.display import DeviceProfile
+from portray.display import DeviceProfile, TableProfile
 from portray.errors import PortrayError
 
 SESSION_FILE = "session.json"
@@ -73,7 +73,7 @@ class FittedSession:
     fitting set (the grid, ramps, wedge, primaries and spread colours) and
     on the verification set, which the fit never saw."""
 
-    profile: DeviceProfile
+    profile: TableProfile
     measurements: SessionMeasurements
     delta_e_fitting: np.ndarray
     delta_e_verification: np.ndarray
@@ -87,7 +87,6 @@ def fit_session(
 ) -> FittedSession:
     """The recorder's 3-D table profile from a session's measurements."""
     from calibration.fit import fit_shaper_matrix, grey_balance
-    from portray.display import load_profile
 
     side = layout.grid_side
     if not np.array_equal(measured.codes[np.array(measured.groups) == "grid"], grid_codes(side)):
@@ -106,12 +105,13 @@ def fit_session(
         knots=side,
         evaluations=40,
     )
-    profile = replace(
-        shaper.to_profile(load_profile("film-recorder"), name),
-        description=f"The Matrix 3000 on {layout.film} film through the {layout.framebuffer} frame "
-        "buffer, calibrated by portray calibrate.",
-        source="portray calibrate",
-        placeholder=False,
+    profile = TableProfile(
+        shaper.to_profile(
+            name,
+            description=f"The Matrix 3000 on {layout.film} film through the "
+            f"{layout.framebuffer} frame buffer, calibrated by portray calibrate.",
+            source="portray calibrate",
+        ),
         table_size=side,
         table_xyz=tuple(float(v) for v in table.ravel()),
     )
@@ -152,7 +152,7 @@ def fit_session(
         },
         "flagged_patches": list(measured.flagged),
     }
-    profile = replace(profile, extra={"calibration": record})
+    profile = replace(profile, shaper=replace(profile.shaper, extra={"calibration": record}))
     return FittedSession(
         profile, measured, judged["fitting"], judged["verification"], delta_shaper, grey
     )
@@ -265,7 +265,7 @@ class SessionResult:
     verification_truth: np.ndarray
 
     @property
-    def profile(self) -> DeviceProfile:
+    def profile(self) -> TableProfile:
         return self.fitted.profile
 
 
@@ -286,19 +286,17 @@ def run_simulated_session(
         folder = photos or Path(temporary)
         simulated = simulate_photos(layout, folder, camera, suffix)
         fitted = calibrate_from_photos(folder)
-    fitted = replace(
-        fitted,
-        profile=replace(
-            fitted.profile,
-            source="portray calibrate (simulated Matrix 3000 and camera)",
-            extra={
-                "calibration": {
-                    **fitted.profile.extra["calibration"],
-                    "photos": str(photos) if photos else "simulated (not kept)",
-                }
-            },
-        ),
+    shaper = replace(
+        fitted.profile.shaper,
+        source="portray calibrate (simulated Matrix 3000 and camera)",
+        extra={
+            "calibration": {
+                **fitted.profile.extra["calibration"],
+                "photos": str(photos) if photos else "simulated (not kept)",
+            }
+        },
     )
+    fitted = replace(fitted, profile=replace(fitted.profile, shaper=shaper))
     # Judged on the verification colours against the simulator's truth.
     measured = fitted.measurements
     rows = np.array(measured.groups) == "verification"
@@ -319,7 +317,8 @@ def run_simulated_session(
             "camera_alone_mean": round(float(camera_share.mean()), 3),
         },
     }
-    fitted = replace(fitted, profile=replace(fitted.profile, extra={"calibration": record}))
+    shaper = replace(fitted.profile.shaper, extra={"calibration": record})
+    fitted = replace(fitted, profile=replace(fitted.profile, shaper=shaper))
     return SessionResult(
         fitted,
         verification_codes,

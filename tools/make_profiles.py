@@ -13,11 +13,14 @@ from pathlib import Path
 
 import colour
 
+from devices.framebuffer import CHANNELS
+from portray.display.profile import FORMAT, FORMAT_VERSION
+
 FOLDER = Path(__file__).resolve().parent.parent / "portray" / "data" / "profiles"
 
 
 def write(name: str, document: dict[str, object]) -> None:
-    document = {"format": "portray-display-profile", "version": 1, "name": name, **document}
+    document = {"format": FORMAT, "version": FORMAT_VERSION, "name": name, **document}
     path = FOLDER / f"{name}.json"
     path.write_text(json.dumps(document, indent=2) + "\n")
     print(f"wrote {path}")
@@ -74,7 +77,7 @@ def film_recorder() -> dict[str, object]:
     import numpy as np
 
     from recorder.sim import physics
-    from recorder.sim.camera import flat_patch_densities as densities
+    from recorder.sim.physics import flat_patch_densities as densities
     from recorder.sim.roll import projected_slide
 
     def xy(codes: list[int]) -> list[float]:
@@ -84,7 +87,7 @@ def film_recorder() -> dict[str, object]:
 
     tables = {}
     steps = np.arange(33) * 255 / 32
-    for channel, name in enumerate(("red", "green", "blue")):
+    for channel, name in enumerate(CHANNELS):
         codes = np.full((33, 3), 255.0)
         codes[:, channel] = steps
         layer_density = densities(codes)[channel]

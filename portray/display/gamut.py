@@ -19,6 +19,8 @@ darkened), and ``clip`` clips each channel (hue shifts: the 1980s way).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 GAMUT_METHODS = ("desaturate", "clip")
@@ -74,6 +76,22 @@ def scale_highlights(rgb: np.ndarray) -> np.ndarray:
     rgb = np.asarray(rgb, dtype=float)
     largest = np.max(rgb, axis=-1, keepdims=True)
     return np.where(largest > 1.0, rgb / np.maximum(largest, 1.0), rgb)
+
+
+@dataclass(frozen=True)
+class DisplayOptions:
+    """How colours the device cannot show are handled: the gamut and the
+    highlight method, by name (``desaturate``, ``clip``; ``desaturate``,
+    ``scale``, ``clip``)."""
+
+    gamut: str = "desaturate"
+    highlights: str = "desaturate"
+
+    def describe(self) -> str:
+        return f"gamut {self.gamut}, highlights {self.highlights}"
+
+
+DEFAULT_OPTIONS = DisplayOptions()
 
 
 def check_methods(gamut: str, highlights: str) -> None:

@@ -14,39 +14,20 @@ and back to the light the device then emits.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from portray.display.gamut import map_gamut
+from portray.display.gamut import DEFAULT_OPTIONS, DisplayOptions, map_gamut
 from portray.display.profile import DeviceProfile
-from portray.display.transfer import (
-    code_thresholds,
-    decode_channels,
-    encode_channels,
-    quantize,
-)
+from portray.display.transfer import decode_channels, dequantize
 
 EQUAL_ENERGY_WHITE = np.array([1.0, 1.0, 1.0])
-
-
-@dataclass(frozen=True)
-class DisplayOptions:
-    """How colours the device cannot show are handled (see
-    :mod:`portray.display.gamut`)."""
-
-    gamut: str = "desaturate"
-    highlights: str = "desaturate"
-
-    def describe(self) -> str:
-        return f"gamut {self.gamut}, highlights {self.highlights}"
 
 
 def xyz_to_device_linear(
     xyz: np.ndarray,
     profile: DeviceProfile,
     scene_white: np.ndarray = EQUAL_ENERGY_WHITE,
-    options: DisplayOptions = DisplayOptions(),
+    options: DisplayOptions = DEFAULT_OPTIONS,
 ) -> np.ndarray:
     """Linear device RGB in [0, 1] of scene XYZ, gamut mapped."""
     matrix = profile.xyz_to_device_matrix(scene_white)
@@ -74,7 +55,7 @@ def xyz_to_device_codes(
     xyz: np.ndarray,
     profile: DeviceProfile,
     scene_white: np.ndarray = EQUAL_ENERGY_WHITE,
-    options: DisplayOptions = DisplayOptions(),
+    options: DisplayOptions = DEFAULT_OPTIONS,
     bits: int | None = None,
 ) -> np.ndarray:
     """The integer code values (``bits``, default the profile's) that show
@@ -90,9 +71,7 @@ def xyz_to_device_codes(
     bits = bits or profile.bits
 
     def codes_of(part: np.ndarray) -> np.ndarray:
-        if profile.table_size:
-            return quantize(_table_codes(part, profile, scene_white, options), bits)
-        return _direct_codes(part, profile, scene_white, options, bits)
+        return profile.device_codes(part, scene_white, options, bits)
 
     xyz = np.asarray(xyz)
     if xyz.size <= 3 * CHUNK_PIXELS:
@@ -106,68 +85,10 @@ def xyz_to_device_codes(
     return result.reshape(xyz.shape)
 
 
-def _direct_codes(
-    xyz: np.ndarray,
-    profile: DeviceProfile,
-    scene_white: np.ndarray,
-    options: DisplayOptions,
-    bits: int,
-) -> np.ndarray:
-    """What ``quantize(encode_channels(xyz_to_device_linear(...)), bits)``
-    gives, bit for bit, from ``portray._core.device_codes``: the same
-    arithmetic in one pass, and each curve's inverse as a search among the
-    linear values where its codes begin. spotlit's 512 x 512 render takes
-    7 ms against 44 ms in 8 bits (most of them the power function) and
-    12 ms against 52 ms in 16; the same picture tiled to 4096 x 4096, 0.46 s
-    and 0.66 s against 3.2 s and 3.1 s."""
-    from portray import _core
-    from portray.display.gamut import check_methods
-
-    check_methods(options.gamut, options.highlights)
-    values = np.ascontiguousarray(xyz, dtype=np.float32 if xyz.dtype == np.float32 else float)
-    matrix = profile.xyz_to_device_matrix(scene_white)
-    codes = _core.device_codes(
-        values.tobytes(),
-        values.itemsize,
-        [float(value) for value in matrix.ravel()],
-        [float(value) for value in profile.rgb_to_xyz_matrix()[1]],
-        options.gamut,
-        options.highlights,
-        [code_thresholds(transfer, bits).tobytes() for transfer in profile.transfers],
-        bits,
-    )
-    dtype = np.uint8 if bits <= 8 else np.uint16
-    return np.frombuffer(codes, dtype=dtype).reshape(values.shape)
-
-
-def _table_codes(
-    xyz: np.ndarray, profile: DeviceProfile, scene_white: np.ndarray, options: DisplayOptions
-) -> np.ndarray:
-    """For a table device: the codes whose table XYZ is the colour adapted
-    to the device white, with black-point compensation onto the table's
-    own black. The table is its own gamut: colours it cannot show end on
-    its boundary; colours brighter than white are scaled down to white's
-    luminance first (their chromaticity kept)."""
-    from portray.display.colorimetry import bradford_adaptation
-    from portray.display.table import inverse, table_values
-
-    values = table_values(profile.table_size, profile.table_xyz)
-    black = values[0, 0, 0]
-    adapted = np.asarray(xyz, dtype=float) @ bradford_adaptation(scene_white, profile.white_xyz).T
-    luminance = adapted[..., 1:2]
-    adapted = np.where(luminance > 1.0, adapted / np.maximum(luminance, 1e-12), adapted)
-    wanted = black + (1.0 - black[1]) * np.maximum(adapted, 0.0)
-    start = encode_channels(
-        np.clip(adapted @ np.linalg.inv(profile.rgb_to_xyz_matrix()).T, 0.0, 1.0), profile
-    )
-    return inverse(wanted, values, start)
-
-
 def device_codes_to_linear(codes: np.ndarray, profile: DeviceProfile, bits: int) -> np.ndarray:
     """Relative linear light per channel of integer code values (black
     level not included: 0 at code 0)."""
-    scaled = np.asarray(codes, dtype=float) / ((1 << bits) - 1)
-    return decode_channels(scaled, profile)
+    return decode_channels(dequantize(codes, bits), profile.transfers)
 
 
 def device_codes_to_xyz(
@@ -179,16 +100,7 @@ def device_codes_to_xyz(
     """The XYZ a device shows for integer code values, black level
     included (device white has Y = 1), adapted back to ``scene_white``
     when given (``None`` leaves it relative to the device white)."""
-    if profile.table_size:
-        from portray.display.table import forward, table_values
-
-        scaled = np.asarray(codes, dtype=float) / ((1 << bits) - 1)
-        xyz = forward(scaled, table_values(profile.table_size, profile.table_xyz))
-    else:
-        light = device_codes_to_linear(codes, profile, bits)
-        black = profile.black_level
-        emitted = black + (1.0 - black) * light
-        xyz = emitted @ profile.rgb_to_xyz_matrix().T
+    xyz = profile.shown_xyz(dequantize(codes, bits))
     if scene_white is None:
         return np.asarray(xyz)
     back = np.linalg.inv(profile.xyz_to_device_matrix(scene_white)) @ np.linalg.inv(

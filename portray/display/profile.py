@@ -1,11 +1,17 @@
 """Device profiles: what an output device does with RGB values.
 
-A profile is a versioned JSON file (``docs/display.md`` describes every
-field): the chromaticities of the device's primaries and white (or the
-primaries' emission spectra, from which they are computed), its black
-level, and a transfer curve per channel (a gamma, the sRGB curve, or a
-1-D table measured by calibration). Unknown fields are errors, so a typing
-mistake never silently falls back to a default.
+Every profile answers to one interface, :class:`DeviceProfile`, and is
+one of two kinds:
+
+* a :class:`ShaperMatrixProfile` (displays): the chromaticities of the
+  device's primaries and white, its black level, and a transfer curve per
+  channel (a gamma, the sRGB curve, or a 1-D table measured by
+  calibration);
+* a :class:`portray.display.table.TableProfile` (film): a 3-D table of the
+  XYZ the device shows, beside a shaper-and-matrix approximation of it.
+
+Profiles are versioned JSON files (``docs/display.md`` describes every
+field), read and written by :mod:`portray.display.profile_file`.
 
 Examples
 --------
@@ -17,54 +23,29 @@ Examples
 
 from __future__ import annotations
 
-import json
-import os
 from dataclasses import dataclass, field
-from importlib import resources
-from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, Protocol
 
 import numpy as np
 
+from devices.framebuffer import CHANNELS
+from portray.display.gamut import DisplayOptions, check_methods
+from portray.display.transfer import Transfer, code_thresholds, decode_channels
 from portray.errors import PortrayError
-
-if TYPE_CHECKING:
-    from portray.atomic import AtomicGroup
 
 FORMAT = "portray-display-profile"
 FORMAT_VERSION = 1
-CHANNELS = ("red", "green", "blue")
+
+Primaries = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 
 
 class ProfileError(PortrayError, ValueError):
     """A profile that does not exist or cannot be read."""
 
 
-@dataclass(frozen=True)
-class Transfer:
-    """How a channel's code value ``v`` in [0, 1] becomes light.
-
-    ``kind`` is ``"gamma"`` (``v ** gamma``), ``"srgb"`` (IEC 61966-2-1) or
-    ``"table"`` (``table[i]`` is the light at ``v = i / (len - 1)``, linear
-    in between). The light is relative: 0 at code 0, 1 at full code; the
-    profile's black level is added on top of it by the device.
-    """
-
-    kind: str
-    gamma: float = 1.0
-    table: tuple[float, ...] = ()
-
-    def to_json(self) -> dict[str, Any]:
-        if self.kind == "gamma":
-            return {"kind": "gamma", "gamma": self.gamma}
-        if self.kind == "table":
-            return {"kind": "table", "table": list(self.table)}
-        return {"kind": self.kind}
-
-
-@dataclass(frozen=True)
-class DeviceProfile:
-    """An output device: primaries, white, black level, transfer curves.
+class DeviceProfile(Protocol):
+    """An output device: what the display pipeline and the picture readers
+    ask of a profile, whichever kind it is.
 
     Attributes
     ----------
@@ -80,10 +61,92 @@ class DeviceProfile:
         One :class:`Transfer` per channel, red, green, blue.
     bits
         Bits per channel of the device's code values.
+    description, source
+        What the device is, and where its figures come from.
+    placeholder
+        Whether the figures are a stand-in until the device is measured.
+    extra
+        What made the profile (``{"calibration": {...}}``: a calibration
+        session's statistics and provenance), carried through unchanged.
+    """
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def primaries(self) -> Primaries: ...
+    @property
+    def white(self) -> tuple[float, float]: ...
+    @property
+    def transfers(self) -> tuple[Transfer, Transfer, Transfer]: ...
+    @property
+    def black_level(self) -> float: ...
+    @property
+    def bits(self) -> int: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def source(self) -> str: ...
+    @property
+    def placeholder(self) -> bool: ...
+    @property
+    def extra(self) -> dict[str, Any]: ...
+    @property
+    def white_xyz(self) -> np.ndarray:
+        """The device white as XYZ with Y = 1."""
+
+    def rgb_to_xyz_matrix(self) -> np.ndarray:
+        """The matrix from the device's linear RGB to XYZ."""
+
+    def xyz_to_device_matrix(self, scene_white: np.ndarray) -> np.ndarray:
+        """From scene XYZ of white ``scene_white`` to the device's linear RGB."""
+
+    def device_codes(
+        self, xyz: np.ndarray, scene_white: np.ndarray, options: DisplayOptions, bits: int
+    ) -> np.ndarray:
+        """The ``bits``-bit integer code values that show scene XYZ
+        (``(..., 3)``, of white ``scene_white``) on the device."""
+
+    def shown_xyz(self, codes: np.ndarray) -> np.ndarray:
+        """The XYZ the device shows for code values in [0, 1]
+        (``(..., 3)``), black level included, relative to the device white
+        (Y = 1)."""
+
+    def decoded_xyz(self, codes: np.ndarray) -> np.ndarray:
+        """The colour, relative to the device white, that encoding turns
+        into these code values in [0, 1]: :meth:`shown_xyz` with the
+        black-point compensation of encoding taken off (black 0)."""
+
+    def describe(self) -> str:
+        """A one-line identification for image metadata."""
+
+    def to_json(self) -> dict[str, Any]:
+        """The profile as the JSON object :func:`portray.display.parse_profile`
+        reads."""
+
+
+@dataclass(frozen=True)
+class ShaperMatrixProfile:
+    """A device whose light is a 3 x 3 matrix of per-channel curves:
+    primaries, white, black level, transfer curves (see
+    :class:`DeviceProfile` for the attributes).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from portray.display import ShaperMatrixProfile, Transfer
+    >>> linear = Transfer("gamma", gamma=1.0)
+    >>> profile = ShaperMatrixProfile(
+    ...     "rec709-linear",
+    ...     ((0.64, 0.33), (0.30, 0.60), (0.15, 0.06)),
+    ...     (0.3127, 0.3290),
+    ...     (linear, linear, linear),
+    ... )
+    >>> profile.shown_xyz(np.array([1.0, 1.0, 1.0])).round(4).tolist()
+    [0.9505, 1.0, 1.0891]
     """
 
     name: str
-    primaries: tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
+    primaries: Primaries
     white: tuple[float, float]
     transfers: tuple[Transfer, Transfer, Transfer]
     black_level: float = 0.0
@@ -91,12 +154,6 @@ class DeviceProfile:
     description: str = ""
     source: str = ""
     placeholder: bool = False
-    # A 3-D table of the device (portray.display.table): its side and the
-    # XYZ of every grid point, red slowest; empty for shaper-matrix devices.
-    table_size: int = 0
-    table_xyz: tuple[float, ...] = ()
-    # What made the profile (``{"calibration": {...}}``: a calibration
-    # session's statistics and provenance), carried through unchanged.
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
     @property
@@ -120,12 +177,56 @@ class DeviceProfile:
 
         return xyz_to_device_matrix(self.primaries, self.white, scene_white)
 
+    def device_codes(
+        self, xyz: np.ndarray, scene_white: np.ndarray, options: DisplayOptions, bits: int
+    ) -> np.ndarray:
+        """What ``quantize(encode_channels(xyz_to_device_linear(...)), bits)``
+        gives, bit for bit, from ``portray._core.device_codes``: the same
+        arithmetic in one pass, and each curve's inverse as a search among
+        the linear values where its codes begin. spotlit's 512 x 512 render
+        takes 7 ms against 44 ms in 8 bits (most of them the power function)
+        and 12 ms against 52 ms in 16; the same picture tiled to
+        4096 x 4096, 0.46 s and 0.66 s against 3.2 s and 3.1 s."""
+        from portray import _core
+
+        check_methods(options.gamut, options.highlights)
+        values = np.ascontiguousarray(xyz, dtype=np.float32 if xyz.dtype == np.float32 else float)
+        matrix = self.xyz_to_device_matrix(scene_white)
+        codes = _core.device_codes(
+            values.tobytes(),
+            values.itemsize,
+            [float(value) for value in matrix.ravel()],
+            [float(value) for value in self.rgb_to_xyz_matrix()[1]],
+            options.gamut,
+            options.highlights,
+            [code_thresholds(transfer, bits).tobytes() for transfer in self.transfers],
+            bits,
+        )
+        dtype = np.uint8 if bits <= 8 else np.uint16
+        return np.frombuffer(codes, dtype=dtype).reshape(values.shape)
+
+    def shown_xyz(self, codes: np.ndarray) -> np.ndarray:
+        """Each channel's light through its curve, lifted onto the black
+        level, through the matrix."""
+        light = decode_channels(codes, self.transfers)
+        emitted = self.black_level + (1.0 - self.black_level) * light
+        result: np.ndarray = emitted @ self.rgb_to_xyz_matrix().T
+        return result
+
+    def decoded_xyz(self, codes: np.ndarray) -> np.ndarray:
+        """Each channel's light through its curve, through the matrix (the
+        black level left out, as encoding leaves it out)."""
+        result: np.ndarray = decode_channels(codes, self.transfers) @ self.rgb_to_xyz_matrix().T
+        return result
+
     def describe(self) -> str:
         """A one-line identification for image metadata."""
         return f"{self.name} ({FORMAT} v{FORMAT_VERSION})"
 
-    def to_json(self) -> dict[str, Any]:
-        """The profile as the JSON object :func:`read_profile` reads."""
+    def to_json(self, table: dict[str, Any] | None = None) -> dict[str, Any]:
+        """The profile as the JSON object :func:`portray.display.parse_profile`
+        reads; a table profile's ``table`` field, when given, goes where the
+        format has it, after the bits."""
         document: dict[str, Any] = {
             "format": FORMAT,
             "version": FORMAT_VERSION,
@@ -140,8 +241,8 @@ class DeviceProfile:
             "black_level": self.black_level,
             "bits": self.bits,
         }
-        if self.table_size:
-            document["table"] = {"size": self.table_size, "xyz": list(self.table_xyz)}
+        if table is not None:
+            document["table"] = table
         if "calibration" in self.extra:
             document["calibration"] = self.extra["calibration"]
         if len(set(self.transfers)) == 1:
@@ -152,303 +253,3 @@ class DeviceProfile:
                 for channel, transfer in zip(CHANNELS, self.transfers, strict=True)
             }
         return document
-
-
-def shipped_profiles() -> list[str]:
-    """The names of the profiles shipped with portray."""
-    folder = resources.files("portray").joinpath("data/profiles")
-    return sorted(
-        entry.name.removesuffix(".json")
-        for entry in folder.iterdir()
-        if entry.name.endswith(".json")
-    )
-
-
-def load_profile(name_or_path: str | Path) -> DeviceProfile:
-    """A shipped profile by name (``srgb``, ``comtal-crt``, ``film-recorder``)
-    or a profile file by path."""
-    text_name = str(name_or_path)
-    if isinstance(name_or_path, str) and text_name in shipped_profiles():
-        resource = resources.files("portray").joinpath(f"data/profiles/{text_name}.json")
-        return parse_profile(resource.read_text(encoding="utf-8"), f"shipped profile {text_name}")
-    path = Path(name_or_path)
-    # os.path.exists, unlike Path.exists, answers False for a name the
-    # system cannot even look up (too long, not UTF-8).
-    if not os.path.exists(path):
-        raise ProfileError(
-            f"{text_name}: no such profile: neither a shipped one ("
-            + ", ".join(shipped_profiles())
-            + ") nor a file"
-        )
-    return read_profile(path)
-
-
-def read_profile(path: Path) -> DeviceProfile:
-    """Reads a profile file."""
-    from portray.inputs import read_input_text
-
-    try:
-        text = read_input_text(path, "the profile")
-    except PortrayError as error:
-        raise ProfileError(str(error)) from None
-    return parse_profile(text, str(path))
-
-
-def write_profile(path: Path, profile: DeviceProfile, group: AtomicGroup | None = None) -> None:
-    """Writes a profile file through :mod:`portray.atomic`, alone or as one
-    file of ``group``."""
-    from portray.atomic import write_text_atomically
-
-    write_text_atomically(path, json.dumps(profile.to_json(), indent=2) + "\n", group)
-
-
-def parse_profile(text: str, where: str) -> DeviceProfile:
-    """A profile from JSON text; ``where`` names it in error messages."""
-    try:
-        document = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise ProfileError(
-            f"{where}:{error.lineno}:{error.colno}: not valid JSON: {error.msg}"
-        ) from None
-    reader = _Reader(where)
-    return reader.profile(document)
-
-
-class _Reader:
-    """Checks a profile document field by field, naming the field at fault."""
-
-    KEYS: ClassVar[set[str]] = {
-        "format",
-        "version",
-        "name",
-        "description",
-        "source",
-        "placeholder",
-        "primaries",
-        "primary_spectra",
-        "white",
-        "black_level",
-        "bits",
-        "transfer",
-        "table",
-        "calibration",
-    }
-
-    def __init__(self, where: str) -> None:
-        self.where = where
-
-    def fail(self, key: str, problem: str) -> ProfileError:
-        return ProfileError(f"{self.where}: {key}: {problem}")
-
-    def profile(self, document: Any) -> DeviceProfile:
-        if not isinstance(document, dict):
-            raise ProfileError(f"{self.where}: expected a JSON object at the top")
-        unknown = sorted(set(document) - self.KEYS)
-        if unknown:
-            raise self.fail(
-                unknown[0], "unknown field (expected one of " + ", ".join(sorted(self.KEYS)) + ")"
-            )
-        if document.get("format") != FORMAT:
-            raise self.fail("format", f"expected {FORMAT!r}, not {document.get('format')!r}")
-        if document.get("version") != FORMAT_VERSION:
-            raise self.fail(
-                "version",
-                f"this portray reads version {FORMAT_VERSION}, not {document.get('version')!r}",
-            )
-        name = self.string(document, "name", required=True)
-        if "primaries" in document and "primary_spectra" in document:
-            raise self.fail("primary_spectra", "give primaries or primary_spectra, not both")
-        if "primaries" in document:
-            primaries = self.primaries(document["primaries"])
-            if "white" not in document:
-                raise self.fail("white", "required with primaries")
-            white = self.chromaticity(document["white"], "white")
-        elif "primary_spectra" in document:
-            primaries, spectral_white = self.spectra(document["primary_spectra"])
-            white = (
-                self.chromaticity(document["white"], "white")
-                if "white" in document
-                else spectral_white
-            )
-        else:
-            raise self.fail("primaries", "required (or primary_spectra)")
-        black_level = self.number(document, "black_level", 0.0)
-        if not 0.0 <= black_level < 1.0:
-            raise self.fail("black_level", f"expected a value in [0, 1), not {black_level}")
-        bits = document.get("bits", 8)
-        if not isinstance(bits, int) or isinstance(bits, bool) or bits not in (8, 10, 12, 16):
-            raise self.fail("bits", f"expected 8, 10, 12 or 16, not {bits!r}")
-        placeholder = document.get("placeholder", False)
-        if not isinstance(placeholder, bool):
-            raise self.fail("placeholder", f"expected true or false, not {placeholder!r}")
-        if "transfer" not in document:
-            raise self.fail("transfer", "required")
-        transfers = self.transfers(document["transfer"])
-        profile = DeviceProfile(
-            name=name,
-            primaries=primaries,
-            white=white,
-            transfers=transfers,
-            black_level=black_level,
-            bits=bits,
-            description=self.string(document, "description"),
-            source=self.string(document, "source"),
-            placeholder=placeholder,
-            **self.table(document.get("table")),
-            extra=self.calibration(document.get("calibration")),
-        )
-        try:
-            profile.rgb_to_xyz_matrix()
-        except np.linalg.LinAlgError:
-            raise self.fail("primaries", "the three primaries lie on one line") from None
-        return profile
-
-    def calibration(self, value: Any) -> dict[str, Any]:
-        if value is None:
-            return {}
-        if not isinstance(value, dict):
-            raise self.fail("calibration", "expected an object (the session's record)")
-        return {"calibration": value}
-
-    def table(self, value: Any) -> dict[str, Any]:
-        if value is None:
-            return {}
-        if not isinstance(value, dict) or set(value) != {"size", "xyz"}:
-            raise self.fail("table", "expected an object with size and xyz")
-        size = value["size"]
-        if isinstance(size, bool) or not isinstance(size, int) or not 2 <= size <= 65:
-            raise self.fail("table.size", f"expected a whole number from 2 to 65, not {size!r}")
-        try:
-            xyz = np.asarray(value["xyz"], dtype=float)
-        except (TypeError, ValueError):
-            raise self.fail("table.xyz", "expected a list of numbers") from None
-        if xyz.shape != (3 * size**3,) or not np.all(np.isfinite(xyz)) or np.any(xyz < 0):
-            raise self.fail("table.xyz", f"expected {3 * size**3} finite, non-negative numbers")
-        return {"table_size": size, "table_xyz": tuple(float(v) for v in xyz)}
-
-    def string(self, document: dict[str, Any], key: str, required: bool = False) -> str:
-        value = document.get(key, None if required else "")
-        if not isinstance(value, str) or (required and not value):
-            raise self.fail(
-                key,
-                f"expected a non-empty string, not {value!r}"
-                if required
-                else f"expected a string, not {value!r}",
-            )
-        return value
-
-    def number(self, document: dict[str, Any], key: str, default: float) -> float:
-        value = document.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
-            raise self.fail(key, f"expected a number, not {value!r}")
-        return float(value)
-
-    def chromaticity(self, value: Any, key: str) -> tuple[float, float]:
-        if (
-            not isinstance(value, list)
-            or len(value) != 2
-            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
-        ):
-            raise self.fail(key, f"expected [x, y], not {value!r}")
-        x, y = float(value[0]), float(value[1])
-        if not (0.0 <= x <= 1.0 and 0.0 < y <= 1.0 and x + y <= 1.0):
-            raise self.fail(key, f"[{x}, {y}] is not a chromaticity (x, y >= 0, y > 0, x + y <= 1)")
-        return x, y
-
-    def primaries(
-        self, value: Any
-    ) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
-        if not isinstance(value, dict) or set(value) != set(CHANNELS):
-            raise self.fail(
-                "primaries", f"expected an object with red, green and blue, not {value!r}"
-            )
-        red, green, blue = (self.chromaticity(value[c], f"primaries.{c}") for c in CHANNELS)
-        return red, green, blue
-
-    def spectra(
-        self, value: Any
-    ) -> tuple[
-        tuple[tuple[float, float], tuple[float, float], tuple[float, float]], tuple[float, float]
-    ]:
-        keys = {"wavelengths_nm", *CHANNELS}
-        if not isinstance(value, dict) or set(value) != keys:
-            raise self.fail(
-                "primary_spectra", "expected an object with wavelengths_nm, red, green, blue"
-            )
-        arrays = {}
-        for key in keys:
-            try:
-                arrays[key] = np.asarray(value[key], dtype=float)
-            except (TypeError, ValueError):
-                raise self.fail(f"primary_spectra.{key}", "expected a list of numbers") from None
-            if arrays[key].ndim != 1 or not np.all(np.isfinite(arrays[key])):
-                raise self.fail(f"primary_spectra.{key}", "expected a list of finite numbers")
-        wavelengths = arrays["wavelengths_nm"]
-        if len(wavelengths) < 2 or not np.all(np.diff(wavelengths) > 0):
-            raise self.fail("primary_spectra.wavelengths_nm", "expected increasing wavelengths")
-        for channel in CHANNELS:
-            if arrays[channel].shape != wavelengths.shape:
-                raise self.fail(f"primary_spectra.{channel}", "expected one value per wavelength")
-            if np.any(arrays[channel] < 0) or not np.any(arrays[channel] > 0):
-                raise self.fail(
-                    f"primary_spectra.{channel}", "expected non-negative values, not all zero"
-                )
-        from portray.display.colorimetry import chromaticity_of_spectrum
-
-        xyz = [chromaticity_of_spectrum(wavelengths, arrays[c]) for c in CHANNELS]
-        chromaticities = tuple(
-            self.chromaticity(list(xy), f"primary_spectra.{c}")
-            for (xy, _), c in zip(xyz, CHANNELS, strict=True)
-        )
-        white_xyz: np.ndarray = np.sum([total for _, total in xyz], axis=0)
-        white = (float(white_xyz[0] / white_xyz.sum()), float(white_xyz[1] / white_xyz.sum()))
-        return chromaticities, white  # type: ignore[return-value]
-
-    def transfers(self, value: Any) -> tuple[Transfer, Transfer, Transfer]:
-        if isinstance(value, dict) and set(value) == set(CHANNELS):
-            red, green, blue = (self.transfer(value[c], f"transfer.{c}") for c in CHANNELS)
-            return red, green, blue
-        one = self.transfer(value, "transfer")
-        return one, one, one
-
-    def transfer(self, value: Any, key: str) -> Transfer:
-        if not isinstance(value, dict) or "kind" not in value:
-            raise self.fail(
-                key, "expected an object with a kind (gamma, srgb or table), or one per channel"
-            )
-        kind = value["kind"]
-        allowed = {"gamma": {"kind", "gamma"}, "srgb": {"kind"}, "table": {"kind", "table"}}
-        if kind not in allowed:
-            raise self.fail(f"{key}.kind", f"expected gamma, srgb or table, not {kind!r}")
-        unknown = sorted(set(value) - allowed[kind])
-        if unknown:
-            raise self.fail(f"{key}.{unknown[0]}", f"unknown field for a {kind} transfer")
-        if kind == "gamma":
-            gamma = value.get("gamma")
-            if (
-                isinstance(gamma, bool)
-                or not isinstance(gamma, int | float)
-                or not 0.1 <= gamma <= 10
-            ):
-                raise self.fail(f"{key}.gamma", f"expected a number from 0.1 to 10, not {gamma!r}")
-            return Transfer("gamma", gamma=float(gamma))
-        if kind == "table":
-            table = value.get("table")
-            if not isinstance(table, list) or len(table) < 2:
-                raise self.fail(f"{key}.table", "expected a list of at least 2 numbers")
-            try:
-                values = np.asarray(table, dtype=float)
-            except (TypeError, ValueError):
-                raise self.fail(f"{key}.table", "expected a list of numbers") from None
-            if not np.all(np.isfinite(values)):
-                raise self.fail(f"{key}.table", "expected finite numbers")
-            if values[0] != 0.0 or values[-1] != 1.0:
-                raise self.fail(
-                    f"{key}.table", "expected relative light from 0 (code 0) to 1 (full code)"
-                )
-            if np.any(np.diff(values) <= 0):
-                raise self.fail(
-                    f"{key}.table", "expected strictly increasing values (a monotonic device)"
-                )
-            return Transfer("table", table=tuple(float(v) for v in values))
-        return Transfer("srgb")

@@ -7,9 +7,14 @@ started from the profile's approximate shaper-and-matrix answer."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from portray.display.gamut import DisplayOptions
+from portray.display.profile import Primaries, ShaperMatrixProfile
+from portray.display.transfer import Transfer, encode_channels, quantize
 
 ITERATIONS = 12
 STEP = 1e-3
@@ -107,3 +112,130 @@ def inverse(xyz: np.ndarray, values: np.ndarray, start: np.ndarray) -> np.ndarra
                 break
     result: np.ndarray = codes.reshape(shape)
     return result
+
+
+@dataclass(frozen=True)
+class TableProfile:
+    """A device described by a 3-D table of the XYZ it shows (white Y = 1)
+    at a grid of code values, with the shaper-and-matrix approximation
+    that gives it its name and description, primaries, white, curves and
+    black level (see :class:`portray.display.DeviceProfile`), and its
+    table's inversion the first guess.
+
+    Examples
+    --------
+    A table of sRGB's corners, which the table profile interpolates:
+
+    >>> import numpy as np
+    >>> from portray.display import TableProfile, load_profile
+    >>> srgb = load_profile("srgb")
+    >>> corners = np.stack(np.meshgrid(*[[0.0, 1.0]] * 3, indexing="ij"), -1).reshape(-1, 3)
+    >>> table = tuple(srgb.shown_xyz(corners).ravel())
+    >>> profile = TableProfile(srgb, table_size=2, table_xyz=table)
+    >>> profile.shown_xyz(np.array([0.5, 0.5, 0.5])).round(4).tolist()
+    [0.4752, 0.5, 0.5445]
+    """
+
+    shaper: ShaperMatrixProfile
+    # The table's side and the XYZ of every grid point, red slowest.
+    table_size: int
+    table_xyz: tuple[float, ...]
+
+    @property
+    def name(self) -> str:
+        return self.shaper.name
+
+    @property
+    def primaries(self) -> Primaries:
+        return self.shaper.primaries
+
+    @property
+    def white(self) -> tuple[float, float]:
+        return self.shaper.white
+
+    @property
+    def transfers(self) -> tuple[Transfer, Transfer, Transfer]:
+        return self.shaper.transfers
+
+    @property
+    def black_level(self) -> float:
+        return self.shaper.black_level
+
+    @property
+    def bits(self) -> int:
+        return self.shaper.bits
+
+    @property
+    def description(self) -> str:
+        return self.shaper.description
+
+    @property
+    def source(self) -> str:
+        return self.shaper.source
+
+    @property
+    def placeholder(self) -> bool:
+        return self.shaper.placeholder
+
+    @property
+    def extra(self) -> dict[str, Any]:
+        return self.shaper.extra
+
+    @property
+    def white_xyz(self) -> np.ndarray:
+        """The device white as XYZ with Y = 1."""
+        return self.shaper.white_xyz
+
+    def rgb_to_xyz_matrix(self) -> np.ndarray:
+        """The approximation's matrix from linear RGB to XYZ."""
+        return self.shaper.rgb_to_xyz_matrix()
+
+    def xyz_to_device_matrix(self, scene_white: np.ndarray) -> np.ndarray:
+        """The approximation's matrix from scene XYZ to linear RGB."""
+        return self.shaper.xyz_to_device_matrix(scene_white)
+
+    def values(self) -> np.ndarray:
+        """The table as ``(size, size, size, 3)`` XYZ."""
+        return table_values(self.table_size, self.table_xyz)
+
+    def device_codes(
+        self, xyz: np.ndarray, scene_white: np.ndarray, options: DisplayOptions, bits: int
+    ) -> np.ndarray:
+        """The codes whose table XYZ is the colour adapted to the device
+        white, with black-point compensation onto the table's own black.
+        The table is its own gamut (``options`` do not apply): colours it
+        cannot show end on its boundary; colours brighter than white are
+        scaled down to white's luminance first (their chromaticity kept)."""
+        from portray.display.colorimetry import bradford_adaptation
+
+        values = self.values()
+        black = values[0, 0, 0]
+        adapted = np.asarray(xyz, dtype=float) @ bradford_adaptation(scene_white, self.white_xyz).T
+        luminance = adapted[..., 1:2]
+        adapted = np.where(luminance > 1.0, adapted / np.maximum(luminance, 1e-12), adapted)
+        wanted = black + (1.0 - black[1]) * np.maximum(adapted, 0.0)
+        start = encode_channels(
+            np.clip(adapted @ np.linalg.inv(self.rgb_to_xyz_matrix()).T, 0.0, 1.0),
+            self.transfers,
+        )
+        return quantize(inverse(wanted, values, start), bits)
+
+    def shown_xyz(self, codes: np.ndarray) -> np.ndarray:
+        """Trilinear in the table."""
+        return forward(codes, self.values())
+
+    def decoded_xyz(self, codes: np.ndarray) -> np.ndarray:
+        """The shown XYZ with the table's black taken off and its white
+        scaled back to Y = 1."""
+        xyz = self.shown_xyz(codes)
+        black = self.shown_xyz(np.zeros((1, 3)))[0]
+        result: np.ndarray = (xyz - black) / (1.0 - black[1])
+        return result
+
+    def describe(self) -> str:
+        """A one-line identification for image metadata."""
+        return self.shaper.describe()
+
+    def to_json(self) -> dict[str, Any]:
+        """The approximation's document with the table in it."""
+        return self.shaper.to_json(table={"size": self.table_size, "xyz": list(self.table_xyz)})

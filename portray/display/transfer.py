@@ -7,12 +7,34 @@ light is the linear value wanted.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
-from portray.display.profile import DeviceProfile, Transfer
+
+@dataclass(frozen=True)
+class Transfer:
+    """How a channel's code value ``v`` in [0, 1] becomes light.
+
+    ``kind`` is ``"gamma"`` (``v ** gamma``), ``"srgb"`` (IEC 61966-2-1) or
+    ``"table"`` (``table[i]`` is the light at ``v = i / (len - 1)``, linear
+    in between). The light is relative: 0 at code 0, 1 at full code; the
+    profile's black level is added on top of it by the device.
+    """
+
+    kind: str
+    gamma: float = 1.0
+    table: tuple[float, ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        if self.kind == "gamma":
+            return {"kind": "gamma", "gamma": self.gamma}
+        if self.kind == "table":
+            return {"kind": "table", "table": list(self.table)}
+        return {"kind": self.kind}
 
 
 def quantize(codes: np.ndarray, bits: int) -> np.ndarray:
@@ -20,6 +42,20 @@ def quantize(codes: np.ndarray, bits: int) -> np.ndarray:
     top = (1 << bits) - 1
     dtype = np.uint8 if bits <= 8 else np.uint16
     result: np.ndarray = np.round(np.clip(codes, 0.0, 1.0) * top).astype(dtype)
+    return result
+
+
+def dequantize(codes: np.ndarray, bits: int) -> np.ndarray:
+    """Integer code values of ``bits`` bits as fractions of full code, in
+    [0, 1] (what :func:`quantize` rounded).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> dequantize(np.array([0, 51, 255], np.uint8), 8).tolist()
+    [0.0, 0.2, 1.0]
+    """
+    result: np.ndarray = np.asarray(codes, dtype=float) / ((1 << bits) - 1)
     return result
 
 
@@ -56,19 +92,26 @@ def _encode(light: np.ndarray, transfer: Transfer) -> Any:
     return np.interp(light, np.asarray(transfer.table), grid)
 
 
-def encode_channels(light: np.ndarray, profile: DeviceProfile) -> np.ndarray:
-    """Each channel of ``(..., 3)`` light through its own inverse curve."""
-    out = np.empty(np.shape(light), dtype=float)
-    for channel, transfer in enumerate(profile.transfers):
-        out[..., channel] = encode(light[..., channel], transfer)
-    return out
+def encode_channels(light: np.ndarray, transfers: Sequence[Transfer]) -> np.ndarray:
+    """Each channel of ``(..., 3)`` light through its own inverse curve
+    (``transfers``: red, green, blue)."""
+    return _each_channel(encode, light, transfers)
 
 
-def decode_channels(codes: np.ndarray, profile: DeviceProfile) -> np.ndarray:
-    """Each channel of ``(..., 3)`` code values through its own curve."""
-    out = np.empty(np.shape(codes), dtype=float)
-    for channel, transfer in enumerate(profile.transfers):
-        out[..., channel] = decode(codes[..., channel], transfer)
+def decode_channels(codes: np.ndarray, transfers: Sequence[Transfer]) -> np.ndarray:
+    """Each channel of ``(..., 3)`` code values through its own curve
+    (``transfers``: red, green, blue)."""
+    return _each_channel(decode, codes, transfers)
+
+
+def _each_channel(
+    curve: Callable[[np.ndarray, Transfer], np.ndarray],
+    values: np.ndarray,
+    transfers: Sequence[Transfer],
+) -> np.ndarray:
+    out = np.empty(np.shape(values), dtype=float)
+    for channel, transfer in enumerate(transfers):
+        out[..., channel] = curve(values[..., channel], transfer)
     return out
 
 

@@ -11,8 +11,7 @@ from hypothesis import strategies as st
 
 from portray.display import DisplayOptions, load_profile, quantize, xyz_to_device_codes
 from portray.display.pipeline import xyz_to_device_linear
-from portray.display.profile import Transfer
-from portray.display.transfer import code_thresholds, encode, encode_channels
+from portray.display.transfer import Transfer, code_thresholds, encode, encode_channels
 
 PROFILES = ["srgb", "comtal-crt", "film-recorder"]
 OPTIONS = [
@@ -27,7 +26,7 @@ def numpy_codes(
 ) -> np.ndarray:
     profile = load_profile(name)
     linear = xyz_to_device_linear(xyz, profile, white, options)
-    return quantize(encode_channels(linear, profile), bits)
+    return quantize(encode_channels(linear, profile.transfers), bits)
 
 
 @settings(max_examples=30, deadline=None)

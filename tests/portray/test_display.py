@@ -28,8 +28,7 @@ from portray.display.colorimetry import (
     bradford_adaptation,
 )
 from portray.display.gamut import desaturate_highlights, desaturate_into_triangle, map_gamut
-from portray.display.profile import Transfer
-from portray.display.transfer import decode, encode
+from portray.display.transfer import Transfer, decode, encode
 from portray.pictures import Picture
 
 PROFILES = ["srgb", "comtal-crt", "film-recorder"]

@@ -11,14 +11,21 @@ import colour
 import numpy as np
 import pytest
 
-from portray.display import ProfileError, load_profile, parse_profile, read_profile, write_profile
+from portray.display import (
+    ProfileError,
+    TableProfile,
+    load_profile,
+    parse_profile,
+    read_profile,
+    write_profile,
+)
 from portray.display.table import forward
 from portray.pictures import Picture
 
 
 def film_table(size: int) -> tuple[float, ...]:
     """The simulated recorder's projected slide on a code grid, white Y = 1."""
-    from recorder.sim.camera import flat_patch_densities
+    from recorder.sim.physics import flat_patch_densities
     from recorder.sim.roll import projected_slide
 
     grid = np.linspace(0, 255, size)
@@ -34,10 +41,8 @@ def film_profile():  # type: ignore[no-untyped-def]
     base = load_profile("film-recorder")
     table = film_table(9)
     white = np.array(table[-3:])
-    return replace(
-        base,
-        name="film-table",
-        white=(white[0] / white.sum(), white[1] / white.sum()),
+    return TableProfile(
+        replace(base, name="film-table", white=(white[0] / white.sum(), white[1] / white.sum())),
         table_size=9,
         table_xyz=table,
     )
