@@ -29,12 +29,13 @@ from portray.display import (
     EQUAL_ENERGY_WHITE,
     DeviceProfile,
     DisplayOptions,
-    device_codes_to_linear,
+    ShaperMatrixProfile,
     quantize,
     xyz_to_device_codes,
     xyz_to_device_linear,
 )
 from portray.display.colorimetry import bradford_adaptation
+from portray.display.transfer import dequantize
 from portray.errors import PortrayError
 from portray.imageio import XYZ_CHROMATICITIES, read_image_and_format, write_image, write_xyz_exr
 from portray.libimg import (
@@ -72,17 +73,7 @@ class Picture:
         if self.xyz is not None:
             return self.xyz, self.white
         assert self.codes is not None and self.profile is not None
-        if self.profile.table_size:
-            from portray.display import device_codes_to_xyz
-
-            # The inverse of encoding's black-point compensation.
-            xyz = device_codes_to_xyz(self.codes, self.profile, self.bits, scene_white=None)
-            black = device_codes_to_xyz(
-                np.zeros((1, 3)), self.profile, self.bits, scene_white=None
-            )[0]
-            return (xyz - black) / (1.0 - black[1]), self.profile.white_xyz
-        linear = device_codes_to_linear(self.codes, self.profile, self.bits)
-        return linear @ self.profile.rgb_to_xyz_matrix().T, self.profile.white_xyz
+        return self.profile.decoded_xyz(dequantize(self.codes, self.bits)), self.profile.white_xyz
 
 
 def is_libimg_name(path: Path) -> bool:
@@ -126,7 +117,7 @@ def read_picture(path: Path, source_display: DeviceProfile) -> Picture:
     return Picture(codes=codes, bits=bits, profile=source_display, attributes=attributes)
 
 
-def _linear_profile(chromaticities: tuple[float, ...], where: str) -> DeviceProfile:
+def _linear_profile(chromaticities: tuple[float, ...], where: str) -> ShaperMatrixProfile:
     from portray.display import Transfer
 
     values = [float(v) for v in chromaticities]
@@ -134,7 +125,7 @@ def _linear_profile(chromaticities: tuple[float, ...], where: str) -> DeviceProf
         raise PortrayError(f"{where}: a chromaticities attribute has 8 numbers, not {len(values)}")
     transfer = Transfer("gamma", gamma=1.0)
     try:
-        profile = DeviceProfile(
+        profile = ShaperMatrixProfile(
             name="linear",
             primaries=((values[0], values[1]), (values[2], values[3]), (values[4], values[5])),
             white=(values[6], values[7]),
