@@ -26,15 +26,13 @@ from portray.errors import CsdError, PortrayError, SceneError, SettingsError
 
 if TYPE_CHECKING:
     from portray.rendering import RenderResult, render, render_text
-    from portray.scene import Scene, load, loads, read_csd
+    from portray.scene import Scene, load, loads
     from portray.settings import RenderSettings
 
 _LAZY = {
     "Scene": "portray.scene",
     "load": "portray.scene",
     "loads": "portray.scene",
-    # Temporary alias (issue 19): removed when the callers are updated.
-    "read_csd": "portray.scene",
     "RenderResult": "portray.rendering",
     "RenderSettings": "portray.settings",
     "render": "portray.rendering",
@@ -69,7 +67,6 @@ __all__ = [
     "compiled_scene",
     "load",
     "loads",
-    "read_csd",
     "render",
     "render_text",
 ]

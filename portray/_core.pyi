@@ -57,9 +57,6 @@ def compile_file(path: str, display: str) -> CompiledScene: ...
 def compile_text(text: str, display: str, directory: str) -> CompiledScene: ...
 def read_csd_text(text: str, display: str, directory: str | None = None) -> CompiledScene: ...
 
-# Temporary alias (issue 19): removed when the callers are updated.
-read_csd = read_csd_text
-
 MAX_BANDS: int
 MIRROR_ROUGHNESS: float
 SHORTCUTS: list[str]

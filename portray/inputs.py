@@ -30,7 +30,7 @@ def checked_name(path: str | os.PathLike[str], what: str) -> Path:
     >>> checked_name("", "a picture")
     Traceback (most recent call last):
     ...
-    portray.errors.PortrayError: '': expected the name of a picture
+    devices.errors.PortrayError: '': expected the name of a picture
     """
     text = os.fspath(path)
     if text == "" or Path(text).name in ("", ".", ".."):

@@ -86,10 +86,6 @@ def render(
     return render_compiled(compiled_scene(path), settings, progress)
 
 
-# Temporary alias (issue 19): removed when the callers are updated.
-load_compiled = compiled_scene
-
-
 def render_text(
     text: str, settings: RenderSettings | None = None, **kwargs: object
 ) -> RenderResult:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from portray.scene.loader import load, loads, read_csd
+    from portray.scene.loader import load, loads
     from portray.scene.model import (
         Ambient,
         Camera,
@@ -32,15 +32,13 @@ __all__ = [
     "Transparency",
     "load",
     "loads",
-    # Temporary alias (issue 19): removed when the callers are updated.
-    "read_csd",
 ]
 
 
 def __getattr__(name: str) -> object:
     # Imported on use: rendering a compiled scene needs neither, and the
     # model's classes take 8 ms to define, on every command's start.
-    if name in ("load", "loads", "read_csd"):
+    if name in ("load", "loads"):
         from portray.scene import loader
 
         return getattr(loader, name)

@@ -107,10 +107,6 @@ def loads(text: str, *, name: str = "<string>", directory: str | os.PathLike[str
     return Scene.from_dict(compiled.to_dict())
 
 
-# Temporary alias (issue 19): removed when the callers are updated.
-read_csd = load
-
-
 def _read_text(path: Path, what: str) -> str:
     try:
         data = path.read_bytes()

@@ -20,9 +20,9 @@ SCENES = Path(__file__).resolve().parents[2] / "scenes"
 def test_compile_read_compile_is_identical(tmp_path: Path, name: str) -> None:
     csd = compile_scene(SCENES / f"{name}.scn", tmp_path / f"{name}.csd").csd
     text = csd.read_text()
-    again = _core.read_csd(text, str(csd), str(tmp_path)).to_csd(str(tmp_path))
+    again = _core.read_csd_text(text, str(csd), str(tmp_path)).to_csd(str(tmp_path))
     assert again == text
-    assert portray.read_csd(csd) == portray.load(SCENES / f"{name}.scn")
+    assert portray.load(csd) == portray.load(SCENES / f"{name}.scn")
 
 
 def test_glass8_csd_lines(tmp_path: Path) -> None:
@@ -43,7 +43,7 @@ def test_glass8_csd_lines(tmp_path: Path) -> None:
         "block",
         "block",
     ]
-    scene = portray.read_csd(csd)
+    scene = portray.load(csd)
     assert structure(scene.objects[0]) == "((cone + cylinder) + (cylinder + (cone - cone)))"
     assert all(line.isascii() for line in lines)
 
@@ -95,7 +95,7 @@ def test_damage_is_reported_with_its_line(
     path = tmp_path / "damaged.csd"
     path.write_text(text)
     with pytest.raises(portray.CsdError) as caught:
-        portray.read_csd(path)
+        portray.load(path)
     error = caught.value
     assert re.search(words, error.problem), error.problem
     assert str(error).startswith(f"{path}:{error.line}: ")
@@ -112,12 +112,12 @@ def test_a_larger_box_is_allowed(tmp_path: Path) -> None:
     text = text.replace("O -2000 -40 -2000 2000 0 2000", "O -3000 -40 -2000 2000 0 2000")
     path = tmp_path / "edited.csd"
     path.write_text(text)
-    assert portray.read_csd(path).objects[2].bounds[0] == -3000
+    assert portray.load(path).objects[2].bounds[0] == -3000
 
 
 def test_missing_and_non_ascii_files(tmp_path: Path) -> None:
     with pytest.raises(portray.PortrayError, match="no such file"):
-        portray.read_csd(tmp_path / "none.csd")
+        portray.load(tmp_path / "none.csd")
     (tmp_path / "bin.csd").write_bytes(b"V portray-csd 1\n\xff\n")
     with pytest.raises(portray.CsdError, match=":2: the compiled scene description is not UTF-8"):
-        portray.read_csd(tmp_path / "bin.csd")
+        portray.load(tmp_path / "bin.csd")

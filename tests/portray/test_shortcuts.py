@@ -13,7 +13,8 @@ import pytest
 
 from portray import _core
 from portray.plan import plan_for
-from portray.rendering import RenderSettings, load_compiled, render_compiled
+from portray.compiler import compiled_scene
+from portray.rendering import RenderSettings, render_compiled
 
 if TYPE_CHECKING:
     from conftest import Cli
@@ -77,7 +78,7 @@ def test_an_exact_shortcut_changes_nothing(exercise: _core.CompiledScene, shortc
 
 def test_a_scene_of_few_objects_is_searched_object_by_object() -> None:
     # Spotlit's four objects: no hierarchy to walk, with or without the shortcut.
-    spotlit = load_compiled(SCENES / "spotlit.scn")
+    spotlit = compiled_scene(SCENES / "spotlit.scn")
     assert spotlit.object_count == _core.SCAN_MOST_OBJECTS
     taken = render(spotlit)
     assert taken.counters["boxes_tested"] == 0 < taken.counters["objects_tested"]
@@ -234,7 +235,7 @@ def test_each_shortcut_does_less_work(exercise: _core.CompiledScene) -> None:
     assert everywhere["refined_pixels"] == 64 * 64 > taken["refined_pixels"]
     assert taken["convex_skipped"] > 0
     assert render(exercise, "convex-exit").counters["convex_skipped"] == 0
-    glass = load_compiled(SCENES / "glass8.scn")
+    glass = compiled_scene(SCENES / "glass8.scn")
     culled = render(glass).counters
     assert culled["depth_culled"] > 0
     full = render(glass, "adaptive-depth").counters

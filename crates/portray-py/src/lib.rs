@@ -154,8 +154,6 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(compile_file, module)?)?;
     module.add_function(wrap_pyfunction!(compile_text, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd_text, module)?)?;
-    // Temporary alias (issue 19): removed when the callers are updated.
-    module.add("read_csd", module.getattr("read_csd_text")?)?;
     module.add_function(wrap_pyfunction!(rendering::check_settings, module)?)?;
     module.add_function(wrap_pyfunction!(rendering::render, module)?)?;
     module.add_function(wrap_pyfunction!(images::device_codes, module)?)?;
