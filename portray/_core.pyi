@@ -24,7 +24,6 @@ __all__ = [
     "device_codes",
     "error_diffusion",
     "nearest_entries",
-    "read_csd",
     "read_csd_text",
     "render",
     "rle_decode",

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from portray import _core
-from portray.plan import plan_for
 from portray.compiler import compiled_scene
+from portray.plan import plan_for
 from portray.rendering import RenderSettings, render_compiled
 
 if TYPE_CHECKING:
