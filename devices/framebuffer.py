@@ -7,14 +7,16 @@ import logging
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
-
-import numpy as np
+from typing import TYPE_CHECKING, Protocol
 
 from devices.errors import LoadFailed
 from devices.transport import Transport
 
-GREY_RAMP = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 3, axis=1)
+if TYPE_CHECKING:
+    import numpy as np
+
+# numpy is imported where it is used: the command line reads FRAMEBUFFERS
+# and CHANNELS from here, and its parser must not load numpy.
 
 FRAMEBUFFERS = ("comtal", "fb8")
 """The frame buffers portray drives, by the name the command line takes."""
@@ -102,6 +104,8 @@ class FrameBuffer(ABC):
         matching filter."""
         if channel not in (0, 1, 2):
             raise ValueError(f"channel {channel}: expected 0, 1 or 2")
+        import numpy as np
+
         self.show_grey(np.ascontiguousarray(rgb[..., channel]), lut)
 
 
@@ -121,6 +125,8 @@ class FrameBufferDriver(FrameBuffer):
 def checked_bytes(pixels: np.ndarray, shape: tuple[int, ...] | None = None) -> np.ndarray:
     """``pixels`` as uint8, refusing values outside 0-255 rather than
     wrapping them (300 must not become 44)."""
+    import numpy as np
+
     array = np.asarray(pixels)
     if shape is not None and array.shape != shape:
         raise ValueError(f"expected pixels of shape {shape}, not {array.shape}")
@@ -144,12 +150,21 @@ class VideoSource(Protocol):
         ...
 
 
+def grey_ramp() -> np.ndarray:
+    """The identity grey table: entry ``i`` is ``(i, i, i)`` (256 x 3 uint8)."""
+    import numpy as np
+
+    ramp: np.ndarray = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 3, axis=1)
+    return ramp
+
+
 def grey_lut(lut: np.ndarray | None) -> np.ndarray:
     """A 256-entry grey table (256 x 3 uint8) from ``None``, 256 values, or
     256 x 3 values."""
+    import numpy as np
+
     if lut is None:
-        ramp: np.ndarray = GREY_RAMP.copy()
-        return ramp
+        return grey_ramp()
     table = np.asarray(lut)
     if table.shape == (256,):
         table = np.repeat(table[:, None], 3, axis=1)

@@ -21,7 +21,7 @@ import numpy as np
 
 from devices.fb8 import protocol
 from devices.fb8.protocol import ACK, NAK, SOH, Opcode, Refusal
-from devices.framebuffer import GREY_RAMP
+from devices.framebuffer import grey_ramp
 from devices.packbits import decode_rows
 from devices.sim.faults import Faults
 from devices.sim.pty import PtyLink
@@ -82,7 +82,7 @@ class Fb8Simulator:
 
     def _power_on(self) -> None:
         self.memory = np.zeros((protocol.HEIGHT, protocol.WIDTH), dtype=np.uint8)
-        self.lut = GREY_RAMP.copy()
+        self.lut = grey_ramp()
         self.mask = 0xFF
         self.x = self.y = 0
         self.lost = True  # a device just switched on has no picture
