@@ -1,7 +1,11 @@
 """Type stub of the Rust extension module ``portray._core``."""
 
-from collections.abc import Callable, Sequence
-from typing import Any, Protocol, final
+from collections.abc import Callable
+from typing import Any, final
+
+# A name for the checker only: the extension reads these settings' attributes
+# and imports nothing of the package.
+from portray.settings import RenderSettings
 
 __all__ = [
     "BEAM_BUFFER_MOST_BEAMS",
@@ -68,38 +72,7 @@ MAX_DEPTH: int
 MAX_AA_DEPTH: int
 MAX_THREADS: int
 
-class _BandLayout(Protocol):
-    @property
-    def count(self) -> int: ...
-
-class _RenderSettings(Protocol):
-    """What the core reads of ``portray.settings.RenderSettings`` (named
-    here by its attributes: the stub imports nothing of the package)."""
-
-    @property
-    def width(self) -> int: ...
-    @property
-    def height(self) -> int: ...
-    @property
-    def bands(self) -> _BandLayout: ...
-    @property
-    def aa_threshold(self) -> float | None: ...
-    @property
-    def aa_depth(self) -> int: ...
-    @property
-    def max_depth(self) -> int: ...
-    @property
-    def depth_threshold(self) -> float: ...
-    @property
-    def threads(self) -> int: ...
-    @property
-    def tile_size(self) -> int: ...
-    @property
-    def region(self) -> tuple[int, int, int, int] | None: ...
-    @property
-    def without(self) -> Sequence[str]: ...
-
-def check_settings(settings: _RenderSettings) -> None: ...
+def check_settings(settings: RenderSettings) -> None: ...
 def render(
     scene: CompiledScene,
     *,
@@ -108,7 +81,7 @@ def render(
     lights: list[list[float]],
     ambient: list[float],
     background: list[float],
-    settings: _RenderSettings,
+    settings: RenderSettings,
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[bytearray, dict[str, int]]: ...
 def device_codes(

@@ -4,6 +4,37 @@ expected) and the option groups (display, rig, quiet, scene, size, cluster).
 
 The subcommands themselves are added by ``add_commands`` functions in the
 packages that run them (see :mod:`portray.cli`).
+
+Examples
+--------
+>>> positive_int("4"), non_negative_int("0"), table_entries("16"), baud_rate("38400")
+(4, 0, 16, 38400)
+>>> image_size("640X480"), non_negative_float("0.04"), integer("-3")
+((640, 480), 0.04, -3)
+>>> positive_int("0")
+Traceback (most recent call last):
+argparse.ArgumentTypeError: expected a whole number of at least 1, not '0'
+>>> non_negative_int("-1")
+Traceback (most recent call last):
+argparse.ArgumentTypeError: expected a whole number of at least 0, not '-1'
+>>> integer("2.5")
+Traceback (most recent call last):
+argparse.ArgumentTypeError: expected a whole number, not '2.5'
+>>> non_negative_float("inf")
+Traceback (most recent call last):
+argparse.ArgumentTypeError: expected a finite number of at least 0, not 'inf'
+>>> image_size("0x10")
+Traceback (most recent call last):
+argparse.ArgumentTypeError: each side must be 1 to 65536 pixels, not '0x10'
+>>> aa_depth("0")  # doctest: +ELLIPSIS
+Traceback (most recent call last):
+argparse.ArgumentTypeError: expected 1 to ... levels, not '0'
+>>> table_entries("257")
+Traceback (most recent call last):
+argparse.ArgumentTypeError: a colour table has 1 to 256 entries, not '257'
+>>> baud_rate("0")
+Traceback (most recent call last):
+argparse.ArgumentTypeError: a line rate is 1 to 4000000 baud, not '0'
 """
 
 from __future__ import annotations
@@ -27,16 +58,7 @@ MOST_PIXELS = 65536
 
 
 def integer(text: str) -> int:
-    """An ``argparse`` type: a whole number.
-
-    Examples
-    --------
-    >>> integer("-3")
-    -3
-    >>> integer("2.5")
-    Traceback (most recent call last):
-    argparse.ArgumentTypeError: expected a whole number, not '2.5'
-    """
+    """An ``argparse`` type: a whole number."""
     try:
         return int(text)
     except ValueError:
@@ -44,50 +66,43 @@ def integer(text: str) -> int:
 
 
 def positive_int(text: str) -> int:
-    """An ``argparse`` type: a whole number of at least 1.
-
-    Examples
-    --------
-    >>> positive_int("4")
-    4
-    >>> positive_int("0")
-    Traceback (most recent call last):
-    argparse.ArgumentTypeError: expected a whole number of at least 1, not '0'
-    """
-    value = integer(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, not {text!r}")
-    return value
+    """An ``argparse`` type: a whole number of at least 1."""
+    return _within(text, 1, None, "expected a whole number of at least 1")
 
 
 def non_negative_int(text: str) -> int:
-    """An ``argparse`` type: a whole number of at least 0.
+    """An ``argparse`` type: a whole number of at least 0."""
+    return _within(text, 0, None, "expected a whole number of at least 0")
 
-    Examples
-    --------
-    >>> non_negative_int("0")
-    0
-    >>> non_negative_int("-1")
-    Traceback (most recent call last):
-    argparse.ArgumentTypeError: expected a whole number of at least 0, not '-1'
-    """
+
+def aa_depth(text: str) -> int:
+    """An ``argparse`` type: levels of recursive anti-aliasing refinement,
+    1 to :data:`portray.settings.MAX_AA_DEPTH`."""
+    # The core's limit, read on use: --help loads no extension module.
+    from portray._core import MAX_AA_DEPTH
+
+    return _within(text, 1, MAX_AA_DEPTH, f"expected 1 to {MAX_AA_DEPTH} levels")
+
+
+def table_entries(text: str) -> int:
+    """An ``argparse`` type: the entries of a colour lookup table, 1 to 256."""
+    return _within(text, 1, 256, "a colour table has 1 to 256 entries")
+
+
+def baud_rate(text: str) -> int:
+    """An ``argparse`` type: a serial line rate from 1 to :data:`MOST_BAUD`."""
+    return _within(text, 1, MOST_BAUD, f"a line rate is 1 to {MOST_BAUD} baud")
+
+
+def _within(text: str, least: int, most: int | None, refusal: str) -> int:
     value = integer(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number of at least 0, not {text!r}")
+    if value < least or (most is not None and value > most):
+        raise argparse.ArgumentTypeError(f"{refusal}, not {text!r}")
     return value
 
 
 def non_negative_float(text: str) -> float:
-    """An ``argparse`` type: a finite number of at least 0.
-
-    Examples
-    --------
-    >>> non_negative_float("0.04")
-    0.04
-    >>> non_negative_float("inf")
-    Traceback (most recent call last):
-    argparse.ArgumentTypeError: expected a finite number of at least 0, not 'inf'
-    """
+    """An ``argparse`` type: a finite number of at least 0."""
     try:
         value = float(text)
     except ValueError:
@@ -100,16 +115,7 @@ def non_negative_float(text: str) -> float:
 
 def image_size(text: str) -> tuple[int, int]:
     """An ``argparse`` type: an image size, ``WIDTHxHEIGHT``, each side 1 to
-    :data:`MOST_PIXELS`.
-
-    Examples
-    --------
-    >>> image_size("640X480")
-    (640, 480)
-    >>> image_size("0x10")
-    Traceback (most recent call last):
-    argparse.ArgumentTypeError: each side must be 1 to 65536 pixels, not '0x10'
-    """
+    :data:`MOST_PIXELS`."""
     parts = text.lower().split("x")
     if len(parts) != 2 or not all(part.isdigit() for part in parts):
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 512x512, not {text!r}")
@@ -119,61 +125,6 @@ def image_size(text: str) -> tuple[int, int]:
             f"each side must be 1 to {MOST_PIXELS} pixels, not {text!r}"
         )
     return width, height
-
-
-def aa_depth(text: str) -> int:
-    """An ``argparse`` type: levels of recursive anti-aliasing refinement,
-    1 to :data:`portray.rendering.MAX_AA_DEPTH`.
-
-    Examples
-    --------
-    >>> aa_depth("2")
-    2
-    >>> aa_depth("0")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    argparse.ArgumentTypeError: expected 1 to ... levels, not '0'
-    """
-    # Imported on use: the rendering module needs numpy, and --help does not.
-    from portray.rendering import MAX_AA_DEPTH
-
-    value = integer(text)
-    if not 1 <= value <= MAX_AA_DEPTH:
-        raise argparse.ArgumentTypeError(f"expected 1 to {MAX_AA_DEPTH} levels, not {text!r}")
-    return value
-
-
-def table_entries(text: str) -> int:
-    """An ``argparse`` type: the entries of a colour lookup table, 1 to 256.
-
-    Examples
-    --------
-    >>> table_entries("16")
-    16
-    >>> table_entries("257")
-    Traceback (most recent call last):
-    argparse.ArgumentTypeError: a colour table has 1 to 256 entries, not '257'
-    """
-    value = integer(text)
-    if not 1 <= value <= 256:
-        raise argparse.ArgumentTypeError(f"a colour table has 1 to 256 entries, not {text!r}")
-    return value
-
-
-def baud_rate(text: str) -> int:
-    """An ``argparse`` type: a serial line rate from 1 to :data:`MOST_BAUD`.
-
-    Examples
-    --------
-    >>> baud_rate("38400")
-    38400
-    >>> baud_rate("0")
-    Traceback (most recent call last):
-    argparse.ArgumentTypeError: a line rate is 1 to 4000000 baud, not '0'
-    """
-    value = integer(text)
-    if not 1 <= value <= MOST_BAUD:
-        raise argparse.ArgumentTypeError(f"a line rate is 1 to {MOST_BAUD} baud, not {text!r}")
-    return value
 
 
 def add_display_options(parser: argparse.ArgumentParser, *, source: bool) -> None:

@@ -60,6 +60,10 @@ def python_edges(root: Path = ROOT) -> list[Edge]:
     modules = python_modules(root)
     edges = []
     for name, path in modules.items():
+        if path.suffix == ".pyi":
+            # A stub names types for the checker; the compiled module it
+            # describes runs no Python import.
+            continue
         text = path.read_text(encoding="utf-8")
         tree = ast.parse(text, str(path))
         is_package = path.name == "__init__.py"
