@@ -41,14 +41,11 @@ from __future__ import annotations
 
 import argparse
 
+from devices.framebuffer import FRAMEBUFFERS
+
 MOST_BAUD = 4_000_000
 """The fastest line rate portray asks a serial port for (beyond what UARTs
 and USB-serial adaptors offer)."""
-
-# Not devices.framebuffer.FRAMEBUFFERS: that module imports numpy, which
-# would cost ``portray --help`` some 90 ms.
-FRAMEBUFFERS = ("comtal", "fb8")
-"""The frame buffers portray drives, by the name the command line takes."""
 
 RECORDERS = ("matrix3000",)
 """The film recorders portray drives, by the name the command line takes."""
