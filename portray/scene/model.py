@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+from portray import _core
+
 Vector = tuple[float, float, float]
 Bounds = tuple[float, float, float, float, float, float]
 """``(min_x, min_y, min_z, max_x, max_y, max_z)``."""
@@ -112,7 +114,7 @@ class Material:
     @property
     def is_mirror(self) -> bool:
         """Smoothest surfaces also get a traced mirror reflection."""
-        return self.roughness <= 0.05
+        return self.roughness <= _core.MIRROR_ROUGHNESS
 
 
 @dataclass(frozen=True)
