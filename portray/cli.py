@@ -52,9 +52,9 @@ EXIT_INTERRUPTED = 130
 COMMANDS_GROUP = "portray.commands"
 """The entry-point group of the subcommands that other packages add."""
 
-COMMANDS_ORDER = ("display", "shoot", "calibrate")
+COMMANDS_ORDER = ("display", "sim", "shoot", "calibrate")
 """The order of the entry points in ``portray --help``, after this module's
-commands (display also adds sim); any other entry point follows, by name."""
+commands; any other entry point follows, by name."""
 
 _REINSTALL = (
     "reinstall portray (pip install --force-reinstall portray, or maturin develop in a checkout)"

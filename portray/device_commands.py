@@ -1,5 +1,4 @@
-"""``portray display`` and ``portray sim serve``: pictures onto frame
-buffers, real or simulated, and simulators for other programs to talk to."""
+"""``portray display``: pictures onto frame buffers, real or simulated."""
 
 from __future__ import annotations
 
@@ -17,7 +16,7 @@ if TYPE_CHECKING:
 
 
 def add_commands(commands: Any) -> None:
-    """Adds ``display`` and ``sim`` to the ``portray`` command line (the
+    """Adds ``display`` to the ``portray`` command line (the
     ``portray.commands`` entry point ``display``; see :mod:`portray.cli`)."""
     display = commands.add_parser(
         "display",
@@ -55,52 +54,6 @@ def add_commands(commands: Any) -> None:
     add_quiet_option(display)
     display.set_defaults(handler=run_display)
 
-    sim = commands.add_parser("sim", help="simulated devices", description="Simulated devices.")
-    actions = sim.add_subparsers(dest="action", metavar="ACTION", required=True)
-    serve = actions.add_parser(
-        "serve",
-        help="run a simulated device for other programs to talk to",
-        description=(
-            "Run a simulated device behind a pseudo-terminal until stopped (Ctrl-C): fb8, the "
-            "8-bit frame buffer; comtal, the Comtal's USB bulk channel as a byte stream; "
-            "matrix3000, the film recorder. Each device's port is printed as 'NAME simulator "
-            "on PORT', and any serial program can open it, e.g. python -m serial.tools.miniterm "
-            "PORT, then type ID (fb8) or V (matrix3000) and Enter. See docs/protocols/."
-        ),
-    )
-    serve.add_argument("device", choices=("fb8", "comtal", "matrix3000"))
-    serve.add_argument(
-        "--baud",
-        type=baud_rate,
-        default=None,
-        help="fb8: pace input and replies at this line rate, with real settle times "
-        "(default: at once)",
-    )
-    serve.add_argument(
-        "--framebuffer",
-        choices=("fb8", "comtal"),
-        help="matrix3000: also serve this frame buffer, whose video the recorder's CRT shows "
-        "(default: no video signal)",
-    )
-    serve.add_argument(
-        "--roll", metavar="DIR", help="matrix3000: keep the film in DIR (default: in memory)"
-    )
-    serve.add_argument(
-        "--speed",
-        type=float,
-        default=1.0,
-        metavar="X",
-        help="matrix3000: run the recorder's clock X times real time (default 1)",
-    )
-    serve.add_argument(
-        "--faults",
-        default="",
-        metavar="SPEC",
-        help="fault injection, e.g. drop_byte=1e-4,busy=0.01,seed=1",
-    )
-    serve.add_argument("--video", metavar="IMAGE", help="save the video picture when stopped")
-    serve.set_defaults(handler=run_sim_serve)
-
 
 def _picture_codes(arguments: argparse.Namespace) -> np.ndarray:
     """The picture as 8-bit code values, padded with black to 512 x 512."""
@@ -135,7 +88,7 @@ def run_display(arguments: argparse.Namespace) -> int:
     if arguments.video is not None and not simulated:
         raise PortrayError("--video saves a simulated device's picture: leave out --port/--usb")
     if arguments.video is not None:
-        _check_video(arguments.video)
+        check_video_name(arguments.video)
     codes = _picture_codes(arguments)
     started = time.perf_counter()
     with open_framebuffer(
@@ -173,18 +126,10 @@ def run_display(arguments: argparse.Namespace) -> int:
     return 0
 
 
-def _check_video(video: str) -> None:
+def check_video_name(video: str) -> None:
     """Before the load: the video picture's name and folder can take it."""
     from portray.atomic import check_writable
     from portray.imageio import check_image_name
 
     check_writable(video)
     check_image_name(Path(video))
-
-
-def run_sim_serve(arguments: argparse.Namespace) -> int:
-    from portray.sim_serve import run
-
-    if arguments.video is not None:
-        _check_video(arguments.video)
-    return run(arguments)

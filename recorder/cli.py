@@ -1,6 +1,8 @@
 """``portray shoot``: render scenes and photograph them onto film with a
 film recorder, one slide per frame. The job is :func:`recorder.shoot`;
-this module reads its options and prints what it did."""
+this module reads its options and prints what it did. Also ``portray sim
+serve`` (:func:`recorder.serve.serve`): the simulated devices, the
+recorder's film physics among them, for other programs to talk to."""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ from portray.command_options import (
     add_quiet_option,
     add_rig_options,
     add_scheduler_option,
+    baud_rate,
     positive_int,
 )
 
@@ -23,6 +26,86 @@ if TYPE_CHECKING:
 def add_commands(commands: Any) -> None:
     """Adds the recorder's subcommands to the ``portray`` subparsers."""
     add_shoot_command(commands)
+
+
+def add_sim_command(commands: Any) -> None:
+    """Adds ``portray sim serve`` (the ``portray.commands`` entry point ``sim``)."""
+    sim = commands.add_parser("sim", help="simulated devices", description="Simulated devices.")
+    actions = sim.add_subparsers(dest="action", metavar="ACTION", required=True)
+    serve = actions.add_parser(
+        "serve",
+        help="run a simulated device for other programs to talk to",
+        description=(
+            "Run a simulated device behind a pseudo-terminal until stopped (Ctrl-C): fb8, the "
+            "8-bit frame buffer; comtal, the Comtal's USB bulk channel as a byte stream; "
+            "matrix3000, the film recorder. Each device's port is printed as 'NAME simulator "
+            "on PORT', and any serial program can open it, e.g. python -m serial.tools.miniterm "
+            "PORT, then type ID (fb8) or V (matrix3000) and Enter. See docs/protocols/."
+        ),
+    )
+    serve.add_argument("device", choices=("fb8", "comtal", "matrix3000"))
+    serve.add_argument(
+        "--baud",
+        type=baud_rate,
+        default=None,
+        help="fb8: pace input and replies at this line rate, with real settle times "
+        "(default: at once)",
+    )
+    serve.add_argument(
+        "--framebuffer",
+        choices=("fb8", "comtal"),
+        help="matrix3000: also serve this frame buffer, whose video the recorder's CRT shows "
+        "(default: no video signal)",
+    )
+    serve.add_argument(
+        "--roll", metavar="DIR", help="matrix3000: keep the film in DIR (default: in memory)"
+    )
+    serve.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        metavar="X",
+        help="matrix3000: run the recorder's clock X times real time (default 1)",
+    )
+    serve.add_argument(
+        "--faults",
+        default="",
+        metavar="SPEC",
+        help="fault injection, e.g. drop_byte=1e-4,busy=0.01,seed=1",
+    )
+    serve.add_argument("--video", metavar="IMAGE", help="save the video picture when stopped")
+    serve.set_defaults(handler=run_sim_serve)
+
+
+def run_sim_serve(arguments: argparse.Namespace) -> int:
+    """``portray sim serve``: each served device's port on standard output,
+    how to open it on standard error, until stopped."""
+    from portray.device_commands import check_video_name
+    from recorder.serve import serve
+
+    if arguments.video is not None:
+        check_video_name(arguments.video)
+
+    def ready(served: list[tuple[str, str, str]]) -> None:
+        for name, port, _ in served:
+            print(f"{name} simulator on {port}", flush=True)
+        for name, _, hint in served:
+            print(f"{name}: open it with: {hint}", file=sys.stderr)
+        print("Ctrl-C here stops it", file=sys.stderr, flush=True)
+
+    serve(
+        arguments.device,
+        framebuffer=arguments.framebuffer,
+        roll=arguments.roll,
+        speed=arguments.speed,
+        baud=arguments.baud,
+        faults=arguments.faults,
+        video=arguments.video,
+        on_ready=ready,
+    )
+    if arguments.video:
+        print(f"wrote {arguments.video}", file=sys.stderr)
+    return 0
 
 
 def add_shoot_command(commands: Any) -> None:
