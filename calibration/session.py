@@ -105,7 +105,7 @@ def fit_session(
         knots=side,
         evaluations=40,
     )
-    profile = TableProfile(
+    profile = TableProfile.from_shaper(
         shaper.to_profile(
             name,
             description=f"The Matrix 3000 on {layout.film} film through the "
@@ -152,7 +152,7 @@ def fit_session(
         },
         "flagged_patches": list(measured.flagged),
     }
-    profile = replace(profile, shaper=replace(profile.shaper, extra={"calibration": record}))
+    profile = replace(profile, extra={"calibration": record})
     return FittedSession(
         profile, measured, judged["fitting"], judged["verification"], delta_shaper, grey
     )
@@ -286,8 +286,8 @@ def run_simulated_session(
         folder = photos or Path(temporary)
         simulated = simulate_photos(layout, folder, camera, suffix)
         fitted = calibrate_from_photos(folder)
-    shaper = replace(
-        fitted.profile.shaper,
+    profile = replace(
+        fitted.profile,
         source="portray calibrate (simulated Matrix 3000 and camera)",
         extra={
             "calibration": {
@@ -296,7 +296,7 @@ def run_simulated_session(
             }
         },
     )
-    fitted = replace(fitted, profile=replace(fitted.profile, shaper=shaper))
+    fitted = replace(fitted, profile=profile)
     # Judged on the verification colours against the simulator's truth.
     measured = fitted.measurements
     rows = np.array(measured.groups) == "verification"
@@ -317,8 +317,7 @@ def run_simulated_session(
             "camera_alone_mean": round(float(camera_share.mean()), 3),
         },
     }
-    shaper = replace(fitted.profile.shaper, extra={"calibration": record})
-    fitted = replace(fitted, profile=replace(fitted.profile, shaper=shaper))
+    fitted = replace(fitted, profile=replace(fitted.profile, extra={"calibration": record}))
     return SessionResult(
         fitted,
         verification_codes,

@@ -9,7 +9,7 @@ from portray.display.pipeline import (
     xyz_to_device_codes,
     xyz_to_device_linear,
 )
-from portray.display.profile import DeviceProfile, ProfileError, ShaperMatrixProfile
+from portray.display.profile import DeviceProfile, ProfileError
 from portray.display.profile_file import (
     load_profile,
     parse_profile,
@@ -17,6 +17,7 @@ from portray.display.profile_file import (
     shipped_profiles,
     write_profile,
 )
+from portray.display.shaper_matrix import ShaperMatrixProfile
 from portray.display.table import TableProfile
 from portray.display.transfer import Transfer, quantize
 

@@ -1,14 +1,15 @@
 """Device profiles: what an output device does with RGB values.
 
-Every profile answers to one interface, :class:`DeviceProfile`, and is
-one of two kinds:
+Every profile is a :class:`DeviceProfile`, which holds what all devices
+share (name, primaries, white, transfer curves, black level, bits and
+where the figures come from), and is one of two kinds:
 
-* a :class:`ShaperMatrixProfile` (displays): the chromaticities of the
-  device's primaries and white, its black level, and a transfer curve per
-  channel (a gamma, the sRGB curve, or a 1-D table measured by
-  calibration);
+* a :class:`portray.display.shaper_matrix.ShaperMatrixProfile` (displays):
+  the light is those primaries, white, black level and curves, nothing
+  more;
 * a :class:`portray.display.table.TableProfile` (film): a 3-D table of the
-  XYZ the device shows, beside a shaper-and-matrix approximation of it.
+  XYZ the device shows, the shared figures its shaper-and-matrix
+  approximation.
 
 Profiles are versioned JSON files (``docs/display.md`` describes every
 field), read and written by :mod:`portray.display.profile_file`.
@@ -23,14 +24,15 @@ Examples
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from devices.framebuffer import CHANNELS
-from portray.display.gamut import DisplayOptions, check_methods
-from portray.display.transfer import Transfer, code_thresholds, decode_channels
+from portray.display.gamut import DisplayOptions
+from portray.display.transfer import Transfer
 from portray.errors import PortrayError
 
 FORMAT = "portray-display-profile"
@@ -43,7 +45,8 @@ class ProfileError(PortrayError, ValueError):
     """A profile that does not exist or cannot be read."""
 
 
-class DeviceProfile(Protocol):
+@dataclass(frozen=True)
+class DeviceProfile(ABC):
     """An output device: what the display pipeline and the picture readers
     ask of a profile, whichever kind it is.
 
@@ -55,10 +58,10 @@ class DeviceProfile(Protocol):
         CIE 1931 xy of the red, green and blue primaries.
     white
         CIE 1931 xy of the device white (all channels at full code).
-    black_level
-        Luminance at code 0 relative to the white's (0 for an ideal device).
     transfers
         One :class:`Transfer` per channel, red, green, blue.
+    black_level
+        Luminance at code 0 relative to the white's (0 for an ideal device).
     bits
         Bits per channel of the device's code values.
     description, source
@@ -68,81 +71,6 @@ class DeviceProfile(Protocol):
     extra
         What made the profile (``{"calibration": {...}}``: a calibration
         session's statistics and provenance), carried through unchanged.
-    """
-
-    @property
-    def name(self) -> str: ...
-    @property
-    def primaries(self) -> Primaries: ...
-    @property
-    def white(self) -> tuple[float, float]: ...
-    @property
-    def transfers(self) -> tuple[Transfer, Transfer, Transfer]: ...
-    @property
-    def black_level(self) -> float: ...
-    @property
-    def bits(self) -> int: ...
-    @property
-    def description(self) -> str: ...
-    @property
-    def source(self) -> str: ...
-    @property
-    def placeholder(self) -> bool: ...
-    @property
-    def extra(self) -> dict[str, Any]: ...
-    @property
-    def white_xyz(self) -> np.ndarray:
-        """The device white as XYZ with Y = 1."""
-
-    def rgb_to_xyz_matrix(self) -> np.ndarray:
-        """The matrix from the device's linear RGB to XYZ."""
-
-    def xyz_to_device_matrix(self, scene_white: np.ndarray) -> np.ndarray:
-        """From scene XYZ of white ``scene_white`` to the device's linear RGB."""
-
-    def device_codes(
-        self, xyz: np.ndarray, scene_white: np.ndarray, options: DisplayOptions, bits: int
-    ) -> np.ndarray:
-        """The ``bits``-bit integer code values that show scene XYZ
-        (``(..., 3)``, of white ``scene_white``) on the device."""
-
-    def shown_xyz(self, codes: np.ndarray) -> np.ndarray:
-        """The XYZ the device shows for code values in [0, 1]
-        (``(..., 3)``), black level included, relative to the device white
-        (Y = 1)."""
-
-    def decoded_xyz(self, codes: np.ndarray) -> np.ndarray:
-        """The colour, relative to the device white, that encoding turns
-        into these code values in [0, 1]: :meth:`shown_xyz` with the
-        black-point compensation of encoding taken off (black 0)."""
-
-    def describe(self) -> str:
-        """A one-line identification for image metadata."""
-
-    def to_json(self) -> dict[str, Any]:
-        """The profile as the JSON object :func:`portray.display.parse_profile`
-        reads."""
-
-
-@dataclass(frozen=True)
-class ShaperMatrixProfile:
-    """A device whose light is a 3 x 3 matrix of per-channel curves:
-    primaries, white, black level, transfer curves (see
-    :class:`DeviceProfile` for the attributes).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from portray.display import ShaperMatrixProfile, Transfer
-    >>> linear = Transfer("gamma", gamma=1.0)
-    >>> profile = ShaperMatrixProfile(
-    ...     "rec709-linear",
-    ...     ((0.64, 0.33), (0.30, 0.60), (0.15, 0.06)),
-    ...     (0.3127, 0.3290),
-    ...     (linear, linear, linear),
-    ... )
-    >>> profile.shown_xyz(np.array([1.0, 1.0, 1.0])).round(4).tolist()
-    [0.9505, 1.0, 1.0891]
     """
 
     name: str
@@ -177,56 +105,44 @@ class ShaperMatrixProfile:
 
         return xyz_to_device_matrix(self.primaries, self.white, scene_white)
 
+    @abstractmethod
     def device_codes(
         self, xyz: np.ndarray, scene_white: np.ndarray, options: DisplayOptions, bits: int
     ) -> np.ndarray:
-        """What ``quantize(encode_channels(xyz_to_device_linear(...)), bits)``
-        gives, bit for bit, from ``portray._core.device_codes``: the same
-        arithmetic in one pass, and each curve's inverse as a search among
-        the linear values where its codes begin. spotlit's 512 x 512 render
-        takes 7 ms against 44 ms in 8 bits (most of them the power function)
-        and 12 ms against 52 ms in 16; the same picture tiled to
-        4096 x 4096, 0.46 s and 0.66 s against 3.2 s and 3.1 s."""
-        from portray import _core
+        """The ``bits``-bit integer code values that show scene XYZ
+        (``(..., 3)``, of white ``scene_white``) on the device."""
 
-        check_methods(options.gamut, options.highlights)
-        values = np.ascontiguousarray(xyz, dtype=np.float32 if xyz.dtype == np.float32 else float)
-        matrix = self.xyz_to_device_matrix(scene_white)
-        codes = _core.device_codes(
-            values.tobytes(),
-            values.itemsize,
-            [float(value) for value in matrix.ravel()],
-            [float(value) for value in self.rgb_to_xyz_matrix()[1]],
-            options.gamut,
-            options.highlights,
-            [code_thresholds(transfer, bits).tobytes() for transfer in self.transfers],
-            bits,
-        )
-        dtype = np.uint8 if bits <= 8 else np.uint16
-        return np.frombuffer(codes, dtype=dtype).reshape(values.shape)
-
+    @abstractmethod
     def shown_xyz(self, codes: np.ndarray) -> np.ndarray:
-        """Each channel's light through its curve, lifted onto the black
-        level, through the matrix."""
-        light = decode_channels(codes, self.transfers)
-        emitted = self.black_level + (1.0 - self.black_level) * light
-        result: np.ndarray = emitted @ self.rgb_to_xyz_matrix().T
-        return result
+        """The XYZ the device shows for code values in [0, 1]
+        (``(..., 3)``), black level included, relative to the device white
+        (Y = 1)."""
 
+    @abstractmethod
     def decoded_xyz(self, codes: np.ndarray) -> np.ndarray:
-        """Each channel's light through its curve, through the matrix (the
-        black level left out, as encoding leaves it out)."""
-        result: np.ndarray = decode_channels(codes, self.transfers) @ self.rgb_to_xyz_matrix().T
-        return result
+        """The colour, relative to the device white, that encoding turns
+        into these code values in [0, 1]: :meth:`shown_xyz` with the
+        black-point compensation of encoding taken off (black 0)."""
 
     def describe(self) -> str:
         """A one-line identification for image metadata."""
         return f"{self.name} ({FORMAT} v{FORMAT_VERSION})"
 
-    def to_json(self, table: dict[str, Any] | None = None) -> dict[str, Any]:
+    @abstractmethod
+    def model_fields(self) -> dict[str, Any]:
+        """The fields of the profile's document that only its kind has,
+        which :meth:`to_json` places after ``bits``.
+
+        Examples
+        --------
+        >>> from portray.display import load_profile
+        >>> load_profile("srgb").model_fields()
+        {}
+        """
+
+    def to_json(self) -> dict[str, Any]:
         """The profile as the JSON object :func:`portray.display.parse_profile`
-        reads; a table profile's ``table`` field, when given, goes where the
-        format has it, after the bits."""
+        reads."""
         document: dict[str, Any] = {
             "format": FORMAT,
             "version": FORMAT_VERSION,
@@ -240,9 +156,8 @@ class ShaperMatrixProfile:
             "white": list(self.white),
             "black_level": self.black_level,
             "bits": self.bits,
+            **self.model_fields(),
         }
-        if table is not None:
-            document["table"] = table
         if "calibration" in self.extra:
             document["calibration"] = self.extra["calibration"]
         if len(set(self.transfers)) == 1:

@@ -1,7 +1,7 @@
 """Profile files: versioned JSON (``docs/display.md`` describes every
 field), shipped in ``portray/data/profiles`` or the user's. A document
 with a ``table`` field is a :class:`~portray.display.table.TableProfile`,
-one without a :class:`~portray.display.profile.ShaperMatrixProfile`.
+one without a :class:`~portray.display.shaper_matrix.ShaperMatrixProfile`.
 Unknown fields are errors, so a typing mistake never silently falls back
 to a default.
 
@@ -29,8 +29,8 @@ from portray.display.profile import (
     DeviceProfile,
     Primaries,
     ProfileError,
-    ShaperMatrixProfile,
 )
+from portray.display.shaper_matrix import ShaperMatrixProfile
 from portray.display.table import TableProfile
 from portray.display.transfer import Transfer
 from portray.errors import PortrayError
@@ -190,7 +190,7 @@ class _Reader:
             raise self.fail("primaries", "the three primaries lie on one line") from None
         if table is None:
             return shaper
-        return TableProfile(shaper, table_size=table[0], table_xyz=table[1])
+        return TableProfile.from_shaper(shaper, table_size=table[0], table_xyz=table[1])
 
     def calibration(self, value: Any) -> dict[str, Any]:
         if value is None:

@@ -7,14 +7,15 @@ started from the profile's approximate shaper-and-matrix answer."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
 from portray.display.gamut import DisplayOptions
-from portray.display.profile import Primaries, ShaperMatrixProfile
-from portray.display.transfer import Transfer, encode_channels, quantize
+from portray.display.profile import DeviceProfile
+from portray.display.shaper_matrix import ShaperMatrixProfile
+from portray.display.transfer import encode_channels, quantize
 
 ITERATIONS = 12
 STEP = 1e-3
@@ -114,13 +115,13 @@ def inverse(xyz: np.ndarray, values: np.ndarray, start: np.ndarray) -> np.ndarra
     return result
 
 
-@dataclass(frozen=True)
-class TableProfile:
+@dataclass(frozen=True, kw_only=True)
+class TableProfile(DeviceProfile):
     """A device described by a 3-D table of the XYZ it shows (white Y = 1)
-    at a grid of code values, with the shaper-and-matrix approximation
-    that gives it its name and description, primaries, white, curves and
-    black level (see :class:`portray.display.DeviceProfile`), and its
-    table's inversion the first guess.
+    at a grid of code values. Its primaries, white, curves and black level
+    (see :class:`portray.display.DeviceProfile`) are the shaper-and-matrix
+    approximation of the table, whose answer is the first guess of the
+    table's inversion.
 
     Examples
     --------
@@ -131,68 +132,32 @@ class TableProfile:
     >>> srgb = load_profile("srgb")
     >>> corners = np.stack(np.meshgrid(*[[0.0, 1.0]] * 3, indexing="ij"), -1).reshape(-1, 3)
     >>> table = tuple(srgb.shown_xyz(corners).ravel())
-    >>> profile = TableProfile(srgb, table_size=2, table_xyz=table)
+    >>> profile = TableProfile.from_shaper(srgb, table_size=2, table_xyz=table)
     >>> profile.shown_xyz(np.array([0.5, 0.5, 0.5])).round(4).tolist()
     [0.4752, 0.5, 0.5445]
     """
 
-    shaper: ShaperMatrixProfile
     # The table's side and the XYZ of every grid point, red slowest.
     table_size: int
     table_xyz: tuple[float, ...]
 
-    @property
-    def name(self) -> str:
-        return self.shaper.name
+    @classmethod
+    def from_shaper(
+        cls, shaper: ShaperMatrixProfile, table_size: int, table_xyz: tuple[float, ...]
+    ) -> TableProfile:
+        """The table beside ``shaper``, its approximation, whose figures
+        (name, primaries, curves, ...) the profile takes.
 
-    @property
-    def primaries(self) -> Primaries:
-        return self.shaper.primaries
-
-    @property
-    def white(self) -> tuple[float, float]:
-        return self.shaper.white
-
-    @property
-    def transfers(self) -> tuple[Transfer, Transfer, Transfer]:
-        return self.shaper.transfers
-
-    @property
-    def black_level(self) -> float:
-        return self.shaper.black_level
-
-    @property
-    def bits(self) -> int:
-        return self.shaper.bits
-
-    @property
-    def description(self) -> str:
-        return self.shaper.description
-
-    @property
-    def source(self) -> str:
-        return self.shaper.source
-
-    @property
-    def placeholder(self) -> bool:
-        return self.shaper.placeholder
-
-    @property
-    def extra(self) -> dict[str, Any]:
-        return self.shaper.extra
-
-    @property
-    def white_xyz(self) -> np.ndarray:
-        """The device white as XYZ with Y = 1."""
-        return self.shaper.white_xyz
-
-    def rgb_to_xyz_matrix(self) -> np.ndarray:
-        """The approximation's matrix from linear RGB to XYZ."""
-        return self.shaper.rgb_to_xyz_matrix()
-
-    def xyz_to_device_matrix(self, scene_white: np.ndarray) -> np.ndarray:
-        """The approximation's matrix from scene XYZ to linear RGB."""
-        return self.shaper.xyz_to_device_matrix(scene_white)
+        Examples
+        --------
+        >>> from portray.display import TableProfile, load_profile
+        >>> film = load_profile("film-recorder")
+        >>> profile = TableProfile.from_shaper(film, table_size=2, table_xyz=(0.5,) * 24)
+        >>> profile.name, profile.transfers == film.transfers
+        ('film-recorder', True)
+        """
+        shared = {each.name: getattr(shaper, each.name) for each in fields(DeviceProfile)}
+        return cls(**shared, table_size=table_size, table_xyz=table_xyz)
 
     def values(self) -> np.ndarray:
         """The table as ``(size, size, size, 3)`` XYZ."""
@@ -232,10 +197,6 @@ class TableProfile:
         result: np.ndarray = (xyz - black) / (1.0 - black[1])
         return result
 
-    def describe(self) -> str:
-        """A one-line identification for image metadata."""
-        return self.shaper.describe()
-
-    def to_json(self) -> dict[str, Any]:
-        """The approximation's document with the table in it."""
-        return self.shaper.to_json(table={"size": self.table_size, "xyz": list(self.table_xyz)})
+    def model_fields(self) -> dict[str, Any]:
+        """The table."""
+        return {"table": {"size": self.table_size, "xyz": list(self.table_xyz)}}

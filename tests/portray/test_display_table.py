@@ -41,7 +41,7 @@ def film_profile():  # type: ignore[no-untyped-def]
     base = load_profile("film-recorder")
     table = film_table(9)
     white = np.array(table[-3:])
-    return TableProfile(
+    return TableProfile.from_shaper(
         replace(base, name="film-table", white=(white[0] / white.sum(), white[1] / white.sum())),
         table_size=9,
         table_xyz=table,
