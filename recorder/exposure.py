@@ -20,15 +20,18 @@ from typing import Any
 import numpy as np
 
 from devices.errors import DeviceError
-from devices.film_recorder import ExposureInterrupted, RecorderError, UnexpectedExposure
-from devices.framebuffer import FrameBuffer
-from devices.matrix3000 import Matrix3000
+from devices.film_recorder import (
+    ExposureInterrupted,
+    Recorder,
+    RecorderError,
+    UnexpectedExposure,
+)
+from devices.framebuffer import CHANNELS, FrameBuffer
 from devices.matrix3000.protocol import CHANNEL_LETTERS, Flags, Status
 from recorder.films import FilmType
 from recorder.journal import FORMAT, Journal, spoils
 
 log = logging.getLogger("recorder.shoot")
-CHANNELS = ("red", "green", "blue")
 
 
 class ShootError(DeviceError):
@@ -64,7 +67,7 @@ class Shoot:
     (picture ``i`` shows ``codes[i * n // pictures]``), so that a picture
     shot on many frames is held once."""
 
-    recorder: Matrix3000
+    recorder: Recorder
     framebuffer: FrameBuffer
     journal: Journal
     codes: np.ndarray
