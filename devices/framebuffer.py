@@ -7,7 +7,7 @@ import logging
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, ClassVar, Protocol
 
 from devices.errors import LoadFailed
 from devices.transport import Transport
@@ -120,6 +120,18 @@ class FrameBufferDriver(FrameBuffer):
     retries: int = 5
     restarts: int = 2
     resent: int = field(default=0, init=False)
+    driver_name: ClassVar[str]
+    """How messages and the log name the driver ("comtal", "fb8")."""
+    lost_in_load: ClassVar[str] = LOST_IN_LOAD
+    lost_in_verification: ClassVar[str] = LOST_IN_VERIFICATION
+
+    def identity_problem(self, name: str, expected: str, kind: str) -> str | None:
+        """:func:`identity_problem` for this driver on its port."""
+        return identity_problem(self.driver_name, self.transport.name, name, expected, kind)
+
+    def load_verified(self, load_once: Callable[[], str | None], log: logging.Logger) -> None:
+        """:func:`load_verified` with this driver's restarts, named by its port."""
+        load_verified(f"{self.driver_name} {self.transport.name}", self.restarts, load_once, log)
 
 
 def checked_bytes(pixels: np.ndarray, shape: tuple[int, ...] | None = None) -> np.ndarray:

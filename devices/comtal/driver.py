@@ -22,15 +22,7 @@ from devices.comtal import protocol
 from devices.comtal.protocol import Code, Mode, Status, channel_bits, plane_bits
 from devices.errors import DeviceError, Disconnected, ProtocolError
 from devices.exchange import Resend, exchange_with_retries
-from devices.framebuffer import (
-    LOST_IN_LOAD,
-    LOST_IN_VERIFICATION,
-    FrameBufferDriver,
-    checked_bytes,
-    grey_lut,
-    identity_problem,
-    load_verified,
-)
+from devices.framebuffer import FrameBufferDriver, checked_bytes, grey_lut
 
 log = logging.getLogger("devices.comtal")
 IDENTITY_MAP = np.arange(256, dtype=np.uint8)
@@ -43,6 +35,7 @@ class ComtalDriver(FrameBufferDriver):
     """A 24-bit Comtal Vision One/20 (red, green, blue planes, an overlay,
     a colour map per gun)."""
 
+    driver_name = "comtal"
     width = protocol.WIDTH
     height = protocol.HEIGHT
 
@@ -106,9 +99,7 @@ class ComtalDriver(FrameBufferDriver):
     def check_identity(self) -> None:
         """Refuses a device that is not a Vision One/20 of this protocol's
         version: IDENTIFY must answer exactly its identity."""
-        problem = identity_problem(
-            "comtal", self.transport.name, self.identify(), protocol.IDENTITY, "a Comtal"
-        )
+        problem = self.identity_problem(self.identify(), protocol.IDENTITY, "a Comtal")
         if problem is not None:
             raise DeviceError(problem)
 
@@ -210,9 +201,7 @@ class ComtalDriver(FrameBufferDriver):
         route: tuple[int, int, int],
     ) -> None:
         self.check_identity()
-        load_verified(
-            f"comtal {self.transport.name}",
-            self.restarts,
+        self.load_verified(
             lambda: self._load_once(planes, maps, route),
             log,
         )
@@ -240,7 +229,7 @@ class ComtalDriver(FrameBufferDriver):
         self.route(*route)
         status = self.status()
         if status.lost:
-            return LOST_IN_LOAD
+            return self.lost_in_load
         if status.route != route:
             return f"the video routing reads back as {status.route}"
         wrong = [
@@ -257,7 +246,7 @@ class ComtalDriver(FrameBufferDriver):
         if any(not np.array_equal(self.read_color_map(c), maps[c]) for c in range(3)):
             return "a colour map read back differs"
         if self.status().lost:
-            return LOST_IN_VERIFICATION
+            return self.lost_in_verification
         return None
 
     def load_image(self, rgb: np.ndarray, color_maps: np.ndarray | None = None) -> None:

@@ -24,15 +24,7 @@ from devices.errors import DeviceError, ProtocolError, TransportTimeout
 from devices.exchange import Resend, exchange_with_retries
 from devices.fb8 import protocol
 from devices.fb8.protocol import ACK, Opcode, Refusal, Status
-from devices.framebuffer import (
-    LOST_IN_LOAD,
-    LOST_IN_VERIFICATION,
-    FrameBufferDriver,
-    checked_bytes,
-    grey_lut,
-    identity_problem,
-    load_verified,
-)
+from devices.framebuffer import FrameBufferDriver, checked_bytes, grey_lut
 from devices.packbits import encode_rows
 
 log = logging.getLogger("devices.fb8")
@@ -60,6 +52,7 @@ class Fb8Driver(FrameBufferDriver):
         the reply timeout in proportion to the bytes a command moves.
     """
 
+    driver_name = "fb8"
     width = protocol.WIDTH
     height = protocol.HEIGHT
 
@@ -145,9 +138,7 @@ class Fb8Driver(FrameBufferDriver):
     def check_identity(self) -> None:
         """Refuses a device that is not an 8-bit frame buffer of this
         protocol's version: IDENT must answer exactly its identity."""
-        problem = identity_problem(
-            "fb8", self.transport.name, self.identify(), protocol.IDENTITY, "an 8-bit frame buffer"
-        )
+        problem = self.identity_problem(self.identify(), protocol.IDENTITY, "an 8-bit frame buffer")
         if problem is not None:
             raise NotAnFb8(f"{problem}. Check the port")
 
@@ -259,9 +250,7 @@ class Fb8Driver(FrameBufferDriver):
         _check_region(x, y, rows, columns)
         expected = zlib.crc32(plane.tobytes())
         self.check_identity()
-        load_verified(
-            f"fb8 {self.transport.name}",
-            self.restarts,
+        self.load_verified(
             lambda: self._load_once(plane, lut, x, y, expected),
             log,
         )
@@ -285,13 +274,13 @@ class Fb8Driver(FrameBufferDriver):
         self.write_lut(lut)
         self.write_rectangle(plane, x, y)
         if self.status().lost:
-            return LOST_IN_LOAD
+            return self.lost_in_load
         if self.checksum(x, y, rows, columns) != expected:
             return "the memory's checksum does not match the picture sent"
         if not np.array_equal(self.read_lut(), lut):
             return "the lookup table read back differs"
         if self.status().lost:
-            return LOST_IN_VERIFICATION
+            return self.lost_in_verification
         return None
 
     def show_grey(self, plane: np.ndarray, lut: np.ndarray | None = None) -> None:
