@@ -7,9 +7,9 @@ import logging
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, ClassVar, Protocol
+from typing import TYPE_CHECKING, ClassVar, Protocol, TypeVar
 
-from devices.errors import LoadFailed
+from devices.errors import LoadFailed, ProtocolError
 from devices.transport import Transport
 
 if TYPE_CHECKING:
@@ -26,6 +26,7 @@ CHANNELS = ("red", "green", "blue")
 
 LOST_IN_LOAD = "the device lost its memory (power cycle) during the load"
 LOST_IN_VERIFICATION = "the device lost its memory (power cycle) during verification"
+Parsed = TypeVar("Parsed")
 
 
 def identity_problem(driver: str, port: str, name: str, expected: str, kind: str) -> str | None:
@@ -132,6 +133,17 @@ class FrameBufferDriver(FrameBuffer):
     def load_verified(self, load_once: Callable[[], str | None], log: logging.Logger) -> None:
         """:func:`load_verified` with this driver's restarts, named by its port."""
         load_verified(f"{self.driver_name} {self.transport.name}", self.restarts, load_once, log)
+
+    def parsed(self, parse: Callable[[bytes], Parsed], reply: bytes) -> Parsed:
+        """``parse(reply)``; a reply it refuses comes from a device of another
+        kind, or a broken one, and the :class:`ProtocolError` says so."""
+        try:
+            return parse(reply)
+        except ProtocolError as error:
+            raise ProtocolError(
+                f"{self.driver_name} {self.transport.name}: {error}: a device of another kind, "
+                "or a broken one"
+            ) from None
 
 
 def checked_bytes(pixels: np.ndarray, shape: tuple[int, ...] | None = None) -> np.ndarray:

@@ -77,6 +77,9 @@ def add_sim_command(commands: Any) -> None:
     serve.set_defaults(handler=run_sim_serve)
 
 
+_SERVE_OPTIONS = ("framebuffer", "roll", "speed", "baud", "faults", "video")
+
+
 def run_sim_serve(arguments: argparse.Namespace) -> int:
     """``portray sim serve``: each served device's port on standard output,
     how to open it on standard error, until stopped."""
@@ -93,16 +96,9 @@ def run_sim_serve(arguments: argparse.Namespace) -> int:
             print(f"{name}: open it with: {hint}", file=sys.stderr)
         print("Ctrl-C here stops it", file=sys.stderr, flush=True)
 
-    serve(
-        arguments.device,
-        framebuffer=arguments.framebuffer,
-        roll=arguments.roll,
-        speed=arguments.speed,
-        baud=arguments.baud,
-        faults=arguments.faults,
-        video=arguments.video,
-        on_ready=ready,
-    )
+    # The options are named as serve's keywords.
+    options = {name: getattr(arguments, name) for name in _SERVE_OPTIONS}
+    serve(arguments.device, on_ready=ready, **options)
     if arguments.video:
         print(f"wrote {arguments.video}", file=sys.stderr)
     return 0

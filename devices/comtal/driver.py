@@ -104,13 +104,9 @@ class ComtalDriver(FrameBufferDriver):
             raise DeviceError(problem)
 
     def status(self) -> protocol.DeviceStatus:
-        data = self.exchange(Code.READ, Mode.STATUS, what="STATUS")
-        try:
-            return protocol.parse_status(data)
-        except ProtocolError as error:
-            raise ProtocolError(
-                f"comtal {self.transport.name}: {error}: a device of another kind, or a broken one"
-            ) from None
+        return self.parsed(
+            protocol.parse_status, self.exchange(Code.READ, Mode.STATUS, what="STATUS")
+        )
 
     def reset(self) -> None:
         self.exchange(Code.CONTROL, Mode.RESET, what="RESET")

@@ -158,13 +158,7 @@ class Fb8Driver(FrameBufferDriver):
         return status
 
     def status(self) -> Status:
-        payload = self.exchange(Opcode.STATUS, reply_size=6)
-        try:
-            return protocol.parse_status(payload)
-        except ProtocolError as error:
-            raise ProtocolError(
-                f"fb8 {self.transport.name}: {error}: a device of another kind, or a broken one"
-            ) from None
+        return self.parsed(protocol.parse_status, self.exchange(Opcode.STATUS, reply_size=6))
 
     def reset(self) -> None:
         self.exchange(Opcode.RESET)
