@@ -555,10 +555,11 @@ def _render_on_cluster(
     arguments: argparse.Namespace, settings: RenderSettings, bar: ProgressBar
 ) -> RenderResult:
     from portray.compiler import compiled_scene
-    from portray.distributed import Cluster
+    from portray.distributed import Cluster, TlsFiles
 
     compiled = compiled_scene(arguments.scene)
-    with Cluster(arguments.scheduler) as cluster:
+    tls = TlsFiles(arguments.tls_ca_file, arguments.tls_cert, arguments.tls_key)
+    with Cluster(arguments.scheduler, tls=tls) as cluster:
         if not arguments.quiet:
             print(cluster.describe(), file=sys.stderr)
         [result] = cluster.render([(compiled, settings)], progress=bar, unit=arguments.unit)

@@ -263,19 +263,39 @@ def add_size_option(parser: argparse.ArgumentParser) -> None:
 
 
 def add_scheduler_option(parser: argparse.ArgumentParser, *, promise: str) -> None:
-    """Adds ``--scheduler ADDRESS``, a Dask cluster to render on; its help
+    """Adds ``--scheduler ADDRESS``, a Dask cluster to render on, and the
+    certificate files of a TLS one (``--tls-ca-file``, ``--tls-cert``,
+    ``--tls-key``, as Dask's own tools name them); the scheduler's help
     ends with ``promise``, what the subcommand guarantees of such a render.
 
     Examples
     --------
     >>> parser = argparse.ArgumentParser()
     >>> add_scheduler_option(parser, promise="the image is bit-identical")
-    >>> parser.parse_args(["--scheduler", "local:2"]).scheduler
-    'local:2'
+    >>> options = parser.parse_args(["--scheduler", "tls://10.0.0.5:8786", "--tls-cert", "c.pem"])
+    >>> options.scheduler, options.tls_ca_file, options.tls_cert, options.tls_key
+    ('tls://10.0.0.5:8786', None, 'c.pem', None)
     """
     parser.add_argument(
         "--scheduler",
         metavar="ADDRESS",
-        help="render on a Dask cluster: tcp://HOST:8786 (a running `dask scheduler`), or "
-        f"local[:N] to start N worker processes here; {promise}",
+        help="render on a Dask cluster: tls://HOST:8786 (a running `dask scheduler`; or "
+        "tcp://, unencrypted), or local[:N] to start N worker processes here (on 127.0.0.1, "
+        f"with TLS); {promise}",
+    )
+    group = parser.add_argument_group(
+        "TLS cluster",
+        "this client's certificates for --scheduler tls://; by default Dask's configuration "
+        "(distributed.comm.tls.*, or DASK_DISTRIBUTED__COMM__TLS__* variables)",
+    )
+    group.add_argument(
+        "--tls-ca-file",
+        metavar="FILE",
+        help="the certificate of the authority that signed the cluster's certificates (PEM)",
+    )
+    group.add_argument("--tls-cert", metavar="FILE", help="this client's certificate (PEM)")
+    group.add_argument(
+        "--tls-key",
+        metavar="FILE",
+        help="this client's private key (PEM; default: in --tls-cert's file)",
     )

@@ -11,6 +11,11 @@ scene's tiles. A worker that dies loses only the tiles it was rendering;
 the scheduler gives them to another worker. Dask is optional: ``pip
 install 'portray[cluster]'``.
 
+A ``tls://`` scheduler is reached with mutual TLS, this client's
+certificates given as :class:`TlsFiles` or taken from Dask's configuration
+(:func:`cluster_security`); ``local:N`` clusters use TLS with a
+certificate made for the run, and listen on the loopback address only.
+
 Examples
 --------
 >>> with Cluster("local:2") as cluster:  # doctest: +SKIP
@@ -22,7 +27,11 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import logging
+import os
 import re
+import ssl
+import stat
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -45,6 +54,8 @@ frames want big units: 4096 x 4096 glass8 on two workers took 9.0 s in
 UNITS_PER_WORKER = 4
 CONNECT_TIMEOUT = 10.0
 _LOCAL = re.compile(r"local(?::(\d+))?")
+LOOPBACK = "127.0.0.1"
+"""The address every server of a ``local:N`` cluster listens on."""
 MAX_LOCAL_WORKERS = 256
 """The most worker processes ``local:N`` starts: each is a Python process
 of its own, and more than a few per core only share the cores."""
@@ -56,8 +67,8 @@ class ClusterError(PortrayError):
 
 def parse_scheduler(text: str) -> tuple[str, int]:
     """``("local", workers)`` for ``local`` / ``local:N``, else
-    ``(address, 0)`` for a running scheduler (``tcp://HOST:PORT``, or
-    ``HOST:PORT``, which Dask reads as TCP).
+    ``(address, 0)`` for a running scheduler (``tls://HOST:PORT``,
+    ``tcp://HOST:PORT``, or ``HOST:PORT``, which Dask reads as TCP).
 
     Every address is checked here, before any work starts, so that a
     mistyped one is a message rather than an error from deep in Dask.
@@ -68,6 +79,8 @@ def parse_scheduler(text: str) -> tuple[str, int]:
     ('local', 3)
     >>> parse_scheduler("tcp://[::1]:8786")
     ('tcp://[::1]:8786', 0)
+    >>> parse_scheduler("tls://10.0.0.5:8786")
+    ('tls://10.0.0.5:8786', 0)
     >>> parse_scheduler("tcp://host:port")
     Traceback (most recent call last):
     ...
@@ -85,10 +98,10 @@ def parse_scheduler(text: str) -> tuple[str, int]:
     scheme, separator, rest = text.partition("://")
     if not separator:
         scheme, rest = "tcp", text
-    if scheme != "tcp":
+    if scheme not in ("tls", "tcp"):
         raise PortrayError(
-            f"--scheduler {text!r}: portray reaches a Dask scheduler over tcp:// "
-            "(tcp://HOST:8786), or starts one here with local[:N]"
+            f"--scheduler {text!r}: portray reaches a Dask scheduler over tls:// "
+            "(tls://HOST:8786) or tcp://, or starts one here with local[:N]"
         )
     _check_host_port(text, rest)
     return text, 0
@@ -98,7 +111,7 @@ def _check_host_port(text: str, rest: str) -> None:
     host, colon, port = rest.rpartition(":")
     if not colon or not host:
         raise PortrayError(
-            f"--scheduler {text!r}: expected a scheduler address such as tcp://HOST:8786, "
+            f"--scheduler {text!r}: expected a scheduler address such as tls://HOST:8786, "
             "or local[:N]"
         )
     if not (port.isascii() and port.isdigit() and 1 <= int(port) <= 65535):
@@ -145,6 +158,212 @@ def _dask() -> Any:
 
 
 @dataclass(frozen=True)
+class TlsFiles:
+    """This client's files for a ``tls://`` scheduler, by the names Dask's
+    own command-line tools give them: ``ca_file``, the certificate of the
+    authority that signed the cluster's certificates (``--tls-ca-file``);
+    ``cert`` and ``key``, this client's certificate and private key
+    (``--tls-cert``, ``--tls-key``; the key may be in the certificate's
+    file instead). Each one not given (``None``) comes from Dask's
+    configuration, as :data:`TLS_SETTINGS` names it.
+
+    Examples
+    --------
+    >>> TlsFiles(ca_file="ca.pem", cert="client.pem").given()
+    ('--tls-ca-file', '--tls-cert')
+    """
+
+    ca_file: str | None = None
+    cert: str | None = None
+    key: str | None = None
+
+    def given(self) -> tuple[str, ...]:
+        """The options given, by name."""
+        return tuple(option for field, option, _ in TLS_SETTINGS if getattr(self, field))
+
+
+TLS_SETTINGS = (
+    ("ca_file", "--tls-ca-file", "distributed.comm.tls.ca-file"),
+    ("cert", "--tls-cert", "distributed.comm.tls.client.cert"),
+    ("key", "--tls-key", "distributed.comm.tls.client.key"),
+)
+"""Each of :class:`TlsFiles`' fields: its option, and the Dask setting it
+otherwise comes from (a config file's key, or the environment variable
+``DASK_`` + the key in capitals, ``.`` as ``__`` and ``-`` as ``_``)."""
+
+
+def environment_variable(setting: str) -> str:
+    """The environment variable that sets Dask's ``setting``.
+
+    Examples
+    --------
+    >>> environment_variable("distributed.comm.tls.ca-file")
+    'DASK_DISTRIBUTED__COMM__TLS__CA_FILE'
+    """
+    return "DASK_" + setting.upper().replace(".", "__").replace("-", "_")
+
+
+def cluster_security(scheduler: str, tls: TlsFiles | None = None) -> Any:
+    """The ``distributed.security.Security`` that portray connects to
+    ``scheduler`` with: for ``tls://``, mutual TLS with the files of
+    ``tls``, or of Dask's configuration where ``tls`` names none; for
+    ``local:N``, a certificate made for this run (it needs the
+    ``cryptography`` package); for ``tcp://``, ``None`` (no encryption, as
+    Dask's configuration has it).
+
+    Every file is read and loaded here, before any connection, so that a
+    missing or wrong one is a message naming its option.
+
+    Raises
+    ------
+    ClusterError
+        ``tls://`` without this client's certificates, a file that cannot
+        be read or is not a certificate or key, or TLS options given for
+        a ``tcp://`` or ``local:N`` cluster, which would not use them.
+
+    Examples
+    --------
+    >>> cluster_security("tcp://10.0.0.5:8786") is None
+    True
+    >>> cluster_security("tcp://10.0.0.5:8786", TlsFiles(cert="client.pem"))
+    Traceback (most recent call last):
+    ...
+    portray.distributed.ClusterError: --scheduler tcp://10.0.0.5:8786: --tls-cert is for a TLS ...
+    >>> cluster_security("tls://10.0.0.5:8786", TlsFiles("no/such/ca.pem", "client.pem"))
+    Traceback (most recent call last):
+    ...
+    portray.distributed.ClusterError: --tls-ca-file 'no/such/ca.pem': no such file
+    """
+    address, _ = parse_scheduler(scheduler)
+    given = tls.given() if tls is not None else ()
+    if address == "local":
+        if given:
+            raise ClusterError(
+                f"--scheduler {scheduler}: {_are(given)} for a tls:// scheduler; local:N "
+                "secures its workers with a certificate made for the run"
+            )
+        return _temporary_security()
+    if not address.startswith("tls://"):
+        if given:
+            raise ClusterError(
+                f"--scheduler {scheduler}: {_are(given)} for a TLS scheduler (tls://HOST:PORT); "
+                "a tcp:// one is not encrypted, and anyone who reaches it runs code on its "
+                "workers (docs/distributed.md, 'Securing a cluster')"
+            )
+        return None
+    import dask
+
+    files = tls or TlsFiles()
+    chosen: dict[str, tuple[str, str]] = {}  # field: (value, where it came from)
+    for field, option, setting in TLS_SETTINGS:
+        value = getattr(files, field)
+        if value:
+            chosen[field] = (str(value), option)
+        elif dask.config.get(setting, None):
+            chosen[field] = (str(dask.config.get(setting)), f"Dask's {setting}")
+    missing = [option for field, option, _ in TLS_SETTINGS[:2] if field not in chosen]
+    if missing:
+        raise ClusterError(f"--scheduler {scheduler}: {_no_certificate(missing)}")
+    for value, source in chosen.values():
+        _check_readable(value, source)
+    _check_loads(chosen)
+    ca_file, cert = chosen["ca_file"][0], chosen["cert"][0]
+    key = chosen["key"][0] if "key" in chosen else None
+    return _dask().Security(
+        tls_ca_file=ca_file, tls_client_cert=cert, tls_client_key=key, require_encryption=True
+    )
+
+
+def _are(options: Sequence[str]) -> str:
+    if len(options) == 1:
+        return f"{options[0]} is"
+    return f"{', '.join(options[:-1])} and {options[-1]} are"
+
+
+def _no_certificate(missing: list[str]) -> str:
+    what = {
+        "--tls-ca-file": "--tls-ca-file (the authority that signed the cluster's certificates)",
+        "--tls-cert": "--tls-cert (this client's certificate)",
+    }
+    variables = ", ".join(environment_variable(setting) for _, _, setting in TLS_SETTINGS)
+    return (
+        "a TLS scheduler admits clients with a certificate from the cluster's authority, and "
+        f"this one has no {' and no '.join(what[option] for option in missing)}: give "
+        "--tls-ca-file CA.pem --tls-cert CLIENT.pem --tls-key CLIENT-KEY.pem, or set Dask's "
+        "distributed.comm.tls.ca-file, .client.cert and .client.key (in a Dask config file, "
+        f"or as {variables})"
+    )
+
+
+def _check_readable(value: str, source: str) -> None:
+    # Dask takes a value with a line break as the PEM text itself.
+    if "\n" in value:
+        return
+    try:
+        mode = os.stat(value).st_mode
+        if not stat.S_ISREG(mode):
+            # Not a folder, and not a device that reads on without end.
+            raise ClusterError(f"{source} {value!r}: not a file")
+        with open(value, "rb") as file:
+            file.read(1)
+    except FileNotFoundError:
+        raise ClusterError(f"{source} {value!r}: no such file") from None
+    except (OSError, ValueError) as error:
+        reason = error.strerror if isinstance(error, OSError) and error.strerror else error
+        raise ClusterError(f"{source} {value!r}: cannot read it ({reason})") from None
+
+
+def _check_loads(chosen: dict[str, tuple[str, str]]) -> None:
+    """Loads the files as Dask will, naming the one that fails."""
+    (ca_file, ca_source), (cert, cert_source) = chosen["ca_file"], chosen["cert"]
+    try:
+        if "\n" in ca_file:
+            context = ssl.create_default_context(ssl.Purpose.SERVER_AUTH, cadata=ca_file)
+        else:
+            context = ssl.create_default_context(ssl.Purpose.SERVER_AUTH, cafile=ca_file)
+    except (ssl.SSLError, ValueError) as error:
+        raise ClusterError(
+            f"{ca_source} {_shown(ca_file)}: not a certificate in PEM form ({error})"
+        ) from None
+    key, key_source = chosen.get("key", (None, ""))
+    pair = f"{cert_source} {_shown(cert)}" + (f" with {key_source} {_shown(key)}" if key else "")
+    with tempfile.TemporaryDirectory() as folder:
+        key_file = None if key is None else _as_file(key, folder, "key")
+        try:
+            context.load_cert_chain(_as_file(cert, folder, "cert"), key_file)
+        except (ssl.SSLError, ValueError) as error:
+            advice = "" if key else " (without --tls-key, the key must be in the same file)"
+            raise ClusterError(
+                f"{pair}: not a certificate and its private key in PEM form{advice}: {error}"
+            ) from None
+
+
+def _as_file(value: str, folder: str, name: str) -> str:
+    """``value``, a file's name or PEM text (which ``ssl`` loads only from a
+    file: written into ``folder``)."""
+    if "\n" not in value:
+        return value
+    path = os.path.join(folder, f"{name}.pem")
+    with open(path, "w") as file:
+        file.write(value)
+    return path
+
+
+def _shown(value: str) -> str:
+    return "(PEM text)" if "\n" in value else repr(value)
+
+
+def _temporary_security() -> Any:
+    try:
+        return _dask().Security.temporary()
+    except ImportError:
+        raise ClusterError(
+            "--scheduler local:N secures its workers with a certificate made for the run, "
+            "which needs the cryptography package: pip install 'portray[cluster]'"
+        ) from None
+
+
+@dataclass(frozen=True)
 class _Scene:
     """What a worker needs to rebuild a scene: its ``.csd`` text, the folder
     its relative names are read from, and a key for the worker's cache."""
@@ -180,15 +399,26 @@ def _worker_version() -> str:
 
 
 class Cluster:
-    """A connection to a Dask cluster (``tcp://HOST:PORT``), or a
-    ``LocalCluster`` of worker processes started here (``local[:N]``; N
-    defaults to one per core). A context manager; closing it stops a local
-    cluster."""
+    """A connection to a Dask cluster (``tls://HOST:PORT``, with this
+    client's certificates from ``tls`` or Dask's configuration; or
+    ``tcp://HOST:PORT``), or a ``LocalCluster`` of worker processes started
+    here (``local[:N]``; N defaults to one per core), secured by TLS with a
+    certificate made for the run and listening on 127.0.0.1 only (the
+    scheduler, the workers, their nannies and the dashboard). A context
+    manager; closing it stops a local cluster.
 
-    def __init__(self, scheduler: str, timeout: float | None = None) -> None:
+    Everything is checked before the first connection (the address, the
+    certificate files: :func:`cluster_security`); a scheduler that refuses
+    this client's certificate, or whose certificate this client's
+    authority did not sign, is a :class:`ClusterError`."""
+
+    def __init__(
+        self, scheduler: str, timeout: float | None = None, *, tls: TlsFiles | None = None
+    ) -> None:
         distributed = _dask()
         timeout = timeout if timeout is not None else _connect_timeout()
         address, workers = parse_scheduler(scheduler)
+        security = cluster_security(scheduler, tls)
         # Quiet: Dask logs a lost worker or connection as it recovers, which
         # is not portray's output; what cannot be recovered is reported.
         for name in list(logging.root.manager.loggerDict):
@@ -200,21 +430,29 @@ class Cluster:
         self._local: Any = None
         try:
             if address == "local":
-                import os
-
+                # Loopback keeps out other machines; TLS, also other users of
+                # this one (any of them can reach a loopback port).
                 self._local = distributed.LocalCluster(
                     n_workers=workers or os.cpu_count() or 1,
                     threads_per_worker=1,
                     processes=True,
+                    host=LOOPBACK,
+                    protocol="tls://",
+                    security=security,
                     scheduler_port=0,
-                    dashboard_address=":0",
+                    dashboard_address=f"{LOOPBACK}:0",
                     silence_logs=logging.ERROR,
                 )
                 self.client = distributed.Client(self._local, timeout=timeout)
             else:
-                self.client = distributed.Client(address, timeout=timeout)
-        except (OSError, TimeoutError) as error:
+                self.client = distributed.Client(address, timeout=timeout, security=security)
+        except (OSError, TimeoutError, ValueError) as error:
             self.close()
+            if isinstance(error, ValueError) and "SSL" not in str(error):
+                raise
+            refusal = _tls_refusal(error, address.startswith("tls://"))
+            if refusal is not None:
+                raise ClusterError(f"the Dask scheduler at {scheduler} {refusal}") from None
             raise ClusterError(
                 f"cannot reach the Dask scheduler at {scheduler}: {error} (is "
                 "`dask scheduler` running there, and the port open?)"
@@ -374,6 +612,43 @@ class Cluster:
         ]
 
 
+def _tls_refusal(error: BaseException, tls: bool) -> str | None:
+    """What a failed TLS handshake, or a TLS client and a TCP scheduler
+    (or the reverse), means, said for the user; ``None`` for any other
+    error. Dask says "TLS certificate does not match" when this client
+    refused the scheduler's certificate, and passes on the scheduler's
+    alert when it refused this client's."""
+    text = str(error)
+    if not tls:
+        if "ConnectionResetError" not in text:
+            return None
+        return (
+            "reset the connection, as a TLS scheduler resets a tcp:// client: if it is one, "
+            "give its tls:// address"
+        )
+    if "certificate does not match" in text or "CERTIFICATE_VERIFY_FAILED" in text:
+        return (
+            "has a certificate that --tls-ca-file's authority did not sign: --tls-ca-file "
+            "must be the certificate of the authority that signed the cluster's"
+        )
+    # With TLS 1.3 the scheduler judges the client's certificate after the
+    # handshake: its refusal reaches the client as an alert, or as the end
+    # of the connection when that came first.
+    alert = re.search(r"\[SSL: (\w+)\] ([^(]+)", text)
+    if alert is not None or "SSLEOFError" in text:
+        reason = alert.group(2).strip() if alert is not None else "it closed the connection"
+        return (
+            f"refused this client's certificate ({reason}): --tls-cert must be signed by the "
+            "authority that signed the cluster's certificates"
+        )
+    if isinstance(error, ValueError):  # Tornado's "cannot convert to SSL"
+        return (
+            "does not speak TLS (it spoke first, as a tcp:// scheduler does): give its "
+            "tcp:// address, or start it with `dask scheduler --protocol tls`"
+        )
+    return None
+
+
 def _count(number: int, noun: str) -> str:
     return f"{number} {noun}" + ("" if number == 1 else "s")
 
@@ -382,8 +657,6 @@ def _connect_timeout() -> float:
     """Dask's own setting when the user gave one
     (``DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT``), else 10 s: Dask's 30 s
     default is long to wait for a scheduler that is not there."""
-    import os
-
     if "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT" not in os.environ:
         return CONNECT_TIMEOUT
     import dask

@@ -149,6 +149,7 @@ def run_shoot(arguments: argparse.Namespace) -> int:
     """``portray shoot``: the job, its progress bars, and one line saying
     which frame holds each picture."""
     import recorder
+    from portray.distributed import TlsFiles
     from recorder.roll_folder import ShootInterrupted
 
     scenes = [Path(name) for name in arguments.scenes]
@@ -164,6 +165,7 @@ def run_shoot(arguments: argparse.Namespace) -> int:
             resume=arguments.resume,
             sim_speed=arguments.sim_speed,
             scheduler=arguments.scheduler,
+            tls=TlsFiles(arguments.tls_ca_file, arguments.tls_cert, arguments.tls_key),
             port=arguments.port,
             framebuffer_port=arguments.framebuffer_port,
             framebuffer_usb=arguments.framebuffer_usb,

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 from portray.errors import PortrayError
 
 if TYPE_CHECKING:
+    from portray.distributed import TlsFiles
     from recorder.films import FilmType
     from recorder.journal import Journal
 
@@ -30,6 +31,7 @@ def shoot(
     resume: bool = False,
     sim_speed: float = 1.0,
     scheduler: str | None = None,
+    tls: TlsFiles | None = None,
     port: str | None = None,
     framebuffer_port: str | None = None,
     framebuffer_usb: str | None = None,
@@ -67,8 +69,12 @@ def shoot(
     sim_speed
         The simulated recorder's clock, in times real time.
     scheduler
-        Render on a Dask cluster: ``tcp://HOST:8786``, or ``local[:N]``
-        for N worker processes here.
+        Render on a Dask cluster: ``tls://HOST:8786`` (or ``tcp://``,
+        unencrypted), or ``local[:N]`` for N worker processes here.
+    tls
+        This client's certificate files for a ``tls://`` scheduler
+        (:class:`portray.distributed.TlsFiles`); by default Dask's
+        configuration (``distributed.comm.tls.*``).
     port, framebuffer_port, framebuffer_usb
         A real recorder's serial port, and a real 8-bit frame buffer's
         port or a Comtal's USB ids (``VID:PID``). Without ``port`` the
@@ -150,7 +156,7 @@ def shoot(
     # Before the renders: pictures that the roll cannot hold.
     _check_roll_length(journal, film, named, frames)
     device = load_profile(profile_name or "film-recorder")
-    results = _render_all(named, scheduler, on_progress, on_scheduler)
+    results = _render_all(named, scheduler, tls, on_progress, on_scheduler)
     # Frame buffers hold 8 bits per channel, whatever the profile's depth;
     # one picture per scene, shown on each of its frames.
     codes = np.stack(
@@ -189,6 +195,7 @@ def _stage(on_progress: Progress, stage: str) -> Callable[[int, int], None]:
 def _render_all(
     scenes: list[Path],
     scheduler: str | None,
+    tls: TlsFiles | None,
     on_progress: Progress | None,
     on_scheduler: Callable[[str], None] | None,
 ) -> list[Any]:
@@ -215,7 +222,7 @@ def _render_all(
         return results
     from portray.distributed import Cluster
 
-    with Cluster(scheduler) as cluster:
+    with Cluster(scheduler, tls=tls) as cluster:
         if on_scheduler is not None:
             on_scheduler(cluster.describe())
         return cluster.render([(scene, settings) for scene in compiled], progress=progress)

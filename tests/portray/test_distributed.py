@@ -171,7 +171,8 @@ def test_the_command_line_renders_on_a_local_cluster(tmp_path: Path, cli: Cli) -
         if extra:
             assert len(said) == 1, said
             assert re.fullmatch(
-                r"Dask scheduler tcp://\S+ \(local\): 2 workers, 2 threads; .*dashboard.*",
+                r"Dask scheduler tls://127\.0\.0\.1:\d+ \(local\): 2 workers, 2 threads; "
+                r".*dashboard.*",
                 said[0],
             ), said
         else:
