@@ -179,7 +179,9 @@ class TlsFiles:
 
     def given(self) -> tuple[str, ...]:
         """The options given, by name."""
-        return tuple(option for field, option, _ in TLS_SETTINGS if getattr(self, field))
+        return tuple(
+            option for field, option, _ in TLS_SETTINGS if getattr(self, field) is not None
+        )
 
 
 TLS_SETTINGS = (
@@ -257,15 +259,16 @@ def cluster_security(scheduler: str, tls: TlsFiles | None = None) -> Any:
     chosen: dict[str, tuple[str, str]] = {}  # field: (value, where it came from)
     for field, option, setting in TLS_SETTINGS:
         value = getattr(files, field)
-        if value:
+        if value is not None:
             chosen[field] = (str(value), option)
         elif dask.config.get(setting, None):
             chosen[field] = (str(dask.config.get(setting)), f"Dask's {setting}")
+    # A file named but unreadable first: it may be the one meant as missing.
+    for value, source in chosen.values():
+        _check_readable(value, source)
     missing = [option for field, option, _ in TLS_SETTINGS[:2] if field not in chosen]
     if missing:
         raise ClusterError(f"--scheduler {scheduler}: {_no_certificate(missing)}")
-    for value, source in chosen.values():
-        _check_readable(value, source)
     _check_loads(chosen)
     ca_file, cert = chosen["ca_file"][0], chosen["cert"][0]
     key = chosen["key"][0] if "key" in chosen else None
@@ -500,7 +503,7 @@ class Cluster:
         --------
         >>> with Cluster("local:2") as cluster:  # doctest: +SKIP
         ...     print(cluster.describe())
-        Dask scheduler tcp://127.0.0.1:40113 (local): 2 workers, 2 threads; dashboard ...
+        Dask scheduler tls://127.0.0.1:40113 (local): 2 workers, 2 threads; dashboard ...
         """
         try:
             info = self.client.scheduler_info()
