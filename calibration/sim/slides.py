@@ -28,10 +28,10 @@ def shoot_sheets(pictures: np.ndarray, roll: Path, framebuffer: str = "comtal") 
     """Exposes ``(n, 512, 512, 3)`` pictures on one simulated roll, a frame
     each, as ``portray calibrate --shoot-targets`` does, and returns every
     picture's developed densities."""
+    from recorder.exposure import Shoot
     from recorder.films import FILMS
     from recorder.journal import Journal
     from recorder.rig import simulated_rig
-    from recorder.exposure import Shoot
 
     with simulated_rig(roll, framebuffer) as rig:
         Shoot(
