@@ -106,6 +106,15 @@ BASE: dict[tuple[str, ...], tuple[list[str], list[str]]] = {
 }
 
 
+# Options that act only beside another, walked with it so that their bad
+# values reach the code that checks them: a TLS client's files are read for
+# a tls:// scheduler, before any connection (port 9, where none answers).
+COMPANIONS = {
+    option: ["--scheduler", "tls://127.0.0.1:9"]
+    for option in ("--tls-ca-file", "--tls-cert", "--tls-key")
+}
+
+
 def _values(action: argparse.Action) -> list[str]:
     if action.choices is not None:
         return ["bogus", "", *[str(choice).upper() for choice in list(action.choices)[:1]]]
@@ -147,7 +156,11 @@ def cases() -> list[Case]:
                 continue
             name = action.option_strings[-1] if action.option_strings else action.dest
             for value in _values(action):
-                words = [*command, *_with_value(base, action, slot, value)]
+                words = [
+                    *command,
+                    *_with_value(base, action, slot, value),
+                    *COMPANIONS.get(name, []),
+                ]
                 found.append(Case(command, name, value, tuple(words)))
             if not action.option_strings:
                 slot += 1
