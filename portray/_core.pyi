@@ -28,6 +28,7 @@ __all__ = [
     "device_codes",
     "error_diffusion",
     "nearest_entries",
+    "read_csd_file",
     "read_csd_text",
     "render",
     "rle_decode",
@@ -59,6 +60,7 @@ class CompiledScene:
 def compile_file(path: str, display: str) -> CompiledScene: ...
 def compile_text(text: str, display: str, directory: str) -> CompiledScene: ...
 def read_csd_text(text: str, display: str, directory: str | None = None) -> CompiledScene: ...
+def read_csd_file(path: str, display: str, directory: str | None = None) -> CompiledScene: ...
 
 MAX_BANDS: int
 MIRROR_ROUGHNESS: float

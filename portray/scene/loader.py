@@ -47,12 +47,32 @@ def compile_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
 
 
 def read_csd_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
-    """Reads a ``.csd`` file in the core."""
+    """Reads a ``.csd`` file in the core (line by line: a large scene's file
+    is never in memory whole)."""
+    what = "compiled scene description"
     if Path(path).is_dir():
-        raise PortrayError(f"{path}: cannot read the compiled scene description: it is a directory")
-    text = _read_text(Path(path), "compiled scene description")
+        raise PortrayError(f"{path}: cannot read the {what}: it is a directory")
     directory = Path(path).resolve().parent
-    return _core.read_csd_text(text, os.fspath(path), os.fspath(directory))
+    try:
+        return _core.read_csd_file(os.fspath(path), os.fspath(path), os.fspath(directory))
+    except FileNotFoundError:
+        raise PortrayError(f"{path}: cannot read the {what}: no such file") from None
+    except UnicodeDecodeError:
+        # Rare: the bytes again, to name the line and the byte as ever.
+        data = _read_bytes(Path(path), what)
+        try:
+            data.decode("utf-8")
+        except UnicodeDecodeError as error:
+            line = data.count(b"\n", 0, error.start) + 1
+            raise CsdError(
+                f"{path}:{line}: the {what} is not UTF-8 text (byte 0x{data[error.start]:02X})",
+                file=str(path),
+                line=line,
+                problem="not UTF-8 text",
+            ) from None
+        raise PortrayError(f"{path}: cannot read the {what}: it changed while read") from None
+    except OSError as error:
+        raise PortrayError(f"{path}: cannot read the {what}: {error.strerror}") from None
 
 
 def load(path: str | os.PathLike[str]) -> Scene:
@@ -107,20 +127,10 @@ def loads(text: str, *, name: str = "<string>", directory: str | os.PathLike[str
     return Scene.from_dict(compiled.to_dict())
 
 
-def _read_text(path: Path, what: str) -> str:
+def _read_bytes(path: Path, what: str) -> bytes:
     try:
-        data = path.read_bytes()
+        return path.read_bytes()
     except FileNotFoundError:
         raise PortrayError(f"{path}: cannot read the {what}: no such file") from None
     except OSError as error:
         raise PortrayError(f"{path}: cannot read the {what}: {error.strerror}") from None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        line = data.count(b"\n", 0, error.start) + 1
-        raise CsdError(
-            f"{path}:{line}: the {what} is not UTF-8 text (byte 0x{data[error.start]:02X})",
-            file=str(path),
-            line=line,
-            problem="not UTF-8 text",
-        ) from None

@@ -14,8 +14,9 @@ use std::path::{Path, PathBuf};
 use portray_core::csd;
 use portray_core::render;
 use portray_core::scene::{self, Scene};
+use pyo3::exceptions::{PyOSError, PyUnicodeDecodeError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict};
 
 /// A compiled scene held in Rust; Python sees it through `to_dict` and
 /// `to_csd`, and later the renderer takes it without copying.
@@ -146,6 +147,43 @@ fn read_csd_text(
         .map_err(|error| errors::csd_error(py, &error))
 }
 
+/// Reads the `.csd` file at `path`, line by line, never all in memory (a
+/// large scene's file is hundreds of megabytes). Failing to open or read it
+/// raises `OSError` with its errno and strerror, as Python's own reading
+/// would; bytes that are not UTF-8 raise `UnicodeDecodeError`, which
+/// `portray.scene.loader` words as a `CsdError` naming the line.
+#[pyfunction]
+#[pyo3(signature = (path, display, directory=None))]
+fn read_csd_file(
+    py: Python<'_>,
+    path: PathBuf,
+    display: String,
+    directory: Option<PathBuf>,
+) -> PyResult<CompiledScene> {
+    let result = py.allow_threads(|| csd::read_csd_file(&path, &display, directory.as_deref()));
+    match result {
+        Ok(scene) => Ok(CompiledScene::new(scene)),
+        Err(csd::CsdFileError::Csd(error)) => Err(errors::csd_error(py, &error)),
+        Err(csd::CsdFileError::NotUtf8 { line, byte }) => Err(PyUnicodeDecodeError::new_err((
+            "utf-8",
+            PyBytes::new(py, &[byte]).unbind(),
+            0,
+            1,
+            format!("the byte 0x{byte:02X} on line {line}"),
+        ))),
+        Err(csd::CsdFileError::Io(error)) => Err(match error.raw_os_error() {
+            Some(code) => match py
+                .import("os")
+                .and_then(|os| os.call_method1("strerror", (code,)))
+            {
+                Ok(reason) => PyOSError::new_err((code, reason.unbind())),
+                Err(failure) => failure,
+            },
+            None => PyOSError::new_err(error.to_string()),
+        }),
+    }
+}
+
 #[pymodule]
 fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add("__version__", portray_core::VERSION)?;
@@ -154,6 +192,7 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(compile_file, module)?)?;
     module.add_function(wrap_pyfunction!(compile_text, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd_text, module)?)?;
+    module.add_function(wrap_pyfunction!(read_csd_file, module)?)?;
     module.add_function(wrap_pyfunction!(rendering::check_settings, module)?)?;
     module.add_function(wrap_pyfunction!(rendering::render, module)?)?;
     module.add_function(wrap_pyfunction!(images::device_codes, module)?)?;

@@ -6,7 +6,7 @@ mod number;
 mod read;
 mod write;
 
-pub use read::{read_csd, CsdError};
+pub use read::{read_csd, read_csd_file, CsdError, CsdFileError};
 pub use write::write_csd;
 
 /// The format version, written on the first line as `V portray-csd 1`.

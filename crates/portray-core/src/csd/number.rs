@@ -20,9 +20,256 @@ pub fn format_number(value: f64) -> String {
     }
 }
 
+/// Reads a field in the `.csd`'s number syntax, `-?D+(\.D+)?([eE][+-]?D+)?`
+/// or `inf` and `-inf`; `None` for anything else (no `+5`, `.5`, `nan`).
+///
+/// The value is exactly `field.parse::<f64>()`'s: where the digits make an
+/// integer of at most 2^53 and the power of ten is at most 22 either way,
+/// both are exact doubles and one correctly rounded multiply or divide
+/// gives the correctly rounded result (Clinger's fast path), which is what
+/// most of a compiler's numbers are; the rest go to `str::parse`.
+pub fn parse_number(field: &str) -> Option<f64> {
+    let bytes = field.as_bytes();
+    let (negative, unsigned) = match bytes {
+        [b'-', rest @ ..] => (true, rest),
+        _ => (false, bytes),
+    };
+    if unsigned == b"inf" {
+        return Some(if negative {
+            f64::NEG_INFINITY
+        } else {
+            f64::INFINITY
+        });
+    }
+    let mut at = 0;
+    let mut mantissa: u64 = 0;
+    // Digits taken into `mantissa`; past 19 it could overflow.
+    let mut taken = 0usize;
+    let mut digits = |at: &mut usize, mantissa: &mut u64| {
+        let start = *at;
+        while let Some(&byte) = unsigned.get(*at) {
+            if !byte.is_ascii_digit() {
+                break;
+            }
+            *mantissa = mantissa
+                .wrapping_mul(10)
+                .wrapping_add(u64::from(byte - b'0'));
+            *at += 1;
+        }
+        taken += *at - start;
+        *at - start
+    };
+    if digits(&mut at, &mut mantissa) == 0 {
+        return None;
+    }
+    let mut fraction = 0;
+    if unsigned.get(at) == Some(&b'.') {
+        at += 1;
+        fraction = digits(&mut at, &mut mantissa);
+        if fraction == 0 {
+            return None;
+        }
+    }
+    let mut exponent: i64 = 0;
+    let mut exponent_digits = 0;
+    if matches!(unsigned.get(at), Some(b'e' | b'E')) {
+        at += 1;
+        let exponent_negative = match unsigned.get(at) {
+            Some(b'-') => {
+                at += 1;
+                true
+            }
+            Some(b'+') => {
+                at += 1;
+                false
+            }
+            _ => false,
+        };
+        while let Some(&byte) = unsigned.get(at) {
+            if !byte.is_ascii_digit() {
+                break;
+            }
+            exponent = (exponent * 10 + i64::from(byte - b'0')).min(1 << 40);
+            exponent_digits += 1;
+            at += 1;
+        }
+        if exponent_digits == 0 {
+            return None;
+        }
+        if exponent_negative {
+            exponent = -exponent;
+        }
+    }
+    if at != unsigned.len() {
+        return None;
+    }
+    // `fraction` is at most the field's length, far inside i64.
+    let power = exponent - fraction as i64;
+    if taken <= 19 && mantissa <= 1 << 53 && (-22..=22).contains(&power) {
+        // Exact: an integer of at most 2^53 converts without rounding.
+        #[allow(clippy::cast_precision_loss)]
+        let whole = mantissa as f64;
+        let scale = POWERS_OF_TEN[power.unsigned_abs() as usize];
+        let magnitude = if power >= 0 {
+            whole * scale
+        } else {
+            whole / scale
+        };
+        return Some(if negative { -magnitude } else { magnitude });
+    }
+    field.parse::<f64>().ok()
+}
+
+/// 10^0 to 10^22, each exactly a double.
+const POWERS_OF_TEN: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
 #[cfg(test)]
 mod tests {
-    use super::format_number;
+    use super::{format_number, parse_number};
+
+    /// The number syntax of docs/csd-format.md, as the reader checked it
+    /// before `parse_number` (which must agree with it everywhere).
+    fn is_number_syntax(field: &str) -> bool {
+        let unsigned = field.strip_prefix('-').unwrap_or(field);
+        if unsigned == "inf" {
+            return true;
+        }
+        let (mantissa, exponent) = match unsigned.find(['e', 'E']) {
+            Some(at) => (&unsigned[..at], Some(&unsigned[at + 1..])),
+            None => (unsigned, None),
+        };
+        let digits =
+            |text: &str| !text.is_empty() && text.bytes().all(|byte| byte.is_ascii_digit());
+        let mantissa_ok = match mantissa.split_once('.') {
+            Some((whole, fraction)) => digits(whole) && digits(fraction),
+            None => digits(mantissa),
+        };
+        let exponent_ok =
+            exponent.is_none_or(|text| digits(text.strip_prefix(['+', '-']).unwrap_or(text)));
+        mantissa_ok && exponent_ok
+    }
+
+    fn old_parse(field: &str) -> Option<f64> {
+        if is_number_syntax(field) {
+            field.parse().ok()
+        } else {
+            None
+        }
+    }
+
+    fn same(field: &str) {
+        let new = parse_number(field).map(f64::to_bits);
+        let old = old_parse(field).map(f64::to_bits);
+        assert_eq!(new, old, "{field:?}");
+    }
+
+    #[test]
+    fn parses_as_str_parse_does() {
+        for field in [
+            "0",
+            "-0",
+            "0.0",
+            "-0.0",
+            "1",
+            "-1",
+            "5000",
+            "1e-7",
+            "1E7",
+            "1e+7",
+            "1e30",
+            "1e-30",
+            "9007199254740992",
+            "9007199254740993",
+            "18446744073709551615",
+            "18446744073709551616",
+            "99999999999999999999",
+            "0.1",
+            "0.30000000000000004",
+            "6.123233995736766e-17",
+            "4.9e-324",
+            "5e-324",
+            "2.4e-324",
+            "2.5e-324",
+            "1e-400",
+            "-1e-400",
+            "2.2250738585072014e-308",
+            "2.225073858507201e-308",
+            "1.7976931348623157e308",
+            "1.7976931348623159e308",
+            "1e309",
+            "inf",
+            "-inf",
+            "1e22",
+            "1e23",
+            "123456789e-22",
+            "123456789e-23",
+            "0.000000000000000000000000001",
+            "1.000000000000000000000000001",
+            "0e999999999999999999999",
+            "1e-99999999999999999999",
+            "",
+            "-",
+            "+5",
+            ".5",
+            "5.",
+            "5.e3",
+            "5e",
+            "5e+",
+            "5e-",
+            "--5",
+            "-inf5",
+            "infinity",
+            "nan",
+            "NaN",
+            "0x1p3",
+            "5_000",
+            "1.2.3",
+            "1e5.5",
+            "1e5e5",
+            " 5",
+            "5 ",
+            "-+5",
+            "1ee5",
+            "١",
+            "5\u{0}",
+        ] {
+            same(field);
+        }
+    }
+
+    #[test]
+    fn parses_random_fields_as_str_parse_does() {
+        // A seeded splitmix64: fields of digits, points, signs and
+        // exponents, valid and not, short and long.
+        let mut state: u64 = 0x2026_1218;
+        let mut next = move || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        };
+        let alphabet = b"0123456789012345678901234567890123456789.-+eE";
+        for round in 0..400_000 {
+            let value = f64::from_bits(next());
+            let field = match round % 4 {
+                // Any double as the writer prints it, and in Rust's two forms.
+                0 => super::format_number(value),
+                1 => format!("{value:e}"),
+                2 => format!("{:.*}", (next() % 25) as usize, value),
+                _ => {
+                    let length = 1 + (next() % 30) as usize;
+                    (0..length)
+                        .map(|_| char::from(alphabet[(next() % alphabet.len() as u64) as usize]))
+                        .collect()
+                }
+            };
+            same(&field);
+        }
+    }
 
     #[test]
     fn numbers_round_trip_exactly() {

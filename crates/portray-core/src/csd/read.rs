@@ -1,6 +1,9 @@
 use std::fmt;
+use std::fs::File;
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
+use super::number::parse_number;
 use super::{FORMAT_VERSION, MAGIC};
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::scene::limits::{
@@ -36,21 +39,127 @@ impl std::error::Error for CsdError {}
 /// ranges, that each inverse matrix inverts its matrix, and that every
 /// bounding box holds its geometry (a larger box is allowed).
 pub fn read_csd(text: &str, display: &str, directory: Option<&Path>) -> Result<Scene, CsdError> {
-    let mut reader = Reader {
-        display,
-        directory,
-        line: 0,
-    };
-    reader.read(text)
+    let mut reader = Reader::new(display, directory);
+    let mut lines = text.split('\n');
+    reader.first(lines.next().unwrap_or(""))?;
+    for line in lines {
+        reader.next(line)?;
+    }
+    reader.finish()
+}
+
+/// Reads the `.csd` file at `path` line by line (a large scene's file is
+/// hundreds of megabytes, which are never in memory at once), as
+/// [`read_csd`] reads its text.
+pub fn read_csd_file(
+    path: &Path,
+    display: &str,
+    directory: Option<&Path>,
+) -> Result<Scene, CsdFileError> {
+    let mut file = BufReader::with_capacity(1 << 20, File::open(path)?);
+    let mut reader = Reader::new(display, directory);
+    let mut bytes = Vec::new();
+    let mut number = 0;
+    let mut failure: Option<CsdError> = None;
+    loop {
+        bytes.clear();
+        let read = file.read_until(b'\n', &mut bytes)?;
+        let last = bytes.last() != Some(&b'\n');
+        if !last {
+            bytes.pop();
+        }
+        number += 1;
+        // Lines cannot share a character (a newline is no part of one), so
+        // a line's first bad byte is the file's.
+        let line = std::str::from_utf8(&bytes).map_err(|error| CsdFileError::NotUtf8 {
+            line: number,
+            byte: bytes[error.valid_up_to()],
+        })?;
+        // The text must be UTF-8 before its first problem counts, as when
+        // it is read whole: past a problem, only the bytes are checked.
+        if failure.is_none() {
+            let result = if number == 1 {
+                reader.first(line)
+            } else {
+                reader.next(line)
+            };
+            failure = result.err();
+        }
+        if last || read == 0 {
+            break;
+        }
+    }
+    match failure {
+        Some(error) => Err(error.into()),
+        None => Ok(reader.finish()?),
+    }
+}
+
+/// Why a `.csd` file could not be read.
+#[derive(Debug)]
+pub enum CsdFileError {
+    /// Opening or reading it failed.
+    Io(std::io::Error),
+    /// Its `line` holds `byte`, which starts no UTF-8 character there.
+    NotUtf8 { line: usize, byte: u8 },
+    /// Its text is malformed.
+    Csd(CsdError),
+}
+
+impl From<std::io::Error> for CsdFileError {
+    fn from(error: std::io::Error) -> Self {
+        CsdFileError::Io(error)
+    }
+}
+
+impl From<CsdError> for CsdFileError {
+    fn from(error: CsdError) -> Self {
+        CsdFileError::Csd(error)
+    }
 }
 
 struct Reader<'a> {
     display: &'a str,
     directory: Option<&'a Path>,
+    /// The number of the line being read: after the last, one past the
+    /// pieces that splitting the text at newlines gives.
     line: usize,
+    camera: Option<Camera>,
+    ambient: Option<Ambient>,
+    background: Option<Color>,
+    fog: Option<Fog>,
+    source: Option<PathBuf>,
+    includes: Vec<PathBuf>,
+    lights: Vec<Light>,
+    materials: Vec<Material>,
+    objects: Vec<CsgNode>,
+    /// Each node with its depth: the tree's walks recurse that deep.
+    stack: Vec<(CsgNode, usize)>,
+    /// S and I lines come before all others, so that the freshness check
+    /// can stop reading at the first other line.
+    past_head: bool,
 }
 
-impl Reader<'_> {
+impl<'a> Reader<'a> {
+    fn new(display: &'a str, directory: Option<&'a Path>) -> Self {
+        Reader {
+            display,
+            directory,
+            line: 0,
+            camera: None,
+            ambient: None,
+            background: None,
+            fog: None,
+            source: None,
+            includes: Vec::new(),
+            lights: Vec::new(),
+            materials: Vec::new(),
+            objects: Vec::new(),
+            stack: Vec::new(),
+            past_head: false,
+        }
+    }
+
     fn error(&self, message: impl Into<String>) -> CsdError {
         CsdError {
             file: self.display.to_string(),
@@ -59,144 +168,165 @@ impl Reader<'_> {
         }
     }
 
-    fn read(&mut self, text: &str) -> Result<Scene, CsdError> {
-        let mut lines = text.split('\n').enumerate().peekable();
-        let (_, first) = lines.next().unwrap_or((0, ""));
+    /// The first line: the version.
+    fn first(&mut self, first: &str) -> Result<(), CsdError> {
         self.line = 1;
-        self.version(first)?;
+        self.version(first)
+    }
 
-        let mut camera: Option<Camera> = None;
-        let mut ambient: Option<Ambient> = None;
-        let mut background: Option<Color> = None;
-        let mut fog: Option<Fog> = None;
-        let mut source: Option<PathBuf> = None;
-        let mut includes = Vec::new();
-        let mut lights = Vec::new();
-        let mut materials: Vec<Material> = Vec::new();
-        let mut objects = Vec::new();
-        // Each node with its depth: the tree's walks recurse that deep.
-        let mut stack: Vec<(CsgNode, usize)> = Vec::new();
-
-        // S and I lines come before all others, so that the freshness check
-        // can stop reading at the first other line.
-        let mut past_head = false;
-        for (index, line) in lines {
-            self.line = index + 1;
-            let line = line.strip_suffix('\r').unwrap_or(line);
-            if line.trim().is_empty() {
-                continue;
+    /// Any line after the first.
+    fn next(&mut self, line: &str) -> Result<(), CsdError> {
+        self.line += 1;
+        let line = line.strip_suffix('\r').unwrap_or(line);
+        if line.trim().is_empty() {
+            return Ok(());
+        }
+        let Some(kind) = line.chars().next() else {
+            return Ok(());
+        };
+        let rest = &line[kind.len_utf8()..];
+        if matches!(kind, 'S' | 'I') && self.past_head {
+            return Err(self.error(format!(
+                "an '{kind}' line after other lines; S and I lines come right after the V line"
+            )));
+        }
+        if !matches!(kind, 'S' | 'I' | '#') {
+            self.past_head = true;
+        }
+        match kind {
+            '#' => {}
+            'S' => {
+                once(self, self.source.is_some(), 'S')?;
+                self.source = Some(self.path(rest)?);
             }
-            let Some(kind) = line.chars().next() else {
-                continue;
-            };
-            let rest = &line[kind.len_utf8()..];
-            if matches!(kind, 'S' | 'I') && past_head {
-                return Err(self.error(format!(
-                    "an '{kind}' line after other lines; S and I lines come right after the V line"
-                )));
+            'I' => {
+                let include = self.path(rest)?;
+                self.includes.push(include);
             }
-            if !matches!(kind, 'S' | 'I' | '#') {
-                past_head = true;
+            'C' => {
+                once(self, self.camera.is_some(), 'C')?;
+                let v = self.numbers::<7>(rest, "camera x y z, target x y z, focal length")?;
+                self.bounded(&v)?;
+                let position = Vector3::new(v[0], v[1], v[2]);
+                let target = Vector3::new(v[3], v[4], v[5]);
+                if position == target {
+                    return Err(self.error("the camera and the target are the same point"));
+                }
+                if !separated(position, target) {
+                    return Err(self.error(format!("the camera and the target differ by less than {SMALLEST_SEPARATION:e} on every axis, too little to give a direction")));
+                }
+                let focal_length = self.positive(v[6], "focal length")?;
+                self.camera = Some(Camera {
+                    position,
+                    target,
+                    focal_length,
+                });
             }
-            match kind {
-                '#' => {}
-                'S' => {
-                    once(self, source.is_some(), 'S')?;
-                    source = Some(self.path(rest)?);
+            'A' => {
+                once(self, self.ambient.is_some(), 'A')?;
+                let v = self.numbers::<4>(rest, "intensity, red green blue")?;
+                let color = self.color(&v[1..4])?;
+                let intensity = self.intensity(v[0], &color, "ambient intensity")?;
+                self.ambient = Some(Ambient { intensity, color });
+            }
+            'B' => {
+                once(self, self.background.is_some(), 'B')?;
+                let v = self.numbers::<3>(rest, "red green blue")?;
+                self.background = Some(self.color(&v)?);
+            }
+            'F' => {
+                once(self, self.fog.is_some(), 'F')?;
+                let v = self.numbers::<1>(rest, "fog distance")?;
+                self.fog = Some(Fog {
+                    distance: self.positive(v[0], "fog distance")?,
+                });
+            }
+            'L' => {
+                let light = self.light(rest)?;
+                self.lights.push(light);
+            }
+            'M' => {
+                let material = self.material(rest)?;
+                self.materials.push(material);
+            }
+            'P' => {
+                let primitive = self.primitive(rest, self.materials.len())?;
+                self.stack.push((primitive, 1));
+            }
+            '+' | '&' | '-' => {
+                let operator = match kind {
+                    '+' => CsgOperator::Union,
+                    '&' => CsgOperator::Intersection,
+                    _ => CsgOperator::Difference,
+                };
+                let bounds = self.bounds(rest)?;
+                let (Some((right, right_depth)), Some((left, left_depth))) =
+                    (self.stack.pop(), self.stack.pop())
+                else {
+                    return Err(self.error(format!("the operator '{kind}' needs two operands before it, expected P or operator lines first")));
+                };
+                let computed = operator.combine_bounds(&left.bounds(), &right.bounds());
+                self.check_bounds(&bounds, &computed)?;
+                let depth = 1 + left_depth.max(right_depth);
+                if depth > MAX_CSG_DEPTH {
+                    return Err(self.error(format!("this operator makes a CSG tree {depth} levels deep; expected at most {MAX_CSG_DEPTH}, as the compiler allows")));
                 }
-                'I' => includes.push(self.path(rest)?),
-                'C' => {
-                    once(self, camera.is_some(), 'C')?;
-                    let v = self.numbers(rest, 7, "camera x y z, target x y z, focal length")?;
-                    self.bounded(&v)?;
-                    let position = Vector3::new(v[0], v[1], v[2]);
-                    let target = Vector3::new(v[3], v[4], v[5]);
-                    if position == target {
-                        return Err(self.error("the camera and the target are the same point"));
-                    }
-                    if !separated(position, target) {
-                        return Err(self.error(format!("the camera and the target differ by less than {SMALLEST_SEPARATION:e} on every axis, too little to give a direction")));
-                    }
-                    camera = Some(Camera { position, target, focal_length: self.positive(v[6], "focal length")? });
-                }
-                'A' => {
-                    once(self, ambient.is_some(), 'A')?;
-                    let v = self.numbers(rest, 4, "intensity, red green blue")?;
-                    let color = self.color(&v[1..4])?;
-                    let intensity = self.intensity(v[0], &color, "ambient intensity")?;
-                    ambient = Some(Ambient { intensity, color });
-                }
-                'B' => {
-                    once(self, background.is_some(), 'B')?;
-                    let v = self.numbers(rest, 3, "red green blue")?;
-                    background = Some(self.color(&v)?);
-                }
-                'F' => {
-                    once(self, fog.is_some(), 'F')?;
-                    let v = self.numbers(rest, 1, "fog distance")?;
-                    fog = Some(Fog { distance: self.positive(v[0], "fog distance")? });
-                }
-                'L' => lights.push(self.light(rest)?),
-                'M' => materials.push(self.material(rest)?),
-                'P' => stack.push((self.primitive(rest, materials.len())?, 1)),
-                '+' | '&' | '-' => {
-                    let operator = match kind {
-                        '+' => CsgOperator::Union,
-                        '&' => CsgOperator::Intersection,
-                        _ => CsgOperator::Difference,
-                    };
-                    let bounds = self.bounds(rest)?;
-                    let (Some((right, right_depth)), Some((left, left_depth))) = (stack.pop(), stack.pop()) else {
-                        return Err(self.error(format!("the operator '{kind}' needs two operands before it, expected P or operator lines first")));
-                    };
-                    let computed = operator.combine_bounds(&left.bounds(), &right.bounds());
-                    self.check_bounds(&bounds, &computed)?;
-                    let depth = 1 + left_depth.max(right_depth);
-                    if depth > MAX_CSG_DEPTH {
-                        return Err(self.error(format!("this operator makes a CSG tree {depth} levels deep; expected at most {MAX_CSG_DEPTH}, as the compiler allows")));
-                    }
-                    stack.push((CsgNode::Branch { operator, left: Box::new(left), right: Box::new(right), bounds }, depth));
-                }
-                'O' => {
-                    let bounds = self.bounds(rest)?;
-                    if stack.len() != 1 {
-                        return Err(self.error(format!(
-                            "an object line needs exactly one finished CSG tree before it, found {}",
-                            stack.len()
-                        )));
-                    }
-                    let (root, _) = stack.pop().unwrap_or_else(|| unreachable!());
-                    if bounds != root.bounds() {
-                        return Err(self.error("the object's box differs from the box of its root node"));
-                    }
-                    objects.push(root);
-                }
-                other => {
+                self.stack.push((
+                    CsgNode::Branch {
+                        operator,
+                        left: Box::new(left),
+                        right: Box::new(right),
+                        bounds,
+                    },
+                    depth,
+                ));
+            }
+            'O' => {
+                let bounds = self.bounds(rest)?;
+                if self.stack.len() != 1 {
                     return Err(self.error(format!(
-                        "found a line of unknown type '{}', expected one of V # S I C A B F L M P + & - O",
-                        other.escape_default()
-                    )))
+                        "an object line needs exactly one finished CSG tree before it, found {}",
+                        self.stack.len()
+                    )));
                 }
+                let (root, _) = self.stack.pop().unwrap_or_else(|| unreachable!());
+                if bounds != root.bounds() {
+                    return Err(
+                        self.error("the object's box differs from the box of its root node")
+                    );
+                }
+                self.objects.push(root);
+            }
+            other => {
+                return Err(self.error(format!(
+                "found a line of unknown type '{}', expected one of V # S I C A B F L M P + & - O",
+                other.escape_default()
+            )))
             }
         }
+        Ok(())
+    }
+
+    /// The scene, after the last line.
+    fn finish(mut self) -> Result<Scene, CsdError> {
         self.line += 1;
-        if !stack.is_empty() {
+        if !self.stack.is_empty() {
             return Err(self.error(format!(
                 "the file ends with {} CSG node(s) not closed by an O line",
-                stack.len()
+                self.stack.len()
             )));
         }
         let missing = |what: &str| self.error(format!("the file has no {what} line"));
         Ok(Scene {
-            camera: camera.ok_or_else(|| missing("C (camera)"))?,
-            ambient: ambient.ok_or_else(|| missing("A (ambient)"))?,
-            background: background.ok_or_else(|| missing("B (background)"))?,
-            fog,
-            lights,
-            materials,
-            objects,
-            source,
-            includes,
+            camera: self.camera.ok_or_else(|| missing("C (camera)"))?,
+            ambient: self.ambient.ok_or_else(|| missing("A (ambient)"))?,
+            background: self.background.ok_or_else(|| missing("B (background)"))?,
+            fog: self.fog,
+            lights: self.lights,
+            materials: self.materials,
+            objects: self.objects,
+            source: self.source,
+            includes: self.includes,
         })
     }
 
@@ -230,44 +360,48 @@ impl Reader<'_> {
         })
     }
 
-    fn fields<'t>(&self, rest: &'t str) -> Vec<&'t str> {
-        rest.split_whitespace().collect()
+    /// Exactly `N` fields in `rest`.
+    fn exactly<'t, const N: usize>(
+        &self,
+        rest: &'t str,
+        meaning: &str,
+    ) -> Result<[&'t str; N], CsdError> {
+        let (fields, count) = split_fields::<N>(rest);
+        if count != N {
+            return Err(self.error(format!("found {count} fields, expected {N} ({meaning})")));
+        }
+        Ok(fields)
     }
 
     /// Numbers follow `[-]digits[.digits][(e|E)[+|-]digits]`, or `inf` and
     /// `-inf` (in boxes); nothing else that Rust or C would also read.
     fn number(&self, field: &str) -> Result<f64, CsdError> {
-        if !is_number_syntax(field) {
-            return Err(self.error(format!("found '{field}', expected a number")));
-        }
-        field
-            .parse::<f64>()
-            .map_err(|_| self.error(format!("found '{field}', expected a number")))
+        parse_number(field).ok_or_else(|| self.error(format!("found '{field}', expected a number")))
     }
 
-    /// Exactly `count` numbers in number syntax (`inf` allowed).
-    fn fields_as_numbers(
-        &self,
-        rest: &str,
-        count: usize,
-        meaning: &str,
-    ) -> Result<Vec<f64>, CsdError> {
-        let fields = self.fields(rest);
-        if fields.len() != count {
-            return Err(self.error(format!(
-                "found {} fields, expected {count} ({meaning})",
-                fields.len()
-            )));
+    /// Each field as a number in number syntax (`inf` allowed), into
+    /// `values` (as long as `fields`).
+    fn read_numbers(&self, fields: &[&str], values: &mut [f64]) -> Result<(), CsdError> {
+        for (value, field) in values.iter_mut().zip(fields) {
+            *value = self.number(field)?;
         }
-        fields.iter().map(|field| self.number(field)).collect()
+        Ok(())
     }
 
-    /// Exactly `count` finite numbers.
-    fn numbers(&self, rest: &str, count: usize, meaning: &str) -> Result<Vec<f64>, CsdError> {
-        let values = self.fields_as_numbers(rest, count, meaning)?;
+    /// As `read_numbers`, then refuses any that is not finite.
+    fn read_finite(&self, fields: &[&str], values: &mut [f64]) -> Result<(), CsdError> {
+        self.read_numbers(fields, values)?;
         if let Some(bad) = values.iter().find(|value| !value.is_finite()) {
             return Err(self.error(format!("found {bad}, expected a finite number")));
         }
+        Ok(())
+    }
+
+    /// Exactly `N` finite numbers.
+    fn numbers<const N: usize>(&self, rest: &str, meaning: &str) -> Result<[f64; N], CsdError> {
+        let fields = self.exactly::<N>(rest, meaning)?;
+        let mut values = [0.0; N];
+        self.read_finite(&fields, &mut values)?;
         Ok(values)
     }
 
@@ -340,26 +474,28 @@ impl Reader<'_> {
     }
 
     fn light(&self, rest: &str) -> Result<Light, CsdError> {
-        let fields = self.fields(rest);
-        let (kind, count) = match fields.first() {
-            Some(&"point") => ("point", 9),
-            Some(&"beam") => ("beam", 12),
-            Some(&"spot") => ("spot", 14),
+        // An empty line gives "" as its first field, as the message shows.
+        let (fields, found) = split_fields::<14>(rest);
+        let (kind, count) = match fields[0] {
+            "point" => ("point", 9),
+            "beam" => ("beam", 12),
+            "spot" => ("spot", 14),
             other => {
                 return Err(self.error(format!(
-                    "found the light type '{}', expected point, beam or spot",
-                    other.unwrap_or(&"")
+                    "found the light type '{other}', expected point, beam or spot"
                 )))
             }
         };
-        if fields.len() != count {
+        if found != count {
             return Err(self.error(format!(
-                "a {kind} light has {count} fields after 'L', found {}",
-                fields.len()
+                "a {kind} light has {count} fields after 'L', found {found}"
             )));
         }
         let fill = self.flag(fields[1])?;
-        let values = self.numbers(&fields[2..].join(" "), count - 2, "light numbers")?;
+        let mut values = [0.0; 12];
+        let values = &mut values[..count - 2];
+        self.read_finite(&fields[2..count], values)?;
+        let values = &*values;
         // Colour, position and toward point: the intensity has its own
         // limit, a spot's concentration and angle need none.
         self.bounded(&values[1..values.len().min(10)])?;
@@ -402,29 +538,31 @@ impl Reader<'_> {
     }
 
     fn material(&self, rest: &str) -> Result<Material, CsdError> {
-        let fields = self.fields(rest);
-        let transparent = match fields.first() {
-            Some(&"opaque") => false,
-            Some(&"transparent") => true,
+        let (fields, found) = split_fields::<10>(rest);
+        let transparent = match fields[0] {
+            "opaque" => false,
+            "transparent" => true,
             other => {
                 return Err(self.error(format!(
-                    "found the material type '{}', expected opaque or transparent",
-                    other.unwrap_or(&"")
+                    "found the material type '{other}', expected opaque or transparent"
                 )))
             }
         };
         let count = if transparent { 10 } else { 8 };
-        if fields.len() != count {
+        if found != count {
             return Err(self.error(format!(
-                "an {} material has {count} fields after 'M', found {}",
-                fields[0],
-                fields.len()
+                "an {} material has {count} fields after 'M', found {found}",
+                fields[0]
             )));
         }
-        let head = self.numbers(&fields[1..4].join(" "), 3, "K_S, K_D, roughness")?;
+        let mut head = [0.0; 3];
+        self.read_finite(&fields[1..4], &mut head)?;
         self.bounded(&head)?;
         let pure = self.flag(fields[4])?;
-        let tail = self.numbers(&fields[5..].join(" "), count - 5, "colour and transparency")?;
+        let mut tail = [0.0; 5];
+        let tail = &mut tail[..count - 5];
+        self.read_finite(&fields[5..count], tail)?;
+        let tail = &*tail;
         // The colour and any refractive index (a half-distance needs no limit).
         self.bounded(&tail[..3])?;
         self.bounded(tail.get(4..).unwrap_or_default())?;
@@ -453,11 +591,10 @@ impl Reader<'_> {
     }
 
     fn primitive(&self, rest: &str, material_count: usize) -> Result<CsgNode, CsdError> {
-        let fields = self.fields(rest);
-        if fields.len() != 32 {
+        let (fields, count) = split_fields::<32>(rest);
+        if count != 32 {
             return Err(self.error(format!(
-                "found {} fields, expected 32 (shape, material, 12 + 12 matrix entries, 6 box bounds)",
-                fields.len()
+                "found {count} fields, expected 32 (shape, material, 12 + 12 matrix entries, 6 box bounds)"
             )));
         }
         let shape = Shape::from_name(fields[0]).ok_or_else(|| {
@@ -474,14 +611,15 @@ impl Reader<'_> {
                 "the primitive uses material {material}, but only {material_count} M line(s) come before it"
             )));
         }
-        let values = self.numbers(&fields[2..26].join(" "), 24, "matrix entries")?;
+        let mut values = [0.0; 24];
+        self.read_finite(&fields[2..26], &mut values)?;
         let mut forward = [0.0; 12];
         forward.copy_from_slice(&values[..12]);
         let mut backward = [0.0; 12];
         backward.copy_from_slice(&values[12..]);
         let world_from_object = Affine3::from_row_major(forward);
         let object_from_world = Affine3::from_row_major(backward);
-        let bounds = self.bounds(&fields[26..].join(" "))?;
+        let bounds = self.box_of(&fields[26..])?;
         let computed = shape.bounds(&world_from_object);
         if let Some(problem) =
             placement_problem(&world_from_object, Some(&object_from_world), &computed)
@@ -500,10 +638,15 @@ impl Reader<'_> {
     }
 
     fn bounds(&self, rest: &str) -> Result<Bounds3, CsdError> {
-        let values = self.fields_as_numbers(rest, 6, "a box: min x y z, max x y z")?;
-        let bounds = Bounds3::from_array([
-            values[0], values[1], values[2], values[3], values[4], values[5],
-        ]);
+        let fields = self.exactly::<6>(rest, "a box: min x y z, max x y z")?;
+        self.box_of(&fields)
+    }
+
+    /// The box of six fields.
+    fn box_of(&self, fields: &[&str]) -> Result<Bounds3, CsdError> {
+        let mut values = [0.0; 6];
+        self.read_numbers(fields, &mut values)?;
+        let bounds = Bounds3::from_array(values);
         if bounds.is_empty() {
             return Ok(Bounds3::EMPTY);
         }
@@ -550,23 +693,47 @@ impl Reader<'_> {
     }
 }
 
-fn is_number_syntax(field: &str) -> bool {
-    let unsigned = field.strip_prefix('-').unwrap_or(field);
-    if unsigned == "inf" {
-        return true;
+/// The first `N` fields of `rest`, split where `str::split_whitespace`
+/// splits (unused places hold ""), and how many fields there are in all.
+/// Byte by byte while the text is ASCII, whose whitespace is space and tab
+/// to carriage return; by characters (Unicode whitespace) otherwise.
+fn split_fields<const N: usize>(rest: &str) -> ([&str; N], usize) {
+    let mut fields = [""; N];
+    let mut count = 0;
+    let bytes = rest.as_bytes();
+    let space = |byte: u8| byte == b' ' || (b'\t'..=b'\r').contains(&byte);
+    let mut at = 0;
+    loop {
+        while at < bytes.len() && space(bytes[at]) {
+            at += 1;
+        }
+        if at == bytes.len() {
+            return (fields, count);
+        }
+        let start = at;
+        while at < bytes.len() && !space(bytes[at]) {
+            if !bytes[at].is_ascii() {
+                return split_unicode(rest);
+            }
+            at += 1;
+        }
+        if let Some(field) = fields.get_mut(count) {
+            *field = &rest[start..at];
+        }
+        count += 1;
     }
-    let (mantissa, exponent) = match unsigned.find(['e', 'E']) {
-        Some(at) => (&unsigned[..at], Some(&unsigned[at + 1..])),
-        None => (unsigned, None),
-    };
-    let digits = |text: &str| !text.is_empty() && text.bytes().all(|byte| byte.is_ascii_digit());
-    let mantissa_ok = match mantissa.split_once('.') {
-        Some((whole, fraction)) => digits(whole) && digits(fraction),
-        None => digits(mantissa),
-    };
-    let exponent_ok =
-        exponent.is_none_or(|text| digits(text.strip_prefix(['+', '-']).unwrap_or(text)));
-    mantissa_ok && exponent_ok
+}
+
+fn split_unicode<const N: usize>(rest: &str) -> ([&str; N], usize) {
+    let mut fields = [""; N];
+    let mut count = 0;
+    for field in rest.split_whitespace() {
+        if let Some(place) = fields.get_mut(count) {
+            *place = field;
+        }
+        count += 1;
+    }
+    (fields, count)
 }
 
 fn once(reader: &Reader<'_>, seen: bool, kind: char) -> Result<(), CsdError> {

@@ -1,0 +1,136 @@
+"""Reading and compiling large scenes: N spheres on a slab, timed as compile, load and render.
+
+For each N, one process each (so that each peak resident set is the
+kernel's figure for that step alone, from ``wait4``):
+
+- compile: ``portray.compile_scene(scene, force=True)``, .scn to .csd;
+- load: ``portray.compiled_scene(scene)`` with the .csd up to date (the
+  freshness check, reading the file and the reader's checks);
+- render: the whole ``portray render scene.scn -o out.exr --size 512x512``
+  process, the .csd up to date.
+
+``--tree NAME=PATH`` (repeatable) names source trees (folders holding a
+``portray`` package with its built ``_core``) to measure side by side in
+the same run, as ``--tree before=/tmp/base --tree after=.``; without it,
+the installed package.
+
+Usage::
+
+    python bench/large_scenes.py [--counts 10000,100000,1000000] [--tree NAME=PATH ...]
+                                 [--steps compile,load,render] [--size 512]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import random
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from machine import describe_machine  # bench/ is on sys.path when run as a script
+
+# One timed step in a fresh interpreter: it prints the step's own seconds.
+STEP = """
+import sys, time
+from portray.compiler import compile_scene, compiled_scene
+step, scene = sys.argv[1], sys.argv[2]
+started = time.perf_counter()
+if step == "compile":
+    compile_scene(scene, force=True)
+else:
+    compiled_scene(scene)
+print(time.perf_counter() - started)
+"""
+
+
+def slab_scene(count: int, seed: int = 21) -> str:
+    """`count` spheres on a grid over a slab, each a little jittered and of
+    its own radius, so that the .csd's numbers are of every length."""
+    rng = random.Random(seed)
+    side = math.ceil(math.sqrt(count))
+    spacing = 10.0
+    half = side * spacing / 2
+    lines = [
+        f"camera at (0, {half * 0.9:.1f}, {half * 1.6:.1f})",
+        "target at (0, 0, 0)",
+        "ambient intensity 0.2 white",
+        "background dark grayish blue",
+        "light beam intensity 0.9 white at (1, 2, 3) toward (0, 0, 0)",
+        f"object is dull light gray block at (0, -1, 0) scale ({half:.1f}, 1, {half:.1f})",
+    ]
+    for index in range(count):
+        row, column = divmod(index, side)
+        x = (column + 0.5) * spacing - half + rng.uniform(-1, 1)
+        z = (row + 0.5) * spacing - half + rng.uniform(-1, 1)
+        radius = rng.uniform(1.5, 4.5)
+        lines.append(
+            f"object is shiny red sphere at ({x:.2f}, {radius:.3f}, {z:.2f}) "
+            f"scale ({radius:.3f}, {radius:.3f}, {radius:.3f})"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def timed(command: list[str], tree: Path | None) -> tuple[float, float, str]:
+    """Runs `command`; its wall seconds, its peak resident set in MB (the
+    kernel's, from wait4) and what it printed."""
+    import time
+
+    environment = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    if tree is not None:
+        environment["PYTHONPATH"] = str(tree)
+    started = time.perf_counter()
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, env=environment, text=True)
+    assert process.stdout is not None
+    output = process.stdout.read()
+    _, status, usage = os.wait4(process.pid, 0)
+    seconds = time.perf_counter() - started
+    process.returncode = os.waitstatus_to_exitcode(status)
+    if process.returncode != 0:
+        raise SystemExit(f"{command} failed ({process.returncode})")
+    return seconds, usage.ru_maxrss / 1024, output.strip()
+
+
+def main() -> None:
+    options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    options.add_argument("--counts", default="10000,100000,1000000")
+    options.add_argument("--steps", default="compile,load,render")
+    options.add_argument("--size", type=int, default=512)
+    options.add_argument("--tree", action="append", default=[], metavar="NAME=PATH")
+    arguments = options.parse_args()
+    trees: list[tuple[str, Path | None]] = [
+        (name, Path(path).resolve()) for name, _, path in (t.partition("=") for t in arguments.tree)
+    ] or [("installed", None)]
+    steps = arguments.steps.split(",")
+    print(f"machine: {describe_machine()}")
+    print("| N | .csd MB | tree | step | step s | process s | peak RSS MB |")
+    print("|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as folder:
+        for count in (int(text) for text in arguments.counts.split(",")):
+            scene = Path(folder) / f"slab{count}.scn"
+            scene.write_text(slab_scene(count))
+            for name, tree in trees:
+                for step in steps:
+                    if step == "render":
+                        command = [
+                            sys.executable, "-m", "portray", "render", str(scene),
+                            "-o", str(scene.with_suffix(".exr")),
+                            "--size", f"{arguments.size}x{arguments.size}", "-q",
+                        ]  # fmt: skip
+                    else:
+                        command = [sys.executable, "-c", STEP, step, str(scene)]
+                    seconds, peak, printed = timed(command, tree)
+                    own = f"{float(printed):.2f}" if step != "render" else "-"
+                    size = scene.with_suffix(".csd").stat().st_size / 1e6
+                    print(
+                        f"| {count:,} | {size:.0f} | {name} | {step} | {own} | "
+                        f"{seconds:.2f} | {peak:.0f} |",
+                        flush=True,
+                    )
+
+
+if __name__ == "__main__":
+    main()
