@@ -30,6 +30,10 @@ pub fn format_number(value: f64) -> String {
 /// most of a compiler's numbers are; the rest go to `str::parse`.
 pub fn parse_number(field: &str) -> Option<f64> {
     let bytes = field.as_bytes();
+    // The compiler's matrices are mostly zeros.
+    if bytes == b"0" {
+        return Some(0.0);
+    }
     let (negative, unsigned) = match bytes {
         [b'-', rest @ ..] => (true, rest),
         _ => (false, bytes),

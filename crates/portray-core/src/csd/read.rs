@@ -711,11 +711,18 @@ fn split_fields<const N: usize>(rest: &str) -> ([&str; N], usize) {
             return (fields, count);
         }
         let start = at;
-        while at < bytes.len() && !space(bytes[at]) {
-            if !bytes[at].is_ascii() {
+        while let Some(&byte) = bytes.get(at) {
+            // Printable ASCII, nearly every byte, is one comparison each.
+            if byte > b' ' && byte.is_ascii() {
+                at += 1;
+            } else if !byte.is_ascii() {
                 return split_unicode(rest);
+            } else if space(byte) {
+                break;
+            } else {
+                // A control character that is no whitespace: in the field.
+                at += 1;
             }
-            at += 1;
         }
         if let Some(field) = fields.get_mut(count) {
             *field = &rest[start..at];
