@@ -113,6 +113,9 @@ def main() -> None:
             scene = Path(folder) / f"slab{count}.scn"
             scene.write_text(slab_scene(count))
             for name, tree in trees:
+                if "compile" not in steps:
+                    # Loading times a fresh .csd: written first, untimed.
+                    timed([sys.executable, "-c", STEP, "compile", str(scene)], tree)
                 for step in steps:
                     if step == "render":
                         command = [
