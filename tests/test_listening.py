@@ -6,16 +6,18 @@ its children are read while it works."""
 
 from __future__ import annotations
 
-import os
-import signal
 import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import psutil
 import pytest
+
+if TYPE_CHECKING:
+    from conftest import SimServe
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 LOOPBACK = {"127.0.0.1", "::1"}
@@ -102,22 +104,10 @@ def test_a_local_cluster_render_listens_on_loopback_only(tmp_path: Path) -> None
 
 
 @pytest.mark.parametrize("arguments", [["fb8"], ["matrix3000", "--framebuffer", "fb8"]])
-def test_served_simulators_listen_on_loopback_only(arguments: list[str]) -> None:
-    serve = subprocess.Popen(
-        [sys.executable, "-I", "-m", "portray", "sim", "serve", *arguments],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    try:
-        assert serve.stdout is not None
-        # Up once every device it serves has said where.
-        for _ in range(2 if "--framebuffer" in arguments else 1):
-            line = serve.stdout.readline()
-            assert " simulator on " in line, line
-        seen = listening(serve.pid)
-    finally:
-        os.kill(serve.pid, signal.SIGTERM)
-        serve.communicate(timeout=20)
+def test_served_simulators_listen_on_loopback_only(
+    arguments: list[str], sim_serve: SimServe
+) -> None:
+    # Up once every device it serves has said where.
+    with sim_serve(*arguments) as served:
+        seen = listening(served.pid)
     assert not _not_loopback(seen), seen

@@ -52,9 +52,9 @@ def read_csd_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
     what = "compiled scene description"
     if Path(path).is_dir():
         raise PortrayError(f"{path}: cannot read the {what}: it is a directory")
-    directory = Path(path).resolve().parent
     try:
-        return _core.read_csd_file(os.fspath(path), os.fspath(path), os.fspath(directory))
+        # Resolved: relative source paths in it start from its real folder.
+        return _core.read_csd_file(os.fspath(Path(path).resolve()), os.fspath(path))
     except FileNotFoundError:
         raise PortrayError(f"{path}: cannot read the {what}: no such file") from None
     except UnicodeDecodeError:

@@ -70,6 +70,7 @@ class SimulatedRecorder(Matrix3000Simulator):
         self,
         send: Callable[[bytes], None],
         video: VideoSource | None,
+        *,
         store: Path | None = None,
         clock: SimClock | None = None,
         faults: Faults | None = None,

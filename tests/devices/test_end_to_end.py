@@ -5,12 +5,9 @@ picture as the frame buffer should show it."""
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
-import sys
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
@@ -21,6 +18,9 @@ from devices.serial_transport import SerialTransport
 from devices.sim.fb8 import PtyServer
 from devices.sim.usb_backend import SimulatedUsbBackend
 from devices.usb_transport import UsbTransport
+
+if TYPE_CHECKING:
+    from conftest import SimServe
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 
@@ -93,30 +93,16 @@ def test_comtal_shows_glass8(
     assert not backend.device.video().any()
 
 
-def test_a_person_can_talk_to_the_served_simulator() -> None:
+def test_a_person_can_talk_to_the_served_simulator(sim_serve: SimServe) -> None:
     """What `portray sim serve fb8` + miniterm does: the documented ID reply."""
-    process = subprocess.Popen(
-        [sys.executable, "-I", "-m", "portray", "sim", "serve", "fb8"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    try:
-        assert process.stdout is not None
-        line = process.stdout.readline()
-        assert line.startswith("fb8 simulator on /dev/"), line
-        port = line.split()[-1]
+    with sim_serve("fb8") as served:
+        port = served.ports["fb8"]
         with SerialTransport(port, baudrate=38400, timeout=2.0) as terminal:
             terminal.write(b"ID\r\n")
             assert terminal.read_until(b"\r\n") == b"PORTRAY FB8 512x512x8 LUT256 V1\r\n"
             terminal.write(b"status\r")
             assert terminal.read_until(b"\r\n").startswith(b"READY LOST=1 MASK=FF")
-    finally:
-        os.kill(process.pid, signal.SIGTERM)
-        _, errors = process.communicate(timeout=10)
-    assert process.returncode == 0, errors
-    assert "python -m serial.tools.miniterm" in errors
+    assert "python -m serial.tools.miniterm" in served.errors
 
 
 def test_drivers_refuse_values_that_do_not_fit_a_byte(

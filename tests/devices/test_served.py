@@ -4,14 +4,11 @@ bytes, and the portray drivers as they would reach real devices."""
 
 from __future__ import annotations
 
-import os
-import signal
 import struct
 import subprocess
 import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
@@ -25,35 +22,10 @@ from devices.matrix3000 import Matrix3000
 from devices.matrix3000 import protocol as matrix
 from devices.serial_transport import SerialTransport
 
+if TYPE_CHECKING:
+    from conftest import SimServe
+
 COMMAND = [sys.executable, "-I", "-m", "portray", "sim", "serve"]
-
-
-@contextmanager
-def served(*arguments: str) -> Iterator[dict[str, str]]:
-    """Runs ``portray sim serve ARGUMENTS``; yields each served device's
-    port by name, then stops it with SIGTERM and checks it ended well."""
-    process = subprocess.Popen(
-        [*COMMAND, *arguments],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    ports: dict[str, str] = {}
-    try:
-        assert process.stdout is not None
-        expected = 2 if "--framebuffer" in arguments else 1
-        while len(ports) < expected:
-            line = process.stdout.readline()
-            assert " simulator on /dev/" in line, line + process.communicate(timeout=10)[1]
-            name, _, _, port = line.split()
-            ports[name] = port
-        yield ports
-    finally:
-        os.kill(process.pid, signal.SIGTERM)
-        _, errors = process.communicate(timeout=20)
-    assert process.returncode == 0, errors
-    assert "Traceback" not in errors, errors
 
 
 def line_of(port: serial.Serial, end: bytes) -> bytes:
@@ -62,8 +34,8 @@ def line_of(port: serial.Serial, end: bytes) -> bytes:
     return bytes(data)
 
 
-def test_served_fb8_survives_the_three_bytes_and_answers() -> None:
-    with served("fb8") as ports, serial.Serial(ports["fb8"], 38400, timeout=2) as port:
+def test_served_fb8_survives_the_three_bytes_and_answers(sim_serve: SimServe) -> None:
+    with sim_serve("fb8") as served, serial.Serial(served.ports["fb8"], 38400, timeout=2) as port:
         port.write(b"Q\xe9\r")
         assert line_of(port, b"\r\n") == (
             b"ERR a text line holds only printable ASCII (bytes 20 to 7E)\r\n"
@@ -75,9 +47,9 @@ def test_served_fb8_survives_the_three_bytes_and_answers() -> None:
         assert port.read(len(expected)) == expected
 
 
-def test_served_comtal_speaks_its_byte_stream() -> None:
-    with served("comtal") as ports:
-        with serial.Serial(ports["comtal"], timeout=2) as port:
+def test_served_comtal_speaks_its_byte_stream(sim_serve: SimServe) -> None:
+    with sim_serve("comtal") as served:
+        with serial.Serial(served.ports["comtal"], timeout=2) as port:
             port.write(comtal.message(comtal.Code.READ, comtal.Mode.IDENTIFY))
             expected = comtal.reply(
                 comtal.Status.OK, comtal.Code.READ, comtal.Mode.IDENTIFY, comtal.IDENTITY.encode()
@@ -85,26 +57,28 @@ def test_served_comtal_speaks_its_byte_stream() -> None:
             assert port.read(len(expected)) == expected
         # The portray driver reaches it as it would a real one.
         plane = np.random.default_rng(3).integers(0, 256, (512, 512)).astype(np.uint8)
-        with SerialTransport(ports["comtal"], timeout=2.0) as line:
+        with SerialTransport(served.ports["comtal"], timeout=2.0) as line:
             driver = ComtalDriver(line)
             driver.show_grey(plane)  # verified against the device's checksums
             assert driver.status().route == (0, 0, 0)
             assert np.array_equal(driver.read_plane(0, 100, 200, 64, 32), plane[200:232, 100:164])
 
 
-def test_served_matrix3000_photographs_a_served_frame_buffer(tmp_path: Path) -> None:
+def test_served_matrix3000_photographs_a_served_frame_buffer(
+    tmp_path: Path, sim_serve: SimServe
+) -> None:
     roll = tmp_path / "roll"
     arguments = ("matrix3000", "--framebuffer", "fb8", "--speed", "1e6", "--roll", str(roll))
-    with served(*arguments) as ports:
-        assert list(ports) == ["fb8", "matrix3000"]
-        with serial.Serial(ports["matrix3000"], 9600, timeout=2) as port:
+    with sim_serve(*arguments) as served:
+        assert list(served.ports) == ["fb8", "matrix3000"]
+        with serial.Serial(served.ports["matrix3000"], 9600, timeout=2) as port:
             port.write(b"V\r")
             assert line_of(port, b"\r") == b"R" + matrix.IDENTITY.encode() + b"\r"
             port.write(b"S\r")
             assert line_of(port, b"\r") == b"R F=000 L=000 W=0 H=0 E=- T=--- B=128 C=200 X=20\r"
         with (
-            SerialTransport(ports["fb8"], baudrate=38400, timeout=1.0) as fb8_line,
-            SerialTransport(ports["matrix3000"], timeout=2.0) as recorder_line,
+            SerialTransport(served.ports["fb8"], baudrate=38400, timeout=1.0) as fb8_line,
+            SerialTransport(served.ports["matrix3000"], timeout=2.0) as recorder_line,
         ):
             plane = np.full((512, 512), 255, dtype=np.uint8)
             Fb8Driver(fb8_line).show_grey(plane)
@@ -116,8 +90,8 @@ def test_served_matrix3000_photographs_a_served_frame_buffer(tmp_path: Path) -> 
             assert recorder.advance() == 2
     # Served again on the same roll folder: the same film, one frame on.
     with (
-        served("matrix3000", "--roll", str(roll)) as ports,
-        serial.Serial(ports["matrix3000"], 9600, timeout=2) as port,
+        sim_serve("matrix3000", "--roll", str(roll)) as served,
+        serial.Serial(served.ports["matrix3000"], 9600, timeout=2) as port,
     ):
         port.write(b"S\r")
         status = matrix.parse_status(line_of(port, b"\r")[:-1].decode())
@@ -125,10 +99,10 @@ def test_served_matrix3000_photographs_a_served_frame_buffer(tmp_path: Path) -> 
     assert status.flags == matrix.Flags.NO_SYNC, "no frame buffer served this time"
 
 
-def test_served_matrix3000_without_video_refuses_to_expose() -> None:
+def test_served_matrix3000_without_video_refuses_to_expose(sim_serve: SimServe) -> None:
     with (
-        served("matrix3000", "--speed", "100") as ports,
-        serial.Serial(ports["matrix3000"], 9600, timeout=2) as port,
+        sim_serve("matrix3000", "--speed", "100") as served,
+        serial.Serial(served.ports["matrix3000"], 9600, timeout=2) as port,
     ):
         for sent, answer in [
             (b"LK25,36\r", b"R\r"),
@@ -163,11 +137,11 @@ def test_bad_options_get_one_line(arguments: tuple[str, ...], message: str) -> N
     assert result.stdout == ""
 
 
-def test_a_status_packet_through_pyserial_is_byte_exact() -> None:
+def test_a_status_packet_through_pyserial_is_byte_exact(sim_serve: SimServe) -> None:
     """The documented STATUS example, as another program would send it."""
     with (
-        served("fb8", "--baud", "115200") as ports,
-        serial.Serial(ports["fb8"], 115200, timeout=2) as port,
+        sim_serve("fb8", "--baud", "115200") as served,
+        serial.Serial(served.ports["fb8"], 115200, timeout=2) as port,
     ):
         port.write(bytes.fromhex("01 11 00 00 B8 CF"))
         assert port.read(12) == bytes.fromhex("06 11 00 06 01 FF 00 00 00 00 94 71")

@@ -147,20 +147,16 @@ fn read_csd_text(
         .map_err(|error| errors::csd_error(py, &error))
 }
 
-/// Reads the `.csd` file at `path`, line by line, never all in memory (a
-/// large scene's file is hundreds of megabytes). Failing to open or read it
-/// raises `OSError` with its errno and strerror, as Python's own reading
-/// would; bytes that are not UTF-8 raise `UnicodeDecodeError`, which
-/// `portray.scene.loader` words as a `CsdError` naming the line.
+/// Reads the `.csd` file at `path` (absolute: relative source paths start
+/// from its folder), line by line, never all in memory (a large scene's
+/// file is hundreds of megabytes); messages name it `display`. Failing to
+/// open or read it raises `OSError` with its errno and strerror, as
+/// Python's own reading would; bytes that are not UTF-8 raise
+/// `UnicodeDecodeError`, which `portray.scene.loader` words as a `CsdError`
+/// naming the line.
 #[pyfunction]
-#[pyo3(signature = (path, display, directory=None))]
-fn read_csd_file(
-    py: Python<'_>,
-    path: PathBuf,
-    display: String,
-    directory: Option<PathBuf>,
-) -> PyResult<CompiledScene> {
-    let result = py.allow_threads(|| csd::read_csd_file(&path, &display, directory.as_deref()));
+fn read_csd_file(py: Python<'_>, path: PathBuf, display: String) -> PyResult<CompiledScene> {
+    let result = py.allow_threads(|| csd::read_csd_file(&path, &display, path.parent()));
     match result {
         Ok(scene) => Ok(CompiledScene::new(scene)),
         Err(csd::CsdFileError::Csd(error)) => Err(errors::csd_error(py, &error)),
