@@ -26,7 +26,6 @@ from recorder.films import FILMS
 
 WAVELENGTHS = np.arange(380.0, 781.0, 5.0)
 STEP_NM = 5.0
-LAYERS = ("red", "green", "blue")  # the layers recording red, green, blue light
 FILTER_POSITIONS = {0: "blind", 1: "red", 2: "green", 3: "blue", 4: "clear"}
 
 # Reciprocity: extra exposure (stops) Kodachrome 25 needs at these times
@@ -170,12 +169,6 @@ def projected_xyz(dye_densities: np.ndarray) -> np.ndarray:
     weights = observer() * lamp()
     white_y = weights[1].sum()
     result: np.ndarray = transmittance @ (weights.T / white_y)
-    return result
-
-
-def lamp_white_xyz() -> np.ndarray:
-    weights = observer() * lamp()
-    result: np.ndarray = weights.sum(axis=1) / weights[1].sum()
     return result
 
 
