@@ -50,6 +50,11 @@ class SessionMeasurements:
     xyz: np.ndarray
     flagged: tuple[str, ...]  # "photo: patch (x, y) of set G", for the report
     photos: tuple[Path, ...]
+    # Where things were found, for the report's thumbnails: the chart in
+    # the first photograph, and every sheet (the reference's too) in the
+    # photographs from the third on, in order.
+    chart: ChartReading
+    sheets: tuple[SheetReading, ...]
 
     def group_xyz(self, *groups: str) -> np.ndarray:
         keep = np.array([g in groups for g in self.groups], dtype=bool)
@@ -192,6 +197,8 @@ def measure_photos(
         camera.xyz(rgb),
         tuple(flagged),
         tuple(photos),
+        chart,
+        tuple(readings),
     )
 
 
