@@ -1,7 +1,9 @@
 """The photographs of a session: found in a folder in name order, read
-through OpenImageIO and made linear (16-bit and float files are taken as
-linear camera data, 8-bit ones as sRGB-encoded camera renderings such as
-JPEGs), and, for the simulator, written the same way."""
+through OpenImageIO, or LibRaw for camera RAW files (:mod:`calibration.raw`),
+and made linear (RAW, 16-bit and float files are taken as linear camera
+data, 8-bit ones as sRGB-encoded camera renderings such as JPEGs), and, for
+the simulator, written the same way. What a file is comes from its first
+bytes (:func:`photo_kind`), its name only where they say nothing."""
 
 from __future__ import annotations
 
@@ -10,10 +12,24 @@ from pathlib import Path
 
 import numpy as np
 
+from calibration import raw
 from calibration.geometry import MeasurementError
 
-SUFFIXES = (".tif", ".tiff", ".exr", ".png", ".jpg", ".jpeg")
+SUFFIXES = (".tif", ".tiff", ".exr", ".png", ".jpg", ".jpeg", *raw.RAW_SUFFIXES)
 ENCODINGS = ("auto", "linear", "srgb")
+
+# What each suffix says a file is, where its first bytes do not.
+_SUFFIX_KINDS = {
+    ".tif": "tiff",
+    ".tiff": "tiff",
+    ".exr": "exr",
+    ".png": "png",
+    ".jpg": "jpeg",
+    ".jpeg": "jpeg",
+    **dict.fromkeys(raw.RAW_SUFFIXES, "raw"),
+}
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_EXR_MAGIC = b"\x76\x2f\x31\x01"
 
 
 def _natural_key(path: Path) -> list[object]:
@@ -44,11 +60,49 @@ def srgb_encode(values: np.ndarray) -> np.ndarray:
     return result
 
 
+def photo_kind(data: bytes, suffix: str) -> str:
+    """What a photograph file is: ``jpeg``, ``png``, ``tiff``, ``exr`` or
+    ``raw`` by its first bytes ``data``; by its ``suffix`` where they say
+    nothing (a file cut short to a few bytes, a TIFF too damaged to tell a
+    RAW from), and ``""`` where neither does.
+
+    Examples
+    --------
+    >>> photo_kind(b"\\xff\\xd8\\xff\\xe0", ".tif"), photo_kind(b"", ".NEF")
+    ('jpeg', 'raw')
+    """
+    if data.startswith(b"\xff\xd8"):
+        return "jpeg"
+    if data.startswith(_PNG_SIGNATURE):
+        return "png"
+    if data.startswith(_EXR_MAGIC):
+        return "exr"
+    found = raw.raw_format(data)
+    by_name = _SUFFIX_KINDS.get(suffix.lower(), "")
+    if found:
+        return "raw"
+    if found is None:  # a TIFF too damaged to tell a RAW from: its name decides
+        return "raw" if by_name == "raw" else "tiff"
+    if raw.is_tiff(data):
+        return "tiff"
+    return by_name
+
+
 def read_photo(path: Path, encoding: str = "auto") -> tuple[np.ndarray, str]:
     """``(h, w, 3)`` float32 linear camera RGB of a photograph, and the
-    encoding it was decoded from (``linear`` or ``srgb``). A file the
-    decoder complains of in any way is refused (:func:`read_strictly`)."""
+    encoding it was decoded from (``linear`` or ``srgb``; a RAW is linear
+    whatever the encoding asked). A file the decoder complains of in any
+    way is refused (:func:`read_strictly`)."""
+    if encoding not in ENCODINGS:
+        raise ValueError(f"encoding {encoding!r}: expected one of {', '.join(ENCODINGS)}")
     pixels, pixel_type = read_strictly(path)
+    if pixel_type == "raw":
+        if encoding == "srgb":
+            raise MeasurementError(
+                f"{path.name}: a RAW photograph is linear camera data, not sRGB-encoded; "
+                "leave --photo-encoding at auto (or say linear)"
+            )
+        encoding = "linear"
     if pixels.shape[2] < 3:
         raise MeasurementError(f"{path.name}: a colour photograph is needed, not grey")
     rgb = pixels[..., :3]
@@ -58,8 +112,6 @@ def read_photo(path: Path, encoding: str = "auto") -> tuple[np.ndarray, str]:
         encoding = "srgb" if pixel_type in ("uint8", "int8") else "linear"
     if encoding == "srgb":
         rgb = srgb_decode(rgb)
-    elif encoding != "linear":
-        raise ValueError(f"encoding {encoding!r}: expected one of {', '.join(ENCODINGS)}")
     return np.ascontiguousarray(rgb, dtype=np.float32), encoding
 
 
@@ -67,7 +119,8 @@ class DamagedPhotoError(MeasurementError):
     """A photograph file that is cut short or corrupt."""
 
 
-def _damaged(path: Path, why: str) -> DamagedPhotoError:
+def damaged_photo(path: Path, why: str) -> DamagedPhotoError:
+    """The error for ``path``, damaged or cut short as ``why`` says."""
     return DamagedPhotoError(
         f"{path.name}: the file is damaged or cut short ({why}); copy it from the camera again"
     )
@@ -75,27 +128,32 @@ def _damaged(path: Path, why: str) -> DamagedPhotoError:
 
 def read_strictly(path: Path) -> tuple[np.ndarray, str]:
     """Pixels ``(h, w, channels)`` float32 (integer types scaled to [0, 1])
-    and the file's pixel type, through the strict reader every command
-    uses (:func:`portray.imageio.read_image_and_format`, which refuses any
-    error or warning of the decoder). A JPEG's markers are also walked, because
-    libjpeg stops reading at the last scan and leaves damage after it
-    unreported; a PNG's chunks are checked likewise (libpng would print
-    its complaint to the terminal besides)."""
+    and the file's pixel type (``raw`` for a camera RAW, read by
+    :func:`calibration.raw.read_raw`), through the strict reader every
+    command uses (:func:`portray.imageio.read_image_and_format`, which
+    refuses any error or warning of the decoder). A JPEG's markers are also
+    walked, because libjpeg stops reading at the last scan and leaves damage
+    after it unreported; a PNG's chunks are checked likewise (libpng would
+    print its complaint to the terminal besides). Each by what the file
+    holds (:func:`photo_kind`), whatever its name says."""
     from portray.imageio import ImageReadError, read_image_and_format
 
     if not path.is_file():
         raise MeasurementError(f"{path}: no such photograph")
-    checks = {".jpg": jpeg_structure_problem, ".jpeg": jpeg_structure_problem}
-    checks[".png"] = png_structure_problem
-    check = checks.get(path.suffix.lower())
+    data = path.read_bytes()
+    kind = photo_kind(data, path.suffix)
+    if kind == "raw":
+        return raw.read_raw(path, data), "raw"
+    checks = {"jpeg": jpeg_structure_problem, "png": png_structure_problem}
+    check = checks.get(kind)
     if check is not None:
-        problem = check(path.read_bytes())
+        problem = check(data)
         if problem:
-            raise _damaged(path, problem)
+            raise damaged_photo(path, problem)
     try:
         pixels, _, pixel_type = read_image_and_format(path)
     except ImageReadError as error:
-        raise _damaged(path, error.problem) from None
+        raise damaged_photo(path, error.problem) from None
     return pixels, pixel_type
 
 
@@ -193,14 +251,19 @@ def code_step(level: np.ndarray, encoding: str) -> np.ndarray:
 
 def write_photo(path: Path, linear: np.ndarray) -> None:
     """Writes linear ``[0, 1]`` camera RGB as a camera would: 16-bit linear
-    TIFF for ``.tif``/``.tiff``, 8-bit sRGB-encoded for ``.jpg``/``.png``."""
+    TIFF for ``.tif``/``.tiff``, 8-bit sRGB-encoded for ``.jpg``/``.png``,
+    a 14-bit Bayer-mosaic RAW for ``.dng`` (:func:`calibration.sim.dng.write_dng`)."""
     from portray.imageio import write_image
 
     linear = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
     suffix = path.suffix.lower()
-    if suffix in (".tif", ".tiff"):
+    if suffix == ".dng":
+        from calibration.sim.dng import write_dng
+
+        write_dng(path, linear)
+    elif suffix in (".tif", ".tiff"):
         write_image(path, np.round(linear * 65535).astype(np.uint16))
     elif suffix in (".jpg", ".jpeg", ".png"):
         write_image(path, np.round(srgb_encode(linear) * 255).astype(np.uint8))
     else:
-        raise ValueError(f"{path}: photographs are written as .tif, .jpg or .png")
+        raise ValueError(f"{path}: photographs are written as .tif, .jpg, .png or .dng")
