@@ -7,13 +7,10 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from portray.command_options import add_quiet_option, add_rig_options
 from portray.errors import PortrayError
-
-if TYPE_CHECKING:
-    from portray.atomic import AtomicGroup
 
 
 def add_commands(commands: Any) -> None:
@@ -74,8 +71,9 @@ def add_calibrate_command(commands: Any) -> None:
             "session runs on the simulated recorder and camera and is judged against the "
             "simulator's ground truth. Prints mean, 95th percentile and max CIEDE2000 on the "
             "fitting set and on the verification colours (the 24 ColorChecker colours, never "
-            "fitted), the grey balance and the white point, and writes a PNG of the "
-            "verification patches. With --chart PHOTO it finds and verifies the ColorChecker in "
+            "fitted), the grey balance and the white point, and writes a report beside the "
+            "profile: a picture (PNG) and a one-page HTML file. With --chart PHOTO it finds and "
+            "verifies the ColorChecker in "
             "one photograph and prints its 24 patches, as --photos reads them."
         ),
     )
@@ -90,7 +88,11 @@ def add_calibrate_command(commands: Any) -> None:
     real.add_argument("--resume", action="store_true", help="finish a target shoot cut short")
     calibrate.add_argument("-o", "--output", metavar="PROFILE", help="the profile to write (.json)")
     calibrate.add_argument(
-        "--report", metavar="PNG", help="verification patches and ΔE00 bars (default: beside -o)"
+        "--report",
+        metavar="PNG",
+        help="the report picture: the verification patches with their ΔE00, ΔE00 bars, the "
+        "figures in words and the photographs' thumbnails; a one-page HTML report is written "
+        "beside it (PNG.html; default: beside -o, PROFILE.png and PROFILE.html)",
     )
     for flag, metavar, group, text in PATH_OPTIONS:
         groups[group].add_argument(flag, metavar=metavar, help=text)
@@ -196,12 +198,14 @@ def _chart(arguments: argparse.Namespace) -> int:
 def _check_outputs(arguments: argparse.Namespace, output: Path, report: Path) -> None:
     """Before the session, which takes a while: the profile, the report and
     the folders asked for can all be written."""
+    from calibration.report import html_path
     from portray.atomic import check_folder, check_writable
     from portray.imageio import check_image_name
 
     check_writable(arguments.output)
     check_writable(report if arguments.report is None else arguments.report)
     check_image_name(report)
+    check_writable(html_path(report))
     for folder in (arguments.keep_photos, arguments.diagnostics):
         if folder:
             check_folder(folder)
@@ -220,32 +224,40 @@ def _verification_codes(profile: Any) -> Any:
 
 
 def _simulated(arguments: argparse.Namespace, output: Path, report: Path) -> int:
-    import numpy as np
+    import tempfile
+    from dataclasses import replace
 
+    from calibration.report import SIMULATOR_TRUTH, in_words, session_report, write_report
     from calibration.session import run_simulated_session
     from portray.atomic import atomic_group
     from portray.display import load_profile, write_profile
 
     start = load_profile("film-recorder")
     keep = Path(arguments.keep_photos) if arguments.keep_photos else None
-    result = run_simulated_session(
-        start,
-        _verification_codes(start),
-        photos=keep,
-        suffix="." + arguments.photo_format,
-        framebuffer=arguments.framebuffer,
-    )
-    rows = np.array(result.fitted.measurements.groups) == "verification"
-    with atomic_group() as files:
-        _write_report(
-            report,
-            result.fitted.measurements.codes[rows],
-            result.profile,
+    # The photographs outlive the session until the report's thumbnails
+    # are made from them.
+    with tempfile.TemporaryDirectory() as temporary:
+        result = run_simulated_session(
+            start,
+            _verification_codes(start),
+            photos=keep or Path(temporary),
+            suffix="." + arguments.photo_format,
+            framebuffer=arguments.framebuffer,
+        )
+        if keep is None:
+            record = {**result.profile.extra["calibration"], "photos": "simulated (not kept)"}
+            profile = replace(result.profile, extra={"calibration": record})
+            result = replace(result, fitted=replace(result.fitted, profile=profile))
+        data = session_report(
+            result.fitted,
             result.verification_truth,
             result.delta_e_calibrated,
             result.delta_e_uncalibrated,
-            files,
+            SIMULATOR_TRUTH,
+            notes=(f"The camera's measurement alone: {in_words(result.delta_e_camera)}",),
         )
+    with atomic_group() as files:
+        write_report(report, data, files)
         write_profile(output, result.profile, files)
     if not arguments.quiet:
         print("verification colours against the simulator's truth:")
@@ -254,15 +266,23 @@ def _simulated(arguments: argparse.Namespace, output: Path, report: Path) -> int
             ("uncalibrated (placeholder profile)", result.delta_e_uncalibrated),
             ("camera measurement alone", result.delta_e_camera),
         ):
-            print(f"  {label}: {_statistics(values)}")
+            print(f"  {label}: {in_words(values)}")
         _print_fit(result.fitted, output, report, keep)
     return 0
 
 
 def _from_photos(arguments: argparse.Namespace, output: Path, report: Path) -> int:
+    import numpy as np
+
+    from calibration.report import (
+        MEASUREMENTS,
+        session_report,
+        verification_delta_e,
+        write_report,
+    )
     from calibration.session import calibrate_from_photos
     from portray.atomic import atomic_group
-    from portray.display import write_profile
+    from portray.display import load_profile, write_profile
 
     folder = Path(arguments.photos)
     fitted = calibrate_from_photos(
@@ -273,20 +293,20 @@ def _from_photos(arguments: argparse.Namespace, output: Path, report: Path) -> i
         Path(arguments.diagnostics) if arguments.diagnostics else None,
     )
     measured = fitted.measurements
-    import numpy as np
-
     rows = np.array(measured.groups) == "verification"
     white = measured.group_xyz("grid")[-1]
+    # What the recorder did before calibration, judged the same way.
+    uncalibrated = verification_delta_e(load_profile("film-recorder"), measured)
+    data = session_report(
+        fitted,
+        measured.xyz[rows] / white[1],
+        fitted.delta_e_verification,
+        uncalibrated,
+        MEASUREMENTS,
+        arguments.photo_encoding,
+    )
     with atomic_group() as files:
-        _write_report(
-            report,
-            measured.codes[rows],
-            fitted.profile,
-            measured.xyz[rows] / white[1],
-            fitted.delta_e_verification,
-            None,
-            files,
-        )
+        write_report(report, data, files)
         write_profile(output, fitted.profile, files)
     if not arguments.quiet:
         print(f"camera characterised on {measured.camera_source}")
@@ -294,25 +314,17 @@ def _from_photos(arguments: argparse.Namespace, output: Path, report: Path) -> i
     return 0
 
 
-def _statistics(values: Any) -> str:
-    import numpy as np
-
-    return (
-        f"ΔE00 mean {values.mean():.2f}, 95th percentile {np.percentile(values, 95):.2f}, "
-        f"max {values.max():.2f} ({len(values)} patches)"
-    )
-
-
 def _print_fit(fitted: Any, output: Path, report: Path, photos: Path | None) -> None:
+    from calibration.report import html_path, in_words
+
     print("the profile against the photographs' measurements:")
     print(
-        "  fitting set (grid, ramps, wedge, primaries, spread): "
-        + _statistics(fitted.delta_e_fitting)
+        "  fitting set (grid, ramps, wedge, primaries, spread): " + in_words(fitted.delta_e_fitting)
     )
-    print(f"  verification set (never fitted): {_statistics(fitted.delta_e_verification)}")
+    print(f"  verification set (never fitted): {in_words(fitted.delta_e_verification)}")
     print(
         f"  shaper-and-matrix part alone on what it was fitted to: "
-        f"{_statistics(fitted.delta_e_shaper)} (the 3-D table carries the rest)"
+        f"{in_words(fitted.delta_e_shaper)} (the 3-D table carries the rest)"
     )
     grey = fitted.grey_chroma
     print(
@@ -324,7 +336,10 @@ def _print_fit(fitted: Any, output: Path, report: Path, photos: Path | None) -> 
         print(f"{len(flagged)} uneven patch(es) measured anyway: " + "; ".join(flagged[:5]))
     white = fitted.profile.white
     kept = f"; the photographs are in {photos}" if photos else ""
-    print(f"white point x, y = {white[0]:.4f}, {white[1]:.4f}; wrote {output} and {report}{kept}")
+    print(
+        f"white point x, y = {white[0]:.4f}, {white[1]:.4f}; wrote {output}, {report} and "
+        f"{html_path(report)}{kept}"
+    )
 
 
 # The journal's name for a shoot of the calibration targets.
@@ -410,43 +425,3 @@ def _shoot_targets(arguments: argparse.Namespace) -> int:
 def _sheets(missing: list[int]) -> str:
     """The target sheets a new roll must take."""
     return "the target sheets (" + ", ".join(str(sheet + 1) for sheet in missing) + ")"
-
-
-def _write_report(
-    path: Path,
-    codes: Any,
-    profile: Any,
-    reference: Any,
-    calibrated: Any,
-    uncalibrated: Any | None,
-    group: AtomicGroup,
-) -> None:
-    """Per verification colour: the slide's colour (``reference``, XYZ
-    relative to the slide's white; top) and what the calibrated profile
-    predicts for it (bottom), as sRGB, and bars of the ΔE00, uncalibrated
-    (red, left, when known) and calibrated (blue, right), 10 pixels per
-    unit."""
-    import numpy as np
-
-    from portray.display import device_codes_to_xyz, load_profile, xyz_to_device_codes
-    from portray.imageio import write_image
-
-    srgb = load_profile("srgb")
-    codes = np.asarray(codes).astype(np.uint8)
-    predicted = device_codes_to_xyz(codes, profile, 8, scene_white=None)
-    white = device_codes_to_xyz(np.full((1, 3), 255, np.uint8), profile, 8, None)[0]
-    shown = xyz_to_device_codes(predicted / white[1], srgb, white / white[1])
-    true = xyz_to_device_codes(reference, srgb, white / white[1])
-    size, bar_height = 48, 80
-    picture = np.full((size * 2 + bar_height + 12, len(codes) * (size + 4) + 4, 3), 255, np.uint8)
-    for index, (colour_codes, delta) in enumerate(zip(shown, calibrated, strict=True)):
-        left = 4 + index * (size + 4)
-        picture[4 : 4 + size, left : left + size] = true[index]
-        base = 8 + size + bar_height
-        if uncalibrated is not None:
-            height = min(bar_height, round(uncalibrated[index] * 10))
-            picture[base - height : base, left : left + size // 2] = (200, 120, 120)
-        height = min(bar_height, round(delta * 10))
-        picture[base - height : base, left + size // 2 : left + size] = (60, 110, 200)
-        picture[base + 2 : base + 2 + size, left : left + size] = colour_codes
-    write_image(path, picture, group=group)

@@ -23,6 +23,8 @@ def test_calibrate_then_shoot_with_the_profile(tmp_path: Path, cli: Cli) -> None
     fitted = read_profile(profile)
     assert fitted.table_size == 11 and not fitted.placeholder
     assert (tmp_path / "recorder.png").stat().st_size > 0
+    assert "<svg" in (tmp_path / "recorder.html").read_text(encoding="utf-8")
+    assert fitted.extra["calibration"]["photos"] == "simulated (not kept)"
     shot = cli(
         "shoot",
         str(SCENES / "glass8.scn"),
