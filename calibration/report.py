@@ -120,7 +120,8 @@ def flagged_lines(data: ReportData) -> tuple[str, ...]:
     if not data.flagged:
         return ("None: every patch was even.",)
     return (
-        f"{len(data.flagged)} uneven patch(es), measured anyway (dust, glare or blur):",
+        f"{len(data.flagged)} uneven patch(es), measured anyway (dust, glare or blur; drawn "
+        "red on the photographs):",
         *data.flagged,
     )
 

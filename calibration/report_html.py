@@ -30,10 +30,10 @@ h2 { font-size: 1.2em; margin-top: 1.8em; border-bottom: 1px solid #ddd; }
   justify-content: center; font-weight: 600; }
 .patch figcaption { font-size: 0.9em; margin-top: 0.2em; }
 svg text { font-family: inherit; }
-.photos { display: grid; grid-template-columns: repeat(auto-fill, minmax(285px, 1fr));
+.photos { display: grid; grid-template-columns: repeat(auto-fill, minmax(230px, 1fr));
   gap: 18px; }
 .photos figure { margin: 0; }
-.photos img { width: 100%; height: auto; border: 1px solid #ddd; }
+.photos img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 .photos figcaption { font-size: 0.9em; }
 """
 

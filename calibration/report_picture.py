@@ -39,7 +39,7 @@ LEGEND_HEIGHT = 34
 THUMB_COLUMNS = 5
 THUMB_GAP = 20
 THUMB_WIDTH = (INNER - (THUMB_COLUMNS - 1) * THUMB_GAP) // THUMB_COLUMNS
-CAPTION_HEIGHT = 3 * SMALL_LINE + 16  # the name, and what it shows in up to two lines
+CAPTION_HEIGHT = 4 * SMALL_LINE + 12  # the name, and what it shows in up to three lines
 # Flagged patches listed in the picture (the HTML lists them all).
 FLAGGED_SHOWN = 12
 
@@ -103,7 +103,7 @@ def _cap_height(scale: float) -> int:
 
 
 def _delta_width(scale: float) -> int:
-    return round(_cap_height(scale) * 0.95) + 2
+    return round(_cap_height(scale) * 0.8) + 2
 
 
 def put_text(
@@ -157,10 +157,14 @@ def layout(data: ReportData) -> Layout:
     """The picture's layout for ``data``: what :func:`draw_report` draws."""
     lines = tuple(line for text in summary(data) for line in wrap(text, BODY))
     legend = wrap(patch_legend(data), BODY)
-    flagged = tuple(line for text in flagged_lines(data) for line in wrap(text, BODY))
-    if len(flagged) > FLAGGED_SHOWN + 1:
-        more = len(flagged) - FLAGGED_SHOWN
-        flagged = (*flagged[:FLAGGED_SHOWN], f"... and {more} more (the HTML page lists them all)")
+    listed = flagged_lines(data)
+    if len(data.flagged) > FLAGGED_SHOWN:
+        more = len(data.flagged) - FLAGGED_SHOWN
+        listed = (
+            *listed[: 1 + FLAGGED_SHOWN],
+            f"... and {more} more (the HTML page lists them all)",
+        )
+    flagged = tuple(line for text in listed for line in wrap(text, BODY))
     label_band = max(text_width(name, SMALL) for name in data.names) + 12
     rows = [
         data.thumbnails[start : start + THUMB_COLUMNS]
@@ -370,8 +374,8 @@ def _draw_thumbnails(canvas: np.ndarray, data: ReportData, places: Layout) -> No
             canvas[top : top + picture.shape[0], x : x + THUMB_WIDTH] = picture
             below = top + picture.shape[0] + 6
             role = wrap(thumbnail.role, SMALL, THUMB_WIDTH)
-            if len(role) > 2:
-                role = (role[0], _fit(" ".join(role[1:]), SMALL, THUMB_WIDTH))
+            if len(role) > 3:
+                role = (*role[:2], _fit(" ".join(role[2:]), SMALL, THUMB_WIDTH))
             lines = (_fit(f"{index + 1}. {thumbnail.name}", SMALL, THUMB_WIDTH), *role)
             for number, line in enumerate(lines):
                 put_text(canvas, line, (x, below + (number + 1) * SMALL_LINE - 4), SMALL)
@@ -412,47 +416,43 @@ def photo_thumbnails(
             reading = measured.sheets[index - 2]
             role = _draw_sheet(picture, reading, scale)
         if index != 1:
-            # Steps of 4 codes: a third of the bytes, unseen among the
-            # patches (the flat light box would show them as rings).
-            picture = (picture // 4) * 4 + 2
+            # Steps of 8 codes: half the bytes, unseen among the patches
+            # (the flat light box would show them as rings).
+            picture = (picture // 8) * 8 + 4
         thumbnails.append(Thumbnail(path.name, role, picture))
     return tuple(thumbnails)
 
 
 def _small(photo: np.ndarray) -> tuple[np.ndarray, float]:
     """The photograph ``THUMB_WIDTH`` wide, for the eye (its 99.5th
-    percentile white, sRGB-encoded), and the scale from its pixels."""
+    percentile white, gamma 2.2, as the markers are looked for), and the
+    scale from its pixels."""
     import cv2
-
-    from calibration.photos import srgb_encode
 
     height, width = photo.shape[:2]
     scale = THUMB_WIDTH / width
     size = (THUMB_WIDTH, max(1, round(height * scale)))
     small = cv2.resize(np.asarray(photo, np.float32), size, interpolation=cv2.INTER_AREA)
     top = float(np.percentile(small.mean(axis=2), 99.5))
-    shown = srgb_encode(small / top) if top > 0 else np.zeros_like(small)
+    shown = np.clip(small / top, 0.0, 1.0) ** (1 / 2.2) if top > 0 else np.zeros_like(small)
     picture = np.round(shown * 255).astype(np.uint8)
-    # The camera's noise, which sRGB encoding lifts in the dark, would
-    # take most of the report's bytes and shows nothing at this size.
+    # The camera's noise, which the gamma lifts in the dark, would take
+    # most of the report's bytes and shows nothing at this size.
     smooth: np.ndarray = cv2.bilateralFilter(picture, 5, 20, 5)
     return smooth, scale
-
-
-# Drawn at sub-pixel precision: 4 fractional bits.
-_SHIFT = 4
 
 
 def _polygons(
     picture: np.ndarray, polygons: np.ndarray, scale: float, colour: tuple[int, int, int]
 ) -> None:
     """Draws ``polygons`` (photograph pixel-centre coordinates) on the
-    thumbnail, whose pixels are 1 / ``scale`` photograph pixels wide."""
+    thumbnail, whose pixels are 1 / ``scale`` photograph pixels wide,
+    smoothly, at a sixteenth of a pixel."""
     import cv2
 
     shown = (polygons + 0.5) * scale - 0.5
-    points = np.round(shown * (1 << _SHIFT)).astype(np.int32)
-    cv2.polylines(picture, list(points), True, colour, 1, cv2.LINE_8, _SHIFT)
+    points = list(np.round(shown * 16).astype(np.int32))
+    cv2.polylines(picture, points, True, colour, 1, cv2.LINE_AA, 4)
 
 
 def _draw_sheet(picture: np.ndarray, reading: SheetReading, scale: float) -> str:
@@ -484,11 +484,15 @@ def _draw_sheet(picture: np.ndarray, reading: SheetReading, scale: float) -> str
     mapped = cv2.perspectiveTransform(
         np.array(boxes, np.float64).reshape(1, -1, 2), reading.homography
     )
-    mapped = mapped.reshape(-1, 4, 2)
+    # A few pixels wide here: drawn as the upright squares around them,
+    # which stay square where a turned outline breaks up.
+    shown = (mapped.reshape(-1, 4, 2) + 0.5) * scale - 0.5
+    corners = np.round(np.concatenate([shown.min(axis=1), shown.max(axis=1)], axis=1))
     flagged = np.array([p.flagged for p in reading.patches], dtype=bool)
-    _polygons(picture, mapped[~flagged], scale, PATCH_BOX)
-    if flagged.any():
-        _polygons(picture, mapped[flagged], scale, FLAGGED)
+    # Flagged ones last, so that no neighbour's box covers them.
+    for boxes, colour in ((corners[~flagged], PATCH_BOX), (corners[flagged], FLAGGED)):
+        for x0, y0, x1, y1 in boxes.astype(int):
+            cv2.rectangle(picture, (x0, y0), (x1, y1), colour, 1)
     what = "transparency reference" if sheet.patches[0].group == REFERENCE else "target sheet"
     return (
         f"{what} {sheet.index + 1}: {len(reading.markers_found)} of {len(sheet.markers)} markers "

@@ -207,7 +207,9 @@ def test_the_picture_is_the_size_its_layout_says(tmp_path: Path) -> None:
         # White margins all round.
         assert (pixels[:10] == 1).all() and (pixels[:, :20] == 1).all()
     # More flagged patches than the picture lists: it says how many more.
-    assert layout(synthetic(flagged=40)).flagged[-1].startswith("... and 29 more")
+    places = layout(synthetic(flagged=40))
+    assert len(places.flagged) == 1 + 12 + 1
+    assert places.flagged[-1].startswith("... and 28 more")
 
 
 def test_a_session_report_and_the_command_line(
