@@ -244,12 +244,16 @@ def _raf_problem(data: bytes) -> str:
     return ""
 
 
-# How far demosaicing carries a photosite's value, in pixels: measured for
-# LibRaw's AHD on a noisy Bayer mosaic (one photosite set to white
-# changes pixels up to 5 away, through AHD's choice of direction by
-# homogeneity); X-Trans, interpolated over its 6 x 6 cells, is given more
-# (not measured: no X-Trans file is made here).
-_BAYER_REACH, _XTRANS_REACH = 5, 8
+# How far a saturated photosite is marked, in pixels: the neighbours whose
+# colours demosaicing reads from it. Measured for LibRaw's AHD on a noisy
+# Bayer mosaic, a photosite raised by 0.7 of white changes its neighbours
+# by up to 0.40, pixels 2 away by 0.065 and further ones (through AHD's
+# choice of direction) by under 0.01. Marking 2 away already grows a
+# clipped area enough to swallow the dark cells of an overexposed target's
+# markers, and the photograph is then refused as showing no target rather
+# than as overexposed. X-Trans, interpolated over 6 x 6 cells, is given
+# one more (not measured: no X-Trans file is made here).
+_BAYER_REACH, _XTRANS_REACH = 1, 2
 
 
 def read_raw(path: Path, data: bytes) -> np.ndarray:
@@ -313,7 +317,10 @@ def read_raw(path: Path, data: bytes) -> np.ndarray:
     complaint = _complaint("".join(printed))
     if complaint:
         raise damaged_photo(path, complaint)
-    linear: np.ndarray = rgb.astype(np.float32) / np.float32(65535)
+    # LibRaw truncates each scaled value to its 16-bit code: half a code
+    # puts a reading back in the middle of it (none below black or at white).
+    inside = (rgb > 0) & (rgb < 65535)
+    linear: np.ndarray = (rgb + np.where(inside, 0.5, 0.0)).astype(np.float32) / np.float32(65535)
     linear[saturated] = 1.0
     return linear
 
@@ -344,7 +351,10 @@ def _check_mosaic(raw: rawpy.RawPy, path: Path) -> None:
     demosaiced, a monochrome back, a CMYG or Foveon sensor)."""
     import rawpy
 
-    mosaic = raw.raw_type == rawpy.RawType.Flat and raw.raw_pattern is not None
+    try:
+        mosaic = raw.raw_type == rawpy.RawType.Flat and raw.raw_pattern is not None
+    except NotImplementedError:  # rawpy's word for a CFA layout it has no pattern of
+        mosaic = False
     colours = raw.color_desc
     if not mosaic or raw.num_colors != 3 or set(colours) != set(b"RGB"):
         kind = "a mosaic" if mosaic else "no mosaic"
