@@ -319,8 +319,10 @@ def read_raw(path: Path, data: bytes) -> np.ndarray:
         raise damaged_photo(path, complaint)
     # LibRaw truncates each scaled value to its 16-bit code: half a code
     # puts a reading back in the middle of it (none below black or at white).
-    inside = (rgb > 0) & (rgb < 65535)
-    linear: np.ndarray = (rgb + np.where(inside, 0.5, 0.0)).astype(np.float32) / np.float32(65535)
+    # In place: a 24-megapixel photograph is 290 MB as float32.
+    linear: np.ndarray = rgb.astype(np.float32)
+    np.add(linear, 0.5, out=linear, where=(rgb > 0) & (rgb < 65535))
+    linear /= np.float32(65535)
     linear[saturated] = 1.0
     return linear
 
