@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from calibration.chart import patch_names
+from calibration.photos import read_photo
 from calibration.report import (
     MEASUREMENTS,
     ReportData,
@@ -27,7 +28,7 @@ from calibration.report import (
     verification_delta_e,
     write_report,
 )
-from calibration.report_picture import CHART_SQUARE, MARKER, PATCH_BOX, THUMB_WIDTH, layout
+from calibration.report_picture import THUMB_WIDTH, _small, layout
 from calibration.session import SessionResult
 from portray.atomic import WriteError, atomic_group
 from portray.imageio import read_image
@@ -133,6 +134,79 @@ def test_nothing_lands_when_a_write_fails(tmp_path: Path) -> None:
     assert sorted(os.listdir(tmp_path)) == ["p.html", "q.png"]
 
 
+# calibrate's own write block (calibration/cli.py), the report of a small
+# synthetic session with the shipped starting profile, under a file-size
+# limit (RLIMIT_FSIZE) given in bytes (-1: none).
+CALIBRATE_WRITE = """
+import resource, sys
+from pathlib import Path
+import numpy as np
+from calibration.report import MEASUREMENTS, ReportData, Thumbnail, write_report
+from portray.atomic import WriteError, atomic_group
+from portray.display import load_profile, write_profile
+
+folder, limit = Path(sys.argv[1]), int(sys.argv[2])
+rng = np.random.default_rng(5)
+data = ReportData(
+    title="film-recorder",
+    subject="24 colours",
+    judged_against=MEASUREMENTS,
+    names=tuple(f"patch {n}" for n in range(1, 25)),
+    target=rng.integers(0, 256, (24, 3)).astype(np.uint8),
+    result=rng.integers(0, 256, (24, 3)).astype(np.uint8),
+    calibrated=rng.uniform(0, 3, 24),
+    uncalibrated=rng.uniform(2, 20, 24),
+    thumbnails=(Thumbnail("01.tif", "a photograph", rng.integers(0, 256, (90, 120, 3), np.uint8)),),
+)
+if limit >= 0:
+    hard = resource.getrlimit(resource.RLIMIT_FSIZE)[1]
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, hard))
+try:
+    with atomic_group() as files:
+        write_report(folder / "p.png", data, files)
+        write_profile(folder / "p.json", load_profile("film-recorder"), files)
+except WriteError as error:
+    print(error)
+"""
+
+
+def test_the_profile_and_its_report_land_together_under_any_size_limit(tmp_path: Path) -> None:
+    """The profile, the picture and the page under file-size limits around
+    and between their sizes: all three or none, never a report alone."""
+    import errno
+    import random
+    import subprocess
+    import sys
+
+    def write(folder: Path, limit: int) -> str:
+        folder.mkdir()
+        result = subprocess.run(
+            [sys.executable, "-B", "-I", "-c", CALIBRATE_WRITE, str(folder), str(limit)],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        assert result.returncode == 0 and result.stderr == "", result.stderr
+        return result.stdout.strip()
+
+    assert write(tmp_path / "reference", -1) == ""
+    reference = {p.name: p.read_bytes() for p in (tmp_path / "reference").iterdir()}
+    assert sorted(reference) == ["p.html", "p.json", "p.png"]
+    sizes = sorted(len(data) for data in reference.values())
+    limits = [0, sizes[-1] - 1, sizes[-1], sizes[-1] + 1]
+    limits += [size + offset for size in sizes[:-1] for offset in (-1, 0, 1)]
+    limits += [random.Random(11).randint(sizes[0], sizes[-1] - 1) for _ in range(2)]
+    for number, limit in enumerate(limits):
+        folder = tmp_path / f"case-{number}"
+        message = write(folder, limit)
+        if limit >= sizes[-1]:
+            written = {p.name: p.read_bytes() for p in folder.iterdir()}
+            assert message == "" and written == reference, limit
+        else:
+            assert message.endswith(f"cannot write: {os.strerror(errno.EFBIG)}"), (limit, message)
+            assert os.listdir(folder) == [], (limit, os.listdir(folder))
+
+
 def test_the_page_names_every_patch_with_its_delta_e(tmp_path: Path) -> None:
     data = synthetic()
     write_report(tmp_path / "p.png", data)
@@ -234,15 +308,15 @@ def test_a_session_report_and_the_command_line(
     assert "transparency reference" in data.thumbnails[-1].role
 
     # The registration drawn: the chart's squares, the sheets' markers and
-    # patch boxes; nothing on the blank light box.
-    def drawn(picture: np.ndarray, colour: tuple[int, int, int]) -> int:
-        return int((np.abs(picture.astype(int) - colour).max(axis=2) <= 3).sum())
-
-    chart, light_box, *sheets = data.thumbnails
-    assert drawn(chart.picture, CHART_SQUARE) > 24 * 8
-    assert drawn(light_box.picture, CHART_SQUARE) == drawn(light_box.picture, PATCH_BOX) == 0
-    for sheet in sheets:
-        assert drawn(sheet.picture, MARKER) > 4 * 20 and drawn(sheet.picture, PATCH_BOX) > 2000
+    # patch boxes, on the photograph as it is shown; nothing on the blank
+    # light box.
+    for index, thumbnail in enumerate(data.thumbnails):
+        plain, _ = _small(read_photo(measured.photos[index])[0])
+        changed = (np.abs(thumbnail.picture.astype(int) - plain).max(axis=2) > 24).sum()
+        if index == 1:
+            assert np.array_equal(thumbnail.picture, plain)
+        else:
+            assert changed > (24 * 4 if index == 0 else 2000), (thumbnail.name, changed)
     # The starting profile, judged against the measurements, does far worse.
     uncalibrated = verification_delta_e(load_profile("film-recorder"), measured)
     assert uncalibrated.shape == (24,) and uncalibrated.mean() > 3 * data.calibrated.mean()
