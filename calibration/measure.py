@@ -27,6 +27,7 @@ from calibration.geometry import (
 )
 from calibration.layout import SessionLayout
 from calibration.photos import code_step, list_photos, read_photo
+from calibration.tone import FIT_LIMIT, GREY_PATCHES, SRGB, ToneCurve, estimate_tone_curve
 
 # A sheet with more than this share of its patches flagged is not used.
 FLAGGED_LIMIT = 0.05
@@ -55,6 +56,9 @@ class SessionMeasurements:
     # photographs from the third on, in order.
     chart: ChartReading
     sheets: tuple[SheetReading, ...]
+    # The tone curve estimated from the chart to make 8-bit photographs'
+    # codes linear (None: none was estimated).
+    tone: ToneCurve | None = None
 
     def group_xyz(self, *groups: str) -> np.ndarray:
         keep = np.array([g in groups for g in self.groups], dtype=bool)
@@ -67,13 +71,13 @@ def _sheet_of_markers(ids: list[int]) -> str:
 
 
 def _read_without_sheet(
-    path: Path, encoding: str, refusal: Callable[[str, str], str]
+    path: Path, encoding: str, refusal: Callable[[str, str], str], tone: ToneCurve = SRGB
 ) -> tuple[np.ndarray, str]:
     """A photograph that must show no target sheet (the ColorChecker's,
     the bare light box's) and its encoding; one that shows a sheet is
     refused with ``refusal(name, sheets)``, ``sheets`` the numbers of those
     shown."""
-    photo, photo_encoding = read_photo(path, encoding)
+    photo, photo_encoding = read_photo(path, encoding, tone)
     ids = marker_ids(photo)
     if ids:
         raise MeasurementError(refusal(path.name, _sheet_of_markers(ids)))
@@ -111,8 +115,8 @@ def measure_photos(
     photos = list_photos(folder)
     if not photos:
         raise MeasurementError(
-            f"{folder}: no photographs (.tif, .exr, .png, .jpg) found; expected, in name order: "
-            + _expected(layout)
+            f"{folder}: no photographs (.tif, .exr, .png, .jpg, or camera RAW such as .dng) "
+            "found; expected, in name order: " + _expected(layout)
         )
     # The ColorChecker comes first; a target sheet there means it is missing.
     name = photos[0].name
@@ -120,6 +124,18 @@ def measure_photos(
     # Found and verified now (exposure judged on its patches), read once
     # the flat field is known.
     chart = _find_chart(chart_photo, name, chart_encoding, diagnostics)
+    tone, estimated = SRGB, False
+    if chart_encoding == "srgb" and encoding == "auto":
+        # The camera's own curve, from the chart's grey row in codes.
+        codes, _ = read_photo(photos[0], "linear")
+        tone = estimate_tone_curve(chart.sample(codes)[list(GREY_PATCHES)])
+        if tone.residual > FIT_LIMIT:
+            raise MeasurementError(
+                f"{name}: the ColorChecker's grey row fits no camera tone curve (it misses the "
+                f"best by {tone.residual:.1f} codes rms): photograph in RAW or 16-bit linear, or "
+                "say --photo-encoding srgb if the camera writes plain sRGB"
+            )
+        chart_photo, estimated = tone.linear(codes), True
     expected = layout.photo_names()
     if len(photos) != len(expected):
         listed = ", ".join(p.name for p in photos)
@@ -129,7 +145,7 @@ def measure_photos(
         )
     # The flat field: the bare light box, lit and even.
     name = photos[1].name
-    flat, _ = _read_without_sheet(photos[1], encoding, _sheet_for_light_box)
+    flat, _ = _read_without_sheet(photos[1], encoding, _sheet_for_light_box, tone)
     check_exposure(flat, name)
     if flat.shape != chart_photo.shape:
         raise MeasurementError(
@@ -145,7 +161,7 @@ def measure_photos(
     readings: list[SheetReading] = []
     flagged: list[str] = []
     for photo_path, sheet in zip(photos[2:], layout.sheets, strict=True):
-        photo, decoded = read_photo(photo_path, encoding)
+        photo, decoded = read_photo(photo_path, encoding, tone)
         check_exposure(photo, photo_path.name, whole_frame=False)
         if photo.shape != flat.shape:
             raise MeasurementError(
@@ -153,7 +169,7 @@ def measure_photos(
                 f"{photos[1].name} is {flat.shape[1]}x{flat.shape[0]}: take every photograph "
                 "the same way"
             )
-        precision = partial(_precision, brightness=float(level.mean()), encoding=decoded)
+        precision = partial(_precision, brightness=float(level.mean()), encoding=decoded, tone=tone)
         reading = measure_sheet(photo, sheet, photo_path.name, flat=flat, precision=precision)
         clipped = clipped_patches(photo, reading)
         if clipped:
@@ -199,6 +215,7 @@ def measure_photos(
         tuple(photos),
         chart,
         tuple(readings),
+        tone if estimated else None,
     )
 
 
@@ -215,10 +232,12 @@ def _find_chart(
         raise
 
 
-def _precision(ratio: np.ndarray, brightness: float, encoding: str) -> np.ndarray:
+def _precision(
+    ratio: np.ndarray, brightness: float, encoding: str, tone: ToneCurve = SRGB
+) -> np.ndarray:
     """Two code steps of the photograph at a flat-fielded level: JPEG's
     blocks wander by a code or two."""
-    steps: np.ndarray = 2 * code_step(ratio * brightness, encoding) / brightness
+    steps: np.ndarray = 2 * code_step(ratio * brightness, encoding, tone) / brightness
     return steps
 
 

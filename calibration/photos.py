@@ -14,6 +14,7 @@ import numpy as np
 
 from calibration import raw
 from calibration.geometry import MeasurementError
+from calibration.tone import SRGB, ToneCurve, srgb_encode
 
 SUFFIXES = (".tif", ".tiff", ".exr", ".png", ".jpg", ".jpeg", *raw.RAW_SUFFIXES)
 ENCODINGS = ("auto", "linear", "srgb")
@@ -45,21 +46,6 @@ def list_photos(folder: Path) -> list[Path]:
     return sorted(found, key=_natural_key)
 
 
-def srgb_decode(values: np.ndarray) -> np.ndarray:
-    result: np.ndarray = np.where(
-        values <= 0.04045, values / 12.92, ((values + 0.055) / 1.055) ** 2.4
-    )
-    return result
-
-
-def srgb_encode(values: np.ndarray) -> np.ndarray:
-    values = np.clip(values, 0.0, 1.0)
-    result: np.ndarray = np.where(
-        values <= 0.0031308, 12.92 * values, 1.055 * values ** (1 / 2.4) - 0.055
-    )
-    return result
-
-
 def photo_kind(data: bytes, suffix: str) -> str:
     """What a photograph file is: ``jpeg``, ``png``, ``tiff``, ``exr`` or
     ``raw`` by its first bytes ``data``; by its ``suffix`` where they say
@@ -88,11 +74,15 @@ def photo_kind(data: bytes, suffix: str) -> str:
     return by_name
 
 
-def read_photo(path: Path, encoding: str = "auto") -> tuple[np.ndarray, str]:
+def read_photo(
+    path: Path, encoding: str = "auto", tone: ToneCurve = SRGB
+) -> tuple[np.ndarray, str]:
     """``(h, w, 3)`` float32 linear camera RGB of a photograph, and the
     encoding it was decoded from (``linear`` or ``srgb``; a RAW is linear
-    whatever the encoding asked). A file the decoder complains of in any
-    way is refused (:func:`read_strictly`)."""
+    whatever the encoding asked). 8-bit codes are made linear by the
+    camera's ``tone`` curve (:mod:`calibration.tone`; sRGB unless
+    estimated). A file the decoder complains of in any way is refused
+    (:func:`read_strictly`)."""
     if encoding not in ENCODINGS:
         raise ValueError(f"encoding {encoding!r}: expected one of {', '.join(ENCODINGS)}")
     pixels, pixel_type = read_strictly(path)
@@ -111,7 +101,7 @@ def read_photo(path: Path, encoding: str = "auto") -> tuple[np.ndarray, str]:
     if encoding == "auto":
         encoding = "srgb" if pixel_type in ("uint8", "int8") else "linear"
     if encoding == "srgb":
-        rgb = srgb_decode(rgb)
+        rgb = tone.linear(rgb)
     return np.ascontiguousarray(rgb, dtype=np.float32), encoding
 
 
@@ -154,6 +144,14 @@ def read_strictly(path: Path) -> tuple[np.ndarray, str]:
         pixels, _, pixel_type = read_image_and_format(path)
     except ImageReadError as error:
         raise damaged_photo(path, error.problem) from None
+    if kind == "jpeg":
+        # Whole (checked above), so decoded again from its coefficients,
+        # without the decoder's rounding: patch means finer than a code.
+        from calibration.jpeg import decode_jpeg
+
+        precise = decode_jpeg(path)
+        if precise is not None and precise.shape[:2] == pixels.shape[:2]:
+            pixels = precise
     return pixels, pixel_type
 
 
@@ -237,21 +235,27 @@ def _after_entropy_data(data: bytes, position: int) -> int:
         return position
 
 
-def code_step(level: np.ndarray, encoding: str) -> np.ndarray:
-    """The linear size of one code step of an 8-bit sRGB file at linear
-    ``level`` (zero for linear files, whose steps are negligible)."""
+def code_step(level: np.ndarray, encoding: str, tone: ToneCurve = SRGB) -> np.ndarray:
+    """The linear size of one code step of an 8-bit file at linear
+    ``level``, encoded by ``tone`` (zero for linear files, whose steps are
+    negligible)."""
     level = np.asarray(level, dtype=float)
     if encoding != "srgb":
         return np.zeros_like(level)
+    if not tone.is_srgb:
+        return tone.code_step(level)
     value = srgb_encode(level)
     slope = np.where(value <= 0.04045, 1 / 12.92, 2.4 / 1.055 * ((value + 0.055) / 1.055) ** 1.4)
     result: np.ndarray = slope / 255
     return result
 
 
-def write_photo(path: Path, linear: np.ndarray) -> None:
+def write_photo(
+    path: Path, linear: np.ndarray, tone: ToneCurve = SRGB, quality: int | None = None
+) -> None:
     """Writes linear ``[0, 1]`` camera RGB as a camera would: 16-bit linear
-    TIFF for ``.tif``/``.tiff``, 8-bit sRGB-encoded for ``.jpg``/``.png``,
+    TIFF for ``.tif``/``.tiff``, 8-bit encoded by ``tone`` for
+    ``.jpg``/``.png`` (a JPEG at ``quality``, by default OpenImageIO's 98),
     a 14-bit Bayer-mosaic RAW for ``.dng`` (:func:`calibration.sim.dng.write_dng`)."""
     from portray.imageio import write_image
 
@@ -264,6 +268,8 @@ def write_photo(path: Path, linear: np.ndarray) -> None:
     elif suffix in (".tif", ".tiff"):
         write_image(path, np.round(linear * 65535).astype(np.uint16))
     elif suffix in (".jpg", ".jpeg", ".png"):
-        write_image(path, np.round(srgb_encode(linear) * 255).astype(np.uint8))
+        codes = np.round(np.clip(tone.encode(linear), 0.0, 1.0) * 255).astype(np.uint8)
+        attributes = {"Compression": f"jpeg:{quality}"} if quality and suffix != ".png" else None
+        write_image(path, codes, attributes)
     else:
         raise ValueError(f"{path}: photographs are written as .tif, .jpg, .png or .dng")

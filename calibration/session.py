@@ -11,6 +11,7 @@ from __future__ import annotations
 import tempfile
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,7 @@ from calibration.layout import (
 )
 from calibration.measure import SessionMeasurements, measure_photos
 from calibration.sim.camera import Camera
+from calibration.tone import SRGB, ToneCurve
 from portray.display import DeviceProfile, TableProfile
 from portray.errors import PortrayError
 
@@ -152,6 +154,11 @@ def fit_session(
         },
         "flagged_patches": list(measured.flagged),
     }
+    if measured.tone is not None:
+        record["camera_tone_curve"] = {
+            "curve": measured.tone.describe(),
+            "grey_row_rms_codes": round(measured.tone.residual, 3),
+        }
     profile = replace(profile, extra={"calibration": record})
     return FittedSession(
         profile, measured, judged["fitting"], judged["verification"], delta_shaper, grey
@@ -206,12 +213,18 @@ def handheld_camera() -> Camera:
 
 
 def simulate_photos(
-    layout: SessionLayout, folder: Path, camera: Camera | None = None, suffix: str = ".tif"
+    layout: SessionLayout,
+    folder: Path,
+    camera: Camera | None = None,
+    suffix: str = ".tif",
+    tone: ToneCurve = SRGB,
+    quality: int | None = None,
 ) -> SimulatedPhotos:
     """Shoots the session's sheets on the simulated recorder and writes
     what a user would bring home: the photographs in order, the session
     file, and the transparency reference's colours (as a
-    spectrophotometer would give them)."""
+    spectrophotometer would give them). 8-bit photographs are encoded by
+    the camera's ``tone`` curve, JPEGs at ``quality``."""
     from calibration.photos import write_photo
     from calibration.sim.camera import photograph_colorchecker
     from calibration.sim.slides import (
@@ -222,6 +235,7 @@ def simulate_photos(
     )
 
     camera = camera or handheld_camera()
+    write = partial(write_photo, tone=tone, quality=quality)
 
     def shot(number: int) -> Camera:
         # Each exposure's own sensor noise.
@@ -230,11 +244,11 @@ def simulate_photos(
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as roll:
         slides = shoot_sheets(layout.pictures(), Path(roll), layout.framebuffer)
-    write_photo(folder / f"01-colorchecker{suffix}", photograph_colorchecker(shot(1)))
-    write_photo(folder / f"02-light-box{suffix}", photograph_light_box(shot(2)))
+    write(folder / f"01-colorchecker{suffix}", photograph_colorchecker(shot(1)))
+    write(folder / f"02-light-box{suffix}", photograph_light_box(shot(2)))
     truth: list[np.ndarray] = []
     for number, (sheet, densities) in enumerate(zip(layout.sheets, slides, strict=True)):
-        write_photo(
+        write(
             folder / f"{number + 3:02d}-sheet-{sheet.index + 1}{suffix}",
             photograph_slide(densities, shot(number + 3)),
         )
@@ -276,15 +290,18 @@ def run_simulated_session(
     photos: Path | None = None,
     suffix: str = ".tif",
     framebuffer: str = "comtal",
+    tone: ToneCurve = SRGB,
+    quality: int | None = None,
 ) -> SessionResult:
     """The whole session on the simulated recorder and camera (the targets
     shown on the simulated ``framebuffer``): the photographs are written
-    (into ``photos``, or a temporary folder) and measured exactly as a
-    user's would be."""
+    (into ``photos``, or a temporary folder; 8-bit ones through the
+    camera's ``tone`` curve, JPEGs at ``quality``) and measured exactly as
+    a user's would be."""
     layout = plan_session(verification_codes, framebuffer=framebuffer)
     with tempfile.TemporaryDirectory() as temporary:
         folder = photos or Path(temporary)
-        simulated = simulate_photos(layout, folder, camera, suffix)
+        simulated = simulate_photos(layout, folder, camera, suffix, tone, quality)
         fitted = calibrate_from_photos(folder)
     profile = replace(
         fitted.profile,

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from calibration import chart
-from calibration.photos import srgb_decode
 from calibration.sim.chart_photos import (
     KINDS,
     ChartPhoto,
@@ -19,6 +18,7 @@ from calibration.sim.chart_photos import (
     chart_photo,
     phone_tone,
 )
+from calibration.tone import srgb_decode
 
 CAMERAS = 300
 # The chart's 4 x 6 layout read in each of the 8 ways a square grid can
