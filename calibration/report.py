@@ -11,8 +11,6 @@ alone: plain CSS, inline SVG bars, thumbnails as ``data:`` URIs.
 
 from __future__ import annotations
 
-import base64
-import html
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -32,25 +30,57 @@ MEASUREMENTS = "the photographs' measurements"
 
 @dataclass(frozen=True)
 class Thumbnail:
-    """A photograph, small, with its registration drawn on it."""
+    """A photograph, small, with its registration drawn on it.
 
-    name: str  # the photograph's file name
-    role: str  # what it shows: "the ColorChecker", "target sheet 1", ...
-    picture: np.ndarray  # (h, w, 3) uint8 sRGB
+    Attributes
+    ----------
+    name
+        The photograph's file name.
+    role
+        What it shows and what was found in it ("target sheet 1: 4 of 4
+        markers found, 459 patches sampled").
+    picture
+        ``(h, w, 3)`` uint8, for the eye.
+    """
+
+    name: str
+    role: str
+    picture: np.ndarray
 
 
 @dataclass(frozen=True)
 class ReportData:
-    """Everything the report shows, per verification patch in order.
+    """Everything the report shows; the arrays are per verification patch,
+    in order.
 
-    ``target`` and ``result`` are sRGB (uint8): the slide's colour (the
-    simulator's truth, or the photographs' measurement) and what the
-    calibrated profile predicts for the same codes. ``uncalibrated`` is the
-    starting profile's ΔE00 against the same target, when known.
+    Attributes
+    ----------
+    title
+        The profile's name.
+    subject
+        What the verification colours are ("the 24 ColorChecker colours").
+    judged_against
+        What the ΔE00 are measured from: :data:`SIMULATOR_TRUTH` or
+        :data:`MEASUREMENTS`.
+    names
+        Each patch's name ("1 dark skin").
+    target, result
+        ``(n, 3)`` uint8 sRGB: the slide's colour (the simulator's truth, or
+        the photographs' measurement) and what the calibrated profile
+        predicts for the same codes.
+    calibrated, uncalibrated
+        ``(n,)`` ΔE00 of the calibrated profile and of the starting one
+        (None where unknown) against the target.
+    flagged
+        The uneven patches measured anyway, as the measurement names them.
+    thumbnails
+        A thumbnail per photograph, in order.
+    notes
+        Further figures in words, a sentence each (no full stop).
     """
 
     title: str
-    subject: str  # what the verification colours are: "the 24 ColorChecker colours"
+    subject: str
     judged_against: str
     names: tuple[str, ...]
     target: np.ndarray
@@ -59,7 +89,6 @@ class ReportData:
     uncalibrated: np.ndarray | None
     flagged: tuple[str, ...] = ()
     thumbnails: tuple[Thumbnail, ...] = ()
-    # Further figures in words, e.g. the camera measurement's own share.
     notes: tuple[str, ...] = ()
 
 
@@ -101,8 +130,108 @@ def html_path(picture: Path) -> Path:
     return picture.with_suffix(".html")
 
 
+# The bars' colours (sRGB).
+UNCALIBRATED = (214, 110, 90)
+CALIBRATED = (40, 100, 190)
+
+
+def bar_series(data: ReportData) -> list[tuple[str, np.ndarray, tuple[int, int, int]]]:
+    """The bars per patch, left to right: label, ΔE00 and colour of each.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> data = ReportData(
+    ...     title="example",
+    ...     subject="one colour",
+    ...     judged_against=MEASUREMENTS,
+    ...     names=("grey",),
+    ...     target=np.zeros((1, 3), np.uint8),
+    ...     result=np.zeros((1, 3), np.uint8),
+    ...     calibrated=np.array([0.5]),
+    ...     uncalibrated=np.array([6.0]),
+    ... )
+    >>> [label for label, _, _ in bar_series(data)]
+    ['uncalibrated (the starting profile)', 'calibrated']
+    """
+    series = [("calibrated", data.calibrated, CALIBRATED)]
+    if data.uncalibrated is not None:
+        series.insert(0, ("uncalibrated (the starting profile)", data.uncalibrated, UNCALIBRATED))
+    return series
+
+
+@dataclass(frozen=True)
+class Axis:
+    """A ΔE00 axis from 0 to ``top`` in round steps, labelled with
+    ``digits`` decimals."""
+
+    step: float
+    top: float
+    digits: int
+
+    def ticks(self) -> list[tuple[float, str]]:
+        """Each tick's value and label, from 0 up."""
+        count = round(self.top / self.step)
+        return [(n * self.step, f"{n * self.step:.{self.digits}f}") for n in range(count + 1)]
+
+
+def bar_axis(highest: float) -> Axis:
+    """The axis for bars up to ``highest``: at most eight steps of 1, 2 or
+    5 times a power of ten, the first that reaches it.
+
+    Examples
+    --------
+    >>> bar_axis(18.7)
+    Axis(step=5.0, top=20.0, digits=0)
+    >>> [label for _, label in bar_axis(2.07).ticks()]
+    ['0.0', '0.5', '1.0', '1.5', '2.0', '2.5']
+    """
+    power = 10.0 ** np.floor(np.log10(max(highest, 1e-9) / 8))
+    step = next(f * power for f in (1, 2, 5, 10) if highest / (f * power) <= 8)
+    steps = max(1, int(np.ceil(highest / step - 1e-9)))
+    digits = 0 if step >= 1 else int(np.ceil(-np.log10(step) - 1e-9))
+    return Axis(float(step), float(step * steps), digits)
+
+
+def dark_text_on(colour: np.ndarray) -> bool:
+    """Whether black text reads better than white on ``colour`` (sRGB codes).
+
+    Examples
+    --------
+    >>> dark_text_on(np.array([250, 220, 40])), dark_text_on(np.array([40, 30, 90]))
+    (True, False)
+    """
+    luma = 0.2126 * colour[0] + 0.7152 * colour[1] + 0.0722 * colour[2]
+    return bool(luma > 140)
+
+
+def patch_legend(data: ReportData) -> str:
+    """What the verification patches' pairs show, in words."""
+    return (
+        f"Each pair: left, the slide's colour ({data.judged_against}); right, what the "
+        "calibrated profile predicts for the same codes; on it, their ΔE00."
+    )
+
+
 def summary(data: ReportData) -> tuple[str, ...]:
-    """The report's figures in words, a line each."""
+    """The report's figures in words, a sentence each.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> data = ReportData(
+    ...     title="example",
+    ...     subject="two colours",
+    ...     judged_against=MEASUREMENTS,
+    ...     names=("grey", "red"),
+    ...     target=np.zeros((2, 3), np.uint8),
+    ...     result=np.zeros((2, 3), np.uint8),
+    ...     calibrated=np.array([0.5, 1.5]),
+    ...     uncalibrated=None,
+    ... )
+    >>> summary(data)[1]
+    'Calibrated profile: ΔE00 mean 1.00, 95th percentile 1.45, max 1.50 (2 patches).'
+    """
     lines = [
         f"Verification: {data.subject}, shot on the slides and never used in the fit, judged "
         f"against {data.judged_against}.",
@@ -116,7 +245,26 @@ def summary(data: ReportData) -> tuple[str, ...]:
 
 
 def flagged_lines(data: ReportData) -> tuple[str, ...]:
-    """The flagged patches, a line each (or a line saying there are none)."""
+    """What the report says of the flagged patches: a heading line, then a
+    line each (or one line saying there are none).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> data = ReportData(
+    ...     title="example",
+    ...     subject="one colour",
+    ...     judged_against=MEASUREMENTS,
+    ...     names=("grey",),
+    ...     target=np.zeros((1, 3), np.uint8),
+    ...     result=np.zeros((1, 3), np.uint8),
+    ...     calibrated=np.array([0.5]),
+    ...     uncalibrated=None,
+    ...     flagged=("03-sheet-1.tif: patch (40, 60) of set grid",),
+    ... )
+    >>> flagged_lines(data)[1]
+    '03-sheet-1.tif: patch (40, 60) of set grid'
+    """
     if not data.flagged:
         return ("None: every patch was even.",)
     return (
@@ -127,8 +275,19 @@ def flagged_lines(data: ReportData) -> tuple[str, ...]:
 
 
 def write_report(picture: Path, data: ReportData, group: AtomicGroup | None = None) -> None:
-    """Writes the report picture to ``picture`` and the HTML page beside it
-    (:func:`html_path`), both or neither (alone, or as files of ``group``).
+    """Writes the report: the picture and the HTML page beside it, both or
+    neither.
+
+    Parameters
+    ----------
+    picture
+        The picture's name (its extension picks the format; PNG as a rule);
+        the page is :func:`html_path` of it.
+    data
+        What the report shows.
+    group
+        The atomic group the two files join (:func:`portray.atomic.atomic_group`),
+        to land with the profile; alone without.
 
     Examples
     --------
@@ -163,30 +322,44 @@ def write_report(picture: Path, data: ReportData, group: AtomicGroup | None = No
         files.write_text(html_path(picture), report_html(data))
 
 
-def png_data_uri(picture: np.ndarray) -> str:
-    """``picture`` (RGB uint8) as a ``data:`` URI of a PNG."""
-    import cv2
-
-    ok, encoded = cv2.imencode(".png", np.ascontiguousarray(picture[..., ::-1]))
-    if not ok:  # pragma: no cover - OpenCV encodes any uint8 picture
-        raise ValueError("cannot encode the thumbnail as PNG")
-    return "data:image/png;base64," + base64.b64encode(encoded.tobytes()).decode("ascii")
-
-
-def escape(text: str) -> str:
-    """``text`` for HTML."""
-    return html.escape(text, quote=True)
-
-
 # --- the report's data from a session ------------------------------------
 
 
 def verification_srgb(
     codes: np.ndarray, profile: DeviceProfile, reference: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The slide's colours (``reference``, XYZ relative to the slide's
-    white) and what ``profile`` predicts for the 8-bit ``codes``, as sRGB
-    codes, both seen with the profile's white as white."""
+    """The slide's colours and what ``profile`` predicts for the same
+    codes, as sRGB, both seen with the profile's white as white.
+
+    Parameters
+    ----------
+    codes
+        ``(n, 3)`` 8-bit code values of the verification patches.
+    profile
+        The calibrated profile.
+    reference
+        ``(n, 3)`` XYZ of the slide's colours, relative to the slide's
+        white (Y = 1).
+
+    Returns
+    -------
+    target, result
+        ``(n, 3)`` uint8 sRGB codes.
+
+    Examples
+    --------
+    A colour exactly as the profile predicts it shows the same twice:
+
+    >>> import numpy as np
+    >>> from calibration.session import profile_predicts
+    >>> from portray.display import load_profile
+    >>> profile = load_profile("film-recorder")
+    >>> codes = np.array([[255, 255, 255], [200, 40, 30]])
+    >>> xyz, white = profile_predicts(profile, codes)
+    >>> target, result = verification_srgb(codes, profile, xyz / white[1])
+    >>> np.array_equal(target, result), target[0].tolist()
+    (True, [255, 255, 255])
+    """
     from calibration.session import profile_predicts
     from portray.display import load_profile, xyz_to_device_codes
 
@@ -198,9 +371,24 @@ def verification_srgb(
 
 
 def verification_delta_e(profile: DeviceProfile, measured: SessionMeasurements) -> np.ndarray:
-    """ΔE00 of what ``profile`` predicts for the verification codes against
-    their measured colours, as :func:`calibration.session.fit_session`
-    judges the calibrated profile."""
+    """ΔE00 of what ``profile`` predicts for a session's verification codes
+    against their measured colours, each relative to its white, as
+    :func:`calibration.session.fit_session` judges the calibrated profile:
+    for a real session's uncalibrated figures, with the starting profile.
+
+    Parameters
+    ----------
+    profile
+        The profile judged.
+    measured
+        The session's measurements (:func:`calibration.measure.measure_photos`).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n,)`` ΔE00 per verification patch, in order
+        (``tests/calibration/test_report.py`` runs it on a simulated session).
+    """
     from calibration.session import delta_e, profile_predicts
 
     rows = np.array(measured.groups) == "verification"
@@ -211,7 +399,16 @@ def verification_delta_e(profile: DeviceProfile, measured: SessionMeasurements) 
 def verification_names(count: int) -> tuple[str, tuple[str, ...]]:
     """What the verification colours are, and their names: the
     ColorChecker's 24, numbered as on the chart (the colours a session
-    shoots); any other count is only numbered."""
+    shoots); any other count is only numbered.
+
+    Examples
+    --------
+    >>> subject, names = verification_names(24)
+    >>> subject, names[0], names[-1]
+    ('the 24 ColorChecker colours', '1 dark skin', '24 black 2')
+    >>> verification_names(2)
+    ('2 colours', ('patch 1', 'patch 2'))
+    """
     from calibration.chart import patch_names
 
     names = patch_names()
@@ -230,10 +427,32 @@ def session_report(
     encoding: str = "auto",
     notes: tuple[str, ...] = (),
 ) -> ReportData:
-    """The report of a fitted session: ``reference`` the verification
-    colours judged against (XYZ relative to the slide's white), the
-    photographs (still where the measurements say) read again for the
-    thumbnails with ``encoding``."""
+    """The report's data for a fitted session.
+
+    Parameters
+    ----------
+    fitted
+        The fit and its measurements; the photographs must still be where
+        the measurements say: they are read again for the thumbnails.
+    reference
+        ``(n, 3)`` XYZ of the verification colours judged against, relative
+        to the slide's white.
+    calibrated, uncalibrated
+        ``(n,)`` ΔE00 of the calibrated profile and of the starting one
+        (None where unknown) against ``reference``.
+    judged_against
+        :data:`SIMULATOR_TRUTH` or :data:`MEASUREMENTS`.
+    encoding
+        How the photographs are encoded (:func:`calibration.photos.read_photo`).
+    notes
+        Further figures in words; the camera model's source is added.
+
+    Returns
+    -------
+    ReportData
+        For :func:`write_report` (``tests/calibration/test_report.py`` runs
+        it on a simulated session).
+    """
     from calibration.report_picture import photo_thumbnails
 
     measured = fitted.measurements

@@ -4,17 +4,21 @@ nothing fetched (:mod:`calibration.report` writes it)."""
 
 from __future__ import annotations
 
+import base64
+from html import escape
+
 import numpy as np
 
 from calibration.report import (
     ReportData,
+    bar_axis,
+    bar_series,
+    dark_text_on,
     delta_e_text,
-    escape,
     flagged_lines,
-    png_data_uri,
+    patch_legend,
     summary,
 )
-from calibration.report_picture import CALIBRATED, UNCALIBRATED, patch_legend, tick_step
 
 STYLE = """
 body { font-family: system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans-serif;
@@ -42,9 +46,14 @@ def _rgb(colour: tuple[int, int, int] | np.ndarray) -> str:
     return "rgb({}, {}, {})".format(*(int(v) for v in colour))
 
 
-def _ink(colour: np.ndarray) -> str:
-    luma = 0.2126 * colour[0] + 0.7152 * colour[1] + 0.0722 * colour[2]
-    return "#000" if luma > 140 else "#fff"
+def _png_data_uri(picture: np.ndarray) -> str:
+    """``picture`` (RGB uint8) as a ``data:`` URI of a PNG."""
+    import cv2
+
+    ok, encoded = cv2.imencode(".png", np.ascontiguousarray(picture[..., ::-1]))
+    if not ok:  # pragma: no cover - OpenCV encodes any uint8 picture
+        raise ValueError("cannot encode the thumbnail as PNG")
+    return "data:image/png;base64," + base64.b64encode(encoded.tobytes()).decode("ascii")
 
 
 def report_html(data: ReportData) -> str:
@@ -109,10 +118,11 @@ def _patches(data: ReportData) -> list[str]:
     for index, name in enumerate(data.names):
         target, result = data.target[index], data.result[index]
         value = delta_e_text(float(data.calibrated[index]))
+        ink = "#000" if dark_text_on(result) else "#fff"
         cells.append(
             '<figure class="patch"><div class="pair">'
             f'<span style="background: {_rgb(target)}" title="target"></span>'
-            f'<span style="background: {_rgb(result)}; color: {_ink(result)}" '
+            f'<span style="background: {_rgb(result)}; color: {ink}" '
             f'title="result">{value}</span></div>'
             f"<figcaption>{escape(name)}: ΔE00 {value}</figcaption></figure>"
         )
@@ -133,7 +143,7 @@ def _flagged(data: ReportData) -> list[str]:
 
 def _thumbnails(data: ReportData) -> list[str]:
     return [
-        f'<figure><img src="{png_data_uri(t.picture)}" alt="{escape(t.name)}" '
+        f'<figure><img src="{_png_data_uri(t.picture)}" alt="{escape(t.name)}" '
         f'width="{t.picture.shape[1]}" height="{t.picture.shape[0]}">'
         f"<figcaption>{number}. {escape(t.name)}: {escape(t.role)}</figcaption></figure>"
         for number, t in enumerate(data.thumbnails, 1)
@@ -148,35 +158,29 @@ SVG_LEFT, SVG_TOP, SVG_LABELS = 56, 44, 145
 def _bars_svg(data: ReportData) -> str:
     """The ΔE00 bars: an axis with round ticks, a legend, a group of bars
     per patch and its name below, turned."""
-    series = [("calibrated", data.calibrated, CALIBRATED)]
-    if data.uncalibrated is not None:
-        series.insert(0, ("uncalibrated (the starting profile)", data.uncalibrated, UNCALIBRATED))
-    highest = max(float(np.max(values)) for _, values, _ in series)
-    step = tick_step(highest)
-    top = step * max(1, int(np.ceil(highest / step - 1e-9)))
-    digits = 0 if step >= 1 else int(np.ceil(-np.log10(step) - 1e-9))
+    series = bar_series(data)
+    axis = bar_axis(max(float(np.max(values)) for _, values, _ in series))
     base = SVG_TOP + SVG_PLOT_HEIGHT
     right = SVG_WIDTH - 10
     height = base + SVG_LABELS
 
     def y_of(value: float) -> float:
-        return base - value / top * SVG_PLOT_HEIGHT
+        return base - value / axis.top * SVG_PLOT_HEIGHT
 
     out = [
         f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {SVG_WIDTH} {height}" '
         f'width="100%" role="img" aria-label="ΔE00 per verification patch">',
         f'<text x="{SVG_LEFT - 8}" y="{SVG_TOP - 14}" font-size="14" text-anchor="end">ΔE00</text>',
     ]
-    for tick in range(round(top / step) + 1):
-        value = tick * step
+    for value, label in axis.ticks():
         y = y_of(value)
-        stroke = "#1e1e1e" if tick == 0 else "#e1e1e1"
+        stroke = "#e1e1e1" if value else "#1e1e1e"
         out.append(
             f'<line x1="{SVG_LEFT - 6}" y1="{y:.1f}" x2="{right}" y2="{y:.1f}" stroke="{stroke}"/>'
         )
         out.append(
             f'<text x="{SVG_LEFT - 10}" y="{y + 5:.1f}" font-size="14" '
-            f'text-anchor="end">{value:.{digits}f}</text>'
+            f'text-anchor="end">{label}</text>'
         )
     out.append(
         f'<line x1="{SVG_LEFT}" y1="{SVG_TOP}" x2="{SVG_LEFT}" y2="{base}" stroke="#1e1e1e"/>'

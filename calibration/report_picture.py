@@ -11,7 +11,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from calibration.report import ReportData, Thumbnail, delta_e_text, flagged_lines, summary
+from calibration.report import (
+    ReportData,
+    Thumbnail,
+    bar_axis,
+    bar_series,
+    dark_text_on,
+    delta_e_text,
+    flagged_lines,
+    patch_legend,
+    summary,
+)
 
 if TYPE_CHECKING:
     from calibration.geometry import SheetReading
@@ -44,10 +54,7 @@ CAPTION_HEIGHT = 4 * SMALL_LINE + 12  # the name, and what it shows in up to thr
 FLAGGED_SHOWN = 12
 
 INK = (30, 30, 30)
-GREY = (120, 120, 120)
 RULE = (225, 225, 225)
-UNCALIBRATED = (214, 110, 90)
-CALIBRATED = (40, 100, 190)
 # Registration drawn on the thumbnails (RGB).
 MARKER = (0, 200, 0)
 PATCH_BOX = (0, 190, 255)
@@ -84,8 +91,8 @@ def _thickness(scale: float) -> int:
     return 2 if scale >= HEADING else 1
 
 
-def text_width(text: str, scale: float) -> int:
-    """The width of ``text`` as :func:`put_text` draws it (Δ included)."""
+def _text_width(text: str, scale: float) -> int:
+    """The width of ``text`` as :func:`_put_text` draws it (Δ included)."""
     import cv2
 
     thickness = _thickness(scale)
@@ -106,7 +113,7 @@ def _delta_width(scale: float) -> int:
     return round(_cap_height(scale) * 0.8) + 2
 
 
-def put_text(
+def _put_text(
     canvas: np.ndarray,
     text: str,
     origin: tuple[int, int],
@@ -130,22 +137,15 @@ def put_text(
             x += cv2.getTextSize(part, _font(), scale, thickness)[0][0]
 
 
-def wrap(text: str, scale: float, width: int = INNER) -> tuple[str, ...]:
+def _wrap(text: str, scale: float, width: int = INNER) -> tuple[str, ...]:
     """``text`` broken into lines no wider than ``width``."""
     lines: list[str] = []
     for word in text.split(" "):
-        if lines and text_width(f"{lines[-1]} {word}", scale) <= width:
+        if lines and _text_width(f"{lines[-1]} {word}", scale) <= width:
             lines[-1] += f" {word}"
         else:
             lines.append(word)
     return tuple(lines)
-
-
-def patch_legend(data: ReportData) -> str:
-    return (
-        f"Each pair: left, the slide's colour ({data.judged_against}); right, what the "
-        "calibrated profile predicts for the same codes; on it, their ΔE00."
-    )
 
 
 def _thumbnail_height(thumbnail: Thumbnail) -> int:
@@ -155,8 +155,8 @@ def _thumbnail_height(thumbnail: Thumbnail) -> int:
 
 def layout(data: ReportData) -> Layout:
     """The picture's layout for ``data``: what :func:`draw_report` draws."""
-    lines = tuple(line for text in summary(data) for line in wrap(text, BODY))
-    legend = wrap(patch_legend(data), BODY)
+    lines = tuple(line for text in summary(data) for line in _wrap(text, BODY))
+    legend = _wrap(patch_legend(data), BODY)
     listed = flagged_lines(data)
     if len(data.flagged) > FLAGGED_SHOWN:
         more = len(data.flagged) - FLAGGED_SHOWN
@@ -164,8 +164,8 @@ def layout(data: ReportData) -> Layout:
             *listed[: 1 + FLAGGED_SHOWN],
             f"... and {more} more (the HTML page lists them all)",
         )
-    flagged = tuple(line for text in listed for line in wrap(text, BODY))
-    label_band = max(text_width(name, SMALL) for name in data.names) + 12
+    flagged = tuple(line for text in listed for line in _wrap(text, BODY))
+    label_band = max(_text_width(name, SMALL) for name in data.names) + 12
     rows = [
         data.thumbnails[start : start + THUMB_COLUMNS]
         for start in range(0, len(data.thumbnails), THUMB_COLUMNS)
@@ -222,15 +222,17 @@ def draw_report(data: ReportData) -> np.ndarray:
     """
     places = layout(data)
     canvas = np.full((places.height, places.width, 3), 255, np.uint8)
-    put_text(canvas, f"Calibration report: {data.title}", (MARGIN, places.top("title") + 36), TITLE)
+    _put_text(
+        canvas, f"Calibration report: {data.title}", (MARGIN, places.top("title") + 36), TITLE
+    )
     top = places.top("summary")
     for number, line in enumerate(places.summary):
-        put_text(canvas, line, (MARGIN, top + number * LINE + 18), BODY)
+        _put_text(canvas, line, (MARGIN, top + number * LINE + 18), BODY)
     _draw_patches(canvas, data, places)
     _draw_bars(canvas, data, places)
     top = _heading(canvas, "Flagged patches", places.top("flagged"))
     for number, line in enumerate(places.flagged):
-        put_text(canvas, line, (MARGIN, top + number * LINE + 18), BODY)
+        _put_text(canvas, line, (MARGIN, top + number * LINE + 18), BODY)
     if data.thumbnails:
         _draw_thumbnails(canvas, data, places)
     return canvas
@@ -238,14 +240,8 @@ def draw_report(data: ReportData) -> np.ndarray:
 
 def _heading(canvas: np.ndarray, text: str, top: int) -> int:
     """Draws a section heading; returns the top of what follows it."""
-    put_text(canvas, text, (MARGIN, top + 34), HEADING)
+    _put_text(canvas, text, (MARGIN, top + 34), HEADING)
     return top + HEADING_HEIGHT
-
-
-def _ink_on(colour: np.ndarray) -> tuple[int, int, int]:
-    """Black or white, whichever reads on ``colour`` (sRGB codes)."""
-    luma = 0.2126 * colour[0] + 0.7152 * colour[1] + 0.0722 * colour[2]
-    return (0, 0, 0) if luma > 140 else (255, 255, 255)
 
 
 def _draw_patches(canvas: np.ndarray, data: ReportData, places: Layout) -> None:
@@ -253,7 +249,7 @@ def _draw_patches(canvas: np.ndarray, data: ReportData, places: Layout) -> None:
 
     top = _heading(canvas, "The verification patches: target beside result", places.top("patches"))
     for number, line in enumerate(places.legend):
-        put_text(canvas, line, (MARGIN, top + number * LINE + 18), BODY)
+        _put_text(canvas, line, (MARGIN, top + number * LINE + 18), BODY)
     top += LINE * len(places.legend) + 8
     for index, name in enumerate(data.names):
         row, column = divmod(index, COLUMNS)
@@ -263,31 +259,15 @@ def _draw_patches(canvas: np.ndarray, data: ReportData, places: Layout) -> None:
         canvas[y : y + SQUARE, x + SQUARE : x + 2 * SQUARE] = result
         cv2.rectangle(canvas, (x, y), (x + 2 * SQUARE - 1, y + SQUARE - 1), RULE, 1)
         value = delta_e_text(float(data.calibrated[index]))
-        width = text_width(value, BODY)
-        put_text(
+        width = _text_width(value, BODY)
+        _put_text(
             canvas,
             value,
             (x + SQUARE + (SQUARE - width) // 2, y + SQUARE // 2 + 8),
             BODY,
-            _ink_on(result),
+            (0, 0, 0) if dark_text_on(result) else (255, 255, 255),
         )
-        put_text(canvas, name, (x, y + SQUARE + 6 + 16), SMALL)
-
-
-def tick_step(top: float) -> float:
-    """A round step (1, 2 or 5 times a power of ten) giving at most eight
-    ticks from 0 to ``top``.
-
-    Examples
-    --------
-    >>> tick_step(18.7), tick_step(2.07), tick_step(0.3)
-    (5.0, 0.5, 0.05)
-    """
-    power = 10.0 ** np.floor(np.log10(max(top, 1e-9) / 8))
-    for factor in (1, 2, 5, 10):
-        if top / (factor * power) <= 8:
-            return float(factor * power)
-    return float(10 * power)  # pragma: no cover - 10 always fits
+        _put_text(canvas, name, (x, y + SQUARE + 6 + 16), SMALL)
 
 
 def _draw_bars(canvas: np.ndarray, data: ReportData, places: Layout) -> None:
@@ -295,41 +275,33 @@ def _draw_bars(canvas: np.ndarray, data: ReportData, places: Layout) -> None:
 
     top = _heading(canvas, "ΔE00 per verification patch", places.top("bars"))
     # The legend, at the right.
-    entries = [("calibrated", CALIBRATED)]
-    if data.uncalibrated is not None:
-        entries.insert(0, ("uncalibrated (the starting profile)", UNCALIBRATED))
+    series = bar_series(data)
     x = MARGIN + INNER
-    for label, colour in reversed(entries):
-        x -= text_width(label, BODY) + 30
+    for label, _, colour in reversed(series):
+        x -= _text_width(label, BODY) + 30
         cv2.rectangle(canvas, (x, top + 4), (x + 18, top + 20), colour, -1)
-        put_text(canvas, label, (x + 26, top + 19), BODY)
+        _put_text(canvas, label, (x + 26, top + 19), BODY)
         x -= 24
     plot_top = top + LEGEND_HEIGHT
     plot_left, plot_right = MARGIN + AXIS_WIDTH, MARGIN + INNER
     base = plot_top + CHART_HEIGHT
-    values = [data.calibrated] + ([] if data.uncalibrated is None else [data.uncalibrated])
-    highest = max(float(np.max(v)) for v in values)
-    step = tick_step(highest)
-    scale_top = step * max(1, int(np.ceil(highest / step - 1e-9)))
-    per_unit = CHART_HEIGHT / scale_top
+    axis = bar_axis(max(float(np.max(values)) for _, values, _ in series))
+    per_unit = CHART_HEIGHT / axis.top
     # The axis: ticks, their values and light rules across.
-    ticks = round(scale_top / step)
-    digits = 0 if step >= 1 else int(np.ceil(-np.log10(step) - 1e-9))
-    for tick in range(ticks + 1):
-        y = base - round(tick * step * per_unit)
-        cv2.line(canvas, (plot_left, y), (plot_right, y), RULE if tick else INK, 1)
+    for value, label in axis.ticks():
+        y = base - round(value * per_unit)
+        cv2.line(canvas, (plot_left, y), (plot_right, y), RULE if value else INK, 1)
         cv2.line(canvas, (plot_left - 6, y), (plot_left, y), INK, 1)
-        label = f"{tick * step:.{digits}f}"
-        put_text(canvas, label, (plot_left - 10 - text_width(label, SMALL), y + 7), SMALL)
+        _put_text(canvas, label, (plot_left - 10 - _text_width(label, SMALL), y + 7), SMALL)
     cv2.line(canvas, (plot_left, plot_top), (plot_left, base), INK, 1)
-    put_text(canvas, "ΔE00", (MARGIN, plot_top - 12), SMALL)
+    _put_text(canvas, "ΔE00", (MARGIN, plot_top - 12), SMALL)
     # The bars, a group per patch, and the patches' names turned upright.
     group = (plot_right - plot_left) / len(data.names)
-    bar = max(2, int(group * 0.8) // len(values))
+    bar = max(2, int(group * 0.8) // len(series))
     for index, name in enumerate(data.names):
-        left = round(plot_left + index * group + (group - bar * len(values)) / 2)
-        for number, (series, (_, colour)) in enumerate(zip(values[::-1], entries, strict=True)):
-            height = round(float(series[index]) * per_unit)
+        left = round(plot_left + index * group + (group - bar * len(series)) / 2)
+        for number, (_, values, colour) in enumerate(series):
+            height = round(float(values[index]) * per_unit)
             x0 = left + number * bar
             if height > 0:
                 canvas[base - height : base, x0 : x0 + bar - 1] = colour
@@ -342,7 +314,7 @@ def _upright_label(canvas: np.ndarray, text: str, centre: int, top: int, length:
     import cv2
 
     strip = np.full((SMALL_LINE, length, 3), 255, np.uint8)
-    x = length - text_width(text, SMALL)
+    x = length - _text_width(text, SMALL)
     cv2.putText(strip, text, (x, 16), _font(), SMALL, INK, 1, cv2.LINE_AA)
     upright = np.rot90(strip)
     left = centre - SMALL_LINE // 2 - 2
@@ -373,20 +345,20 @@ def _draw_thumbnails(canvas: np.ndarray, data: ReportData, places: Layout) -> No
             x = MARGIN + column * (THUMB_WIDTH + THUMB_GAP)
             canvas[top : top + picture.shape[0], x : x + THUMB_WIDTH] = picture
             below = top + picture.shape[0] + 6
-            role = wrap(thumbnail.role, SMALL, THUMB_WIDTH)
+            role = _wrap(thumbnail.role, SMALL, THUMB_WIDTH)
             if len(role) > 3:
                 role = (*role[:2], _fit(" ".join(role[2:]), SMALL, THUMB_WIDTH))
             lines = (_fit(f"{index + 1}. {thumbnail.name}", SMALL, THUMB_WIDTH), *role)
             for number, line in enumerate(lines):
-                put_text(canvas, line, (x, below + (number + 1) * SMALL_LINE - 4), SMALL)
+                _put_text(canvas, line, (x, below + (number + 1) * SMALL_LINE - 4), SMALL)
         top += height
 
 
 def _fit(text: str, scale: float, width: int) -> str:
     """``text``, cut short with "..." where it is wider than ``width``."""
-    if text_width(text, scale) <= width:
+    if _text_width(text, scale) <= width:
         return text
-    while text and text_width(text + "...", scale) > width:
+    while text and _text_width(text + "...", scale) > width:
         text = text[:-1]
     return text + "..."
 
