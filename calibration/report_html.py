@@ -27,16 +27,14 @@ body { font-family: system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans
 h1 { font-size: 1.6em; margin-bottom: 0.4em; }
 h2 { font-size: 1.2em; margin-top: 1.8em; border-bottom: 1px solid #ddd; }
 .summary li { margin: 0.2em 0; }
-.patches { display: grid; grid-template-columns: repeat(6, 1fr); gap: 14px 12px; }
-.patch figure, figure.patch { margin: 0; }
+.patches, .photos { display: flex; flex-wrap: wrap; gap: 16px 14px; }
+figure.patch { margin: 0; width: 164px; }
 .pair { display: flex; border: 1px solid #ddd; width: 144px; }
 .pair span { width: 72px; height: 72px; display: flex; align-items: center;
   justify-content: center; font-weight: 600; }
 .patch figcaption { font-size: 0.9em; margin-top: 0.2em; }
 svg text { font-family: inherit; }
-.photos { display: grid; grid-template-columns: repeat(auto-fill, minmax(230px, 1fr));
-  gap: 18px; }
-.photos figure { margin: 0; }
+.photos figure { margin: 0; width: 226px; }
 .photos img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 .photos figcaption { font-size: 0.9em; }
 """
