@@ -63,7 +63,7 @@ def report_html(data: ReportData) -> str:
     >>> from calibration.report import ReportData
     >>> data = ReportData(
     ...     title="example",
-    ...     subject="two colours",
+    ...     subject="one colour",
     ...     judged_against="the photographs' measurements",
     ...     names=("grey",),
     ...     target=np.array([[128, 128, 128]], np.uint8),

@@ -154,7 +154,27 @@ def _thumbnail_height(thumbnail: Thumbnail) -> int:
 
 
 def layout(data: ReportData) -> Layout:
-    """The picture's layout for ``data``: what :func:`draw_report` draws."""
+    """The picture's layout for ``data``: what :func:`draw_report` draws
+    where, and so the picture's size.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from calibration.report import ReportData
+    >>> data = ReportData(
+    ...     title="example",
+    ...     subject="one colour",
+    ...     judged_against="the photographs' measurements",
+    ...     names=("grey",),
+    ...     target=np.array([[128, 128, 128]], np.uint8),
+    ...     result=np.array([[130, 127, 126]], np.uint8),
+    ...     calibrated=np.array([0.61]),
+    ...     uncalibrated=None,
+    ... )
+    >>> places = layout(data)
+    >>> places.width, [name for name, _, _ in places.sections]
+    (1280, ['title', 'summary', 'patches', 'bars', 'flagged'])
+    """
     lines = tuple(line for text in summary(data) for line in _wrap(text, BODY))
     legend = _wrap(patch_legend(data), BODY)
     listed = flagged_lines(data)
@@ -208,7 +228,7 @@ def draw_report(data: ReportData) -> np.ndarray:
     >>> from calibration.report import ReportData
     >>> data = ReportData(
     ...     title="example",
-    ...     subject="two colours",
+    ...     subject="one colour",
     ...     judged_against="the photographs' measurements",
     ...     names=("grey",),
     ...     target=np.array([[128, 128, 128]], np.uint8),
