@@ -58,6 +58,17 @@ PATH_OPTIONS = (
 )
 
 
+def _jpeg_quality(text: str) -> int:
+    """A JPEG quality from the command line, 1 to 100."""
+    try:
+        quality = int(text)
+    except ValueError:
+        quality = 0
+    if not 1 <= quality <= 100:
+        raise argparse.ArgumentTypeError(f"{text!r}: a JPEG quality is a whole number 1-100")
+    return quality
+
+
 def add_calibrate_command(commands: Any) -> None:
     """Adds ``portray calibrate``."""
     calibrate = commands.add_parser(
@@ -108,12 +119,26 @@ def add_calibrate_command(commands: Any) -> None:
         ),
         (
             "--photo-format",
-            ("tif", "jpg", "png"),
+            ("tif", "jpg", "png", "dng"),
             "simulated",
-            "the simulated camera's files: 16-bit linear TIFF or 8-bit sRGB (default tif)",
+            "the simulated camera's files: 16-bit linear TIFF, 8-bit JPEG or PNG, or a 14-bit "
+            "RAW (DNG) (default tif)",
+        ),
+        (
+            "--photo-tone",
+            ("srgb", "camera"),
+            "simulated",
+            "the simulated camera's 8-bit tone curve: plain sRGB, or a camera's own (sRGB ** 1.05 "
+            "with an S-curve of 0.25), which --photos estimates from the chart (default srgb)",
         ),
     ):
         groups[group].add_argument(flag, choices=choices, default=choices[0], help=text)
+    groups["simulated"].add_argument(
+        "--photo-quality",
+        type=_jpeg_quality,
+        metavar="Q",
+        help="with --photo-format jpg: the JPEG quality, 1-100 (default OpenImageIO's, 98)",
+    )
     calibrate.add_argument(
         "--sim-speed",
         type=float,
@@ -152,7 +177,14 @@ def run_calibrate(arguments: argparse.Namespace) -> int:
     if arguments.photos:
         if arguments.keep_photos:
             raise PortrayError("--keep-photos keeps simulated photographs; --photos reads yours")
+        if arguments.photo_quality is not None or arguments.photo_tone != "srgb":
+            raise PortrayError(
+                "--photo-quality and --photo-tone make the simulated camera's photographs; "
+                "--photos reads yours"
+            )
         return _from_photos(arguments, output, report)
+    if arguments.photo_quality is not None and arguments.photo_format != "jpg":
+        raise PortrayError("--photo-quality goes with --photo-format jpg")
     for option in ("session", "reference_xyz", "diagnostics"):
         if getattr(arguments, option):
             flag = "--" + option.replace("_", "-")
@@ -228,7 +260,7 @@ def _simulated(arguments: argparse.Namespace, output: Path, report: Path) -> int
     from dataclasses import replace
 
     from calibration.report import SIMULATOR_TRUTH, in_words, session_report, write_report
-    from calibration.session import run_simulated_session
+    from calibration.session import SIMULATED_TONES, run_simulated_session
     from portray.atomic import atomic_group
     from portray.display import load_profile, write_profile
 
@@ -243,6 +275,8 @@ def _simulated(arguments: argparse.Namespace, output: Path, report: Path) -> int
             photos=keep or Path(temporary),
             suffix="." + arguments.photo_format,
             framebuffer=arguments.framebuffer,
+            tone=SIMULATED_TONES[arguments.photo_tone],
+            quality=arguments.photo_quality,
         )
         if keep is None:
             record = {**result.profile.extra["calibration"], "photos": "simulated (not kept)"}

@@ -32,6 +32,9 @@ from portray.display import DeviceProfile, TableProfile
 from portray.errors import PortrayError
 
 SESSION_FILE = "session.json"
+# The simulated camera's 8-bit renderings (calibrate --photo-tone): plain
+# sRGB, or a camera's own curve, as camera JPEG engines bend sRGB's.
+SIMULATED_TONES = {"srgb": SRGB, "camera": ToneCurve(gamma=1.05, contrast=0.25)}
 REFERENCE_FILE = "reference-xyz.json"
 # The groups the shaper-and-matrix part is fitted to: the grid and the
 # finer ramps along the axes and the neutral axis.

@@ -5,7 +5,9 @@ ColorChecker's grey row (calibration.tone)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -16,6 +18,9 @@ from hypothesis import strategies as st
 from calibration.jpeg import decode_jpeg, float_decodable
 from calibration.photos import read_photo
 from calibration.tone import SRGB, ToneCurve, estimate_tone_curve, grey_row_linear
+
+if TYPE_CHECKING:
+    from conftest import Cli
 
 SAMPLING = {
     "444": cv2.IMWRITE_JPEG_SAMPLING_FACTOR_444,
@@ -168,3 +173,43 @@ def test_the_curve_and_its_inverse_agree() -> None:
     np.testing.assert_allclose(curve.encode(curve.linear(codes)), codes, atol=2e-4)
     steps = curve.code_step(curve.linear(codes[10:250]))
     assert (steps > 0).all()
+
+
+def test_a_session_through_a_cameras_jpegs_meets_the_limits(tmp_path: Path, cli: Cli) -> None:
+    # Issue 24's goal for 8-bit JPEGs (verification against the
+    # simulator's truth: mean <= 1.0, max <= 3.0 ΔE00), through a camera
+    # whose curve is not sRGB, at quality 95; the curve estimated from the
+    # chart and written into the profile.
+    profile = tmp_path / "p.json"
+    result = cli(
+        "calibrate",
+        "-o",
+        str(profile),
+        "--photo-format",
+        "jpg",
+        "--photo-quality",
+        "95",
+        "--photo-tone",
+        "camera",
+    )
+    assert result.returncode == 0, result.stderr
+    record = json.loads(profile.read_text())["calibration"]
+    truth = record["simulator_truth_delta_e00"]
+    assert truth["calibrated_mean"] <= 1.0 and truth["calibrated_max"] <= 3.0
+    assert record["camera_tone_curve"]["curve"] != "sRGB"
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--photo-quality", "80"], "--photo-quality goes with --photo-format jpg"),
+        (["--photo-format", "jpg", "--photo-quality", "101"], "a JPEG quality is a whole number"),
+        (["--photos", ".", "--photo-tone", "camera"], "--photos reads yours"),
+    ],
+)
+def test_the_simulated_cameras_options_are_checked(
+    tmp_path: Path, cli: Cli, arguments: list[str], message: str
+) -> None:
+    result = cli("calibrate", "-o", str(tmp_path / "p.json"), *arguments)
+    assert result.returncode != 0 and message in result.stderr
+    assert "Traceback" not in result.stderr and not (tmp_path / "p.json").exists()
