@@ -733,63 +733,8 @@ assert reopened is not None and reopened.frames[0].exposures == "R"
     assert "frame-001.npz: cannot write: " + EFBIG in result.stdout
 
 
-CALIBRATE_WRITE = """
-import resource, sys
-from pathlib import Path
-import numpy as np
-from calibration.cli import _write_report
-from portray.atomic import WriteError, atomic_group
-from portray.display import load_profile, write_profile
-
-folder, limit = Path(sys.argv[1]), int(sys.argv[2])
-profile = load_profile("film-recorder")
-rng = np.random.default_rng(5)
-codes = rng.integers(0, 256, (24, 3))
-reference = rng.uniform(0.05, 0.9, (24, 3))
-if limit >= 0:
-    hard = resource.getrlimit(resource.RLIMIT_FSIZE)[1]
-    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, hard))
-try:
-    # calibrate's own block (calibration/cli.py, _simulated and _from_photos)
-    with atomic_group() as files:
-        delta_e = rng.uniform(0, 3, 24)
-        _write_report(folder / "p.png", codes, profile, reference, delta_e, None, files)
-        write_profile(folder / "p.json", profile, files)
-except WriteError as error:
-    print(error)
-"""
-
-
-def test_calibrate_writes_its_profile_and_report_together(tmp_path: Path) -> None:
-    """The profile (about 100 kB) and the report PNG (a few kB) under limits
-    between, below and above their sizes: both or neither, never the report
-    alone (the session itself takes a minute, so its write block runs alone)."""
-
-    def write(folder: Path, limit: int) -> str:
-        folder.mkdir()
-        result = subprocess.run(
-            [sys.executable, "-B", "-I", "-c", CALIBRATE_WRITE, str(folder), str(limit)],
-            capture_output=True,
-            text=True,
-            check=False,
-        )
-        assert result.returncode == 0 and result.stderr == "", result.stderr
-        return result.stdout.strip()
-
-    assert write(tmp_path / "reference", -1) == ""
-    reference = _snapshot(tmp_path / "reference")
-    small, large = sorted(len(data) for data in reference.values())
-    rng = random.Random(11)
-    limits = [0, small - 1, small, (small + large) // 2, large - 1, large, large + 1]
-    limits += [rng.randint(small, large - 1) for _ in range(3)]
-    for number, limit in enumerate(limits):
-        folder = tmp_path / f"case-{number}"
-        message = write(folder, limit)
-        if limit >= large:
-            assert message == "" and _snapshot(folder) == reference, limit
-        else:
-            assert message.endswith(f"cannot write: {EFBIG}"), (limit, message)
-            assert os.listdir(folder) == [], (limit, os.listdir(folder))
+# The profile and its report landing together under any size limit:
+# tests/calibration/test_report.py.
 
 
 def test_calibrate_refuses_its_outputs_before_the_session(tmp_path: Path, cli: Cli) -> None:
