@@ -163,6 +163,21 @@ class AtomicGroup:
             )
         staged.ready = True
 
+    @contextmanager
+    def stream(self, path: str | os.PathLike[str]) -> Iterator[StagedFile]:
+        """A temporary to write in pieces (:class:`StagedFile`), for a file
+        too big to hold whole; when the block ends it is fsynced and its
+        size checked against what was written. A block that raises leaves
+        the file unfinished: the group will not commit it."""
+        staged, descriptor = self._stage(path)
+        sink = StagedFile(staged.destination, descriptor)
+        try:
+            yield sink
+            sink.finish()
+        finally:
+            os.close(descriptor)
+        staged.ready = True
+
     def write_text(self, path: str | os.PathLike[str], text: str) -> None:
         """Stages UTF-8 text with LF line ends."""
         self.write_bytes(path, text.encode("utf-8"))
@@ -236,6 +251,66 @@ class AtomicGroup:
 
     def _find(self, path: Path) -> _Staged | None:
         return next((item for item in self._staged if item.destination == path), None)
+
+
+class StagedFile:
+    """A staged temporary written in pieces (:meth:`AtomicGroup.stream`):
+    every byte written, checked as :meth:`AtomicGroup.write_bytes` checks
+    a whole file's.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> with atomic_group() as files, files.stream(folder / "counted.txt") as file:
+    ...     file.write(b"..., two, three")
+    ...     file.write_at(0, b"one")
+    >>> (folder / "counted.txt").read_bytes()
+    b'one, two, three'
+    """
+
+    def __init__(self, destination: Path, descriptor: int) -> None:
+        self._destination = destination
+        self._descriptor = descriptor
+        self._end = 0  # the size the file must have: its furthest byte written
+
+    @property
+    def size(self) -> int:
+        """The bytes written so far (to the furthest one)."""
+        return self._end
+
+    def write(self, data: bytes | memoryview) -> None:
+        """Appends ``data`` after the furthest byte written so far."""
+        self._write(self._end, data)
+
+    def write_at(self, offset: int, data: bytes | memoryview) -> None:
+        """Writes ``data`` at ``offset`` (a header finished last)."""
+        self._write(offset, data)
+
+    def _write(self, offset: int, data: bytes | memoryview) -> None:
+        view = memoryview(data).cast("B")
+        position = offset
+        try:
+            while view:
+                written = os.pwrite(self._descriptor, view, position)
+                if written <= 0:
+                    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+                view, position = view[written:], position + written
+        except OSError as error:
+            raise WriteError(f"{self._destination}: cannot write: {_cause(error)}") from None
+        self._end = max(self._end, position)
+
+    def finish(self) -> None:
+        """Fsyncs the file and checks that its size is what was written."""
+        try:
+            os.fsync(self._descriptor)
+            size = os.fstat(self._descriptor).st_size
+        except OSError as error:
+            raise WriteError(f"{self._destination}: cannot write: {_cause(error)}") from None
+        if size != self._end:
+            raise WriteError(
+                f"{self._destination}: cannot write: {size} of {self._end} bytes reached the disk"
+            )
 
 
 @contextmanager

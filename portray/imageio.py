@@ -3,17 +3,18 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from portray.atomic import AtomicGroup, WriteError, atomic_group
+from portray.atomic import AtomicGroup, StagedFile, WriteError, atomic_group
 from portray.errors import PortrayError
 
 # OpenEXR's convention for CIE XYZ data in R, G, B: these "primaries" and
@@ -62,16 +63,90 @@ def write_image(
 ) -> None:
     """Writes ``(height, width, channels)`` pixels; the extension picks the
     format. Alone, or as one file of ``group`` (:mod:`portray.atomic`)."""
-    oiio = _oiio()
     pixels = np.ascontiguousarray(pixels)
-    spec = _spec(oiio, pixels, attributes)
+    height, width, channels = pixels.shape
+    with image_stream(path, width, height, channels, pixels.dtype, attributes, group) as stream:
+        stream.write(pixels)
+
+
+class ImageStream:
+    """An image being written from the top, a band of whole rows at a time
+    (made by :func:`image_stream`)."""
+
+    def __init__(self, output: _Output, width: int, height: int, channels: int) -> None:
+        self._output = output
+        self.width, self.height, self.channels = width, height, channels
+        self.rows_written = 0
+        # What a lossless read-back must give again, without the pixels.
+        self.digest = hashlib.blake2b(digest_size=16)
+
+    def write(self, rows: np.ndarray) -> None:
+        """Writes the next ``(rows, width, channels)`` pixels."""
+        rows = np.ascontiguousarray(rows)
+        if rows.ndim != 3 or rows.shape[1:] != (self.width, self.channels):
+            raise ValueError(
+                f"a band of rows of {self.width} pixels of {self.channels} channels, "
+                f"not of shape {rows.shape}"
+            )
+        first, last = self.rows_written, self.rows_written + rows.shape[0]
+        if last > self.height:
+            raise ValueError(f"rows {first} to {last} of an image {self.height} rows high")
+        self._output.call(lambda output: output.write_scanlines(first, last, 0, rows))
+        self.digest.update(rows.data)
+        self.rows_written = last
+
+
+@contextmanager
+def image_stream(
+    path: Path,
+    width: int,
+    height: int,
+    channels: int,
+    dtype: np.dtype[Any] | type[np.generic],
+    attributes: dict[str, Any] | None = None,
+    group: AtomicGroup | None = None,
+) -> Iterator[ImageStream]:
+    """An image written as it comes (:meth:`ImageStream.write`, bands of
+    rows from the top), with what :func:`write_image` promises: through
+    :mod:`portray.atomic` (alone, or as one file of ``group``), checked
+    once whole (every byte of a piped format written; other formats read
+    back, in bands, and for lossless ones compared by digest with what
+    was written). A block that raises, or leaves rows unwritten, writes
+    nothing.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> with image_stream(folder / "ramp.png", 4, 3, 3, np.uint8) as stream:
+    ...     stream.write(np.zeros((2, 4, 3), np.uint8))
+    ...     stream.write(np.full((1, 4, 3), 255, np.uint8))
+    >>> read_image(folder / "ramp.png")[0][:, 0, 0].tolist()
+    [0.0, 0.0, 1.0]
+    """
+    oiio = _oiio()
+    spec = _spec(oiio, width, height, channels, np.dtype(dtype), attributes)
     with atomic_group(group) as files:
         if path.suffix.lower() in STREAMED_SUFFIXES and _STREAMS:
-            files.write_bytes(path, _encoded(oiio, path, pixels, spec))
+            with files.stream(path) as sink, _piped(sink) as name:
+                output = _Output(oiio, path, name, spec, None)
+                stream = ImageStream(output, width, height, channels)
+                with output:
+                    yield stream
+                    _check_complete(stream)
             return
         with files.path(path) as temporary:
-            _library_write(oiio, path, str(temporary), pixels, spec, files)
-            _check_read_back(oiio, path, temporary, pixels, files)
+            output = _Output(oiio, path, str(temporary), spec, files)
+            stream = ImageStream(output, width, height, channels)
+            with output:
+                yield stream
+                _check_complete(stream)
+            _check_read_back(oiio, path, temporary, stream, np.dtype(dtype), files)
+
+
+def _check_complete(stream: ImageStream) -> None:
+    if stream.rows_written != stream.height:
+        raise ValueError(f"{stream.rows_written} of the image's {stream.height} rows written")
 
 
 def check_image_name(path: Path) -> None:
@@ -81,9 +156,15 @@ def check_image_name(path: Path) -> None:
         raise PortrayError(f"{path}: cannot write this format: {_one_line(oiio.geterror())}")
 
 
-def _spec(oiio: Any, pixels: np.ndarray, attributes: dict[str, Any] | None) -> Any:
-    height, width, channels = pixels.shape
-    spec = oiio.ImageSpec(width, height, channels, _TYPE_NAMES[pixels.dtype])
+def _spec(
+    oiio: Any,
+    width: int,
+    height: int,
+    channels: int,
+    dtype: np.dtype[Any],
+    attributes: dict[str, Any] | None,
+) -> Any:
+    spec = oiio.ImageSpec(width, height, channels, _TYPE_NAMES[dtype])
     # zlib's level 4 rather than OpenImageIO's 6: a 512 x 512 render's PNG
     # is written in 13 ms rather than 22-24 ms, and is up to a fifth larger.
     spec.attribute("png:compressionLevel", 4)
@@ -95,77 +176,133 @@ def _spec(oiio: Any, pixels: np.ndarray, attributes: dict[str, Any] | None) -> A
     return spec
 
 
-def _encoded(oiio: Any, path: Path, pixels: np.ndarray, spec: Any) -> bytes:
-    """The file's bytes, encoded into a pipe that a thread drains (the
-    library releases the interpreter lock while it writes)."""
+@contextmanager
+def _piped(sink: StagedFile) -> Iterator[str]:
+    """A name for the library to write the file into: a pipe, which a
+    thread drains into ``sink`` (the library releases the interpreter lock
+    while it writes). A write to ``sink`` that fails is raised once the
+    library is done; the thread drains the rest meanwhile, so that the
+    library never meets the failure."""
     read_end, write_end = os.pipe()
-    chunks: list[bytes] = []
-    reader = threading.Thread(target=_drain, args=(read_end, chunks), daemon=True)
+    failures: list[WriteError] = []
+    reader = threading.Thread(target=_drain, args=(read_end, sink, failures), daemon=True)
     reader.start()
     try:
-        _library_write(oiio, path, f"/dev/fd/{write_end}", pixels, spec, None)
+        yield f"/dev/fd/{write_end}"
     finally:
         os.close(write_end)
         reader.join()
         os.close(read_end)
-    return b"".join(chunks)
+    if failures:
+        raise failures[0]
 
 
-def _drain(descriptor: int, chunks: list[bytes]) -> None:
+def _drain(descriptor: int, sink: StagedFile, failures: list[WriteError]) -> None:
     while chunk := os.read(descriptor, 1 << 20):
-        chunks.append(chunk)
+        if not failures:
+            try:
+                sink.write(chunk)
+            except WriteError as error:
+                failures.append(error)
 
 
-def _library_write(
-    oiio: Any, path: Path, name: str, pixels: np.ndarray, spec: Any, files: AtomicGroup | None
-) -> None:
-    """OpenImageIO writes ``name`` in the format that ``path``'s extension
-    names; what the image libraries print themselves is kept for the error."""
-    output = oiio.ImageOutput.create(str(path))
-    if output is None:
-        raise PortrayError(f"{path}: cannot write this format: {_one_line(oiio.geterror())}")
-    with _captured_stderr() as noise:
-        try:
-            ok = output.open(name, spec) and output.write_image(pixels)
-            error = output.geterror()
-        finally:
-            # close() reports success or failure; geterror() after it may
-            # hold warnings (TIFF's Exif directory) from a good write.
-            closed = output.close()
-    if not (ok and closed):
-        problem = _one_line(error or "".join(noise)) or "the image library reported a failure"
-        if files is None:
-            raise WriteError(f"{path}: cannot write: {problem}")
-        raise files.failure(path, problem)
-    if "".join(noise):
-        # A good write's warnings are the user's to see, as before.
-        sys.stderr.write("".join(noise))
+class _Output:
+    """One OpenImageIO output, opened on ``name`` in the format that
+    ``path``'s extension names, as a context manager that closes it; what
+    the image libraries print themselves is kept for the error, or shown
+    after a good write (TIFF's Exif directory warnings, as before)."""
+
+    def __init__(
+        self, oiio: Any, path: Path, name: str, spec: Any, files: AtomicGroup | None
+    ) -> None:
+        self._path = path
+        self._files = files
+        self._noise: list[str] = []
+        self._output = oiio.ImageOutput.create(str(path))
+        if self._output is None:
+            raise PortrayError(f"{path}: cannot write this format: {_one_line(oiio.geterror())}")
+        self._open = False
+        self.call(lambda output: output.open(name, spec))
+        self._open = True
+
+    def call(self, step: Callable[[Any], bool]) -> None:
+        """Runs one step of the library's writing; a failure closes the
+        output and raises its error."""
+        with _captured_stderr() as noise:
+            ok = step(self._output)
+            error = "" if ok else self._output.geterror()
+        self._noise += noise
+        if not ok:
+            self._close()
+            self._fail(error)
+
+    def __enter__(self) -> _Output:
+        return self
+
+    def __exit__(self, kind: object, *_: object) -> None:
+        if not self._open:
+            return
+        closed = self._close()
+        if kind is not None:
+            return
+        if not closed:
+            self._fail("")
+        if "".join(self._noise):
+            sys.stderr.write("".join(self._noise))
+
+    def _close(self) -> bool:
+        # close() reports success or failure; geterror() after it may hold
+        # warnings (TIFF's Exif directory) from a good write.
+        self._open = False
+        with _captured_stderr() as noise:
+            closed: bool = self._output.close()
+        self._noise += noise
+        return closed
+
+    def _fail(self, error: str) -> None:
+        noise = "".join(self._noise)
+        problem = _one_line(error or noise) or "the image library reported a failure"
+        if self._files is None:
+            raise WriteError(f"{self._path}: cannot write: {problem}")
+        raise self._files.failure(self._path, problem)
+
+
+# Rows read back at a time: a band of a big picture, not the picture.
+_READ_BACK_PIXELS = 1 << 20
 
 
 def _check_read_back(
-    oiio: Any, path: Path, temporary: Path, pixels: np.ndarray, files: AtomicGroup
+    oiio: Any,
+    path: Path,
+    temporary: Path,
+    stream: ImageStream,
+    dtype: np.dtype[Any],
+    files: AtomicGroup,
 ) -> None:
-    """Reads the written file back whole: libraries have reported success
-    for files that a full disk or a file-size limit cut short. Lossless
-    formats at the written pixel type must give back the very pixels."""
+    """Reads the written file back whole, in bands: libraries have reported
+    success for files that a full disk or a file-size limit cut short.
+    Lossless formats at the written pixel type must give back the very
+    pixels (the digest of what was written)."""
     image = oiio.ImageInput.open(str(temporary))
     if image is None:
         raise files.failure(path, f"it does not read back: {_one_line(oiio.geterror())}")
+    digest = hashlib.blake2b(digest_size=16)
     try:
         spec = image.spec()
-        back = image.read_image(_TYPE_NAMES[pixels.dtype])
-        error = image.geterror()
+        width, channels = stream.width, stream.channels
+        if (spec.width, spec.height, spec.nchannels) != (width, stream.height, channels):
+            raise files.failure(path, "what reads back differs from what was written")
+        rows = max(1, _READ_BACK_PIXELS // max(width, 1))
+        for first in range(0, spec.height, rows):
+            last = min(first + rows, spec.height)
+            back = image.read_scanlines(0, 0, first, last, 0, 0, channels, _TYPE_NAMES[dtype])
+            if back is None:
+                raise files.failure(path, f"it does not read back: {_one_line(image.geterror())}")
+            digest.update(np.ascontiguousarray(back, dtype=dtype).data)
     finally:
         image.close()
-    if back is None:
-        raise files.failure(path, f"it does not read back: {_one_line(error)}")
-    back = np.asarray(back).reshape(spec.height, spec.width, spec.nchannels)
-    exact = path.suffix.lower() in LOSSLESS_SUFFIXES and str(spec.format) == str(
-        _TYPE_NAMES[pixels.dtype]
-    )
-    if back.shape != pixels.shape or (
-        exact and not np.array_equal(back, pixels, equal_nan=pixels.dtype.kind == "f")
-    ):
+    exact = path.suffix.lower() in LOSSLESS_SUFFIXES and str(spec.format) == str(_TYPE_NAMES[dtype])
+    if exact and digest.digest() != stream.digest.digest():
         raise files.failure(path, "what reads back differs from what was written")
 
 

@@ -19,11 +19,19 @@ from __future__ import annotations
 import math
 import struct
 import zlib
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import numpy as np
 
-from portray.atomic import AtomicGroup, atomic_group, check_name, check_picture_name
+from portray.atomic import (
+    AtomicGroup,
+    StagedFile,
+    atomic_group,
+    check_name,
+    check_picture_name,
+)
 from portray.errors import PortrayError
 
 CHANNEL_SUFFIXES = (".red", ".grn", ".blu")
@@ -54,18 +62,30 @@ def encode_plane(plane: np.ndarray, run_length: bool) -> bytes:
     """The bytes of one channel file for a ``(height, width)`` uint8 plane."""
     plane = _checked_plane(plane)
     height, width = plane.shape
+    _check_form(width, height, run_length)
     data = plane.tobytes()
     if not run_length:
-        if height != width:
-            raise ImageFileError(
-                f"the expanded form holds square images only, not {width}x{height}: "
-                "use the run-length form"
-            )
         return data
+    return _header(width, height, zlib.crc32(data)) + _encoded_rows(data, width)
+
+
+def _check_form(width: int, height: int, run_length: bool) -> None:
+    if not run_length and height != width:
+        raise ImageFileError(
+            f"the expanded form holds square images only, not {width}x{height}: "
+            "use the run-length form"
+        )
+
+
+def _header(width: int, height: int, crc: int) -> bytes:
+    return HEADER.pack(MAGIC, VERSION, width, height, crc)
+
+
+def _encoded_rows(data: bytes, width: int) -> bytes:
     from portray import _core
 
-    header = HEADER.pack(MAGIC, VERSION, width, height, zlib.crc32(data))
-    return header + _core.rle_encode(data, width)
+    # Each row is coded alone: rows coded in bands join into the same bytes.
+    return _core.rle_encode(data, width)
 
 
 def decode_plane(data: bytes, where: str) -> tuple[np.ndarray, bool]:
@@ -149,12 +169,101 @@ def write_libimg(
     rgb = np.asarray(rgb)
     if rgb.ndim != 3 or rgb.shape[2] != 3:
         raise ImageFileError(f"expected (height, width, 3) pixels, not shape {rgb.shape}")
+    checked_channel_paths(stem)
+    for channel in range(3):
+        _checked_plane(rgb[..., channel])
+    height, width, _ = rgb.shape
+    with libimg_stream(stem, width, height, run_length, group) as stream:
+        stream.write(rgb)
+    return stream.paths
+
+
+class LibimgStream:
+    """A LIBIMG picture being written from the top, a band of whole rows
+    at a time, into its three channel files (made by :func:`libimg_stream`)."""
+
+    def __init__(
+        self,
+        paths: tuple[Path, Path, Path],
+        sinks: list[StagedFile],
+        width: int,
+        height: int,
+        run_length: bool,
+    ) -> None:
+        self.paths = paths
+        self._sinks = sinks
+        self.width, self.height = width, height
+        self.run_length = run_length
+        self.rows_written = 0
+        # Each plane's CRC-32 so far: the run-length header's, written last.
+        self._crcs = [0, 0, 0]
+
+    def write(self, rgb: np.ndarray) -> None:
+        """Writes the next ``(rows, width, 3)`` uint8 pixels."""
+        rgb = np.asarray(rgb)
+        if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[1:] != (self.width, 3):
+            raise ImageFileError(
+                f"expected rows of {self.width} uint8 RGB pixels, not {rgb.dtype} of shape "
+                f"{rgb.shape}"
+            )
+        if self.rows_written + rgb.shape[0] > self.height:
+            raise ImageFileError(f"more than the picture's {self.height} rows written")
+        for channel, sink in enumerate(self._sinks):
+            data = np.ascontiguousarray(rgb[..., channel]).tobytes()
+            if self.run_length:
+                self._crcs[channel] = zlib.crc32(data, self._crcs[channel])
+                sink.write(_encoded_rows(data, self.width))
+            else:
+                sink.write(data)
+        self.rows_written += rgb.shape[0]
+
+    def finish(self) -> None:
+        """Checks that every row came and writes the run-length headers."""
+        if self.rows_written != self.height:
+            raise ImageFileError(f"{self.rows_written} of the picture's {self.height} rows written")
+        if self.run_length:
+            for sink, crc in zip(self._sinks, self._crcs, strict=True):
+                sink.write_at(0, _header(self.width, self.height, crc))
+
+
+@contextmanager
+def libimg_stream(
+    stem: str | Path,
+    width: int,
+    height: int,
+    run_length: bool = False,
+    group: AtomicGroup | None = None,
+) -> Iterator[LibimgStream]:
+    """A LIBIMG picture written as it comes (:meth:`LibimgStream.write`,
+    bands of rows from the top); the three files appear together when the
+    block ends, or none does (with ``group``: with its files). The
+    run-length header, which holds each plane's CRC-32, is written last,
+    over room kept for it.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> stem = Path(tempfile.mkdtemp()) / "flat"
+    >>> with libimg_stream(stem, 3, 2, run_length=True) as stream:
+    ...     stream.write(np.zeros((1, 3, 3), np.uint8))
+    ...     stream.write(np.ones((1, 3, 3), np.uint8))
+    >>> read_libimg(stem)[..., 0].tolist()
+    [[0, 0, 0], [1, 1, 1]]
+    """
+    if not (1 <= width <= LARGEST_SIDE and 1 <= height <= LARGEST_SIDE):
+        raise ImageFileError(
+            f"a plane is 1 to {LARGEST_SIDE} pixels on each side, not {width}x{height}"
+        )
+    _check_form(width, height, run_length)
     paths = checked_channel_paths(stem)
-    encoded = [encode_plane(rgb[..., channel], run_length) for channel in range(3)]
-    with atomic_group(group) as files:
-        for path, data in zip(paths, encoded, strict=True):
-            files.write_bytes(path, data)
-    return paths
+    with atomic_group(group) as files, ExitStack() as open_files:
+        sinks = [open_files.enter_context(files.stream(path)) for path in paths]
+        stream = LibimgStream(paths, sinks, width, height, run_length)
+        if run_length:
+            for sink in sinks:
+                sink.write(bytes(HEADER.size))
+        yield stream
+        stream.finish()
 
 
 def checked_channel_paths(stem: str | Path) -> tuple[Path, Path, Path]:

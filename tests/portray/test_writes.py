@@ -659,17 +659,17 @@ def test_a_library_file_cut_short_is_never_put_in_place(
     from portray import imageio
 
     rng = random.Random(7)
-    real = imageio._library_write
+    real = imageio._check_read_back
     cut: list[int] = []
 
     def cut_short(*arguments: Any) -> None:
-        real(*arguments)
         name = Path(arguments[2])
         size = name.stat().st_size
         cut.append(rng.randint(0, size - 1))
         os.truncate(name, cut[-1])
+        real(*arguments)
 
-    monkeypatch.setattr(imageio, "_library_write", cut_short)
+    monkeypatch.setattr(imageio, "_check_read_back", cut_short)
     for number in range(60):
         suffix = rng.choice([".exr", ".tif", ".hdr"])
         pixels = np.asarray([rng.random() for _ in range(8 * 8 * 3)], np.float32).reshape(8, 8, 3)
