@@ -20,9 +20,9 @@ prints a Markdown table for bench/RESULTS.md."""
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import time
 from dataclasses import dataclass
-from multiprocessing import Pool
 from typing import Any
 
 import numpy as np
@@ -118,7 +118,9 @@ def main() -> None:
     )
     print("|---|---|---|---|---|")
     # One process per session: the ablations patch module functions.
-    with Pool(jobs, maxtasksperchild=1) as pool:
+    # Spawned, not forked: rawpy's OpenMP deadlocks in a forked child.
+    context = multiprocessing.get_context("spawn")
+    with context.Pool(jobs, maxtasksperchild=1) as pool:
         for case, figures, curve, seconds in pool.imap(run, CASES):
             calibrated = " / ".join(
                 f"{figures[f'calibrated_{k}']:.2f}" for k in ("mean", "p95", "max")

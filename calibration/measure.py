@@ -26,7 +26,7 @@ from calibration.geometry import (
     measure_sheet,
 )
 from calibration.layout import SessionLayout
-from calibration.photos import code_step, list_photos, read_photo
+from calibration.photos import code_step, list_photos, read_photo, read_strictly
 from calibration.tone import FIT_LIMIT, GREY_PATCHES, SRGB, ToneCurve, estimate_tone_curve
 
 # A sheet with more than this share of its patches flagged is not used.
@@ -125,10 +125,10 @@ def measure_photos(
     # the flat field is known.
     chart = _find_chart(chart_photo, name, chart_encoding, diagnostics)
     tone, estimated = SRGB, False
-    if chart_encoding == "srgb" and encoding == "auto":
+    if chart_encoding == "srgb" and encoding == "auto" and len(photos) > 1:
         # The camera's own curve, from the chart's grey row in codes.
         codes, _ = read_photo(photos[0], "linear")
-        tone = estimate_tone_curve(chart.sample(codes)[list(GREY_PATCHES)])
+        tone = _camera_tone(codes, photos[1], chart)
         if tone.residual > FIT_LIMIT:
             raise MeasurementError(
                 f"{name}: the ColorChecker's grey row fits no camera tone curve (it misses the "
@@ -219,6 +219,27 @@ def measure_photos(
     )
 
 
+def _camera_tone(codes: np.ndarray, flat_path: Path, chart: ChartReading) -> ToneCurve:
+    """The camera's tone curve from the chart's grey row (``codes``: the
+    chart photograph's 8-bit codes in [0, 1]), the greys flat-fielded by
+    the blank light box's photograph once a curve can make it linear: the
+    lens's fall-off across the row would otherwise pass for a curve."""
+    greys = list(GREY_PATCHES)
+    tone = estimate_tone_curve(chart.sample(codes)[greys])
+    pixels, pixel_type = read_strictly(flat_path)
+    flat_codes = pixels[..., :3]
+    if pixel_type not in ("uint8", "int8") or flat_codes.shape != codes.shape:
+        return tone  # an 8-bit chart with another flat: refused when it is read
+    for _ in range(2):
+        flat = tone.linear(flat_codes)
+        level = _middle(flat)[0]
+        if (level <= 0).any():
+            return tone
+        corrected = tone.linear(codes) / np.maximum(flat, 1e-6) * level
+        tone = estimate_tone_curve(tone.encode(chart.sample(corrected)[greys]))
+    return tone
+
+
 def _find_chart(
     photo: np.ndarray, name: str, encoding: str, diagnostics: Path | None
 ) -> ChartReading:
@@ -241,15 +262,20 @@ def _precision(
     return steps
 
 
-def _flat_level(flat: np.ndarray, name: str) -> np.ndarray:
-    """The bare light box's camera RGB in the middle of the frame, where
-    the lens loses nothing: the scale flat-fielded readings are put back
-    into, so that they are camera RGB again."""
+def _middle(flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The median camera RGB of the middle tenth of the frame, and its pixels."""
     height, width = flat.shape[:2]
     middle = flat[
         int(height * 0.45) : int(height * 0.55) + 1, int(width * 0.45) : int(width * 0.55) + 1
     ].reshape(-1, 3)
-    level = np.median(middle, axis=0)
+    return np.median(middle, axis=0), middle
+
+
+def _flat_level(flat: np.ndarray, name: str) -> np.ndarray:
+    """The bare light box's camera RGB in the middle of the frame, where
+    the lens loses nothing: the scale flat-fielded readings are put back
+    into, so that they are camera RGB again."""
+    level, middle = _middle(flat)
     spread = 1.4826 * np.median(np.abs(middle - level), axis=0)
     if (level <= 0).any() or (spread > FLAT_UNEVENNESS * level).any():
         raise MeasurementError(
