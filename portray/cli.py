@@ -20,7 +20,7 @@ import re
 import signal
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -39,10 +39,12 @@ from portray.command_options import (
 from portray.errors import PortrayError
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from portray.display import DeviceProfile, DisplayOptions
     from portray.pictures import Picture
     from portray.progress import ProgressBar
-    from portray.rendering import RenderResult, RenderSettings
+    from portray.rendering import RenderSettings, StreamedRender
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -462,9 +464,8 @@ def _render(arguments: argparse.Namespace) -> int:
     profile, options = _display_choice(arguments)
 
     from portray import _core
-    from portray.pictures import Picture
     from portray.progress import ProgressBar
-    from portray.rendering import DEFAULT_AA_THRESHOLD, RenderSettings, render
+    from portray.rendering import DEFAULT_AA_THRESHOLD, RenderSettings, render_bands
     from portray.spectral import DEFAULT_SAMPLES, BandLayout, SampleLayout
 
     for value, limit, what in [
@@ -500,21 +501,24 @@ def _render(arguments: argparse.Namespace) -> int:
         from portray.plan import plan_for
 
         print(plan_for(compiled_scene(arguments.scene), settings).describe())
-    bar = ProgressBar(f"rendering {Path(arguments.scene).name}")
-    try:
-        if arguments.scheduler is None:
-            result = render(arguments.scene, settings, progress=bar)
-        else:
-            result = _render_on_cluster(arguments, settings, bar)
-    finally:
-        bar.close()
     attributes = {
         "Software": f"portray {_version()}",
         "portray:scene": str(arguments.scene),
         "portray:settings": settings.describe(),
     }
-    picture = Picture(xyz=result.xyz, white=result.white)
-    written = _write_output(arguments, output, picture, profile, options, attributes)
+    bar = ProgressBar(f"rendering {Path(arguments.scene).name}")
+    try:
+        # The picture goes to its file a band at a time as it is rendered
+        # (docs/image-files.md, "From tiles to files").
+        if arguments.scheduler is None:
+            result: StreamedRender = render_bands(arguments.scene, settings, bar)
+            written = _write_bands(arguments, output, result, bar, profile, options, attributes)
+        else:
+            result, written = _render_on_cluster(
+                arguments, output, settings, bar, profile, options, attributes
+            )
+    finally:
+        bar.close()
     if arguments.explain:
         from portray.plan import explain_counters
 
@@ -551,9 +555,45 @@ def _plan(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _write_bands(
+    arguments: argparse.Namespace,
+    output: Path,
+    render: StreamedRender,
+    bar: ProgressBar,
+    profile: DeviceProfile,
+    options: DisplayOptions,
+    attributes: dict[str, Any],
+) -> list[Path]:
+    """Writes the picture of ``render`` as its bands come (the bar closed
+    after the last, before the writer's own messages)."""
+    from portray.pictures import write_xyz_bands
+
+    def bands() -> Iterator[np.ndarray]:
+        yield from render
+        bar.close()
+
+    return write_xyz_bands(
+        output,
+        bands(),
+        (render.width, render.height),
+        render.white,
+        profile,
+        explicit_display=arguments.display is not None,
+        options=options,
+        run_length=arguments.rle,
+        attributes=attributes,
+    )
+
+
 def _render_on_cluster(
-    arguments: argparse.Namespace, settings: RenderSettings, bar: ProgressBar
-) -> RenderResult:
+    arguments: argparse.Namespace,
+    output: Path,
+    settings: RenderSettings,
+    bar: ProgressBar,
+    profile: DeviceProfile,
+    options: DisplayOptions,
+    attributes: dict[str, Any],
+) -> tuple[StreamedRender, list[Path]]:
     from portray.compiler import compiled_scene
     from portray.distributed import Cluster, TlsFiles
 
@@ -562,8 +602,9 @@ def _render_on_cluster(
     with Cluster(arguments.scheduler, tls=tls) as cluster:
         if not arguments.quiet:
             print(cluster.describe(), file=sys.stderr)
-        [result] = cluster.render([(compiled, settings)], progress=bar, unit=arguments.unit)
-    return result
+        render = cluster.render_bands(compiled, settings, progress=bar, unit=arguments.unit)
+        written = _write_bands(arguments, output, render, bar, profile, options, attributes)
+    return render, written
 
 
 def _convert(arguments: argparse.Namespace) -> int:

@@ -33,7 +33,7 @@ import ssl
 import stat
 import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -556,28 +556,12 @@ class Cluster:
             unit = choose_unit([(s.width, s.height) for _, s in frames], self.workers)
         # Each distinct scene once, to every worker.
         scenes: dict[str, Any] = {}
-        keys = []
-        for compiled, _ in frames:
-            csd = compiled.to_csd()
-            key = hashlib.sha256(csd.encode()).hexdigest()
-            keys.append(key)
-            if key not in scenes:
-                scene = _Scene(key, csd, ".")
-                scenes[key] = self.client.scatter(scene, broadcast=True, hash=False)
+        keys = [self._scattered(compiled, scenes)[0] for compiled, _ in frames]
         # Every unit of every frame, one thread each.
         work: dict[Any, tuple[int, tuple[int, int, int, int]]] = {}
         for index, ((_, settings), key) in enumerate(zip(frames, keys, strict=True)):
             for region in units_of(settings.width, settings.height, unit):
-                unit_settings = replace(settings, region=region, threads=1)
-                future = self.client.submit(
-                    _render_unit,
-                    scenes[key],
-                    unit_settings,
-                    key=f"portray-unit-{index}-{region[0]}-{region[1]}-{key[:16]}",
-                    retries=2,
-                    pure=False,
-                )
-                work[future] = (index, region)
+                work[self._submit(scenes[key], key, settings, index, region)] = (index, region)
         images = [
             np.zeros((settings.height, settings.width, 3), dtype=np.float32)
             for _, settings in frames
@@ -602,10 +586,7 @@ class Cluster:
             raise
         except Exception as error:
             self.client.cancel(list(work))
-            raise ClusterError(
-                f"the render on {self.scheduler} stopped after {done} of {len(work)} units: "
-                f"{type(error).__name__}: {error}"
-            ) from None
+            raise self._stopped(done, len(work), error) from None
         seconds = time.perf_counter() - started
         from portray.spectral import SpectralBands
 
@@ -613,6 +594,174 @@ class Cluster:
             RenderResult(image, SpectralBands(settings.bands).white_xyz, count, settings, seconds)
             for image, count, (_, settings) in zip(images, counters, frames, strict=True)
         ]
+
+    def render_bands(
+        self,
+        compiled: _core.CompiledScene,
+        settings: RenderSettings,
+        progress: Callable[[int, int], object] | None = None,
+        unit: int | None = None,
+    ) -> ClusterBands:
+        """One frame, given in bands of rows from the top as its units come
+        back (:class:`ClusterBands`), for a picture written as it renders."""
+        return ClusterBands(self, compiled, settings, progress, unit)
+
+    def _scattered(self, compiled: _core.CompiledScene, scenes: dict[str, Any]) -> tuple[str, Any]:
+        """The scene's key and its data, sent to every worker the first
+        time (``scenes`` holds those sent)."""
+        csd = compiled.to_csd()
+        key = hashlib.sha256(csd.encode()).hexdigest()
+        if key not in scenes:
+            scene = _Scene(key, csd, ".")
+            scenes[key] = self.client.scatter(scene, broadcast=True, hash=False)
+        return key, scenes[key]
+
+    def _submit(
+        self,
+        scene: Any,
+        key: str,
+        settings: RenderSettings,
+        index: int,
+        region: tuple[int, int, int, int],
+    ) -> Any:
+        """The future of one unit of frame ``index``, on one thread."""
+        return self.client.submit(
+            _render_unit,
+            scene,
+            replace(settings, region=region, threads=1),
+            key=f"portray-unit-{index}-{region[0]}-{region[1]}-{key[:16]}",
+            retries=2,
+            pure=False,
+        )
+
+    def _stopped(self, done: int, total: int, error: Exception) -> ClusterError:
+        return ClusterError(
+            f"the render on {self.scheduler} stopped after {done} of {total} units: "
+            f"{type(error).__name__}: {error}"
+        )
+
+
+STREAM_WINDOW_UNITS = 2
+"""Units per worker a streamed frame keeps in hand beyond the next band
+it writes: enough that no worker waits, few enough that the bands held
+out of order stay a handful however big the frame."""
+
+
+class ClusterBands:
+    """A frame rendered on a cluster and given in bands of rows from the
+    top (iterate: ``(rows, width, 3)`` float32 XYZ), each as soon as its
+    units are back and the bands above it are given: a unit that comes
+    early is held only until the gap before it closes. Units are submitted
+    as the bands ahead are written, at most a few per worker beyond the
+    next band (:data:`STREAM_WINDOW_UNITS`), so neither this client nor a
+    worker ever holds the whole frame. The pixels are the in-process
+    render's (:class:`portray.rendering.BandedRender`).
+
+    The units are strips as wide as the frame, of about
+    :data:`portray.rendering.BAND_PIXELS` pixels (fewer rows when that
+    would leave a worker fewer than :data:`UNITS_PER_WORKER`), or with
+    ``unit``, squares of that side, a band being a row of them. After the
+    last band, :attr:`counters` holds the work of every unit and
+    :attr:`seconds` the wall time of the job."""
+
+    def __init__(
+        self,
+        cluster: Cluster,
+        compiled: _core.CompiledScene,
+        settings: RenderSettings,
+        progress: Callable[[int, int], object] | None,
+        unit: int | None,
+    ) -> None:
+        from portray.plan import planned_settings
+        from portray.rendering import band_rows, bands_of
+        from portray.spectral import SpectralBands
+
+        self._cluster = cluster
+        self._compiled = compiled
+        self.settings = planned_settings(compiled, settings)
+        self.white: np.ndarray = SpectralBands(self.settings.bands).white_xyz
+        self.width, self.height = self.settings.width, self.settings.height
+        self.counters: dict[str, int] = {}
+        self.seconds = 0.0
+        self._progress = progress
+        workers = max(cluster.workers, 1)
+        self._window = STREAM_WINDOW_UNITS * workers
+        whole = (0, 0, self.width, self.height)
+        if unit is not None:
+            rows = unit
+            self.bands = [
+                [(x, y, min(unit, self.width - x), height) for x in range(0, self.width, unit)]
+                for _, y, _, height in bands_of(whole, rows)
+            ]
+        else:
+            rows = band_rows(self.width, self.settings.tile_size)
+            while rows > 1 and -(-self.height // rows) < UNITS_PER_WORKER * workers:
+                rows //= 2
+            self.bands = [[band] for band in bands_of(whole, rows)]
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        distributed = _dask()
+        cluster, started = self._cluster, time.perf_counter()
+        key, scene = cluster._scattered(self._compiled, {})
+        total = sum(len(units) for units in self.bands)
+        pending = distributed.as_completed()
+        work: dict[Any, tuple[int, tuple[int, int, int, int]]] = {}
+        # Bands being put together: their image and how many units are out.
+        held: dict[int, tuple[np.ndarray, list[int]]] = {}
+        submitted = given = done = 0
+
+        def submit_ahead() -> None:
+            nonlocal submitted
+            # Every unit of the next band, and more while the window allows.
+            while submitted < len(self.bands) and (
+                submitted <= given or len(work) + len(self.bands[submitted]) <= self._window
+            ):
+                for region in self.bands[submitted]:
+                    future = cluster._submit(scene, key, self.settings, 0, region)
+                    work[future] = (submitted, region)
+                    pending.add(future)
+                submitted += 1
+
+        submit_ahead()
+        try:
+            for future in pending:
+                index, (x, _, width, height) = work.pop(future)
+                try:
+                    xyz, unit_counters = future.result()
+                except ValueError as error:
+                    raise PortrayError(str(error)) from None
+                del future
+                units = self.bands[index]
+                if len(units) == 1:
+                    held[index] = (xyz, [0])
+                else:
+                    image, left = held.setdefault(
+                        index,
+                        (np.empty((height, self.width, 3), np.float32), [len(units)]),
+                    )
+                    image[:, x : x + width] = xyz
+                    left[0] -= 1
+                for name, value in unit_counters.items():
+                    self.counters[name] = self.counters.get(name, 0) + value
+                done += 1
+                if self._progress is not None:
+                    self._progress(done, total)
+                while given in held and held[given][1][0] == 0:
+                    band, _ = held.pop(given)
+                    given += 1
+                    submit_ahead()
+                    yield band
+                submit_ahead()
+        except PortrayError:
+            raise
+        except Exception as error:
+            raise cluster._stopped(done, total, error) from None
+        finally:
+            # Stopped early (an error, or a writer that failed): no unit
+            # is left to run for nothing.
+            if work:
+                cluster.client.cancel(list(work))
+        self.seconds = time.perf_counter() - started
 
 
 def _tls_refusal(error: BaseException, tls: bool) -> str | None:

@@ -18,6 +18,7 @@ What is written follows the output's name:
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,14 +36,16 @@ from portray.display import (
     xyz_to_device_linear,
 )
 from portray.display.colorimetry import bradford_adaptation
+from portray.display.pipeline import CHUNK_PIXELS
 from portray.display.transfer import dequantize
 from portray.errors import PortrayError
-from portray.imageio import XYZ_CHROMATICITIES, read_image_and_format, write_image, write_xyz_exr
+from portray.imageio import XYZ_CHROMATICITIES, image_stream, read_image_and_format, write_image
 from portray.libimg import (
     CHANNEL_SUFFIXES,
     channel_paths,
     checked_channel_paths,
     libimg_stem,
+    libimg_stream,
     read_libimg,
     write_libimg,
 )
@@ -186,38 +189,121 @@ def write_picture(
     """Writes ``picture`` for ``profile``; returns the files written. With
     ``group`` the files land with that group's (:mod:`portray.atomic`)."""
     check_output_name(path)
-    attributes = dict(attributes or {})
-    suffix = path.suffix.lower()
-    if suffix in FLOAT_SUFFIXES:
+    if picture.xyz is not None or output_bits(path) == 0:
         xyz, white = picture.to_xyz()
-        if explicit_display:
-            linear = xyz_to_device_linear(xyz, profile, white, options).astype(np.float32)
-            primaries = [v for xy in profile.primaries for v in xy]
-            attributes["portray:display"] = f"{profile.describe()}, linear, {options.describe()}"
-            write_image(
-                path,
-                linear,
-                {"chromaticities": (*primaries, *profile.white), **attributes},
-                group,
-            )
-        else:
-            # XYZ files are relative to equal-energy white, like renders.
-            # In float32, and not at all for a render's own white: a
-            # 4096 x 4096 picture is 200 MB a copy.
-            adaptation = bradford_adaptation(white, EQUAL_ENERGY_WHITE)
-            if np.allclose(adaptation, np.eye(3), rtol=0.0, atol=1e-12):
-                adapted = np.asarray(xyz, dtype=np.float32)
-            else:
-                adapted = _adapted_float32(np.asarray(xyz, dtype=np.float32), adaptation)
-            write_xyz_exr(path, adapted, attributes, group)
-        return [path]
-    bits = output_bits(path)
-    codes = device_codes(picture, profile, options, bits)
+        height, width = xyz.shape[:2]
+        rows = max(1, CHUNK_PIXELS // max(width, 1))
+        bands = (xyz[top : top + rows] for top in range(0, height, rows))
+        return write_xyz_bands(
+            path,
+            bands,
+            (width, height),
+            white,
+            profile,
+            explicit_display,
+            options,
+            run_length,
+            attributes,
+            group,
+        )
+    attributes = dict(attributes or {})
+    codes = device_codes(picture, profile, options, output_bits(path))
     if is_libimg_name(path):
         return list(write_libimg(path, codes, run_length=run_length, group=group))
     attributes["portray:display"] = f"{profile.describe()}, {options.describe()}"
     write_image(path, codes, attributes, group)
     return [path]
+
+
+def write_xyz_bands(
+    path: Path,
+    bands: Iterable[np.ndarray],
+    size: tuple[int, int],
+    white: np.ndarray,
+    profile: DeviceProfile,
+    explicit_display: bool,
+    options: DisplayOptions = DEFAULT_OPTIONS,
+    run_length: bool = False,
+    attributes: dict[str, Any] | None = None,
+    group: AtomicGroup | None = None,
+) -> list[Path]:
+    """Writes a picture of ``size`` ``(width, height)`` that comes as
+    ``bands``, ``(rows, width, 3)`` scene XYZ relative to ``white`` from
+    the top (a :class:`portray.rendering.BandedRender`, say), as
+    :func:`write_picture` writes it whole: the same file, byte for byte,
+    with a band or two in memory. Each band goes through the display
+    pipeline and into the file as it comes; every step of the pipeline is
+    per pixel (device codes, gamut and highlight mapping: nothing is taken
+    from the whole picture's statistics), so bands give the numbers the
+    whole picture does. A failure before the last band, the bands' own
+    included, leaves nothing at the destination.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from portray.display import load_profile
+    >>> path = Path(tempfile.mkdtemp()) / "grey.png"
+    >>> bands = [np.full((2, 4, 3), 0.18), np.full((1, 4, 3), 0.18)]
+    >>> srgb = load_profile("srgb")
+    >>> write_xyz_bands(path, bands, (4, 3), EQUAL_ENERGY_WHITE, srgb, False) == [path]
+    True
+    """
+    check_output_name(path)
+    width, height = size
+    attributes = dict(attributes or {})
+    if path.suffix.lower() in FLOAT_SUFFIXES:
+        if explicit_display:
+            primaries = [v for xy in profile.primaries for v in xy]
+            attributes["portray:display"] = f"{profile.describe()}, linear, {options.describe()}"
+            attributes = {"chromaticities": (*primaries, *profile.white), **attributes}
+
+            def linear(xyz: np.ndarray) -> np.ndarray:
+                converted = xyz_to_device_linear(xyz, profile, white, options)
+                return converted.astype(np.float32)
+
+            _write_bands(path, bands, size, np.float32, linear, attributes, group)
+        else:
+            # XYZ files are relative to equal-energy white, like renders.
+            # In float32, and not at all for a render's own white.
+            adaptation = bradford_adaptation(white, EQUAL_ENERGY_WHITE)
+            same = np.allclose(adaptation, np.eye(3), rtol=0.0, atol=1e-12)
+
+            def adapted(xyz: np.ndarray) -> np.ndarray:
+                xyz = np.asarray(xyz, dtype=np.float32)
+                return xyz if same else _adapted_float32(xyz, adaptation)
+
+            attributes = {"chromaticities": XYZ_CHROMATICITIES, **attributes}
+            _write_bands(path, bands, size, np.float32, adapted, attributes, group)
+        return [path]
+    bits = output_bits(path)
+
+    def codes(xyz: np.ndarray) -> np.ndarray:
+        return xyz_to_device_codes(xyz, profile, white, options, bits)
+
+    if is_libimg_name(path):
+        with libimg_stream(path, width, height, run_length, group) as pictured:
+            for band in bands:
+                pictured.write(codes(band))
+        return list(pictured.paths)
+    attributes["portray:display"] = f"{profile.describe()}, {options.describe()}"
+    dtype = np.uint8 if bits <= 8 else np.uint16
+    _write_bands(path, bands, size, dtype, codes, attributes, group)
+    return [path]
+
+
+def _write_bands(
+    path: Path,
+    bands: Iterable[np.ndarray],
+    size: tuple[int, int],
+    dtype: type[np.generic],
+    convert: Callable[[np.ndarray], np.ndarray],
+    attributes: dict[str, Any],
+    group: AtomicGroup | None,
+) -> None:
+    width, height = size
+    with image_stream(path, width, height, 3, dtype, attributes, group) as image:
+        for band in bands:
+            image.write(convert(band))
 
 
 def _adapted_float32(xyz: np.ndarray, adaptation: np.ndarray) -> np.ndarray:
@@ -260,4 +346,5 @@ __all__ = [
     "output_bits",
     "read_picture",
     "write_picture",
+    "write_xyz_bands",
 ]

@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -53,28 +54,179 @@ def render_compiled(
 ) -> RenderResult:
     """Renders a compiled scene; releases the interpreter lock meanwhile."""
     settings = planned_settings(compiled, settings or RenderSettings())
-    bands = SpectralBands(settings.bands)
-    colors = compiled.colors()
-
-    def spectrum(rgb: tuple[float, float, float]) -> list[float]:
-        return [float(v) for v in np.clip(bands.spectrum_of_rgb(rgb), 0.0, None)]
-
+    inputs = _SpectralInputs(compiled, settings)
     started = time.perf_counter()
-    data, counters = _core.render(
-        compiled,
-        xyz_weights=[list(map(float, row)) for row in bands.xyz_weights],
-        materials=[spectrum(rgb) for rgb in colors["materials"]],
-        lights=[spectrum(rgb) for rgb in colors["lights"]],
-        ambient=spectrum(colors["ambient"]),
-        background=spectrum(colors["background"]),
-        settings=settings,
-        progress=progress,
-    )
+    xyz, counters = inputs.render(settings, progress)
     seconds = time.perf_counter() - started
-    _, _, width, height = settings.region or (0, 0, settings.width, settings.height)
-    # The bytearray is the array's own writable memory: no copy.
-    xyz = np.frombuffer(data, dtype=np.float32).reshape(height, width, 3)
-    return RenderResult(xyz, bands.white_xyz, counters, settings, seconds)
+    return RenderResult(xyz, inputs.white, counters, settings, seconds)
+
+
+class _SpectralInputs:
+    """The spectra a render of one scene with one band layout takes, made
+    once for every region of it that is rendered."""
+
+    def __init__(self, compiled: _core.CompiledScene, settings: RenderSettings) -> None:
+        bands = SpectralBands(settings.bands)
+        colors = compiled.colors()
+
+        def spectrum(rgb: tuple[float, float, float]) -> list[float]:
+            return [float(v) for v in np.clip(bands.spectrum_of_rgb(rgb), 0.0, None)]
+
+        self.compiled = compiled
+        self.white: np.ndarray = bands.white_xyz
+        self.arguments = {
+            "xyz_weights": [list(map(float, row)) for row in bands.xyz_weights],
+            "materials": [spectrum(rgb) for rgb in colors["materials"]],
+            "lights": [spectrum(rgb) for rgb in colors["lights"]],
+            "ambient": spectrum(colors["ambient"]),
+            "background": spectrum(colors["background"]),
+        }
+
+    def render(
+        self, settings: RenderSettings, progress: Callable[[int, int], object] | None
+    ) -> tuple[np.ndarray, dict[str, int]]:
+        """The ``(height, width, 3)`` XYZ of ``settings``' region (or frame)."""
+        data, counters = _core.render(
+            self.compiled,
+            **self.arguments,  # type: ignore[arg-type]
+            settings=settings,
+            progress=progress,
+        )
+        _, _, width, height = settings.region or (0, 0, settings.width, settings.height)
+        # The bytearray is the array's own writable memory: no copy.
+        xyz = np.frombuffer(data, dtype=np.float32).reshape(height, width, 3)
+        return xyz, counters
+
+
+class StreamedRender(Protocol):
+    """A render that gives its picture in bands of rows from the top, as
+    it renders them (:class:`BandedRender` in process,
+    :meth:`portray.distributed.Cluster.render_bands` on a cluster); its
+    work and time are known after the last band."""
+
+    width: int
+    height: int
+    white: np.ndarray
+    counters: dict[str, int]
+    seconds: float
+
+    def __iter__(self) -> Iterator[np.ndarray]: ...
+
+
+BAND_PIXELS = 1 << 19
+"""About the pixels of a band of a streamed render (:class:`BandedRender`):
+6 MiB of float32 XYZ, and its display conversion's float64 steps a few
+times that, whatever the picture's size. A band costs about 4 ms beyond
+its tracing (its camera buffer, the render's start): at 8192 pixels wide,
+128 bands of 64 rows."""
+
+
+def band_rows(width: int, tile_size: int, pixels: int = BAND_PIXELS) -> int:
+    """The rows of a band ``width`` pixels wide: about ``pixels`` pixels, a
+    whole number of tiles high where that is at least one tile (then each
+    band's tiles are the whole frame's, and only the pixel corners on the
+    rows between bands are traced twice).
+
+    Examples
+    --------
+    >>> band_rows(8192, 32), band_rows(100, 32), band_rows(100_000, 32)
+    (64, 5216, 5)
+    """
+    rows = max(1, pixels // max(width, 1))
+    return rows - rows % tile_size if rows >= tile_size else rows
+
+
+def bands_of(region: tuple[int, int, int, int], rows: int) -> list[tuple[int, int, int, int]]:
+    """The bands of ``rows`` rows (the last one fewer) that cover
+    ``region`` ``(x, y, width, height)`` from the top, as regions.
+
+    Examples
+    --------
+    >>> bands_of((0, 0, 10, 7), 3)
+    [(0, 0, 10, 3), (0, 3, 10, 3), (0, 6, 10, 1)]
+    """
+    x, y, width, height = region
+    return [(x, top, width, min(rows, y + height - top)) for top in range(y, y + height, rows)]
+
+
+class BandedRender:
+    """A render in bands of rows, from the top, each band rendered when it
+    is asked for (iterate: ``(height, width, 3)`` float32 XYZ arrays), so
+    that a picture of any size goes to its file with only a band or two in
+    memory. Every pixel is the very value the whole-frame render gives:
+    the core renders each pixel from samples that depend only on where
+    they are, adaptive refinement across a band's border included. Only
+    the work differs: the pixel corners on a row between two bands are
+    traced by both, so :attr:`counters` holds a few more primary rays (and
+    what they lead to) than one render of the frame.
+
+    After the last band, :attr:`counters` holds the work of all of them
+    and :attr:`seconds` their time.
+
+    Examples
+    --------
+    >>> scene = _core.compile_text(
+    ...     "camera at (0, 0, 10) object is white sphere at (0, 0, 0)", "<string>", "."
+    ... )
+    >>> stream = BandedRender(scene, RenderSettings(width=8, height=7), rows=3)
+    >>> [band.shape for band in stream]
+    [(3, 8, 3), (3, 8, 3), (1, 8, 3)]
+    >>> stream.counters["primary_rays"] > 0
+    True
+    """
+
+    def __init__(
+        self,
+        compiled: _core.CompiledScene,
+        settings: RenderSettings | None = None,
+        progress: Callable[[int, int], object] | None = None,
+        rows: int | None = None,
+    ) -> None:
+        self.settings = planned_settings(compiled, settings or RenderSettings())
+        self._inputs = _SpectralInputs(compiled, self.settings)
+        self.white = self._inputs.white
+        region = self.settings.region or (0, 0, self.settings.width, self.settings.height)
+        self.width, self.height = region[2], region[3]
+        self.regions = bands_of(region, rows or band_rows(self.width, self.settings.tile_size))
+        self.counters: dict[str, int] = {}
+        self.seconds = 0.0
+        self._progress = progress
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        side = self.settings.tile_size
+        tiles = [-(-width // side) * -(-height // side) for _, _, width, height in self.regions]
+        total, done = sum(tiles), 0
+        for region, count in zip(self.regions, tiles, strict=True):
+            progress = _offset(self._progress, done, total)
+            started = time.perf_counter()
+            xyz, counters = self._inputs.render(replace(self.settings, region=region), progress)
+            self.seconds += time.perf_counter() - started
+            for name, value in counters.items():
+                self.counters[name] = self.counters.get(name, 0) + value
+            done += count
+            yield xyz
+
+
+def _offset(
+    progress: Callable[[int, int], object] | None, before: int, total: int
+) -> Callable[[int, int], object] | None:
+    """A band's progress as the whole render's: ``before`` tiles done in
+    the bands above, ``total`` in all."""
+    if progress is None:
+        return None
+    report = progress
+    return lambda done, _: report(before + done, total)
+
+
+def render_bands(
+    path: str | os.PathLike[str],
+    settings: RenderSettings | None = None,
+    progress: Callable[[int, int], object] | None = None,
+    rows: int | None = None,
+) -> BandedRender:
+    """:class:`BandedRender` of a ``.scn`` (compiled first if its ``.csd``
+    is stale) or a ``.csd``."""
+    return BandedRender(compiled_scene(path), settings, progress, rows)
 
 
 def render(
@@ -95,11 +247,17 @@ def render_text(
 
 
 __all__ = [
+    "BAND_PIXELS",
     "DEFAULT_AA_THRESHOLD",
     "MAX_AA_DEPTH",
+    "BandedRender",
     "RenderResult",
     "RenderSettings",
+    "StreamedRender",
+    "band_rows",
+    "bands_of",
     "render",
+    "render_bands",
     "render_compiled",
     "render_text",
 ]
