@@ -267,8 +267,9 @@ class _Output:
         raise self._files.failure(self._path, problem)
 
 
-# Rows read back at a time: a band of a big picture, not the picture.
-_READ_BACK_PIXELS = 1 << 20
+# Rows read back at a time: a few OpenEXR blocks of a big picture (1.5 MiB
+# of float32 at 8192 wide), not the picture: a mebibyte of pixels took 35 MiB.
+_READ_BACK_PIXELS = 1 << 17
 
 
 def _check_read_back(
