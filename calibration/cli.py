@@ -351,6 +351,12 @@ def _from_photos(arguments: argparse.Namespace, output: Path, report: Path) -> i
 def _print_fit(fitted: Any, output: Path, report: Path, photos: Path | None) -> None:
     from calibration.report import html_path, in_words
 
+    tone = fitted.measurements.tone
+    if tone is not None:
+        print(
+            f"8-bit photographs' tone curve (from the chart's grey row): {tone.describe()}, "
+            f"the greys met to {tone.residual:.2f} codes rms"
+        )
     print("the profile against the photographs' measurements:")
     print(
         "  fitting set (grid, ramps, wedge, primaries, spread): " + in_words(fitted.delta_e_fitting)

@@ -459,6 +459,12 @@ def session_report(
     rows = np.array(measured.groups) == "verification"
     target, result = verification_srgb(measured.codes[rows], fitted.profile, reference)
     subject, names = verification_names(int(rows.sum()))
+    tone: tuple[str, ...] = ()
+    if measured.tone is not None:
+        tone = (
+            "The 8-bit photographs' tone curve, estimated from the chart's grey row: "
+            f"{measured.tone.describe()} (the greys met to {measured.tone.residual:.2f} codes rms)",
+        )
     return ReportData(
         title=fitted.profile.name,
         subject=subject,
@@ -470,5 +476,5 @@ def session_report(
         uncalibrated=None if uncalibrated is None else np.asarray(uncalibrated, dtype=float),
         flagged=measured.flagged,
         thumbnails=photo_thumbnails(measured, encoding),
-        notes=(*notes, f"The camera was characterised on {measured.camera_source}"),
+        notes=(*notes, f"The camera was characterised on {measured.camera_source}", *tone),
     )
