@@ -20,8 +20,8 @@ import numpy as np
 from common import bench_arguments  # bench/ is on sys.path when run as a script
 
 from calibration import chart
-from calibration.photos import srgb_decode
 from calibration.sim.chart_photos import KINDS, ChartPhoto, chart_colours, chart_photo, phone_tone
+from calibration.tone import srgb_decode
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "calibration"))
 

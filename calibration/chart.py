@@ -516,7 +516,7 @@ def colour_proxies(photo: np.ndarray) -> Iterator[np.ndarray]:
     """8-bit BGR pictures for the detector, in colour: the photograph
     sRGB-encoded with its 99.5th percentile as white, then brighter (a
     white page or a screen in the frame can leave the chart dark)."""
-    from calibration.photos import srgb_encode
+    from calibration.tone import srgb_encode
 
     photo = np.asarray(photo, dtype=np.float32)
     brightest = photo.max(axis=2)
@@ -839,11 +839,22 @@ def measure_chart(
 ) -> ChartReading:
     """``portray calibrate --chart``: the photograph read strictly (a
     damaged file is refused as such) and its ColorChecker found and
-    verified."""
+    verified. An 8-bit photograph is made linear by the camera's tone
+    curve estimated from the chart's grey row (:mod:`calibration.tone`),
+    as ``--photos`` reads it (there without a flat field to correct the
+    lens's fall-off across the row)."""
     from calibration.photos import read_photo
+    from calibration.tone import FIT_LIMIT, GREY_PATCHES, estimate_tone_curve
 
     photo, decoded = read_photo(path, encoding)
-    return find_chart(photo, path.name, decoded, diagnostics)
+    reading = find_chart(photo, path.name, decoded, diagnostics)
+    if decoded != "srgb" or encoding != "auto":
+        return reading
+    codes, _ = read_photo(path, "linear")
+    tone = estimate_tone_curve(reading.sample(codes)[list(GREY_PATCHES)])
+    if tone.is_srgb or tone.residual > FIT_LIMIT:
+        return reading
+    return find_chart(tone.linear(codes), path.name, decoded, diagnostics)
 
 
 def _reason(found: Search) -> str:

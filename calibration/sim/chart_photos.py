@@ -339,7 +339,7 @@ def _lighting(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:
 def phone_tone(rng: np.random.Generator, linear: np.ndarray) -> np.ndarray:
     """A phone's rendering: sRGB-encoded, then a gentle S-curve and a
     slight gamma change, as camera apps apply."""
-    from calibration.photos import srgb_encode
+    from calibration.tone import srgb_encode
 
     encoded = srgb_encode(np.clip(linear, 0.0, 1.0))
     gamma = rng.uniform(0.92, 1.08)
