@@ -92,6 +92,34 @@ class ReportData:
     notes: tuple[str, ...] = ()
 
 
+def example_data(
+    calibrated: tuple[float, ...] = (0.61,),
+    uncalibrated: tuple[float, ...] | None = None,
+    flagged: tuple[str, ...] = (),
+) -> ReportData:
+    """A small report's data, for examples: a patch per calibrated ΔE00
+    (grey, red, green, blue, ...), each result a code or two off its target.
+
+    >>> example_data((0.5, 1.5)).names
+    ('grey', 'red')
+    """
+    names = ("grey", "red", "green", "blue")
+    colours = np.array([[128, 128, 128], [200, 40, 30], [40, 160, 60], [40, 60, 200]])
+    count = len(calibrated)
+    target = colours[np.arange(count) % len(colours)]
+    return ReportData(
+        title="example",
+        subject=f"{count} colour(s)",
+        judged_against=MEASUREMENTS,
+        names=tuple(names[index % len(names)] for index in range(count)),
+        target=target.astype(np.uint8),
+        result=np.clip(target + np.array([2, -1, -2]), 0, 255).astype(np.uint8),
+        calibrated=np.array(calibrated, dtype=float),
+        uncalibrated=None if uncalibrated is None else np.array(uncalibrated, dtype=float),
+        flagged=flagged,
+    )
+
+
 def in_words(values: np.ndarray) -> str:
     """ΔE00 mean, 95th percentile and max of ``values``, as the report and
     the command line say them.
@@ -140,17 +168,7 @@ def bar_series(data: ReportData) -> list[tuple[str, np.ndarray, tuple[int, int, 
 
     Examples
     --------
-    >>> import numpy as np
-    >>> data = ReportData(
-    ...     title="example",
-    ...     subject="one colour",
-    ...     judged_against=MEASUREMENTS,
-    ...     names=("grey",),
-    ...     target=np.zeros((1, 3), np.uint8),
-    ...     result=np.zeros((1, 3), np.uint8),
-    ...     calibrated=np.array([0.5]),
-    ...     uncalibrated=np.array([6.0]),
-    ... )
+    >>> data = example_data((0.5,), uncalibrated=(6.0,))
     >>> [label for label, _, _ in bar_series(data)]
     ['uncalibrated (the starting profile)', 'calibrated']
     """
@@ -218,17 +236,7 @@ def summary(data: ReportData) -> tuple[str, ...]:
 
     Examples
     --------
-    >>> import numpy as np
-    >>> data = ReportData(
-    ...     title="example",
-    ...     subject="two colours",
-    ...     judged_against=MEASUREMENTS,
-    ...     names=("grey", "red"),
-    ...     target=np.zeros((2, 3), np.uint8),
-    ...     result=np.zeros((2, 3), np.uint8),
-    ...     calibrated=np.array([0.5, 1.5]),
-    ...     uncalibrated=None,
-    ... )
+    >>> data = example_data((0.5, 1.5))
     >>> summary(data)[1]
     'Calibrated profile: ΔE00 mean 1.00, 95th percentile 1.45, max 1.50 (2 patches).'
     """
@@ -250,18 +258,7 @@ def flagged_lines(data: ReportData) -> tuple[str, ...]:
 
     Examples
     --------
-    >>> import numpy as np
-    >>> data = ReportData(
-    ...     title="example",
-    ...     subject="one colour",
-    ...     judged_against=MEASUREMENTS,
-    ...     names=("grey",),
-    ...     target=np.zeros((1, 3), np.uint8),
-    ...     result=np.zeros((1, 3), np.uint8),
-    ...     calibrated=np.array([0.5]),
-    ...     uncalibrated=None,
-    ...     flagged=("03-sheet-1.tif: patch (40, 60) of set grid",),
-    ... )
+    >>> data = example_data((0.5,), flagged=("03-sheet-1.tif: patch (40, 60) of set grid",))
     >>> flagged_lines(data)[1]
     '03-sheet-1.tif: patch (40, 60) of set grid'
     """
@@ -292,18 +289,8 @@ def write_report(picture: Path, data: ReportData, group: AtomicGroup | None = No
     Examples
     --------
     >>> import tempfile
-    >>> import numpy as np
-    >>> from calibration.report import ReportData, html_path, write_report
-    >>> data = ReportData(
-    ...     title="example",
-    ...     subject="two colours",
-    ...     judged_against="the photographs' measurements",
-    ...     names=("grey", "red"),
-    ...     target=np.array([[128, 128, 128], [200, 40, 30]], np.uint8),
-    ...     result=np.array([[130, 127, 126], [196, 44, 33]], np.uint8),
-    ...     calibrated=np.array([0.61, 1.48]),
-    ...     uncalibrated=np.array([4.2, 9.75]),
-    ... )
+    >>> from calibration.report import html_path, write_report
+    >>> data = example_data((0.61, 1.48), uncalibrated=(4.2, 9.75))
     >>> with tempfile.TemporaryDirectory() as folder:
     ...     write_report(Path(folder) / "p.png", data)
     ...     page = html_path(Path(folder) / "p.png").read_text(encoding="utf-8")

@@ -59,18 +59,8 @@ def report_html(data: ReportData) -> str:
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from calibration.report import ReportData
-    >>> data = ReportData(
-    ...     title="example",
-    ...     subject="one colour",
-    ...     judged_against="the photographs' measurements",
-    ...     names=("grey",),
-    ...     target=np.array([[128, 128, 128]], np.uint8),
-    ...     result=np.array([[130, 127, 126]], np.uint8),
-    ...     calibrated=np.array([0.61]),
-    ...     uncalibrated=None,
-    ... )
+    >>> from calibration.report import example_data
+    >>> data = example_data()
     >>> page = report_html(data)
     >>> page.startswith("<!DOCTYPE html>") and "0.61" in page and "<svg" in page
     True

@@ -159,18 +159,8 @@ def layout(data: ReportData) -> Layout:
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from calibration.report import ReportData
-    >>> data = ReportData(
-    ...     title="example",
-    ...     subject="one colour",
-    ...     judged_against="the photographs' measurements",
-    ...     names=("grey",),
-    ...     target=np.array([[128, 128, 128]], np.uint8),
-    ...     result=np.array([[130, 127, 126]], np.uint8),
-    ...     calibrated=np.array([0.61]),
-    ...     uncalibrated=None,
-    ... )
+    >>> from calibration.report import example_data
+    >>> data = example_data()
     >>> places = layout(data)
     >>> places.width, [name for name, _, _ in places.sections]
     (1280, ['title', 'summary', 'patches', 'bars', 'flagged'])
@@ -224,18 +214,8 @@ def draw_report(data: ReportData) -> np.ndarray:
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from calibration.report import ReportData
-    >>> data = ReportData(
-    ...     title="example",
-    ...     subject="one colour",
-    ...     judged_against="the photographs' measurements",
-    ...     names=("grey",),
-    ...     target=np.array([[128, 128, 128]], np.uint8),
-    ...     result=np.array([[130, 127, 126]], np.uint8),
-    ...     calibrated=np.array([0.61]),
-    ...     uncalibrated=None,
-    ... )
+    >>> from calibration.report import example_data
+    >>> data = example_data()
     >>> picture = draw_report(data)
     >>> picture.shape == (layout(data).height, layout(data).width, 3)
     True
