@@ -352,7 +352,7 @@ def test_cluster_bands_hold_few_units_at_a_time(cluster: Cluster, glass8: object
         submitted.append(arguments[4][1])  # type: ignore[index]
         return real(*arguments)  # type: ignore[arg-type]
 
-    cluster._submit = counting  # type: ignore[method-assign]
+    cluster._submit = counting  # type: ignore[method-assign,assignment]
     try:
         for index, band in enumerate(stream):
             # When band `index` is given, no unit more than a window's
