@@ -73,7 +73,8 @@ def float_decodable(data: bytes) -> bool:
 def decode_jpeg(path: Path) -> np.ndarray | None:
     """The photograph's R'G'B' codes as ``(h, w, 3)`` float32 in [0, 1]
     (code / 255, not rounded), or ``None`` when the file is not one
-    :func:`float_decodable` accepts. Rounded, the result is within a code
+    :func:`float_decodable` accepts; a file libjpeg complains of is
+    refused (:class:`calibration.photos.DamagedPhotoError`). Rounded, the result is within a code
     or two of libjpeg's own decode (tests/calibration/test_jpeg.py); its
     patch means are not posterized.
 
@@ -96,8 +97,17 @@ def decode_jpeg(path: Path) -> np.ndarray | None:
     import jpeglib
     from scipy.fft import idctn
 
-    jpeg = jpeglib.read_dct(str(path))
-    coefficients = (jpeg.Y, jpeg.Cb, jpeg.Cr)
+    from calibration.photos import damaged_photo  # photos imports this module
+    from portray.imageio import _captured_stderr
+
+    # jpeglib's libjpeg is stricter than OpenImageIO's and only prints what
+    # it finds (extraneous bytes before a marker, say): that is damage too.
+    with _captured_stderr() as printed:
+        jpeg = jpeglib.read_dct(str(path))
+        coefficients = (jpeg.Y, jpeg.Cb, jpeg.Cr)
+    problem = " ".join("".join(printed).split())
+    if problem:
+        raise damaged_photo(path, problem)
     factors = np.asarray(jpeg.samp_factor, dtype=int)  # (component, [vertical, horizontal])
     largest = factors.max(axis=0)
     height, width = int(jpeg.height), int(jpeg.width)

@@ -15,6 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from calibration.geometry import MeasurementError
 from calibration.jpeg import decode_jpeg, float_decodable
 from calibration.photos import read_photo
 from calibration.tone import SRGB, ToneCurve, estimate_tone_curve, grey_row_linear
@@ -213,3 +214,30 @@ def test_the_simulated_cameras_options_are_checked(
     result = cli("calibrate", "-o", str(tmp_path / "p.json"), *arguments)
     assert result.returncode != 0 and message in result.stderr
     assert "Traceback" not in result.stderr and not (tmp_path / "p.json").exists()
+
+
+def test_changed_bytes_are_read_or_refused_in_one_line(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    # jpeglib's libjpeg only prints some damage (extraneous bytes before
+    # a marker) that OpenImageIO's passes: that is refused too, and
+    # nothing reaches the terminal. Seeded changes to a photograph's bytes.
+    rng = np.random.default_rng(9)
+    original = bytearray(_jpeg(tmp_path / "good.jpg", _scene(rng, 48, 64), 90, "420").read_bytes())
+    outcomes = {"read": 0, "refused": 0}
+    for case in range(60):
+        data = bytearray(original)
+        for _ in range(int(rng.integers(1, 5))):
+            reach = 700 if rng.random() < 0.7 else len(data)
+            data[int(rng.integers(2, min(reach, len(data))))] = int(rng.integers(256))
+        path = tmp_path / f"case-{case}.jpg"
+        path.write_bytes(bytes(data))
+        try:
+            linear, _ = read_photo(path)
+            assert np.isfinite(linear).all()
+            outcomes["read"] += 1
+        except MeasurementError as error:
+            assert "\n" not in str(error) and str(error).startswith(path.name)
+            outcomes["refused"] += 1
+    assert capfd.readouterr().err == ""
+    assert outcomes["read"] and outcomes["refused"]
