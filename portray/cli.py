@@ -205,8 +205,8 @@ def _add_render(commands: Any) -> None:
         type=positive_int,
         default=None,
         metavar="PIXELS",
-        help="with --scheduler: the side of a work unit (default: the largest of 512, 256, "
-        "128, 64 that gives each worker four)",
+        help="with --scheduler: the side of a square work unit (default: strips as wide as "
+        "the frame, of about half a million pixels, at least four for each worker)",
     )
     render_parser.add_argument(
         "--explain",
