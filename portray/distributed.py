@@ -29,6 +29,7 @@ import hashlib
 import logging
 import os
 import re
+import secrets
 import ssl
 import stat
 import tempfile
@@ -558,10 +559,12 @@ class Cluster:
         scenes: dict[str, Any] = {}
         keys = [self._scattered(compiled, scenes)[0] for compiled, _ in frames]
         # Every unit of every frame, one thread each.
+        job = secrets.token_hex(6)
         work: dict[Any, tuple[int, tuple[int, int, int, int]]] = {}
         for index, ((_, settings), key) in enumerate(zip(frames, keys, strict=True)):
             for region in units_of(settings.width, settings.height, unit):
-                work[self._submit(scenes[key], key, settings, index, region)] = (index, region)
+                future = self._submit(scenes[key], key, settings, job, index, region)
+                work[future] = (index, region)
         images = [
             np.zeros((settings.height, settings.width, 3), dtype=np.float32)
             for _, settings in frames
@@ -621,15 +624,20 @@ class Cluster:
         scene: Any,
         key: str,
         settings: RenderSettings,
+        job: str,
         index: int,
         region: tuple[int, int, int, int],
     ) -> Any:
-        """The future of one unit of frame ``index``, on one thread."""
+        """The future of one unit of frame ``index`` of job ``job`` (one
+        call of :meth:`render`, or one :class:`ClusterBands`), on one thread."""
         return self.client.submit(
             _render_unit,
             scene,
             replace(settings, region=region, threads=1),
-            key=f"portray-unit-{index}-{region[0]}-{region[1]}-{key[:16]}",
+            # Unique to the job (drawn for it): a key still known to the
+            # scheduler from an earlier job, or another client's, would
+            # give that job's result.
+            key=f"portray-unit-{job}-{index}-{region[0]}-{region[1]}-{key[:16]}",
             retries=2,
             pure=False,
         )
@@ -703,6 +711,7 @@ class ClusterBands:
         distributed = _dask()
         cluster, started = self._cluster, time.perf_counter()
         key, scene = cluster._scattered(self._compiled, {})
+        job = secrets.token_hex(6)
         total = sum(len(units) for units in self.bands)
         pending = distributed.as_completed()
         work: dict[Any, tuple[int, tuple[int, int, int, int]]] = {}
@@ -717,7 +726,7 @@ class ClusterBands:
                 submitted <= given or len(work) + len(self.bands[submitted]) <= self._window
             ):
                 for region in self.bands[submitted]:
-                    future = cluster._submit(scene, key, self.settings, 0, region)
+                    future = cluster._submit(scene, key, self.settings, job, 0, region)
                     work[future] = (submitted, region)
                     pending.add(future)
                 submitted += 1
@@ -735,10 +744,9 @@ class ClusterBands:
                 if len(units) == 1:
                     held[index] = (xyz, [0])
                 else:
-                    image, left = held.setdefault(
-                        index,
-                        (np.empty((height, self.width, 3), np.float32), [len(units)]),
-                    )
+                    if index not in held:
+                        held[index] = (np.empty((height, self.width, 3), np.float32), [len(units)])
+                    image, left = held[index]
                     image[:, x : x + width] = xyz
                     left[0] -= 1
                 for name, value in unit_counters.items():

@@ -349,7 +349,7 @@ def test_cluster_bands_hold_few_units_at_a_time(cluster: Cluster, glass8: object
     real = cluster._submit
 
     def counting(*arguments: object) -> object:
-        submitted.append(arguments[4][1])  # type: ignore[index]
+        submitted.append(arguments[5][1])  # type: ignore[index]
         return real(*arguments)  # type: ignore[arg-type]
 
     cluster._submit = counting  # type: ignore[method-assign,assignment]
