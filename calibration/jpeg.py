@@ -74,7 +74,7 @@ def decode_jpeg(path: Path) -> np.ndarray | None:
     """The photograph's R'G'B' codes as ``(h, w, 3)`` float32 in [0, 1]
     (code / 255, not rounded), or ``None`` when the file is not one
     :func:`float_decodable` accepts; a file libjpeg complains of is
-    refused (:class:`calibration.photos.DamagedPhotoError`). Rounded, the result is within a code
+    refused (:class:`calibration.photo_errors.DamagedPhotoError`). Rounded, the result is within a code
     or two of libjpeg's own decode (tests/calibration/test_jpeg.py); its
     patch means are not posterized.
 
@@ -97,7 +97,7 @@ def decode_jpeg(path: Path) -> np.ndarray | None:
     import jpeglib
     from scipy.fft import idctn
 
-    from calibration.photos import damaged_photo  # photos imports this module
+    from calibration.photo_errors import damaged_photo
     from portray.imageio import _captured_stderr
 
     # jpeglib's libjpeg is stricter than OpenImageIO's and only prints what

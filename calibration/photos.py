@@ -14,6 +14,7 @@ import numpy as np
 
 from calibration import raw
 from calibration.geometry import MeasurementError
+from calibration.photo_errors import damaged_photo
 from calibration.tone import SRGB, ToneCurve, srgb_encode
 
 SUFFIXES = (".tif", ".tiff", ".exr", ".png", ".jpg", ".jpeg", *raw.RAW_SUFFIXES)
@@ -103,17 +104,6 @@ def read_photo(
     if encoding == "srgb":
         rgb = tone.linear(rgb)
     return np.ascontiguousarray(rgb, dtype=np.float32), encoding
-
-
-class DamagedPhotoError(MeasurementError):
-    """A photograph file that is cut short or corrupt."""
-
-
-def damaged_photo(path: Path, why: str) -> DamagedPhotoError:
-    """The error for ``path``, damaged or cut short as ``why`` says."""
-    return DamagedPhotoError(
-        f"{path.name}: the file is damaged or cut short ({why}); copy it from the camera again"
-    )
 
 
 def read_strictly(path: Path) -> tuple[np.ndarray, str]:

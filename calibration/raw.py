@@ -279,7 +279,7 @@ def read_raw(path: Path, data: bytes) -> np.ndarray:
     """
     import rawpy
 
-    from calibration.photos import damaged_photo  # photos imports this module
+    from calibration.photo_errors import damaged_photo
     from portray.imageio import _captured_stderr
 
     problem = structure_problem(data)

@@ -9,7 +9,7 @@ from html import escape
 
 import numpy as np
 
-from calibration.report import (
+from calibration.report_data import (
     ReportData,
     bar_axis,
     bar_series,
@@ -59,7 +59,7 @@ def report_html(data: ReportData) -> str:
 
     Examples
     --------
-    >>> from calibration.report import example_data
+    >>> from calibration.report_data import example_data
     >>> data = example_data()
     >>> page = report_html(data)
     >>> page.startswith("<!DOCTYPE html>") and "0.61" in page and "<svg" in page

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from calibration.report import (
+from calibration.report_data import (
     ReportData,
     Thumbnail,
     bar_axis,
@@ -159,7 +159,7 @@ def layout(data: ReportData) -> Layout:
 
     Examples
     --------
-    >>> from calibration.report import example_data
+    >>> from calibration.report_data import example_data
     >>> data = example_data()
     >>> places = layout(data)
     >>> places.width, [name for name, _, _ in places.sections]
@@ -214,7 +214,7 @@ def draw_report(data: ReportData) -> np.ndarray:
 
     Examples
     --------
-    >>> from calibration.report import example_data
+    >>> from calibration.report_data import example_data
     >>> data = example_data()
     >>> picture = draw_report(data)
     >>> picture.shape == (layout(data).height, layout(data).width, 3)

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from calibration import chart
-from calibration.photos import DamagedPhotoError, read_photo
+from calibration.photo_errors import DamagedPhotoError
+from calibration.photos import read_photo
 from calibration.sim.chart_photos import chart_photo
 
 CUTS = 40

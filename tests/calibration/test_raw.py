@@ -19,8 +19,8 @@ import pytest
 
 from calibration.chart import ChartError, find_chart, measure_chart
 from calibration.geometry import MeasurementError, check_exposure, clipped_patches, measure_sheet
+from calibration.photo_errors import DamagedPhotoError
 from calibration.photos import (
-    DamagedPhotoError,
     list_photos,
     photo_kind,
     read_photo,

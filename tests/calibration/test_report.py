@@ -22,12 +22,12 @@ from calibration.report import (
     MEASUREMENTS,
     ReportData,
     Thumbnail,
-    delta_e_text,
     html_path,
     session_report,
     verification_delta_e,
     write_report,
 )
+from calibration.report_data import delta_e_text
 from calibration.report_picture import THUMB_WIDTH, _small, layout
 from calibration.session import SessionResult
 from portray.atomic import WriteError, atomic_group
