@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from portray import _core
-from portray.atomic import write_text_atomically
+from portray.atomic import atomic_group
 from portray.errors import PortrayError
 from portray.scene.loader import checked_scene_path, compile_file, read_csd_file
 
@@ -104,8 +104,7 @@ def compile_scene(
     if reason is None:
         return CompileResult(csd, compiled=False, reason=f"{csd} is up to date")
     compiled = compile_file(scene)
-    text = compiled.to_csd(os.fspath(target.parent))
-    write_text_atomically(target, text)
+    _write_csd(compiled, target)
     return CompileResult(csd, compiled=True, reason=reason, scene=compiled)
 
 
@@ -134,6 +133,21 @@ def compiled_scene(path: str | os.PathLike[str]) -> _core.CompiledScene:
         return read_csd_file(path)
     result = compile_scene(path)
     return result.scene if result.scene is not None else read_csd_file(result.csd)
+
+
+def _write_csd(compiled: _core.CompiledScene, target: Path) -> None:
+    """Writes ``compiled``'s ``.csd`` to ``target`` through the atomic
+    writer: the core writes the text straight into the writer's temporary,
+    so that a large scene's text (hundreds of megabytes) is never all in
+    memory, and every byte is checked to have reached the file."""
+    with atomic_group() as files, files.path(target) as temporary:
+        try:
+            written = compiled.write_csd(os.fspath(temporary), os.fspath(target.parent))
+            size = temporary.stat().st_size
+        except OSError as error:
+            raise files.failure(target, error.strerror or str(error)) from None
+        if size != written:
+            raise files.failure(target, f"{size} of {written} bytes reached the disk")
 
 
 def _writable_csd_path(csd: Path, scene: Path) -> Path:

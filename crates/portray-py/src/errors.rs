@@ -3,7 +3,7 @@
 
 use portray_core::csd::CsdError;
 use portray_core::scene::SceneError;
-use pyo3::exceptions::PyRuntimeError;
+use pyo3::exceptions::{PyOSError, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -56,4 +56,19 @@ pub fn settings_error(py: Python<'_>, error: &portray_core::render::RenderError)
 /// into an error naming the file.
 pub fn rle_error(error: &portray_core::images::rle::RleError) -> PyErr {
     pyo3::exceptions::PyValueError::new_err(error.to_string())
+}
+
+/// A failed read or write of a file: `OSError` with its errno and the
+/// strerror Python itself would give, as Python's own reading would raise.
+pub fn os_error(py: Python<'_>, error: &std::io::Error) -> PyErr {
+    match error.raw_os_error() {
+        Some(code) => match py
+            .import("os")
+            .and_then(|os| os.call_method1("strerror", (code,)))
+        {
+            Ok(reason) => PyOSError::new_err((code, reason.unbind())),
+            Err(failure) => failure,
+        },
+        None => PyOSError::new_err(error.to_string()),
+    }
 }

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use portray_core::csd;
 use portray_core::render;
 use portray_core::scene::{self, Scene};
-use pyo3::exceptions::{PyOSError, PyUnicodeDecodeError};
+use pyo3::exceptions::PyUnicodeDecodeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
@@ -52,6 +52,25 @@ impl CompiledScene {
     #[pyo3(signature = (directory=None))]
     fn to_csd(&self, py: Python<'_>, directory: Option<PathBuf>) -> String {
         py.allow_threads(|| csd::write_csd(&self.scene, directory.as_deref()))
+    }
+
+    /// Writes the `.csd` text to the file at `path` (created, or emptied),
+    /// with source paths relative to `directory`, and gives the number of
+    /// bytes written; the text is never all in memory (a large scene's is
+    /// hundreds of megabytes). `portray.compiler` gives it the atomic
+    /// writer's temporary. Failing to write raises `OSError` with its errno.
+    #[pyo3(signature = (path, directory=None))]
+    fn write_csd(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        directory: Option<PathBuf>,
+    ) -> PyResult<u64> {
+        py.allow_threads(|| {
+            let mut file = std::fs::File::create(&path)?;
+            csd::write_csd_to(&self.scene, directory.as_deref(), &mut file)
+        })
+        .map_err(|error| errors::os_error(py, &error))
     }
 
     #[getter]
@@ -167,16 +186,7 @@ fn read_csd_file(py: Python<'_>, path: PathBuf, display: String) -> PyResult<Com
             1,
             format!("the byte 0x{byte:02X} on line {line}"),
         ))),
-        Err(csd::CsdFileError::Io(error)) => Err(match error.raw_os_error() {
-            Some(code) => match py
-                .import("os")
-                .and_then(|os| os.call_method1("strerror", (code,)))
-            {
-                Ok(reason) => PyOSError::new_err((code, reason.unbind())),
-                Err(failure) => failure,
-            },
-            None => PyOSError::new_err(error.to_string()),
-        }),
+        Err(csd::CsdFileError::Io(error)) => Err(errors::os_error(py, &error)),
     }
 }
 

@@ -7,7 +7,7 @@ mod read;
 mod write;
 
 pub use read::{read_csd, read_csd_file, CsdError, CsdFileError};
-pub use write::write_csd;
+pub use write::{write_csd, write_csd_to};
 
 /// The format version, written on the first line as `V portray-csd 1`.
 pub const FORMAT_VERSION: u32 = 1;

@@ -1,23 +1,107 @@
+use std::io::Write;
+
 /// Formats a float so that reading it back gives the same bits, as briefly
 /// as possible: plain decimals for everyday magnitudes, exponent form for
 /// the very large and very small.
+#[cfg(test)]
 pub fn format_number(value: f64) -> String {
+    let mut text = Vec::with_capacity(24);
+    push_number(&mut text, value);
+    // Only ASCII digits, signs, points and `e` are ever pushed.
+    String::from_utf8(text).unwrap_or_default()
+}
+
+/// Appends [`format_number`]'s text for `value` to `out`, allocating
+/// nothing (a compiled scene has tens of millions of numbers).
+pub fn push_number(out: &mut Vec<u8>, value: f64) {
     if value == 0.0 {
-        return "0".into();
+        out.push(b'0');
+        return;
     }
     if value.is_infinite() {
-        return if value > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        };
+        out.extend_from_slice(if value > 0.0 { b"inf" } else { b"-inf" });
+        return;
     }
     let magnitude = value.abs();
-    if (1e-4..1e15).contains(&magnitude) {
-        format!("{value}")
-    } else {
-        format!("{value:e}")
+    if !(1e-4..1e15).contains(&magnitude) {
+        // Writing to a `Vec` cannot fail.
+        let _ = write!(out, "{value:e}");
+    } else if !push_short(out, value) {
+        let _ = write!(out, "{value}");
     }
+}
+
+/// Decimals tried by [`push_short`]: most numbers in a scene were typed
+/// with a few, or are sums of such.
+const SHORT_DECIMALS: usize = 6;
+
+/// Pushes `value` (of magnitude in 1e-4 to 1e15) as Rust's `{}` would, when
+/// that is a decimal of at most [`SHORT_DECIMALS`] places, and says
+/// whether it did; `{}` takes about five times as long.
+///
+/// With `k` places, the first `k` from 0 up at which some `m / 10^k` reads
+/// back as `value` gives the shortest form, since fewer places are fewer
+/// digits. Reading it back is one division: `m` (at most 2^53) and `10^k`
+/// are exact doubles, and a correctly rounded quotient is the correctly
+/// rounded decimal (Clinger's fast path, as `parse_number` reads it).
+/// Where a neighbour `m ± 1` reads back as `value` too, `{}` picks the one
+/// nearest the value: those few are left to it.
+fn push_short(out: &mut Vec<u8>, value: f64) -> bool {
+    const EXACT_INTEGERS: f64 = 9_007_199_254_740_992.0; // 2^53
+    let magnitude = value.abs();
+    for (places, &scale) in POWERS_OF_TEN.iter().enumerate().take(SHORT_DECIMALS + 1) {
+        // The nearest integer, near enough: whichever `m` is taken, it is
+        // used only if it reads back as `value`. (A cast, not `round`,
+        // which is a library call.)
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let digits = (magnitude * scale + 0.5) as u64;
+        #[allow(clippy::cast_precision_loss)]
+        let scaled = digits as f64;
+        if scaled >= EXACT_INTEGERS {
+            return false;
+        }
+        if scaled / scale != magnitude {
+            continue;
+        }
+        if (scaled - 1.0) / scale == magnitude || (scaled + 1.0) / scale == magnitude {
+            return false;
+        }
+        if places > 0 && digits % 10 == 0 {
+            return false;
+        }
+        if value < 0.0 {
+            out.push(b'-');
+        }
+        let unit = 10u64.pow(places as u32);
+        push_integer(out, digits / unit);
+        if places > 0 {
+            out.push(b'.');
+            let fraction = digits % unit;
+            let mut text = [b'0'; SHORT_DECIMALS];
+            let mut rest = fraction;
+            for at in (0..places).rev() {
+                text[at] = b'0' + (rest % 10) as u8;
+                rest /= 10;
+            }
+            out.extend_from_slice(&text[..places]);
+        }
+        return true;
+    }
+    false
+}
+
+fn push_integer(out: &mut Vec<u8>, mut value: u64) {
+    let mut text = [0u8; 20];
+    let mut at = text.len();
+    loop {
+        at -= 1;
+        text[at] = b'0' + (value % 10) as u8;
+        value /= 10;
+        if value == 0 {
+            break;
+        }
+    }
+    out.extend_from_slice(&text[at..]);
 }
 
 /// Reads a field in the `.csd`'s number syntax, `-?D+(\.D+)?([eE][+-]?D+)?`
@@ -272,6 +356,54 @@ mod tests {
                 }
             };
             same(&field);
+        }
+    }
+
+    /// The short form agrees with Rust's `{}` (which the text form has
+    /// always been written with) on every kind of number: typed decimals,
+    /// their sums and quotients, halves at every place, and any double.
+    #[test]
+    fn formats_as_rust_does() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let check = |value: f64| {
+            let magnitude = value.abs();
+            let expected = if value == 0.0 {
+                "0".to_string()
+            } else if value.is_infinite() || (1e-4..1e15).contains(&magnitude) {
+                format!("{value}")
+            } else {
+                format!("{value:e}")
+            };
+            assert_eq!(format_number(value), expected, "{:#x}", value.to_bits());
+        };
+        for round in 0..3_000_000u64 {
+            let places = (next() % 9) as i32;
+            let digits = next() % 10u64.pow(1 + (next() % 15) as u32);
+            let typed = digits as f64 / 10f64.powi(places);
+            let sign = if next() % 2 == 0 { 1.0 } else { -1.0 };
+            let value = match round % 6 {
+                0 => typed,
+                1 => typed + (next() % 1000) as f64 / 1000.0,
+                2 => 1.0 / typed,
+                3 => (digits as f64 + 0.5) / 10f64.powi(places),
+                4 => f64::from_bits(next()),
+                _ => f64::from_bits(next() >> 2 | 0x3f00_0000_0000_0000),
+            };
+            check(sign * value);
+            check(sign * f64::from_bits(value.to_bits().wrapping_add(1)));
+            check(sign * f64::from_bits(value.to_bits().wrapping_sub(1)));
+        }
+        for power in -6..17 {
+            let value = 10f64.powi(power);
+            check(value);
+            check(f64::from_bits(value.to_bits() + 1));
+            check(f64::from_bits(value.to_bits() - 1));
         }
     }
 

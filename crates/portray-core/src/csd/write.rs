@@ -1,16 +1,47 @@
-use std::fmt::Write;
+use std::io::{self, Write};
 use std::path::Path;
 
-use super::number::format_number;
+use rayon::prelude::*;
+
+use super::number::push_number;
 use super::{FORMAT_VERSION, MAGIC};
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::paths::written_path;
 use crate::scene::model::{Color, CsgNode, LightKind, Scene};
 
+/// Objects formatted together by one task: large enough that the tasks'
+/// overhead vanishes, small enough that the threads share the work.
+const OBJECTS_A_TASK: usize = 2048;
+/// Tasks formatted before their text is written out, so that the text
+/// in memory at once stays near a few tens of megabytes however large the
+/// scene (the whole text of a million primitives is 289 MB).
+const TASKS_A_ROUND: usize = 32;
+
 /// Writes `scene` as `.csd` text. Paths of the sources are written relative
 /// to `directory`, the folder the `.csd` will live in.
+///
+/// The text is the same as [`write_csd_to`] writes.
 pub fn write_csd(scene: &Scene, directory: Option<&Path>) -> String {
-    let mut out = String::with_capacity(256 + scene.primitive_count() * 420);
+    let mut out = Vec::with_capacity(256 + scene.primitive_count() * 300);
+    // Writing to a `Vec` cannot fail.
+    let _ = write_csd_to(scene, directory, &mut out);
+    // Only ASCII and the source paths (themselves `&str`) are written.
+    String::from_utf8(out).unwrap_or_else(|error| String::from_utf8_lossy(error.as_bytes()).into())
+}
+
+/// Writes `scene` as `.csd` text to `writer` (unbuffered writes are fine:
+/// the text goes out in blocks of megabytes) and gives the number of bytes
+/// written. The objects are formatted on every thread of the pool, in
+/// order; formatting numbers is most of the time a large scene takes.
+///
+/// # Errors
+/// What `writer` fails with; what was written before stays written.
+pub fn write_csd_to<W: Write>(
+    scene: &Scene,
+    directory: Option<&Path>,
+    writer: &mut W,
+) -> io::Result<u64> {
+    let mut out: Vec<u8> = Vec::with_capacity(4096);
     let _ = writeln!(out, "V {MAGIC} {FORMAT_VERSION}");
     let _ = writeln!(
         out,
@@ -25,22 +56,22 @@ pub fn write_csd(scene: &Scene, directory: Option<&Path>) -> String {
 
     // Global information.
     let camera = &scene.camera;
-    out.push('C');
+    out.push(b'C');
     push_vector(&mut out, camera.position);
     push_vector(&mut out, camera.target);
     push_numbers(&mut out, &[camera.focal_length]);
-    out.push('\n');
-    out.push('A');
+    out.push(b'\n');
+    out.push(b'A');
     push_numbers(&mut out, &[scene.ambient.intensity]);
     push_color(&mut out, scene.ambient.color);
-    out.push('\n');
-    out.push('B');
+    out.push(b'\n');
+    out.push(b'B');
     push_color(&mut out, scene.background);
-    out.push('\n');
+    out.push(b'\n');
     if let Some(fog) = scene.fog {
-        out.push('F');
+        out.push(b'F');
         push_numbers(&mut out, &[fog.distance]);
-        out.push('\n');
+        out.push(b'\n');
     }
 
     // Lights.
@@ -66,7 +97,7 @@ pub fn write_csd(scene: &Scene, directory: Option<&Path>) -> String {
                 push_numbers(&mut out, &[concentration, angle_degrees]);
             }
         }
-        out.push('\n');
+        out.push(b'\n');
     }
 
     // Materials, numbered from 0 in order.
@@ -89,27 +120,44 @@ pub fn write_csd(scene: &Scene, directory: Option<&Path>) -> String {
                 &[transparency.half_distance, transparency.refractive_index],
             );
         }
-        out.push('\n');
+        out.push(b'\n');
     }
+
+    writer.write_all(&out)?;
+    let mut written = out.len() as u64;
 
     // Objects: each CSG tree in postfix, closed by its `O` line.
-    for object in &scene.objects {
-        push_node(&mut out, object);
-        out.push('O');
-        push_bounds(&mut out, &object.bounds());
-        out.push('\n');
+    for round in scene.objects.chunks(OBJECTS_A_TASK * TASKS_A_ROUND) {
+        let texts: Vec<Vec<u8>> = round
+            .par_chunks(OBJECTS_A_TASK)
+            .map(|objects| {
+                let mut text = Vec::with_capacity(objects.len() * 320);
+                for object in objects {
+                    push_node(&mut text, object);
+                    text.push(b'O');
+                    push_bounds(&mut text, &object.bounds());
+                    text.push(b'\n');
+                }
+                text
+            })
+            .collect();
+        for text in &texts {
+            writer.write_all(text)?;
+            written += text.len() as u64;
+        }
     }
-    out
+    writer.flush()?;
+    Ok(written)
 }
 
-fn push_node(out: &mut String, node: &CsgNode) {
+fn push_node(out: &mut Vec<u8>, node: &CsgNode) {
     match node {
         CsgNode::Leaf(primitive) => {
             let _ = write!(out, "P {} {}", primitive.shape.name(), primitive.material);
             push_affine(out, &primitive.world_from_object);
             push_affine(out, &primitive.object_from_world);
             push_bounds(out, &primitive.bounds);
-            out.push('\n');
+            out.push(b'\n');
         }
         CsgNode::Branch {
             operator,
@@ -119,32 +167,33 @@ fn push_node(out: &mut String, node: &CsgNode) {
         } => {
             push_node(out, left);
             push_node(out, right);
-            out.push(operator.symbol());
+            let mut symbol = [0; 4];
+            out.extend_from_slice(operator.symbol().encode_utf8(&mut symbol).as_bytes());
             push_bounds(out, bounds);
-            out.push('\n');
+            out.push(b'\n');
         }
     }
 }
 
-fn push_numbers(out: &mut String, values: &[f64]) {
+fn push_numbers(out: &mut Vec<u8>, values: &[f64]) {
     for value in values {
-        out.push(' ');
-        out.push_str(&format_number(*value));
+        out.push(b' ');
+        push_number(out, *value);
     }
 }
 
-fn push_vector(out: &mut String, vector: Vector3) {
+fn push_vector(out: &mut Vec<u8>, vector: Vector3) {
     push_numbers(out, &vector.to_array());
 }
 
-fn push_color(out: &mut String, color: Color) {
+fn push_color(out: &mut Vec<u8>, color: Color) {
     push_numbers(out, &color.to_array());
 }
 
-fn push_affine(out: &mut String, transform: &Affine3) {
+fn push_affine(out: &mut Vec<u8>, transform: &Affine3) {
     push_numbers(out, &transform.to_row_major());
 }
 
-fn push_bounds(out: &mut String, bounds: &Bounds3) {
+fn push_bounds(out: &mut Vec<u8>, bounds: &Bounds3) {
     push_numbers(out, &bounds.to_array());
 }

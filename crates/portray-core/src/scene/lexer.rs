@@ -297,28 +297,41 @@ pub fn abbreviate(text: &str) -> String {
 pub fn spanned_tokens(
     text: &str,
 ) -> impl Iterator<Item = Result<(usize, Token<'_>, usize), LexError>> + '_ {
-    Token::lexer(text).spanned().map(move |(result, range)| {
-        let span = crate::scene::ast::Span {
-            start: range.start,
-            end: range.end,
-        };
-        let token = result.map_err(|kind| LexError {
-            kind: refine(text, span.start, kind),
-            span,
-        })?;
-        let limit = if matches!(token, Token::String(_)) {
-            MAX_STRING_BYTES
-        } else {
-            MAX_TOKEN_BYTES
-        };
-        if range.len() > limit {
-            return Err(LexError {
-                kind: LexErrorKind::TokenTooLong,
+    spanned_tokens_in(text, 0..text.len())
+}
+
+/// [`spanned_tokens`] of the part `range` of `text`, with spans in the
+/// whole text; `range` must start where a token starts (or at 0), as the
+/// whole text's lexing found, so that the part lexes to the same tokens.
+pub fn spanned_tokens_in(
+    text: &str,
+    range: std::ops::Range<usize>,
+) -> impl Iterator<Item = Result<(usize, Token<'_>, usize), LexError>> + '_ {
+    let offset = range.start;
+    Token::lexer(&text[range])
+        .spanned()
+        .map(move |(result, range)| {
+            let span = crate::scene::ast::Span {
+                start: offset + range.start,
+                end: offset + range.end,
+            };
+            let token = result.map_err(|kind| LexError {
+                kind: refine(text, span.start, kind),
                 span,
-            });
-        }
-        Ok((range.start, token, range.end))
-    })
+            })?;
+            let limit = if matches!(token, Token::String(_)) {
+                MAX_STRING_BYTES
+            } else {
+                MAX_TOKEN_BYTES
+            };
+            if range.len() > limit {
+                return Err(LexError {
+                    kind: LexErrorKind::TokenTooLong,
+                    span,
+                });
+            }
+            Ok((span.start, token, span.end))
+        })
 }
 
 fn refine(text: &str, start: usize, kind: LexErrorKind) -> LexErrorKind {

@@ -5,8 +5,11 @@ use lalrpop_util::ParseError;
 
 use super::ast::Statement;
 use super::error::SceneError;
+use rayon::prelude::*;
+
 use super::lexer::{
-    keywords, spanned_tokens, LexError, LexErrorKind, Token, MAX_STRING_BYTES, MAX_TOKEN_BYTES,
+    keywords, spanned_tokens, spanned_tokens_in, LexError, LexErrorKind, Token, MAX_STRING_BYTES,
+    MAX_TOKEN_BYTES,
 };
 use super::source::SourceFile;
 
@@ -26,15 +29,129 @@ lalrpop_util::lalrpop_mod!(
 /// every later stage walks trees recursively.
 pub const MAX_NESTING: usize = 200;
 
+/// What the parser hands each statement to, in order, as soon as it is
+/// read (before the rest of the file is parsed).
+pub trait StatementSink: Send {
+    fn accept(&mut self, statement: Statement);
+}
+
+impl StatementSink for Vec<Statement> {
+    fn accept(&mut self, statement: Statement) {
+        self.push(statement);
+    }
+}
+
+/// A sink that keeps nothing, for a parse wanted only for its error.
+struct Discard;
+
+impl StatementSink for Discard {
+    fn accept(&mut self, _statement: Statement) {}
+}
+
+/// The statements of `source`, all of them.
 pub fn parse_statements(source: &SourceFile) -> Result<Vec<Statement>, SceneError> {
-    check_nesting(source)?;
+    let mut statements = Vec::new();
+    parse_statements_into(source, &mut statements)?;
+    Ok(statements)
+}
+
+/// A file is parsed in parts of about this many bytes, on every thread of
+/// the pool, when it is at least twice as large; smaller ones in one go.
+pub const PART_BYTES: usize = 1 << 18;
+/// Parts parsed at once: the syntax trees held at any time are those of a
+/// few megabytes of text, however large the file.
+const PARTS_A_ROUND: usize = 8;
+
+/// Parses `source`, giving each statement to `sink`, in order; the first
+/// syntax error ends the parse (the sink has then had the statements
+/// before it, and the error is the one a parse of the whole file gives).
+///
+/// A large file is cut before `object` and `class`, the words that only
+/// ever start a statement, into parts that parse independently: a part
+/// that parses is the same statements as it is within the whole file,
+/// because its start is a statement's start. While the sink takes one
+/// round of parts, the next round is parsed. Where a part fails, the text
+/// from its start to the end of the file is parsed again as one, so that
+/// the error is exactly the whole file's (a part's end of text, where the
+/// file goes on, would be reported otherwise).
+pub fn parse_statements_into(
+    source: &SourceFile,
+    sink: &mut dyn StatementSink,
+) -> Result<(), SceneError> {
+    let cuts = check_nesting(source)?;
+    if cuts.is_empty() {
+        return parse_part(source, 0..source.text.len(), sink);
+    }
+    let starts: Vec<usize> = std::iter::once(0).chain(cuts).collect();
+    let parts: Vec<std::ops::Range<usize>> = starts
+        .iter()
+        .zip(starts.iter().skip(1).chain([&source.text.len()]))
+        .map(|(start, end)| *start..*end)
+        .collect();
+    let parse_round = |round: &[std::ops::Range<usize>]| -> Vec<Option<Vec<Statement>>> {
+        round
+            .par_iter()
+            .map(|part| {
+                let mut statements = Vec::new();
+                parse_part(source, part.clone(), &mut statements)
+                    .ok()
+                    .map(|()| statements)
+            })
+            .collect()
+    };
+    let mut rounds = parts.chunks(PARTS_A_ROUND);
+    let mut current = rounds.next().map(parse_round);
+    let mut first = 0;
+    while let Some(parsed) = current.take() {
+        let count = parsed.len();
+        let next = rounds.next();
+        let (failed, following) = rayon::join(
+            || {
+                for (index, statements) in parsed.into_iter().enumerate() {
+                    let Some(statements) = statements else {
+                        return Some(first + index);
+                    };
+                    for statement in statements {
+                        sink.accept(statement);
+                    }
+                }
+                None
+            },
+            || next.map(parse_round),
+        );
+        if let Some(part) = failed {
+            let rest = parts[part].start..source.text.len();
+            return match parse_part(source, rest, &mut Discard) {
+                Err(error) => Err(error),
+                // Cannot be: the part alone fails, so does it followed by more.
+                Ok(()) => parse_part(source, parts[part].clone(), &mut Discard),
+            };
+        }
+        first += count;
+        current = following;
+    }
+    Ok(())
+}
+
+/// Parses the statements in `range` of the source's text into `sink`.
+fn parse_part(
+    source: &SourceFile,
+    range: std::ops::Range<usize>,
+    sink: &mut dyn StatementSink,
+) -> Result<(), SceneError> {
     grammar::StatementsParser::new()
-        .parse(spanned_tokens(&source.text))
+        .parse(sink, spanned_tokens_in(&source.text, range))
         .map_err(|error| describe_parse_error(source, error))
 }
 
-fn check_nesting(source: &SourceFile) -> Result<(), SceneError> {
+/// Checks that parentheses nest at most [`MAX_NESTING`] deep; gives where
+/// the file can be cut into parts of at least [`PART_BYTES`] (before an
+/// `object` or `class`), none for a file of less than twice that.
+fn check_nesting(source: &SourceFile) -> Result<Vec<usize>, SceneError> {
     let mut depth = 0usize;
+    let mut cuts = Vec::new();
+    let mut part_start = 0;
+    let cutting = source.text.len() >= 2 * PART_BYTES;
     for (start, token, _) in spanned_tokens(&source.text).map_while(Result::ok) {
         match token {
             Token::LeftParen => {
@@ -47,10 +164,18 @@ fn check_nesting(source: &SourceFile) -> Result<(), SceneError> {
                 }
             }
             Token::RightParen => depth = depth.saturating_sub(1),
+            Token::Object | Token::Class
+                if cutting
+                    && start - part_start >= PART_BYTES
+                    && source.text.len() - start >= PART_BYTES =>
+            {
+                cuts.push(start);
+                part_start = start;
+            }
             _ => {}
         }
     }
-    Ok(())
+    Ok(cuts)
 }
 
 fn describe_parse_error(
@@ -376,5 +501,68 @@ mod tests {
         assert_eq!(edit_distance("kitten", "sitting"), 3);
         assert_eq!(closest_keyword("camrea"), Some("camera"));
         assert_eq!(closest_keyword("zebra"), None);
+    }
+    /// A file parsed in parts gives what one parse of the whole file gives:
+    /// the same statements, or the same error, wherever a seeded edit puts
+    /// the error (inside a part, at a part's end, in the last part).
+    #[test]
+    fn parts_parse_as_the_whole_file_does() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move |below: usize| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % below as u64) as usize
+        };
+        let mut text =
+            String::from("camera at (0, 10, 40)\nclass ball is red sphere at (0, 0, 0)\n");
+        let mut index = 0;
+        while text.len() < 3 * PART_BYTES + 12_345 {
+            text.push_str(&format!(
+                "object is (shiny ball at ({index}.5, 1, -2) + dull blue cube at (1, 2, 3) \
+                 scale (1, 2, 3)) - sphere at (0, {index}, 0)\n"
+            ));
+            index += 1;
+        }
+        let whole = |text: &str| {
+            let source = SourceFile::from_text("t.scn", Path::new("."), text.to_string());
+            let mut statements = Vec::new();
+            parse_part(&source, 0..source.text.len(), &mut statements)
+                .map(|()| statements)
+                .map_err(|error| error.to_string())
+        };
+        let parted = |text: &str| {
+            let source = SourceFile::from_text("t.scn", Path::new("."), text.to_string());
+            parse_statements(&source).map_err(|error| error.to_string())
+        };
+        let reference = whole(&text).expect("parses");
+        assert_eq!(parted(&text).expect("parses"), reference);
+        let cuts = check_nesting(&SourceFile::from_text(
+            "t.scn",
+            Path::new("."),
+            text.clone(),
+        ))
+        .expect("nests");
+        assert!(cuts.len() >= 2, "{cuts:?}");
+        let edits = [
+            "", "(", ")", "at", "object", "@", "1e999", "/*", "\"", "is", "+ +",
+        ];
+        for round in 0..120 {
+            // Half the edits just before a cut: a statement left open there.
+            let at = if round % 2 == 0 {
+                cuts[next(cuts.len())] - 1 - next(40)
+            } else {
+                next(text.len())
+            };
+            let at = (0..=at)
+                .rev()
+                .find(|at| text.is_char_boundary(*at))
+                .unwrap_or(0);
+            let removed = next(6);
+            let end = (at + removed).min(text.len());
+            let mut edited = text.clone();
+            edited.replace_range(at..end, edits[next(edits.len())]);
+            assert_eq!(parted(&edited), whole(&edited), "round {round}: at {at}");
+        }
     }
 }

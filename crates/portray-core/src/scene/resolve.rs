@@ -19,7 +19,7 @@ use super::model::{
     Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
     Scene, Shape, Transparency, SMOOTHEST_ROUGHNESS,
 };
-use super::parse::parse_statements;
+use super::parse::{parse_statements_into, StatementSink};
 use super::source::{ReadProblem, SourceFile};
 use crate::geometry::{Affine3, Vector3};
 
@@ -251,13 +251,60 @@ struct OpenFile {
     display: String,
 }
 
+/// Resolves each statement as the parser reads it, so that a large scene's
+/// syntax tree is never held whole, while every message stays the one the
+/// order "parse the whole file, then resolve it statement by statement"
+/// gives: a syntax error anywhere in the file comes before any other error
+/// in it (a resolving error is kept until the parse ends), and from the
+/// first `include` on the statements are held, so that the included file
+/// is read only once this one has parsed.
+struct ResolvingSink<'a> {
+    resolver: &'a mut Resolver,
+    source: &'a SourceFile,
+    state: SinkState,
+}
+
+enum SinkState {
+    Resolving,
+    /// The statements from the first `include` on, to resolve after the parse.
+    Held(Vec<Statement>),
+    /// The first error resolving gave; the rest of the file is only parsed.
+    Failed(SceneError),
+}
+
+impl StatementSink for ResolvingSink<'_> {
+    fn accept(&mut self, statement: Statement) {
+        match &mut self.state {
+            SinkState::Resolving => {
+                if matches!(statement, Statement::Include { .. }) {
+                    self.state = SinkState::Held(vec![statement]);
+                } else if let Err(error) = self.resolver.statement(self.source, statement) {
+                    self.state = SinkState::Failed(error);
+                }
+            }
+            SinkState::Held(statements) => statements.push(statement),
+            SinkState::Failed(_) => {}
+        }
+    }
+}
+
 impl Resolver {
     fn resolve_file(
         &mut self,
         source: &SourceFile,
         chain: &mut Vec<(OpenFile, SourceLocation)>,
     ) -> Result<(), SceneError> {
-        let statements = parse_statements(source).map_err(|error| with_chain(error, chain))?;
+        let mut sink = ResolvingSink {
+            resolver: self,
+            source,
+            state: SinkState::Resolving,
+        };
+        parse_statements_into(source, &mut sink).map_err(|error| with_chain(error, chain))?;
+        let statements = match sink.state {
+            SinkState::Resolving => return Ok(()),
+            SinkState::Failed(error) => return Err(with_chain(error, chain)),
+            SinkState::Held(statements) => statements,
+        };
         for statement in statements {
             if let Statement::Include { path, span } = &statement {
                 self.include(source, path, *span, chain)?;
