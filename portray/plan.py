@@ -89,7 +89,8 @@ class RenderPlan:
 
 def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderPlan:
     """The plan for rendering ``compiled`` with ``settings``."""
-    scene = compiled.to_dict()
+    # Not to_dict(): the objects would be Python values for every primitive.
+    scene = compiled.summary()
     colours = compiled.colors()
     materials: list[dict[str, Any]] = scene["materials"]
     lights: list[dict[str, Any]] = scene["lights"]

@@ -22,6 +22,18 @@ fn bounds(value: &Bounds3) -> Option<Vec<f64>> {
 }
 
 pub fn scene_to_dict<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyDict>> {
+    let result = summary_to_dict(py, scene)?;
+    let objects = PyList::empty(py);
+    for object in &scene.objects {
+        objects.append(node_to_dict(py, object)?)?;
+    }
+    result.set_item("objects", objects)?;
+    Ok(result)
+}
+
+/// [`scene_to_dict`] without `objects`: what does not grow with the
+/// primitives (a million of them would be millions of Python values).
+pub fn summary_to_dict<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyDict>> {
     let result = PyDict::new(py);
     let camera = PyDict::new(py);
     camera.set_item("position", vector(scene.camera.position))?;
@@ -80,12 +92,6 @@ pub fn scene_to_dict<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py,
         materials.append(item)?;
     }
     result.set_item("materials", materials)?;
-
-    let objects = PyList::empty(py);
-    for object in &scene.objects {
-        objects.append(node_to_dict(py, object)?)?;
-    }
-    result.set_item("objects", objects)?;
     result.set_item(
         "source",
         scene

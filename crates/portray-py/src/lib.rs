@@ -48,6 +48,13 @@ impl CompiledScene {
         convert::scene_to_dict(py, &self.scene)
     }
 
+    /// `to_dict` without its `objects`: the camera, lights, materials and
+    /// the rest that do not grow with the primitives, for `portray plan`
+    /// and `render --explain`.
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        convert::summary_to_dict(py, &self.scene)
+    }
+
     /// The `.csd` text, with source paths relative to `directory`.
     #[pyo3(signature = (directory=None))]
     fn to_csd(&self, py: Python<'_>, directory: Option<PathBuf>) -> String {
