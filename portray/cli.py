@@ -42,7 +42,6 @@ if TYPE_CHECKING:
     import numpy as np
 
     from portray.display import DeviceProfile, DisplayOptions
-    from portray.pictures import Picture
     from portray.progress import ProgressBar
     from portray.rendering import RenderSettings, StreamedRender
 
@@ -427,29 +426,6 @@ def _check_picture_name(command: str, output: Path) -> None:
         raise _UsageError(command, str(error)) from None
 
 
-def _write_output(
-    arguments: argparse.Namespace,
-    output: Path,
-    picture: Picture,
-    profile: DeviceProfile,
-    options: DisplayOptions,
-    attributes: dict[str, Any],
-) -> list[Path]:
-    """Writes ``picture`` for the display chosen (:func:`_display_choice`)
-    to ``output``, in the form and with the metadata the options ask for."""
-    from portray.pictures import write_picture
-
-    return write_picture(
-        output,
-        picture,
-        profile,
-        explicit_display=arguments.display is not None,
-        options=options,
-        run_length=arguments.rle,
-        attributes=attributes,
-    )
-
-
 def _display_choice(arguments: argparse.Namespace) -> tuple[DeviceProfile, DisplayOptions]:
     from portray.display import DisplayOptions, load_profile
 
@@ -609,18 +585,27 @@ def _render_on_cluster(
 
 def _convert(arguments: argparse.Namespace) -> int:
     from portray.display import load_profile
-    from portray.pictures import read_picture
+    from portray.picture_bands import open_picture, write_picture_bands
 
     output = _output_named("convert", arguments.output)
     profile, options = _display_choice(arguments)
-    picture = read_picture(Path(arguments.input), load_profile(arguments.from_display))
+    # Read and written a band at a time: the picture is never held whole.
+    picture = open_picture(Path(arguments.input), load_profile(arguments.from_display))
     attributes = {
         key: value
-        for key, value in (picture.attributes or {}).items()
+        for key, value in (picture.first.attributes or {}).items()
         if key.startswith("portray:") and key != "portray:display"
     }
     attributes["Software"] = f"portray {_version()}"
-    written = _write_output(arguments, output, picture, profile, options, attributes)
+    written = write_picture_bands(
+        output,
+        picture,
+        profile,
+        explicit_display=arguments.display is not None,
+        options=options,
+        run_length=arguments.rle,
+        attributes=attributes,
+    )
     if not arguments.quiet:
         names = ", ".join(str(path) for path in written)
         print(f"wrote {names} ({_output_kind(output, arguments.display)})")

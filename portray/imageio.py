@@ -386,6 +386,62 @@ def read_image_and_format(path: Path) -> tuple[np.ndarray, dict[str, Any], str]:
     return shaped, attributes, pixel_type
 
 
+def read_header(path: Path) -> tuple[int, int, int, str, dict[str, Any]]:
+    """A picture file's width, height, channels, pixel type and metadata,
+    without its pixels (refused as :func:`read_image_and_format` refuses)."""
+    with read_scanlines(path) as reader:
+        return reader.width, reader.height, reader.channels, reader.pixel_type, reader.attributes
+
+
+class ScanlineReader:
+    """An open picture file whose rows are read a band at a time
+    (:func:`read_scanlines`); integer types are scaled to [0, 1]."""
+
+    def __init__(self, path: Path, image: Any) -> None:
+        self._path, self._image = path, image
+        spec = image.spec()
+        self.width, self.height, self.channels = spec.width, spec.height, spec.nchannels
+        self.pixel_type = str(spec.format)
+        self.attributes = {attribute.name: attribute.value for attribute in spec.extra_attribs}
+
+    def __call__(self, top: int, bottom: int) -> np.ndarray:
+        """Rows ``top`` to ``bottom`` (not included), float32."""
+        oiio = _oiio()
+        with _captured_stderr() as noise:
+            pixels = self._image.read_scanlines(0, 0, top, bottom, 0, 0, self.channels, "float")
+            problem = self._image.geterror() or oiio.geterror()
+        problem = problem or _decoder_complaint("".join(noise))
+        if problem or pixels is None:
+            said = next((line.strip() for line in problem.splitlines() if line.strip()), "")
+            raise ImageReadError(self._path, said or "unreadable pixels")
+        result: np.ndarray = np.asarray(pixels, dtype=np.float32).reshape(
+            bottom - top, self.width, self.channels
+        )
+        return result
+
+
+@contextmanager
+def read_scanlines(path: Path) -> Iterator[ScanlineReader]:
+    """The picture at ``path`` open for reading in bands of rows, as
+    strictly as :func:`read_image_and_format` reads it whole: any error or
+    warning of the decoder, in whichever band, refuses the file."""
+    oiio = _oiio()
+    with _captured_stderr() as noise:
+        image = oiio.ImageInput.open(str(path))
+        problem = oiio.geterror() if image is None else ""
+    problem = problem or _decoder_complaint("".join(noise))
+    if image is None or problem:
+        if image is not None:
+            image.close()
+        said = next((line.strip() for line in problem.splitlines() if line.strip()), "")
+        raise ImageReadError(path, said or "unreadable pixels")
+    try:
+        yield ScanlineReader(path, image)
+    finally:
+        with _captured_stderr():
+            image.close()
+
+
 # What libpng says of many good files' colour profiles, about the profile
 # alone: the pixels are whole.
 _HARMLESS = ("iCCP: known incorrect sRGB profile", "iCCP: profile 'ICC Profile'")

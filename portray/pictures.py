@@ -109,7 +109,7 @@ def read_picture(path: Path, source_display: DeviceProfile) -> Picture:
             return Picture(
                 xyz=pixels.astype(float), white=EQUAL_ENERGY_WHITE, attributes=attributes
             )
-        profile = _linear_profile(chromaticities, str(path))
+        profile = linear_profile(chromaticities, str(path))
         xyz = pixels.astype(float) @ profile.rgb_to_xyz_matrix().T
         return Picture(xyz=xyz, white=profile.white_xyz, attributes=attributes)
     bits = 16 if format_name in ("uint16", "int16") else 8
@@ -120,7 +120,8 @@ def read_picture(path: Path, source_display: DeviceProfile) -> Picture:
     return Picture(codes=codes, bits=bits, profile=source_display, attributes=attributes)
 
 
-def _linear_profile(chromaticities: tuple[float, ...], where: str) -> ShaperMatrixProfile:
+def linear_profile(chromaticities: tuple[float, ...], where: str) -> ShaperMatrixProfile:
+    """The linear RGB a float file's ``chromaticities`` describe, as a profile."""
     from portray.display import Transfer
 
     values = [float(v) for v in chromaticities]
