@@ -6,6 +6,7 @@ refused and nothing is written."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +46,10 @@ def _input(folder: Path, kind: str, rng: np.random.Generator, width: int, height
 
 
 def _files(paths: list[Path]) -> list[bytes]:
-    return [path.read_bytes() for path in paths]
+    """The files' bytes with the write time blanked (OpenEXR's capDate,
+    TIFF's DateTime, to the second: two writes may straddle a second)."""
+    stamp = re.compile(rb"\d{4}:\d\d:\d\d \d\d:\d\d:\d\d")
+    return [stamp.sub(b"-" * 19, path.read_bytes()) for path in paths]
 
 
 @pytest.mark.parametrize("seed", range(8))
