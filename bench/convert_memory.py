@@ -22,7 +22,8 @@ from pathlib import Path
 from portray.display import DisplayOptions, load_profile
 from portray.pictures import read_picture, write_picture
 srgb = load_profile("srgb")
-write_picture(Path(sys.argv[2]), read_picture(Path(sys.argv[1]), srgb), srgb, True, DisplayOptions())
+picture = read_picture(Path(sys.argv[1]), srgb)
+write_picture(Path(sys.argv[2]), picture, srgb, True, DisplayOptions())
 """
 CONVERT = ["-m", "portray", "convert", "-q", "--display", "srgb"]
 
@@ -60,9 +61,8 @@ def main() -> None:
             _, status, usage = os.wait4(process.pid, 0)
             seconds = time.perf_counter() - started
             peak = usage.ru_maxrss / 1024
-            print(
-                f"| {label} | {name} | {peak:.0f} MiB | {seconds:.1f} s{'' if status == 0 else ' (failed)'} |"
-            )
+            failed = "" if status == 0 else " (failed)"
+            print(f"| {label} | {name} | {peak:.0f} MiB | {seconds:.1f} s{failed} |")
 
 
 if __name__ == "__main__":
