@@ -1,4 +1,4 @@
-"""Reading and compiling large scenes: N spheres on a slab, timed as compile, load and render.
+"""Reading and compiling large scenes: N spheres on a slab, timed as compile, load, plan and render.
 
 For each N, one process each (so that each peak resident set is the
 kernel's figure for that step alone, from ``wait4``):
@@ -6,8 +6,12 @@ kernel's figure for that step alone, from ``wait4``):
 - compile: ``portray.compile_scene(scene, force=True)``, .scn to .csd;
 - load: ``portray.compiled_scene(scene)`` with the .csd up to date (the
   freshness check, reading the file and the reader's checks);
+- plan: the whole ``portray plan scene.scn`` process, the .csd up to date;
 - render: the whole ``portray render scene.scn -o out.exr --size 512x512``
   process, the .csd up to date.
+
+Each step also prints its CPU seconds (user and system, from ``wait4``):
+on a shared machine the wall time alone says little.
 
 ``--tree NAME=PATH`` (repeatable) names source trees (folders holding a
 ``portray`` package with its built ``_core``) to measure side by side in
@@ -17,7 +21,7 @@ the installed package.
 Usage::
 
     python bench/large_scenes.py [--counts 10000,100000,1000000] [--tree NAME=PATH ...]
-                                 [--steps compile,load,render] [--size 512]
+                                 [--steps compile,load,plan,render] [--size 512]
 """
 
 from __future__ import annotations
@@ -74,9 +78,9 @@ def slab_scene(count: int, seed: int = 21) -> str:
     return "\n".join(lines) + "\n"
 
 
-def timed(command: list[str], tree: Path | None) -> tuple[float, float, str]:
-    """Runs `command`; its wall seconds, its peak resident set in MB (the
-    kernel's, from wait4) and what it printed."""
+def timed(command: list[str], tree: Path | None) -> tuple[float, float, float, str]:
+    """Runs `command`; its wall seconds, its CPU seconds, its peak resident
+    set in MB (the kernel's, from wait4) and what it printed."""
     import time
 
     environment = dict(os.environ, OPENBLAS_NUM_THREADS="1")
@@ -91,13 +95,13 @@ def timed(command: list[str], tree: Path | None) -> tuple[float, float, str]:
     process.returncode = os.waitstatus_to_exitcode(status)
     if process.returncode != 0:
         raise SystemExit(f"{command} failed ({process.returncode})")
-    return seconds, usage.ru_maxrss / 1024, output.strip()
+    return seconds, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024, output.strip()
 
 
 def main() -> None:
     options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     options.add_argument("--counts", default="10000,100000,1000000")
-    options.add_argument("--steps", default="compile,load,render")
+    options.add_argument("--steps", default="compile,load,plan,render")
     options.add_argument("--size", type=int, default=512)
     options.add_argument("--tree", action="append", default=[], metavar="NAME=PATH")
     arguments = options.parse_args()
@@ -106,8 +110,8 @@ def main() -> None:
     ] or [("installed", None)]
     steps = arguments.steps.split(",")
     print(f"machine: {describe_machine()}")
-    print("| N | .csd MB | tree | step | step s | process s | peak RSS MB |")
-    print("|---|---|---|---|---|---|---|")
+    print("| N | .csd MB | tree | step | step s | process s | CPU s | peak RSS MB |")
+    print("|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as folder:
         for count in (int(text) for text in arguments.counts.split(",")):
             scene = Path(folder) / f"slab{count}.scn"
@@ -123,14 +127,16 @@ def main() -> None:
                             "-o", str(scene.with_suffix(".exr")),
                             "--size", f"{arguments.size}x{arguments.size}", "-q",
                         ]  # fmt: skip
+                    elif step == "plan":
+                        command = [sys.executable, "-m", "portray", "plan", str(scene)]
                     else:
                         command = [sys.executable, "-c", STEP, step, str(scene)]
-                    seconds, peak, printed = timed(command, tree)
-                    own = f"{float(printed):.2f}" if step != "render" else "-"
+                    seconds, cpu, peak, printed = timed(command, tree)
+                    own = f"{float(printed):.2f}" if step in ("compile", "load") else "-"
                     size = scene.with_suffix(".csd").stat().st_size / 1e6
                     print(
                         f"| {count:,} | {size:.0f} | {name} | {step} | {own} | "
-                        f"{seconds:.2f} | {peak:.0f} |",
+                        f"{seconds:.2f} | {cpu:.2f} | {peak:.0f} |",
                         flush=True,
                     )
 
