@@ -613,10 +613,9 @@ def _convert(arguments: argparse.Namespace) -> int:
 
 
 def _reduce(arguments: argparse.Namespace, method: str) -> int:
-    from portray.atomic import atomic_group
     from portray.display import load_profile
-    from portray.palette import diffused_dither, median_cut, ordered_dither, write_indexed
-    from portray.pictures import device_codes, read_picture
+    from portray.palette.reduce import reduce_picture
+    from portray.picture_bands import open_picture
 
     source = Path(arguments.input)
     preview = Path(arguments.preview) if arguments.preview is not None else None
@@ -624,26 +623,22 @@ def _reduce(arguments: argparse.Namespace, method: str) -> int:
         _check_picture_name(method, preview)
     name = _check_reduced_outputs(arguments, source)
     profile, options = _display_choice(arguments)
-    picture = read_picture(source, load_profile(arguments.from_display))
-    codes = device_codes(picture, profile, options, bits=8)
-    if method == "dither":
-        image = diffused_dither(codes) if arguments.diffusion else ordered_dither(codes, profile)
-    else:
-        image = median_cut(codes, arguments.colors, diffusion=arguments.diffusion)
-    # The index, the table and the preview land together or not at all.
-    with atomic_group() as files:
-        written = list(write_indexed(name, image, run_length=arguments.rle, group=files))
-        if preview is not None:
-            from portray.pictures import Picture, write_picture
-
-            shown = Picture(codes=image.to_rgb(), bits=8, profile=profile)
-            written += write_picture(
-                preview, shown, profile, explicit_display=True, options=options, group=files
-            )
+    picture = open_picture(source, load_profile(arguments.from_display))
+    done = reduce_picture(
+        picture,
+        name,
+        method,
+        profile,
+        options,
+        colors=getattr(arguments, "colors", 256),
+        diffusion=arguments.diffusion,
+        run_length=arguments.rle,
+        preview=preview,
+    )
     if not arguments.quiet:
         print(
-            f"wrote {', '.join(str(path) for path in written)} "
-            f"({image.used} colours, {codes.shape[1]}x{codes.shape[0]}, {profile.name})"
+            f"wrote {', '.join(str(path) for path in done.written)} "
+            f"({done.used} colours, {picture.width}x{picture.height}, {profile.name})"
         )
     return EXIT_OK
 

@@ -180,11 +180,12 @@ def write_libimg(
 
 class LibimgStream:
     """A LIBIMG picture being written from the top, a band of whole rows
-    at a time, into its three channel files (made by :func:`libimg_stream`)."""
+    at a time, into its channel files, a plane each (made by
+    :func:`libimg_stream`, or :func:`plane_stream` for one plane)."""
 
     def __init__(
         self,
-        paths: tuple[Path, Path, Path],
+        paths: tuple[Path, ...],
         sinks: list[StagedFile],
         width: int,
         height: int,
@@ -196,26 +197,31 @@ class LibimgStream:
         self.run_length = run_length
         self.rows_written = 0
         # Each plane's CRC-32 so far: the run-length header's, written last.
-        self._crcs = [0, 0, 0]
+        self._crcs = [0] * len(sinks)
 
-    def write(self, rgb: np.ndarray) -> None:
-        """Writes the next ``(rows, width, 3)`` uint8 pixels."""
-        rgb = np.asarray(rgb)
-        if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[1:] != (self.width, 3):
+    def write(self, pixels: np.ndarray) -> None:
+        """Writes the next ``(rows, width, planes)`` uint8 pixels (for one
+        plane, ``(rows, width)`` too)."""
+        pixels = np.asarray(pixels)
+        if len(self._sinks) == 1 and pixels.ndim == 2:
+            pixels = pixels[..., None]
+        planes = len(self._sinks)
+        if pixels.dtype != np.uint8 or pixels.ndim != 3 or pixels.shape[1:] != (self.width, planes):
+            what = "RGB pixels" if planes == 3 else f"pixels of {planes} plane(s)"
             raise ImageFileError(
-                f"expected rows of {self.width} uint8 RGB pixels, not {rgb.dtype} of shape "
-                f"{rgb.shape}"
+                f"expected rows of {self.width} uint8 {what}, not {pixels.dtype} of shape "
+                f"{pixels.shape}"
             )
-        if self.rows_written + rgb.shape[0] > self.height:
+        if self.rows_written + pixels.shape[0] > self.height:
             raise ImageFileError(f"more than the picture's {self.height} rows written")
         for channel, sink in enumerate(self._sinks):
-            data = np.ascontiguousarray(rgb[..., channel]).tobytes()
+            data = np.ascontiguousarray(pixels[..., channel]).tobytes()
             if self.run_length:
                 self._crcs[channel] = zlib.crc32(data, self._crcs[channel])
                 sink.write(_encoded_rows(data, self.width))
             else:
                 sink.write(data)
-        self.rows_written += rgb.shape[0]
+        self.rows_written += pixels.shape[0]
 
     def finish(self) -> None:
         """Checks that every row came and writes the run-length headers."""
@@ -257,13 +263,49 @@ def libimg_stream(
     _check_form(width, height, run_length)
     paths = checked_channel_paths(stem)
     with atomic_group(group) as files, ExitStack() as open_files:
-        sinks = [open_files.enter_context(files.stream(path)) for path in paths]
-        stream = LibimgStream(paths, sinks, width, height, run_length)
-        if run_length:
-            for sink in sinks:
-                sink.write(bytes(HEADER.size))
-        yield stream
-        stream.finish()
+        yield from _streamed(paths, files, open_files, width, height, run_length)
+
+
+@contextmanager
+def plane_stream(
+    path: Path, width: int, height: int, run_length: bool = False, group: AtomicGroup | None = None
+) -> Iterator[LibimgStream]:
+    """One plane file (an indexed picture's ``.idx``, say) written as it
+    comes, as :func:`libimg_stream` writes three; ``path`` is the file's own
+    name, already checked.
+
+    >>> import tempfile
+    >>> path = Path(tempfile.mkdtemp()) / "plane.idx"
+    >>> with plane_stream(path, 2, 2) as stream:
+    ...     stream.write(np.array([[1, 2]], np.uint8))
+    ...     stream.write(np.array([[3, 4]], np.uint8))
+    >>> read_plane(path)[0].tolist()
+    [[1, 2], [3, 4]]
+    """
+    if not (1 <= width <= LARGEST_SIDE and 1 <= height <= LARGEST_SIDE):
+        raise ImageFileError(
+            f"a plane is 1 to {LARGEST_SIDE} pixels on each side, not {width}x{height}"
+        )
+    _check_form(width, height, run_length)
+    with atomic_group(group) as files, ExitStack() as open_files:
+        yield from _streamed((path,), files, open_files, width, height, run_length)
+
+
+def _streamed(
+    paths: tuple[Path, ...],
+    files: AtomicGroup,
+    open_files: ExitStack,
+    width: int,
+    height: int,
+    run_length: bool,
+) -> Iterator[LibimgStream]:
+    sinks = [open_files.enter_context(files.stream(path)) for path in paths]
+    stream = LibimgStream(paths, sinks, width, height, run_length)
+    if run_length:
+        for sink in sinks:
+            sink.write(bytes(HEADER.size))
+    yield stream
+    stream.finish()
 
 
 def checked_channel_paths(stem: str | Path) -> tuple[Path, Path, Path]:

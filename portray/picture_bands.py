@@ -13,7 +13,7 @@ are frame-buffer pictures, read whole and handed out in bands.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -58,6 +58,8 @@ class PictureBands:
     # RGB (not XYZ) float pictures the matrix that makes a band XYZ.
     channels: int = 3
     matrix: np.ndarray | None = None
+    # For a picture made band by band (:func:`made_picture`): its bands.
+    made: Iterable[Picture] | None = None
 
     @property
     def is_scene_colour(self) -> bool:
@@ -67,6 +69,9 @@ class PictureBands:
         """The picture from the top, ``rows`` rows at a time (by default
         about :data:`BAND_PIXELS` pixels)."""
         rows = rows or max(1, BAND_PIXELS // max(self.width, 1))
+        if self.made is not None:
+            yield from self.made
+            return
         if self.whole is not None:
             yield from _cut(self.whole, rows, self.height)
             return
@@ -146,6 +151,13 @@ def open_picture(path: Path, source_display: DeviceProfile) -> PictureBands:
         bits = 16 if pixel_type in ("uint16", "int16") else 8
         first = Picture(bits=bits, profile=source_display, attributes=attributes)
     return PictureBands(path, width, height, first, None, channels, matrix)
+
+
+def made_picture(width: int, height: int, first: Picture, bands: Iterable[Picture]) -> PictureBands:
+    """A picture of ``width`` x ``height`` made band by band as ``bands``
+    come (each like ``first``, with its rows), for
+    :func:`write_picture_bands`: an indexed picture's preview, say."""
+    return PictureBands(Path(), width, height, first, made=bands)
 
 
 def _cut(picture: Picture, rows: int, height: int) -> Iterator[Picture]:

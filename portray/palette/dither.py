@@ -55,12 +55,15 @@ def _fraction_tables(profile: DeviceProfile) -> list[np.ndarray]:
     return tables
 
 
-def ordered_dither(codes: np.ndarray, profile: DeviceProfile) -> IndexedImage:
+def ordered_dither(codes: np.ndarray, profile: DeviceProfile, first_row: int = 0) -> IndexedImage:
     """Clustered-dot ordered dithering of ``(height, width, 3)`` uint8 code
-    values onto the 216-colour palette."""
+    values onto the 216-colour palette; ``codes`` may be a band of a
+    picture starting at row ``first_row`` (the pattern follows the
+    picture's rows, so bands give the whole picture's indices)."""
     codes = np.asarray(codes, dtype=np.uint8)
     height, width, _ = codes.shape
     rows, columns = np.indices((height, width))
+    rows += first_row
     threshold = THRESHOLDS[rows % 4, columns % 4]
     levels = np.empty((height, width, 3), dtype=np.int64)
     for channel, fractions in enumerate(_fraction_tables(profile)):

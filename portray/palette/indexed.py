@@ -5,13 +5,15 @@ bytes: 256 entries of red, green, blue code values."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from portray.atomic import AtomicGroup, atomic_group, check_name, check_picture_name
-from portray.libimg import ImageFileError, encode_plane, read_plane
+from portray.libimg import ImageFileError, LibimgStream, encode_plane, plane_stream, read_plane
 
 TABLE_ENTRIES = 256
 
@@ -73,6 +75,37 @@ def write_indexed(
         files.write_bytes(index_path, index_data)
         files.write_bytes(table_path, table.tobytes())
     return index_path, table_path
+
+
+@contextmanager
+def indexed_stream(
+    name: str | Path,
+    width: int,
+    height: int,
+    table: np.ndarray,
+    run_length: bool = False,
+    group: AtomicGroup | None = None,
+) -> Iterator[LibimgStream]:
+    """An indexed picture written as its indices come, a band of rows at a
+    time (:meth:`portray.libimg.LibimgStream.write`), with its ``table``;
+    both files land when the block ends, or neither does.
+
+    >>> import tempfile
+    >>> name = Path(tempfile.mkdtemp()) / "two"
+    >>> with indexed_stream(name, 2, 2, table_of(np.array([[0, 0, 0], [255, 255, 255]]))) as s:
+    ...     s.write(np.array([[0, 1]], np.uint8))
+    ...     s.write(np.array([[1, 0]], np.uint8))
+    >>> read_indexed(name).to_rgb()[..., 0].tolist()
+    [[0, 255], [255, 0]]
+    """
+    index_path, table_path = checked_indexed_paths(name)
+    table = np.asarray(table, dtype=np.uint8)
+    if table.shape != (TABLE_ENTRIES, 3):
+        raise ImageFileError(f"a colour table has 256 RGB entries, not shape {table.shape}")
+    with atomic_group(group) as files:
+        with plane_stream(index_path, width, height, run_length, files) as stream:
+            yield stream
+        files.write_bytes(table_path, table.tobytes())
 
 
 def read_indexed(name: str | Path) -> IndexedImage:

@@ -23,15 +23,70 @@ import numpy as np
 from portray.palette.indexed import TABLE_ENTRIES, IndexedImage, table_of
 from portray.palette.mapping import diffuse, nearest
 
+# Distinct colours counted in sorted arrays up to this many; beyond, in a
+# table of all 2^24 colours (128 MiB), where adding a band costs its own
+# colours rather than a merge of everything counted so far.
+SPARSE_COLOURS = 1 << 20
+
+
+class ColourCounts:
+    """How many pixels of each colour a picture has, counted a band at a
+    time (:meth:`add`): all median cut needs of the picture.
+
+    >>> counts = ColourCounts()
+    >>> counts.add(np.array([[[1, 2, 3], [1, 2, 3]]], np.uint8))
+    >>> counts.add(np.array([[[0, 0, 0]]], np.uint8))
+    >>> colors, numbers = counts.table()
+    >>> colors.tolist(), numbers.tolist()
+    ([[0, 0, 0], [1, 2, 3]], [1, 2])
+    """
+
+    def __init__(self) -> None:
+        self._packed = np.zeros(0, dtype=np.int64)
+        self._counts = np.zeros(0, dtype=np.int64)
+        self._dense: np.ndarray | None = None
+
+    def add(self, codes: np.ndarray) -> None:
+        """Counts the colours of ``(..., 3)`` uint8 codes."""
+        flat = np.asarray(codes, dtype=np.uint8).reshape(-1, 3).astype(np.int64)
+        packed = (flat[:, 0] << 16) | (flat[:, 1] << 8) | flat[:, 2]
+        unique, counts = np.unique(packed, return_counts=True)
+        if self._dense is not None:
+            self._dense[unique] += counts
+            return
+        merged, where = np.unique(np.concatenate([self._packed, unique]), return_inverse=True)
+        total = np.zeros(len(merged), dtype=np.int64)
+        np.add.at(total, where, np.concatenate([self._counts, counts]))
+        self._packed, self._counts = merged, total
+        if len(merged) > SPARSE_COLOURS:
+            self._dense = np.zeros(1 << 24, dtype=np.int64)
+            self._dense[merged] = total
+            self._packed = self._counts = np.zeros(0, dtype=np.int64)
+
+    def table(self) -> tuple[np.ndarray, np.ndarray]:
+        """The colours ``(n, 3)`` in packed order and their pixel counts."""
+        if self._dense is not None:
+            unique = np.flatnonzero(self._dense).astype(np.int64)
+            counts = self._dense[unique]
+        else:
+            unique, counts = self._packed, self._counts
+        colors = np.stack([(unique >> 16) & 255, (unique >> 8) & 255, unique & 255], axis=-1)
+        return colors, counts
+
 
 def median_cut_palette(codes: np.ndarray, entries: int = TABLE_ENTRIES) -> np.ndarray:
     """Up to ``entries`` colours (uint8 ``(n, 3)``) for ``(..., 3)`` uint8 codes."""
+    counted = ColourCounts()
+    counted.add(codes)
+    return palette_of_counts(counted, entries)
+
+
+def palette_of_counts(counted: ColourCounts, entries: int = TABLE_ENTRIES) -> np.ndarray:
+    """Up to ``entries`` colours (uint8 ``(n, 3)``) for a picture's
+    colour counts: what :func:`median_cut_palette` gives the picture."""
     if not 1 <= entries <= TABLE_ENTRIES:
         raise ValueError(f"1 to {TABLE_ENTRIES} entries, not {entries}")
-    flat = np.asarray(codes, dtype=np.uint8).reshape(-1, 3)
-    packed = (flat[:, 0].astype(np.int64) << 16) | (flat[:, 1].astype(np.int64) << 8) | flat[:, 2]
-    unique, counts = np.unique(packed, return_counts=True)
-    colors = np.stack([(unique >> 16) & 255, (unique >> 8) & 255, unique & 255], axis=-1)
+    colors, counts = counted.table()
     if len(colors) <= entries:
         return colors.astype(np.uint8)
 

@@ -100,3 +100,64 @@ def test_damage_in_a_later_band_refuses_the_file_and_writes_nothing(tmp_path: Pa
     with pytest.raises(ImageReadError, match=r"codes8\.jpg"):
         write_picture_bands(tmp_path / "out.png", open_picture(source, srgb), srgb, False, rows=8)
     assert not (tmp_path / "out.png").exists()
+
+
+def _reduced_whole(
+    source: Path, name: Path, method: str, colors: int, preview: Path | None, run_length: bool
+) -> list[Path]:
+    """What dither and mclut wrote before they read in bands."""
+    from portray.atomic import atomic_group
+    from portray.palette import median_cut, ordered_dither, write_indexed
+    from portray.pictures import Picture, device_codes
+
+    srgb, options = load_profile("srgb"), DisplayOptions()
+    codes = device_codes(read_picture(source, srgb), srgb, options, bits=8)
+    image = ordered_dither(codes, srgb) if method == "dither" else median_cut(codes, colors)
+    with atomic_group() as files:
+        written = list(write_indexed(name, image, run_length=run_length, group=files))
+        if preview is not None:
+            shown = Picture(codes=image.to_rgb(), bits=8, profile=srgb)
+            written += write_picture(preview, shown, srgb, True, options, group=files)
+    return written
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_dither_and_mclut_in_bands_write_what_the_whole_picture_does(
+    tmp_path: Path, seed: int
+) -> None:
+    from portray.palette.reduce import reduce_picture
+
+    rng = np.random.default_rng(100 + seed)
+    side = int(rng.integers(5, 60))
+    width, height = (side, side) if seed % 2 else (int(rng.integers(5, 60)), side)
+    srgb = load_profile("srgb")
+    for kind in ("xyz.exr", "codes8.png", "codes16.tif"):
+        source = _input(tmp_path, kind, rng, width, height)
+        for method in ("dither", "mclut"):
+            colors = int(rng.integers(2, 257))
+            preview_name = (None, "p.png", "p.tif", "p.exr")[int(rng.integers(4))]
+            run_length = width != height or bool(rng.integers(2))
+            folders = [tmp_path / "whole", tmp_path / "bands"]
+            for folder in folders:
+                folder.mkdir(exist_ok=True)
+            whole = _reduced_whole(
+                source,
+                folders[0] / "out",
+                method,
+                colors,
+                folders[0] / preview_name if preview_name else None,
+                run_length,
+            )
+            done = reduce_picture(
+                open_picture(source, srgb),
+                folders[1] / "out",
+                method,
+                srgb,
+                DisplayOptions(),
+                colors=colors,
+                run_length=run_length,
+                preview=folders[1] / preview_name if preview_name else None,
+                rows=int(rng.integers(1, height + 2)),
+            )
+            assert [p.name for p in done.written] == [p.name for p in whole]
+            assert _files(done.written) == _files(whole), (kind, method, preview_name)

@@ -1,0 +1,163 @@
+"""``portray dither`` and ``portray mclut`` as one library function: a
+picture reduced to 8-bit indices and a colour table, read and written a
+band of rows at a time wherever the method allows (docs/streaming.md,
+"Reading pictures"): ordered dithering needs only each band's rows,
+median cut a first pass that counts colours (:class:`ColourCounts`) and a
+second that maps them. Error diffusion carries its error from row to row
+through the whole picture in the core, so it reads the picture whole.
+Either way the files are the same bytes as the whole-picture functions
+(:func:`ordered_dither`, :func:`median_cut`, :func:`write_indexed`) give."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from portray.atomic import atomic_group
+from portray.display import DeviceProfile, DisplayOptions
+from portray.palette.dither import LEVELS, diffused_dither, dither_palette, ordered_dither
+from portray.palette.indexed import (
+    TABLE_ENTRIES,
+    IndexedImage,
+    indexed_stream,
+    table_of,
+    write_indexed,
+)
+from portray.palette.mapping import nearest
+from portray.palette.median_cut import ColourCounts, median_cut, palette_of_counts
+from portray.picture_bands import PictureBands, made_picture, write_picture_bands
+from portray.pictures import Picture, device_codes, write_picture
+
+METHODS = ("dither", "mclut")
+
+
+@dataclass(frozen=True)
+class Reduced:
+    """What :func:`reduce_picture` wrote, and how many table entries the
+    picture uses."""
+
+    written: list[Path]
+    used: int
+
+
+def reduce_picture(
+    picture: PictureBands,
+    name: Path,
+    method: str,
+    profile: DeviceProfile,
+    options: DisplayOptions,
+    colors: int = TABLE_ENTRIES,
+    diffusion: bool = False,
+    run_length: bool = False,
+    preview: Path | None = None,
+    rows: int | None = None,
+) -> Reduced:
+    """Reduces ``picture`` for ``profile`` with DITHER's fixed palette
+    (``method="dither"``) or MCLUT's median cut of ``colors`` entries, and
+    writes ``NAME.idx`` and ``NAME.clut`` (and, with ``preview``, the
+    picture the frame buffer would show), all or nothing; bands of ``rows``
+    rows (:meth:`~portray.picture_bands.PictureBands.bands`).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from portray.display import load_profile
+    >>> from portray.imageio import write_image
+    >>> from portray.picture_bands import open_picture
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> write_image(folder / "in.png", np.arange(48, dtype=np.uint8).reshape(4, 4, 3))
+    >>> srgb = load_profile("srgb")
+    >>> picture = open_picture(folder / "in.png", srgb)
+    >>> done = reduce_picture(picture, folder / "out", "mclut", srgb, DisplayOptions(), colors=4)
+    >>> [path.name for path in done.written], done.used
+    (['out.idx', 'out.clut'], 4)
+    """
+    if method not in METHODS:
+        raise ValueError(f"method {method!r}: expected one of {', '.join(METHODS)}")
+
+    def codes_of(band: Picture) -> np.ndarray:
+        return device_codes(band, profile, options, bits=8)
+
+    if diffusion:
+        whole = np.concatenate([codes_of(band) for band in picture.bands(rows)], axis=0)
+        image = (
+            diffused_dither(whole)
+            if method == "dither"
+            else median_cut(whole, colors, diffusion=True)
+        )
+        return _write_whole(image, name, profile, options, run_length, preview)
+    if method == "dither":
+        table, used = table_of(dither_palette()), LEVELS**3
+
+        def indices_of(codes: np.ndarray, top: int) -> np.ndarray:
+            return ordered_dither(codes, profile, first_row=top).indices
+
+    else:
+        # First pass: the colours; the second maps each band to them.
+        counted = ColourCounts()
+        for band in picture.bands(rows):
+            counted.add(codes_of(band))
+        palette = palette_of_counts(counted, colors)
+        table, used = table_of(palette), len(palette)
+
+        def indices_of(codes: np.ndarray, top: int) -> np.ndarray:
+            result: np.ndarray = nearest(codes, palette).astype(np.uint8)
+            return result
+
+    with (
+        atomic_group() as files,
+        indexed_stream(name, picture.width, picture.height, table, run_length, files) as index,
+    ):
+
+        def shown() -> Iterator[Picture]:
+            top = 0
+            for band in picture.bands(rows):
+                codes = codes_of(band)
+                indices = indices_of(codes, top)
+                index.write(indices)
+                top += len(codes)
+                yield Picture(codes=table[indices], bits=8, profile=profile)
+
+        written = [*index.paths, _table_path(name)]
+        if preview is None:
+            for _ in shown():
+                pass
+        else:
+            first = Picture(bits=8, profile=profile)
+            written += write_picture_bands(
+                preview,
+                made_picture(picture.width, picture.height, first, shown()),
+                profile,
+                explicit_display=True,
+                options=options,
+                group=files,
+            )
+    return Reduced(written, used)
+
+
+def _table_path(name: Path) -> Path:
+    from portray.palette.indexed import indexed_paths
+
+    return indexed_paths(name)[1]
+
+
+def _write_whole(
+    image: IndexedImage,
+    name: Path,
+    profile: DeviceProfile,
+    options: DisplayOptions,
+    run_length: bool,
+    preview: Path | None,
+) -> Reduced:
+    # The index, the table and the preview land together or not at all.
+    with atomic_group() as files:
+        written = list(write_indexed(name, image, run_length=run_length, group=files))
+        if preview is not None:
+            shown = Picture(codes=image.to_rgb(), bits=8, profile=profile)
+            written += write_picture(
+                preview, shown, profile, explicit_display=True, options=options, group=files
+            )
+    return Reduced(written, image.used)
