@@ -1,6 +1,8 @@
-"""Peak memory of converting a large picture: the whole-picture path
-(read_picture, then write_picture) against `portray convert`, which reads
-and writes in bands. Each conversion is its own process; the peak resident
+"""Peak memory of converting and reducing a large picture: the
+whole-picture paths (read_picture, then write_picture; or the whole
+codes through ordered_dither / median_cut and write_indexed) against
+`portray convert`, `portray dither` and `portray mclut`, which read and
+write in bands. Each conversion is its own process; the peak resident
 set is the kernel's (wait4).
 
     python bench/convert_memory.py [SIDE [PATH]]
@@ -26,6 +28,17 @@ picture = read_picture(Path(sys.argv[1]), srgb)
 write_picture(Path(sys.argv[2]), picture, srgb, True, DisplayOptions())
 """
 CONVERT = ["-m", "portray", "convert", "-q", "--display", "srgb"]
+REDUCE_WHOLE = """
+import sys
+from pathlib import Path
+from portray.display import DisplayOptions, load_profile
+from portray.palette import median_cut, ordered_dither, write_indexed
+from portray.pictures import device_codes, read_picture
+srgb = load_profile("srgb")
+codes = device_codes(read_picture(Path(sys.argv[1]), srgb), srgb, DisplayOptions(), bits=8)
+image = ordered_dither(codes, srgb) if sys.argv[3] == "dither" else median_cut(codes, 256)
+write_indexed(Path(sys.argv[2]), image, run_length=True)
+"""
 
 
 def make_picture(path: Path, side: int) -> None:
@@ -63,6 +76,23 @@ def main() -> None:
             peak = usage.ru_maxrss / 1024
             failed = "" if status == 0 else " (failed)"
             print(f"| {label} | {name} | {peak:.0f} MiB | {seconds:.1f} s{failed} |")
+    for method in ("dither", "mclut"):
+        for label, command in (
+            (f"whole ({method} of the whole codes)", ["-c", REDUCE_WHOLE]),
+            (f"portray {method} (bands)", ["-m", "portray", method, "-q", "--rle", "-o"]),
+        ):
+            whole = command[0] == "-c"
+            target = source.with_name(f"reduced-{method}")
+            arguments = [str(source), str(target), method] if whole else [str(target), str(source)]
+            started = time.perf_counter()
+            process = subprocess.Popen([sys.executable, "-B", *command, *arguments])
+            _, status, usage = os.wait4(process.pid, 0)
+            seconds = time.perf_counter() - started
+            failed = "" if status == 0 else " (failed)"
+            name = f"{target.name}.idx"
+            print(
+                f"| {label} | {name} | {usage.ru_maxrss / 1024:.0f} MiB | {seconds:.1f} s{failed} |"
+            )
 
 
 if __name__ == "__main__":
