@@ -197,13 +197,11 @@ def write_picture_bands(
     >>> write_picture_bands(folder / "out.tif", picture, srgb, False) == [folder / "out.tif"]
     True
     """
-    from portray.imageio import image_stream
-    from portray.libimg import libimg_stream
     from portray.pictures import (
         check_output_name,
         device_codes,
-        is_libimg_name,
         output_bits,
+        write_code_bands,
         write_xyz_bands,
     )
 
@@ -229,15 +227,4 @@ def write_picture_bands(
         )
     bits = output_bits(path)
     coded = (device_codes(band, profile, options, bits) for band in picture.bands(rows))
-    if is_libimg_name(path):
-        with libimg_stream(path, *size, run_length, group) as pictured:
-            for codes in coded:
-                pictured.write(codes)
-        return list(pictured.paths)
-    attributes = dict(attributes or {})
-    attributes["portray:display"] = f"{profile.describe()}, {options.describe()}"
-    dtype = np.uint8 if bits <= 8 else np.uint16
-    with image_stream(path, *size, 3, dtype, attributes, group) as image:
-        for codes in coded:
-            image.write(codes)
-    return [path]
+    return write_code_bands(path, coded, size, profile, options, run_length, attributes, group)

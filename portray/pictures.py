@@ -39,7 +39,7 @@ from portray.display.colorimetry import bradford_adaptation
 from portray.display.pipeline import CHUNK_PIXELS
 from portray.display.transfer import dequantize
 from portray.errors import PortrayError
-from portray.imageio import XYZ_CHROMATICITIES, image_stream, read_image_and_format, write_image
+from portray.imageio import XYZ_CHROMATICITIES, image_stream, read_image_and_format
 from portray.libimg import (
     CHANNEL_SUFFIXES,
     channel_paths,
@@ -47,7 +47,6 @@ from portray.libimg import (
     libimg_stem,
     libimg_stream,
     read_libimg,
-    write_libimg,
 )
 
 FLOAT_SUFFIXES = (".exr", ".hdr")
@@ -207,13 +206,11 @@ def write_picture(
             attributes,
             group,
         )
-    attributes = dict(attributes or {})
     codes = device_codes(picture, profile, options, output_bits(path))
-    if is_libimg_name(path):
-        return list(write_libimg(path, codes, run_length=run_length, group=group))
-    attributes["portray:display"] = f"{profile.describe()}, {options.describe()}"
-    write_image(path, codes, attributes, group)
-    return [path]
+    height, width = codes.shape[:2]
+    return write_code_bands(
+        path, [codes], (width, height), profile, options, run_length, attributes, group
+    )
 
 
 def write_xyz_bands(
@@ -250,7 +247,6 @@ def write_xyz_bands(
     True
     """
     check_output_name(path)
-    width, height = size
     attributes = dict(attributes or {})
     if path.suffix.lower() in FLOAT_SUFFIXES:
         if explicit_display:
@@ -277,18 +273,33 @@ def write_xyz_bands(
             _write_bands(path, bands, size, np.float32, adapted, attributes, group)
         return [path]
     bits = output_bits(path)
+    coded = (xyz_to_device_codes(band, profile, white, options, bits) for band in bands)
+    return write_code_bands(path, coded, size, profile, options, run_length, attributes, group)
 
-    def codes(xyz: np.ndarray) -> np.ndarray:
-        return xyz_to_device_codes(xyz, profile, white, options, bits)
 
+def write_code_bands(
+    path: Path,
+    bands: Iterable[np.ndarray],
+    size: tuple[int, int],
+    profile: DeviceProfile,
+    options: DisplayOptions = DEFAULT_OPTIONS,
+    run_length: bool = False,
+    attributes: dict[str, Any] | None = None,
+    group: AtomicGroup | None = None,
+) -> list[Path]:
+    """Writes a picture of ``size`` that comes as ``bands`` of ``profile``'s
+    device codes (uint8, or uint16 for a 16-bit file), from the top: a
+    LIBIMG picture, or an image file whose metadata names the display."""
+    width, height = size
     if is_libimg_name(path):
         with libimg_stream(path, width, height, run_length, group) as pictured:
             for band in bands:
-                pictured.write(codes(band))
+                pictured.write(band)
         return list(pictured.paths)
+    attributes = dict(attributes or {})
     attributes["portray:display"] = f"{profile.describe()}, {options.describe()}"
-    dtype = np.uint8 if bits <= 8 else np.uint16
-    _write_bands(path, bands, size, dtype, codes, attributes, group)
+    dtype = np.uint8 if output_bits(path) <= 8 else np.uint16
+    _write_bands(path, bands, size, dtype, lambda codes: codes, attributes, group)
     return [path]
 
 
@@ -346,6 +357,7 @@ __all__ = [
     "is_libimg_name",
     "output_bits",
     "read_picture",
+    "write_code_bands",
     "write_picture",
     "write_xyz_bands",
 ]
