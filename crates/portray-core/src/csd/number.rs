@@ -49,6 +49,20 @@ const SHORT_DECIMALS: usize = 6;
 fn push_short(out: &mut Vec<u8>, value: f64) -> bool {
     const EXACT_INTEGERS: f64 = 9_007_199_254_740_992.0; // 2^53
     let magnitude = value.abs();
+    // A decimal of at most six places times 10^6 is an integer but for a
+    // few units in its last place: most other values (the 17-digit
+    // entries of inverse matrices) are refused here at once rather than
+    // after seven tries. Refusing is always safe: `{}` writes the value.
+    let most = magnitude * POWERS_OF_TEN[SHORT_DECIMALS];
+    if most < EXACT_INTEGERS {
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let nearest = (most + 0.5) as u64;
+        #[allow(clippy::cast_precision_loss)]
+        let off = (most - nearest as f64).abs();
+        if off > 1e-9 + most * 1e-15 {
+            return false;
+        }
+    }
     for (places, &scale) in POWERS_OF_TEN.iter().enumerate().take(SHORT_DECIMALS + 1) {
         // The nearest integer, near enough: whichever `m` is taken, it is
         // used only if it reads back as `value`. (A cast, not `round`,

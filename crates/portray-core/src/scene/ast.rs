@@ -94,7 +94,9 @@ pub enum Attribute {
         span: Span,
     },
     ColorTrans {
-        trans: Option<TransSyntax>,
+        /// Boxed: rare, and unboxed it made `Attribute` the largest of the
+        /// parser's symbols, which every step of the parse moves.
+        trans: Option<Box<TransSyntax>>,
         color: ColorSyntax,
         span: Span,
     },
