@@ -1,0 +1,115 @@
+"""portray against POV-Ray 3.7 at scale, side by side in one run (issue
+21's goals): glass8 at a film resolution to EXR and PNG, and spheres on a
+slab (a first render that compiles the scene, then a re-render with the
+.csd up to date) at 512 x 512. Each run is its own process; CPU seconds
+and the peak resident set are the kernel's (wait4). POV-Ray traces with
+the issue's settings, `+A0.05 +AM1 +R3 +WT2` (adaptive anti-aliasing on a
+3 x 3 grid, two threads), portray with its defaults (the report's
+adaptive 3 x 3 supersampling, both cores).
+
+    python bench/scale_vs_povray.py [--size 4096] [--spheres 1000000]
+
+prints a Markdown table with the ratios."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+GLASS8 = HERE.parent / "scenes" / "glass8.scn"
+GLASS8_POV = HERE / "povray" / "glass8.pov"
+POVRAY_FLAGS = ("+A0.05", "+AM1", "+R3", "+WT2")
+
+
+def timed(command: list[str]) -> tuple[float, float, float]:
+    """Wall seconds, CPU seconds and peak MiB of one process."""
+    started = time.perf_counter()
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    assert process.stderr is not None
+    errors = process.stderr.read()
+    _, status, usage = os.wait4(process.pid, 0)
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise SystemExit(f"{command[0]} failed: {errors.decode(errors='replace')[-400:]}")
+    return time.perf_counter() - started, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
+
+
+def portray(scene: Path, size: int, output: Path) -> list[str]:
+    return [sys.executable, "-B", "-m", "portray", "render", str(scene), "-o", str(output),
+            "--size", f"{size}x{size}", "-q"]  # fmt: skip
+
+
+def povray(scene: Path, size: int, output: Path) -> list[str]:
+    return ["povray", f"+I{scene}", f"+O{output}", "+FN", f"+W{size}", f"+H{size}",
+            "-D", "-V", *POVRAY_FLAGS]  # fmt: skip
+
+
+def slab_pov(scene: Path, pov: Path) -> None:
+    """The slab scene in POV-Ray's language, through the scene converter,
+    in a process of its own: a parent grown by a million-object scene would
+    pass its size to every child it forks (wait4's peak counts it)."""
+    script = (
+        "import sys; from pathlib import Path; sys.path.insert(0, sys.argv[3]); "
+        "from pov_scene import pov_text; from portray.compiler import compiled_scene; "
+        "Path(sys.argv[2]).write_text(pov_text(compiled_scene(Path(sys.argv[1])).to_dict()))"
+    )
+    subprocess.run(
+        [sys.executable, "-B", "-c", script, str(scene), str(pov), str(HERE)], check=True
+    )
+
+
+def row(label: str, ours: tuple[float, float, float], theirs: tuple[float, float, float]) -> str:
+    wall, cpu, peak = ours
+    pov_wall, pov_cpu, pov_peak = theirs
+    return (
+        f"| {label} | {wall:.1f} / {cpu:.1f} / {peak:,.0f} | {pov_wall:.1f} / {pov_cpu:.1f} / "
+        f"{pov_peak:,.0f} | {pov_cpu / cpu:.1f}x | {pov_wall / wall:.1f}x |"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--size", type=int, default=4096)
+    parser.add_argument("--spheres", type=int, default=1_000_000)
+    arguments = parser.parse_args()
+    print(
+        "| work | portray: wall s / CPU s / peak MiB | POV-Ray 3.7: wall s / CPU s / peak MiB "
+        "| CPU ratio (POV-Ray / portray) | wall ratio |"
+    )
+    print("|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as name:
+        folder = Path(name)
+        size = arguments.size
+        subprocess.run(portray(GLASS8, 64, folder / "warm.png"), check=True)
+        theirs = timed(povray(GLASS8_POV, size, folder / "pov.png"))
+        for suffix in ("exr", "png"):
+            ours = timed(portray(GLASS8, size, folder / f"glass8.{suffix}"))
+            print(row(f"glass8 {size}² to {suffix.upper()}", ours, theirs))
+        count = arguments.spheres
+        scene = folder / f"slab{count}.scn"
+        # Written by a child too: this process stays small (see slab_pov).
+        write = (
+            "import sys; from pathlib import Path; sys.path.insert(0, sys.argv[3]); "
+            "from large_scenes import slab_scene; "
+            "Path(sys.argv[1]).write_text(slab_scene(int(sys.argv[2])))"
+        )
+        subprocess.run(
+            [sys.executable, "-B", "-c", write, str(scene), str(count), str(HERE)], check=True
+        )
+        pov = folder / f"slab{count}.pov"
+        slab_pov(scene, pov)
+        scene.with_suffix(".csd").unlink()
+        theirs = timed(povray(pov, 512, folder / "slab-pov.png"))
+        first = timed(portray(scene, 512, folder / "slab-first.png"))
+        again = timed(portray(scene, 512, folder / "slab-again.png"))
+        print(row(f"{count:,} spheres, 512², compile + render", first, theirs))
+        print(row(f"{count:,} spheres, 512², render (.csd up to date)", again, theirs))
+
+
+if __name__ == "__main__":
+    main()
