@@ -272,7 +272,7 @@ def test_libraw_waits_until_a_raw_is_read(tmp_path: Path) -> None:
         "import sys; from pathlib import Path; from calibration.photos import read_photo; "
         f"read_photo(Path({str(tmp_path / 'a.tif')!r})); print('rawpy' in sys.modules)"
     )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    result = subprocess.run([sys.executable, "-I", "-c", code], capture_output=True, text=True)
     assert result.stdout.strip() == "False", result.stderr
 
 
