@@ -74,9 +74,10 @@ def decode_jpeg(path: Path) -> np.ndarray | None:
     """The photograph's R'G'B' codes as ``(h, w, 3)`` float32 in [0, 1]
     (code / 255, not rounded), or ``None`` when the file is not one
     :func:`float_decodable` accepts; a file libjpeg complains of is
-    refused (:class:`calibration.photo_errors.DamagedPhotoError`). Rounded, the result is within a code
-    or two of libjpeg's own decode (tests/calibration/test_jpeg.py); its
-    patch means are not posterized.
+    refused (:class:`calibration.photo_errors.DamagedPhotoError`).
+    Rounded, the result is within a code or two of libjpeg's own decode
+    (tests/calibration/test_jpeg_path.py); its patch means are not
+    posterized.
 
     Examples
     --------
