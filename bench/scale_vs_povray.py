@@ -49,17 +49,29 @@ def povray(scene: Path, size: int, output: Path) -> list[str]:
             "-D", "-V", *POVRAY_FLAGS]  # fmt: skip
 
 
+def in_child(script: str, *arguments: object) -> None:
+    """Runs ``script`` in a Python process of its own (bench/ on its path):
+    a parent grown by a million-object scene would pass its size to every
+    child it forks, and wait4's peak would count it."""
+    prelude = "import sys; from pathlib import Path; sys.path.insert(0, sys.argv[1]); "
+    command = [sys.executable, "-B", "-c", prelude + script, str(HERE), *map(str, arguments)]
+    subprocess.run(command, check=True)
+
+
+def write_slab(scene: Path, count: int) -> None:
+    """The slab scene (bench/large_scenes.py) written by a child."""
+    script = "from large_scenes import slab_scene; "
+    in_child(script + "Path(sys.argv[2]).write_text(slab_scene(int(sys.argv[3])))", scene, count)
+
+
 def slab_pov(scene: Path, pov: Path) -> None:
-    """The slab scene in POV-Ray's language, through the scene converter,
-    in a process of its own: a parent grown by a million-object scene would
-    pass its size to every child it forks (wait4's peak counts it)."""
-    script = (
-        "import sys; from pathlib import Path; sys.path.insert(0, sys.argv[3]); "
-        "from pov_scene import pov_text; from portray.compiler import compiled_scene; "
-        "Path(sys.argv[2]).write_text(pov_text(compiled_scene(Path(sys.argv[1])).to_dict()))"
-    )
-    subprocess.run(
-        [sys.executable, "-B", "-c", script, str(scene), str(pov), str(HERE)], check=True
+    """The slab scene in POV-Ray's language, through the scene converter."""
+    script = "from pov_scene import pov_text; from portray.compiler import compiled_scene; "
+    in_child(
+        script
+        + "Path(sys.argv[3]).write_text(pov_text(compiled_scene(Path(sys.argv[2])).to_dict()))",
+        scene,
+        pov,
     )
 
 
@@ -92,15 +104,7 @@ def main() -> None:
             print(row(f"glass8 {size}² to {suffix.upper()}", ours, theirs))
         count = arguments.spheres
         scene = folder / f"slab{count}.scn"
-        # Written by a child too: this process stays small (see slab_pov).
-        write = (
-            "import sys; from pathlib import Path; sys.path.insert(0, sys.argv[3]); "
-            "from large_scenes import slab_scene; "
-            "Path(sys.argv[1]).write_text(slab_scene(int(sys.argv[2])))"
-        )
-        subprocess.run(
-            [sys.executable, "-B", "-c", write, str(scene), str(count), str(HERE)], check=True
-        )
+        write_slab(scene, count)
         pov = folder / f"slab{count}.pov"
         slab_pov(scene, pov)
         scene.with_suffix(".csd").unlink()
