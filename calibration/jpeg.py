@@ -99,11 +99,11 @@ def decode_jpeg(path: Path) -> np.ndarray | None:
     from scipy.fft import idctn
 
     from calibration.photo_errors import damaged_photo
-    from portray.imageio import _captured_stderr
+    from portray.imageio import captured_stderr
 
     # jpeglib's libjpeg is stricter than OpenImageIO's and only prints what
     # it finds (extraneous bytes before a marker, say): that is damage too.
-    with _captured_stderr() as printed:
+    with captured_stderr() as printed:
         jpeg = jpeglib.read_dct(str(path))
         coefficients = (jpeg.Y, jpeg.Cb, jpeg.Cr)
     problem = " ".join("".join(printed).split())

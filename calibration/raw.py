@@ -280,7 +280,7 @@ def read_raw(path: Path, data: bytes) -> np.ndarray:
     import rawpy
 
     from calibration.photo_errors import damaged_photo
-    from portray.imageio import _captured_stderr
+    from portray.imageio import captured_stderr
 
     problem = structure_problem(data)
     if problem:
@@ -288,7 +288,7 @@ def read_raw(path: Path, data: bytes) -> np.ndarray:
     try:
         # LibRaw reports damage it reads past (data cut short or corrupt
         # inside a compressed strip) only by printing it.
-        with _captured_stderr() as printed, rawpy.imread(io.BytesIO(data)) as raw:
+        with captured_stderr() as printed, rawpy.imread(io.BytesIO(data)) as raw:
             _check_mosaic(raw, path)
             rgb = raw.postprocess(
                 demosaic_algorithm=rawpy.DemosaicAlgorithm.AHD,

@@ -228,7 +228,7 @@ class _Output:
     def call(self, step: Callable[[Any], bool]) -> None:
         """Runs one step of the library's writing; a failure closes the
         output and raises its error."""
-        with _captured_stderr() as noise:
+        with captured_stderr() as noise:
             ok = step(self._output)
             error = "" if ok else self._output.geterror()
         self._noise += noise
@@ -254,7 +254,7 @@ class _Output:
         # close() reports success or failure; geterror() after it may hold
         # warnings (TIFF's Exif directory) from a good write.
         self._open = False
-        with _captured_stderr() as noise:
+        with captured_stderr() as noise:
             closed: bool = self._output.close()
         self._noise += noise
         return closed
@@ -308,7 +308,7 @@ def _check_read_back(
 
 
 @contextmanager
-def _captured_stderr() -> Iterator[list[str]]:
+def captured_stderr() -> Iterator[list[str]]:
     """Standard error, at the descriptor, into a pipe for the block: libjpeg
     and others print there themselves. The text is in the list after the
     block. A non-blocking pipe, so that a
@@ -364,7 +364,7 @@ def read_image_and_format(path: Path) -> tuple[np.ndarray, dict[str, Any], str]:
     in one message; what the image libraries print themselves is kept out
     of the user's terminal."""
     oiio = _oiio()
-    with _captured_stderr() as noise:
+    with captured_stderr() as noise:
         image = oiio.ImageInput.open(str(path))
         if image is None:
             problem = oiio.geterror()
@@ -407,7 +407,7 @@ class ScanlineReader:
     def __call__(self, top: int, bottom: int) -> np.ndarray:
         """Rows ``top`` to ``bottom`` (not included), float32."""
         oiio = _oiio()
-        with _captured_stderr() as noise:
+        with captured_stderr() as noise:
             pixels = self._image.read_scanlines(0, 0, top, bottom, 0, 0, self.channels, "float")
             problem = self._image.geterror() or oiio.geterror()
         problem = problem or _decoder_complaint("".join(noise))
@@ -426,7 +426,7 @@ def read_scanlines(path: Path) -> Iterator[ScanlineReader]:
     strictly as :func:`read_image_and_format` reads it whole: any error or
     warning of the decoder, in whichever band, refuses the file."""
     oiio = _oiio()
-    with _captured_stderr() as noise:
+    with captured_stderr() as noise:
         image = oiio.ImageInput.open(str(path))
         problem = oiio.geterror() if image is None else ""
     problem = problem or _decoder_complaint("".join(noise))
@@ -438,7 +438,7 @@ def read_scanlines(path: Path) -> Iterator[ScanlineReader]:
     try:
         yield ScanlineReader(path, image)
     finally:
-        with _captured_stderr():
+        with captured_stderr():
             image.close()
 
 

@@ -684,9 +684,9 @@ def test_a_library_file_cut_short_is_never_put_in_place(
 def test_library_noise_on_standard_error_is_kept_for_the_error(
     capfd: pytest.CaptureFixture[str],
 ) -> None:
-    from portray.imageio import _captured_stderr
+    from portray.imageio import captured_stderr
 
-    with _captured_stderr() as noise:
+    with captured_stderr() as noise:
         os.write(2, b"Output file write error --- out of disk space?\n")
     assert noise == ["Output file write error --- out of disk space?\n"]
     assert capfd.readouterr().err == ""
