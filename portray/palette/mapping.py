@@ -29,3 +29,34 @@ def diffuse(codes: np.ndarray, palette: np.ndarray) -> np.ndarray:
     result = _core.error_diffusion(pixels.tobytes(), width, table.tobytes())
     indices: np.ndarray = np.frombuffer(result, dtype=np.uint8).reshape(height, width).copy()
     return indices
+
+
+class BandDiffusion:
+    """Floyd-Steinberg error diffusion of a picture of ``width`` pixels a
+    row that comes a band of rows at a time, from the top: the error runs
+    on from band to band, so the bands' indices are :func:`diffuse`'s of
+    the whole picture.
+
+    >>> palette = np.array([[0, 0, 0], [255, 255, 255]])
+    >>> grey = np.full((4, 3, 3), 128, np.uint8)
+    >>> diffusion = BandDiffusion(3, palette)
+    >>> banded = np.vstack([diffusion.indices(grey[:1]), diffusion.indices(grey[1:])])
+    >>> np.array_equal(banded, diffuse(grey, palette))
+    True
+    """
+
+    def __init__(self, width: int, palette: np.ndarray) -> None:
+        from portray import _core
+
+        table = np.ascontiguousarray(np.asarray(palette, dtype="<f4"))
+        self._diffusion = _core.ErrorDiffusion(width, table.tobytes())
+        self._width = width
+
+    def indices(self, codes: np.ndarray) -> np.ndarray:
+        """The next rows' ``(rows, width)`` indices for their ``(rows, width, 3)`` codes."""
+        codes = np.asarray(codes)
+        pixels = np.ascontiguousarray(codes.astype("<f4"))
+        result = self._diffusion.rows(pixels.tobytes())
+        indices: np.ndarray = np.frombuffer(result, dtype=np.uint8)
+        shaped: np.ndarray = indices.reshape(len(codes), self._width).copy()
+        return shaped

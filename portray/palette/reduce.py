@@ -1,12 +1,12 @@
 """``portray dither`` and ``portray mclut`` as one library function: a
 picture reduced to 8-bit indices and a colour table, read and written a
-band of rows at a time wherever the method allows (docs/streaming.md,
-"Reading pictures"): ordered dithering needs only each band's rows,
-median cut a first pass that counts colours (:class:`ColourCounts`) and a
-second that maps them. Error diffusion carries its error from row to row
-through the whole picture in the core, so it reads the picture whole.
-Either way the files are the same bytes as the whole-picture functions
-(:func:`ordered_dither`, :func:`median_cut`, :func:`write_indexed`) give."""
+band of rows at a time (docs/streaming.md, "Reading pictures"): ordered
+dithering needs only each band's rows, median cut a first pass that
+counts colours (:class:`ColourCounts`) and a second that maps them, and
+error diffusion the error carried into the next row (:class:`BandDiffusion`).
+The files are the same bytes as the whole-picture functions
+(:func:`ordered_dither`, :func:`median_cut`, :func:`diffused_dither`,
+:func:`write_indexed`) give."""
 
 from __future__ import annotations
 
@@ -18,18 +18,16 @@ import numpy as np
 
 from portray.atomic import atomic_group
 from portray.display import DeviceProfile, DisplayOptions
-from portray.palette.dither import LEVELS, diffused_dither, dither_palette, ordered_dither
+from portray.palette.dither import LEVELS, dither_palette, ordered_dither
 from portray.palette.indexed import (
     TABLE_ENTRIES,
-    IndexedImage,
     indexed_stream,
     table_of,
-    write_indexed,
 )
-from portray.palette.mapping import nearest
-from portray.palette.median_cut import ColourCounts, median_cut, palette_of_counts
+from portray.palette.mapping import BandDiffusion, nearest
+from portray.palette.median_cut import ColourCounts, palette_of_counts
 from portray.picture_bands import PictureBands, made_picture, write_picture_bands
-from portray.pictures import Picture, device_codes, write_picture
+from portray.pictures import Picture, device_codes
 
 METHODS = ("dither", "mclut")
 
@@ -81,20 +79,9 @@ def reduce_picture(
     def codes_of(band: Picture) -> np.ndarray:
         return device_codes(band, profile, options, bits=8)
 
-    if diffusion:
-        whole = np.concatenate([codes_of(band) for band in picture.bands(rows)], axis=0)
-        image = (
-            diffused_dither(whole)
-            if method == "dither"
-            else median_cut(whole, colors, diffusion=True)
-        )
-        return _write_whole(image, name, profile, options, run_length, preview)
     if method == "dither":
-        table, used = table_of(dither_palette()), LEVELS**3
-
-        def indices_of(codes: np.ndarray, top: int) -> np.ndarray:
-            return ordered_dither(codes, profile, first_row=top).indices
-
+        palette = dither_palette()
+        table, used = table_of(palette), LEVELS**3
     else:
         # First pass: the colours; the second maps each band to them.
         counted = ColourCounts()
@@ -102,6 +89,19 @@ def reduce_picture(
             counted.add(codes_of(band))
         palette = palette_of_counts(counted, colors)
         table, used = table_of(palette), len(palette)
+    if diffusion:
+        # The error runs on from band to band.
+        diffused = BandDiffusion(picture.width, palette)
+
+        def indices_of(codes: np.ndarray, top: int) -> np.ndarray:
+            return diffused.indices(codes)
+
+    elif method == "dither":
+
+        def indices_of(codes: np.ndarray, top: int) -> np.ndarray:
+            return ordered_dither(codes, profile, first_row=top).indices
+
+    else:
 
         def indices_of(codes: np.ndarray, top: int) -> np.ndarray:
             result: np.ndarray = nearest(codes, palette).astype(np.uint8)
@@ -142,22 +142,3 @@ def _table_path(name: Path) -> Path:
     from portray.palette.indexed import indexed_paths
 
     return indexed_paths(name)[1]
-
-
-def _write_whole(
-    image: IndexedImage,
-    name: Path,
-    profile: DeviceProfile,
-    options: DisplayOptions,
-    run_length: bool,
-    preview: Path | None,
-) -> Reduced:
-    # The index, the table and the preview land together or not at all.
-    with atomic_group() as files:
-        written = list(write_indexed(name, image, run_length=run_length, group=files))
-        if preview is not None:
-            shown = Picture(codes=image.to_rgb(), bits=8, profile=profile)
-            written += write_picture(
-                preview, shown, profile, explicit_display=True, options=options, group=files
-            )
-    return Reduced(written, image.used)

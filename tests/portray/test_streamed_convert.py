@@ -103,16 +103,25 @@ def test_damage_in_a_later_band_refuses_the_file_and_writes_nothing(tmp_path: Pa
 
 
 def _reduced_whole(
-    source: Path, name: Path, method: str, colors: int, preview: Path | None, run_length: bool
+    source: Path,
+    name: Path,
+    method: str,
+    colors: int,
+    preview: Path | None,
+    run_length: bool,
+    diffusion: bool = False,
 ) -> list[Path]:
     """What dither and mclut wrote before they read in bands."""
     from portray.atomic import atomic_group
-    from portray.palette import median_cut, ordered_dither, write_indexed
+    from portray.palette import diffused_dither, median_cut, ordered_dither, write_indexed
     from portray.pictures import Picture, device_codes
 
     srgb, options = load_profile("srgb"), DisplayOptions()
     codes = device_codes(read_picture(source, srgb), srgb, options, bits=8)
-    image = ordered_dither(codes, srgb) if method == "dither" else median_cut(codes, colors)
+    if method == "dither":
+        image = diffused_dither(codes) if diffusion else ordered_dither(codes, srgb)
+    else:
+        image = median_cut(codes, colors, diffusion=diffusion)
     with atomic_group() as files:
         written = list(write_indexed(name, image, run_length=run_length, group=files))
         if preview is not None:
@@ -133,7 +142,12 @@ def test_dither_and_mclut_in_bands_write_what_the_whole_picture_does(
     srgb = load_profile("srgb")
     for kind in ("xyz.exr", "codes8.png", "codes16.tif"):
         source = _input(tmp_path, kind, rng, width, height)
-        for method in ("dither", "mclut"):
+        for method, diffusion in (
+            ("dither", False),
+            ("mclut", False),
+            ("dither", True),
+            ("mclut", True),
+        ):
             colors = int(rng.integers(2, 257))
             preview_name = (None, "p.png", "p.tif", "p.exr")[int(rng.integers(4))]
             run_length = width != height or bool(rng.integers(2))
@@ -147,6 +161,7 @@ def test_dither_and_mclut_in_bands_write_what_the_whole_picture_does(
                 colors,
                 folders[0] / preview_name if preview_name else None,
                 run_length,
+                diffusion,
             )
             done = reduce_picture(
                 open_picture(source, srgb),
@@ -155,9 +170,10 @@ def test_dither_and_mclut_in_bands_write_what_the_whole_picture_does(
                 srgb,
                 DisplayOptions(),
                 colors=colors,
+                diffusion=diffusion,
                 run_length=run_length,
                 preview=folders[1] / preview_name if preview_name else None,
                 rows=int(rng.integers(1, height + 2)),
             )
             assert [p.name for p in done.written] == [p.name for p in whole]
-            assert _files(done.written) == _files(whole), (kind, method, preview_name)
+            assert _files(done.written) == _files(whole), (kind, method, diffusion, preview_name)

@@ -6,6 +6,7 @@ use portray_core::images::{palette, rle};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
+use std::sync::Mutex;
 
 use crate::errors;
 
@@ -104,6 +105,55 @@ pub fn error_diffusion<'py>(
     }
     let indices = py.allow_threads(|| palette::error_diffusion(&pixels, width, &palette));
     Ok(PyBytes::new(py, &indices))
+}
+
+/// Error diffusion of a picture that comes a band of rows at a time
+/// (`rows`, from the top): the error carried between bands, so the bands'
+/// indices are what `error_diffusion` gives the whole picture.
+#[pyclass(frozen, module = "portray._core")]
+pub struct ErrorDiffusion {
+    // Behind a lock: the object is shared with Python, which may call it
+    // from any thread.
+    diffusion: Mutex<palette::ErrorDiffusion>,
+    palette: Vec<[f32; 3]>,
+}
+
+#[pymethods]
+impl ErrorDiffusion {
+    #[new]
+    fn new(width: usize, palette: &[u8]) -> PyResult<Self> {
+        if width == 0 {
+            return Err(PyValueError::new_err(
+                "a picture is at least one pixel wide",
+            ));
+        }
+        Ok(Self {
+            diffusion: Mutex::new(palette::ErrorDiffusion::new(width)),
+            palette: palette_from(palette)?,
+        })
+    }
+
+    /// The indices of the next whole rows (float32 RGB triples).
+    fn rows<'py>(&self, py: Python<'py>, pixels: &[u8]) -> PyResult<Bound<'py, PyBytes>> {
+        let pixels = colors_from(pixels, "pixels")?;
+        let indices = py.allow_threads(|| {
+            let mut diffusion = self
+                .diffusion
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            let width = diffusion.width();
+            if pixels.len() % width != 0 {
+                return Err(format!(
+                    "{} pixels do not make rows of {width}",
+                    pixels.len()
+                ));
+            }
+            Ok(diffusion.rows(&pixels, &self.palette))
+        });
+        indices
+            .map(|indices| PyBytes::new(py, &indices))
+            .map_err(PyValueError::new_err)
+    }
 }
 
 /// Scene XYZ (native-order float32 or float64 triples, `value_bytes` 4 or

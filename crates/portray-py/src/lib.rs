@@ -202,6 +202,7 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add("__version__", portray_core::VERSION)?;
     module.add("CSD_FORMAT_VERSION", csd::FORMAT_VERSION)?;
     module.add_class::<CompiledScene>()?;
+    module.add_class::<images::ErrorDiffusion>()?;
     module.add_function(wrap_pyfunction!(compile_file, module)?)?;
     module.add_function(wrap_pyfunction!(compile_text, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd_text, module)?)?;

@@ -37,54 +37,117 @@ pub fn error_diffusion(pixels: &[[f32; 3]], width: usize, palette: &[[f32; 3]]) 
     if width == 0 || pixels.is_empty() {
         return Vec::new();
     }
-    let height = pixels.len() / width;
-    let mut indices = vec![0u8; pixels.len()];
-    // The error carried into the current row and into the next one.
-    let mut current = vec![[0f32; 3]; width + 2];
-    let mut next = vec![[0f32; 3]; width + 2];
-    for row in 0..height {
-        let reverse = row % 2 == 1;
-        for step in 0..width {
-            let column = if reverse { width - 1 - step } else { step };
-            let at = row * width + column;
-            // Errors are stored one slot to the right, so that the
-            // neighbours of column 0 and of the last column exist.
-            let slot = column + 1;
-            let wanted = [
-                pixels[at][0] + current[slot][0],
-                pixels[at][1] + current[slot][1],
-                pixels[at][2] + current[slot][2],
-            ];
-            let index = nearest_entry(wanted, palette);
-            indices[at] = index;
-            let chosen = palette[index as usize];
-            let error = [
-                wanted[0] - chosen[0],
-                wanted[1] - chosen[1],
-                wanted[2] - chosen[2],
-            ];
-            let (ahead, behind) = if reverse {
-                (slot - 1, slot + 1)
-            } else {
-                (slot + 1, slot - 1)
-            };
-            for channel in 0..3 {
-                let e = error[channel];
-                current[ahead][channel] += e * (7.0 / 16.0);
-                next[behind][channel] += e * (3.0 / 16.0);
-                next[slot][channel] += e * (5.0 / 16.0);
-                next[ahead][channel] += e * (1.0 / 16.0);
-            }
+    ErrorDiffusion::new(width).rows(pixels, palette)
+}
+
+/// Error diffusion of a picture that comes a band of rows at a time: the
+/// error carried into the next row is kept between bands, and the rows
+/// are counted from the picture's top, so the bands' indices are those of
+/// [`error_diffusion`] over the whole picture.
+#[derive(Debug, Clone)]
+pub struct ErrorDiffusion {
+    width: usize,
+    row: usize,
+    // The error carried into the current row (one slot to the right, so
+    // that the neighbours of column 0 and of the last column exist).
+    current: Vec<[f32; 3]>,
+}
+
+impl ErrorDiffusion {
+    /// Diffusion over rows of `width` pixels, from the picture's top.
+    pub fn new(width: usize) -> Self {
+        Self {
+            width,
+            row: 0,
+            current: vec![[0f32; 3]; width + 2],
         }
-        std::mem::swap(&mut current, &mut next);
-        next.iter_mut().for_each(|error| *error = [0.0; 3]);
     }
-    indices
+
+    /// The width of the picture's rows.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// The indices of the next whole rows of `pixels` (a multiple of the
+    /// width).
+    pub fn rows(&mut self, pixels: &[[f32; 3]], palette: &[[f32; 3]]) -> Vec<u8> {
+        let width = self.width;
+        if width == 0 {
+            return Vec::new();
+        }
+        let height = pixels.len() / width;
+        let mut indices = vec![0u8; height * width];
+        let mut next = vec![[0f32; 3]; width + 2];
+        for band_row in 0..height {
+            let reverse = (self.row + band_row) % 2 == 1;
+            let current = &mut self.current;
+            for step in 0..width {
+                let column = if reverse { width - 1 - step } else { step };
+                let at = band_row * width + column;
+                let slot = column + 1;
+                let wanted = [
+                    pixels[at][0] + current[slot][0],
+                    pixels[at][1] + current[slot][1],
+                    pixels[at][2] + current[slot][2],
+                ];
+                let index = nearest_entry(wanted, palette);
+                indices[at] = index;
+                let chosen = palette[index as usize];
+                let error = [
+                    wanted[0] - chosen[0],
+                    wanted[1] - chosen[1],
+                    wanted[2] - chosen[2],
+                ];
+                let (ahead, behind) = if reverse {
+                    (slot - 1, slot + 1)
+                } else {
+                    (slot + 1, slot - 1)
+                };
+                for channel in 0..3 {
+                    let e = error[channel];
+                    current[ahead][channel] += e * (7.0 / 16.0);
+                    next[behind][channel] += e * (3.0 / 16.0);
+                    next[slot][channel] += e * (5.0 / 16.0);
+                    next[ahead][channel] += e * (1.0 / 16.0);
+                }
+            }
+            std::mem::swap(&mut self.current, &mut next);
+            next.iter_mut().for_each(|error| *error = [0.0; 3]);
+        }
+        self.row += height;
+        indices
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bands_diffuse_as_the_whole_picture_does() {
+        let width = 7;
+        let pixels: Vec<[f32; 3]> = (0..width * 11)
+            .map(|i| {
+                let v = ((i * 37) % 251) as f32;
+                [v, 255.0 - v, (v * 3.0) % 255.0]
+            })
+            .collect();
+        let palette = [
+            [0.0, 0.0, 0.0],
+            [255.0, 255.0, 255.0],
+            [255.0, 0.0, 0.0],
+            [0.0, 0.0, 255.0],
+        ];
+        let whole = error_diffusion(&pixels, width, &palette);
+        for band in 1..12 {
+            let mut diffusion = ErrorDiffusion::new(width);
+            let banded: Vec<u8> = pixels
+                .chunks(band * width)
+                .flat_map(|rows| diffusion.rows(rows, &palette))
+                .collect();
+            assert_eq!(banded, whole, "bands of {band} rows");
+        }
+    }
 
     #[test]
     fn nearest_prefers_the_lowest_index_on_ties() {
