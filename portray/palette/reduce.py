@@ -19,11 +19,7 @@ import numpy as np
 from portray.atomic import atomic_group
 from portray.display import DeviceProfile, DisplayOptions
 from portray.palette.dither import LEVELS, dither_palette, ordered_dither
-from portray.palette.indexed import (
-    TABLE_ENTRIES,
-    indexed_stream,
-    table_of,
-)
+from portray.palette.indexed import TABLE_ENTRIES, indexed_paths, indexed_stream, table_of
 from portray.palette.mapping import BandDiffusion, nearest
 from portray.palette.median_cut import ColourCounts, palette_of_counts
 from portray.picture_bands import PictureBands, made_picture, write_picture_bands
@@ -121,7 +117,7 @@ def reduce_picture(
                 top += len(codes)
                 yield Picture(codes=table[indices], bits=8, profile=profile)
 
-        written = [*index.paths, _table_path(name)]
+        written = list(indexed_paths(name))
         if preview is None:
             for _ in shown():
                 pass
@@ -136,9 +132,3 @@ def reduce_picture(
                 group=files,
             )
     return Reduced(written, used)
-
-
-def _table_path(name: Path) -> Path:
-    from portray.palette.indexed import indexed_paths
-
-    return indexed_paths(name)[1]
