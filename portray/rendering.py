@@ -18,6 +18,7 @@ Examples
 from __future__ import annotations
 
 import os
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
@@ -150,15 +151,20 @@ def bands_of(region: tuple[int, int, int, int], rows: int) -> list[tuple[int, in
 
 
 class BandedRender:
-    """A render in bands of rows, from the top, each band rendered when it
-    is asked for (iterate: ``(height, width, 3)`` float32 XYZ arrays), so
-    that a picture of any size goes to its file with only a band or two in
-    memory. Every pixel is the very value the whole-frame render gives:
-    the core renders each pixel from samples that depend only on where
-    they are, adaptive refinement across a band's border included. Only
-    the work differs: the pixel corners on a row between two bands are
-    traced by both, so :attr:`counters` holds a few more primary rays (and
-    what they lead to) than one render of the frame.
+    """A render in bands of rows, from the top (iterate: ``(height, width,
+    3)`` float32 XYZ arrays), so that a picture of any size goes to its
+    file with only a band or two in memory. While the caller works on one
+    band (writing it to its file, say), the next is rendered on a thread
+    of its own, so that the writing does not wait for the tracing nor the
+    tracing for the writing; no band beyond the next is rendered before it
+    is asked for, and a caller that stops early (or is interrupted) stops
+    the band in hand within a tile's time. Every pixel is the very value
+    the whole-frame render gives: the core renders each pixel from samples
+    that depend only on where they are, adaptive refinement across a
+    band's border included. Only the work differs: the pixel corners on a
+    row between two bands are traced by both, so :attr:`counters` holds a
+    few more primary rays (and what they lead to) than one render of the
+    frame.
 
     After the last band, :attr:`counters` holds the work of all of them
     and :attr:`seconds` their time.
@@ -195,16 +201,86 @@ class BandedRender:
     def __iter__(self) -> Iterator[np.ndarray]:
         side = self.settings.tile_size
         tiles = [-(-width // side) * -(-height // side) for _, _, width, height in self.regions]
-        total, done = sum(tiles), 0
-        for region, count in zip(self.regions, tiles, strict=True):
-            progress = _offset(self._progress, done, total)
+        total = sum(tiles)
+        before = [sum(tiles[:index]) for index in range(len(tiles))]
+        stop = threading.Event()
+
+        def band(index: int) -> _Band:
+            progress = _stoppable(_offset(self._progress, before[index], total), stop)
+            settings = replace(self.settings, region=self.regions[index])
+            return _Band(lambda: self._inputs.render(settings, progress))
+
+        ahead = band(0) if self.regions else None
+        try:
+            for index in range(len(self.regions)):
+                assert ahead is not None
+                xyz, counters, seconds = ahead.result()
+                # The next band renders while this one is used.
+                ahead = band(index + 1) if index + 1 < len(self.regions) else None
+                self.seconds += seconds
+                for name, value in counters.items():
+                    self.counters[name] = self.counters.get(name, 0) + value
+                yield xyz
+        finally:
+            # Stopped early (the caller's failure, Ctrl-C, or a generator
+            # closed): the band in hand stops at its next progress report.
+            stop.set()
+            if ahead is not None:
+                ahead.wait()
+
+
+class _Stopped(Exception):
+    """Raised by a band's progress report to stop its render."""
+
+
+class _Band:
+    """One band rendered on a thread of its own: ``render()`` gives its
+    XYZ and counters; :meth:`result` waits for them (and their seconds)
+    and raises what the render raised."""
+
+    def __init__(self, render: Callable[[], tuple[np.ndarray, dict[str, int]]]) -> None:
+        self._outcome: tuple[np.ndarray, dict[str, int], float] | BaseException | None = None
+
+        def run() -> None:
             started = time.perf_counter()
-            xyz, counters = self._inputs.render(replace(self.settings, region=region), progress)
-            self.seconds += time.perf_counter() - started
-            for name, value in counters.items():
-                self.counters[name] = self.counters.get(name, 0) + value
-            done += count
-            yield xyz
+            try:
+                xyz, counters = render()
+                self._outcome = (xyz, counters, time.perf_counter() - started)
+            except BaseException as error:  # given to whoever waits, on their thread
+                self._outcome = error
+
+        # A daemon, so that an interpreter leaving at once is not held by
+        # a band that no one will use (it stops at its next report).
+        self._thread = threading.Thread(target=run, name="portray band", daemon=True)
+        self._thread.start()
+
+    def wait(self) -> None:
+        """Waits for the render to end, whatever its outcome."""
+        self._thread.join()
+
+    def result(self) -> tuple[np.ndarray, dict[str, int], float]:
+        """The band's XYZ, counters and rendering seconds, once rendered."""
+        self.wait()
+        outcome = self._outcome
+        if isinstance(outcome, BaseException):
+            raise outcome
+        assert outcome is not None
+        return outcome
+
+
+def _stoppable(
+    progress: Callable[[int, int], object] | None, stop: threading.Event
+) -> Callable[[int, int], object]:
+    """``progress`` (or none) as a report that stops the render, by raising
+    :class:`_Stopped`, once ``stop`` is set: the core calls it every tenth
+    of a second and stops within a tile of a report that raises."""
+
+    def report(done: int, total: int) -> object:
+        if stop.is_set():
+            raise _Stopped
+        return None if progress is None else progress(done, total)
+
+    return report
 
 
 def _offset(
