@@ -8,8 +8,13 @@ the issue's settings, `+A0.05 +AM1 +R3 +WT2` (adaptive anti-aliasing on a
 adaptive 3 x 3 supersampling, both cores).
 
     python bench/scale_vs_povray.py [--size 4096] [--spheres 1000000]
+        [--baseline ROOT] [--repeat 1] [--no-png]
 
-prints a Markdown table with the ratios."""
+prints a Markdown table with the ratios. ``--spheres 0`` leaves the slab
+out; ``--baseline ROOT`` renders glass8 with the ``portray`` of another
+checkout too (ROOT first on the children's ``PYTHONPATH``: its package and
+its built ``_core``), alternating with this one's, ``--repeat`` times: the
+before and after of a change on one machine under the same load."""
 
 from __future__ import annotations
 
@@ -27,10 +32,18 @@ GLASS8_POV = HERE / "povray" / "glass8.pov"
 POVRAY_FLAGS = ("+A0.05", "+AM1", "+R3", "+WT2")
 
 
-def timed(command: list[str]) -> tuple[float, float, float]:
-    """Wall seconds, CPU seconds and peak MiB of one process."""
+def timed(command: list[str], root: Path | None = None) -> tuple[float, float, float]:
+    """Wall seconds, CPU seconds and peak MiB of one process (with ``root``
+    first on its ``PYTHONPATH``, if given)."""
+    environment = dict(os.environ)
+    if root is not None:
+        environment["PYTHONPATH"] = os.pathsep.join(
+            [str(root), *filter(None, [environment.get("PYTHONPATH")])]
+        )
     started = time.perf_counter()
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    process = subprocess.Popen(
+        command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=environment
+    )
     assert process.stderr is not None
     errors = process.stderr.read()
     _, status, usage = os.wait4(process.pid, 0)
@@ -88,6 +101,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=4096)
     parser.add_argument("--spheres", type=int, default=1_000_000)
+    parser.add_argument("--baseline", type=Path, default=None)
+    parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--no-png", action="store_true")
     arguments = parser.parse_args()
     print(
         "| work | portray: wall s / CPU s / peak MiB | POV-Ray 3.7: wall s / CPU s / peak MiB "
@@ -99,10 +115,17 @@ def main() -> None:
         size = arguments.size
         subprocess.run(portray(GLASS8, 64, folder / "warm.png"), check=True)
         theirs = timed(povray(GLASS8_POV, size, folder / "pov.png"))
-        for suffix in ("exr", "png"):
-            ours = timed(portray(GLASS8, size, folder / f"glass8.{suffix}"))
-            print(row(f"glass8 {size}² to {suffix.upper()}", ours, theirs))
+        sides: list[tuple[str, Path | None]] = [("", None)]
+        if arguments.baseline is not None:
+            sides = [(" (baseline)", arguments.baseline.resolve()), (" (this checkout)", None)]
+        for _ in range(arguments.repeat):
+            for suffix in ("exr",) if arguments.no_png else ("exr", "png"):
+                for label, root in sides:
+                    ours = timed(portray(GLASS8, size, folder / f"glass8.{suffix}"), root)
+                    print(row(f"glass8 {size}² to {suffix.upper()}{label}", ours, theirs))
         count = arguments.spheres
+        if count == 0:
+            return
         scene = folder / f"slab{count}.scn"
         write_slab(scene, count)
         pov = folder / f"slab{count}.pov"
