@@ -316,7 +316,8 @@ impl<const N: usize> Integrator<'_, N> {
 
         // The ray may be inside a body it was not known to be in (it started
         // on that body's surface): leaving the body proves it.
-        let mut before = media.clone();
+        // Copied as the slice it is (SmallVec's `clone` pushes item by item).
+        let mut before = Media::from_slice(media);
         for hit in &hits {
             if !hit.entering && !before.iter().any(|(object, _)| *object == hit.object) {
                 if let Some(material) = transparent_material(hit) {
@@ -325,7 +326,7 @@ impl<const N: usize> Integrator<'_, N> {
             }
         }
         // The media beyond the interface: every crossing of the cluster applies.
-        let mut after = before.clone();
+        let mut after = Media::from_slice(&before);
         for hit in &hits {
             if hit.entering {
                 if let Some(material) = transparent_material(hit) {
