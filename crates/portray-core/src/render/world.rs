@@ -4,7 +4,7 @@
 use smallvec::SmallVec;
 
 use super::bvh::Bvh;
-use super::csg::{clip, clip_one, combine, Crossing, Span, Spans};
+use super::csg::{clip, clip_one, combine, Crossing, Face, Span, Spans};
 use super::light_buffer::Candidate;
 use super::ray::Ray;
 use super::shapes::{convex_span, outward_normal, shape_spans, Ball};
@@ -29,6 +29,46 @@ pub struct WorldPrimitive {
     pub object_from_world: Affine3,
     /// A sphere placed without distortion, as a ball in world space.
     pub ball: Option<Ball>,
+    /// Where the world normals of the primitive's flat faces begin in
+    /// [`World`]'s table of them ([`flat_faces`]), or `u32::MAX` for a
+    /// sphere, which has none.
+    flat_normals: u32,
+}
+
+/// The faces of `shape` whose outward normal is the same all over (the
+/// planes of blocks, the caps of cylinders and cones), in the order of
+/// their normals in [`World`]'s table.
+fn flat_faces(shape: Shape) -> &'static [Face] {
+    match shape {
+        Shape::Sphere => &[],
+        Shape::Cylinder | Shape::Cone => &[Face::CapLow, Face::CapHigh],
+        Shape::Block => &[
+            Face::BlockLowX,
+            Face::BlockHighX,
+            Face::BlockLowY,
+            Face::BlockHighY,
+            Face::BlockLowZ,
+            Face::BlockHighZ,
+        ],
+    }
+}
+
+/// The place of `face` among [`flat_faces`] of `shape`, if it is one.
+#[inline]
+fn flat_face_index(shape: Shape, face: Face) -> Option<u32> {
+    match (shape, face) {
+        (Shape::Sphere, _) | (_, Face::Quadric | Face::Open) => None,
+        (Shape::Cylinder | Shape::Cone, Face::CapLow) => Some(0),
+        (Shape::Cylinder | Shape::Cone, Face::CapHigh) => Some(1),
+        (Shape::Cylinder | Shape::Cone, _) => None,
+        (Shape::Block, Face::BlockLowX) => Some(0),
+        (Shape::Block, Face::BlockHighX) => Some(1),
+        (Shape::Block, Face::BlockLowY) => Some(2),
+        (Shape::Block, Face::BlockHighY) => Some(3),
+        (Shape::Block, Face::BlockLowZ) => Some(4),
+        (Shape::Block, Face::BlockHighZ) => Some(5),
+        (Shape::Block, Face::CapLow | Face::CapHigh) => None,
+    }
 }
 
 enum Node {
@@ -44,6 +84,10 @@ pub struct World {
     pub primitives: Vec<WorldPrimitive>,
     nodes: Vec<Node>,
     node_bounds: Vec<Bounds3>,
+    /// The world normals of the primitives' flat faces, worked out once
+    /// as [`World::normal`] works out any other (the same bits): most
+    /// hits of floors, walls and caps look theirs up.
+    flat_normals: Vec<Vector3>,
     /// Root node of each object.
     roots: Vec<u32>,
     pub object_bounds: Vec<Bounds3>,
@@ -120,6 +164,7 @@ impl World {
             primitives: Vec::with_capacity(scene.primitive_count()),
             nodes: Vec::new(),
             node_bounds: Vec::new(),
+            flat_normals: Vec::new(),
             roots: Vec::with_capacity(scene.objects.len()),
             object_bounds: Vec::with_capacity(scene.objects.len()),
             object_extents: Vec::with_capacity(scene.objects.len()),
@@ -178,6 +223,21 @@ impl World {
         match node {
             CsgNode::Leaf(primitive) => {
                 let primitive_index = self.primitives.len() as u32;
+                let faces = flat_faces(primitive.shape);
+                let flat_normals = if faces.is_empty() {
+                    u32::MAX
+                } else {
+                    self.flat_normals.len() as u32
+                };
+                // The point does not enter a flat face's normal.
+                self.flat_normals.extend(faces.iter().map(|&face| {
+                    outward_normal(
+                        primitive.shape,
+                        face,
+                        Vector3::ZERO,
+                        &primitive.object_from_world,
+                    )
+                }));
                 self.primitives.push(WorldPrimitive {
                     shape: primitive.shape,
                     material: primitive.material as u32,
@@ -185,6 +245,7 @@ impl World {
                     ball: (primitive.shape == Shape::Sphere)
                         .then(|| Ball::of_placement(&primitive.world_from_object))
                         .flatten(),
+                    flat_normals,
                 });
                 self.nodes.push(Node::Leaf(primitive_index));
             }
@@ -550,9 +611,14 @@ impl World {
     /// The unit outward normal of the solid at a crossing, in world space.
     pub fn normal(&self, ray: &Ray, crossing: &Crossing) -> Vector3 {
         let primitive = &self.primitives[crossing.primitive as usize];
-        let transform = &primitive.object_from_world;
-        let local = transform.apply_point(ray.at(crossing.t));
-        let unit = outward_normal(primitive.shape, crossing.face, local, transform);
+        let unit = match flat_face_index(primitive.shape, crossing.face) {
+            Some(index) => self.flat_normals[(primitive.flat_normals + index) as usize],
+            None => {
+                let transform = &primitive.object_from_world;
+                let local = transform.apply_point(ray.at(crossing.t));
+                outward_normal(primitive.shape, crossing.face, local, transform)
+            }
+        };
         // The apex of a cone has no normal: face the ray.
         let unit = if unit.is_finite() {
             unit
@@ -638,4 +704,117 @@ fn first_crossing(object: u32, spans: &Spans) -> Option<ObjectCrossing> {
         span.enter.is_surface(),
         span.exit.is_surface(),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::test_random::Random;
+    use crate::scene::compile_text;
+
+    /// The normal as it was worked out for every face before flat faces
+    /// had their table: from the hit's local point.
+    fn normal_from_the_point(world: &World, ray: &Ray, crossing: &Crossing) -> Vector3 {
+        let primitive = &world.primitives[crossing.primitive as usize];
+        let transform = &primitive.object_from_world;
+        let local = transform.apply_point(ray.at(crossing.t));
+        let unit = outward_normal(primitive.shape, crossing.face, local, transform);
+        let unit = if unit.is_finite() {
+            unit
+        } else {
+            -ray.direction
+        };
+        if crossing.flipped {
+            -unit
+        } else {
+            unit
+        }
+    }
+
+    /// Flat faces' normals from the table are the very bits that the hit
+    /// points give, over placed, scaled and rotated blocks, cylinders and
+    /// cones, in unions and differences (whose subtracted faces flip).
+    #[test]
+    fn flat_face_normals_are_the_bits_the_hit_point_gives() {
+        let mut random = Random(0xf1a7_face);
+        let mut text = String::from("camera at (0, 0, 100)\n");
+        let placement = |random: &mut Random| {
+            format!(
+                "at ({}, {}, {}) scale ({}, {}, {}) rotate ({}, {}, {})",
+                random.within(-5.0, 5.0),
+                random.within(-5.0, 5.0),
+                random.within(-5.0, 5.0),
+                random.within(0.1, 4.0),
+                random.within(0.1, 4.0),
+                random.within(0.1, 4.0),
+                random.within(-180.0, 180.0),
+                random.within(-180.0, 180.0),
+                random.within(-180.0, 180.0),
+            )
+        };
+        for shape in ["block", "cylinder", "cone"] {
+            for _ in 0..4 {
+                text += &format!("object is white {shape} {}\n", placement(&mut random));
+            }
+            let (outer, inner) = (placement(&mut random), placement(&mut random));
+            text += &format!("object is white {shape} {outer} - block {inner}\n");
+            text += &format!("object is white {shape} {outer} + sphere {inner}\n");
+        }
+        let scene = compile_text(&text, "t.scn", std::path::Path::new(".")).expect("compiles");
+        let world = World::new(&scene);
+        let (mut flat, mut curved) = (0, 0);
+        for _ in 0..20_000 {
+            let origin = Vector3::new(
+                random.within(-20.0, 20.0),
+                random.within(-20.0, 20.0),
+                random.within(-20.0, 20.0),
+            );
+            let toward = Vector3::new(
+                random.within(-6.0, 6.0),
+                random.within(-6.0, 6.0),
+                random.within(-6.0, 6.0),
+            );
+            let direction = toward - origin;
+            let ray = Ray::new(origin, direction * (1.0 / direction.length()));
+            for object in 0..world.object_count() as u32 {
+                for span in world.object_spans(object, &ray, 0.0, f64::INFINITY) {
+                    for crossing in [span.enter, span.exit] {
+                        if !crossing.is_surface() {
+                            continue;
+                        }
+                        let shape = world.primitives[crossing.primitive as usize].shape;
+                        if flat_face_index(shape, crossing.face).is_some() {
+                            flat += 1;
+                        } else {
+                            curved += 1;
+                        }
+                        let table = world.normal(&ray, &crossing);
+                        let point = normal_from_the_point(&world, &ray, &crossing);
+                        assert_eq!(
+                            table.to_array().map(f64::to_bits),
+                            point.to_array().map(f64::to_bits),
+                            "{crossing:?} of {shape:?}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(
+            flat > 10_000 && curved > 10_000,
+            "{flat} flat, {curved} curved"
+        );
+    }
+
+    /// Every face a shape's spans give is either among its flat faces, at
+    /// the place the table keeps it, or curved.
+    #[test]
+    fn flat_faces_are_where_their_index_says() {
+        for shape in Shape::ALL {
+            for (index, &face) in flat_faces(shape).iter().enumerate() {
+                assert_eq!(flat_face_index(shape, face), Some(index as u32));
+            }
+            assert_eq!(flat_face_index(shape, Face::Quadric), None);
+            assert_eq!(flat_face_index(shape, Face::Open), None);
+        }
+    }
 }
