@@ -235,8 +235,10 @@ fn before(a: &Candidate, b: &Candidate) -> bool {
 /// every footprint reaching that far.
 #[inline]
 fn cell_index(position: f64, count: usize) -> usize {
-    // `as` saturates, and takes NaN to 0.
-    (position.floor().max(0.0) as usize).min(count - 1)
+    // `as` truncates toward zero, saturates (a negative position, however
+    // small, gives 0) and takes NaN to 0: the floor of the position clamped
+    // at 0, without a rounding step.
+    (position as usize).min(count - 1)
 }
 
 struct Rectangle {
@@ -261,6 +263,51 @@ impl Rectangle {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::test_random::Random;
+
+    /// The cell index is the floor of the position clamped to the grid,
+    /// as it was worked out before (`floor`, then `max(0)`), for every kind
+    /// of position: fractions, whole numbers, tiny and huge magnitudes of
+    /// either sign, signed zeros, infinities and NaN.
+    #[test]
+    fn cell_indices_are_the_clamped_floors() {
+        let clamped_floor =
+            |position: f64, count: usize| (position.floor().max(0.0) as usize).min(count - 1);
+        let mut random = Random(0xce11_1dea);
+        let mut positions = vec![
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            1.0 - f64::EPSILON,
+            -1.0 + f64::EPSILON,
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            18_446_744_073_709_551_616.0,
+        ];
+        for _ in 0..100_000 {
+            let magnitude = 10f64.powf(random.within(-20.0, 25.0));
+            let whole = (random.within(0.0, 70.0)).floor();
+            let sign = if random.uniform() < 0.5 { -1.0 } else { 1.0 };
+            positions.extend([sign * magnitude, sign * whole, sign * (whole + 0.5)]);
+        }
+        for count in [1, 2, 7, 64, 1 << 20] {
+            for &position in &positions {
+                assert_eq!(
+                    cell_index(position, count),
+                    clamped_floor(position, count),
+                    "{position} of {count}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn footprints_are_listed_in_every_cell_they_touch_nearest_first() {
