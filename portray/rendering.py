@@ -18,6 +18,7 @@ Examples
 from __future__ import annotations
 
 import os
+import queue
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -205,18 +206,20 @@ class BandedRender:
         before = [sum(tiles[:index]) for index in range(len(tiles))]
         stop = threading.Event()
 
-        def band(index: int) -> _Band:
+        def band(index: int) -> tuple[np.ndarray, dict[str, int]]:
             progress = _stoppable(_offset(self._progress, before[index], total), stop)
-            settings = replace(self.settings, region=self.regions[index])
-            return _Band(lambda: self._inputs.render(settings, progress))
+            return self._inputs.render(replace(self.settings, region=self.regions[index]), progress)
 
-        ahead = band(0) if self.regions else None
+        if not self.regions:
+            return
+        worker = _BandWorker(band)
+        worker.ask(0)
         try:
             for index in range(len(self.regions)):
-                assert ahead is not None
-                xyz, counters, seconds = ahead.result()
+                xyz, counters, seconds = worker.result()
                 # The next band renders while this one is used.
-                ahead = band(index + 1) if index + 1 < len(self.regions) else None
+                if index + 1 < len(self.regions):
+                    worker.ask(index + 1)
                 self.seconds += seconds
                 for name, value in counters.items():
                     self.counters[name] = self.counters.get(name, 0) + value
@@ -225,47 +228,57 @@ class BandedRender:
             # Stopped early (the caller's failure, Ctrl-C, or a generator
             # closed): the band in hand stops at its next progress report.
             stop.set()
-            if ahead is not None:
-                ahead.wait()
+            worker.close()
 
 
 class _Stopped(Exception):
     """Raised by a band's progress report to stop its render."""
 
 
-class _Band:
-    """One band rendered on a thread of its own: ``render()`` gives its
-    XYZ and counters; :meth:`result` waits for them (and their seconds)
-    and raises what the render raised."""
+class _BandWorker:
+    """The thread that renders a :class:`BandedRender`'s bands, one at a
+    time as they are asked for (:meth:`ask`), the results taken in the
+    same order (:meth:`result`). One thread for all of them: threads that
+    each allocated a band kept about 35 MiB more of the process's memory
+    at 4096 x 4096 (the C library's per-thread heaps)."""
 
-    def __init__(self, render: Callable[[], tuple[np.ndarray, dict[str, int]]]) -> None:
-        self._outcome: tuple[np.ndarray, dict[str, int], float] | BaseException | None = None
+    def __init__(self, render: Callable[[int], tuple[np.ndarray, dict[str, int]]]) -> None:
+        self._asked: queue.SimpleQueue[int | None] = queue.SimpleQueue()
+        self._done: queue.SimpleQueue[tuple[np.ndarray, dict[str, int], float] | BaseException] = (
+            queue.SimpleQueue()
+        )
 
         def run() -> None:
-            started = time.perf_counter()
-            try:
-                xyz, counters = render()
-                self._outcome = (xyz, counters, time.perf_counter() - started)
-            except BaseException as error:  # given to whoever waits, on their thread
-                self._outcome = error
+            while (index := self._asked.get()) is not None:
+                started = time.perf_counter()
+                try:
+                    xyz, counters = render(index)
+                    self._done.put((xyz, counters, time.perf_counter() - started))
+                except BaseException as error:  # given to whoever waits, on their thread
+                    self._done.put(error)
 
         # A daemon, so that an interpreter leaving at once is not held by
         # a band that no one will use (it stops at its next report).
         self._thread = threading.Thread(target=run, name="portray band", daemon=True)
         self._thread.start()
 
-    def wait(self) -> None:
-        """Waits for the render to end, whatever its outcome."""
-        self._thread.join()
+    def ask(self, index: int) -> None:
+        """Renders band ``index`` next."""
+        self._asked.put(index)
 
     def result(self) -> tuple[np.ndarray, dict[str, int], float]:
-        """The band's XYZ, counters and rendering seconds, once rendered."""
-        self.wait()
-        outcome = self._outcome
+        """The XYZ, counters and rendering seconds of the band asked for
+        first of those not yet taken, once rendered; raises what its
+        render raised."""
+        outcome = self._done.get()
         if isinstance(outcome, BaseException):
             raise outcome
-        assert outcome is not None
         return outcome
+
+    def close(self) -> None:
+        """Ends the thread once the band in hand (if any) is done."""
+        self._asked.put(None)
+        self._thread.join()
 
 
 def _stoppable(

@@ -7,6 +7,7 @@ render running."""
 from __future__ import annotations
 
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -38,10 +39,12 @@ def test_the_next_band_renders_while_the_caller_holds_this_one(glass8: object) -
     stream = BandedRender(glass8, settings, lambda d, t: reports.append((d, t)), rows=8)  # type: ignore[arg-type]
     bands = iter(stream)
     first = next(bands)
-    # The second band (5 tiles of 8 x 8 across) is under way or done: its
-    # end is reported, the third band's is not.
-    for thread in _band_threads():
-        thread.join()
+    # The second band (5 tiles of 8 x 8 across) renders meanwhile: its end
+    # is reported without another band being asked for, and no later one.
+    deadline = time.monotonic() + 60
+    while reports[-1] != (10, 20) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.2)
     assert reports[-1] == (10, 20)
     rest = list(bands)
     assert np.array_equal(np.concatenate([first, *rest]), whole.xyz)
