@@ -53,6 +53,16 @@ class Color:
 
 
 @dataclass(frozen=True)
+class Lens:
+    """A thin lens (``aperture``, ``focus``): depth of field."""
+
+    f_number: float
+    """N: the lens's diameter is ``focal_length / N`` scene units."""
+    focus: Vector
+    """A point on the plane of sharp focus, parallel to the image plane."""
+
+
+@dataclass(frozen=True)
 class Camera:
     """Where the camera stands, what it looks at, and its lens."""
 
@@ -60,6 +70,8 @@ class Camera:
     target: Vector
     focal_length: float
     """Millimetres on a 35 mm camera: the image's longer side spans 36 mm."""
+    lens: Lens | None = None
+    """A thin lens, or ``None`` for a pinhole."""
 
 
 @dataclass(frozen=True)
@@ -72,20 +84,26 @@ class Ambient:
 
 @dataclass(frozen=True)
 class Light:
-    """A point, beam or spot light source."""
+    """A point, beam, spot, sphere or rectangle light source."""
 
-    kind: Literal["point", "beam", "spot"]
+    kind: Literal["point", "beam", "spot", "sphere", "rectangle"]
     fill: bool
     """Fill lights cast no shadows."""
     intensity: float
     color: Color
     position: Vector
     toward: Vector | None = None
-    """Aim point of beams and spots."""
+    """Aim point of beams and spots; the point a rectangle faces."""
     concentration: float | None = None
     """Spot only: the exponent of the cosine fall-off."""
     angle: float | None = None
     """Spot only: the half-angle of the cone in degrees, 1 to 89."""
+    radius: float | None = None
+    """Sphere only: its radius."""
+    width: float | None = None
+    """Rectangle only: its extent along the horizontal across its normal."""
+    height: float | None = None
+    """Rectangle only: its extent along its normal times its width axis."""
 
 
 @dataclass(frozen=True)
@@ -110,6 +128,8 @@ class Material:
     pure: bool
     color: Color
     transparency: Transparency | None = None
+    glossy: bool = False
+    """Reflects (and refracts) into its Beckmann lobe; never set when smoothest."""
 
     @property
     def is_mirror(self) -> bool:
@@ -195,6 +215,7 @@ class Scene:
                 transparency=(
                     Transparency(*item["transparency"]) if item["transparency"] else None
                 ),
+                glossy=item["glossy"],
             )
             for item in data["materials"]
         ]
@@ -215,7 +236,10 @@ class Scene:
         ambient = data["ambient"]
         return cls(
             camera=Camera(
-                tuple(camera["position"]), tuple(camera["target"]), camera["focal_length"]
+                tuple(camera["position"]),
+                tuple(camera["target"]),
+                camera["focal_length"],
+                Lens(lens["f_number"], tuple(lens["focus"])) if (lens := camera["lens"]) else None,
             ),
             ambient=Ambient(ambient["intensity"], Color(*ambient["color"])),
             background=Color(*data["background"]),
@@ -230,6 +254,9 @@ class Scene:
                     toward=tuple(item["toward"]) if item["toward"] else None,
                     concentration=item["concentration"],
                     angle=item["angle"],
+                    radius=item["radius"],
+                    width=item["width"],
+                    height=item["height"],
                 )
                 for item in data["lights"]
             ),

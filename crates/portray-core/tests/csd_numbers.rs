@@ -323,6 +323,7 @@ fn generated(random: &mut Random) -> (String, Scene) {
                 position,
                 target,
                 focal_length,
+                lens: None,
             };
         }
     };
@@ -416,6 +417,7 @@ fn generated(random: &mut Random) -> (String, Scene) {
                 blue: v[5],
             },
             transparency,
+            glossy: false,
         });
         out.push_str(&line.text);
         out.push('\n');

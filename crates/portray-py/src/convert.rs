@@ -39,6 +39,16 @@ pub fn summary_to_dict<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'p
     camera.set_item("position", vector(scene.camera.position))?;
     camera.set_item("target", vector(scene.camera.target))?;
     camera.set_item("focal_length", scene.camera.focal_length)?;
+    let lens = match scene.camera.lens {
+        Some(lens) => {
+            let item = PyDict::new(py);
+            item.set_item("f_number", lens.f_number)?;
+            item.set_item("focus", vector(lens.focus))?;
+            Some(item)
+        }
+        None => None,
+    };
+    camera.set_item("lens", lens)?;
     result.set_item("camera", camera)?;
 
     let ambient = PyDict::new(py);
@@ -53,6 +63,8 @@ pub fn summary_to_dict<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'p
         let item = PyDict::new(py);
         let (kind, toward, concentration, angle) = match light.kind {
             LightKind::Point => ("point", None, None, None),
+            LightKind::Sphere { .. } => ("sphere", None, None, None),
+            LightKind::Rectangle { toward, .. } => ("rectangle", Some(vector(toward)), None, None),
             LightKind::Beam { toward } => ("beam", Some(vector(toward)), None, None),
             LightKind::Spot {
                 toward,
@@ -73,6 +85,14 @@ pub fn summary_to_dict<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'p
         item.set_item("toward", toward)?;
         item.set_item("concentration", concentration)?;
         item.set_item("angle", angle)?;
+        let (radius, width, height) = match light.kind {
+            LightKind::Sphere { radius } => (Some(radius), None, None),
+            LightKind::Rectangle { width, height, .. } => (None, Some(width), Some(height)),
+            _ => (None, None, None),
+        };
+        item.set_item("radius", radius)?;
+        item.set_item("width", width)?;
+        item.set_item("height", height)?;
         lights.append(item)?;
     }
     result.set_item("lights", lights)?;
@@ -89,6 +109,7 @@ pub fn summary_to_dict<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'p
             .transparency
             .map(|t| (t.half_distance, t.refractive_index));
         item.set_item("transparency", transparency)?;
+        item.set_item("glossy", material.glossy)?;
         materials.append(item)?;
     }
     result.set_item("materials", materials)?;

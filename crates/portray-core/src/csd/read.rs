@@ -11,7 +11,7 @@ use crate::scene::limits::{
     INTENSITY_LIMIT, MAGNITUDE_LIMIT, SMALLEST_SEPARATION,
 };
 use crate::scene::model::{
-    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
+    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Lens, Light, LightKind, Material, Primitive,
     Scene, Shape, Transparency,
 };
 use crate::scene::resolve::MAX_CSG_DEPTH;
@@ -220,6 +220,31 @@ impl<'a> Reader<'a> {
                     position,
                     target,
                     focal_length,
+                    lens: None,
+                });
+            }
+            'K' => {
+                let Some(camera) = self.camera else {
+                    return Err(self.error(
+                        "a 'K' line before the 'C' line; the lens comes after the camera it belongs to",
+                    ));
+                };
+                if camera.lens.is_some() {
+                    return Err(self.error("a second 'K' line, expected at most one"));
+                }
+                let v = self.numbers::<4>(rest, "f-number, focus x y z")?;
+                self.bounded(&v)?;
+                let f_number = self.positive(v[0], "f-number")?;
+                let focus = Vector3::new(v[1], v[2], v[3]);
+                // The plane of focus is parallel to the image plane, at the
+                // focus point's distance along the view axis.
+                let axis = camera.target - camera.position;
+                if (focus - camera.position).dot(axis) <= 0.0 {
+                    return Err(self.error("the focus point must lie in front of the camera"));
+                }
+                self.camera = Some(Camera {
+                    lens: Some(Lens { f_number, focus }),
+                    ..camera
                 });
             }
             'A' => {
@@ -299,7 +324,7 @@ impl<'a> Reader<'a> {
             }
             other => {
                 return Err(self.error(format!(
-                "found a line of unknown type '{}', expected one of V # S I C A B F L M P + & - O",
+                "found a line of unknown type '{}', expected one of V # S I C K A B F L M P + & - O",
                 other.escape_default()
             )))
             }
@@ -480,9 +505,11 @@ impl<'a> Reader<'a> {
             "point" => ("point", 9),
             "beam" => ("beam", 12),
             "spot" => ("spot", 14),
+            "sphere" => ("sphere", 10),
+            "rectangle" => ("rectangle", 14),
             other => {
                 return Err(self.error(format!(
-                    "found the light type '{other}', expected point, beam or spot"
+                    "found the light type '{other}', expected point, beam or spot, or a light with a size: sphere or rectangle"
                 )))
             }
         };
@@ -497,8 +524,10 @@ impl<'a> Reader<'a> {
         self.read_finite(&fields[2..count], values)?;
         let values = &*values;
         // Colour, position and toward point: the intensity has its own
-        // limit, a spot's concentration and angle need none.
-        self.bounded(&values[1..values.len().min(10)])?;
+        // limit, a spot's concentration and angle need none, and sizes
+        // have theirs.
+        let placed = if kind == "sphere" { 7 } else { 10 };
+        self.bounded(&values[1..values.len().min(placed)])?;
         let position = Vector3::new(values[4], values[5], values[6]);
         let toward = || {
             let toward = Vector3::new(values[7], values[8], values[9]);
@@ -513,6 +542,14 @@ impl<'a> Reader<'a> {
         let kind = match kind {
             "point" => LightKind::Point,
             "beam" => LightKind::Beam { toward: toward()? },
+            "sphere" => LightKind::Sphere {
+                radius: self.size(values[7], "sphere light's radius")?,
+            },
+            "rectangle" => LightKind::Rectangle {
+                toward: toward()?,
+                width: self.size(values[10], "rectangle light's width")?,
+                height: self.size(values[11], "rectangle light's height")?,
+            },
             _ => {
                 let angle = values[11];
                 if !(1.0..=89.0).contains(&angle) {
@@ -537,8 +574,22 @@ impl<'a> Reader<'a> {
         })
     }
 
+    /// A length the tracer can represent: from the smallest separation to
+    /// the magnitude limit.
+    fn size(&self, value: f64, what: &str) -> Result<f64, CsdError> {
+        let value = self.positive(value, what)?;
+        self.bounded(&[value])?;
+        if value < SMALLEST_SEPARATION {
+            return Err(self.error(format!(
+                "found {} for the {what}, below the {SMALLEST_SEPARATION:e} that the tracer can represent; expected a number from {SMALLEST_SEPARATION:e} to {MAGNITUDE_LIMIT:e}",
+                short(value)
+            )));
+        }
+        Ok(value)
+    }
+
     fn material(&self, rest: &str) -> Result<Material, CsdError> {
-        let (fields, found) = split_fields::<10>(rest);
+        let (fields, found) = split_fields::<11>(rest);
         let transparent = match fields[0] {
             "opaque" => false,
             "transparent" => true,
@@ -549,12 +600,15 @@ impl<'a> Reader<'a> {
             }
         };
         let count = if transparent { 10 } else { 8 };
-        if found != count {
+        // The GLOSSY flag may follow (the writer writes it only when 1).
+        if found != count && found != count + 1 {
             return Err(self.error(format!(
-                "an {} material has {count} fields after 'M', found {found}",
-                fields[0]
+                "an {} material has {count} fields after 'M' ({} with the GLOSSY flag), found {found}",
+                fields[0],
+                count + 1
             )));
         }
+        let glossy = found > count && self.flag(fields[count])?;
         let mut head = [0.0; 3];
         self.read_finite(&fields[1..4], &mut head)?;
         self.bounded(&head)?;
@@ -587,6 +641,7 @@ impl<'a> Reader<'a> {
             pure,
             color: self.color(&tail[0..3])?,
             transparency,
+            glossy,
         })
     }
 

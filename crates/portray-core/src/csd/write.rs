@@ -61,6 +61,12 @@ pub fn write_csd_to<W: Write>(
     push_vector(&mut out, camera.target);
     push_numbers(&mut out, &[camera.focal_length]);
     out.push(b'\n');
+    if let Some(lens) = camera.lens {
+        out.push(b'K');
+        push_numbers(&mut out, &[lens.f_number]);
+        push_vector(&mut out, lens.focus);
+        out.push(b'\n');
+    }
     out.push(b'A');
     push_numbers(&mut out, &[scene.ambient.intensity]);
     push_color(&mut out, scene.ambient.color);
@@ -80,6 +86,8 @@ pub fn write_csd_to<W: Write>(
             LightKind::Point => "point",
             LightKind::Beam { .. } => "beam",
             LightKind::Spot { .. } => "spot",
+            LightKind::Sphere { .. } => "sphere",
+            LightKind::Rectangle { .. } => "rectangle",
         };
         let _ = write!(out, "L {kind} {}", u8::from(light.fill));
         push_numbers(&mut out, &[light.intensity]);
@@ -95,6 +103,15 @@ pub fn write_csd_to<W: Write>(
             } => {
                 push_vector(&mut out, toward);
                 push_numbers(&mut out, &[concentration, angle_degrees]);
+            }
+            LightKind::Sphere { radius } => push_numbers(&mut out, &[radius]),
+            LightKind::Rectangle {
+                toward,
+                width,
+                height,
+            } => {
+                push_vector(&mut out, toward);
+                push_numbers(&mut out, &[width, height]);
             }
         }
         out.push(b'\n');
@@ -119,6 +136,11 @@ pub fn write_csd_to<W: Write>(
                 &mut out,
                 &[transparency.half_distance, transparency.refractive_index],
             );
+        }
+        // The GLOSSY flag only when it is 1, so that every file of a scene
+        // without glossy surfaces stays as it was.
+        if material.glossy {
+            out.extend_from_slice(b" 1");
         }
         out.push(b'\n');
     }

@@ -101,6 +101,7 @@ mod tests {
             position,
             target,
             focal_length,
+            lens: None,
         };
         PinholeCamera::new(&camera, width, height)
     }

@@ -151,7 +151,11 @@ impl<const N: usize> Lighting<N> {
             .zip(&input.lights)
             .map(|(light, values)| {
                 let toward = match light.kind {
-                    LightKind::Point => light.position,
+                    // Sized lights as point lights at their position for
+                    // now: the tracer helper replaces this.
+                    LightKind::Point | LightKind::Sphere { .. } | LightKind::Rectangle { .. } => {
+                        light.position
+                    }
                     LightKind::Beam { toward } | LightKind::Spot { toward, .. } => toward,
                 };
                 let difference = toward - light.position;
@@ -162,7 +166,10 @@ impl<const N: usize> Lighting<N> {
                     Vector3::new(0.0, -1.0, 0.0)
                 };
                 let shape = match light.kind {
-                    LightKind::Point => LightShape::Point,
+                    // The tracer helper replaces this (sized lights).
+                    LightKind::Point | LightKind::Sphere { .. } | LightKind::Rectangle { .. } => {
+                        LightShape::Point
+                    }
                     LightKind::Beam { .. } => LightShape::Beam,
                     LightKind::Spot {
                         concentration,

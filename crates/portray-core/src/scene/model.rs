@@ -37,6 +37,26 @@ pub struct Camera {
     pub target: Vector3,
     /// Millimetres of a 35 mm camera whose image's longer side spans 36 mm.
     pub focal_length: f64,
+    /// A thin lens (`aperture`, `focus`); `None` is a pinhole.
+    pub lens: Option<Lens>,
+}
+
+/// A thin lens: depth of field (`aperture N`, `focus at point`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lens {
+    /// The f-number N > 0: the lens's diameter is `focal_length / N` scene
+    /// units (a scene unit taken as a millimetre, as the focal length is).
+    pub f_number: f64,
+    /// A point on the plane of sharp focus, which is parallel to the image
+    /// plane; the compiler puts the target here when `focus` is not given.
+    pub focus: Vector3,
+}
+
+impl Lens {
+    /// The lens's radius in scene units, `focal_length / (2 N)`.
+    pub fn radius(&self, focal_length: f64) -> f64 {
+        focal_length / (2.0 * self.f_number)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,6 +81,22 @@ pub enum LightKind {
         toward: Vector3,
         concentration: f64,
         angle_degrees: f64,
+    },
+    /// A uniformly emitting sphere centred at the light's position: from
+    /// outside, a point light of the same intensity at its centre, partly
+    /// hidden (penumbrae); a point inside it gets none of its light.
+    Sphere {
+        radius: f64,
+    },
+    /// A one-sided Lambertian rectangle centred at the light's position,
+    /// its normal toward `toward`: radiant intensity `I cos θ`, radiance
+    /// `I / (width height)`. Its width runs along the horizontal
+    /// perpendicular to the normal (GCS +X when the normal is along Y),
+    /// its height along normal × width.
+    Rectangle {
+        toward: Vector3,
+        width: f64,
+        height: f64,
     },
 }
 
@@ -93,6 +129,11 @@ pub struct Material {
     pub pure: bool,
     pub color: Color,
     pub transparency: Option<Transparency>,
+    /// `glossy`: a surface that is not the smoothest reflects (and, if
+    /// transparent, refracts) into its Beckmann lobe, importance-sampled,
+    /// instead of taking no reflected ray. The compiler clears it for the
+    /// smoothest, whose mirror path it would not change.
+    pub glossy: bool,
 }
 
 /// The roughness of `smoothest`, the only smoothness whose surfaces mirror
@@ -282,8 +323,13 @@ impl Scene {
     /// The same scene under a similarity `p -> translation + rotation(scale p)`,
     /// camera and lights with it: lengths (fog, half-distances) scale by
     /// `scale`, and point and spot intensities, given at distance 1, by
-    /// `scale^2`, so that the image stays the same. `None` if a transform
-    /// stops being invertible in f64.
+    /// `scale^2`, so that the image stays the same; a lens's focus point
+    /// moves with the scene and its f-number divides by `scale` (its
+    /// diameter, `focal_length / N` scene units, is a length), and sized
+    /// lights' radii, widths and heights scale as lengths. (A rotation that
+    /// tilts GCS +Y turns the camera's up and a rectangle light's width
+    /// axis, which both follow +Y, differently from the scene.) `None` if
+    /// a transform stops being invertible in f64.
     pub fn transformed(
         &self,
         scale: f64,
@@ -356,6 +402,26 @@ impl Scene {
                         },
                         light.intensity * scale * scale,
                     ),
+                    // Sized lights fall off as point lights do; their
+                    // sizes are lengths.
+                    LightKind::Sphere { radius } => (
+                        LightKind::Sphere {
+                            radius: radius * scale,
+                        },
+                        light.intensity * scale * scale,
+                    ),
+                    LightKind::Rectangle {
+                        toward,
+                        width,
+                        height,
+                    } => (
+                        LightKind::Rectangle {
+                            toward: point(toward),
+                            width: width * scale,
+                            height: height * scale,
+                        },
+                        light.intensity * scale * scale,
+                    ),
                 };
                 Light {
                     kind,
@@ -380,6 +446,12 @@ impl Scene {
             camera: Camera {
                 position: point(self.camera.position),
                 target: point(self.camera.target),
+                // The lens's diameter is focal_length / N scene units: the
+                // f-number scales inversely so that the blur stays the same.
+                lens: self.camera.lens.map(|lens| Lens {
+                    f_number: lens.f_number / scale,
+                    focus: point(lens.focus),
+                }),
                 ..self.camera
             },
             fog: self.fog.map(|fog| Fog {

@@ -116,6 +116,7 @@ impl PartialMaterial {
             pure: self.pure.unwrap_or(false),
             color,
             transparency,
+            glossy: false,
         }
     }
 }
@@ -936,6 +937,7 @@ impl Resolver {
                 focal_length: self
                     .focal_length
                     .map_or(DEFAULT_FOCAL_LENGTH, |(value, _)| value),
+                lens: None,
             },
             ambient: self.ambient.map_or(
                 Ambient {
