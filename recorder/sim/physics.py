@@ -225,3 +225,149 @@ def _blur(image: np.ndarray, sigmas: tuple[float, float]) -> np.ndarray:
         )
     result: np.ndarray = np.asarray(out)
     return result
+
+
+# The motion-picture negative, Kodak VISION3 50D (``recorder/data/vision3-50d-*``).
+# Reciprocity: Silbersalz35's table for their re-spooled 50D, none up to
+# 10 s, then the time needed for a metered 30, 60, ... 500 s.
+NEGATIVE_RECIPROCITY_SECONDS = np.array([10, 30, 60, 90, 120, 180, 300, 500], dtype=float)
+NEGATIVE_RECIPROCITY_STOPS = np.log2(
+    np.array([10, 40, 90, 140, 190, 300, 530, 950]) / NEGATIVE_RECIPROCITY_SECONDS
+)
+# Speed: ISO 50 against Kodachrome 25's 25, so the green layer's log
+# exposure 0 is half Kodachrome's reference exposure. Each layer's
+# reference is what a 5500 K daylight grey gives it there, so that such a
+# grey develops at one log exposure in every layer, as the sheet measured.
+NEGATIVE_GREEN_REFERENCE = REFERENCE_EXPOSURE / 2
+DAYLIGHT_KELVIN = 5500.0
+# Full drive lands here: the top of the negative's straight section.
+NEGATIVE_WHITE_LOG_EXPOSURE = 1.2
+
+
+def is_negative(film: str) -> bool:
+    """Whether ``film`` is the motion-picture negative (not Kodachrome)."""
+    return FILMS[film].stock == "vision3-50d"
+
+
+@cache
+def negative_table() -> np.ndarray:
+    """The negative's spectral table on the grid: wavelength, the red-,
+    green- and blue-layer sensitivities, the cyan, magenta and yellow
+    dyes (peak 1) and D-min (base and mask)."""
+    table = _csv("vision3-50d-spectral.csv")
+    if not np.array_equal(table[:, 0], WAVELENGTHS):
+        raise ValueError("vision3-50d-spectral.csv: not on the 380-780 nm, 5 nm grid")
+    return table
+
+
+def film_sensitivities(film: str) -> np.ndarray:
+    """Spectral sensitivity of ``film``'s red-, green- and blue-recording
+    layers (rows).
+
+    Examples
+    --------
+    >>> film_sensitivities("V16").shape
+    (3, 81)
+    >>> bool(np.array_equal(film_sensitivities("K25"), sensitivities()))
+    True
+    """
+    if is_negative(film):
+        result: np.ndarray = negative_table()[:, 1:4].T
+        return result
+    return sensitivities()
+
+
+def planck(kelvin: float) -> np.ndarray:
+    """Relative spectral radiance of a black body on the grid (peak 1)."""
+    metres = WAVELENGTHS * 1e-9
+    radiance = 1.0 / (metres**5 * np.expm1(1.4387769e-2 / (metres * kelvin)))
+    result: np.ndarray = radiance / radiance.max()
+    return result
+
+
+@cache
+def negative_reference() -> np.ndarray:
+    """Each negative layer's exposure at its relative log exposure 0."""
+    per_layer = film_sensitivities("V16") @ planck(DAYLIGHT_KELVIN)
+    result: np.ndarray = NEGATIVE_GREEN_REFERENCE * per_layer / per_layer[1]
+    return result
+
+
+def reference_exposures(film: str) -> np.ndarray:
+    """The exposure of each of ``film``'s layers at relative log exposure 0."""
+    if is_negative(film):
+        return negative_reference()
+    return np.full(3, REFERENCE_EXPOSURE)
+
+
+def film_reciprocity_factor(seconds: float, film: str) -> float:
+    """:func:`reciprocity_factor` for ``film``: Kodachrome 25's, or the
+    negative's (none up to 10 s; the stops interpolated in log time and
+    extended past 500 s along the last step).
+
+    Examples
+    --------
+    >>> film_reciprocity_factor(4.0, "V35")
+    1.0
+    >>> round(film_reciprocity_factor(60.0, "V35"), 3)  # 60 s counts as 40
+    0.667
+    """
+    if not is_negative(film):
+        return reciprocity_factor(seconds)
+    table_s, table_stops = NEGATIVE_RECIPROCITY_SECONDS, NEGATIVE_RECIPROCITY_STOPS
+    if seconds <= table_s[0]:
+        return 1.0
+    logs = np.log10(table_s)
+    stops = float(np.interp(np.log10(seconds), logs, table_stops))
+    if seconds > table_s[-1]:
+        slope = (table_stops[-1] - table_stops[-2]) / (logs[-1] - logs[-2])
+        stops = float(table_stops[-1] + slope * (np.log10(seconds) - logs[-1]))
+    return float(2.0**-stops)
+
+
+def film_layer_response(position: int, film: str) -> np.ndarray:
+    """:func:`layer_response` for ``film``'s layers."""
+    light = phosphor() * filters()[position]
+    result: np.ndarray = film_sensitivities(film) @ light * STEP_NM
+    return result
+
+
+def film_exposure_of(
+    video: np.ndarray,
+    position: int,
+    seconds: float,
+    film: str,
+    brightness: int = 128,
+    contrast: int = 200,
+) -> np.ndarray:
+    """:func:`exposure_of` for ``film``: the ``(3, h, w)`` exposure one shot
+    adds to its layers (Kodachrome 25's is :func:`exposure_of`'s exactly)."""
+    if not is_negative(film):
+        return exposure_of(video, position, seconds, brightness, contrast)
+    light = crt_light(video, brightness, contrast)
+    rates = film_layer_response(position, film) * seconds * film_reciprocity_factor(seconds, film)
+    result: np.ndarray = rates[:, None, None] * light[None, :, :]
+    return result
+
+
+def balanced_exposure_ms(film: str) -> dict[str, int]:
+    """The negative's film-table times: the red, green and blue exposures
+    at full drive that together put every layer at
+    :data:`NEGATIVE_WHITE_LOG_EXPOSURE` (the three filters' crosstalk
+    solved for; reciprocity holds at these times).
+
+    Examples
+    --------
+    >>> from recorder.films import FILMS
+    >>> balanced_exposure_ms("V16") == FILMS["V16"].exposure_ms
+    True
+    """
+    rates = np.stack([film_layer_response(position, film) for position in (1, 2, 3)], axis=1)
+    aim = reference_exposures(film) * 10.0**NEGATIVE_WHITE_LOG_EXPOSURE
+    seconds = np.linalg.solve(rates, aim)
+    if seconds.max() > NEGATIVE_RECIPROCITY_SECONDS[0]:
+        raise ValueError(f"{film}: the balanced exposures leave the reciprocity range")
+    return {
+        name: round(float(s) * 1000)
+        for name, s in zip(("red", "green", "blue"), seconds, strict=True)
+    }

@@ -16,6 +16,7 @@ import numpy as np
 
 from portray.atomic import WriteError, write_bytes_atomically
 from portray.errors import PortrayError
+from recorder.films import FILMS
 from recorder.sim import physics
 
 STATE = "camera.json"
@@ -38,7 +39,8 @@ class FrameRecord:
 
 @dataclass
 class Roll:
-    """``frames`` frames of ``film``; latent images ``(3, height, width)``."""
+    """``frames`` frames of ``film``; latent images ``(3, height, width)``;
+    ``fps``: the rate a motion-picture roll is projected at."""
 
     film: str
     length: int
@@ -47,6 +49,7 @@ class Roll:
     current: int = 0  # index of the frame in the gate
     frames: list[FrameRecord] = field(default_factory=list)
     store: Path | None = None
+    fps: float = 24.0
 
     def __post_init__(self) -> None:
         if not self.frames:
@@ -108,6 +111,8 @@ class Roll:
             "width": self.width,
             "current": self.current,
         }
+        if FILMS[self.film].motion_picture:  # a still roll's state stays as it was
+            state["fps"] = self.fps
         self._keep(self.store / STATE, json.dumps(state, indent=1).encode("utf-8"))
 
     def _keep(self, path: Path, data: bytes) -> None:
