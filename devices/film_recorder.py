@@ -16,7 +16,7 @@ from devices.errors import DeviceError
 if TYPE_CHECKING:
     import numpy as np
 
-    from devices.matrix3000.protocol import Status
+    from devices.matrix3000.protocol import BackReport, Status
 
 
 class RecorderError(DeviceError):
@@ -53,9 +53,19 @@ class Recorder(ABC):
         """Clears a jammed filter wheel or lost sync; the filter goes blind."""
 
     @abstractmethod
+    def camera_back(self) -> BackReport:
+        """The camera back fitted, its magazine's length and the frames its
+        film holds."""
+
+    @abstractmethod
     def load_film(self, code: str, frames: int) -> None:
-        """A fresh roll of film type ``code`` and ``frames`` frames; frame 1
-        in the gate."""
+        """A fresh roll of film type ``code`` and ``frames`` frames on the
+        still back; frame 1 in the gate."""
+
+    @abstractmethod
+    def load_magazine(self, code: str, feet: int) -> None:
+        """A fresh magazine of motion-picture film ``code``, ``feet`` feet
+        long, on an animation back; frame 1 in the gate."""
 
     @abstractmethod
     def set_crt(self, brightness: int, contrast: int) -> None: ...
@@ -77,7 +87,17 @@ class Recorder(ABC):
 
     @abstractmethod
     def advance(self) -> int:
-        """Advances the film one frame; returns the new frame number."""
+        """Advances the film one frame; returns the new frame number (one
+        more, or, when the film was pulled on further, :class:`FilmSkipped`)."""
+
+
+class FilmSkipped(RecorderError):
+    """The film moved on more than one frame: the frames between were left
+    unexposed; ``frame`` is the one now in the gate."""
+
+    def __init__(self, message: str, frame: int) -> None:
+        super().__init__(message, 0)
+        self.frame = frame
 
 
 @dataclass(frozen=True)

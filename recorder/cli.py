@@ -1,5 +1,6 @@
 """``portray shoot``: render scenes and photograph them onto film with a
-film recorder, one slide per frame. The job is :func:`recorder.shoot`;
+film recorder, one slide per frame, or a sequence of frames onto
+motion-picture film on an animation camera back. The job is :func:`recorder.shoot`;
 this module reads its options and prints what it did. Also ``portray sim
 serve`` (:func:`recorder.serve.serve`): the simulated devices, the
 recorder's film physics among them, for other programs to talk to."""
@@ -61,6 +62,13 @@ def add_sim_command(commands: Any) -> None:
         "--roll", metavar="DIR", help="matrix3000: keep the film in DIR (default: in memory)"
     )
     serve.add_argument(
+        "--camera-back",
+        choices=("still", "16mm", "35mm"),
+        default="still",
+        help="matrix3000: the camera back fitted: still (35 mm slides, the default), or the 16 mm "
+        "or 35 mm animation back",
+    )
+    serve.add_argument(
         "--speed",
         type=float,
         default=1.0,
@@ -77,7 +85,7 @@ def add_sim_command(commands: Any) -> None:
     serve.set_defaults(handler=run_sim_serve)
 
 
-_SERVE_OPTIONS = ("framebuffer", "roll", "speed", "baud", "faults", "video")
+_SERVE_OPTIONS = ("framebuffer", "roll", "speed", "baud", "faults", "video", "camera_back")
 
 
 def run_sim_serve(arguments: argparse.Namespace) -> int:
@@ -116,7 +124,9 @@ def add_shoot_command(commands: Any) -> None:
             "advance. A journal in the roll folder records every step, so that a shoot cut "
             "short is finished with --resume without exposing anything twice. Without "
             "--port the simulated frame buffer and recorder are used and the developed slides "
-            "are written to the roll folder."
+            "are written to the roll folder. With an animation camera back (--camera-back "
+            "16mm or 35mm) the film is a magazine of motion-picture film, and --sequence "
+            "shoots a scene's frames one after another, each on its own frame."
         ),
     )
     shoot.add_argument(
@@ -130,6 +140,25 @@ def add_shoot_command(commands: Any) -> None:
     shoot.add_argument("--profile", metavar="FILE", help="the recorder's display profile")
     shoot.add_argument(
         "--frames", type=positive_int, default=1, help="slides of each scene (default 1)"
+    )
+    shoot.add_argument(
+        "--camera-back",
+        choices=("still", "16mm", "35mm"),
+        default="still",
+        help="the recorder's camera back: still (35 mm slides, the default), or the 16 mm or "
+        "35 mm pin-registered animation back (motion-picture film in a magazine)",
+    )
+    shoot.add_argument(
+        "--magazine",
+        type=magazine_feet,
+        metavar="LENGTH",
+        help="an animation back's magazine: 100ft (the default) or 400ft",
+    )
+    shoot.add_argument(
+        "--sequence",
+        type=frame_sequence,
+        metavar="FIRST-LAST",
+        help="shoot frames FIRST to LAST of the scene, each on its own frame of film",
     )
     shoot.add_argument("--roll", metavar="DIR", help="the roll folder (default SCENE-roll)")
     shoot.add_argument("--resume", action="store_true", help="finish a shoot cut short")
@@ -169,6 +198,9 @@ def run_shoot(arguments: argparse.Namespace) -> int:
             port=arguments.port,
             framebuffer_port=arguments.framebuffer_port,
             framebuffer_usb=arguments.framebuffer_usb,
+            camera_back=arguments.camera_back,
+            magazine=arguments.magazine,
+            sequence=arguments.sequence,
             on_progress=bars,
             on_scheduler=None if arguments.quiet else _say,
         )
@@ -178,15 +210,46 @@ def run_shoot(arguments: argparse.Namespace) -> int:
     finally:
         bars.close()
     if not arguments.quiet:
-        frames = ", ".join(
-            f"picture {int(p) + 1} on frame {f}" for p, f in summary["pictures"].items()
-        )
-        spoiled = f"; spoiled frames {summary['spoiled']}" if summary["spoiled"] else ""
-        # Only the simulated recorder's film is developed here.
-        slides = f"; developed slides in {Path(roll)}" if not arguments.port else ""
-        names = ", ".join(scene.name for scene in scenes)
-        print(f"shot {names}: {frames}{spoiled}{slides}")
+        print(_shot(arguments, scenes, roll, summary))
     return 0
+
+
+def _shot(
+    arguments: argparse.Namespace, scenes: list[Path], roll: str, summary: dict[str, Any]
+) -> str:
+    """The one line saying which frame holds each picture."""
+    from recorder.sequence import frame_ranges
+
+    spoiled = f"; spoiled frames {summary['spoiled']}" if summary["spoiled"] else ""
+    names = ", ".join(scene.name for scene in scenes)
+    # Only the simulated recorder's film is developed here.
+    developed = "" if arguments.port else f"; developed slides in {Path(roll)}"
+    held = summary["pictures"]
+    if arguments.camera_back != "still" or arguments.sequence:
+        frames = frame_ranges(sorted(held.values()))
+        if not arguments.port and arguments.camera_back != "still":
+            developed = f"; developed film in {Path(roll)}"
+        return f"shot {names}: {len(held)} picture(s) on frames {frames}{spoiled}{developed}"
+    frames_said = ", ".join(f"picture {int(p) + 1} on frame {f}" for p, f in held.items())
+    return f"shot {names}: {frames_said}{spoiled}{developed}"
+
+
+def magazine_feet(text: str) -> int:
+    """``100ft`` or ``400ft`` (the ``ft`` may be left out): feet."""
+    number = text.strip().lower().removesuffix("ft")
+    if number not in ("100", "400"):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected 100ft or 400ft")
+    return int(number)
+
+
+def frame_sequence(text: str) -> tuple[int, int]:
+    """``FIRST-LAST``, the frames of a sequence shoot."""
+    from recorder.sequence import parse_sequence
+
+    try:
+        return parse_sequence(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 class StageBars:

@@ -8,6 +8,11 @@ and the exposures it already has). A channel the recorder reports as
 exposed on the frame is never exposed again; a frame with an interrupted
 exposure, an unexpected one, or light from an opened door is marked
 spoiled and the picture is shot again on the next frame.
+
+On an animation camera back the film is a magazine of motion-picture
+film and the pictures are a sequence's frames, one after another; the
+same three exposures make each frame, and each advance moves the frame
+counter by exactly one.
 """
 
 from __future__ import annotations
@@ -22,16 +27,20 @@ import numpy as np
 from devices.errors import DeviceError
 from devices.film_recorder import (
     ExposureInterrupted,
+    FilmSkipped,
     Recorder,
     RecorderError,
     UnexpectedExposure,
 )
 from devices.framebuffer import CHANNELS, FrameBuffer
-from devices.matrix3000.protocol import CHANNEL_LETTERS, Flags, Status
+from devices.matrix3000.protocol import CHANNEL_LETTERS, STILL_BACK, CameraBack, Flags, Status
 from recorder.films import FilmType
 from recorder.journal import FORMAT, Journal, spoils
 
 log = logging.getLogger("recorder.shoot")
+PictureSource = Callable[[int], np.ndarray]
+"""A picture's code values by its number, asked for in the order they are
+shot (a sequence's frames, rendered as they are needed)."""
 
 
 class ShootError(DeviceError):
@@ -65,28 +74,39 @@ class Shoot:
     (``(512, 512, 3)`` uint8 in the recorder's channel space), or, when
     ``codes`` is ``(n, 512, 512, 3)``, ``pictures / n`` frames of each
     (picture ``i`` shows ``codes[i * n // pictures]``), so that a picture
-    shot on many frames is held once."""
+    shot on many frames is held once; or, when ``codes`` is a
+    :data:`PictureSource`, each picture as it asks for it.
+
+    ``back`` is the camera back the recorder must have fitted; on an
+    animation back, film is loaded as a magazine of ``magazine`` feet."""
 
     recorder: Recorder
     framebuffer: FrameBuffer
     journal: Journal
-    codes: np.ndarray
+    codes: np.ndarray | PictureSource
     pictures: int
     film: FilmType
     lut: np.ndarray | None = None
     on_exposure: Callable[[], None] = lambda: None
     description: dict[str, Any] = field(default_factory=dict)
+    back: CameraBack = STILL_BACK
+    magazine: int | None = None
     spoiled_in_a_row: list[int] = field(default_factory=list, init=False)
 
     def run(self) -> ShootResult:
-        if self.codes.ndim == 4 and (self.pictures % len(self.codes) or not len(self.codes)):
-            raise ValueError(f"{len(self.codes)} pictures given for a shoot of {self.pictures}")
+        codes = self.codes
+        if (
+            isinstance(codes, np.ndarray)
+            and codes.ndim == 4
+            and (self.pictures % len(codes) or not len(codes))
+        ):
+            raise ValueError(f"{len(codes)} pictures given for a shoot of {self.pictures}")
         status = self.recorder.status()
+        self._check_back(status)
         self._record_start(status)
         self._check_film_left(status)
         if status.flags & Flags.NO_FILM:
-            self.recorder.load_film(self.film.code, self.film.frames)
-            self.journal.add(event="loaded", film=self.film.code, frames=self.film.frames)
+            self._load()
         if status.flags & (Flags.FILTER_JAMMED | Flags.NO_SYNC):
             self.recorder.reset()
         self.recorder.set_crt(128, 200)
@@ -96,13 +116,42 @@ class Shoot:
         if status.flags & Flags.FOGGED and status.frame not in self.journal.spoiled_frames():
             # Light reached the frame in the gate, finished or not.
             self._spoil(status.frame, "the door was opened while it was in the gate")
-        elif status.frame in self.journal.done_pictures().values() and self._pending():
+        elif self.journal.holds_picture(status.frame) and self._pending():
             # Stopped after a picture was finished but before the advance.
             self._advance(status.frame)
-        for picture in range(self.pictures):
-            if picture not in self.journal.done_pictures():
-                self._shoot_picture(picture)
+        picture = self.journal.next_missing(0)
+        while picture is not None:
+            self._shoot_picture(picture)
+            picture = self.journal.next_missing(picture + 1)
         return ShootResult(self.journal.done_pictures(), self.journal.spoiled_frames())
+
+    def _check_back(self, status: Status) -> None:
+        """Refuses, before anything else, a recorder fitted with another
+        camera back than the shoot's (a still back's status counts frames
+        in 3 digits, an animation back's in 5)."""
+        if not self.back.animation and status.digits == self.back.digits:
+            return
+        fitted = self.recorder.camera_back().back
+        if fitted != self.back:
+            raise ShootError(
+                f"the recorder has the {fitted.description} fitted, not the "
+                f"{self.back.description}: fit that back, or shoot with --camera-back "
+                f"{fitted.name}"
+            )
+
+    def _load(self) -> None:
+        if self.back.animation:
+            feet = self.magazine or self.back.magazines[0]
+            self.recorder.load_magazine(self.film.code, feet)
+            frames = self.back.frames(feet)
+        else:
+            self.recorder.load_film(self.film.code, self.film.frames)
+            frames = self.film.frames
+        self.journal.add(event="loaded", film=self.film.code, frames=frames)
+
+    def _missing(self) -> list[int]:
+        """The pictures not finished, listed (only for a message)."""
+        return [p for p in range(self.pictures) if not self.journal.is_done(p)]
 
     def _record_start(self, status: Status) -> None:
         """A new journal starts from the recorder's state; a resumed one must
@@ -128,23 +177,28 @@ class Shoot:
 
     def _check_film_left(self, status: Status) -> None:
         """Refuses, before anything is exposed, pictures the roll cannot hold."""
-        missing = [p for p in range(self.pictures) if p not in self.journal.done_pictures()]
+        missing = self.pictures - self.journal.done_count()
         if status.flags & Flags.NO_FILM:
-            left = self.film.frames
+            left = (
+                self.back.frames(self.magazine or self.back.magazines[0])
+                if self.back.animation
+                else self.film.frames
+            )
         else:
             usable = not (
                 status.flags & Flags.FOGGED
                 or status.interrupted
-                or status.frame in self.journal.spoiled_frames()
-                or status.frame in self.journal.done_pictures().values()
+                or self.journal.is_spoiled(status.frame)
+                or self.journal.holds_picture(status.frame)
                 or self.journal.doomed(status.frame)
                 or (status.exposures and self.journal.frame_owner(status.frame) is None)
             )
             left = status.left + int(usable)
-        if len(missing) > left:
+        if missing > left:
+            film = "magazine" if self.back.animation else "roll"
             raise OutOfFilm(
-                f"the roll in the recorder has {left} frame(s) left for {len(missing)} picture(s)",
-                missing,
+                f"the {film} in the recorder has {left} frame(s) left for {missing} picture(s)",
+                self._missing(),
             )
 
     def _shoot_picture(self, picture: int) -> None:
@@ -161,7 +215,7 @@ class Shoot:
             unexpected = (
                 spoils(letters)
                 or (letters and owner != picture)
-                or frame in self.journal.spoiled_frames()
+                or self.journal.is_spoiled(frame)
                 or self.journal.doomed(frame)
             )
             if unexpected or status.flags & Flags.FOGGED:
@@ -208,13 +262,16 @@ class Shoot:
         return True
 
     def _picture(self, picture: int) -> np.ndarray:
-        if self.codes.ndim == 4:
-            result: np.ndarray = self.codes[picture * len(self.codes) // self.pictures]
+        codes = self.codes
+        if not isinstance(codes, np.ndarray):
+            return codes(picture)
+        if codes.ndim == 4:
+            result: np.ndarray = codes[picture * len(codes) // self.pictures]
             return result
-        return self.codes
+        return codes
 
     def _spoil(self, frame: int, why: str) -> None:
-        if frame not in self.journal.spoiled_frames():
+        if not self.journal.is_spoiled(frame):
             log.warning("frame %d is spoiled (%s); shooting on the next frame", frame, why)
             self.journal.add(event="spoiled", frame=frame, why=why)
         self.spoiled_in_a_row.append(frame)
@@ -228,21 +285,30 @@ class Shoot:
             )
 
     def _pending(self) -> bool:
-        return len(self.journal.done_pictures()) < self.pictures
+        return self.journal.done_count() < self.pictures
 
     def _advance(self, frame: int, needed: bool = True) -> None:
         try:
             new = self.recorder.advance()
+        except FilmSkipped as skipped:
+            # The film is where the counter says: the frames passed over are
+            # blank, and the next picture goes on the frame in the gate.
+            log.warning(
+                "the film moved on from frame %d to %d: frames between are left blank",
+                frame,
+                skipped.frame,
+            )
+            new = skipped.frame
         except RecorderError as error:
             if error.code == 0x04 and not needed:
                 log.info("frame %d was the roll's last; nothing is left to shoot", frame)
                 return
             if error.code == 0x04:
-                done = self.journal.done_pictures()
+                film = "magazine" if self.back.animation else "roll"
                 raise OutOfFilm(
-                    f"the roll ran out of film after frame {frame} (spoiled frames used the "
+                    f"the {film} ran out of film after frame {frame} (spoiled frames used the "
                     "frames to spare)",
-                    [p for p in range(self.pictures) if p not in done],
+                    self._missing(),
                 ) from None
             raise
         self.journal.add(event="advanced", frame=new)

@@ -1,6 +1,7 @@
 """The shoot job: scenes rendered and photographed onto film, one slide
-per frame, into a roll folder (``portray shoot`` calls :func:`shoot`;
-docs/shoot.md)."""
+per frame, or a sequence of frames onto motion-picture film on an
+animation camera back, into a roll folder (``portray shoot`` calls
+:func:`shoot`; docs/shoot.md)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 from portray.errors import PortrayError
 
 if TYPE_CHECKING:
+    from devices.matrix3000.protocol import CameraBack
     from portray.distributed import TlsFiles
     from recorder.films import FilmType
     from recorder.journal import Journal
@@ -35,6 +37,9 @@ def shoot(
     port: str | None = None,
     framebuffer_port: str | None = None,
     framebuffer_usb: str | None = None,
+    camera_back: str = "still",
+    magazine: int | None = None,
+    sequence: tuple[int, int] | None = None,
     on_progress: Progress | None = None,
     on_scheduler: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
@@ -50,7 +55,12 @@ def shoot(
     roll folder records every step, so that a shoot cut short (a device
     fault, Ctrl-C) is finished with ``resume=True`` and the same
     ``scenes``, exposing nothing twice; a resumed shoot keeps the frames,
-    frame buffer and profile it began with.
+    frame buffer, profile, camera back, magazine and sequence it began
+    with.
+
+    With ``sequence``, the one scene's frames ``first`` to ``last`` are
+    the pictures, one film frame each (:func:`recorder.sequence.frame_picture`),
+    rendered as they are shot, or ahead of the exposures on a cluster.
 
     Parameters
     ----------
@@ -80,6 +90,14 @@ def shoot(
         port or a Comtal's USB ids (``VID:PID``). Without ``port`` the
         simulated recorder shoots and the developed slides are written to
         the roll folder (``frame-NNN.exr``, ``.png``, ``contact-sheet.png``).
+    camera_back
+        The recorder's camera back: ``"still"`` (35 mm slides), or the
+        animation backs ``"16mm"`` and ``"35mm"`` (motion-picture film).
+    magazine
+        An animation back's magazine, in feet: 100 (the default) or 400.
+    sequence
+        ``(first, last)``: shoot frames ``first`` to ``last`` of the one
+        scene, each on its own frame of film.
     on_progress
         Called with ``(stage, done, total)`` as the renders and the
         exposures go on; nothing is printed.
@@ -91,8 +109,8 @@ def shoot(
     ------
     portray.errors.PortrayError
         With one message and one next step: the inputs or devices refused
-        before any work, the roll too short, a device fault (``resume``
-        finishes the roll), a journal that cannot be trusted.
+        before any work, the roll or magazine too short, a device fault
+        (``resume`` finishes the roll), a journal that cannot be trusted.
     recorder.roll_folder.ShootInterrupted
         Ctrl-C after the shoot began (a ``KeyboardInterrupt``).
 
@@ -119,12 +137,8 @@ def shoot(
     """
     import json
 
-    import numpy as np
-
     from portray.atomic import write_text_atomically
-    from portray.display import load_profile, xyz_to_device_codes
-    from recorder.films import DEFAULT_FILM, film_type
-    from recorder.roll_folder import RigChoice, open_roll, shoot_pictures
+    from recorder.roll_folder import RigChoice, open_roll
 
     if isinstance(scenes, (str, os.PathLike)):
         raise TypeError("scenes: a list of scene files, not one name")
@@ -146,15 +160,84 @@ def shoot(
                 + ", ".join(map(str, named))
             )
         # A resumed shoot is the one that began.
-        frames = header["pictures"] // len(named)
         framebuffer = header.get("framebuffer", framebuffer)
         profile_name = header.get("profile") or profile_name
-    rig = RigChoice(framebuffer, port, framebuffer_port, framebuffer_usb, sim_speed)
+        camera_back = header.get("camera_back", "still")
+        magazine = header.get("magazine")
+        kept = header.get("sequence")
+        sequence = (kept[0], kept[1]) if kept else None
+        frames = 1 if sequence else header["pictures"] // len(named)
+    back = _camera_back(camera_back, magazine)
+    if back.animation and magazine is None:
+        magazine = back.magazines[0]
+    if sequence is not None:
+        _check_sequence(sequence, named, frames)
+    rig = RigChoice(framebuffer, port, framebuffer_port, framebuffer_usb, sim_speed, back.name)
     rig.check()
-    film = film_type(header["film"] if header else DEFAULT_FILM)
+    film = _film(header, back)
+    description: dict[str, Any] = {
+        "scenes": [str(scene) for scene in named],
+        "framebuffer": framebuffer,
+        "profile": profile_name,
+    }
+    if back.animation:
+        description |= {"camera_back": back.name, "magazine": magazine}
+    if sequence is not None:
+        description["sequence"] = list(sequence)
+    shot_on = _ShotOn(folder, journal, film, back, magazine, rig, description)
+    if sequence is None:
+        # Before the renders: pictures that the roll cannot hold.
+        _check_roll_length(journal, film, named, frames, back, magazine)
+        _shoot_scenes(
+            shot_on, named, frames, profile_name, scheduler, tls, on_progress, on_scheduler
+        )
+    else:
+        _check_magazine(journal, film, sequence, back, magazine)
+        _shoot_sequence(
+            shot_on, named[0], sequence, profile_name, scheduler, tls, on_progress, on_scheduler
+        )
+    summary = journal.summary()
+    write_text_atomically(folder / "roll.json", json.dumps(summary, indent=1) + "\n")
+    return summary
+
+
+class _ShotOn:
+    """Where and on what a shoot's pictures go: the roll folder and its
+    journal, the film, the camera back and magazine, the rig, and the
+    journal's description of the shoot."""
+
+    def __init__(
+        self,
+        folder: Path,
+        journal: Journal,
+        film: FilmType,
+        back: CameraBack,
+        magazine: int | None,
+        rig: Any,
+        description: dict[str, Any],
+    ) -> None:
+        self.folder, self.journal, self.film = folder, journal, film
+        self.back, self.magazine, self.rig = back, magazine, rig
+        self.description = description
+
+
+def _shoot_scenes(
+    shot_on: _ShotOn,
+    named: list[Path],
+    frames: int,
+    profile_name: str | None,
+    scheduler: str | None,
+    tls: TlsFiles | None,
+    on_progress: Progress | None,
+    on_scheduler: Callable[[str], None] | None,
+) -> None:
+    """Every scene rendered first, then each shot on ``frames`` frames."""
+    import numpy as np
+
+    from portray.display import load_profile, xyz_to_device_codes
+    from recorder.roll_folder import shoot_pictures
+
     pictures = len(named) * frames
-    # Before the renders: pictures that the roll cannot hold.
-    _check_roll_length(journal, film, named, frames)
     device = load_profile(profile_name or "film-recorder")
     results = _render_all(named, scheduler, tls, on_progress, on_scheduler)
     # Frame buffers hold 8 bits per channel, whatever the profile's depth;
@@ -164,23 +247,155 @@ def shoot(
     )
     stage = f"exposing {pictures} frame(s)"
     shoot_pictures(
-        folder,
-        journal,
+        shot_on.folder,
+        shot_on.journal,
         codes,
         pictures,
-        film,
-        rig,
-        description={
-            "scenes": [str(scene) for scene in named],
-            "framebuffer": framebuffer,
-            "profile": profile_name,
-        },
+        shot_on.film,
+        shot_on.rig,
+        description=shot_on.description,
         missing=lambda missing: _scenes_of(missing, named, pictures),
         on_exposure=None if on_progress is None else _stage(on_progress, stage),
+        magazine=shot_on.magazine,
     )
-    summary = journal.summary()
-    write_text_atomically(folder / "roll.json", json.dumps(summary, indent=1) + "\n")
-    return summary
+
+
+def _shoot_sequence(
+    shot_on: _ShotOn,
+    scene: Path,
+    sequence: tuple[int, int],
+    profile_name: str | None,
+    scheduler: str | None,
+    tls: TlsFiles | None,
+    on_progress: Progress | None,
+    on_scheduler: Callable[[str], None] | None,
+) -> None:
+    """The sequence's frames, each rendered as the shoot comes to it (on
+    a cluster: ahead of it) and shot on its own frame of film."""
+    import contextlib
+
+    from portray.compiler import compiled_scene
+    from portray.display import load_profile, xyz_to_device_codes
+    from portray.rendering import RenderResult, RenderSettings
+    from recorder.roll_folder import shoot_pictures
+    from recorder.sequence import SequencePictures, frame_ranges
+
+    first, last = sequence
+    pictures = last - first + 1
+    device = load_profile(profile_name or "film-recorder")
+    compiled = compiled_scene(scene)
+
+    def codes(result: RenderResult) -> Any:
+        return xyz_to_device_codes(result.xyz, device, result.white, bits=8)
+
+    def missing(numbers: list[int]) -> str:
+        frames = frame_ranges([first + number for number in numbers])
+        return f"frames {frames} of {scene} (--sequence for each range)"
+
+    stage = f"exposing {pictures} frame(s)"
+    with contextlib.ExitStack() as stack:
+        cluster = None
+        if scheduler is not None:
+            from portray.distributed import Cluster
+
+            cluster = stack.enter_context(Cluster(scheduler, tls=tls))
+            if on_scheduler is not None:
+                on_scheduler(cluster.describe())
+        settings = RenderSettings(width=512, height=512)
+        source = stack.enter_context(
+            SequencePictures(compiled, first, pictures, settings, codes, cluster)
+        )
+        shoot_pictures(
+            shot_on.folder,
+            shot_on.journal,
+            source,
+            pictures,
+            shot_on.film,
+            shot_on.rig,
+            description=shot_on.description,
+            missing=missing,
+            on_exposure=None if on_progress is None else _stage(on_progress, stage),
+            magazine=shot_on.magazine,
+        )
+
+
+def _camera_back(name: str, magazine: int | None) -> CameraBack:
+    """The camera back named, with a magazine it takes."""
+    from devices.matrix3000.protocol import camera_back
+
+    try:
+        back = camera_back(name)
+    except ValueError as error:
+        raise PortrayError(f"--camera-back: {error}") from None
+    if magazine is not None and not back.animation:
+        raise PortrayError(
+            "--magazine goes with an animation back: add --camera-back 16mm or --camera-back 35mm"
+        )
+    if magazine is not None and magazine not in back.magazines:
+        lengths = " or ".join(f"{feet}ft" for feet in back.magazines)
+        raise PortrayError(f"--magazine {magazine}ft: the {back.description} takes {lengths}")
+    return back
+
+
+def _film(header: dict[str, Any] | None, back: CameraBack) -> FilmType:
+    """The film a shoot is on: a resumed one's, or the back's own."""
+    from recorder.films import DEFAULT_FILM, film_type
+
+    if header is not None:
+        return film_type(header["film"])
+    return film_type(back.films[0] if back.animation else DEFAULT_FILM)
+
+
+def _check_sequence(sequence: tuple[int, int], scenes: list[Path], frames: int) -> None:
+    first, last = sequence
+    if not 0 <= first <= last:
+        raise PortrayError(f"--sequence {first}-{last}: expected FIRST-LAST with FIRST <= LAST")
+    if len(scenes) != 1:
+        raise PortrayError("--sequence shoots the frames of one scene: give one scene")
+    if frames != 1:
+        raise PortrayError(
+            "--frames repeats a still picture; --sequence gives every frame its own: give one"
+        )
+
+
+def _check_magazine(
+    journal: Journal,
+    film: FilmType,
+    sequence: tuple[int, int],
+    back: CameraBack,
+    magazine: int | None,
+) -> None:
+    """Refuses, before anything is rendered or exposed, a sequence that
+    does not fit on the film: a new magazine (or roll), or what a resumed
+    one has left. Counted, not listed."""
+    from recorder.sequence import frame_ranges
+
+    first, last = sequence
+    pictures = last - first + 1
+    missing = pictures - journal.done_count()
+    left = journal.frames_left()
+    if back.animation and magazine is not None:
+        capacity = back.frames(magazine)
+        what = f"a {magazine} ft magazine of {film.name} ({capacity} frames)"
+        longer = [feet for feet in back.magazines if back.frames(feet) >= pictures]
+        other = f", or load a {longer[0]} ft magazine (--magazine {longer[0]}ft)" if longer else ""
+    else:
+        capacity, what, other = film.frames, f"a roll of {film.name} ({film.frames} frames)", ""
+    if left is None and missing > capacity:
+        raise PortrayError(
+            f"--sequence {first}-{last}: {pictures} frames do not fit on {what}: shoot at most "
+            f"{capacity} frames into this roll folder (--sequence {first}-{first + capacity - 1}) "
+            f"and the rest into another{other}"
+        )
+    if left is not None and missing > left:
+        done = journal.done_pictures()
+        rest = frame_ranges([first + p for p in range(pictures) if p not in done])
+        film_word = "magazine" if back.animation else "roll"
+        raise PortrayError(
+            f"{journal.path.parent}: the {film_word} has {left} frame(s) left for {missing} "
+            f"frame(s) still to shoot: load a new {film_word} and shoot frames {rest} into a "
+            "new roll folder"
+        )
 
 
 def _stage(on_progress: Progress, stage: str) -> Callable[[int, int], None]:
@@ -228,22 +443,31 @@ def _render_all(
         return cluster.render([(scene, settings) for scene in compiled], progress=progress)
 
 
-def _check_roll_length(journal: Journal, film: FilmType, scenes: list[Path], frames: int) -> None:
+def _check_roll_length(
+    journal: Journal,
+    film: FilmType,
+    scenes: list[Path],
+    frames: int,
+    back: CameraBack,
+    magazine: int | None,
+) -> None:
     """Refuses, before anything is rendered, more pictures than the roll
-    can hold: a new roll's length, or what a resumed roll has left. Counted
-    without listing the pictures, so that any number of frames is
-    answered at once."""
+    can hold: a new roll's (or magazine's) length, or what a resumed roll
+    has left. Counted without listing the pictures, so that any number of
+    frames is answered at once."""
     pictures = len(scenes) * frames
-    done = {picture for picture in journal.done_pictures() if 0 <= picture < pictures}
-    missing = pictures - len(done)
+    missing = pictures - journal.done_count()
     left = journal.frames_left()
-    if left is None and missing > film.frames:
+    capacity = back.frames(magazine) if back.animation and magazine else film.frames
+    if left is None and missing > capacity:
+        holds = f"a {magazine} ft magazine of " if back.animation else ""
         raise PortrayError(
             f"{pictures} pictures ({len(scenes)} scene(s) x --frames {frames}) do not fit on "
-            f"one roll: {film.name} has {film.frames} frames; shoot at most {film.frames} "
+            f"one roll: {holds}{film.name} has {capacity} frames; shoot at most {capacity} "
             "pictures into this roll folder and the rest into another"
         )
     if left is not None and missing > left:
+        done = set(journal.done_pictures())
         raise PortrayError(
             f"{journal.path.parent}: the roll has {left} frame(s) left for "
             f"{missing} picture(s) still to shoot: load a new roll of film and shoot "

@@ -19,6 +19,7 @@ from devices.errors import DeviceError
 from devices.film_recorder import Recorder
 from devices.framebuffer import FrameBuffer
 from devices.matrix3000 import Matrix3000
+from devices.matrix3000.protocol import BACKS
 from devices.sim.faults import Faults
 from devices.sim.matrix3000 import CameraFaults, SimClock
 from portray.errors import PortrayError
@@ -116,9 +117,11 @@ def simulated_rig(
     line_faults: Faults | None = None,
     camera_faults: CameraFaults | None = None,
     framebuffer_faults: Faults | None = None,
+    camera_back: str = "still",
 ) -> Rig:
     """The simulated frame buffer and recorder, through the real transports
-    (pseudo-terminals for the serial devices, a pyusb backend for USB)."""
+    (pseudo-terminals for the serial devices, a pyusb backend for USB);
+    the recorder is fitted with the camera back ``camera_back``."""
     from devices.serial_transport import SerialTransport
     from devices.sim.pty import PtyLink
 
@@ -142,6 +145,7 @@ def simulated_rig(
                 clock=clock,
                 faults=line_faults,
                 camera_faults=camera_faults,
+                back=BACKS[camera_back],
             )
         )
     except BaseException:

@@ -23,7 +23,7 @@ from portray.errors import PortrayError
 if TYPE_CHECKING:
     import numpy as np
 
-    from recorder.exposure import ShootResult
+    from recorder.exposure import PictureSource, ShootResult
     from recorder.films import FilmType
     from recorder.journal import Journal
     from recorder.rig import Rig
@@ -44,7 +44,9 @@ class RigChoice:
     with it, the real recorder on that serial port and a real frame
     buffer: an 8-bit one (``fb8``) on ``framebuffer_port``, or a Comtal
     found by its USB ids (``framebuffer_usb``, ``VID:PID``; by default
-    the Comtal's own).
+    the Comtal's own). ``camera_back`` is the back the recorder has
+    fitted (``still``, ``16mm``, ``35mm``; the simulated one is fitted
+    with it).
 
     Examples
     --------
@@ -59,6 +61,7 @@ class RigChoice:
     framebuffer_port: str | None = None
     framebuffer_usb: str | None = None
     sim_speed: float = 1.0
+    camera_back: str = "still"
 
     def check(self) -> None:
         """Refuses, before any work, devices that do not go together."""
@@ -108,7 +111,12 @@ class RigChoice:
             return hardware_rig(
                 self.port, self.framebuffer, self.framebuffer_port, self.framebuffer_usb
             )
-        return simulated_rig(roll, self.framebuffer, clock=StoppableClock(self.sim_speed))
+        return simulated_rig(
+            roll,
+            self.framebuffer,
+            clock=StoppableClock(self.sim_speed),
+            camera_back=self.camera_back,
+        )
 
 
 def open_roll(
@@ -161,7 +169,7 @@ def make_roll_folder(roll: Path) -> None:
 def shoot_pictures(
     roll: Path,
     journal: Journal,
-    codes: np.ndarray,
+    codes: np.ndarray | PictureSource,
     pictures: int,
     film: FilmType,
     rig: RigChoice,
@@ -169,11 +177,14 @@ def shoot_pictures(
     description: dict[str, Any],
     missing: Callable[[list[int]], str],
     on_exposure: Callable[[int, int], None] | None = None,
+    magazine: int | None = None,
 ) -> ShootResult:
     """Shoots ``pictures`` frames of ``codes`` (the recorder's code values,
     as :class:`recorder.exposure.Shoot` takes them) on ``film`` with the
     rig ``rig`` names, into the roll folder ``roll`` whose ``journal``
-    :func:`open_roll` gave, and on the simulator develops the slides there.
+    :func:`open_roll` gave, and on the simulator develops the film there
+    (slides, or a motion-picture film's frames). On an animation back,
+    film is loaded as a magazine of ``magazine`` feet.
 
     ``description`` goes into the journal's first line (what is shot,
     for a resume to check); ``missing(pictures)`` names the pictures a new
@@ -181,9 +192,10 @@ def shoot_pictures(
     follows the exposures, three a frame. The log of every device command
     is ``shoot.log`` in the folder, for the time of the shoot.
     """
+    from devices.matrix3000.protocol import camera_back
     from recorder.exposure import Shoot
-    from recorder.sim.roll import write_roll_files
 
+    back = camera_back(rig.camera_back)
     make_roll_folder(roll)
     total = 3 * pictures
     exposed = [0]
@@ -205,14 +217,28 @@ def shoot_pictures(
             film,
             on_exposure=count,
             description=description,
+            back=back,
+            magazine=magazine,
         ).run()
         camera = connected.camera
         if camera is not None and camera.roll is not None:
-            write_roll_files(roll, camera.roll)
+            _develop(roll, camera.roll, back.animation)
         return outcome
 
     with _logging_to(roll / "shoot.log"):
         return shoot_on_rig(rig, roll, journal, job, missing)
+
+
+def _develop(folder: Path, film: Any, motion_picture: bool) -> list[Path]:
+    """The simulated film developed into the roll folder: slides, or a
+    motion-picture film printed and projected (a video and a film strip)."""
+    from recorder.sim.roll import write_roll_files
+
+    if motion_picture:
+        from recorder.sim.cine import write_cine_roll_files
+
+        return write_cine_roll_files(folder, film)
+    return write_roll_files(folder, film)
 
 
 def shoot_on_rig(
@@ -240,9 +266,9 @@ def shoot_on_rig(
         with connected:
             return job(connected)
     except OutOfFilm as error:
+        film = "magazine" if rig.camera_back != "still" else "roll of film"
         raise PortrayError(
-            f"{error}: load a new roll of film and shoot {missing(error.missing)} into a new "
-            "roll folder"
+            f"{error}: load a new {film} and shoot {missing(error.missing)} into a new roll folder"
         ) from None
     except DeviceError as error:
         # A simulated recorder that could not keep its film fell silent: the

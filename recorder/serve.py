@@ -39,6 +39,7 @@ def serve(
     baud: int | None = None,
     faults: str = "",
     video: str | os.PathLike[str] | None = None,
+    camera_back: str = "still",
     on_ready: Callable[[list[tuple[str, str, str]]], None] | None = None,
     stop: threading.Event | None = None,
 ) -> None:
@@ -60,6 +61,8 @@ def serve(
         Fault injection, e.g. ``"drop_byte=1e-4,busy=0.01,seed=1"``.
     video
         Where to save the frame buffer's picture when stopped.
+    camera_back
+        Matrix 3000: the camera back fitted (``still``, ``16mm``, ``35mm``).
     on_ready
         Called once every device is served, with ``(name, port, hint)`` for
         each, frame buffer first: the hint says how to open it.
@@ -74,7 +77,7 @@ def serve(
     >>> serve("fb8", on_ready=ready, stop=stop)
     ['fb8']
     """
-    options = _Options(device, framebuffer, roll, speed, baud, video)
+    options = _Options(device, framebuffer, roll, speed, baud, video, camera_back)
     injected = _faults(faults)
     _check_options(options)
     stop = stop or threading.Event()
@@ -106,6 +109,7 @@ class _Options:
     speed: float
     baud: int | None
     video: str | os.PathLike[str] | None
+    camera_back: str = "still"
 
 
 def _faults(spec: str) -> Any:
@@ -129,6 +133,14 @@ def _check_options(options: _Options) -> None:
         raise PortrayError("--baud paces the 8-bit frame buffer: serve fb8 to use it")
     if options.video and recorder and not options.framebuffer:
         raise PortrayError("--video saves a frame buffer's picture: add --framebuffer")
+    if not recorder and options.camera_back != "still":
+        raise PortrayError("--camera-back goes with matrix3000")
+    from devices.matrix3000.protocol import BACKS
+
+    if options.camera_back not in BACKS:
+        raise PortrayError(
+            f"--camera-back {options.camera_back}: expected one of {', '.join(BACKS)}"
+        )
 
 
 def _start(
@@ -162,15 +174,19 @@ def _start(
 
 
 def _recorder(options: _Options, faults: Any, video: Any) -> Any:
+    from devices.matrix3000.protocol import BACKS
     from devices.sim.matrix3000 import SimClock
     from devices.sim.pty import PtyLink
     from recorder.sim.camera_back import SimulatedRecorder
 
     store = Path(options.roll) if options.roll else None
     clock = SimClock(options.speed)
-    # A damaged film store raises its own one-line error here.
+    back = BACKS[options.camera_back]
+    # A damaged film store, or one of another back, raises its own one-line error here.
     return PtyLink(
-        lambda send: SimulatedRecorder(send, video, store=store, clock=clock, faults=faults)
+        lambda send: SimulatedRecorder(
+            send, video, store=store, clock=clock, faults=faults, back=back
+        )
     )
 
 

@@ -18,16 +18,17 @@ from devices.errors import DeviceError, Disconnected, ProtocolError, TransportTi
 from devices.exchange import LINE_ERRORS, exchange_with_retries
 from devices.film_recorder import (
     ExposureInterrupted,
+    FilmSkipped,
     Recorder,
     RecorderError,
     UnexpectedExposure,
 )
 from devices.matrix3000 import protocol
-from devices.matrix3000.protocol import CHANNEL_LETTERS, ERRORS, FILTERS, Status
+from devices.matrix3000.protocol import CHANNEL_LETTERS, ERRORS, FILTERS, BackReport, Status
 from devices.transport import Transport
 
 log = logging.getLogger("devices.matrix3000")
-FRAME_REPLY = re.compile(r"RF=(\d{3})")
+FRAME_REPLY = re.compile(r"RF=(\d{3}|\d{5})")
 
 
 class Matrix3000(Recorder):
@@ -123,6 +124,15 @@ class Matrix3000(Recorder):
     def status(self) -> Status:
         return protocol.parse_status(self._state_command("S"))
 
+    def camera_back(self) -> BackReport:
+        reply = self._state_command("K")
+        try:
+            return protocol.parse_back(reply)
+        except ProtocolError:
+            raise ProtocolError(
+                f"matrix3000 {self.transport.name}: a malformed K reply {reply!r}"
+            ) from None
+
     def reset(self) -> None:
         # The wheel may have to travel back from the clear position.
         self._state_command("Z", duration=4 * protocol.FILTER_CHANGE)
@@ -192,6 +202,9 @@ class Matrix3000(Recorder):
     def load_film(self, code: str, frames: int) -> None:
         self._state_command(f"L{code},{frames:02d}", duration=protocol.LOAD)
 
+    def load_magazine(self, code: str, feet: int) -> None:
+        self._state_command(f"L{code},{feet:03d}", duration=protocol.LOAD)
+
     # Acting on film.
 
     def _send_film_command(self, text: str, duration: float) -> str:
@@ -249,7 +262,9 @@ class Matrix3000(Recorder):
 
     def advance(self) -> int:
         """Advances the film one frame; returns the new frame number. The
-        frame counter before and after says whether it happened."""
+        frame counter before and after says whether it happened: one frame
+        on is done, none is sent again (a command lost, or a claw that
+        slipped), more is :class:`~devices.film_recorder.FilmSkipped`."""
         before = self.status()
         for _ in range(2):
             reply = self._send_film_command("A", 3.0)
@@ -257,6 +272,13 @@ class Matrix3000(Recorder):
             if after.frame == before.frame + 1:
                 self._step("A", reply)
                 return after.frame
+            if after.frame > before.frame:
+                self._step("A", reply)
+                raise FilmSkipped(
+                    f"matrix3000 {self.transport.name}: the frame counter jumped from "
+                    f"{before.frame} to {after.frame}",
+                    after.frame,
+                )
             if after.frame != before.frame:
                 raise DeviceError(
                     f"matrix3000 {self.transport.name}: the frame counter jumped from "

@@ -24,13 +24,15 @@ from devices.film_recorder import FilmBack, Gate, Shot
 from devices.framebuffer import VideoSource
 from devices.matrix3000 import protocol
 from devices.matrix3000.protocol import (
-    ADVANCE,
     CHANNEL_LETTERS,
     CRT_SETTLE,
     FILTER_CHANGE,
     LOAD,
     POSITION_LETTERS,
     SHUTTER,
+    STILL_BACK,
+    BackReport,
+    CameraBack,
     Flags,
     Status,
 )
@@ -41,7 +43,9 @@ INTERRUPTED_SHARE = 0.4  # how much of an exposure cut short reaches the film
 ONE_DIGIT = re.compile(r"[0-9]")
 EXPOSURE_TIME = re.compile(r"[RGBN][0-9]{5}")
 THREE_DIGITS = re.compile(r"[0-9]{3}")
+# L: a roll's frames on the still back, a magazine's feet on an animation back.
 FILM_LOAD = re.compile(r"[A-Z0-9]{3},[0-9]{2}")
+MAGAZINE_LOAD = re.compile(r"[A-Z0-9]{3},[0-9]{3}")
 
 
 class SimClock:
@@ -69,13 +73,18 @@ class CameraFaults:
     lost. ``sync_loss``: video sync is lost during the next exposure, which
     is cut short (E40). ``door``: the camera door is opened: the
     frame in the gate is fogged and every film command answers E08 until
-    :meth:`Matrix3000Simulator.close_door`.
+    :meth:`Matrix3000Simulator.close_door`. ``slip``: the next advance's
+    claw misses the perforations: the film stays, and ``A`` answers the
+    frame it stayed on. ``double``: the next advance pulls the film on two
+    frames (one left unexposed), when the film has two more.
     """
 
     at: dict[int, str] = field(default_factory=dict)
     jam: float = 0.0
     sync_loss: float = 0.0
     door: float = 0.0
+    slip: float = 0.0
+    double: float = 0.0
 
 
 class ProtocolFilm(FilmBack):
@@ -90,7 +99,7 @@ class ProtocolFilm(FilmBack):
         self.current = 0  # the index of the frame in the gate
 
     def knows(self, film: str) -> bool:
-        return film in protocol.FILM_TYPES
+        return film in protocol.FILM_TYPES + protocol.MOTION_FILM_TYPES
 
     def load(self, film: str, frames: int) -> None:
         self.film, self.current = film, 0
@@ -116,8 +125,9 @@ class ProtocolFilm(FilmBack):
 
 class Matrix3000Simulator:
     """The recorder. ``receive`` takes what arrives on its serial line;
-    ``send`` is called with its replies; ``film`` is the film in its camera
-    back (default: :class:`ProtocolFilm`, no film loaded)."""
+    ``send`` is called with its replies; ``back`` is the camera back fitted
+    (the still back by default) and ``film`` the film in it (default:
+    :class:`ProtocolFilm`, no film loaded)."""
 
     def __init__(
         self,
@@ -127,8 +137,11 @@ class Matrix3000Simulator:
         clock: SimClock | None = None,
         faults: Faults | None = None,
         camera_faults: CameraFaults | None = None,
+        *,
+        back: CameraBack = STILL_BACK,
     ) -> None:
         self.send_raw = send
+        self.back = back
         self.video_source = video
         self.film = film or ProtocolFilm()
         self.clock = clock or SimClock()
@@ -217,7 +230,7 @@ class Matrix3000Simulator:
         if text is None:
             return "E80"
         letter, argument = text[0], text[1:]
-        if not argument and letter in "VSQFZXA":
+        if not argument and letter in "VSQFZXAK":
             return self._simple_command(letter, scheduled)
         if letter == "M" and ONE_DIGIT.fullmatch(argument):
             return self._select_filter(int(argument), scheduled)
@@ -225,7 +238,8 @@ class Matrix3000Simulator:
             return self._set_exposure(argument[0], int(argument[1:]))
         if letter in ("B", "C") and THREE_DIGITS.fullmatch(argument):
             return self._set_crt(letter, int(argument))
-        if letter == "L" and FILM_LOAD.fullmatch(argument):
+        shape = MAGAZINE_LOAD if self.back.animation else FILM_LOAD
+        if letter == "L" and shape.fullmatch(argument):
             return self._load_command(argument[:3], int(argument[4:]))
         return "E80"
 
@@ -238,12 +252,14 @@ class Matrix3000Simulator:
         if letter == "Q":
             return "R " + " ".join(f"{k}={v:05d}" for k, v in self.exposure_ms.items())
         if letter == "F":
-            return f"RF={self._frame_number():03d}"
+            return self._frame_reply()
+        if letter == "K":
+            return protocol.back_line(self._back_report())
         if letter == "Z":
             return self._reset()
         if letter == "X":
             return self._expose(scheduled)
-        return self._advance()
+        return self._advance(scheduled)
 
     def _reset(self) -> str:
         self.clock.sleep(FILTER_CHANGE * abs(self.filter))
@@ -278,12 +294,27 @@ class Matrix3000Simulator:
             self.contrast = value
         return "R"
 
-    def _load_command(self, code: str, frames: int) -> str:
-        if not self.film.knows(code) or frames < 1:
+    def _load_command(self, code: str, number: int) -> str:
+        """``number``: a roll's frames (the still back) or a magazine's feet."""
+        back = self.back
+        if code not in back.films or not self.film.knows(code):
+            return "E81"
+        if back.animation and number not in back.magazines:
+            return "E81"
+        if not back.animation and number < 1:
             return "E81"
         self.clock.sleep(LOAD)
-        self._load(code, frames)
+        self._load(code, back.frames(number) if back.animation else number)
         return "R"
+
+    def _back_report(self) -> BackReport:
+        gate = self.film.gate()
+        frames = 0 if gate is None else gate.length
+        feet = frames // self.back.frames_per_foot if self.back.frames_per_foot else 0
+        return BackReport(self.back, feet, frames)
+
+    def _frame_reply(self) -> str:
+        return f"RF={self._frame_number():0{self.back.digits}d}"
 
     def _film_problem(self) -> str | None:
         if self.film.gate() is None:
@@ -319,6 +350,7 @@ class Matrix3000Simulator:
             brightness=self.brightness,
             contrast=self.contrast,
             flags=flags,
+            digits=self.back.digits,
         )
 
     def _expose(self, scheduled: str | None) -> str:
@@ -352,7 +384,7 @@ class Matrix3000Simulator:
         self.clock.sleep(SHUTTER)
         return "E40" if interrupted else "R"
 
-    def _advance(self) -> str:
+    def _advance(self, scheduled: str | None) -> str:
         problem = self._film_problem()
         if problem:
             return problem
@@ -361,9 +393,14 @@ class Matrix3000Simulator:
         if gate.frame >= gate.length:
             self.flags |= Flags.OUT_OF_FILM
             return "E04"
-        self.clock.sleep(ADVANCE)
+        self.clock.sleep(self.back.advance)
+        if self._camera_fault("slip", scheduled):
+            return self._frame_reply()
         self.film.advance()
-        return f"RF={self._frame_number():03d}"
+        if self._camera_fault("double", scheduled) and gate.frame + 1 < gate.length:
+            self.clock.sleep(self.back.advance)
+            self.film.advance()
+        return self._frame_reply()
 
     def _settle(self) -> None:
         """Waits until the CRT has shown the same picture for CRT_SETTLE."""

@@ -1,0 +1,164 @@
+"""The pictures of a sequence shoot: frame after frame of one scene,
+rendered as the shoot asks for them (in process), or rendered ahead on a
+Dask cluster while the frames before are exposed, always in order and
+each once (docs/shoot.md). Only a few frames are ever held, however long
+the sequence."""
+
+from __future__ import annotations
+
+import concurrent.futures
+import logging
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from portray import _core
+    from portray.distributed import Cluster
+    from portray.rendering import RenderResult, RenderSettings
+
+log = logging.getLogger("recorder.sequence")
+AHEAD = 3
+"""Frames a cluster renders beyond the one being exposed."""
+
+
+def frame_picture(scene: _core.CompiledScene, frame: int) -> _core.CompiledScene:
+    """The scene as it is at frame ``frame`` of its sequence: the one place
+    that gives a frame its picture.
+
+    The scene language has no time yet, so every frame of a scene is the
+    scene itself (a sequence of a still scene shows one picture on every
+    frame).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from portray.compiler import compiled_scene
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = Path(folder, "ball.scn")
+    ...     _ = path.write_text("Camera at (0, 0, 10)\\nObject is red sphere at (0, 0, 0)\\n")
+    ...     scene = compiled_scene(path)
+    >>> frame_picture(scene, 12) is scene
+    True
+    """
+    del frame  # every frame is the same until the language has time
+    return scene
+
+
+def parse_sequence(text: str) -> tuple[int, int]:
+    """``FIRST-LAST`` (frame numbers, ``FIRST <= LAST``), or one frame ``N``.
+
+    Examples
+    --------
+    >>> parse_sequence("1-48"), parse_sequence("7")
+    ((1, 48), (7, 7))
+    >>> parse_sequence("48-1")
+    Traceback (most recent call last):
+    ValueError: '48-1': expected FIRST-LAST, frame numbers with FIRST <= LAST (e.g. 1-48)
+    """
+    first, dash, last = text.strip().partition("-")
+    try:
+        start, end = int(first), int(last) if dash else int(first)
+    except ValueError:
+        start, end = 1, 0
+    if not (0 <= start <= end) or not first.strip().isdigit():
+        raise ValueError(
+            f"{text!r}: expected FIRST-LAST, frame numbers with FIRST <= LAST (e.g. 1-48)"
+        )
+    return start, end
+
+
+def frame_ranges(frames: list[int]) -> str:
+    """Frame numbers in increasing order, as ranges.
+
+    Examples
+    --------
+    >>> frame_ranges([1, 2, 3, 5, 7, 8])
+    '1-3, 5, 7-8'
+    """
+    parts: list[str] = []
+    start = previous = None
+    for frame in [*frames, None]:
+        if start is not None and (frame is None or frame != previous + 1):  # type: ignore[operator]
+            parts.append(f"{start}" if start == previous else f"{start}-{previous}")
+            start = None
+        if frame is not None and start is None:
+            start = frame
+        previous = frame
+    return ", ".join(parts)
+
+
+class SequencePictures:
+    """Picture ``i`` of the shoot is frame ``first + i`` of ``scene``
+    (:func:`frame_picture`), rendered with ``settings`` and turned into the
+    recorder's code values by ``codes``; call it with a picture's number.
+    In process a frame is rendered when it is asked for; with ``cluster``,
+    the :data:`AHEAD` frames after it are rendered meanwhile, one at a time
+    in order on the whole cluster, so that the exposures seldom wait. A
+    frame asked for again (shot again after a spoiled frame) is the one
+    held. :meth:`close` drops what is still being rendered."""
+
+    def __init__(
+        self,
+        scene: _core.CompiledScene,
+        first: int,
+        pictures: int,
+        settings: RenderSettings,
+        codes: Callable[[RenderResult], np.ndarray],
+        cluster: Cluster | None = None,
+    ) -> None:
+        self.scene, self.first, self.pictures = scene, first, pictures
+        self.settings, self.codes, self.cluster = settings, codes, cluster
+        self.held: tuple[int, np.ndarray] | None = None
+        self.rendered: list[int] = []  # the pictures rendered, in order
+        self._ahead: dict[int, concurrent.futures.Future[np.ndarray]] = {}
+        self._pool = (
+            concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="portray-render-ahead")
+            if cluster is not None
+            else None
+        )
+
+    def __call__(self, picture: int) -> np.ndarray:
+        if self.held is not None and self.held[0] == picture:
+            return self.held[1]
+        self.held = None
+        if self._pool is None:
+            codes = self._render(picture)
+        else:
+            # Frames before this one are not needed any more (shot already).
+            for earlier in [p for p in self._ahead if p < picture]:
+                self._ahead.pop(earlier).cancel()
+            # One thread renders, in the order the frames are shot.
+            for number in range(picture, min(picture + 1 + AHEAD, self.pictures)):
+                if number not in self._ahead:
+                    self._ahead[number] = self._pool.submit(self._render, number)
+            codes = self._ahead.pop(picture).result()
+        self.held = (picture, codes)
+        return codes
+
+    def _render(self, picture: int) -> np.ndarray:
+        from portray.rendering import render_compiled
+
+        scene = frame_picture(self.scene, self.first + picture)
+        log.info("rendering frame %d (picture %d)", self.first + picture, picture + 1)
+        if self.cluster is None:
+            result = render_compiled(scene, self.settings)
+        else:
+            [result] = self.cluster.render([(scene, self.settings)])
+        self.rendered.append(picture)
+        return self.codes(result)
+
+    def close(self) -> None:
+        for future in self._ahead.values():
+            future.cancel()
+        self._ahead.clear()
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+
+    def __enter__(self) -> SequencePictures:
+        return self
+
+    def __exit__(self, *_: Any) -> None:
+        self.close()
