@@ -376,11 +376,11 @@ def _check_magazine(
     left = journal.frames_left()
     if back.animation and magazine is not None:
         capacity = back.frames(magazine)
-        what = f"a {magazine} ft magazine of {film.name} ({capacity} frames)"
+        what = f"a {magazine} ft magazine ({capacity} frames) of {film.name}"
         longer = [feet for feet in back.magazines if back.frames(feet) >= pictures]
         other = f", or load a {longer[0]} ft magazine (--magazine {longer[0]}ft)" if longer else ""
     else:
-        capacity, what, other = film.frames, f"a roll of {film.name} ({film.frames} frames)", ""
+        capacity, what, other = film.frames, f"a roll ({film.frames} frames) of {film.name}", ""
     if left is None and missing > capacity:
         raise PortrayError(
             f"--sequence {first}-{last}: {pictures} frames do not fit on {what}: shoot at most "
