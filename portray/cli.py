@@ -28,6 +28,7 @@ from portray.command_options import (
     aa_depth,
     add_display_options,
     add_quiet_option,
+    add_sampling_options,
     add_scene_argument,
     add_scheduler_option,
     add_size_option,
@@ -177,6 +178,7 @@ def _add_render(commands: Any) -> None:
         metavar="D",
         help="levels of recursive refinement (default 1: the report's 3x3 grid)",
     )
+    add_sampling_options(render_parser)
     render_parser.add_argument(
         "--max-depth",
         type=non_negative_int,
@@ -245,6 +247,7 @@ def _add_plan(commands: Any) -> None:
     add_scene_argument(plan_parser)
     add_size_option(plan_parser)
     plan_parser.add_argument("--no-aa", action="store_true", help="as portray render --no-aa")
+    add_sampling_options(plan_parser)
     plan_parser.set_defaults(handler=_plan)
 
 
@@ -471,6 +474,7 @@ def _render(arguments: argparse.Namespace) -> int:
         threads=arguments.threads,
         plan=not arguments.no_plan,
         without=tuple(arguments.without),
+        **_sampling(arguments),
     )
     if arguments.explain:
         from portray.compiler import compiled_scene
@@ -526,9 +530,17 @@ def _plan(arguments: argparse.Namespace) -> int:
         width=arguments.size[0],
         height=arguments.size[1],
         aa_threshold=None if arguments.no_aa else RenderSettings().aa_threshold,
+        **_sampling(arguments),
     )
     print(plan_for(compiled_scene(arguments.scene), settings).describe())
     return EXIT_OK
+
+
+def _sampling(arguments: argparse.Namespace) -> dict[str, Any]:
+    """The distributed effects' settings asked for (``--spp``,
+    ``--spp-error``): RenderSettings's defaults for what is not given."""
+    given = {"spp": arguments.spp, "spp_error": arguments.spp_error}
+    return {name: value for name, value in given.items() if value is not None}
 
 
 def _write_bands(

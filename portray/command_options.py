@@ -9,8 +9,8 @@ Examples
 --------
 >>> positive_int("4"), non_negative_int("0"), table_entries("16"), baud_rate("38400")
 (4, 0, 16, 38400)
->>> image_size("640X480"), non_negative_float("0.04"), integer("-3")
-((640, 480), 0.04, -3)
+>>> image_size("640X480"), non_negative_float("0.04"), integer("-3"), positive_float("0.5")
+((640, 480), 0.04, -3, 0.5)
 >>> positive_int("0")
 Traceback (most recent call last):
 argparse.ArgumentTypeError: expected a whole number of at least 1, not '0'
@@ -23,6 +23,9 @@ argparse.ArgumentTypeError: expected a whole number, not '2.5'
 >>> non_negative_float("inf")
 Traceback (most recent call last):
 argparse.ArgumentTypeError: expected a finite number of at least 0, not 'inf'
+>>> positive_float("0")
+Traceback (most recent call last):
+argparse.ArgumentTypeError: expected a finite number above 0, not '0'
 >>> image_size("0x10")
 Traceback (most recent call last):
 argparse.ArgumentTypeError: each side must be 1 to 65536 pixels, not '0x10'
@@ -107,6 +110,14 @@ def non_negative_float(text: str) -> float:
     # ``not value >= 0`` also refuses NaN, which every comparison fails.
     if not value >= 0 or value == float("inf"):
         raise argparse.ArgumentTypeError(f"expected a finite number of at least 0, not {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """An ``argparse`` type: a finite number above 0."""
+    value = non_negative_float(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number above 0, not {text!r}")
     return value
 
 
@@ -259,6 +270,48 @@ def add_size_option(parser: argparse.ArgumentParser) -> None:
         default=(512, 512),
         metavar="WxH",
         help="image size (default 512x512)",
+    )
+
+
+def add_sampling_options(parser: argparse.ArgumentParser) -> None:
+    """Adds the ``distributed effects`` group: ``--spp N``, the rays per
+    pixel for depth of field, sized lights and glossy surfaces (``None``
+    when not given: :data:`portray.settings.DEFAULT_SPP`, which the help
+    names), and ``--spp-error E``, adaptive sampling up to ``--spp``.
+
+    Examples
+    --------
+    >>> parser = argparse.ArgumentParser()
+    >>> add_sampling_options(parser)
+    >>> options = parser.parse_args(["--spp", "256", "--spp-error", "0.01"])
+    >>> options.spp, options.spp_error
+    (256, 0.01)
+    >>> options = parser.parse_args([])
+    >>> options.spp, options.spp_error
+    (None, None)
+    """
+    # The default is RenderSettings's (portray.settings imports the core and
+    # numpy, which parsing does not): tests/portray/test_distributed_render.py
+    # checks that the help names it.
+    group = parser.add_argument_group(
+        "distributed effects",
+        "for scenes with an aperture, sized lights or glossy surfaces (no effect on others)",
+    )
+    group.add_argument(
+        "--spp",
+        # At most the core's limit, which RenderSettings's check names.
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="rays per pixel (default 64); with --spp-error, the most a pixel takes",
+    )
+    group.add_argument(
+        "--spp-error",
+        type=positive_float,
+        default=None,
+        metavar="E",
+        help="adaptive sampling: a pixel stops once the standard error of its luminance, "
+        "relative to its mean, is below E (at least 16 rays, checked every 16)",
     )
 
 

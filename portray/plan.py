@@ -65,6 +65,8 @@ class RenderPlan:
     """Its spectral error bound in ΔE00, when worked out."""
     primary_rays: tuple[int, int]  # without and with every pixel refined
     shadowing_lights: int
+    distributed: bool = False
+    """Whether the distributed sampler renders it (:func:`distributed_effects`)."""
 
     def applied(self) -> RenderSettings:
         """The settings the plan renders with (what ``render_compiled``
@@ -77,6 +79,18 @@ class RenderPlan:
             mark = "needed " if item.needed else "skipped"
             lines.append(f"  {mark}  {item.what}: {item.why}")
         low, high = self.primary_rays
+        if self.distributed:
+            rays = (
+                f"{high:,} ({self.settings.spp} through every pixel)"
+                if low == high
+                else f"{low:,} (every pixel stopping at the least) to {high:,} (none before "
+                f"{self.settings.spp})"
+            )
+            lines.append(
+                f"  estimated primary rays: {rays}; shadow rays at most one per surface hit and "
+                f"shadowing light ({self.shadowing_lights})"
+            )
+            return "\n".join(lines)
         lines.append(
             f"  estimated primary rays: {low:,} (once through every pixel or pixel corner) to "
             f"{high:,} (every pixel refined to the depth); shadow rays at most one per surface "
@@ -107,6 +121,7 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
         if settings.plan
         else (settings.bands, None)
     )
+    effects = distributed_effects(scene, settings)
     aa = settings.aa_threshold is not None
     reach = f"for light meeting up to {BOUND_DEPTH} surfaces"
     if grey:
@@ -172,12 +187,17 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
         Item("spectral samples", not grey, spectral),
         Item(
             "anti-aliasing",
-            aa,
-            "adaptive supersampling where a pixel's corners differ by more than "
-            f"{settings.aa_threshold:g}"
-            if aa
-            else "off (--no-aa)",
+            aa and not effects.on,
+            (
+                "not used: the distributed sampler estimates each pixel (a box over the pixel)"
+                if effects.on
+                else "adaptive supersampling where a pixel's corners differ by more than "
+                f"{settings.aa_threshold:g}"
+                if aa
+                else "off (--no-aa)"
+            ),
         ),
+        *effects.items,
         Item(
             "adaptive depth control",
             True,
@@ -194,7 +214,7 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
                 else "tested one by one, each by its box first (a hierarchy over at most "
                 f"{_core.SCAN_MOST_OBJECTS} objects is one four-wide node, and only adds work)"
             )
-            + _buffers(compiled, lights, settings.without),
+            + _buffers(compiled, scene, settings.without),
         ),
     ]
     return RenderPlan(
@@ -203,8 +223,97 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
         settings,
         bands,
         bound,
-        _primary_rays(settings),
+        _primary_rays(settings, distributed=effects.on),
         len(lights) - fill,
+        effects.on,
+    )
+
+
+@dataclass(frozen=True)
+class Effects:
+    """The distributed effects a scene turns on (:func:`distributed_effects`)."""
+
+    on: bool
+    """Whether any is: then the distributed sampler renders every pixel."""
+    items: tuple[Item, ...]
+
+
+def distributed_effects(scene: dict[str, Any], settings: RenderSettings) -> Effects:
+    """Which distributed effects a scene (``compiled.summary()``) turns on,
+    what turns each on, and how its pixels are sampled.
+
+    Examples
+    --------
+    >>> pinhole = _core.compile_text("object is gray sphere at (0, 0, 0)", "<string>", ".")
+    >>> effects = distributed_effects(pinhole.summary(), RenderSettings())
+    >>> effects.on, [item.needed for item in effects.items]
+    (False, [False, False, False, False])
+    >>> print(effects.items[-1].why)  # doctest: +NORMALIZE_WHITESPACE
+    off: no aperture, sized light or glossy surface, so the report's adaptive supersampler
+    and the Whitted tracer render it as before (--spp 64 has no effect)
+    """
+    lens = scene["camera"].get("lens")
+    sized = [light for light in scene["lights"] if light["kind"] in ("sphere", "rectangle")]
+    glossy = [
+        m for m in scene["materials"] if m.get("glossy") and m["roughness"] > MIRROR_ROUGHNESS
+    ]
+    on = lens is not None or bool(sized) or bool(glossy)
+    focal = scene["camera"]["focal_length"]
+    if lens is not None:
+        fx, fy, fz = lens["focus"]
+        depth = (
+            f"aperture f/{lens['f_number']:g}: a thin lens {focal / lens['f_number']:g} scene "
+            f"units across (focal length {focal:g} / N), sharp on the plane through "
+            f"({fx:g}, {fy:g}, {fz:g}) parallel to the image"
+        )
+    else:
+        depth = "no aperture statement: a pinhole camera"
+    if sized:
+        spheres = sum(light["kind"] == "sphere" for light in sized)
+        fills = sum(light["fill"] for light in sized)
+        shadows = (
+            f"{spheres} sphere and {len(sized) - spheres} rectangle light(s): each ray of a "
+            "pixel takes a point on each, so shadows have penumbrae"
+            + (f" ({fills} of them fill lights, which cast none)" if fills else "")
+        )
+    else:
+        shadows = "no sphere or rectangle lights"
+    if glossy:
+        transparent = sum(m["transparency"] is not None for m in glossy)
+        roughness = ", ".join(sorted({f"{m['roughness']:g}" for m in glossy}))
+        gloss = (
+            f"{len(glossy)} glossy material(s) (m = {roughness}) reflect into their Beckmann "
+            "lobe, importance-sampled"
+            + (f"; {transparent} transparent one(s) refract into it too" if transparent else "")
+        )
+    else:
+        gloss = "no glossy material that is not smoothest"
+    if not on:
+        sampler = (
+            "off: no aperture, sized light or glossy surface, so the report's adaptive "
+            f"supersampler and the Whitted tracer render it as before (--spp {settings.spp} "
+            "has no effect)"
+        )
+    elif settings.spp_error is None:
+        sampler = (
+            f"{settings.spp} rays per pixel (--spp), from an Owen-scrambled Sobol sequence "
+            "per pixel and effect: the same image for any threads, tiles or cluster split"
+        )
+    else:
+        sampler = (
+            f"adaptive: a pixel stops once its luminance's standard error is below "
+            f"{settings.spp_error:g} of its mean (at least {min(16, settings.spp)} rays, checked "
+            f"every 16, at most {settings.spp}), from an Owen-scrambled Sobol sequence per "
+            "pixel and effect: the same image for any threads, tiles or cluster split"
+        )
+    return Effects(
+        on,
+        (
+            Item("depth of field", lens is not None, depth),
+            Item("soft shadows", bool(sized), shadows),
+            Item("glossy rays", bool(glossy), gloss),
+            Item("distributed sampling", on, sampler),
+        ),
     )
 
 
@@ -261,13 +370,18 @@ def planned_bands(
     return fewest_samples(colors, settings.bands, bound_kept=bound_kept)
 
 
-def _primary_rays(settings: RenderSettings) -> tuple[int, int]:
+def _primary_rays(settings: RenderSettings, *, distributed: bool = False) -> tuple[int, int]:
     """The fewest and the most primary rays: one per pixel without
     supersampling; with it, one through every pixel corner, and at most
     every point of each tile's refinement lattice besides (2^depth points
     per pixel side; the tiles' borders are traced once for the corners, by
-    each tile for the finer points)."""
+    each tile for the finer points). With the distributed effects, ``spp``
+    a pixel, or from 16 (at most ``spp``) to ``spp`` when adaptive."""
     x, y, width, height = settings.region or (0, 0, settings.width, settings.height)
+    if distributed:
+        pixels = width * height
+        least = min(16, settings.spp) if settings.spp_error is not None else settings.spp
+        return pixels * least, pixels * settings.spp
     if settings.aa_threshold is None:
         return width * height, width * height
     step = 1 << settings.aa_depth
@@ -281,16 +395,17 @@ def _primary_rays(settings: RenderSettings) -> tuple[int, int]:
     return low, high
 
 
-def _buffers(
-    compiled: _core.CompiledScene, lights: list[dict[str, Any]], without: tuple[str, ...]
-) -> str:
+def _buffers(compiled: _core.CompiledScene, scene: dict[str, Any], without: tuple[str, ...]) -> str:
     """What the plan says of the buffers the tracer builds: a camera buffer
-    for the primary rays of any scene with objects; for shadow rays,
-    one light buffer for each point or spot light that casts shadows (in
-    scenes of at most ``LIGHT_BUFFER_MOST_OBJECTS`` objects) and one beam
-    buffer for each beam, the first ``LIGHT_BUFFER_MOST_LIGHTS`` of them."""
+    for the primary rays of any scene with objects and no lens (a lens's
+    rays do not start at the pinhole); for shadow rays, one light buffer for
+    each point or spot light that casts shadows (in scenes of at most
+    ``LIGHT_BUFFER_MOST_OBJECTS`` objects) and one beam buffer for each
+    beam, the first ``LIGHT_BUFFER_MOST_LIGHTS`` of them (sized lights take
+    none: their shadow rays go to points all over them)."""
     parts = []
-    if compiled.object_count and "camera-buffer" not in without:
+    lens = scene["camera"].get("lens") is not None
+    if compiled.object_count and "camera-buffer" not in without and not lens:
         parts.append(
             "; primary rays test only the objects of their cell of a camera buffer "
             "(each cell of the image lists the objects whose boxes show there)"
@@ -298,7 +413,11 @@ def _buffers(
     if "light-buffer" in without or not compiled.object_count:
         return "".join(parts)
     many = compiled.object_count > _core.LIGHT_BUFFER_MOST_OBJECTS
-    shadowing = [light for light in lights if not light["fill"]]
+    shadowing = [
+        light
+        for light in scene["lights"]
+        if not light["fill"] and light["kind"] not in ("sphere", "rectangle")
+    ]
     if many and any(light["kind"] != "beam" for light in shadowing):
         parts.append(
             f"; no light buffers for point or spot lights (more than "
@@ -359,6 +478,14 @@ def explain_counters(counters: dict[str, int], seconds: float) -> str:
         ("non_finite_samples", "samples not finite, set to zero"),
         ("saturated_samples", "samples beyond float32, saturated"),
     ]
+    # The distributed sampler's, for the renders it made.
+    if counters.get("distributed_pixels"):
+        skipped += [
+            ("distributed_pixels", "pixels estimated by the distributed sampler"),
+            ("stopped_early", "of them, pixels that met --spp-error before --spp rays"),
+            ("light_samples", "points drawn on sized lights"),
+            ("lobe_samples", "rays drawn from glossy lobes (among the reflection and refraction)"),
+        ]
     for name, label in skipped:
         if name in counters:
             lines.append(f"  {label}: {counters[name]:,}")

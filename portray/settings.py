@@ -13,6 +13,12 @@ Examples
 Traceback (most recent call last):
 ...
 portray.errors.SettingsError: the depth limit must be 0 to 256, not 300
+>>> RenderSettings(spp=256, spp_error=0.01).spp
+256
+>>> RenderSettings(spp_error=0)
+Traceback (most recent call last):
+...
+portray.errors.SettingsError: the adaptive sampling error must be a finite number above 0, not 0.0
 """
 
 from __future__ import annotations
@@ -30,6 +36,8 @@ DEFAULT_AA_THRESHOLD = 0.04
 MAX_AA_DEPTH = _core.MAX_AA_DEPTH
 """The most levels of supersampling refinement (the core's limit: 4**6
 sub-pixels a pixel at most)."""
+DEFAULT_SPP = 64
+"""Rays per pixel for the distributed effects, unless asked otherwise."""
 
 
 @dataclass(frozen=True)
@@ -63,6 +71,16 @@ class RenderSettings:
     """Work-saving shortcuts of the core not to take (names in
     ``portray._core.SHORTCUTS``; ``portray render --without``): the work they
     leave out is done after all, so that benchmarks can time each one."""
+    spp: int = DEFAULT_SPP
+    """Rays per pixel for the distributed effects (a lens's depth of field,
+    lights with a size, glossy surfaces; ``portray render --spp``), 1 to
+    2**20; the most a pixel takes with ``spp_error``. A scene that uses
+    none of them is rendered as before, and this has no effect."""
+    spp_error: float | None = None
+    """Adaptive sampling (``--spp-error``): each pixel stops once the
+    estimated standard error of its luminance, relative to its mean, is
+    below this, after at least 16 samples and checked every 16; ``None``:
+    every pixel takes ``spp`` rays."""
 
     def __post_init__(self) -> None:
         _check_types(self)
@@ -96,6 +114,8 @@ _TYPES: dict[str, tuple[tuple[type, ...], str]] = {
     "plan": ((bool,), "True or False"),
     "region": ((tuple, type(None)), "a tuple (x, y, width, height) or None"),
     "without": ((tuple, list), "a tuple of shortcut names"),
+    "spp": _WHOLE,
+    "spp_error": ((*_NUMBER, type(None)), "a number or None"),
 }
 
 
@@ -123,4 +143,4 @@ def _check_types(settings: RenderSettings) -> None:
         raise TypeError("RenderSettings.without must hold shortcut names (str)")
 
 
-__all__ = ["DEFAULT_AA_THRESHOLD", "MAX_AA_DEPTH", "RenderSettings"]
+__all__ = ["DEFAULT_AA_THRESHOLD", "DEFAULT_SPP", "MAX_AA_DEPTH", "RenderSettings"]

@@ -42,6 +42,10 @@ pub struct Settings {
     region: Option<(i64, i64, i64, i64)>,
     #[pyo3(attribute)]
     without: Vec<String>,
+    #[pyo3(attribute)]
+    spp: i64,
+    #[pyo3(attribute)]
+    spp_error: Option<f64>,
 }
 
 fn band_count(layout: &Bound<'_, PyAny>) -> PyResult<usize> {
@@ -64,6 +68,8 @@ impl Settings {
             tile_size: self.tile_size,
             region: self.region,
             without: self.without,
+            spp: self.spp,
+            spp_error: self.spp_error,
         };
         request
             .check()
@@ -160,6 +166,10 @@ pub fn render<'py>(
         ("objects_tested", c.objects_tested),
         ("non_finite_samples", c.non_finite_samples),
         ("saturated_samples", c.saturated_samples),
+        ("distributed_pixels", c.distributed_pixels),
+        ("stopped_early", c.stopped_early),
+        ("light_samples", c.light_samples),
+        ("lobe_samples", c.lobe_samples),
     ] {
         counters.set_item(name, value)?;
     }

@@ -1,6 +1,7 @@
 //! The pinhole camera of the conventions: aimed at the target, image
 //! vertical as near GCS +Y as possible, a 35 mm film whose longer side
-//! spans 36 mm behind a lens of the given focal length.
+//! spans 36 mm behind a lens of the given focal length; with an aperture,
+//! a thin lens (depth of field) about the same pinhole.
 
 use super::ray::Ray;
 use crate::geometry::Vector3;
@@ -17,6 +18,18 @@ pub struct PinholeCamera {
     focal_length: f64,
     width: f64,
     height: f64,
+    lens: Option<ThinLens>,
+}
+
+/// A thin lens: rays from a disk about the pinhole, each aimed at the
+/// point where the pinhole ray through its image position meets the plane
+/// of sharp focus.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ThinLens {
+    /// `focal_length / (2 N)` scene units.
+    radius: f64,
+    /// How far in front of the camera the plane of focus lies.
+    focus_depth: f64,
 }
 
 impl PinholeCamera {
@@ -30,6 +43,11 @@ impl PinholeCamera {
         let right = normalize(right);
         let up = right.cross(forward);
         let longer = f64::from(width.max(height));
+        // The reader makes sure the focus lies in front of the camera.
+        let lens = camera.lens.map(|lens| ThinLens {
+            radius: lens.radius(camera.focal_length),
+            focus_depth: (lens.focus - camera.position).dot(forward),
+        });
         PinholeCamera {
             position: camera.position,
             forward,
@@ -40,7 +58,31 @@ impl PinholeCamera {
             focal_length: camera.focal_length,
             width: f64::from(width),
             height: f64::from(height),
+            lens,
         }
+    }
+
+    /// Whether rays start on a lens rather than at the pinhole.
+    pub fn has_lens(&self) -> bool {
+        self.lens.is_some()
+    }
+
+    /// The ray through image position `(x, y)` (as [`PinholeCamera::ray`])
+    /// from the point of the lens that `lens_sample` (in the unit square)
+    /// maps to by Shirley and Chiu's concentric mapping; the pinhole ray
+    /// without a lens.
+    pub fn lens_ray(&self, x: f64, y: f64, lens_sample: [f64; 2]) -> Ray {
+        let Some(lens) = self.lens else {
+            return self.ray(x, y);
+        };
+        let film_x = (x / self.width - 0.5) * self.film_width;
+        let film_y = (0.5 - y / self.height) * self.film_height;
+        // Its component along `forward` is the focal length.
+        let direction = self.forward * self.focal_length + self.right * film_x + self.up * film_y;
+        let focus = self.position + direction * (lens.focus_depth / self.focal_length);
+        let [u, v] = concentric_disk(lens_sample);
+        let origin = self.position + self.right * (u * lens.radius) + self.up * (v * lens.radius);
+        Ray::new(origin, normalize(focus - origin))
     }
 
     /// The ray through image position `(x, y)` in pixels, from the top-left
@@ -84,6 +126,24 @@ fn normalize(vector: Vector3) -> Vector3 {
     vector * (1.0 / vector.length())
 }
 
+/// Shirley and Chiu's concentric map of the unit square onto the unit
+/// disk: area-preserving, and squares' neighbours stay neighbours, so the
+/// sampler's stratification carries over to the lens.
+pub fn concentric_disk([u, v]: [f64; 2]) -> [f64; 2] {
+    let (a, b) = (2.0 * u - 1.0, 2.0 * v - 1.0);
+    if a == 0.0 && b == 0.0 {
+        return [0.0, 0.0];
+    }
+    let quarter = std::f64::consts::FRAC_PI_4;
+    let (radius, angle) = if a.abs() > b.abs() {
+        (a, quarter * (b / a))
+    } else {
+        (b, 2.0 * quarter - quarter * (a / b))
+    };
+    let (sin, cos) = angle.sin_cos();
+    [radius * cos, radius * sin]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,6 +182,68 @@ mod tests {
         // Horizontal field of view 2 atan(18 / f).
         let edge = pinhole.ray(100.0, 50.0).direction;
         assert!((edge.x / -edge.z - 18.0 / 50.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn lens_rays_meet_on_the_plane_of_focus() {
+        let focus = Vector3::new(0.5, 1.0, -40.0);
+        let camera = Camera {
+            position: Vector3::new(0.0, 2.0, 10.0),
+            target: Vector3::new(0.0, 1.0, 0.0),
+            focal_length: 50.0,
+            lens: Some(crate::scene::Lens {
+                f_number: 2.0,
+                focus,
+            }),
+        };
+        let lens = PinholeCamera::new(&camera, 64, 48);
+        let pinhole = PinholeCamera::new(
+            &Camera {
+                lens: None,
+                ..camera
+            },
+            64,
+            48,
+        );
+        assert!(lens.has_lens() && !pinhole.has_lens());
+        let depth_of = |point: Vector3| pinhole.frame_coordinates(point)[2];
+        let focus_depth = depth_of(focus);
+        for (x, y) in [(0.0, 0.0), (31.5, 20.25), (64.0, 48.0)] {
+            let through = pinhole.ray(x, y);
+            let sharp = through.at(focus_depth / through.direction.dot(pinhole.forward));
+            for i in 0..64 {
+                let sample = crate::render::sampler::sample_2d((3, 5), i, 2, 0);
+                let ray = lens.lens_ray(x, y, sample);
+                // Within the lens's radius, f / (2N) = 12.5, of the pinhole,
+                // in its plane.
+                let offset = ray.origin - camera.position;
+                assert!(offset.length() <= 12.5 * (1.0 + 1e-12));
+                assert!(offset.dot(pinhole.forward).abs() < 1e-12);
+                let t = (focus_depth - depth_of(ray.origin)) / ray.direction.dot(pinhole.forward);
+                assert!((ray.at(t) - sharp).length() < 1e-9, "{x} {y} {i}");
+            }
+            let (same, pinhole_ray) = (pinhole.lens_ray(x, y, [0.3, 0.7]), pinhole.ray(x, y));
+            assert_eq!(
+                (same.origin, same.direction),
+                (pinhole_ray.origin, pinhole_ray.direction)
+            );
+        }
+    }
+
+    #[test]
+    fn the_concentric_map_fills_the_disk_evenly() {
+        let count = 1 << 14;
+        let mut second_moment = 0.0;
+        for i in 0..count {
+            let [u, v] = concentric_disk(crate::render::sampler::sample_2d((0, 0), i, 2, 0));
+            let r2 = u * u + v * v;
+            assert!(r2 <= 1.0 + 1e-15);
+            second_moment += r2;
+        }
+        // Uniform over the disk: the mean of r^2 is 1/2.
+        assert!((second_moment / f64::from(count) - 0.5).abs() < 1e-3);
+        assert_eq!(concentric_disk([0.5, 0.5]), [0.0, 0.0]);
+        assert!((concentric_disk([1.0, 0.5])[0] - 1.0).abs() < 1e-15);
     }
 
     #[test]

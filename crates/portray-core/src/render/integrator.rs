@@ -9,10 +9,13 @@ use super::camera_buffer::CameraBuffer;
 use super::csg::{Crossing, Span};
 use super::direct::{light_at, LightGeometry, SurfacePoint};
 use super::light_buffer::{Candidate, LightBuffer};
-use super::materials::{LightShape, Lighting, RenderMaterial};
+use super::materials::{LightShape, Lighting, RenderLight, RenderMaterial};
+use super::microfacet::{glossy_highlight, sample_dielectric, sample_reflection};
 use super::optics::{fresnel_dielectric, fresnel_of_index};
 use super::ray::Ray;
+use super::sampler::{sample_1d, sample_2d, Dimensions, SEED};
 use super::shortcuts::Shortcuts;
+use super::sized_lights::sample_sphere;
 use super::spectrum::Spectrum;
 use super::statistics::Counters;
 use super::world::{ObjectCrossing, Objects, World, SCAN_MOST_OBJECTS};
@@ -33,6 +36,30 @@ pub struct TraceState {
     last_blockers: Vec<u32>,
     /// The lights' geometry at the point being shaded (kept to reuse its memory).
     lights_at_point: LightGeometry,
+    /// The pixel sample being traced, whose numbers the distributed
+    /// effects draw (by ray depth, `sampler::Dimensions`).
+    pub sample: SamplePoint,
+}
+
+/// Which pixel, and which of its samples, a ray tree belongs to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SamplePoint {
+    pub pixel: (u32, u32),
+    pub index: u32,
+}
+
+impl SamplePoint {
+    /// Its two numbers of the pattern that starts at `dimension`.
+    #[inline]
+    pub fn pair(self, dimension: u32) -> [f64; 2] {
+        sample_2d(self.pixel, self.index, dimension, SEED)
+    }
+
+    /// Its number of the pattern `dimension`.
+    #[inline]
+    pub fn single(self, dimension: u32) -> f64 {
+        sample_1d(self.pixel, self.index, dimension, SEED)
+    }
 }
 
 impl TraceState {
@@ -41,6 +68,7 @@ impl TraceState {
             counters: Counters::default(),
             last_blockers: vec![u32::MAX; light_count],
             lights_at_point: LightGeometry::default(),
+            sample: SamplePoint::default(),
         }
     }
 }
@@ -59,18 +87,21 @@ pub struct Integrator<'a, const N: usize> {
     /// The primary rays' buffer of candidate objects, built by
     /// [`camera_buffer`].
     pub camera_buffer: Option<CameraBuffer>,
+    /// Where the distributed effects' numbers come from.
+    pub dimensions: Dimensions,
 }
 
 /// The camera buffer of a render's primary rays. Scenes of few objects take
 /// one too: a ray then tests only the objects whose boxes show at its cell
-/// (spotlit's four: 10% of its render).
+/// (spotlit's four: 10% of its render). Rays from a lens do not start at
+/// the pinhole the buffer's cells are seen from: none then.
 pub fn camera_buffer(
     world: &World,
     camera: &PinholeCamera,
     region: Region,
     shortcuts: Shortcuts,
 ) -> Option<CameraBuffer> {
-    (shortcuts.camera_buffer && world.object_count() > 0)
+    (shortcuts.camera_buffer && world.object_count() > 0 && !camera.has_lens())
         .then(|| CameraBuffer::new(camera, region, &world.object_bounds, world.magnitude))
 }
 
@@ -94,7 +125,8 @@ impl ShadowBuffer {
 
 /// The light buffer of each light that casts shadows (point and spot lights
 /// in scenes of at most `light_buffer::MOST_OBJECTS` objects, beams in any;
-/// fill lights cast none), built on the render's threads.
+/// fill lights cast none; a sized light's shadow rays go to points all over
+/// it, not from one point), built on the render's threads.
 pub fn light_buffers<const N: usize>(
     world: &World,
     lighting: &Lighting<N>,
@@ -104,6 +136,7 @@ pub fn light_buffers<const N: usize>(
     let buffered = |light: &super::materials::RenderLight<N>| {
         shortcuts.light_buffer
             && !light.fill
+            && light.sized.is_none()
             && world.object_count() > 0
             && (matches!(light.shape, LightShape::Beam)
                 || world.object_count() <= super::light_buffer::MOST_OBJECTS)
@@ -253,10 +286,9 @@ impl<const N: usize> Integrator<'_, N> {
             return false;
         }
         let secondary = || {
-            self.lighting
-                .materials
-                .iter()
-                .any(|material| material.mirror || material.transparency.is_some())
+            self.lighting.materials.iter().any(|material| {
+                material.mirror || material.glossy || material.transparency.is_some()
+            })
         };
         let primary = || self.camera_buffer.as_ref().is_none_or(CameraBuffer::defers);
         let shadow = || {
@@ -479,7 +511,9 @@ impl<const N: usize> Integrator<'_, N> {
                 );
             };
             let at = match &vectorised {
-                Some((geometry, count)) if light_index < *count => geometry.light(light_index),
+                Some((geometry, count)) if light_index < *count && light.sized.is_none() => {
+                    geometry.light(light_index)
+                }
                 _ => match light.shape {
                     LightShape::Beam => light_at(true, -light.axis, light.axis, -2.0, &surface),
                     LightShape::Point => {
@@ -487,6 +521,16 @@ impl<const N: usize> Integrator<'_, N> {
                     }
                     LightShape::Spot { cos_cutoff, .. } => {
                         light_at(false, light.position, light.axis, cos_cutoff, &surface)
+                    }
+                    LightShape::Sphere { .. } | LightShape::Rectangle(_) => {
+                        match self.sized_light_at(light, &surface, depth, trace) {
+                            Some(at) => at,
+                            None => {
+                                // Behind a rectangle, inside a sphere.
+                                trace.counters.lights_behind += 1;
+                                continue;
+                            }
+                        }
                     }
                 },
             };
@@ -523,7 +567,16 @@ impl<const N: usize> Integrator<'_, N> {
             let diffuse = irradiance * (cos_light * material.diffuse);
             let mut highlight = Spectrum::ZERO;
             let highlight_factor = at.highlight;
-            if material.specular > 0.0 && highlight_factor > 0.0 {
+            if material.glossy {
+                // The same BRDF as the lobe's reflected rays (microfacet.rs).
+                if material.specular > 0.0 {
+                    let (factor, cos_half) =
+                        glossy_highlight(view, to_light, normal, material.roughness);
+                    if factor > 0.0 {
+                        highlight = irradiance * reflectance(cos_half) * factor;
+                    }
+                }
+            } else if material.specular > 0.0 && highlight_factor > 0.0 {
                 let fresnel = match surface.fresnel_index {
                     Some(_) => Spectrum::splat(at.fresnel),
                     None => reflectance(at.cos_half),
@@ -609,6 +662,23 @@ impl<const N: usize> Integrator<'_, N> {
         if material.diffuse > 0.0 {
             result += lighting.ambient * material.color * material.diffuse;
         }
+        if material.glossy {
+            let media = (before, after);
+            let at = (point, normal, spawn, extent);
+            let lobe = self.glossy_ray(
+                ray,
+                at,
+                material,
+                media,
+                enters_body,
+                eta,
+                depth,
+                weight,
+                reflectance,
+                trace,
+            );
+            return result + lobe;
+        }
 
         // Refraction, and reflection for smoothest surfaces and under TIR.
         let mut reflect_weight: Option<Spectrum<N>> =
@@ -656,6 +726,115 @@ impl<const N: usize> Integrator<'_, N> {
             }
         }
         result
+    }
+
+    /// A point drawn on a sized light for the current pixel sample, as
+    /// [`light_at`] gives a point light's geometry (its fall-off the
+    /// draw's, `sized_lights::LightSample::falloff`); `None` when the draw
+    /// gives no light (behind a rectangle, inside a sphere).
+    fn sized_light_at(
+        &self,
+        light: &RenderLight<N>,
+        surface: &SurfacePoint,
+        depth: u32,
+        trace: &mut TraceState,
+    ) -> Option<super::direct::OneLight> {
+        let dimension = self.dimensions.light(depth, light.sized?);
+        let u = trace.sample.pair(dimension);
+        trace.counters.light_samples += 1;
+        let drawn = match light.shape {
+            LightShape::Sphere { radius } => {
+                sample_sphere(surface.point, light.position, radius, u)
+            }
+            LightShape::Rectangle(rectangle) => rectangle.sample(surface.point, u),
+            _ => None,
+        }?;
+        // A beam's arithmetic takes the direction as given (no point to
+        // subtract); then the draw's distance and fall-off.
+        let mut at = light_at(true, drawn.direction, light.axis, -2.0, surface);
+        at.distance = drawn.distance;
+        at.falloff = drawn.falloff;
+        Some(at)
+    }
+
+    /// The ray a glossy surface sends into its Beckmann lobe for the
+    /// current pixel sample (microfacet.rs): reflected off an opaque one;
+    /// reflected or refracted, by Fresnel's odds at the drawn microfacet,
+    /// at a transparent one. Its weight is `f cos / pdf`, with the Fresnel
+    /// factor of the mirror and refraction paths (`reflectance`; `K_S`
+    /// under total internal reflection; `K_S` and the body's filter for a
+    /// refraction).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn glossy_ray(
+        &self,
+        ray: &Ray,
+        (point, normal, spawn, extent): (Vector3, Vector3, f64, f64),
+        material: &RenderMaterial<N>,
+        (before, after): (&Media, &Media),
+        enters_body: bool,
+        eta: f64,
+        depth: u32,
+        weight: f64,
+        reflectance: impl Fn(f64) -> Spectrum<N>,
+        trace: &mut TraceState,
+    ) -> Spectrum<N> {
+        if depth >= self.max_depth {
+            trace.counters.depth_culled += 1;
+            return Spectrum::ZERO;
+        }
+        let view = -ray.direction;
+        let sample = trace.sample;
+        let u = sample.pair(self.dimensions.lobe(depth));
+        let m = material.roughness;
+        trace.counters.lobe_samples += 1;
+        let drawn = match material.transparency {
+            None => sample_reflection(view, normal, m, u)
+                .map(|lobe| (lobe, reflectance(lobe.cos_facet) * lobe.weight)),
+            Some(_) => {
+                let choice = sample.single(self.dimensions.choice(depth));
+                sample_dielectric(view, normal, m, eta, u, choice, fresnel_dielectric).map(
+                    |(lobe, fresnel)| {
+                        let weights = if lobe.refracted {
+                            // Light passing into the body is filtered by its colour.
+                            let filter = if enters_body {
+                                material.color
+                            } else {
+                                Spectrum::splat(1.0)
+                            };
+                            filter * (material.specular * lobe.weight)
+                        } else if fresnel >= 1.0 {
+                            // Total internal reflection, as on the mirror path.
+                            Spectrum::splat(material.specular * lobe.weight)
+                        } else {
+                            // Chosen with probability F: the reflectance over it.
+                            reflectance(lobe.cos_facet) * (lobe.weight / fresnel)
+                        };
+                        (lobe, weights)
+                    },
+                )
+            }
+        };
+        // A draw that leaves the surface's side carries no light.
+        let Some((lobe, weights)) = drawn else {
+            return Spectrum::ZERO;
+        };
+        let child_weight = weight * weights.max_value();
+        if !self.worth_tracing(child_weight) {
+            if child_weight > 0.0 {
+                trace.counters.depth_culled += 1;
+            }
+            return Spectrum::ZERO;
+        }
+        let media = if lobe.refracted {
+            trace.counters.refraction_rays += 1;
+            after
+        } else {
+            trace.counters.reflection_rays += 1;
+            before
+        };
+        let moved = Ray::new(point + lobe.direction * spawn, lobe.direction);
+        self.radiance(&moved, media, extent, depth + 1, child_weight, trace) * weights
     }
 
     /// Adaptive depth control: whether a secondary ray that could add at

@@ -3,6 +3,7 @@
 
 use super::direct::LightTable;
 use super::optics::index_of_normal_reflectance;
+use super::sized_lights::Rectangle;
 use super::spectrum::Spectrum;
 use crate::geometry::Vector3;
 use crate::scene::{LightKind, Material, Scene};
@@ -32,6 +33,9 @@ pub struct RenderMaterial<const N: usize> {
     pub roughness: f64,
     pub pure: bool,
     pub mirror: bool,
+    /// Reflects (and, transparent, refracts) into its Beckmann lobe: a
+    /// glossy surface that is not the smoothest.
+    pub glossy: bool,
     pub color: Spectrum<N>,
     /// Cook and Torrance's effective index, per band, of the specular
     /// reflectance at normal incidence of an opaque surface: `K_S` times
@@ -65,6 +69,7 @@ impl<const N: usize> RenderMaterial<N> {
             roughness: material.roughness,
             pure: material.pure,
             mirror: material.is_mirror(),
+            glossy: material.glossy && !material.is_mirror(),
             color,
             effective_index: normal_reflectance.map(index_of_normal_reflectance),
             transparency,
@@ -82,6 +87,10 @@ pub enum LightShape {
         cos_cutoff: f64,
         concentration: Concentration,
     },
+    /// A uniformly emitting sphere about `position`.
+    Sphere { radius: f64 },
+    /// A one-sided Lambertian rectangle.
+    Rectangle(Rectangle),
 }
 
 /// A spot's cosine power: whole powers (the usual kind) by multiplication,
@@ -119,6 +128,9 @@ pub struct RenderLight<const N: usize> {
     pub axis: Vector3,
     /// Intensity times the colour's spectrum.
     pub emission: Spectrum<N>,
+    /// For a sphere or rectangle light, its place among them (which of the
+    /// sampler's dimensions draw its points); `None` for the others.
+    pub sized: Option<u32>,
 }
 
 pub struct Lighting<const N: usize> {
@@ -133,6 +145,8 @@ pub struct Lighting<const N: usize> {
     pub background: Spectrum<N>,
     pub fog_distance: Option<f64>,
     pub xyz_weights: [Spectrum<N>; 3],
+    /// How many lights have a size (spheres and rectangles).
+    pub sized_lights: u32,
 }
 
 impl<const N: usize> Lighting<N> {
@@ -145,18 +159,17 @@ impl<const N: usize> Lighting<N> {
             .zip(&input.materials)
             .map(|(material, values)| RenderMaterial::new(material, spectrum(values), bands))
             .collect();
+        let mut sized = 0;
         let lights = scene
             .lights
             .iter()
             .zip(&input.lights)
             .map(|(light, values)| {
                 let toward = match light.kind {
-                    // Sized lights as point lights at their position for
-                    // now: the tracer helper replaces this.
-                    LightKind::Point | LightKind::Sphere { .. } | LightKind::Rectangle { .. } => {
-                        light.position
-                    }
-                    LightKind::Beam { toward } | LightKind::Spot { toward, .. } => toward,
+                    LightKind::Point | LightKind::Sphere { .. } => light.position,
+                    LightKind::Beam { toward }
+                    | LightKind::Spot { toward, .. }
+                    | LightKind::Rectangle { toward, .. } => toward,
                 };
                 let difference = toward - light.position;
                 let length = difference.length();
@@ -166,9 +179,14 @@ impl<const N: usize> Lighting<N> {
                     Vector3::new(0.0, -1.0, 0.0)
                 };
                 let shape = match light.kind {
-                    // The tracer helper replaces this (sized lights).
-                    LightKind::Point | LightKind::Sphere { .. } | LightKind::Rectangle { .. } => {
-                        LightShape::Point
+                    LightKind::Point => LightShape::Point,
+                    LightKind::Sphere { radius } => LightShape::Sphere { radius },
+                    LightKind::Rectangle {
+                        toward,
+                        width,
+                        height,
+                    } => {
+                        LightShape::Rectangle(Rectangle::new(light.position, toward, width, height))
                     }
                     LightKind::Beam { .. } => LightShape::Beam,
                     LightKind::Spot {
@@ -180,24 +198,33 @@ impl<const N: usize> Lighting<N> {
                         concentration: Concentration::new(concentration),
                     },
                 };
+                let is_sized =
+                    matches!(shape, LightShape::Sphere { .. } | LightShape::Rectangle(_));
+                sized += u32::from(is_sized);
                 RenderLight {
                     shape,
                     fill: light.fill,
                     position: light.position,
                     axis,
                     emission: spectrum(values) * light.intensity,
+                    sized: is_sized.then(|| sized - 1),
                 }
             })
             .collect::<Vec<RenderLight<N>>>();
+        // Sized lights take the table's point-light arithmetic at their
+        // centre, which the integrator then replaces by a drawn point's.
         let table = LightTable::new(lights.iter().map(|light| match light.shape {
             LightShape::Beam => (true, -light.axis, light.axis, -2.0),
-            LightShape::Point => (false, light.position, light.axis, -2.0),
+            LightShape::Point | LightShape::Sphere { .. } | LightShape::Rectangle(_) => {
+                (false, light.position, light.axis, -2.0)
+            }
             LightShape::Spot { cos_cutoff, .. } => (false, light.position, light.axis, cos_cutoff),
         }));
         Lighting {
             materials,
             lights,
             table,
+            sized_lights: sized,
             ambient: spectrum(&input.ambient) * scene.ambient.intensity,
             background: spectrum(&input.background),
             fog_distance: scene.fog.map(|fog| fog.distance),

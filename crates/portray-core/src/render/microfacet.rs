@@ -45,7 +45,7 @@ impl Frame {
 
     /// The direction of local coordinates `(x, y, z)` (z along the normal).
     #[inline]
-    pub fn to_world(&self, x: f64, y: f64, z: f64) -> Vector3 {
+    pub fn to_world(self, x: f64, y: f64, z: f64) -> Vector3 {
         self.tangent * x + self.bitangent * y + self.normal * z
     }
 }
@@ -115,7 +115,12 @@ fn weight(view: Vector3, out: Vector3, h: Vector3, normal: Vector3, m: f64) -> f
 /// facing it; `None` where the draw leaves the surface's side (the
 /// sample's share of light is then lost, as in the lobe itself).
 #[inline]
-pub fn sample_reflection(view: Vector3, normal: Vector3, m: f64, u: [f64; 2]) -> Option<LobeSample> {
+pub fn sample_reflection(
+    view: Vector3,
+    normal: Vector3,
+    m: f64,
+    u: [f64; 2],
+) -> Option<LobeSample> {
     let h = sample_normal(&Frame::new(normal), m, u);
     let cos_facet = view.dot(h);
     if cos_facet <= 0.0 {
@@ -202,10 +207,7 @@ pub fn glossy_highlight(view: Vector3, light: Vector3, normal: Vector3, m: f64) 
     let h = sum * (1.0 / length);
     let cos_half = view.dot(h);
     let g = smith_masking(cos_view, cos_half, m) * smith_masking(cos_light, light.dot(h), m);
-    (
-        beckmann(h.dot(normal), m) * g / (4.0 * cos_view),
-        cos_half,
-    )
+    (beckmann(h.dot(normal), m) * g / (4.0 * cos_view), cos_half)
 }
 
 #[cfg(test)]
@@ -258,7 +260,8 @@ mod tests {
                             let ratio = 1.0 / eta;
                             let t = view * -ratio + h * (ratio * cos_facet - cos_t);
                             if t.dot(normal) < 0.0 {
-                                value += (1.0 - f) * weight(view, unit(t.x, t.y, t.z), h, normal, m);
+                                value +=
+                                    (1.0 - f) * weight(view, unit(t.x, t.y, t.z), h, normal, m);
                             }
                         }
                         f
@@ -305,7 +308,10 @@ mod tests {
                     .count();
                 let expected = 1.0 - (-(t.tan() / m).powi(2)).exp();
                 let found = within as f64 / f64::from(count);
-                assert!((found - expected).abs() < 2e-3, "{m} {t}: {found} {expected}");
+                assert!(
+                    (found - expected).abs() < 2e-3,
+                    "{m} {t}: {found} {expected}"
+                );
             }
         }
     }
@@ -333,7 +339,10 @@ mod tests {
                 );
                 // Energy is kept: none is made, and single scattering loses
                 // little (6-10% at m = 0.5 near the normal, more at grazing).
-                assert!(expected <= 1.0 + 1e-3 && expected > 0.5, "{m} {degrees}: {expected}");
+                assert!(
+                    expected <= 1.0 + 1e-3 && expected > 0.5,
+                    "{m} {degrees}: {expected}"
+                );
                 if degrees <= 30.0 {
                     let least = if m <= 0.1 { 0.98 } else { 0.88 };
                     assert!(expected > least, "{m} {degrees}: {expected}");
@@ -383,8 +392,7 @@ mod tests {
         assert!((sample.direction - mirror).length() < 1e-3);
         assert!((sample.weight - 1.0).abs() < 1e-3);
         let (refracted, _) =
-            sample_dielectric(view, normal, m, 1.5, [0.5, 0.25], 0.99, fresnel_dielectric)
-                .unwrap();
+            sample_dielectric(view, normal, m, 1.5, [0.5, 0.25], 0.99, fresnel_dielectric).unwrap();
         assert!(refracted.refracted);
         let sin_t = (35f64.to_radians().sin()) / 1.5;
         assert!((refracted.direction.z + (1.0 - sin_t * sin_t).sqrt()).abs() < 1e-3);
@@ -414,8 +422,14 @@ mod tests {
             let theta = (f64::from(i) + 0.5) * (PI / 2.0) / f64::from(steps_theta);
             for j in 0..steps_phi {
                 let phi = (f64::from(j) + 0.5) * 2.0 * PI / f64::from(steps_phi);
-                let l = Vector3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
-                let solid = theta.sin() * (PI / 2.0 / f64::from(steps_theta)) * (2.0 * PI / f64::from(steps_phi));
+                let l = Vector3::new(
+                    theta.sin() * phi.cos(),
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                );
+                let solid = theta.sin()
+                    * (PI / 2.0 / f64::from(steps_theta))
+                    * (2.0 * PI / f64::from(steps_phi));
                 // The light's E (N.L) dw with E = L / pi per unit radiance.
                 sum += glossy_highlight(view, l, normal, m).0 * solid / PI;
             }
@@ -433,7 +447,11 @@ mod tests {
             unit(1e-9, -1e-9, -1.0),
         ] {
             let f = Frame::new(normal);
-            for (a, b) in [(f.tangent, f.bitangent), (f.tangent, f.normal), (f.bitangent, f.normal)] {
+            for (a, b) in [
+                (f.tangent, f.bitangent),
+                (f.tangent, f.normal),
+                (f.bitangent, f.normal),
+            ] {
                 assert!(a.dot(b).abs() < 1e-12);
             }
             for v in [f.tangent, f.bitangent] {

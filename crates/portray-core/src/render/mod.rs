@@ -3,6 +3,10 @@
 //! are shared with its neighbours and adaptive supersampling refines the
 //! pixels whose corners disagree. Every ray depends only on its position in
 //! the image, so the result is the same for any thread count or tile size.
+//! A scene with a lens, sized lights or glossy surfaces is sampled instead
+//! by the distributed sampler (`sampler.rs`): many rays a pixel, each a
+//! pure function of the pixel and its index, so again the same image for
+//! any split of the work.
 
 mod beam_buffer;
 mod bvh;
@@ -14,11 +18,14 @@ mod direct;
 mod integrator;
 mod light_buffer;
 mod materials;
+mod microfacet;
 mod optics;
 mod ray;
+mod sampler;
 mod settings;
 mod shapes;
 mod shortcuts;
+mod sized_lights;
 mod spectrum;
 mod statistics;
 #[cfg(test)]
@@ -43,8 +50,8 @@ pub use optics::{
 };
 pub use ray::Ray;
 pub use settings::{
-    AntiAliasing, Region, RenderSettings, SettingsRequest, MAX_AA_DEPTH, MAX_BANDS, MAX_DEPTH,
-    MAX_THREADS,
+    AntiAliasing, Region, RenderSettings, SettingsRequest, DEFAULT_SPP, MAX_AA_DEPTH, MAX_BANDS,
+    MAX_DEPTH, MAX_SPP, MAX_THREADS,
 };
 pub use shapes::{outward_normal, shape_spans};
 pub use shortcuts::Shortcuts;
@@ -52,11 +59,30 @@ pub use statistics::Counters;
 pub use world::{World, SCAN_MOST_OBJECTS};
 
 use camera::PinholeCamera;
-use integrator::{Integrator, Media, TraceState};
+use integrator::{Integrator, Media, SamplePoint, TraceState};
 use materials::Lighting;
+use sampler::Dimensions;
 use spectrum::Spectrum;
 
-use crate::scene::Scene;
+use crate::scene::{LightKind, Scene};
+
+/// Whether a scene uses any distributed effect: a lens (`aperture`), a
+/// light with a size, or a glossy surface that is not the smoothest. Only
+/// then does the distributed sampler render it; otherwise the report's
+/// supersampler and the Whitted tracer, exactly as before.
+pub fn uses_distributed_effects(scene: &Scene) -> bool {
+    scene.camera.lens.is_some()
+        || scene.lights.iter().any(|light| {
+            matches!(
+                light.kind,
+                LightKind::Sphere { .. } | LightKind::Rectangle { .. }
+            )
+        })
+        || scene
+            .materials
+            .iter()
+            .any(|material| material.glossy && !material.is_mirror())
+}
 
 /// Shared between the render and whoever watches it.
 #[derive(Debug, Default)]
@@ -271,6 +297,9 @@ fn render_with<const N: usize>(
         shortcuts: settings.shortcuts,
         light_buffers,
         camera_buffer,
+        dimensions: Dimensions {
+            sized_lights: lighting.sized_lights,
+        },
     };
     // The hierarchy takes milliseconds to build for big scenes: only when
     // some ray will walk it, and on both threads before the tiles.
@@ -294,12 +323,18 @@ fn render_with<const N: usize>(
     }
     control.tiles_total.store(tiles.len(), Ordering::Relaxed);
     control.tiles_done.store(0, Ordering::Relaxed);
+    let distributed = uses_distributed_effects(scene).then_some(Distributed {
+        spp: settings.spp,
+        error: settings.spp_error,
+    });
     let sampler = Sampler {
         integrator: &integrator,
         camera: &camera,
         media: &media,
-        antialiasing: settings.antialiasing,
+        // The distributed sampler filters each pixel itself.
+        antialiasing: settings.antialiasing.filter(|_| distributed.is_none()),
         shortcuts: settings.shortcuts,
+        distributed,
     };
 
     // Each finished tile goes straight into the image, so that a big render
@@ -307,7 +342,7 @@ fn render_with<const N: usize>(
     let image = std::sync::Mutex::new((xyz, Counters::default()));
     // The pixel corners on tiles' borders, traced once before the tiles
     // (each tile traced its own: 6% of the corner rays twice at 32 x 32).
-    let borders = settings.antialiasing.map(|_| {
+    let borders = sampler.antialiasing.map(|_| {
         let (borders, counters) = TileBorders::trace(&sampler, region, size, control);
         image
             .lock()
@@ -372,7 +407,24 @@ struct Sampler<'a, const N: usize> {
     media: &'a Media,
     antialiasing: Option<AntiAliasing>,
     shortcuts: Shortcuts,
+    /// The distributed sampler's settings, when the scene uses its effects.
+    distributed: Option<Distributed>,
 }
+
+/// How the distributed sampler estimates a pixel.
+#[derive(Clone, Copy, Debug)]
+struct Distributed {
+    /// Rays per pixel, or the most with `error`.
+    spp: u32,
+    /// The adaptive target: the standard error of the pixel's luminance
+    /// relative to its mean.
+    error: Option<f64>,
+}
+
+/// The adaptive sampler's batch: the least a pixel takes, and how often it
+/// looks at its error (an aligned run of 16 Sobol′ points is a (0, 4, 2)-net
+/// in each pattern, so every batch is stratified by itself).
+const BATCH: u32 = 16;
 
 impl<const N: usize> Sampler<'_, N> {
     fn sample(&self, x: f64, y: f64, trace: &mut TraceState) -> Xyz {
@@ -381,7 +433,14 @@ impl<const N: usize> Sampler<'_, N> {
         let spectrum: Spectrum<N> =
             self.integrator
                 .camera_radiance(&ray, (x, y), self.media, trace);
-        let xyz = self.integrator.lighting.to_xyz(&spectrum);
+        self.finished(&spectrum, trace)
+    }
+
+    /// A sample's XYZ, made finite and saturated to float32's range (each
+    /// case counted).
+    #[inline]
+    fn finished(&self, spectrum: &Spectrum<N>, trace: &mut TraceState) -> Xyz {
+        let xyz = self.integrator.lighting.to_xyz(spectrum);
         if !xyz.iter().all(|value| value.is_finite()) {
             trace.counters.non_finite_samples += 1;
             return [0.0; 3];
@@ -396,9 +455,93 @@ impl<const N: usize> Sampler<'_, N> {
         xyz
     }
 
+    /// Sample `index` of pixel `(column, row)` for the distributed effects:
+    /// a point of the pixel (a box filter over it) and of the lens, and the
+    /// ray tree's own numbers after them, all from the sampler.
+    fn distributed_sample(
+        &self,
+        (column, row): (u32, u32),
+        index: u32,
+        trace: &mut TraceState,
+    ) -> Xyz {
+        trace.counters.primary_rays += 1;
+        trace.sample = SamplePoint {
+            pixel: (column, row),
+            index,
+        };
+        let [dx, dy] = trace.sample.pair(Dimensions::PIXEL);
+        let (x, y) = (f64::from(column) + dx, f64::from(row) + dy);
+        let spectrum: Spectrum<N> = if self.camera.has_lens() {
+            let ray = self
+                .camera
+                .lens_ray(x, y, trace.sample.pair(Dimensions::LENS));
+            self.integrator
+                .radiance(&ray, self.media, 0.0, 0, 1.0, trace)
+        } else {
+            let ray = self.camera.ray(x, y);
+            self.integrator
+                .camera_radiance(&ray, (x, y), self.media, trace)
+        };
+        self.finished(&spectrum, trace)
+    }
+
+    /// A pixel's value by the distributed sampler: the mean of its `spp`
+    /// samples, or, adaptive, of as many batches as its luminance's
+    /// standard error (Welford's running variance, relative to the mean)
+    /// needs to fall below the target.
+    fn distributed_pixel(
+        &self,
+        pixel: (u32, u32),
+        distributed: Distributed,
+        trace: &mut TraceState,
+    ) -> Xyz {
+        trace.counters.distributed_pixels += 1;
+        let mut sum = [0.0; 3];
+        let (mut mean, mut squares) = (0.0, 0.0);
+        let mut count = 0;
+        loop {
+            let end = match distributed.error {
+                Some(_) => (count + BATCH).min(distributed.spp),
+                None => distributed.spp,
+            };
+            while count < end {
+                let xyz = self.distributed_sample(pixel, count, trace);
+                count += 1;
+                for k in 0..3 {
+                    sum[k] += xyz[k];
+                }
+                let delta = xyz[1] - mean;
+                mean += delta / f64::from(count);
+                squares += delta * (xyz[1] - mean);
+            }
+            if count >= distributed.spp {
+                break;
+            }
+            if let Some(target) = distributed.error {
+                // The standard error squared, var / n, against (E mean)^2.
+                let variance = squares / f64::from(count - 1);
+                if variance / f64::from(count) <= (target * mean) * (target * mean) {
+                    trace.counters.stopped_early += 1;
+                    break;
+                }
+            }
+        }
+        sum.map(|value| value / f64::from(count))
+    }
+
     fn tile(&self, tile: &Tile, borders: Option<&TileBorders>) -> (Vec<f32>, Counters) {
         let mut trace = TraceState::new(self.integrator.lighting.lights.len());
         let mut pixels = Vec::with_capacity((tile.width * tile.height * 3) as usize);
+        if let Some(distributed) = self.distributed {
+            for row in 0..tile.height {
+                for column in 0..tile.width {
+                    let pixel = (tile.x + column, tile.y + row);
+                    let xyz = self.distributed_pixel(pixel, distributed, &mut trace);
+                    pixels.extend(xyz.map(image_value));
+                }
+            }
+            return (pixels, trace.counters);
+        }
         match self.antialiasing {
             None => {
                 for row in 0..tile.height {

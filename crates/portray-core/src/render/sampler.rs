@@ -188,10 +188,7 @@ mod tests {
         let first: Vec<[f64; 2]> = (0..4)
             .map(|i| [fraction(sobol(i, 0)), fraction(sobol(i, 1))])
             .collect();
-        assert_eq!(
-            first,
-            [[0.0, 0.0], [0.5, 0.5], [0.25, 0.75], [0.75, 0.25]]
-        );
+        assert_eq!(first, [[0.0, 0.0], [0.5, 0.5], [0.25, 0.75], [0.75, 0.25]]);
     }
 
     #[test]
@@ -275,7 +272,10 @@ mod tests {
         used.push(Dimensions::LENS + 1);
         for depth in 0..4 {
             for light in 0..2 {
-                used.extend([dimensions.light(depth, light), dimensions.light(depth, light) + 1]);
+                used.extend([
+                    dimensions.light(depth, light),
+                    dimensions.light(depth, light) + 1,
+                ]);
             }
             used.extend([dimensions.lobe(depth), dimensions.lobe(depth) + 1]);
             used.push(dimensions.choice(depth));

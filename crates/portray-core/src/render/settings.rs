@@ -12,6 +12,11 @@ pub const MAX_DEPTH: u32 = 256;
 pub const MAX_AA_DEPTH: u32 = 6;
 /// The most worker threads a render starts.
 pub const MAX_THREADS: usize = 1024;
+/// The most rays per pixel for the distributed effects (2^20: far beyond
+/// a converged reference, well within the sampler's 2^32 points).
+pub const MAX_SPP: u32 = 1 << 20;
+/// The rays per pixel for the distributed effects unless asked otherwise.
+pub const DEFAULT_SPP: u32 = 64;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AntiAliasing {
@@ -38,6 +43,14 @@ pub struct RenderSettings {
     /// The work-saving shortcuts taken; all of them unless a benchmark
     /// turns some off to time them.
     pub shortcuts: Shortcuts,
+    /// Rays per pixel for the distributed effects (a lens, sized lights,
+    /// glossy surfaces): each pixel's count, or its most with `spp_error`.
+    /// No effect on a scene that uses none of them.
+    pub spp: u32,
+    /// Adaptive sampling: a pixel stops once the standard error of its
+    /// luminance, relative to its mean, is below this (at least 16 rays,
+    /// checked every 16).
+    pub spp_error: Option<f64>,
 }
 
 /// A rectangle of pixels: left column, top row, width and height.
@@ -76,6 +89,8 @@ impl Default for RenderSettings {
             tile_size: 32,
             region: None,
             shortcuts: Shortcuts::ALL,
+            spp: DEFAULT_SPP,
+            spp_error: None,
         }
     }
 }
@@ -101,6 +116,8 @@ pub struct SettingsRequest {
     pub region: Option<(i64, i64, i64, i64)>,
     /// Names of shortcuts not to take (`Shortcuts::NAMES`).
     pub without: Vec<String>,
+    pub spp: i64,
+    pub spp_error: Option<f64>,
 }
 
 impl SettingsRequest {
@@ -157,6 +174,20 @@ impl SettingsRequest {
             ));
         };
         let shortcuts = self.shortcuts()?;
+        let Some(spp) = whole(self.spp, MAX_SPP.into()).filter(|&v| v >= 1) else {
+            return invalid(format!(
+                "the samples per pixel must be 1 to {MAX_SPP}, not {}",
+                self.spp
+            ));
+        };
+        if let Some(error) = self.spp_error {
+            if !(error > 0.0 && error.is_finite()) {
+                return invalid(format!(
+                    "the adaptive sampling error must be a finite number above 0, not {}",
+                    python_float(error)
+                ));
+            }
+        }
         let region = match self.region {
             None => None,
             Some((x, y, region_width, region_height)) => {
@@ -198,6 +229,8 @@ impl SettingsRequest {
             tile_size,
             region,
             shortcuts,
+            spp,
+            spp_error: self.spp_error,
         })
     }
 
@@ -239,6 +272,8 @@ impl RenderSettings {
                 .region
                 .map(|r| (r.x.into(), r.y.into(), r.width.into(), r.height.into())),
             without: Vec::new(),
+            spp: self.spp.into(),
+            spp_error: self.spp_error,
         }
     }
 }
@@ -347,11 +382,30 @@ mod tests {
         );
         let region = SettingsRequest {
             region: Some((-1, 0, 4, 4)),
-            ..request
+            ..request.clone()
         };
         assert_eq!(
             region.check().unwrap_err().to_string(),
             "the region 4x4 at (-1, 0) is not inside the 512x512 image"
         );
+        let spp = SettingsRequest {
+            spp: 0,
+            ..request.clone()
+        };
+        assert_eq!(
+            spp.check().unwrap_err().to_string(),
+            "the samples per pixel must be 1 to 1048576, not 0"
+        );
+        for error in [0.0, -0.5, f64::NAN, f64::INFINITY] {
+            let adaptive = SettingsRequest {
+                spp_error: Some(error),
+                ..request.clone()
+            };
+            assert!(adaptive
+                .check()
+                .unwrap_err()
+                .to_string()
+                .starts_with("the adaptive sampling error must be a finite number above 0, not "));
+        }
     }
 }

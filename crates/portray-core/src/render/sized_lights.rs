@@ -40,11 +40,17 @@ pub struct LightSample {
 /// `Sphere::sample_direction`), which places the point without solving for
 /// the ray's hit.
 #[inline]
-pub fn sample_sphere(point: Vector3, centre: Vector3, radius: f64, [u, v]: [f64; 2]) -> Option<LightSample> {
+pub fn sample_sphere(
+    point: Vector3,
+    centre: Vector3,
+    radius: f64,
+    [u, v]: [f64; 2],
+) -> Option<LightSample> {
     let offset = centre - point;
     let distance_squared = offset.dot(offset);
     let distance = distance_squared.sqrt();
-    if !(distance > radius) {
+    // (NaN coordinates fail too.)
+    if distance.is_nan() || distance <= radius {
         return None;
     }
     let sin_max = radius / distance;
@@ -58,14 +64,14 @@ pub fn sample_sphere(point: Vector3, centre: Vector3, radius: f64, [u, v]: [f64;
         let one_minus = u * sin_squared_max / (1.0 + cos_max);
         (1.0 - one_minus, one_minus * (2.0 - one_minus))
     };
-    let cos_alpha = sin_squared / sin_max
-        + cos * (1.0 - sin_squared / sin_squared_max).max(0.0).sqrt();
+    let cos_alpha =
+        sin_squared / sin_max + cos * (1.0 - sin_squared / sin_squared_max).max(0.0).sqrt();
     let sin_alpha = (1.0 - cos_alpha * cos_alpha).max(0.0).sqrt();
     let (sin_phi, cos_phi) = (2.0 * PI * v).sin_cos();
     // About the axis from the centre toward the shading point.
     let frame = Frame::new(offset * (-1.0 / distance));
-    let on_sphere = centre
-        + frame.to_world(sin_alpha * cos_phi, sin_alpha * sin_phi, cos_alpha) * radius;
+    let on_sphere =
+        centre + frame.to_world(sin_alpha * cos_phi, sin_alpha * sin_phi, cos_alpha) * radius;
     let toward = on_sphere - point;
     let length = toward.length();
     (length > 0.0).then(|| LightSample {
@@ -124,7 +130,7 @@ impl Rectangle {
         let toward = on_light - point;
         let distance_squared = toward.dot(toward);
         let distance = distance_squared.sqrt();
-        if !(distance > 0.0) {
+        if distance.is_nan() || distance <= 0.0 {
             return None;
         }
         let direction = toward * (1.0 / distance);
@@ -144,7 +150,11 @@ mod tests {
 
     /// The mean over `count` draws of `falloff * max(N.L, 0)`: the
     /// irradiance per unit emission.
-    fn irradiance(normal: Vector3, count: u32, draw: impl Fn([f64; 2]) -> Option<LightSample>) -> f64 {
+    fn irradiance(
+        normal: Vector3,
+        count: u32,
+        draw: impl Fn([f64; 2]) -> Option<LightSample>,
+    ) -> f64 {
         (0..count)
             .filter_map(|i| draw(sample_2d((7, 7), i, 4, 0)))
             .map(|s| s.falloff * s.direction.dot(normal).max(0.0))
@@ -163,7 +173,10 @@ mod tests {
             let centre = point + direction * distance;
             let expected = normal.dot(direction) / (distance * distance);
             let found = irradiance(normal, 4096, |u| sample_sphere(point, centre, radius, u));
-            assert!((found / expected - 1.0).abs() < 2e-3, "{radius} {distance}: {found} {expected}");
+            assert!(
+                (found / expected - 1.0).abs() < 2e-3,
+                "{radius} {distance}: {found} {expected}"
+            );
         }
     }
 
@@ -184,7 +197,9 @@ mod tests {
             }
         }
         assert!(sample_sphere(point, point, 1.0, [0.5, 0.5]).is_none());
-        assert!(sample_sphere(point, point + Vector3::new(0.5, 0.0, 0.0), 1.0, [0.5, 0.5]).is_none());
+        assert!(
+            sample_sphere(point, point + Vector3::new(0.5, 0.0, 0.0), 1.0, [0.5, 0.5]).is_none()
+        );
     }
 
     #[test]
@@ -198,12 +213,16 @@ mod tests {
         };
         let centre = Vector3::new(1.0, 5.0, -2.0);
         for (width, height, z) in [(2.0, 1.0, 1.0), (0.5, 0.5, 3.0), (4.0, 2.0, 0.5)] {
-            let rectangle = Rectangle::new(centre, centre + Vector3::new(0.0, -1.0, 0.0), width, height);
+            let rectangle =
+                Rectangle::new(centre, centre + Vector3::new(0.0, -1.0, 0.0), width, height);
             let point = centre + rectangle.normal * z;
             let expected =
                 PI / (width * height) * 4.0 * corner(width / (2.0 * z), height / (2.0 * z));
             let found = irradiance(-rectangle.normal, 1 << 14, |u| rectangle.sample(point, u));
-            assert!((found / expected - 1.0).abs() < 2e-3, "{width} {height} {z}: {found} {expected}");
+            assert!(
+                (found / expected - 1.0).abs() < 2e-3,
+                "{width} {height} {z}: {found} {expected}"
+            );
         }
     }
 
@@ -216,8 +235,12 @@ mod tests {
         let found = irradiance(-rectangle.normal, 256, |u| rectangle.sample(point, u));
         assert!((found * distance * distance - 1.0).abs() < 1e-6);
         // Behind it and in its plane: no light.
-        assert!(rectangle.sample(centre - rectangle.normal, [0.3, 0.3]).is_none());
-        assert!(rectangle.sample(centre + rectangle.across * 5.0, [0.3, 0.3]).is_none());
+        assert!(rectangle
+            .sample(centre - rectangle.normal, [0.3, 0.3])
+            .is_none());
+        assert!(rectangle
+            .sample(centre + rectangle.across * 5.0, [0.3, 0.3])
+            .is_none());
     }
 
     #[test]

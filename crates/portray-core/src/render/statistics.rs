@@ -41,6 +41,14 @@ pub struct Counters {
     pub non_finite_samples: u64,
     /// Samples brighter than float32 can hold, saturated at its maximum.
     pub saturated_samples: u64,
+    /// Pixels the distributed sampler estimated, and of them those that met
+    /// the adaptive target before the most rays.
+    pub distributed_pixels: u64,
+    pub stopped_early: u64,
+    /// Points drawn on sized lights, and rays drawn from glossy lobes
+    /// (these also count as reflection or refraction rays when traced).
+    pub light_samples: u64,
+    pub lobe_samples: u64,
 }
 
 impl AddAssign for Counters {
@@ -63,5 +71,9 @@ impl AddAssign for Counters {
         self.objects_tested += other.objects_tested;
         self.non_finite_samples += other.non_finite_samples;
         self.saturated_samples += other.saturated_samples;
+        self.distributed_pixels += other.distributed_pixels;
+        self.stopped_early += other.stopped_early;
+        self.light_samples += other.light_samples;
+        self.lobe_samples += other.lobe_samples;
     }
 }
