@@ -235,7 +235,13 @@ def _shot(
 
 
 def magazine_feet(text: str) -> int:
-    """``100ft`` or ``400ft`` (the ``ft`` may be left out): feet."""
+    """``100ft`` or ``400ft`` (the ``ft`` may be left out): feet.
+
+    Examples
+    --------
+    >>> magazine_feet("400ft"), magazine_feet("100")
+    (400, 100)
+    """
     number = text.strip().lower().removesuffix("ft")
     if number not in ("100", "400"):
         raise argparse.ArgumentTypeError(f"{text!r}: expected 100ft or 400ft")
@@ -243,7 +249,13 @@ def magazine_feet(text: str) -> int:
 
 
 def frame_sequence(text: str) -> tuple[int, int]:
-    """``FIRST-LAST``, the frames of a sequence shoot."""
+    """``FIRST-LAST``, the frames of a sequence shoot.
+
+    Examples
+    --------
+    >>> frame_sequence("1-48")
+    (1, 48)
+    """
     from recorder.sequence import parse_sequence
 
     try:

@@ -98,7 +98,24 @@ class SequencePictures:
     the :data:`AHEAD` frames after it are rendered meanwhile, one at a time
     in order on the whole cluster, so that the exposures seldom wait. A
     frame asked for again (shot again after a spoiled frame) is the one
-    held. :meth:`close` drops what is still being rendered."""
+    held. :meth:`close` drops what is still being rendered.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from portray.compiler import compiled_scene
+    >>> from portray.rendering import RenderSettings
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = Path(folder, "ball.scn")
+    ...     _ = path.write_text("Camera at (0, 0, 10)\\nObject is red sphere at (0, 0, 0)\\n")
+    ...     scene = compiled_scene(path)
+    >>> settings = RenderSettings(width=8, height=8)
+    >>> with SequencePictures(scene, 1, 3, settings, lambda result: result.xyz) as pictures:
+    ...     shapes = [pictures(number).shape for number in (0, 1, 1, 2)]
+    >>> shapes, pictures.rendered
+    ([(8, 8, 3), (8, 8, 3), (8, 8, 3), (8, 8, 3)], [0, 1, 2])
+    """
 
     def __init__(
         self,

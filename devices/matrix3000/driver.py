@@ -29,6 +29,8 @@ from devices.transport import Transport
 
 log = logging.getLogger("devices.matrix3000")
 FRAME_REPLY = re.compile(r"RF=(\d{3}|\d{5})")
+TIMES_REPLY = re.compile(r"R R=\d{5} G=\d{5} B=\d{5} N=\d{5}")
+IDENTITY_REPLY = re.compile(r"R\S.*")
 
 
 class Matrix3000(Recorder):
@@ -88,9 +90,24 @@ class Matrix3000(Recorder):
             raise ProtocolError(f"a reply that is neither R nor E: {reply!r}")
         return reply
 
-    def _state_command(self, text: str, duration: float = 0.0) -> str:
+    def _state_command(
+        self, text: str, duration: float = 0.0, shape: re.Pattern[str] | None = None
+    ) -> str:
+        """``text``'s reply, sent again while it is lost or damaged; a reply
+        with a result must have ``shape`` (a late reply to an earlier
+        command, a plain ``R``, is not taken for it)."""
+
+        def send() -> str:
+            reply = self._send(text, duration)
+            if shape is not None and shape.fullmatch(reply) is None:
+                raise ProtocolError(
+                    f"matrix3000 {self.transport.name}: {text}: a reply of the wrong shape "
+                    f"{reply!r}"
+                )
+            return reply
+
         reply = exchange_with_retries(
-            lambda: self._send(text, duration),
+            send,
             f"matrix3000 {self.transport.name}",
             text,
             self.retries,
@@ -119,19 +136,13 @@ class Matrix3000(Recorder):
     # State.
 
     def identify(self) -> str:
-        return self._state_command("V")[1:]
+        return self._state_command("V", shape=IDENTITY_REPLY)[1:]
 
     def status(self) -> Status:
-        return protocol.parse_status(self._state_command("S"))
+        return protocol.parse_status(self._state_command("S", shape=protocol.STATUS))
 
     def camera_back(self) -> BackReport:
-        reply = self._state_command("K")
-        try:
-            return protocol.parse_back(reply)
-        except ProtocolError:
-            raise ProtocolError(
-                f"matrix3000 {self.transport.name}: a malformed K reply {reply!r}"
-            ) from None
+        return protocol.parse_back(self._state_command("K", shape=protocol.BACK_REPLY))
 
     def reset(self) -> None:
         # The wheel may have to travel back from the clear position.
@@ -172,7 +183,7 @@ class Matrix3000(Recorder):
         )
 
     def exposures(self) -> dict[str, int]:
-        reply = self._state_command("Q")
+        reply = self._state_command("Q", shape=TIMES_REPLY)
         try:
             fields = dict(item.split("=") for item in reply[1:].split())
             letters = {letter: name for name, letter in CHANNEL_LETTERS.items()}
@@ -189,7 +200,7 @@ class Matrix3000(Recorder):
             self._state_command(f"{letter}{value:03d}")
 
     def frame_counter(self) -> int:
-        return self._frame_of(self._state_command("F"))
+        return self._frame_of(self._state_command("F", shape=FRAME_REPLY))
 
     def _frame_of(self, reply: str) -> int:
         match = FRAME_REPLY.fullmatch(reply)

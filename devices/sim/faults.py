@@ -31,6 +31,11 @@ class Faults:
     power_cycle
         Per command: the device loses power: memory and tables are reset
         and the lost-memory flag is set; the command is lost.
+    slip, double
+        Per film advance of the Matrix 3000: the claw slips (the film
+        stays where it was), or pulls the film on two frames (the one
+        between is left blank); the film transport's faults, which an
+        animation back's single-frame advance must catch.
     """
 
     drop_byte: float = 0.0
@@ -40,6 +45,8 @@ class Faults:
     busy: float = 0.0
     disconnect: float = 0.0
     power_cycle: float = 0.0
+    slip: float = 0.0
+    double: float = 0.0
     outage: float = 0.3
     busy_time: float = 0.05
     seed: int = 0

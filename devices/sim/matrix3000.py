@@ -218,6 +218,8 @@ class Matrix3000Simulator:
 
     def _camera_fault(self, kind: str, scheduled: str | None) -> bool:
         probability = getattr(self.camera_faults, kind)
+        # The film transport's faults may also come with the line's (--faults).
+        probability = max(probability, getattr(self.faults, kind, 0.0))
         return scheduled == kind or self.faults.happens(probability)
 
     # Commands.

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from devices.errors import ProtocolError
+from devices.errors import DeviceError, ProtocolError
 from devices.film_recorder import FilmSkipped
 from devices.matrix3000 import Matrix3000
 from devices.matrix3000.protocol import (
@@ -159,8 +159,9 @@ def test_the_driver_reads_the_back_and_loads_a_magazine() -> None:
     assert recorder.camera_back() == BackReport(BACKS["16mm"], 100, 4000)
     recorder.load_magazine("V16", 400)
     assert transport.finished
-    transport = ScriptedTransport([(line("K"), line("R K=Z99"))])
-    with pytest.raises(ProtocolError, match="a malformed K reply"):
+    # A reply of another shape (a late one to an earlier command) is no answer.
+    transport = ScriptedTransport([(line("K"), line("R"))])
+    with pytest.raises(DeviceError, match=r"no valid reply to K after 1 tries .*wrong shape 'R'"):
         Matrix3000(transport, retries=0).camera_back()
 
 
@@ -195,3 +196,20 @@ def test_the_driver_checks_that_an_advance_moved_exactly_one_frame() -> None:
     with pytest.raises(FilmSkipped, match="jumped from 1 to 3") as skipped:
         Matrix3000(transport).advance()
     assert skipped.value.frame == 3
+
+
+def test_the_film_transport_faults_come_with_the_line_s_too() -> None:
+    """``portray sim serve matrix3000 --faults slip=...,double=...``."""
+    from devices.sim.faults import Faults
+
+    out = bytearray()
+    device = Matrix3000Simulator(
+        out.extend, None, faults=Faults.parse("slip=1,seed=3"), back=BACKS["16mm"]
+    )
+    for command in ("LV16,100", "A", "A"):
+        device.receive(line(command))
+    assert out.decode().split("\r")[:-1] == ["R", "RF=00001", "RF=00001"]
+    out.clear()
+    device.faults = Faults.parse("double=1")
+    device.receive(line("A"))
+    assert out == bytearray(b"RF=00003\r")
