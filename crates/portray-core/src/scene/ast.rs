@@ -59,6 +59,16 @@ pub enum LightKindSyntax {
         concentration: Number,
         angle: Number,
     },
+    /// `name(radius)`: the parser takes any class name there, and `name`
+    /// is where it stands, for the resolver to refuse all but `sphere`.
+    Sphere {
+        name: Span,
+        radius: Number,
+    },
+    Rectangle {
+        width: Number,
+        height: Number,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -93,6 +103,9 @@ pub enum Attribute {
     Pure {
         span: Span,
     },
+    Glossy {
+        span: Span,
+    },
     ColorTrans {
         /// Boxed: rare, and unboxed it made `Attribute` the largest of the
         /// parser's symbols, which every step of the parse moves.
@@ -108,6 +121,7 @@ impl Attribute {
             Attribute::Shininess { span, .. }
             | Attribute::Smoothness { span, .. }
             | Attribute::Pure { span }
+            | Attribute::Glossy { span }
             | Attribute::ColorTrans { span, .. } => *span,
         }
     }
@@ -118,6 +132,7 @@ impl Attribute {
             Attribute::Shininess { .. } => "shininess",
             Attribute::Smoothness { .. } => "smoothness",
             Attribute::Pure { .. } => "pure",
+            Attribute::Glossy { .. } => "glossy",
             Attribute::ColorTrans { .. } => "colour and transparency",
         }
     }
@@ -169,6 +184,14 @@ pub enum Statement {
     },
     FocalLength {
         value: Number,
+        span: Span,
+    },
+    Aperture {
+        value: Number,
+        span: Span,
+    },
+    Focus {
+        point: PointSyntax,
         span: Span,
     },
     Ambient {

@@ -49,6 +49,10 @@ pub enum Token<'source> {
     Focal,
     #[token("length", ignore(ascii_case))]
     Length,
+    #[token("aperture", ignore(ascii_case))]
+    Aperture,
+    #[token("focus", ignore(ascii_case))]
+    Focus,
     #[token("ambient", ignore(ascii_case))]
     Ambient,
     #[token("intensity", ignore(ascii_case))]
@@ -63,6 +67,10 @@ pub enum Token<'source> {
     Beam,
     #[token("spot", ignore(ascii_case))]
     Spot,
+    /// The rectangle light; the sphere light is spelt with the built-in
+    /// class name `sphere`, an identifier, which stays one.
+    #[token("rectangle", ignore(ascii_case))]
+    Rectangle,
     #[token("toward", ignore(ascii_case))]
     Toward,
     #[token("at", ignore(ascii_case))]
@@ -83,6 +91,8 @@ pub enum Token<'source> {
     Trans,
     #[token("pure", ignore(ascii_case))]
     Pure,
+    #[token("glossy", ignore(ascii_case))]
+    Glossy,
     #[token("hsv", ignore(ascii_case))]
     Hsv,
     #[token("very", ignore(ascii_case))]
@@ -228,13 +238,15 @@ impl Token<'_> {
 
 /// The keywords that are a token each, with their spelling: the spelling
 /// is written once, here, for messages and suggestions alike.
-const PLAIN_KEYWORDS: [(Token<'static>, &str); 41] = [
+const PLAIN_KEYWORDS: [(Token<'static>, &str); 45] = [
     (Token::Include, "include"),
     (Token::Background, "background"),
     (Token::Target, "target"),
     (Token::Camera, "camera"),
     (Token::Focal, "focal"),
     (Token::Length, "length"),
+    (Token::Aperture, "aperture"),
+    (Token::Focus, "focus"),
     (Token::Ambient, "ambient"),
     (Token::Intensity, "intensity"),
     (Token::Light, "light"),
@@ -242,6 +254,7 @@ const PLAIN_KEYWORDS: [(Token<'static>, &str); 41] = [
     (Token::Point, "point"),
     (Token::Beam, "beam"),
     (Token::Spot, "spot"),
+    (Token::Rectangle, "rectangle"),
     (Token::Toward, "toward"),
     (Token::At, "at"),
     (Token::Fog, "fog"),
@@ -252,6 +265,7 @@ const PLAIN_KEYWORDS: [(Token<'static>, &str); 41] = [
     (Token::Rotate, "rotate"),
     (Token::Trans, "trans"),
     (Token::Pure, "pure"),
+    (Token::Glossy, "glossy"),
     (Token::Hsv, "hsv"),
     (Token::Very, "very"),
     (Token::Medium, "medium"),
@@ -364,6 +378,6 @@ mod tests {
                 assert!(lexer.next().is_none(), "{text} is one token");
             }
         }
-        assert_eq!(keywords().count(), 53);
+        assert_eq!(keywords().count(), 57);
     }
 }

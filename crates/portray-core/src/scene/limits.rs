@@ -50,6 +50,18 @@ pub fn representable(value: f64) -> bool {
     value.abs() <= MAGNITUDE_LIMIT
 }
 
+/// Whether `value` is a size (a light's radius, width or height) the
+/// tracer can represent: from the smallest separation to the limit.
+pub fn representable_size(value: f64) -> bool {
+    (SMALLEST_SEPARATION..=MAGNITUDE_LIMIT).contains(&value)
+}
+
+/// Whether a lens of f-number `f_number` on a camera of `focal_length`
+/// has a radius, `focal_length / (2 f_number)`, the tracer can represent.
+pub fn representable_lens(focal_length: f64, f_number: f64) -> bool {
+    representable(focal_length / (2.0 * f_number))
+}
+
 /// Whether `value` is an intensity whose image values float32 holds.
 pub fn representable_intensity(value: f64) -> bool {
     value.abs() <= INTENSITY_LIMIT
@@ -133,6 +145,10 @@ mod tests {
         assert!(!separated(Vector3::ZERO, Vector3::new(0.0, 9e-31, 0.0)));
         assert!(separated(Vector3::ZERO, Vector3::new(0.0, 0.0, -1e-30)));
         assert!(!representable(f64::NAN) && representable(-1e30));
+        assert!(representable_size(1e-30) && representable_size(1e30));
+        assert!(representable_lens(50.0, 2.5e-29) && !representable_lens(50.0, 2.4e-29));
+        assert!(!representable_size(9.9e-31) && !representable_size(1.1e30));
+        assert!(!representable_size(f64::NAN) && !representable_size(-1.0));
         assert!(representable_intensity(3.4e38) && !representable_intensity(3.41e38));
         assert!(INTENSITY_LIMIT <= f64::from(f32::MAX));
         assert_eq!(short(1.0000000000000001e31), "1e31");

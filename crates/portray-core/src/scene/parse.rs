@@ -283,12 +283,14 @@ fn terminal(name: &str) -> &str {
     name.trim_matches('"')
 }
 
-const STATEMENTS: [&str; 10] = [
+const STATEMENTS: [&str; 12] = [
     "include",
     "background",
     "target",
     "camera",
     "focal",
+    "aperture",
+    "focus",
     "ambient",
     "light",
     "fog",
@@ -312,17 +314,20 @@ fn describe_expected(expected: &[String]) -> String {
         .chain(SATURATIONS)
         .chain(HUES)
         .collect();
-    let attribute: Vec<&str> = ["shininess", "smoothness", "pure", "trans"]
+    let attribute: Vec<&str> = ["shininess", "smoothness", "pure", "glossy", "trans"]
         .into_iter()
         .chain(colour.iter().copied())
         .collect();
     let saturation_or_hue: Vec<&str> = SATURATIONS.into_iter().chain(HUES).collect();
-    let groups: [(&[&str], String); 5] = [
-        (&attribute, "an attribute (a shininess or smoothness word, 'pure', 'trans(...)' or a colour)".into()),
+    // After `light [fill]`: the sphere light is spelt with a class name.
+    let light_kind: [&str; 5] = ["point", "beam", "spot", "identifier", "rectangle"];
+    let groups: [(&[&str], String); 6] = [
+        (&attribute, "an attribute (a shininess or smoothness word, 'pure', 'glossy', 'trans(...)' or a colour)".into()),
+        (&light_kind, "a light type (point, beam, spot(concentration, angle), sphere(radius) or rectangle(width, height))".into()),
         (&colour, "a colour (hsv(h, s, v) or a colour name such as 'light moderate blue')".into()),
         (&saturation_or_hue, format!("a saturation name ({}) or a hue name ({})", SATURATIONS.join(", "), HUES.join(", "))),
         (&HUES, format!("a hue name ({})", HUES.join(", "))),
-        (&STATEMENTS, "a statement (include, background, target, camera, focal length, ambient, light, fog, object or class)".into()),
+        (&STATEMENTS, "a statement (include, background, target, camera, focal length, aperture, focus, ambient, light, fog, object or class)".into()),
     ];
     for (members, phrase) in groups {
         if members.iter().all(|member| remaining.contains(member)) {
@@ -363,7 +368,8 @@ fn add_notes(
 ) {
     let expects = |name: &str| expected.iter().any(|candidate| terminal(candidate) == name);
     if let Some(keyword) = token.keyword() {
-        if expects("identifier") {
+        // After `light`, a class name is only the sphere light's `sphere`.
+        if expects("identifier") && !expects("point") {
             message.push_str(&format!(
                 "; '{keyword}' is a keyword, and keywords cannot be class names"
             ));

@@ -12,11 +12,11 @@ use super::ast::{
 use super::color::{diffuse_of_specular, hsv_to_rgb, roughness_of_word, specular_of_word, HueName};
 use super::error::{SceneError, SourceLocation};
 use super::limits::{
-    placement_problem, representable, representable_intensity, separated, short, INTENSITY_LIMIT,
-    MAGNITUDE_LIMIT, SMALLEST_SEPARATION,
+    placement_problem, representable, representable_intensity, representable_lens,
+    representable_size, separated, short, INTENSITY_LIMIT, MAGNITUDE_LIMIT, SMALLEST_SEPARATION,
 };
 use super::model::{
-    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
+    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Lens, Light, LightKind, Material, Primitive,
     Scene, Shape, Transparency, SMOOTHEST_ROUGHNESS,
 };
 use super::parse::{parse_statements_into, StatementSink};
@@ -91,6 +91,7 @@ struct PartialMaterial {
     specular: Option<f64>,
     roughness: Option<f64>,
     pure: Option<bool>,
+    glossy: Option<bool>,
     surface: Option<(Color, Option<Transparency>)>,
 }
 
@@ -101,22 +102,31 @@ impl PartialMaterial {
             specular: self.specular.or(inner.specular),
             roughness: self.roughness.or(inner.roughness),
             pure: self.pure.or(inner.pure),
+            glossy: self.glossy.or(inner.glossy),
             surface: self.surface.or(inner.surface),
         }
     }
 
-    /// Built-in primitives are smoothest, dullest, composite, opaque, white.
+    /// Built-in primitives are smoothest, dullest, composite, opaque,
+    /// white and not glossy.
     fn complete(&self) -> Material {
         let specular = self.specular.unwrap_or(0.0);
         let (color, transparency) = self.surface.unwrap_or((Color::WHITE, None));
-        Material {
+        let roughness = self.roughness.unwrap_or(SMOOTHEST_ROUGHNESS);
+        let material = Material {
             specular,
             diffuse: diffuse_of_specular(specular),
-            roughness: self.roughness.unwrap_or(SMOOTHEST_ROUGHNESS),
+            roughness,
             pure: self.pure.unwrap_or(false),
             color,
             transparency,
             glossy: false,
+        };
+        // The smoothest take the mirror path whether glossy or not: the
+        // flag is cleared so that the .csd says what is computed.
+        Material {
+            glossy: self.glossy.unwrap_or(false) && !material.is_mirror(),
+            ..material
         }
     }
 }
@@ -234,6 +244,8 @@ struct Resolver {
     camera: Given<Vector3>,
     target: Given<Vector3>,
     focal_length: Given<f64>,
+    aperture: Given<f64>,
+    focus: Given<Vector3>,
     ambient: Given<Ambient>,
     background: Given<Color>,
     fog: Given<Fog>,
@@ -432,6 +444,20 @@ impl Resolver {
                     "focal length",
                 )
             }
+            Statement::Aperture { value, span } => {
+                positive(source, value, "the aperture's f-number")?;
+                bounded(source, value, "the aperture's f-number")?;
+                set_once(
+                    &mut self.aperture,
+                    value.value,
+                    source.location_of(span),
+                    "aperture",
+                )
+            }
+            Statement::Focus { point, span } => {
+                let focus = bounded_point(source, &point, "the focus point")?;
+                set_once(&mut self.focus, focus, source.location_of(span), "focus")
+            }
             Statement::Ambient {
                 intensity,
                 color,
@@ -554,16 +580,44 @@ impl Resolver {
             }
             Ok(point)
         };
+        let no_toward = |kind_name: &str| {
+            match light.toward {
+            Some(toward) => Err(SceneError::new(
+                source.location_of(toward.span),
+                format!("a {kind_name} light shines in all directions and takes no 'toward'; expected the end of the light statement"),
+            )),
+            None => Ok(()),
+        }
+        };
         let kind = match light.kind {
             LightKindSyntax::Point => {
-                if let Some(toward) = light.toward {
-                    return Err(SceneError::new(
-                        source.location_of(toward.span),
-                        "a point light shines in all directions and takes no 'toward'; expected the end of the light statement",
-                    ));
-                }
+                no_toward("point")?;
                 LightKind::Point
             }
+            LightKindSyntax::Sphere { name, radius } => {
+                let word = source.slice(name);
+                if !word.eq_ignore_ascii_case("sphere") {
+                    let suggestion =
+                        if super::parse::edit_distance(&word.to_ascii_lowercase(), "sphere") <= 2 {
+                            "; did you mean 'sphere'?"
+                        } else {
+                            ""
+                        };
+                    return Err(SceneError::new(
+                        source.location_of(name),
+                        format!("found the light type '{word}', expected point, beam, spot(concentration, angle), sphere(radius) or rectangle(width, height){suggestion}"),
+                    ));
+                }
+                no_toward("sphere")?;
+                LightKind::Sphere {
+                    radius: size(source, radius, "a sphere light's radius")?,
+                }
+            }
+            LightKindSyntax::Rectangle { width, height } => LightKind::Rectangle {
+                width: size(source, width, "a rectangle light's width")?,
+                height: size(source, height, "a rectangle light's height")?,
+                toward: toward("rectangle")?,
+            },
             LightKindSyntax::Beam => LightKind::Beam {
                 toward: toward("beam")?,
             },
@@ -811,6 +865,7 @@ impl Resolver {
                 Attribute::Shininess { word, .. } => material.specular = specular_of_word(word),
                 Attribute::Smoothness { word, .. } => material.roughness = roughness_of_word(word),
                 Attribute::Pure { .. } => material.pure = Some(true),
+                Attribute::Glossy { .. } => material.glossy = Some(true),
                 Attribute::ColorTrans { trans, color, .. } => {
                     let transparency = match trans {
                         Some(trans) => {
@@ -892,7 +947,7 @@ impl Resolver {
             material.color.blue.to_bits(),
             half_distance.to_bits(),
             index.to_bits(),
-            0,
+            u64::from(material.glossy),
         ];
         *self.material_index.entry(key).or_insert_with(|| {
             self.materials.push(material);
@@ -930,14 +985,17 @@ impl Resolver {
             };
             return Err(SceneError::new(location, message));
         }
+        let focal_length = self
+            .focal_length
+            .as_ref()
+            .map_or(DEFAULT_FOCAL_LENGTH, |(value, _)| *value);
+        let lens = lens(camera, target, focal_length, &self.aperture, &self.focus)?;
         Ok(Scene {
             camera: Camera {
                 position: camera,
                 target,
-                focal_length: self
-                    .focal_length
-                    .map_or(DEFAULT_FOCAL_LENGTH, |(value, _)| value),
-                lens: None,
+                focal_length,
+                lens,
             },
             ambient: self.ambient.map_or(
                 Ambient {
@@ -955,6 +1013,56 @@ impl Resolver {
             includes: self.includes,
         })
     }
+}
+
+/// The thin lens of `aperture N` and `focus at point` (the target when not
+/// given), checked against the camera.
+fn lens(
+    camera: Vector3,
+    target: Vector3,
+    focal_length: f64,
+    aperture: &Given<f64>,
+    focus: &Given<Vector3>,
+) -> Result<Option<Lens>, SceneError> {
+    let Some((f_number, aperture_location)) = aperture else {
+        return match focus {
+            Some((_, location)) => Err(SceneError::new(
+                location.clone(),
+                "found a focus statement but no aperture: focus needs an aperture (a pinhole camera is sharp at every distance); expected an 'aperture N' statement, or no focus",
+            )),
+            None => Ok(None),
+        };
+    };
+    if !representable_lens(focal_length, *f_number) {
+        return Err(SceneError::new(
+            aperture_location.clone(),
+            format!(
+                "the aperture {} with the focal length {} gives a lens of radius {} (focal length / (2 N)), beyond the {MAGNITUDE_LIMIT:e} that the tracer can represent; expected an f-number of at least {}",
+                short(*f_number),
+                short(focal_length),
+                short(focal_length / (2.0 * f_number)),
+                short(focal_length / (2.0 * MAGNITUDE_LIMIT))
+            ),
+        ));
+    }
+    let (point, location) = focus
+        .as_ref()
+        .map_or((target, aperture_location), |(point, location)| {
+            (*point, location)
+        });
+    // The plane of focus is parallel to the image plane, at the point's
+    // distance along the view axis, which must be positive.
+    if (point - camera).dot(target - camera) <= 0.0 {
+        let [x, y, z] = point.to_array().map(short);
+        return Err(SceneError::new(
+            location.clone(),
+            format!("the focus point ({x}, {y}, {z}) is level with or behind the camera, but the focus point must lie in front of the camera; expected a point farther along the view toward the target"),
+        ));
+    }
+    Ok(Some(Lens {
+        f_number: *f_number,
+        focus: point,
+    }))
 }
 
 /// Of two locations, the one later in reading order, approximately: the
@@ -1014,6 +1122,18 @@ fn bounded_intensity(source: &SourceFile, number: Number, what: &str) -> Result<
         what,
         representable_intensity(number.value),
         format_args!("beyond the {INTENSITY_LIMIT:e} that the image's 32-bit floats hold (an intensity is the image value of a white surface facing the light at unit distance); expected an intensity of at most {INTENSITY_LIMIT:e}"),
+    )
+}
+
+/// `number`'s value as a light's size, if the tracer can represent it.
+fn size(source: &SourceFile, number: Number, what: &str) -> Result<f64, SceneError> {
+    positive(source, number, what)?;
+    accepted(
+        source,
+        number,
+        what,
+        representable_size(number.value),
+        format_args!("outside the sizes the tracer can represent; expected a size from {SMALLEST_SEPARATION:e} to {MAGNITUDE_LIMIT:e}"),
     )
 }
 
