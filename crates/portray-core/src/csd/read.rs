@@ -7,8 +7,8 @@ use super::number::parse_number;
 use super::{FORMAT_VERSION, MAGIC};
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::scene::limits::{
-    placement_problem, representable, representable_box, representable_intensity, separated, short,
-    INTENSITY_LIMIT, MAGNITUDE_LIMIT, SMALLEST_SEPARATION,
+    placement_problem, representable, representable_box, representable_intensity,
+    representable_lens, separated, short, INTENSITY_LIMIT, MAGNITUDE_LIMIT, SMALLEST_SEPARATION,
 };
 use crate::scene::model::{
     Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Lens, Light, LightKind, Material, Primitive,
@@ -235,6 +235,15 @@ impl<'a> Reader<'a> {
                 let v = self.numbers::<4>(rest, "f-number, focus x y z")?;
                 self.bounded(&v)?;
                 let f_number = self.positive(v[0], "f-number")?;
+                if !representable_lens(camera.focal_length, f_number) {
+                    return Err(self.error(format!(
+                        "the f-number {} with the focal length {} gives a lens of radius {} (focal length / (2 N)), beyond the {MAGNITUDE_LIMIT:e} that the tracer can represent; expected an f-number of at least {}",
+                        short(f_number),
+                        short(camera.focal_length),
+                        short(camera.focal_length / (2.0 * f_number)),
+                        short(camera.focal_length / (2.0 * MAGNITUDE_LIMIT))
+                    )));
+                }
                 let focus = Vector3::new(v[1], v[2], v[3]);
                 // The plane of focus is parallel to the image plane, at the
                 // focus point's distance along the view axis.
