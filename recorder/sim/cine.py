@@ -93,7 +93,16 @@ def projected_frames(roll: Roll, seed: int = 0) -> Iterator[tuple[int, np.ndarra
     """Each frame from the first to the last that saw light, as the
     projector shows it: its index and sRGB codes ``(height, width, 3)``.
     A frame that saw no light between them runs through too (it prints
-    black)."""
+    black).
+
+    Examples
+    --------
+    >>> roll = Roll(film="V35", length=3, height=4, width=4)
+    >>> roll.current = 1
+    >>> roll.expose(np.zeros((3, 4, 4)), "R")
+    >>> [(index, codes.shape) for index, codes in projected_frames(roll)]
+    [(0, (4, 4, 3)), (1, (4, 4, 3))]
+    """
     from portray.display import DisplayOptions, load_profile
     from portray.pictures import Picture, device_codes
 
@@ -108,13 +117,25 @@ def projected_frames(roll: Roll, seed: int = 0) -> Iterator[tuple[int, np.ndarra
 
 
 def last_exposed(roll: Roll) -> int:
-    """The index of the roll's last frame that saw light (-1: none did)."""
+    """The index of the roll's last frame that saw light (-1: none did).
+
+    Examples
+    --------
+    >>> last_exposed(Roll(film="V16", length=3))
+    -1
+    """
     seen = [i for i, record in enumerate(roll.frames) if record.exposures or record.fogged]
     return seen[-1] if seen else -1
 
 
 def frame_rate(roll: Roll) -> Fraction:
-    """The roll's projection rate as a fraction (23.976 is 24000/1001)."""
+    """The roll's projection rate as a fraction (23.976 is 24000/1001).
+
+    Examples
+    --------
+    >>> frame_rate(Roll(film="V16", length=1, fps=24000 / 1001))
+    Fraction(24000, 1001)
+    """
     return Fraction(roll.fps).limit_denominator(1001)
 
 
@@ -148,7 +169,17 @@ class _Video:
 
 
 def decoded_frames(path: Path) -> Iterator[np.ndarray]:
-    """The frames of a video file as RGB codes ``(height, width, 3)``."""
+    """The frames of a video file as RGB codes ``(height, width, 3)``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> roll = Roll(film="V16", length=2, height=8, width=8)
+    >>> roll.expose(np.ones((3, 8, 8)), "RGB")
+    >>> video = write_cine_roll_files(Path(tempfile.mkdtemp()), roll)[0]
+    >>> [codes.shape for codes in decoded_frames(video)]
+    [(8, 8, 3)]
+    """
     import av
 
     with av.open(str(path)) as container:

@@ -46,7 +46,14 @@ def _csv(name: str) -> np.ndarray:
 @cache
 def negative_curves() -> tuple[np.ndarray, np.ndarray]:
     """Relative log exposure (increasing) and Status M density of each
-    negative layer (rows)."""
+    negative layer (rows).
+
+    Examples
+    --------
+    >>> log_h, densities = negative_curves()
+    >>> densities[:, 0].tolist()  # D-min: base and orange mask
+    [0.163, 0.572, 0.852]
+    """
     table = _csv("vision3-50d-characteristic.csv")
     return table[:, 0], table[:, 1:4].T
 
@@ -54,7 +61,13 @@ def negative_curves() -> tuple[np.ndarray, np.ndarray]:
 @cache
 def print_table() -> np.ndarray:
     """The print film's spectral table on the grid: wavelength, the red-,
-    green- and blue-layer sensitivities, cyan, magenta and yellow dyes."""
+    green- and blue-layer sensitivities, cyan, magenta and yellow dyes.
+
+    Examples
+    --------
+    >>> print_table().shape
+    (81, 7)
+    """
     table = _csv("kodak-2383-spectral.csv")
     if not np.array_equal(table[:, 0], physics.WAVELENGTHS):
         raise ValueError("kodak-2383-spectral.csv: not on the 380-780 nm, 5 nm grid")
@@ -63,14 +76,27 @@ def print_table() -> np.ndarray:
 
 @cache
 def print_curves() -> tuple[np.ndarray, np.ndarray]:
-    """Log exposure (increasing) and Status A density of each print layer."""
+    """Log exposure (increasing) and Status A density of each print layer.
+
+    Examples
+    --------
+    >>> log_h, densities = print_curves()
+    >>> densities.min(axis=1).round(2).tolist(), densities.max(axis=1).round(1).tolist()
+    ([0.05, 0.05, 0.11], [4.1, 4.1, 4.1])
+    """
     table = _csv("kodak-2383-characteristic.csv")
     return table[:, 0], table[:, 1:4].T
 
 
 @cache
 def print_dyes() -> np.ndarray:
-    """The print's cyan, magenta and yellow dye densities (rows), peak 1."""
+    """The print's cyan, magenta and yellow dye densities (rows), peak 1.
+
+    Examples
+    --------
+    >>> physics.WAVELENGTHS[print_dyes().argmax(axis=1)].tolist()
+    [660.0, 540.0, 450.0]
+    """
     dyes = print_table()[:, 4:7].T
     result: np.ndarray = dyes / dyes.max(axis=1, keepdims=True)
     return result
@@ -78,7 +104,13 @@ def print_dyes() -> np.ndarray:
 
 @cache
 def printer_lamp() -> np.ndarray:
-    """The printer's light: a 3200 K lamp, nothing below 400 nm (peak 1)."""
+    """The printer's light: a 3200 K lamp, nothing below 400 nm (peak 1).
+
+    Examples
+    --------
+    >>> float(printer_lamp()[physics.WAVELENGTHS < 400].max())
+    0.0
+    """
     result: np.ndarray = physics.planck(PRINTER_KELVIN) * (physics.WAVELENGTHS >= 400.0)
     return result
 
@@ -157,7 +189,14 @@ def _transmitted(
 
 def print_exposure(negative: np.ndarray) -> np.ndarray:
     """The ``(3, ...)`` exposure of each print layer through ``negative``
-    (Status M densities ``(3, ...)``) with every printer light at 1."""
+    (Status M densities ``(3, ...)``) with every printer light at 1.
+
+    Examples
+    --------
+    >>> clear, dense = print_exposure(np.array([[0.2, 2.0], [0.6, 2.4], [0.9, 2.6]])).T
+    >>> bool(np.all(clear > dense))
+    True
+    """
     table = physics.negative_table()
     _, curves = negative_curves()
     weights = print_table()[:, 1:4].T * printer_lamp() * physics.STEP_NM
@@ -166,7 +205,13 @@ def print_exposure(negative: np.ndarray) -> np.ndarray:
 
 def projected(prints: np.ndarray) -> np.ndarray:
     """XYZ ``(3, ...)`` of print areas of Status A densities ``(3, ...)``
-    projected with the lamp; Y = 1 for the open gate."""
+    projected with the lamp; Y = 1 for the open gate.
+
+    Examples
+    --------
+    >>> projected(np.zeros((3, 1)))[1].round(6).tolist()
+    [1.0]
+    """
     weights = physics.observer() * physics.lamp()
     weights = weights / weights[1].sum()
     return _transmitted(prints, np.zeros(3), print_dyes(), np.zeros_like(weights[0]), weights)
@@ -174,7 +219,13 @@ def projected(prints: np.ndarray) -> np.ndarray:
 
 @cache
 def clearest_print() -> np.ndarray:
-    """XYZ of the clearest print (every layer at its curve's minimum)."""
+    """XYZ of the clearest print (every layer at its curve's minimum).
+
+    Examples
+    --------
+    >>> bool(0.8 < clearest_print()[1] < 0.95)
+    True
+    """
     _, curves = print_curves()
     return projected(curves[:, :1])[:, 0]
 
@@ -184,7 +235,13 @@ def printer_lights() -> np.ndarray:
     """The three printer lights (factors on :func:`print_exposure`) that
     print the negative's full-drive white as a neutral of
     :data:`PRINT_WHITE_Y`: the print densities found by Newton's method on
-    the projected XYZ, then each curve read backwards."""
+    the projected XYZ, then each curve read backwards.
+
+    Examples
+    --------
+    >>> bool(np.all(printer_lights() > 0))
+    True
+    """
     aim = PRINT_WHITE_Y * clearest_print()
     densities = np.full(3, 0.3)
     for _ in range(50):
@@ -208,7 +265,14 @@ def printer_lights() -> np.ndarray:
 
 
 def print_densities(negative: np.ndarray) -> np.ndarray:
-    """Status A density ``(3, ...)`` of the print made from ``negative``."""
+    """Status A density ``(3, ...)`` of the print made from ``negative``.
+
+    Examples
+    --------
+    >>> _, curves = negative_curves()
+    >>> print_densities(curves[:, :1]).round(1).ravel().tolist()  # clear negative
+    [4.0, 4.0, 4.0]
+    """
     exposure = print_exposure(negative) * printer_lights().reshape(
         (3,) + (1,) * (negative.ndim - 1)
     )
@@ -220,7 +284,15 @@ def print_densities(negative: np.ndarray) -> np.ndarray:
 def projected_frame(prints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A print frame ``(3, height, width)`` on the screen: XYZ ``(height,
     width, 3)`` scaled so that the clearest print has Y = 1, and that
-    print's XYZ, the white the eye adapts to."""
+    print's XYZ, the white the eye adapts to.
+
+    Examples
+    --------
+    >>> _, curves = print_curves()
+    >>> xyz, white = projected_frame(np.broadcast_to(curves[:, :1, None], (3, 2, 2)))
+    >>> xyz.shape, float(white[1]), bool(np.allclose(xyz[0, 0], white))
+    ((2, 2, 3), 1.0, True)
+    """
     clearest = clearest_print()
     xyz = np.moveaxis(projected(prints), 0, -1) / clearest[1]
     return xyz, clearest / clearest[1]

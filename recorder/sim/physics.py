@@ -12,6 +12,11 @@ sources and the approximations.
   reciprocity failure from the published corrections; cyan, magenta and
   yellow dyes as Gaussians at the published peaks and widths.
 * Viewing: the Kinoton 75P xenon projector lamp.
+* Motion-picture negative, Kodak VISION3 50D (the ``film_...`` functions,
+  which give Kodachrome 25's results unchanged for it): the published
+  sensitivities, a speed of ISO 50, reciprocity from a published table,
+  and the film-table times solved for the filters' crosstalk. Its
+  development and printing are ``recorder.sim.lab``'s.
 """
 
 from __future__ import annotations
@@ -245,7 +250,13 @@ NEGATIVE_WHITE_LOG_EXPOSURE = 1.2
 
 
 def is_negative(film: str) -> bool:
-    """Whether ``film`` is the motion-picture negative (not Kodachrome)."""
+    """Whether ``film`` is the motion-picture negative (not Kodachrome).
+
+    Examples
+    --------
+    >>> is_negative("V16"), is_negative("K25")
+    (True, False)
+    """
     return FILMS[film].stock == "vision3-50d"
 
 
@@ -253,7 +264,13 @@ def is_negative(film: str) -> bool:
 def negative_table() -> np.ndarray:
     """The negative's spectral table on the grid: wavelength, the red-,
     green- and blue-layer sensitivities, the cyan, magenta and yellow
-    dyes (peak 1) and D-min (base and mask)."""
+    dyes (peak 1) and D-min (base and mask).
+
+    Examples
+    --------
+    >>> negative_table().shape
+    (81, 8)
+    """
     table = _csv("vision3-50d-spectral.csv")
     if not np.array_equal(table[:, 0], WAVELENGTHS):
         raise ValueError("vision3-50d-spectral.csv: not on the 380-780 nm, 5 nm grid")
@@ -278,7 +295,13 @@ def film_sensitivities(film: str) -> np.ndarray:
 
 
 def planck(kelvin: float) -> np.ndarray:
-    """Relative spectral radiance of a black body on the grid (peak 1)."""
+    """Relative spectral radiance of a black body on the grid (peak 1).
+
+    Examples
+    --------
+    >>> float(WAVELENGTHS[planck(5500.0).argmax()])  # Wien: 2898 um K / 5500 K
+    525.0
+    """
     metres = WAVELENGTHS * 1e-9
     radiance = 1.0 / (metres**5 * np.expm1(1.4387769e-2 / (metres * kelvin)))
     result: np.ndarray = radiance / radiance.max()
@@ -287,14 +310,26 @@ def planck(kelvin: float) -> np.ndarray:
 
 @cache
 def negative_reference() -> np.ndarray:
-    """Each negative layer's exposure at its relative log exposure 0."""
+    """Each negative layer's exposure at its relative log exposure 0.
+
+    Examples
+    --------
+    >>> negative_reference().round(2).tolist()
+    [0.72, 0.86, 1.44]
+    """
     per_layer = film_sensitivities("V16") @ planck(DAYLIGHT_KELVIN)
     result: np.ndarray = NEGATIVE_GREEN_REFERENCE * per_layer / per_layer[1]
     return result
 
 
 def reference_exposures(film: str) -> np.ndarray:
-    """The exposure of each of ``film``'s layers at relative log exposure 0."""
+    """The exposure of each of ``film``'s layers at relative log exposure 0.
+
+    Examples
+    --------
+    >>> reference_exposures("K25").tolist()
+    [1.72, 1.72, 1.72]
+    """
     if is_negative(film):
         return negative_reference()
     return np.full(3, REFERENCE_EXPOSURE)
@@ -326,7 +361,15 @@ def film_reciprocity_factor(seconds: float, film: str) -> float:
 
 
 def film_layer_response(position: int, film: str) -> np.ndarray:
-    """:func:`layer_response` for ``film``'s layers."""
+    """:func:`layer_response` for ``film``'s layers.
+
+    Examples
+    --------
+    >>> bool(np.array_equal(film_layer_response(1, "K25"), layer_response(1)))
+    True
+    >>> film_layer_response(1, "V16").round(3).tolist()  # red filter: mostly the red layer
+    [2.275, 0.027, 0.0]
+    """
     light = phosphor() * filters()[position]
     result: np.ndarray = film_sensitivities(film) @ light * STEP_NM
     return result
@@ -341,7 +384,14 @@ def film_exposure_of(
     contrast: int = 200,
 ) -> np.ndarray:
     """:func:`exposure_of` for ``film``: the ``(3, h, w)`` exposure one shot
-    adds to its layers (Kodachrome 25's is :func:`exposure_of`'s exactly)."""
+    adds to its layers (Kodachrome 25's is :func:`exposure_of`'s exactly).
+
+    Examples
+    --------
+    >>> white = np.full((2, 2, 3), 255.0)
+    >>> film_exposure_of(white, 2, 2.138, "V16").shape
+    (3, 2, 2)
+    """
     if not is_negative(film):
         return exposure_of(video, position, seconds, brightness, contrast)
     light = crt_light(video, brightness, contrast)

@@ -49,7 +49,23 @@ GAUGES = {
 class StripSheet:
     """A sheet of ``frames`` frames of pictures ``height`` x ``width``
     on ``gauge`` mm film, written to ``stream`` (made with
-    :meth:`size`'s width and height) as frames are added in order."""
+    :meth:`size`'s width and height) as frames are added in order.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from portray.imageio import image_stream
+    >>> sheet = StripSheet(35, 3, 512, 512)
+    >>> width, height = sheet.size()
+    >>> path = Path(tempfile.mkdtemp()) / "strip.png"
+    >>> with image_stream(path, width, height, 3, np.uint8) as stream:
+    ...     for number in (1, 2, 3):
+    ...         sheet.add(stream, number, np.full((512, 512, 3), 200, np.uint8))
+    ...     sheet.finish(stream)
+    >>> sheet.picture, (width, height)
+    ((56, 56), (1146, 741))
+    """
 
     def __init__(self, gauge_mm: int, frames: int, height: int, width: int) -> None:
         self.gauge = GAUGES[gauge_mm]

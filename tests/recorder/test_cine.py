@@ -4,6 +4,8 @@ developed against them, the video and the film-strip sheet."""
 
 from __future__ import annotations
 
+import doctest
+import importlib
 import tracemalloc
 from pathlib import Path
 
@@ -246,3 +248,16 @@ def test_gate_weave_is_small_and_repeatable() -> None:
 def _made(folder: Path) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     return folder
+
+
+@pytest.mark.parametrize(
+    "name", ["recorder.sim.cine", "recorder.sim.lab", "recorder.sim.strip", "recorder.sim.physics"]
+)
+def test_docstring_examples(name: str) -> None:
+    """recorder.sim has no __init__, so tests/portray/test_doctests.py's
+    walk of the packages does not reach these modules: their examples run
+    here."""
+    module = importlib.import_module(name)
+    with np.printoptions(precision=8, sign="-", floatmode="maxprec", legacy=False):
+        failures, _ = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+    assert failures == 0
