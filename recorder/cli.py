@@ -217,17 +217,21 @@ def run_shoot(arguments: argparse.Namespace) -> int:
 def _shot(
     arguments: argparse.Namespace, scenes: list[Path], roll: str, summary: dict[str, Any]
 ) -> str:
-    """The one line saying which frame holds each picture."""
+    """The one line saying which frame holds each picture (a resumed
+    shoot's camera back and sequence are the journal's)."""
+    from recorder.journal import Journal
     from recorder.sequence import frame_ranges
 
+    header = Journal.open(Path(roll)).header() or {}
+    motion_picture = header.get("camera_back", "still") != "still"
     spoiled = f"; spoiled frames {summary['spoiled']}" if summary["spoiled"] else ""
     names = ", ".join(scene.name for scene in scenes)
     # Only the simulated recorder's film is developed here.
     developed = "" if arguments.port else f"; developed slides in {Path(roll)}"
     held = summary["pictures"]
-    if arguments.camera_back != "still" or arguments.sequence:
+    if motion_picture or header.get("sequence"):
         frames = frame_ranges(sorted(held.values()))
-        if not arguments.port and arguments.camera_back != "still":
+        if not arguments.port and motion_picture:
             developed = f"; developed film in {Path(roll)}"
         return f"shot {names}: {len(held)} picture(s) on frames {frames}{spoiled}{developed}"
     frames_said = ", ".join(f"picture {int(p) + 1} on frame {f}" for p, f in held.items())
