@@ -6,13 +6,22 @@
 //! coincident faces under each operator. Every span must be finite and in
 //! order, inside and outside must agree with an independent point test,
 //! and a spawned ray must never find the surface it left.
+//!
+//! The distributed effects' sampling (a thin lens, points on sphere and
+//! rectangle lights, glossy lobes at grazing angles and roughness from 0.05
+//! to 0.5) takes a million draws of its own, none of them NaN or infinite,
+//! and a scene using all of them renders the same moved by 1e6 or scaled by
+//! 1e-3.
 
 use portray_core::geometry::Vector3;
-use portray_core::render::{Ray, World};
-use portray_core::scene::compile_text;
+use portray_core::render::{
+    glossy_highlight, render, sample_1d, sample_2d, sample_dielectric, sample_reflection,
+    sample_sphere, PinholeCamera, Ray, Rectangle, RenderControl, RenderSettings, World,
+};
+use portray_core::scene::{compile_text, Camera, Lens};
 
 mod common;
-use common::Random;
+use common::{flat_input, Random};
 
 fn unit(v: Vector3) -> Vector3 {
     v * (1.0 / v.length())
@@ -348,4 +357,190 @@ fn a_million_rays_keep_every_invariant() {
         "{} rays over {number} objects: {} spawned from hits, {} inside/outside checks",
         totals.0, totals.1, totals.2
     );
+}
+
+/// Two numbers for a draw: the sampler's for an index, and a third of the
+/// time the unit square's edges (0 and the largest below 1).
+fn draw(random: &mut Random, index: u32) -> [f64; 2] {
+    let top = 1.0 - 1.0 / 4_294_967_296.0;
+    match random.next() % 6 {
+        0 => [0.0, 0.0],
+        1 => [top, top],
+        2 => [random.uniform(), top],
+        3 => [0.0, random.uniform()],
+        _ => sample_2d((index, index ^ 7), index, 4, 0),
+    }
+}
+
+fn unit_and_finite(direction: Vector3) -> bool {
+    direction.is_finite() && (direction.length() - 1.0).abs() < 1e-9
+}
+
+#[test]
+fn a_million_draws_of_the_distributed_effects_stay_finite() {
+    let mut random = Random(2026);
+    let mut draws = 0u32;
+    while draws < 1_000_000 {
+        let index = draws;
+        let scale = random.log_range(1e-6, 1e7);
+        let centre = random.direction() * (scale * random.log_range(1e-3, 1e3));
+        // A thin lens anywhere, focused anywhere in front.
+        let position = centre + random.direction() * scale;
+        let target = position + random.direction() * (scale * random.log_range(1e-3, 1e3));
+        let forward = unit(target - position);
+        let camera = Camera {
+            position,
+            target,
+            focal_length: random.log_range(1.0, 2000.0),
+            lens: Some(Lens {
+                f_number: random.log_range(1e-3, 1e3),
+                focus: position + forward * (scale * random.log_range(1e-6, 1e6)),
+            }),
+        };
+        let lens = PinholeCamera::new(&camera, 64, 48);
+        for _ in 0..4 {
+            let (x, y) = (random.range(0.0, 64.0), random.range(0.0, 48.0));
+            let ray = lens.lens_ray(x, y, draw(&mut random, index));
+            assert!(
+                ray.origin.is_finite() && unit_and_finite(ray.direction),
+                "{camera:?}"
+            );
+            draws += 1;
+        }
+        // A sphere light from far away to a hair outside it.
+        let radius = scale * random.log_range(1e-6, 1e2);
+        let point = centre + random.direction() * (radius * (1.0 + random.log_range(1e-12, 1e8)));
+        for _ in 0..4 {
+            if let Some(light) = sample_sphere(point, centre, radius, draw(&mut random, index)) {
+                assert!(
+                    unit_and_finite(light.direction),
+                    "{point:?} {centre:?} {radius}"
+                );
+                assert!(light.distance.is_finite() && light.distance > 0.0);
+                assert!(light.falloff.is_finite() && light.falloff >= 0.0);
+            }
+            draws += 1;
+        }
+        // A rectangle, seen from anywhere, its plane included.
+        let rectangle = Rectangle::new(
+            centre,
+            centre + random.direction() * scale,
+            scale * random.log_range(1e-6, 1e3),
+            scale * random.log_range(1e-6, 1e3),
+        );
+        let from = if random.uniform() < 0.2 {
+            centre + rectangle.across * (scale * random.range(-2.0, 2.0))
+        } else {
+            centre + random.direction() * (scale * random.log_range(1e-6, 1e6))
+        };
+        for _ in 0..4 {
+            if let Some(light) = rectangle.sample(from, draw(&mut random, index)) {
+                assert!(unit_and_finite(light.direction));
+                assert!(light.distance.is_finite() && light.falloff.is_finite());
+            }
+            draws += 1;
+        }
+        // Glossy lobes, grazing views included, m from 0.05 to 0.5.
+        let normal = random.direction();
+        let along = unit(cross(normal, random.direction()));
+        let cos = match random.next() % 4 {
+            0 => random.log_range(1e-12, 1e-3),
+            1 => 1.0 - random.log_range(1e-16, 1e-3),
+            _ => random.uniform(),
+        };
+        let view = unit(normal * cos + along * (1.0 - cos * cos).max(0.0).sqrt());
+        let m = match random.next() % 4 {
+            0 => 0.05,
+            1 => 0.5,
+            _ => random.range(0.05, 0.5),
+        };
+        let eta = random.log_range(0.4, 2.5);
+        for _ in 0..4 {
+            let u = draw(&mut random, index);
+            if let Some(lobe) = sample_reflection(view, normal, m, u) {
+                assert!(unit_and_finite(lobe.direction) && lobe.weight.is_finite());
+                assert!(lobe.weight > 0.0 && lobe.cos_facet.is_finite());
+            }
+            let choice = sample_1d((index, 0), index, 6, 0);
+            let fresnel = portray_core::render::fresnel_dielectric;
+            if let Some((lobe, f)) = sample_dielectric(view, normal, m, eta, u, choice, fresnel) {
+                assert!(unit_and_finite(lobe.direction) && lobe.weight.is_finite());
+                assert!(lobe.weight > 0.0 && (0.0..=1.0).contains(&f));
+            }
+            let (highlight, cos_half) = glossy_highlight(view, random.direction(), normal, m);
+            assert!(highlight.is_finite() && highlight >= 0.0 && cos_half.is_finite());
+            draws += 1;
+        }
+    }
+}
+
+/// Renders `scene` (moved or scaled) with one flat band, 16 rays a pixel.
+fn render_distributed(scene: &portray_core::scene::Scene) -> Vec<f32> {
+    let settings = RenderSettings {
+        width: 40,
+        height: 30,
+        spp: 16,
+        ..RenderSettings::default()
+    };
+    let image = render(
+        scene,
+        &flat_input(scene),
+        &settings,
+        &RenderControl::default(),
+    )
+    .unwrap();
+    image.xyz
+}
+
+#[test]
+fn a_distributed_scene_renders_the_same_moved_or_scaled() {
+    let text = "camera at (0, 150, 900)\ntarget at (0, 60, 0)\naperture 1.4\n\
+                focus at (0, 60, 100)\nambient intensity 0.05 white\n\
+                light sphere(60) intensity 6e5 white at (300, 700, 300)\n\
+                light rectangle(200, 100) intensity 2e5 white at (-400, 300, 200) \
+                toward (0, 0, 0)\n\
+                object is glossy shiny rough white sphere at (-120, 60, 0) scale (60, 60, 60)\n\
+                object is glossy smoother shiniest trans(500, 1.5) white sphere at (120, 60, 100) scale (60, 60, 60)\n\
+                object is glossy roughest dull white block at (0, -10, 0) scale (800, 10, 800)\n";
+    let scene = compile_text(text, "distributed.scn", std::path::Path::new("."))
+        .unwrap_or_else(|error| panic!("{error}"));
+    let original = render_distributed(&scene);
+    let mean = original
+        .iter()
+        .skip(1)
+        .step_by(3)
+        .map(|y| f64::from(*y))
+        .sum::<f64>()
+        / (original.len() / 3) as f64;
+    assert!(mean > 0.01, "the scene is lit: mean Y {mean}");
+    for (scale, translation) in [(1.0, Vector3::new(1e6, -1e6, 1e6)), (1e-3, Vector3::ZERO)] {
+        let moved = scene
+            .transformed(scale, Vector3::ZERO, translation)
+            .expect("within the limits");
+        let image = render_distributed(&moved);
+        // The same rays in the scene's own terms, so the same samples: what
+        // round-off can change is a sample's hit or shadow on an edge.
+        let differences: Vec<f64> = original
+            .iter()
+            .zip(&image)
+            .skip(1)
+            .step_by(3)
+            .map(|(a, b)| f64::from((a - b).abs()))
+            .collect();
+        let mean_difference = differences.iter().sum::<f64>() / differences.len() as f64;
+        let changed = differences
+            .iter()
+            .filter(|d| **d > 0.02 * mean.max(1e-3))
+            .count();
+        println!(
+            "scale {scale}, moved {translation:?}: mean |dY| {mean_difference:.3e} of mean Y \
+             {mean:.3e}, {changed} of {} pixels changed",
+            differences.len()
+        );
+        assert!(
+            mean_difference < 1e-3 * mean && changed * 100 <= differences.len(),
+            "scale {scale}, moved {translation:?}: mean |dY| {mean_difference} (mean Y {mean}), \
+             {changed} pixels changed"
+        );
+    }
 }

@@ -43,7 +43,11 @@ pub use light_buffer::{
     MOST_LIGHTS as LIGHT_BUFFER_MOST_LIGHTS, MOST_OBJECTS as LIGHT_BUFFER_MOST_OBJECTS,
     RESOLUTION as LIGHT_BUFFER_RESOLUTION,
 };
+pub use camera::{concentric_disk, PinholeCamera};
 pub use materials::SpectralInput;
+pub use microfacet::{
+    glossy_highlight, sample_dielectric, sample_reflection, smith_masking, LobeSample,
+};
 pub use optics::{
     beckmann, cook_torrance_geometry, effective_index, fresnel_dielectric,
     fresnel_from_normal_reflectance, geometric_attenuation,
@@ -54,11 +58,12 @@ pub use settings::{
     MAX_DEPTH, MAX_SPP, MAX_THREADS,
 };
 pub use shapes::{outward_normal, shape_spans};
+pub use sampler::{sample_1d, sample_2d};
 pub use shortcuts::Shortcuts;
+pub use sized_lights::{sample_sphere, LightSample, Rectangle};
 pub use statistics::Counters;
 pub use world::{World, SCAN_MOST_OBJECTS};
 
-use camera::PinholeCamera;
 use integrator::{Integrator, Media, SamplePoint, TraceState};
 use materials::Lighting;
 use sampler::Dimensions;
