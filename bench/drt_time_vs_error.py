@@ -1,0 +1,256 @@
+"""Distributed ray tracing, time against error (issue 22, item 6): for each
+of the scenes with depth of field, sized lights and glossy surfaces, a
+converged reference (--reference-spp rays per pixel; its convergence
+checked against the render of half as many), then portray at 1, 2, 4, ...
+--max-spp rays per pixel and in its adaptive mode (--spp-error at a few
+targets, at most twice --max-spp rays), and POV-Ray 3.7 on the same scene
+(bench/pov_scene.py's focal_blur, area_light and micro-normals, sampled at
+the levels of bench/drt_pov.py) against its own converged picture, since
+the two renderers' optics differ. Each render is timed (portray's own
+render timer, POV-Ray's "Trace Time"; both use every core; the fastest of
+--runs, the machine being shared) and compared with its reference on
+16-bit sRGB pictures: mean CIEDE2000 over pixels (CIE Lab, D65) and mean
+FLIP (flip-evaluator, LDR). Prints the curves, the error each POV-Ray
+setting reaches and portray's at the same time, and the time portray takes
+for POV-Ray's error (both read off portray's curve, log-log interpolated);
+plots time against error and writes a contact sheet.
+
+Usage: python bench/drt_time_vs_error.py [--size 128] [--reference-spp 2048]
+       [--max-spp 256] [--runs 2] [--scenes dof,soft-shadows,glossy,distributed]
+       [--plot bench/figures/drt-time-vs-error.png] [--sheet bench/figures/drt-pictures.png]
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import tempfile
+import warnings
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import drt_pov
+import numpy as np
+from common import bench_arguments, finish_axes, save_figure, write_sheet
+from povray_scenes import run_povray
+
+HERE = Path(__file__).resolve().parent
+SCENES = HERE.parent / "scenes"
+ADAPTIVE = (0.1, 0.05, 0.02)
+WHITE_D65 = (0.3127, 0.3290)
+
+
+@dataclass(frozen=True)
+class Point:
+    """One render: what it was, its seconds and its errors."""
+
+    label: str
+    seconds: float
+    delta_e: float
+    flip: float
+
+
+def lab(picture: np.ndarray) -> np.ndarray:
+    """CIE Lab (D65) of an sRGB picture in [0, 1]."""
+    import colour
+
+    linear = colour.cctf_decoding(np.asarray(picture, dtype=float), function="sRGB")
+    xyz = colour.RGB_to_XYZ(linear, "sRGB", apply_cctf_decoding=False)
+    result: np.ndarray = colour.XYZ_to_Lab(xyz, np.array(WHITE_D65))
+    return result
+
+
+def errors(reference: np.ndarray, picture: np.ndarray) -> tuple[float, float]:
+    """Mean CIEDE2000 and mean FLIP of ``picture`` against ``reference``
+    (sRGB in [0, 1])."""
+    import colour
+    import flip_evaluator  # type: ignore[import-untyped]
+
+    delta = colour.delta_E(lab(reference), lab(picture), method="CIE 2000")
+    _, flip, _ = flip_evaluator.evaluate(
+        reference.astype(np.float32), picture.astype(np.float32), "LDR"
+    )
+    return float(delta.mean()), float(flip)
+
+
+def portray_srgb(result: Any) -> np.ndarray:
+    """A render's 16-bit sRGB picture in [0, 1]."""
+    from portray.display import DisplayOptions, load_profile
+    from portray.pictures import Picture, device_codes
+
+    codes = device_codes(
+        Picture(xyz=result.xyz, white=result.white), load_profile("srgb"), DisplayOptions(), 16
+    )
+    picture: np.ndarray = codes.astype(float) / 65535
+    return picture
+
+
+def at_time(points: list[Point], seconds: float) -> float | None:
+    """portray's mean ΔE00 at ``seconds`` on its fixed-spp curve (log-log
+    interpolation; None outside the curve)."""
+    curve = sorted((p.seconds, p.delta_e) for p in points if p.label.startswith("spp "))
+    for (t0, e0), (t1, e1) in itertools.pairwise(curve):
+        if t0 <= seconds <= t1 and min(e0, e1) > 0:
+            share = math.log(seconds / t0) / math.log(t1 / t0) if t1 > t0 else 0.0
+            return math.exp(math.log(e0) + share * math.log(e1 / e0))
+    return None
+
+
+def for_error(points: list[Point], error: float) -> float | None:
+    """The seconds portray's fixed-spp curve takes to reach ``error``."""
+    curve = sorted((p.delta_e, p.seconds) for p in points if p.label.startswith("spp "))
+    for (e0, t0), (e1, t1) in itertools.pairwise(curve):
+        if e0 <= error <= e1 and e0 > 0:
+            share = math.log(error / e0) / math.log(e1 / e0) if e1 > e0 else 0.0
+            return math.exp(math.log(t0) + share * math.log(t1 / t0))
+    return None
+
+
+def plot(path: Path, table: dict[str, tuple[list[Point], list[Point]]], size: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(2, len(table), figsize=(4.6 * len(table), 8), squeeze=False)
+    for column, (name, (mine, theirs)) in enumerate(table.items()):
+        for row, (metric, label) in enumerate((("delta_e", "mean ΔE00"), ("flip", "mean FLIP"))):
+            axis = axes[row][column]
+            fixed = [p for p in mine if p.label.startswith("spp ")]
+            adaptive = [p for p in mine if not p.label.startswith("spp ")]
+            for points, style, legend in (
+                (fixed, "o-", "portray, --spp"),
+                (adaptive, "s--", "portray, --spp-error"),
+                (theirs, "^-", "POV-Ray 3.7"),
+            ):
+                if points:
+                    axis.loglog(
+                        [p.seconds for p in points],
+                        [max(getattr(p, metric), 1e-4) for p in points],
+                        style,
+                        label=legend,
+                    )
+            finish_axes(axis, f"{name}, {size}", "render time (s)", f"{label} against reference")
+    save_figure(figure, path, dpi=100)
+
+
+def main() -> None:
+    from portray.compiler import compiled_scene
+    from portray.imageio import read_image
+    from portray.rendering import RenderSettings, render_compiled
+
+    warnings.filterwarnings("ignore", module="colour")
+    arguments = bench_arguments(
+        __doc__,
+        needs_povray=True,
+        size=128,
+        reference_spp=2048,
+        max_spp=256,
+        runs=2,
+        scenes="dof,soft-shadows,glossy,distributed",
+        plot=str(HERE / "figures/drt-time-vs-error.png"),
+        sheet=str(HERE / "figures/drt-pictures.png"),
+    )
+    width = height = arguments.size
+    size = f"{width}x{height}"
+    table: dict[str, tuple[list[Point], list[Point]]] = {}
+    sheet_rows = []
+    with tempfile.TemporaryDirectory() as name:
+        folder = Path(name)
+        for scene in arguments.scenes.split(","):
+            compiled = compiled_scene(SCENES / f"{scene}.scn")
+            base = RenderSettings(width=width, height=height)
+            reference_result = render_compiled(compiled, replace(base, spp=arguments.reference_spp))
+            reference = portray_srgb(reference_result)
+            half = portray_srgb(
+                render_compiled(compiled, replace(base, spp=arguments.reference_spp // 2))
+            )
+            half_error = errors(reference, half)
+            print(
+                f"{scene}: reference {arguments.reference_spp} spp in "
+                f"{reference_result.seconds:.1f} s; {arguments.reference_spp // 2} spp against it: "
+                f"ΔE00 {half_error[0]:.4f}, FLIP {half_error[1]:.4f}",
+                flush=True,
+            )
+            settings: dict[str, Any] = {}
+            spp = 1
+            while spp <= arguments.max_spp:
+                settings[f"spp {spp}"] = replace(base, spp=spp)
+                spp *= 2
+            for target in ADAPTIVE:
+                settings[f"spp-error {target:g}"] = replace(
+                    base, spp=arguments.max_spp * 2, spp_error=target
+                )
+            mine = []
+            shown = {}
+            for label, chosen in settings.items():
+                times = []
+                for _ in range(arguments.runs):
+                    result = render_compiled(compiled, chosen)
+                    times.append(result.seconds)
+                picture = portray_srgb(result)
+                shown[label] = picture
+                point = Point(label, min(times), *errors(reference, picture))
+                mine.append(point)
+                print(
+                    f"  portray {label:>16}: {point.seconds:8.3f} s  ΔE00 {point.delta_e:.4f}  "
+                    f"FLIP {point.flip:.4f}",
+                    flush=True,
+                )
+            pov = folder / f"{scene}.pov"
+            scene_dict = compiled.to_dict()
+            converged = drt_pov.reference(scene_dict)
+            pov.write_text(drt_pov.pov_variant(scene_dict, width, height, converged))
+            pov_seconds = run_povray(
+                pov, width, folder / "reference.png", (*converged.flags, "+FN16")
+            )[0]
+            pov_reference_picture = read_image(folder / "reference.png")[0][..., :3]
+            print(f"  POV-Ray reference: {pov_seconds:.1f} s", flush=True)
+            theirs = []
+            pov_shown = None
+            for level in drt_pov.levels(scene_dict):
+                pov.write_text(drt_pov.pov_variant(scene_dict, width, height, level))
+                times = [
+                    run_povray(pov, width, folder / "test.png", (*level.flags, "+FN16"))[0]
+                    for _ in range(arguments.runs)
+                ]
+                picture = read_image(folder / "test.png")[0][..., :3]
+                point = Point(level.label, min(times), *errors(pov_reference_picture, picture))
+                theirs.append(point)
+                pov_shown = pov_shown if pov_shown is not None else picture
+                same_time = at_time(mine, point.seconds)
+                same_error = for_error(mine, point.delta_e)
+                print(
+                    f"  POV-Ray {level.label:>26}: {point.seconds:8.3f} s  ΔE00 "
+                    f"{point.delta_e:.4f}  FLIP {point.flip:.4f}; portray at that time: "
+                    + (f"ΔE00 {same_time:.4f}" if same_time is not None else "off its curve")
+                    + "; portray for that error: "
+                    + (f"{same_error:.3f} s" if same_error is not None else "off its curve"),
+                    flush=True,
+                )
+            table[scene] = (mine, theirs)
+            sheet_rows.append(
+                np.concatenate(
+                    [
+                        reference,
+                        shown["spp 4"],
+                        shown[f"spp {min(64, arguments.max_spp)}"],
+                        pov_reference_picture,
+                        pov_shown if pov_shown is not None else pov_reference_picture,
+                    ],
+                    axis=1,
+                )
+            )
+    plot(Path(arguments.plot), table, size)
+    print(f"plot: {arguments.plot}")
+    write_sheet(
+        arguments.sheet,
+        sheet_rows,
+        0,
+        "per scene: portray reference, 4 spp, 64 spp; POV-Ray reference, its lowest level",
+    )
+
+
+if __name__ == "__main__":
+    main()
