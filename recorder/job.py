@@ -278,7 +278,7 @@ def _shoot_sequence(
     from portray.display import load_profile, xyz_to_device_codes
     from portray.rendering import RenderResult, RenderSettings
     from recorder.roll_folder import shoot_pictures
-    from recorder.sequence import SequencePictures, frame_ranges
+    from recorder.sequence import RenderStopped, SequencePictures, frame_ranges
 
     first, last = sequence
     pictures = last - first + 1
@@ -305,18 +305,24 @@ def _shoot_sequence(
         source = stack.enter_context(
             SequencePictures(compiled, first, pictures, settings, codes, cluster)
         )
-        shoot_pictures(
-            shot_on.folder,
-            shot_on.journal,
-            source,
-            pictures,
-            shot_on.film,
-            shot_on.rig,
-            description=shot_on.description,
-            missing=missing,
-            on_exposure=None if on_progress is None else _stage(on_progress, stage),
-            magazine=shot_on.magazine,
-        )
+        try:
+            shoot_pictures(
+                shot_on.folder,
+                shot_on.journal,
+                source,
+                pictures,
+                shot_on.film,
+                shot_on.rig,
+                description=shot_on.description,
+                missing=missing,
+                on_exposure=None if on_progress is None else _stage(on_progress, stage),
+                magazine=shot_on.magazine,
+            )
+        except RenderStopped as error:
+            raise PortrayError(
+                f"{error}; put that right and run the same command again with --resume (the "
+                f"journal {shot_on.journal.path} keeps what was done)"
+            ) from None
 
 
 def _camera_back(name: str, magazine: int | None) -> CameraBack:

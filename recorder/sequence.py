@@ -11,6 +11,8 @@ import logging
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+from portray.errors import PortrayError
+
 if TYPE_CHECKING:
     import numpy as np
 
@@ -19,6 +21,13 @@ if TYPE_CHECKING:
     from portray.rendering import RenderResult, RenderSettings
 
 log = logging.getLogger("recorder.sequence")
+
+
+class RenderStopped(PortrayError):
+    """A frame of the sequence could not be rendered (the cluster went
+    away, say) after the shoot began; the message says which."""
+
+
 AHEAD = 3
 """Frames a cluster renders beyond the one being exposed."""
 
@@ -158,12 +167,16 @@ class SequencePictures:
     def _render(self, picture: int) -> np.ndarray:
         from portray.rendering import render_compiled
 
-        scene = frame_picture(self.scene, self.first + picture)
-        log.info("rendering frame %d (picture %d)", self.first + picture, picture + 1)
-        if self.cluster is None:
-            result = render_compiled(scene, self.settings)
-        else:
-            [result] = self.cluster.render([(scene, self.settings)])
+        frame = self.first + picture
+        scene = frame_picture(self.scene, frame)
+        log.info("rendering frame %d (picture %d)", frame, picture + 1)
+        try:
+            if self.cluster is None:
+                result = render_compiled(scene, self.settings)
+            else:
+                [result] = self.cluster.render([(scene, self.settings)])
+        except PortrayError as error:
+            raise RenderStopped(f"frame {frame}: {error}") from None
         self.rendered.append(picture)
         return self.codes(result)
 
