@@ -180,3 +180,23 @@ def test_frames_rendered_ahead_on_a_cluster_with_a_worker_lost_are_exposed_in_or
     for picture in range(pictures - 3):
         assert np.array_equal(latent[picture], latent[picture + 3])
         assert not np.array_equal(latent[picture], latent[picture + 1])
+
+
+def test_stills_on_motion_picture_film(tmp_path: Path, cli: Cli) -> None:
+    """Without --sequence an animation back shoots each scene as a still
+    held for --frames frames (a title card), on a magazine, and the roll
+    folder holds the film printed and projected rather than slides."""
+    roll = tmp_path / "roll"
+    scenes = [str(scene(tmp_path, "red")), str(scene(tmp_path, "blue"))]
+    result = cli(
+        "shoot", *scenes, "--camera-back", "35mm", "--frames", "3", "--roll", str(roll),
+        "--sim-speed", "1e9",
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "6 picture(s) on frames 1-6; developed film in" in result.stdout
+    exposed_once(roll, 6)
+    film = Roll.open(roll / "camera")
+    assert film is not None and (film.film, film.length) == ("V35", 1600)
+    assert (roll / "projected.mkv").exists() and not (roll / "frame-001.png").exists()
+    latent = [film.latent(index).copy() for index in range(6)]
+    assert np.array_equal(latent[0], latent[2]) and not np.array_equal(latent[2], latent[3])
