@@ -33,6 +33,8 @@ The distributed effects (docs/scene-language.md) map onto POV-Ray 3.7's:
   micro-normals, `normal { bumps m scale s }` with s a ten-thousandth of the
   camera's distance to its target (far below a pixel), which blurs only
   where POV-Ray supersamples the pixel (+A with +AM2 and a recursion level).
+  A pure mirror's reflection is `metallic`, coloured as its highlights are
+  (no older scene has one, so their text is as it was).
 """
 
 from __future__ import annotations
@@ -111,7 +113,11 @@ def _material(index: int, material: dict[str, Any], bump_scale: float) -> str:
             "fade_power 1001 }\n}\n"
         )
     if mirror:
-        finish.append(f"reflection {specular:.9g}")
+        # A pure surface's reflection takes its colour, as its highlights do.
+        if material["pure"]:
+            finish.append(f"reflection {{ {specular:.9g} metallic }}")
+        else:
+            finish.append(f"reflection {specular:.9g}")
     return (
         f"#declare M{index} = material {{ texture {{ pigment {{ {_colour(material['color'])} }}"
         f"{normal} finish {{ {' '.join(finish)} }} }} }}\n"
