@@ -67,6 +67,10 @@ KEYWORDS = [
     "rough",
     "rougher",
     "roughest",
+    "aperture",
+    "focus",
+    "rectangle",
+    "glossy",
 ]
 
 
