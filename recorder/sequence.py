@@ -30,6 +30,10 @@ class RenderStopped(PortrayError):
 
 AHEAD = 3
 """Frames a cluster renders beyond the one being exposed."""
+CLUSTER_TRIES = 3
+"""Tries of one frame's render on a cluster whose workers come and go: a
+worker just lost can still be on the scheduler's list when the next frame's
+scene is sent to every worker, and Dask then fails that call (KeyError)."""
 
 
 def frame_picture(scene: _core.CompiledScene, frame: int) -> _core.CompiledScene:
@@ -174,11 +178,33 @@ class SequencePictures:
             if self.cluster is None:
                 result = render_compiled(scene, self.settings)
             else:
-                [result] = self.cluster.render([(scene, self.settings)])
+                result = self._render_on_cluster(self.cluster, scene, frame)
         except PortrayError as error:
             raise RenderStopped(f"frame {frame}: {error}") from None
         self.rendered.append(picture)
         return self.codes(result)
+
+    def _render_on_cluster(
+        self, cluster: Cluster, scene: _core.CompiledScene, frame: int
+    ) -> RenderResult:
+        import time
+
+        attempt = 1
+        while True:
+            try:
+                [result] = cluster.render([(scene, self.settings)])
+                return result
+            except PortrayError:
+                raise
+            except Exception as error:  # Dask's own, while its workers change
+                if attempt == CLUSTER_TRIES:
+                    raise RenderStopped(
+                        f"frame {frame}: the cluster failed {CLUSTER_TRIES} times "
+                        f"({type(error).__name__}: {error})"
+                    ) from None
+                log.warning("frame %d: the cluster failed (%r); again", frame, error)
+                time.sleep(0.5 * attempt)
+                attempt += 1
 
     def close(self) -> None:
         for future in self._ahead.values():
