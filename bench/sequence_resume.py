@@ -126,7 +126,9 @@ def main() -> None:
     parser.add_argument("--frames", default="10,4000")
     parser.add_argument("--roll-open", default="10,200")
     options = parser.parse_args()
-    print("| frames done | journal lines | lines read | open journal (ms) | to first picture (ms) |")
+    print(
+        "| frames done | journal lines | lines read | open journal (ms) | to first picture (ms) |"
+    )
     print("| ---: | ---: | ---: | ---: | ---: |")
     for done in map(int, options.frames.split(",")):
         with tempfile.TemporaryDirectory() as name:
