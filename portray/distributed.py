@@ -555,16 +555,9 @@ class Cluster:
         frames = [(compiled, planned_settings(compiled, s)) for compiled, s in frames]
         if unit is None:
             unit = choose_unit([(s.width, s.height) for _, s in frames], self.workers)
-        # Each distinct scene once, to every worker.
-        scenes: dict[str, Any] = {}
-        keys = [self._scattered(compiled, scenes)[0] for compiled, _ in frames]
-        # Every unit of every frame, one thread each.
         job = secrets.token_hex(6)
         work: dict[Any, tuple[int, tuple[int, int, int, int]]] = {}
-        for index, ((_, settings), key) in enumerate(zip(frames, keys, strict=True)):
-            for region in units_of(settings.width, settings.height, unit):
-                future = self._submit(scenes[key], key, settings, job, index, region)
-                work[future] = (index, region)
+        total = sum(len(units_of(s.width, s.height, unit)) for _, s in frames)
         images = [
             np.zeros((settings.height, settings.width, 3), dtype=np.float32)
             for _, settings in frames
@@ -572,6 +565,16 @@ class Cluster:
         counters: list[dict[str, int]] = [{} for _ in frames]
         done = 0
         try:
+            # Inside the handling: a worker lost just before is still on
+            # the scheduler's list, and sending it the scene fails.
+            # Each distinct scene once, to every worker.
+            scenes: dict[str, Any] = {}
+            keys = [self._scattered(compiled, scenes)[0] for compiled, _ in frames]
+            # Every unit of every frame, one thread each.
+            for index, ((_, settings), key) in enumerate(zip(frames, keys, strict=True)):
+                for region in units_of(settings.width, settings.height, unit):
+                    future = self._submit(scenes[key], key, settings, job, index, region)
+                    work[future] = (index, region)
             for future in distributed.as_completed(list(work)):
                 index, (x, y, width, height) = work[future]
                 try:
@@ -583,13 +586,13 @@ class Cluster:
                     counters[index][name] = counters[index].get(name, 0) + value
                 done += 1
                 if progress is not None:
-                    progress(done, len(work))
+                    progress(done, total)
         except PortrayError:
             self.client.cancel(list(work))
             raise
         except Exception as error:
             self.client.cancel(list(work))
-            raise self._stopped(done, len(work), error) from None
+            raise self._stopped(done, total, error) from None
         seconds = time.perf_counter() - started
         from portray.spectral import SpectralBands
 
@@ -616,7 +619,17 @@ class Cluster:
         key = hashlib.sha256(csd.encode()).hexdigest()
         if key not in scenes:
             scene = _Scene(key, csd, ".")
-            scenes[key] = self.client.scatter(scene, broadcast=True, hash=False)
+            # Tried again as a unit is (retries=2): a worker lost just
+            # before can still be on the scheduler's list for a moment,
+            # and Dask then fails the call (KeyError).
+            for attempt in range(1, SCATTER_TRIES + 1):
+                try:
+                    scenes[key] = self.client.scatter(scene, broadcast=True, hash=False)
+                    break
+                except Exception:
+                    if attempt == SCATTER_TRIES:
+                        raise
+                    time.sleep(SCATTER_PAUSE * attempt)
         return key, scenes[key]
 
     def _submit(
@@ -648,6 +661,12 @@ class Cluster:
             f"{type(error).__name__}: {error}"
         )
 
+
+SCATTER_TRIES = 3
+"""Tries of sending a scene to every worker, as many as a unit gets."""
+SCATTER_PAUSE = 0.5
+"""Seconds before the second try, twice that before the third: time for
+the scheduler to drop a worker just lost."""
 
 STREAM_WINDOW_UNITS = 2
 """Units per worker a streamed frame keeps in hand beyond the next band
@@ -710,7 +729,7 @@ class ClusterBands:
     def __iter__(self) -> Iterator[np.ndarray]:
         distributed = _dask()
         cluster, started = self._cluster, time.perf_counter()
-        key, scene = cluster._scattered(self._compiled, {})
+        key, scene = "", None  # the scene is sent inside the handling below
         job = secrets.token_hex(6)
         total = sum(len(units) for units in self.bands)
         pending = distributed.as_completed()
@@ -731,8 +750,11 @@ class ClusterBands:
                     pending.add(future)
                 submitted += 1
 
-        submit_ahead()
         try:
+            # Inside the handling: a worker lost just before is still on
+            # the scheduler's list, and sending it the scene fails.
+            key, scene = cluster._scattered(self._compiled, {})
+            submit_ahead()
             for future in pending:
                 index, (x, _, width, height) = work.pop(future)
                 try:
