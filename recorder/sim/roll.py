@@ -92,7 +92,10 @@ class Roll:
             return
         record = self.frames[index]
         data = io.BytesIO()
-        np.savez(
+        # Compressed: a latent image is the sum of a few exposures of 8-bit
+        # codes, few distinct values, so a 512 x 512 frame's 3 MiB keep in
+        # about 90 KiB (a 400 ft magazine: 1.4 GB, not 48 GiB), losslessly.
+        np.savez_compressed(
             data,
             latent=self.latent(index),
             exposures=np.array(record.exposures),
@@ -113,6 +116,7 @@ class Roll:
         }
         if FILMS[self.film].motion_picture:  # a still roll's state stays as it was
             state["fps"] = self.fps
+        state["records"] = _runs(self.frames)
         self._keep(self.store / STATE, json.dumps(state, indent=1).encode("utf-8"))
 
     def _keep(self, path: Path, data: bytes) -> None:
@@ -130,23 +134,25 @@ class Roll:
 
     @classmethod
     def open(cls, store: Path) -> Roll | None:
-        """The roll kept in ``store``, if there is one."""
+        """The roll kept in ``store``, if there is one. Its state file holds
+        every frame's record as of the last advance, so that opening reads
+        two files however many frames were shot: that one, and the record
+        (not the latent image) of the frame in the gate, which each
+        exposure saves in its own file."""
         path = store / STATE
         if not path.exists():
             return None
         try:
             state = json.loads(path.read_text(encoding="utf-8"))
-            length = int(state["length"])
+            length, current = int(state["length"]), int(state.get("current", 0))
+            runs = state.pop("records", None)
+            frames = None if runs is None else _records(runs, length)
         except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as error:
             raise FilmStoreError(f"{path}: cannot read the camera's state: {error}") from None
-        frames = []
-        for index in range(length):
-            frame_path = store / f"frame-{index + 1:03d}.npz"
-            if frame_path.exists():
-                saved = _saved_frame(frame_path)
-                frames.append(FrameRecord(str(saved["exposures"]), bool(saved["fogged"])))
-            else:
-                frames.append(FrameRecord())
+        if frames is None:  # kept before the state held the records: every frame's own
+            frames = [_saved_record(store, index) or FrameRecord() for index in range(length)]
+        elif 0 <= current < length:
+            frames[current] = _saved_record(store, current) or FrameRecord()
         try:
             return cls(frames=frames, store=store, **state)
         except TypeError as error:
@@ -166,13 +172,63 @@ class Roll:
         return result
 
 
-def _saved_frame(path: Path) -> dict[str, Any]:
-    """A frame file's arrays, or a clear error naming a damaged one."""
+def _saved_frame(path: Path, names: tuple[str, ...] = ("latent",)) -> dict[str, Any]:
+    """Arrays ``names`` of a frame file (each read only when named), or a
+    clear error naming a damaged file."""
     try:
         with np.load(path) as saved:
-            return {name: saved[name] for name in ("latent", "exposures", "fogged")}
+            return {name: saved[name] for name in names}
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as error:
         raise FilmStoreError(f"{path}: cannot read the frame: {error}") from None
+
+
+def _saved_record(store: Path, index: int) -> FrameRecord | None:
+    """The record saved with frame ``index`` of the roll in ``store``
+    (``None``: the frame has no file), without reading its latent image."""
+    path = store / f"frame-{index + 1:03d}.npz"
+    if not path.exists():
+        return None
+    saved = _saved_frame(path, ("exposures", "fogged"))
+    return FrameRecord(str(saved["exposures"]), bool(saved["fogged"]))
+
+
+def _runs(frames: list[FrameRecord]) -> list[list[Any]]:
+    """The frames' records as runs ``[count, exposures, fogged]``: a
+    sequence's thousands of frames exposed alike are one run, so that the
+    state file stays small however far the roll is shot.
+
+    Examples
+    --------
+    >>> _runs([FrameRecord("RGB"), FrameRecord("RGB"), FrameRecord(), FrameRecord()])
+    [[2, 'RGB', False], [2, '', False]]
+    """
+    runs: list[list[Any]] = []
+    for record in frames:
+        if runs and (runs[-1][1], runs[-1][2]) == (record.exposures, record.fogged):
+            runs[-1][0] += 1
+        else:
+            runs.append([1, record.exposures, record.fogged])
+    return runs
+
+
+def _records(runs: Any, length: int) -> list[FrameRecord]:
+    """The frames' records from their runs (:func:`_runs`), checked to
+    cover the roll's ``length`` frames (``ValueError``, ``TypeError``:
+    they do not).
+
+    Examples
+    --------
+    >>> [record.exposures for record in _records([[2, "RGB", False], [1, "", False]], 3)]
+    ['RGB', 'RGB', '']
+    """
+    frames = [
+        FrameRecord(str(exposures), bool(fogged))
+        for count, exposures, fogged in runs
+        for _ in range(int(count))
+    ]
+    if len(frames) != length:
+        raise ValueError(f"records of {len(frames)} frames for a roll of {length}")
+    return frames
 
 
 def projected_slide(densities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
