@@ -38,12 +38,12 @@ use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
 pub use beam_buffer::MOST_BEAMS as BEAM_BUFFER_MOST_BEAMS;
+pub use camera::{concentric_disk, PinholeCamera};
 pub use csg::{combine, Crossing, Face, Span, Spans};
 pub use light_buffer::{
     MOST_LIGHTS as LIGHT_BUFFER_MOST_LIGHTS, MOST_OBJECTS as LIGHT_BUFFER_MOST_OBJECTS,
     RESOLUTION as LIGHT_BUFFER_RESOLUTION,
 };
-pub use camera::{concentric_disk, PinholeCamera};
 pub use materials::SpectralInput;
 pub use microfacet::{
     glossy_highlight, sample_dielectric, sample_reflection, smith_masking, LobeSample,
@@ -53,12 +53,12 @@ pub use optics::{
     fresnel_from_normal_reflectance, geometric_attenuation,
 };
 pub use ray::Ray;
+pub use sampler::{sample_1d, sample_2d};
 pub use settings::{
     AntiAliasing, Region, RenderSettings, SettingsRequest, DEFAULT_SPP, MAX_AA_DEPTH, MAX_BANDS,
     MAX_DEPTH, MAX_SPP, MAX_THREADS,
 };
 pub use shapes::{outward_normal, shape_spans};
-pub use sampler::{sample_1d, sample_2d};
 pub use shortcuts::Shortcuts;
 pub use sized_lights::{sample_sphere, LightSample, Rectangle};
 pub use statistics::Counters;
