@@ -272,8 +272,10 @@ def distributed_effects(scene: dict[str, Any], settings: RenderSettings) -> Effe
         spheres = sum(light["kind"] == "sphere" for light in sized)
         fills = sum(light["fill"] for light in sized)
         shadows = (
-            f"{spheres} sphere and {len(sized) - spheres} rectangle light(s): each ray of a "
-            "pixel takes a point on each, so shadows have penumbrae"
+            f"{spheres} sphere and {len(sized) - spheres} rectangle light(s) ("
+            + "; ".join(_sized_light(light) for light in sized[:4])
+            + ("; ..." if len(sized) > 4 else "")
+            + "): each ray of a pixel takes a point on each, so shadows have penumbrae"
             + (f" ({fills} of them fill lights, which cast none)" if fills else "")
         )
     else:
@@ -368,6 +370,14 @@ def planned_bands(
     if not isinstance(settings.bands, SampleLayout) or settings.bands not in shipped:
         return settings.bands, None
     return fewest_samples(colors, settings.bands, bound_kept=bound_kept)
+
+
+def _sized_light(light: dict[str, Any]) -> str:
+    """A sized light as the plan names it: its shape, size and place."""
+    x, y, z = light["position"]
+    if light["kind"] == "sphere":
+        return f"radius {light['radius']:g} at ({x:g}, {y:g}, {z:g})"
+    return f"{light['width']:g} x {light['height']:g} at ({x:g}, {y:g}, {z:g})"
 
 
 def _primary_rays(settings: RenderSettings, *, distributed: bool = False) -> tuple[int, int]:
