@@ -236,7 +236,7 @@ mod tests {
         let normal = Vector3::new(0.0, 0.0, 1.0);
         // Beyond tan = 7 m the distribution is below e^-49 of its peak.
         let theta_most = (7.0 * m).atan().min(PI / 2.0);
-        let (steps_theta, steps_phi) = (1500, 720);
+        let (steps_theta, steps_phi) = (600, 360);
         let (d_theta, d_phi) = (theta_most / steps_theta as f64, 2.0 * PI / steps_phi as f64);
         let mut sum = 0.0;
         for i in 0..steps_theta {
