@@ -117,6 +117,15 @@ def _add_compile(commands: Any) -> None:
     compile_parser.add_argument(
         "-f", "--force", action="store_true", help="compile even if the .csd is up to date"
     )
+    compile_parser.add_argument(
+        "--format",
+        choices=("text", "binary"),
+        help=(
+            "the .csd's form (default: text up to 100,000 primitives, binary above); "
+            "an up-to-date .csd in the other form is written again, so --format text "
+            "shows a binary .csd as text"
+        ),
+    )
     add_quiet_option(compile_parser)
     compile_parser.set_defaults(handler=_compile)
 
@@ -676,7 +685,9 @@ def _compile(arguments: argparse.Namespace) -> int:
         # As typed: "out/" names a folder, though Path("out/") is "out".
         check_name(arguments.output)
     started = time.perf_counter()
-    result = compile_scene(arguments.scene, arguments.output, force=arguments.force)
+    result = compile_scene(
+        arguments.scene, arguments.output, force=arguments.force, form=arguments.format
+    )
     if not arguments.quiet:
         if result.compiled:
             elapsed = time.perf_counter() - started

@@ -13,8 +13,10 @@ from __future__ import annotations
 
 import os
 import stat
+import struct
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from portray import _core
 from portray.atomic import atomic_group
@@ -22,6 +24,15 @@ from portray.errors import PortrayError
 from portray.scene.loader import checked_scene_path, compile_file, read_csd_file
 
 CSD_MAGIC = "portray-csd"
+
+CsdForm = Literal["text", "binary"]
+"""The two forms of a ``.csd`` (docs/csd-format.md): text, for people, and
+binary, which loads at the speed of the disk."""
+
+TEXT_MOST_PRIMITIVES = 100_000
+"""The compiler writes the text form for scenes of at most this many
+primitives (every shipped scene) and the binary form above, unless told
+which (``portray compile --format``)."""
 
 
 @dataclass(frozen=True)
@@ -34,6 +45,8 @@ class CompileResult:
     """Why it was or was not compiled, for the log."""
     scene: _core.CompiledScene | None = None
     """The scene just compiled, so that a caller need not read it back."""
+    form: CsdForm | None = None
+    """The form written, when it was written now."""
 
     @property
     def primitives(self) -> int | None:
@@ -62,7 +75,7 @@ def staleness(scene: Path, csd: Path) -> str | None:
     csd_time = status.st_mtime_ns
     try:
         head = _read_head(csd)
-    except (OSError, UnicodeDecodeError):
+    except (OSError, UnicodeDecodeError, ValueError):
         return f"{csd} cannot be read"
     fields = head[0].split() if head else []
     if fields != ["V", CSD_MAGIC, str(_core.CSD_FORMAT_VERSION)]:
@@ -86,26 +99,76 @@ def compile_scene(
     output: str | os.PathLike[str] | None = None,
     *,
     force: bool = False,
+    form: CsdForm | None = None,
 ) -> CompileResult:
     """Compiles ``scene`` to ``output`` (default ``scene`` with ``.csd``) if stale.
 
     The ``.csd`` is written to a temporary file and renamed into place, so a
     failed compilation leaves any earlier ``.csd`` as it was.
 
+    Parameters
+    ----------
+    scene
+        The scene description (``.scn``).
+    output
+        Where to write; default beside ``scene``, with ``.csd``.
+    force
+        Compile even if the ``.csd`` is up to date.
+    form
+        ``"text"`` or ``"binary"``; by default text for scenes of at most
+        :data:`TEXT_MOST_PRIMITIVES` primitives, binary above. A ``.csd``
+        that is up to date but in the other form than the one asked is
+        written again (``portray compile --format text`` shows a binary
+        ``.csd`` as text).
+
     Raises
     ------
     SceneError
         The description is malformed; nothing is written.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "ball.scn").write_text("object is red sphere at (0, 0, 0)")
+    >>> compile_scene(folder / "ball.scn").form
+    'text'
+    >>> result = compile_scene(folder / "ball.scn", form="binary")
+    >>> result.form, result.reason
+    ('binary', '... is text, the binary form was asked')
+    >>> csd_form(result.csd)
+    'binary'
     """
     scene = checked_scene_path(scene)
     csd = Path(output) if output is not None else csd_path_for(scene)
     target = _writable_csd_path(csd, scene)
     reason = "--force was given" if force else staleness(scene, target)
+    if reason is None and form is not None and csd_form(target) != form:
+        reason = f"{csd} is {csd_form(target)}, the {form} form was asked"
     if reason is None:
         return CompileResult(csd, compiled=False, reason=f"{csd} is up to date")
     compiled = compile_file(scene)
-    _write_csd(compiled, target)
-    return CompileResult(csd, compiled=True, reason=reason, scene=compiled)
+    if form is None:
+        form = "text" if compiled.primitive_count <= TEXT_MOST_PRIMITIVES else "binary"
+    _write_csd(compiled, target, binary=form == "binary")
+    return CompileResult(csd, compiled=True, reason=reason, scene=compiled, form=form)
+
+
+def csd_form(csd: str | os.PathLike[str]) -> CsdForm:
+    """Which form the ``.csd`` at ``csd`` is in, by its first bytes (the
+    binary form's magic, or anything else: text).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "ball.scn").write_text("object is red sphere at (0, 0, 0)")
+    >>> csd_form(compile_scene(folder / "ball.scn").csd)
+    'text'
+    """
+    with open(csd, "rb") as handle:
+        first = handle.read(len(_core.CSD_BINARY_MAGIC))
+    return "binary" if first == _core.CSD_BINARY_MAGIC else "text"
 
 
 def compiled_scene(path: str | os.PathLike[str]) -> _core.CompiledScene:
@@ -135,14 +198,16 @@ def compiled_scene(path: str | os.PathLike[str]) -> _core.CompiledScene:
     return result.scene if result.scene is not None else read_csd_file(result.csd)
 
 
-def _write_csd(compiled: _core.CompiledScene, target: Path) -> None:
-    """Writes ``compiled``'s ``.csd`` to ``target`` through the atomic
-    writer: the core writes the text straight into the writer's temporary,
-    so that a large scene's text (hundreds of megabytes) is never all in
-    memory, and every byte is checked to have reached the file."""
+def _write_csd(compiled: _core.CompiledScene, target: Path, *, binary: bool = False) -> None:
+    """Writes ``compiled``'s ``.csd`` (text, or ``binary``) to ``target``
+    through the atomic writer: the core writes straight into the writer's
+    temporary, so that a large scene's text (hundreds of megabytes) is never
+    all in memory, and every byte is checked to have reached the file."""
     with atomic_group() as files, files.path(target) as temporary:
         try:
-            written = compiled.write_csd(os.fspath(temporary), os.fspath(target.parent))
+            written = compiled.write_csd(
+                os.fspath(temporary), os.fspath(target.parent), binary=binary
+            )
             size = temporary.stat().st_size
         except OSError as error:
             raise files.failure(target, error.strerror or str(error)) from None
@@ -164,7 +229,12 @@ def _writable_csd_path(csd: Path, scene: Path) -> Path:
             raise PortrayError(f"{csd}: cannot write there: it is not a regular file")
         with target.open("rb") as handle:
             first = handle.readline(64)
-        if first.rstrip(b"\r\n") and not first.startswith(b"V " + CSD_MAGIC.encode()):
+        binary = first.startswith(_core.CSD_BINARY_MAGIC[:14])
+        if (
+            first.rstrip(b"\r\n")
+            and not first.startswith(b"V " + CSD_MAGIC.encode())
+            and not binary
+        ):
             raise PortrayError(
                 f"{csd}: refusing to overwrite it: it exists and is not a compiled scene "
                 "description (.csd)"
@@ -174,7 +244,10 @@ def _writable_csd_path(csd: Path, scene: Path) -> Path:
 
 def _read_head(csd: Path) -> list[str]:
     """The version, comment, source and include lines at the top of a
-    ``.csd`` (the format puts S and I lines before all others)."""
+    ``.csd`` (the format puts S and I lines before all others); of a binary
+    ``.csd``, the lines its header and paths say."""
+    if csd_form(csd) == "binary":
+        return _read_binary_head(csd)
     head: list[str] = []
     with csd.open(encoding="utf-8", newline="\n") as handle:
         while True:
@@ -195,3 +268,28 @@ def _same_file(a: Path, b: Path) -> bool:
         return a.resolve() == b.resolve() or os.path.samefile(a, b)
     except OSError:
         return False
+
+
+def _read_binary_head(csd: Path) -> list[str]:
+    """The text's head lines of a binary ``.csd``: its version and paths
+    (docs/csd-format.md, "The binary form": the header is 64 bytes, the
+    paths follow). Raises ``ValueError`` where the header is cut short or
+    its paths do not fit in it."""
+    with csd.open("rb") as handle:
+        header = handle.read(64)
+        if len(header) < 64:
+            raise ValueError(f"{csd}: the binary header is cut short")
+        version, _flags, path_bytes = struct.unpack_from("<IIQ", header, 16)
+        head = [f"V {CSD_MAGIC} {version}"]
+        if path_bytes > 1 << 20:
+            raise ValueError(f"{csd}: {path_bytes} bytes of paths, more than 1 MiB")
+        paths = handle.read(path_bytes)
+    if len(paths) != path_bytes:
+        raise ValueError(f"{csd}: the paths are cut short")
+    at = 0
+    while at + 8 <= len(paths):
+        kind, length = struct.unpack_from("<II", paths, at)
+        text = paths[at + 8 : at + 8 + length].decode("utf-8")
+        head.append(("S " if kind == 0 else "I ") + text)
+        at += (8 + length + 7) // 8 * 8
+    return head

@@ -61,21 +61,40 @@ impl CompiledScene {
         py.allow_threads(|| csd::write_csd(&self.scene, directory.as_deref()))
     }
 
-    /// Writes the `.csd` text to the file at `path` (created, or emptied),
-    /// with source paths relative to `directory`, and gives the number of
-    /// bytes written; the text is never all in memory (a large scene's is
-    /// hundreds of megabytes). `portray.compiler` gives it the atomic
-    /// writer's temporary. Failing to write raises `OSError` with its errno.
-    #[pyo3(signature = (path, directory=None))]
+    /// The binary `.csd`, with source paths relative to `directory`.
+    #[pyo3(signature = (directory=None))]
+    fn to_csd_binary<'py>(
+        &self,
+        py: Python<'py>,
+        directory: Option<PathBuf>,
+    ) -> Bound<'py, PyBytes> {
+        let bytes = py.allow_threads(|| csd::write_binary_csd(&self.scene, directory.as_deref()));
+        PyBytes::new(py, &bytes)
+    }
+
+    /// Writes the `.csd` to the file at `path` (created, or emptied), as
+    /// text or (`binary`) in the binary form, with source paths relative
+    /// to `directory`, and gives the number of bytes written; the file's
+    /// bytes are never all in memory (a large scene's text is hundreds of
+    /// megabytes). `portray.compiler` gives it the atomic writer's
+    /// temporary. Failing to write raises `OSError` with its errno.
+    #[pyo3(signature = (path, directory=None, binary=false))]
     fn write_csd(
         &self,
         py: Python<'_>,
         path: PathBuf,
         directory: Option<PathBuf>,
+        binary: bool,
     ) -> PyResult<u64> {
         py.allow_threads(|| {
             let mut file = std::fs::File::create(&path)?;
-            csd::write_csd_to(&self.scene, directory.as_deref(), &mut file)
+            if binary {
+                // The binary writer's blocks are small: a buffer gathers them.
+                let mut buffered = std::io::BufWriter::with_capacity(1 << 22, file);
+                csd::write_binary_csd_to(&self.scene, directory.as_deref(), &mut buffered)
+            } else {
+                csd::write_csd_to(&self.scene, directory.as_deref(), &mut file)
+            }
         })
         .map_err(|error| errors::os_error(py, &error))
     }
@@ -156,6 +175,24 @@ fn compile_text(
         .map_err(|error| errors::scene_error(py, &error))
 }
 
+/// Reads a binary `.csd` in memory (not a file: `portray.load` reads
+/// files); relative source paths start from `directory`.
+#[pyfunction]
+#[pyo3(signature = (data, display, directory=None))]
+fn read_csd_binary(
+    py: Python<'_>,
+    data: Vec<u8>,
+    display: String,
+    directory: Option<PathBuf>,
+) -> PyResult<CompiledScene> {
+    let result = py.allow_threads(|| {
+        csd::read_binary_csd(&data, &display, directory.as_deref().map(Path::new))
+    });
+    result
+        .map(CompiledScene::new)
+        .map_err(|error| errors::csd_error(py, &error))
+}
+
 /// Reads `.csd` text (not a file: `portray.load` reads files); relative
 /// source paths start from `directory`.
 #[pyfunction]
@@ -174,8 +211,9 @@ fn read_csd_text(
 }
 
 /// Reads the `.csd` file at `path` (absolute: relative source paths start
-/// from its folder), line by line, never all in memory (a large scene's
-/// file is hundreds of megabytes); messages name it `display`. Failing to
+/// from its folder), text or binary as its first bytes say, never all in
+/// memory (a large scene's file is hundreds of megabytes); messages name
+/// it `display`. Failing to
 /// open or read it raises `OSError` with its errno and strerror, as
 /// Python's own reading would; bytes that are not UTF-8 raise
 /// `UnicodeDecodeError`, which `portray.scene.loader` words as a `CsdError`
@@ -207,6 +245,8 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(compile_text, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd_text, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd_file, module)?)?;
+    module.add_function(wrap_pyfunction!(read_csd_binary, module)?)?;
+    module.add("CSD_BINARY_MAGIC", PyBytes::new(module.py(), &csd::BINARY_MAGIC))?;
     module.add_function(wrap_pyfunction!(rendering::check_settings, module)?)?;
     module.add_function(wrap_pyfunction!(rendering::render, module)?)?;
     module.add_function(wrap_pyfunction!(images::device_codes, module)?)?;

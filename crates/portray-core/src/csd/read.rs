@@ -1,36 +1,15 @@
-use std::fmt;
 use std::fs::File;
+use std::os::unix::fs::FileExt;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
+use super::binary::{is_binary, read_binary_csd_file};
+use super::check::{Checker, CsdError, LightWord, Place};
 use super::number::parse_number;
 use super::{FORMAT_VERSION, MAGIC};
-use crate::geometry::{Affine3, Bounds3, Vector3};
-use crate::scene::limits::{
-    placement_problem, representable, representable_box, representable_intensity, separated, short,
-    INTENSITY_LIMIT, MAGNITUDE_LIMIT, SMALLEST_SEPARATION,
-};
 use crate::scene::model::{
-    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
-    Scene, Shape, Transparency,
+    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, Material, Scene, Shape,
 };
-use crate::scene::resolve::MAX_CSG_DEPTH;
-
-/// A malformed `.csd`: which line and what is wrong with it.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct CsdError {
-    pub file: String,
-    pub line: usize,
-    pub message: String,
-}
-
-impl fmt::Display for CsdError {
-    fn fmt(&self, formatter: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(formatter, "{}:{}: {}", self.file, self.line, self.message)
-    }
-}
-
-impl std::error::Error for CsdError {}
 
 /// Reads `.csd` text. `directory` is the folder of the file, which relative
 /// source paths start from; `display` names the file in messages.
@@ -48,15 +27,30 @@ pub fn read_csd(text: &str, display: &str, directory: Option<&Path>) -> Result<S
     reader.finish()
 }
 
-/// Reads the `.csd` file at `path` line by line (a large scene's file is
-/// hundreds of megabytes, which are never in memory at once), as
-/// [`read_csd`] reads its text.
+/// Reads the `.csd` file at `path`, of either form, told apart by its
+/// first bytes: the binary form (`binary.rs`) in a few large reads, the
+/// text line by line as [`read_csd`] reads it (a large scene's file is
+/// hundreds of megabytes, which are never in memory at once).
 pub fn read_csd_file(
     path: &Path,
     display: &str,
     directory: Option<&Path>,
 ) -> Result<Scene, CsdFileError> {
-    let mut file = BufReader::with_capacity(1 << 20, File::open(path)?);
+    let file = File::open(path)?;
+    let mut first = [0u8; 16];
+    let mut filled = 0;
+    while filled < first.len() {
+        match file.read_at(&mut first[filled..], filled as u64) {
+            Ok(0) => break,
+            Ok(read) => filled += read,
+            Err(error) if error.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(error) => return Err(error.into()),
+        }
+    }
+    if is_binary(&first[..filled]) {
+        return read_binary_csd_file(&file, display, directory);
+    }
+    let mut file = BufReader::with_capacity(1 << 20, file);
     let mut reader = Reader::new(display, directory);
     let mut bytes = Vec::new();
     let mut number = 0;
@@ -160,12 +154,16 @@ impl<'a> Reader<'a> {
         }
     }
 
-    fn error(&self, message: impl Into<String>) -> CsdError {
-        CsdError {
-            file: self.display.to_string(),
-            line: self.line,
-            message: message.into(),
+    /// The checks of the line being read.
+    fn check(&self) -> Checker<'a> {
+        Checker {
+            display: self.display,
+            place: Place::Line(self.line),
         }
+    }
+
+    fn error(&self, message: impl Into<String>) -> CsdError {
+        self.check().error(message)
     }
 
     /// The first line: the version.
@@ -206,40 +204,22 @@ impl<'a> Reader<'a> {
             'C' => {
                 once(self, self.camera.is_some(), 'C')?;
                 let v = self.numbers::<7>(rest, "camera x y z, target x y z, focal length")?;
-                self.bounded(&v)?;
-                let position = Vector3::new(v[0], v[1], v[2]);
-                let target = Vector3::new(v[3], v[4], v[5]);
-                if position == target {
-                    return Err(self.error("the camera and the target are the same point"));
-                }
-                if !separated(position, target) {
-                    return Err(self.error(format!("the camera and the target differ by less than {SMALLEST_SEPARATION:e} on every axis, too little to give a direction")));
-                }
-                let focal_length = self.positive(v[6], "focal length")?;
-                self.camera = Some(Camera {
-                    position,
-                    target,
-                    focal_length,
-                });
+                self.camera = Some(self.check().camera(&v)?);
             }
             'A' => {
                 once(self, self.ambient.is_some(), 'A')?;
                 let v = self.numbers::<4>(rest, "intensity, red green blue")?;
-                let color = self.color(&v[1..4])?;
-                let intensity = self.intensity(v[0], &color, "ambient intensity")?;
-                self.ambient = Some(Ambient { intensity, color });
+                self.ambient = Some(self.check().ambient(&v)?);
             }
             'B' => {
                 once(self, self.background.is_some(), 'B')?;
                 let v = self.numbers::<3>(rest, "red green blue")?;
-                self.background = Some(self.color(&v)?);
+                self.background = Some(self.check().background(&v)?);
             }
             'F' => {
                 once(self, self.fog.is_some(), 'F')?;
                 let v = self.numbers::<1>(rest, "fog distance")?;
-                self.fog = Some(Fog {
-                    distance: self.positive(v[0], "fog distance")?,
-                });
+                self.fog = Some(self.check().fog(v[0])?);
             }
             'L' => {
                 let light = self.light(rest)?;
@@ -260,26 +240,11 @@ impl<'a> Reader<'a> {
                     _ => CsgOperator::Difference,
                 };
                 let bounds = self.bounds(rest)?;
-                let (Some((right, right_depth)), Some((left, left_depth))) =
-                    (self.stack.pop(), self.stack.pop())
-                else {
+                let (Some(right), Some(left)) = (self.stack.pop(), self.stack.pop()) else {
                     return Err(self.error(format!("the operator '{kind}' needs two operands before it, expected P or operator lines first")));
                 };
-                let computed = operator.combine_bounds(&left.bounds(), &right.bounds());
-                self.check_bounds(&bounds, &computed)?;
-                let depth = 1 + left_depth.max(right_depth);
-                if depth > MAX_CSG_DEPTH {
-                    return Err(self.error(format!("this operator makes a CSG tree {depth} levels deep; expected at most {MAX_CSG_DEPTH}, as the compiler allows")));
-                }
-                self.stack.push((
-                    CsgNode::Branch {
-                        operator,
-                        left: Box::new(left),
-                        right: Box::new(right),
-                        bounds,
-                    },
-                    depth,
-                ));
+                let node = self.check().branch(operator, &bounds, left, right)?;
+                self.stack.push(node);
             }
             'O' => {
                 let bounds = self.bounds(rest)?;
@@ -290,11 +255,7 @@ impl<'a> Reader<'a> {
                     )));
                 }
                 let (root, _) = self.stack.pop().unwrap_or_else(|| unreachable!());
-                if bounds != root.bounds() {
-                    return Err(
-                        self.error("the object's box differs from the box of its root node")
-                    );
-                }
+                self.check().object(&bounds, &root)?;
                 self.objects.push(root);
             }
             other => {
@@ -348,16 +309,7 @@ impl<'a> Reader<'a> {
 
     fn path(&self, rest: &str) -> Result<PathBuf, CsdError> {
         let written = rest.strip_prefix(' ').unwrap_or(rest);
-        if written.is_empty() {
-            return Err(self.error("expected a path after the line type"));
-        }
-        let path = PathBuf::from(written);
-        Ok(match self.directory {
-            Some(directory) if path.is_relative() => {
-                crate::paths::lexically_normal(&directory.join(path))
-            }
-            _ => path,
-        })
+        self.check().path(written, self.directory)
     }
 
     /// Exactly `N` fields in `rest`.
@@ -391,10 +343,7 @@ impl<'a> Reader<'a> {
     /// As `read_numbers`, then refuses any that is not finite.
     fn read_finite(&self, fields: &[&str], values: &mut [f64]) -> Result<(), CsdError> {
         self.read_numbers(fields, values)?;
-        if let Some(bad) = values.iter().find(|value| !value.is_finite()) {
-            return Err(self.error(format!("found {bad}, expected a finite number")));
-        }
-        Ok(())
+        self.check().finite(values)
     }
 
     /// Exactly `N` finite numbers.
@@ -403,66 +352,6 @@ impl<'a> Reader<'a> {
         let mut values = [0.0; N];
         self.read_finite(&fields, &mut values)?;
         Ok(values)
-    }
-
-    /// Refuses a number beyond what the tracer can represent.
-    fn bounded(&self, values: &[f64]) -> Result<(), CsdError> {
-        match values.iter().find(|value| !representable(**value)) {
-            Some(bad) => Err(self.error(format!(
-                "found {}, beyond the {MAGNITUDE_LIMIT:e} that the tracer can represent (its squares and products must fit in 64-bit floats); expected a number from -{MAGNITUDE_LIMIT:e} to {MAGNITUDE_LIMIT:e}",
-                short(*bad)
-            ))),
-            None => Ok(()),
-        }
-    }
-
-    /// `value` as the intensity of light of `color`, if its image values
-    /// fit in float32.
-    fn intensity(&self, value: f64, color: &Color, what: &str) -> Result<f64, CsdError> {
-        let value = self.non_negative(value, what)?;
-        // Colours of hand-edited files may exceed 1: the brighter governs.
-        let brightest = value * color.red.max(color.green).max(color.blue).max(1.0);
-        if representable_intensity(brightest) {
-            Ok(value)
-        } else {
-            Err(self.error(format!(
-                "the {what} {} times the colour's largest component (or 1) is {}, beyond the {INTENSITY_LIMIT:e} that the image's 32-bit floats hold; expected at most {INTENSITY_LIMIT:e}",
-                short(value),
-                short(brightest)
-            )))
-        }
-    }
-
-    fn positive(&self, value: f64, what: &str) -> Result<f64, CsdError> {
-        if value > 0.0 {
-            Ok(value)
-        } else {
-            Err(self.error(format!(
-                "found {value} for the {what}, expected a number greater than 0"
-            )))
-        }
-    }
-
-    fn non_negative(&self, value: f64, what: &str) -> Result<f64, CsdError> {
-        if value >= 0.0 {
-            Ok(value)
-        } else {
-            Err(self.error(format!(
-                "found {value} for the {what}, expected a number of at least 0"
-            )))
-        }
-    }
-
-    fn color(&self, values: &[f64]) -> Result<Color, CsdError> {
-        for value in values {
-            self.non_negative(*value, "colour component")?;
-        }
-        self.bounded(values)?;
-        Ok(Color {
-            red: values[0],
-            green: values[1],
-            blue: values[2],
-        })
     }
 
     fn flag(&self, field: &str) -> Result<bool, CsdError> {
@@ -476,65 +365,28 @@ impl<'a> Reader<'a> {
     fn light(&self, rest: &str) -> Result<Light, CsdError> {
         // An empty line gives "" as its first field, as the message shows.
         let (fields, found) = split_fields::<14>(rest);
-        let (kind, count) = match fields[0] {
-            "point" => ("point", 9),
-            "beam" => ("beam", 12),
-            "spot" => ("spot", 14),
+        let kind = match fields[0] {
+            "point" => LightWord::Point,
+            "beam" => LightWord::Beam,
+            "spot" => LightWord::Spot,
             other => {
                 return Err(self.error(format!(
                     "found the light type '{other}', expected point, beam or spot"
                 )))
             }
         };
+        let count = kind.numbers() + 2;
         if found != count {
             return Err(self.error(format!(
-                "a {kind} light has {count} fields after 'L', found {found}"
+                "a {} light has {count} fields after 'L', found {found}",
+                kind.name()
             )));
         }
         let fill = self.flag(fields[1])?;
         let mut values = [0.0; 12];
         let values = &mut values[..count - 2];
         self.read_finite(&fields[2..count], values)?;
-        let values = &*values;
-        // Colour, position and toward point: the intensity has its own
-        // limit, a spot's concentration and angle need none.
-        self.bounded(&values[1..values.len().min(10)])?;
-        let position = Vector3::new(values[4], values[5], values[6]);
-        let toward = || {
-            let toward = Vector3::new(values[7], values[8], values[9]);
-            if toward == position {
-                Err(self.error("the light points toward its own position"))
-            } else if !separated(toward, position) {
-                Err(self.error(format!("the light points toward a point less than {SMALLEST_SEPARATION:e} from its position on every axis, too near to give a direction")))
-            } else {
-                Ok(toward)
-            }
-        };
-        let kind = match kind {
-            "point" => LightKind::Point,
-            "beam" => LightKind::Beam { toward: toward()? },
-            _ => {
-                let angle = values[11];
-                if !(1.0..=89.0).contains(&angle) {
-                    return Err(self.error(format!(
-                        "found the spot angle {angle}, expected 1 to 89 degrees"
-                    )));
-                }
-                LightKind::Spot {
-                    toward: toward()?,
-                    concentration: self.non_negative(values[10], "spot concentration")?,
-                    angle_degrees: angle,
-                }
-            }
-        };
-        let color = self.color(&values[1..4])?;
-        Ok(Light {
-            kind,
-            fill,
-            intensity: self.intensity(values[0], &color, "light intensity")?,
-            color,
-            position,
-        })
+        self.check().light(kind, fill, values)
     }
 
     fn material(&self, rest: &str) -> Result<Material, CsdError> {
@@ -557,37 +409,12 @@ impl<'a> Reader<'a> {
         }
         let mut head = [0.0; 3];
         self.read_finite(&fields[1..4], &mut head)?;
-        self.bounded(&head)?;
+        self.check().bounded(&head)?;
         let pure = self.flag(fields[4])?;
         let mut tail = [0.0; 5];
         let tail = &mut tail[..count - 5];
         self.read_finite(&fields[5..count], tail)?;
-        let tail = &*tail;
-        // The colour and any refractive index (a half-distance needs no limit).
-        self.bounded(&tail[..3])?;
-        self.bounded(tail.get(4..).unwrap_or_default())?;
-        let transparency = if transparent {
-            if tail[4] < 1.0 {
-                return Err(self.error(format!(
-                    "found the refractive index {}, expected at least 1",
-                    tail[4]
-                )));
-            }
-            Some(Transparency {
-                half_distance: self.positive(tail[3], "half-distance")?,
-                refractive_index: tail[4],
-            })
-        } else {
-            None
-        };
-        Ok(Material {
-            specular: self.non_negative(head[0], "specular fraction")?,
-            diffuse: self.non_negative(head[1], "diffuse fraction")?,
-            roughness: self.positive(head[2], "roughness")?,
-            pure,
-            color: self.color(&tail[0..3])?,
-            transparency,
-        })
+        self.check().material(transparent, &head, pure, tail)
     }
 
     fn primitive(&self, rest: &str, material_count: usize) -> Result<CsgNode, CsdError> {
@@ -606,90 +433,24 @@ impl<'a> Reader<'a> {
         let material: usize = fields[1].parse().map_err(|_| {
             self.error(format!("found '{}', expected a material number", fields[1]))
         })?;
-        if material >= material_count {
-            return Err(self.error(format!(
-                "the primitive uses material {material}, but only {material_count} M line(s) come before it"
-            )));
-        }
+        let check = self.check();
+        check.material_index(material, material_count)?;
         let mut values = [0.0; 24];
         self.read_finite(&fields[2..26], &mut values)?;
-        let mut forward = [0.0; 12];
-        forward.copy_from_slice(&values[..12]);
-        let mut backward = [0.0; 12];
-        backward.copy_from_slice(&values[12..]);
-        let world_from_object = Affine3::from_row_major(forward);
-        let object_from_world = Affine3::from_row_major(backward);
-        let bounds = self.box_of(&fields[26..])?;
-        let computed = shape.bounds(&world_from_object);
-        if let Some(problem) =
-            placement_problem(&world_from_object, Some(&object_from_world), &computed)
-        {
-            return Err(self.error(format!("the primitive's matrices: the placement {problem}")));
-        }
-        self.check_inverse(&world_from_object, &object_from_world)?;
-        self.check_bounds(&bounds, &computed)?;
-        Ok(CsgNode::Leaf(Primitive {
-            shape,
-            material,
-            world_from_object,
-            object_from_world,
-            bounds,
-        }))
+        let mut bounds = [0.0; 6];
+        self.read_numbers(&fields[26..], &mut bounds)?;
+        check
+            .primitive(shape, material, material_count, &values, &bounds)
+            .map(CsgNode::Leaf)
     }
 
-    fn bounds(&self, rest: &str) -> Result<Bounds3, CsdError> {
+    /// A box line's six numbers, checked as a box.
+    fn bounds(&self, rest: &str) -> Result<[f64; 6], CsdError> {
         let fields = self.exactly::<6>(rest, "a box: min x y z, max x y z")?;
-        self.box_of(&fields)
-    }
-
-    /// The box of six fields.
-    fn box_of(&self, fields: &[&str]) -> Result<Bounds3, CsdError> {
         let mut values = [0.0; 6];
-        self.read_numbers(fields, &mut values)?;
-        let bounds = Bounds3::from_array(values);
-        if bounds.is_empty() {
-            return Ok(Bounds3::EMPTY);
-        }
-        if values.iter().any(|value| !value.is_finite()) {
-            return Err(self.error("a non-empty box must have finite bounds"));
-        }
-        if !representable_box(&bounds) {
-            return Err(self.error(format!(
-                "the box reaches {} from the origin, beyond the {MAGNITUDE_LIMIT:e} that the tracer can represent; expected every bound from -{MAGNITUDE_LIMIT:e} to {MAGNITUDE_LIMIT:e} (a box may be enlarged by hand up to that)",
-                short(bounds.magnitude())
-            )));
-        }
-        Ok(bounds)
-    }
-
-    fn check_bounds(&self, stored: &Bounds3, computed: &Bounds3) -> Result<(), CsdError> {
-        let tolerance = 1e-9 * (1.0 + computed.magnitude());
-        if stored.contains(computed, tolerance) {
-            Ok(())
-        } else {
-            Err(self.error(format!(
-                "the box {:?} does not contain its geometry {:?}; expected a box at least that large",
-                stored.to_array(),
-                computed.to_array()
-            )))
-        }
-    }
-
-    fn check_inverse(&self, forward: &Affine3, backward: &Affine3) -> Result<(), CsdError> {
-        let product = forward.then_after(backward);
-        let scale = 1.0 + forward.offset().length();
-        for row in 0..3 {
-            for column in 0..4 {
-                let expected = if row == column { 1.0 } else { 0.0 };
-                let tolerance = if column == 3 { 1e-6 * scale } else { 1e-6 };
-                if (product.rows[row][column] - expected).abs() > tolerance {
-                    return Err(self.error(
-                        "the second matrix is not the inverse of the first; expected the GCS-to-LCS inverse",
-                    ));
-                }
-            }
-        }
-        Ok(())
+        self.read_numbers(&fields, &mut values)?;
+        self.check().bounds(&values)?;
+        Ok(values)
     }
 }
 
