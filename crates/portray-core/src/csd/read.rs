@@ -3,7 +3,7 @@ use std::os::unix::fs::FileExt;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
-use super::binary::{is_binary, read_binary_csd_file};
+use super::binary::{is_binary, read_binary_csd_file, BINARY_MAGIC};
 use super::check::{Checker, CsdError, LightWord, Place};
 use super::number::parse_number;
 use super::{FORMAT_VERSION, MAGIC};
@@ -47,7 +47,9 @@ pub fn read_csd_file(
             Err(error) => return Err(error.into()),
         }
     }
-    if is_binary(&first[..filled]) {
+    // A text never starts with 0x89, which starts no UTF-8 character: a
+    // file that does is binary, or a damaged binary one.
+    if is_binary(&first[..filled]) || first[..filled].first() == Some(&BINARY_MAGIC[0]) {
         return read_binary_csd_file(&file, display, directory);
     }
     let mut file = BufReader::with_capacity(1 << 20, file);
