@@ -26,7 +26,9 @@ def exactly(scene: _core.CompiledScene) -> str:
     return repr(scene.to_dict())
 
 
-@pytest.mark.parametrize("name", ["glass8", "everything", "spotlit"])
+@pytest.mark.parametrize(
+    "name", ["glass8", "everything", "spotlit", "dof", "soft-shadows", "glossy", "distributed"]
+)
 def test_shipped_scenes_read_the_same_in_both_forms(tmp_path: Path, name: str) -> None:
     text = compile_scene(SCENES / f"{name}.scn", tmp_path / "t.csd", form="text")
     binary = compile_scene(SCENES / f"{name}.scn", tmp_path / "b.csd", form="binary")
@@ -70,16 +72,33 @@ def random_scene(seed: int) -> str:
     ]
     if rng.random() < 0.5:
         lines.append(f"fog {number(1000, 90000)}")
+    if rng.random() < 0.5:
+        lines.append(f"aperture {number(0.5, 22)}")
+        if rng.random() < 0.5:
+            lines.append(f"focus at (0, {number(-50, 50)}, {number(-900, 900)})")
     for _ in range(rng.randrange(4)):
         fill = rng.choice(["", "fill "])
-        kind = rng.choice(["point", "beam", "spot"])
+        kind = rng.choice(["point", "beam", "spot", "sphere", "rectangle"])
         where = f"at (1, {number(600, 900)}, 3) toward (0, 0, 0)"
         if kind == "point":
             where = f"at {point()}"
+        elif kind == "sphere":
+            kind = f"sphere({number(1, 300)})"
+            where = f"at {point()}"
+        elif kind == "rectangle":
+            kind = f"rectangle({number(1, 900)}, {number(1, 900)})"
         elif kind == "spot":
             kind = f"spot({number(0, 30)}, {number(1, 89)})"
         lines.append(f"light {fill}{kind} intensity {number(0, 1e6)} white {where}")
-    surfaces = ["", "shiny ", "dull ", "smoothest shiniest trans(1000, 1.5) ", "pure shiny "]
+    surfaces = [
+        "",
+        "shiny ",
+        "dull ",
+        "smoothest shiniest trans(1000, 1.5) ",
+        "pure shiny ",
+        "glossy shiny ",
+        "glossy trans(800, 1.4) ",
+    ]
     shapes = ["sphere", "cylinder", "cone", "block"]
     lines.append(
         f"class thing is ({rng.choice(shapes)} {placement()} + {rng.choice(shapes)} "

@@ -14,7 +14,7 @@ use portray_core::csd::{
 };
 use portray_core::geometry::{Affine3, Bounds3, Vector3};
 use portray_core::scene::model::{
-    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
+    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Lens, Light, LightKind, Material, Primitive,
     Scene, Shape, Transparency,
 };
 use portray_core::scene::{compile_file, compile_text};
@@ -145,9 +145,17 @@ fn random_scene(seed: u64) -> Scene {
         .map(|_| {
             let position = random.point();
             let toward = position + Vector3::new(random.number(1.0, 100.0), -50.0, 3.0);
-            let kind = match random.below(3) {
+            let kind = match random.below(5) {
                 0 => LightKind::Point,
                 1 => LightKind::Beam { toward },
+                2 => LightKind::Sphere {
+                    radius: random.number(1.0, 300.0).max(1.0),
+                },
+                3 => LightKind::Rectangle {
+                    toward,
+                    width: random.number(1.0, 2000.0).max(1.0),
+                    height: random.number(1.0, 2000.0).max(1.0),
+                },
                 _ => LightKind::Spot {
                     toward,
                     concentration: random.number(0.0, 40.0),
@@ -176,6 +184,7 @@ fn random_scene(seed: u64) -> Scene {
                     half_distance: random.number(1.0, 5000.0).max(1.0),
                     refractive_index: random.number(1.0, 2.5).max(1.0),
                 }),
+                glossy: random.below(2) == 0,
             }
         })
         .collect();
@@ -183,11 +192,17 @@ fn random_scene(seed: u64) -> Scene {
         .map(|_| random_tree(&mut random, materials.len(), 4))
         .collect();
     let position = random.point();
+    let target = position + Vector3::new(10.0, random.number(-100.0, 100.0), -500.0);
+    let lens = (random.below(2) == 0).then(|| Lens {
+        f_number: random.number(0.5, 22.0).max(0.5),
+        focus: position + Vector3::new(random.number(-50.0, 50.0), 7.0, -random.number(1.0, 1e4)),
+    });
     Scene {
         camera: Camera {
             position,
-            target: position + Vector3::new(10.0, random.number(-100.0, 100.0), -500.0),
+            target,
             focal_length: random.number(10.0, 200.0),
+            lens,
         },
         ambient: Ambient {
             intensity: random.number(0.0, 1.0),
@@ -235,7 +250,15 @@ fn check_forms_agree(scene: &Scene, directory: Option<&Path>, name: &str) {
 #[test]
 fn shipped_scenes_read_the_same_in_both_forms() {
     let folder = scratch("shipped");
-    for name in ["glass8", "everything", "spotlit"] {
+    for name in [
+        "glass8",
+        "everything",
+        "spotlit",
+        "dof",
+        "soft-shadows",
+        "glossy",
+        "distributed",
+    ] {
         let path = scene_path(&format!("{name}.scn"));
         let scene = compile_file(&path, name).expect("compiles");
         let directory = std::fs::canonicalize(path.parent().unwrap()).unwrap();
@@ -248,7 +271,10 @@ fn shipped_scenes_read_the_same_in_both_forms() {
         let from_text = read_csd_file(&text, "t.csd", Some(&folder)).expect("reads");
         let from_binary = read_csd_file(&binary, "b.csd", Some(&folder)).expect("reads");
         assert_eq!(bits(&from_binary), bits(&from_text), "{name}");
-        assert_eq!(from_text.source.as_deref(), Some(path.canonicalize().unwrap().as_path()));
+        assert_eq!(
+            from_text.source.as_deref(),
+            Some(path.canonicalize().unwrap().as_path())
+        );
     }
 }
 
@@ -366,93 +392,255 @@ fn every_check_fires_on_the_binary_form() {
     let text_refusal = |line: &str, replacement: &str| {
         let edited = text.replacen(line, replacement, 1);
         assert_ne!(edited, text);
-        read_csd(&edited, "x.csd", None).expect_err("refused").message
+        read_csd(&edited, "x.csd", None)
+            .expect_err("refused")
+            .message
     };
 
     let message = refusal(|bytes, at| {
         let position: Vec<u8> = bytes[at.globals..at.globals + 24].to_vec();
         bytes[at.globals + 24..at.globals + 48].copy_from_slice(&position);
     });
-    assert_refused(&message, "x.csd: camera 0: ", "the camera and the target are the same point");
-    assert!(message.ends_with(&text_refusal("C 0 1500 4000 0 400 0", "C 0 1500 4000 0 1500 4000")));
+    assert_refused(
+        &message,
+        "x.csd: camera 0: ",
+        "the camera and the target are the same point",
+    );
+    assert!(message.ends_with(&text_refusal(
+        "C 0 1500 4000 0 400 0",
+        "C 0 1500 4000 0 1500 4000"
+    )));
 
     let message = refusal(|bytes, at| set_f64(bytes, at.globals + 48, -1.0));
-    assert_refused(&message, "x.csd: camera 0: ", "found -1 for the focal length, expected a number greater than 0");
+    assert_refused(
+        &message,
+        "x.csd: camera 0: ",
+        "found -1 for the focal length, expected a number greater than 0",
+    );
     let message = refusal(|bytes, at| set_f64(bytes, at.globals + 96, f64::NAN));
-    assert_refused(&message, "x.csd: ambient 0: ", "found NaN, expected a finite number");
+    assert_refused(
+        &message,
+        "x.csd: ambient 0: ",
+        "found NaN, expected a finite number",
+    );
     let message = refusal(|bytes, at| set_f64(bytes, at.globals + 128, 2e30));
-    assert_refused(&message, "x.csd: background 0: ", "beyond the 1e30 that the tracer can represent");
+    assert_refused(
+        &message,
+        "x.csd: background 0: ",
+        "beyond the 1e30 that the tracer can represent",
+    );
     let message = refusal(|bytes, at| bytes[at.globals + 152] = 2);
     assert_refused(&message, "x.csd: fog 0: ", "found the fog flag 2");
     let message = refusal(|bytes, at| bytes[at.globals + 56] = 1);
-    assert_refused(&message, "x.csd: camera 0: ", "lens");
+    assert_refused(&message, "x.csd: lens 0: ", "found 0 for the f-number");
 
     // Light 0 is a beam: kind, fill, then I r g b x y z tx ty tz.
     let message = refusal(|bytes, at| {
         let position: Vec<u8> = bytes[at.lights + 40..at.lights + 64].to_vec();
         bytes[at.lights + 64..at.lights + 88].copy_from_slice(&position);
     });
-    assert_refused(&message, "x.csd: light 0: ", "the light points toward its own position");
+    assert_refused(
+        &message,
+        "x.csd: light 0: ",
+        "the light points toward its own position",
+    );
     let message = refusal(|bytes, at| bytes[at.lights] = 9);
     assert_refused(&message, "x.csd: light 0: ", "found the light type 9");
     let message = refusal(|bytes, at| bytes[at.lights + 4] = 3);
-    assert_refused(&message, "x.csd: light 0: ", "found the flag 3, expected 0 or 1");
+    assert_refused(
+        &message,
+        "x.csd: light 0: ",
+        "found the flag 3, expected 0 or 1",
+    );
     let message = refusal(|bytes, at| set_f64(bytes, at.lights + 8, -0.5));
-    assert_refused(&message, "x.csd: light 0: ", "found -0.5 for the light intensity");
+    assert_refused(
+        &message,
+        "x.csd: light 0: ",
+        "found -0.5 for the light intensity",
+    );
     let message = refusal(|bytes, at| set_f64(bytes, at.lights + 96, 1.0));
-    assert_refused(&message, "x.csd: light 0: ", "a beam light uses 10 numbers; expected the rest zero");
+    assert_refused(
+        &message,
+        "x.csd: light 0: ",
+        "a beam light uses 10 numbers; expected the rest zero",
+    );
 
     // Material 0 is glass: kind, flags, KS KD m r g b h n.
     let message = refusal(|bytes, at| set_f64(bytes, at.materials + 24, 0.0));
-    assert_refused(&message, "x.csd: material 0: ", "found 0 for the roughness, expected a number greater than 0");
+    assert_refused(
+        &message,
+        "x.csd: material 0: ",
+        "found 0 for the roughness, expected a number greater than 0",
+    );
     let message = refusal(|bytes, at| set_f64(bytes, at.materials + 64, 0.5));
-    assert_refused(&message, "x.csd: material 0: ", "found the refractive index 0.5, expected at least 1");
+    assert_refused(
+        &message,
+        "x.csd: material 0: ",
+        "found the refractive index 0.5, expected at least 1",
+    );
     let message = refusal(|bytes, at| set_f64(bytes, at.materials + 56, -3.0));
-    assert_refused(&message, "x.csd: material 0: ", "found -3 for the half-distance");
+    assert_refused(
+        &message,
+        "x.csd: material 0: ",
+        "found -3 for the half-distance",
+    );
     let message = refusal(|bytes, at| bytes[at.materials] = 4);
     assert_refused(&message, "x.csd: material 0: ", "found the material type 4");
     let message = refusal(|bytes, at| set_f64(bytes, at.materials + 2 * 72 + 56, 1.5));
-    assert_refused(&message, "x.csd: material 2: ", "an opaque material has no half-distance");
+    assert_refused(
+        &message,
+        "x.csd: material 2: ",
+        "an opaque material has no half-distance",
+    );
 
     // Primitive 0: shape, material, 12 + 12 matrix entries, box.
     let p = |at: &Offsets, field: usize| at.primitives + 8 + 8 * field;
     let message = refusal(|bytes, at| bytes[at.primitives] = 7);
     assert_refused(&message, "x.csd: primitive 0: ", "found the shape code 7");
     let message = refusal(|bytes, at| bytes[at.primitives + 4] = 99);
-    assert_refused(&message, "x.csd: primitive 0: ", "the primitive uses material 99, but only 3 M line(s) come before it");
+    assert_refused(
+        &message,
+        "x.csd: primitive 0: ",
+        "the primitive uses material 99, but only 3 M line(s) come before it",
+    );
     let message = refusal(|bytes, at| {
         let value = f64::from_le_bytes(bytes[p(at, 13)..p(at, 13) + 8].try_into().unwrap());
         set_f64(bytes, p(at, 13), value * 1.01);
     });
-    assert_refused(&message, "x.csd: primitive 0: ", "the second matrix is not the inverse of the first");
+    assert_refused(
+        &message,
+        "x.csd: primitive 0: ",
+        "the second matrix is not the inverse of the first",
+    );
     let message = refusal(|bytes, at| set_f64(bytes, p(at, 24), -100.0));
-    assert_refused(&message, "x.csd: primitive 0: ", "does not contain its geometry");
+    assert_refused(
+        &message,
+        "x.csd: primitive 0: ",
+        "does not contain its geometry",
+    );
     let message = refusal(|bytes, at| set_f64(bytes, p(at, 3), 2e30));
-    assert_refused(&message, "x.csd: primitive 0: ", "the primitive's matrices: the placement stretches or moves");
+    assert_refused(
+        &message,
+        "x.csd: primitive 0: ",
+        "the primitive's matrices: the placement stretches or moves",
+    );
     let message = refusal(|bytes, at| set_f64(bytes, p(at, 5), f64::INFINITY));
-    assert_refused(&message, "x.csd: primitive 0: ", "found inf, expected a finite number");
+    assert_refused(
+        &message,
+        "x.csd: primitive 0: ",
+        "found inf, expected a finite number",
+    );
     let message = refusal(|bytes, at| set_f64(bytes, p(at, 27), f64::INFINITY));
-    assert_refused(&message, "x.csd: primitive 0: ", "a non-empty box must have finite bounds");
+    assert_refused(
+        &message,
+        "x.csd: primitive 0: ",
+        "a non-empty box must have finite bounds",
+    );
 
     // The glass's nodes: P P + P P P - + + O, then three P O.
     let message = refusal(|bytes, at| bytes[at.nodes + 2] = b'X');
     assert_refused(&message, "x.csd: node 2: ", "found the node code 0x58");
     let message = refusal(|bytes, at| bytes.swap(at.nodes + 1, at.nodes + 2));
-    assert_refused(&message, "x.csd: node 1: ", "the operator '+' needs two operands before it");
+    assert_refused(
+        &message,
+        "x.csd: node 1: ",
+        "the operator '+' needs two operands before it",
+    );
     let message = refusal(|bytes, at| bytes.swap(at.nodes + 9, at.nodes + 10));
-    assert_refused(&message, "x.csd: node 10: ", "an object needs exactly one finished CSG tree before it, found 2");
+    assert_refused(
+        &message,
+        "x.csd: node 10: ",
+        "an object needs exactly one finished CSG tree before it, found 2",
+    );
     let message = refusal(|bytes, at| set_f64(bytes, at.boxes + 24, 10.0));
     assert_refused(&message, "x.csd: node 2: ", "does not contain its geometry");
     let message = refusal(|bytes, at| set_f64(bytes, at.boxes + 4 * 48 + 24, 1e4));
-    assert_refused(&message, "x.csd: node 9: ", "the object's box differs from the box of its root node");
+    assert_refused(
+        &message,
+        "x.csd: node 9: ",
+        "the object's box differs from the box of its root node",
+    );
     let message = refusal(|bytes, at| bytes[at.nodes + 15] = b'P');
-    assert_refused(&message, "x.csd: node 16: ", "the table ends with 2 CSG node(s) not closed by an O code");
+    assert_refused(
+        &message,
+        "x.csd: node 16: ",
+        "the table ends with 2 CSG node(s) not closed by an O code",
+    );
 
     // The header.
     let message = refusal(|bytes, _| bytes[16] = 2);
-    assert_refused(&message, "x.csd: header 0: ", "format version 2, but this portray reads version 1");
+    assert_refused(
+        &message,
+        "x.csd: header 0: ",
+        "format version 2, but this portray reads version 1",
+    );
     let message = refusal(|bytes, _| bytes[20] = 1);
-    assert_refused(&message, "x.csd: header 0: ", "found the flags 1, expected 0");
+    assert_refused(
+        &message,
+        "x.csd: header 0: ",
+        "found the flags 1, expected 0",
+    );
+}
+
+#[test]
+fn the_checks_of_lenses_sized_lights_and_glossy_fire_on_the_binary_form() {
+    let path = scene_path("distributed.scn");
+    let scene = compile_file(&path, "distributed.scn").expect("compiles");
+    assert!(scene.camera.lens.is_some());
+    assert!(scene.materials.iter().any(|material| material.glossy));
+    let bytes = write_binary_csd(&scene, None);
+    let at = offsets(&bytes);
+    let read = |edit: &dyn Fn(&mut Vec<u8>)| {
+        let mut edited = bytes.clone();
+        edit(&mut edited);
+        reseal(&mut edited);
+        read_binary_csd(&edited, "x.csd", None)
+            .expect_err("refused")
+            .to_string()
+    };
+    // The lens: f-number, focus.
+    let message = read(&|bytes| set_f64(bytes, at.globals + 64, 0.0));
+    assert_refused(
+        &message,
+        "x.csd: lens 0: ",
+        "found 0 for the f-number, expected a number greater than 0",
+    );
+    let message = read(&|bytes| {
+        let position: Vec<u8> = bytes[at.globals..at.globals + 24].to_vec();
+        bytes[at.globals + 72..at.globals + 96].copy_from_slice(&position);
+    });
+    assert_refused(
+        &message,
+        "x.csd: lens 0: ",
+        "the focus point must lie in front of the camera",
+    );
+    let message = read(&|bytes| bytes[at.globals + 56] = 2);
+    assert_refused(&message, "x.csd: lens 0: ", "found the lens flag 2");
+    // Each sized light's size.
+    let lights = u32_at(&bytes, 32) as usize;
+    let mut sized = 0;
+    for index in 0..lights {
+        let record = at.lights + 104 * index;
+        let (field, words) = match u32_at(&bytes, record) {
+            3 => (7, "sphere light's radius"),
+            4 => (11, "rectangle light's height"),
+            _ => continue,
+        };
+        sized += 1;
+        let message = read(&|bytes| set_f64(bytes, record + 8 + 8 * field, 1e-31));
+        assert_refused(
+            &message,
+            &format!("x.csd: light {index}: "),
+            &format!("found 1e-31 for the {words}, below the 1e-30"),
+        );
+    }
+    assert!(sized >= 2, "the scene has a sphere and a rectangle light");
+    let message = read(&|bytes| bytes[at.materials + 4] = 4);
+    assert_refused(
+        &message,
+        "x.csd: material 0: ",
+        "found the material flags 4",
+    );
 }
 
 #[test]
@@ -477,7 +665,11 @@ fn a_tree_deeper_than_the_compiler_allows_is_refused() {
     let message = read_binary_csd(&write_binary_csd(&deep, None), "x.csd", None)
         .expect_err("too deep")
         .to_string();
-    assert_refused(&message, "x.csd: node 512: ", "this operator makes a CSG tree 257 levels deep; expected at most 256");
+    assert_refused(
+        &message,
+        "x.csd: node 512: ",
+        "this operator makes a CSG tree 257 levels deep; expected at most 256",
+    );
 }
 
 #[test]
@@ -503,7 +695,10 @@ fn damaged_and_hostile_files_are_refused_with_one_error() {
                 bytes[at] ^= 1 + random.below(255) as u8;
             }
             let error = read_binary_csd(&bytes, "x.csd", None).expect_err("a changed byte");
-            assert!(error.record.is_some() || error.message.contains("first 16 bytes"), "{error}");
+            assert!(
+                error.record.is_some() || error.message.contains("first 16 bytes"),
+                "{error}"
+            );
         }
         // Changed and sealed again: never a panic, and whatever loads
         // writes itself back the same.
@@ -521,7 +716,12 @@ fn damaged_and_hostile_files_are_refused_with_one_error() {
     }
     // Counts far beyond the file: refused from the header, before any
     // allocation they would ask for.
-    for (at, value) in [(48, 1u64 << 60), (40, u64::MAX), (24, 1 << 40), (32, u64::MAX)] {
+    for (at, value) in [
+        (48, 1u64 << 60),
+        (40, u64::MAX),
+        (24, 1 << 40),
+        (32, u64::MAX),
+    ] {
         let mut bytes = bases[0].clone();
         bytes[at..at + 8].copy_from_slice(&value.to_le_bytes());
         reseal(&mut bytes);
@@ -534,10 +734,8 @@ fn damaged_and_hostile_files_are_refused_with_one_error() {
 
 /// A fresh folder for one test's files.
 fn scratch(name: &str) -> PathBuf {
-    let folder = std::env::temp_dir().join(format!(
-        "portray-csd-binary-{name}-{}",
-        std::process::id()
-    ));
+    let folder =
+        std::env::temp_dir().join(format!("portray-csd-binary-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&folder);
     std::fs::create_dir_all(&folder).expect("makes a folder");
     folder.canonicalize().unwrap()

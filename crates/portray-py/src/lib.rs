@@ -246,7 +246,10 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(read_csd_text, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd_file, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd_binary, module)?)?;
-    module.add("CSD_BINARY_MAGIC", PyBytes::new(module.py(), &csd::BINARY_MAGIC))?;
+    module.add(
+        "CSD_BINARY_MAGIC",
+        PyBytes::new(module.py(), &csd::BINARY_MAGIC),
+    )?;
     module.add_function(wrap_pyfunction!(rendering::check_settings, module)?)?;
     module.add_function(wrap_pyfunction!(rendering::render, module)?)?;
     module.add_function(wrap_pyfunction!(images::device_codes, module)?)?;

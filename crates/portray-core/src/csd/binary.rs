@@ -15,9 +15,7 @@ use super::read::CsdFileError;
 use super::FORMAT_VERSION;
 use crate::geometry::Bounds3;
 use crate::paths::written_path;
-use crate::scene::model::{
-    CsgNode, CsgOperator, LightKind, Primitive, Scene, Shape,
-};
+use crate::scene::model::{CsgNode, CsgOperator, LightKind, Primitive, Scene, Shape};
 use crate::scene::resolve::MAX_CSG_DEPTH;
 
 /// The first 16 bytes of a binary `.csd`: a byte that is not ASCII (so
@@ -130,8 +128,7 @@ impl Counts {
         let materials = lights.checked_add(self.lights.checked_mul(LIGHT_BYTES as u64)?)?;
         let nodes = materials.checked_add(self.materials.checked_mul(MATERIAL_BYTES as u64)?)?;
         let primitives = nodes.checked_add(padded(self.nodes)?)?;
-        let boxes =
-            primitives.checked_add(self.primitives.checked_mul(PRIMITIVE_BYTES as u64)?)?;
+        let boxes = primitives.checked_add(self.primitives.checked_mul(PRIMITIVE_BYTES as u64)?)?;
         let checksum = boxes.checked_add(self.boxes.checked_mul(BOX_BYTES as u64)?)?;
         Some(Layout {
             paths,
@@ -281,9 +278,14 @@ pub fn write_binary_csd_to<W: Write>(
     push_f64s(&mut out, &camera.position.to_array());
     push_f64s(&mut out, &camera.target.to_array());
     push_f64s(&mut out, &[camera.focal_length]);
-    // The lens (not yet in the scene model: absent).
-    push_u64s(&mut out, &[0]);
-    push_f64s(&mut out, &[0.0; 4]);
+    match camera.lens {
+        Some(lens) => {
+            push_u64s(&mut out, &[1]);
+            push_f64s(&mut out, &[lens.f_number]);
+            push_f64s(&mut out, &lens.focus.to_array());
+        }
+        None => push_u64s(&mut out, &[0, 0, 0, 0, 0]),
+    }
     push_f64s(&mut out, &[scene.ambient.intensity]);
     push_f64s(&mut out, &scene.ambient.color.to_array());
     push_f64s(&mut out, &scene.background.to_array());
@@ -316,6 +318,20 @@ pub fn write_binary_csd_to<W: Write>(
                 values[11] = angle_degrees;
                 2
             }
+            LightKind::Sphere { radius } => {
+                values[7] = radius;
+                3
+            }
+            LightKind::Rectangle {
+                toward,
+                width,
+                height,
+            } => {
+                values[7..10].copy_from_slice(&toward.to_array());
+                values[10] = width;
+                values[11] = height;
+                4
+            }
         };
         push_u32s(&mut out, &[kind, u32::from(light.fill)]);
         push_f64s(&mut out, &values);
@@ -323,10 +339,14 @@ pub fn write_binary_csd_to<W: Write>(
 
     for material in &scene.materials {
         let (kind, transparency) = match material.transparency {
-            Some(transparency) => (1, [transparency.half_distance, transparency.refractive_index]),
+            Some(transparency) => (
+                1,
+                [transparency.half_distance, transparency.refractive_index],
+            ),
             None => (0, [0.0; 2]),
         };
-        push_u32s(&mut out, &[kind, u32::from(material.pure)]);
+        let flags = u32::from(material.pure) | u32::from(material.glossy) << 1;
+        push_u32s(&mut out, &[kind, flags]);
         push_f64s(
             &mut out,
             &[material.specular, material.diffuse, material.roughness],
@@ -535,7 +555,8 @@ impl Decoder<'_> {
     ) -> Result<CsgNode, CsdError> {
         // Most objects are one primitive: no stack for those.
         if codes == [LEAF, OBJECT] {
-            let leaf = CsgNode::Leaf(self.primitive(span.primitive, &primitives[..PRIMITIVE_BYTES])?);
+            let leaf =
+                CsgNode::Leaf(self.primitive(span.primitive, &primitives[..PRIMITIVE_BYTES])?);
             self.at("node", span.node + 1)
                 .object(&numbers::<6>(boxes, 0), &leaf)?;
             return Ok(leaf);
@@ -907,8 +928,8 @@ fn read_head(
                 "a path of {length} bytes runs past the end of the paths"
             )));
         };
-        let text = std::str::from_utf8(text)
-            .map_err(|_| check.error("the path is not UTF-8 text"))?;
+        let text =
+            std::str::from_utf8(text).map_err(|_| check.error("the path is not UTF-8 text"))?;
         let entry = padded(8 + length as u64).unwrap_or(u64::MAX) as usize;
         let Some(padding) = paths.get(8 + length..entry) else {
             return Err(check.error("a path's padding runs past the end of the paths"));
@@ -941,12 +962,16 @@ fn read_head(
 
     // The camera, the lens, the ambient light, the background and fog.
     let globals = section(layout.globals, layout.lights);
-    let camera = at("camera", 0).camera(&numbers::<7>(globals, 0))?;
-    let lens = word(globals, 7);
-    if lens != 0 || numbers::<4>(globals, 8).iter().any(|value| value.to_bits() != 0) {
-        return Err(at("camera", 0).error(format!(
-            "found the lens flag {lens} and its numbers, expected 0 (a pinhole) and zeros: this portray has no lens"
-        )));
+    let mut camera = at("camera", 0).camera(&numbers::<7>(globals, 0))?;
+    let lens = numbers::<4>(globals, 8);
+    match word(globals, 7) {
+        0 if lens.iter().all(|value| value.to_bits() == 0) => {}
+        1 => camera.lens = Some(at("lens", 0).lens(&camera, &lens)?),
+        flag => {
+            return Err(at("lens", 0).error(format!(
+                "found the lens flag {flag} and its numbers, expected 0 (a pinhole, with zeros) or 1 (a thin lens)"
+            )))
+        }
     }
     let ambient = at("ambient", 0).ambient(&numbers::<4>(globals, 12))?;
     let background = at("background", 0).background(&numbers::<3>(globals, 16))?;
@@ -971,9 +996,11 @@ fn read_head(
             0 => LightWord::Point,
             1 => LightWord::Beam,
             2 => LightWord::Spot,
+            3 => LightWord::Sphere,
+            4 => LightWord::Rectangle,
             other => {
                 return Err(check.error(format!(
-                    "found the light type {other}, expected 0 (point), 1 (beam) or 2 (spot)"
+                    "found the light type {other}, expected 0 (point), 1 (beam), 2 (spot), 3 (sphere) or 4 (rectangle)"
                 )))
             }
         };
@@ -1004,7 +1031,12 @@ fn read_head(
                 )))
             }
         };
-        let pure = flag(&check, flags)?;
+        if flags > 3 {
+            return Err(check.error(format!(
+                "found the material flags {flags}, expected bit 0 (pure) and bit 1 (glossy) only"
+            )));
+        }
+        let (pure, glossy) = (flags & 1 == 1, flags & 2 == 2);
         let values = numbers::<8>(record, 1);
         let used = if transparent { 8 } else { 6 };
         if values[used..].iter().any(|value| value.to_bits() != 0) {
@@ -1013,7 +1045,7 @@ fn read_head(
             ));
         }
         let head = [values[0], values[1], values[2]];
-        materials.push(check.material(transparent, &head, pure, &values[3..used])?);
+        materials.push(check.material(transparent, &head, pure, &values[3..used], glossy)?);
     }
 
     Ok(Scene {
@@ -1052,10 +1084,7 @@ mod tests {
         let whole = checksum(5, &bytes);
         assert_eq!(parallel_checksum(5, &bytes), whole);
         let (left, right) = bytes.split_at(8 * 1000);
-        assert_eq!(
-            checksum(5, left).wrapping_add(checksum(1005, right)),
-            whole
-        );
+        assert_eq!(checksum(5, left).wrapping_add(checksum(1005, right)), whole);
         let mut changed = bytes.clone();
         changed[12345] ^= 1;
         assert_ne!(checksum(5, &changed), whole);

@@ -9,11 +9,11 @@ use std::path::{Path, PathBuf};
 
 use crate::geometry::{Affine3, Bounds3, Vector3};
 use crate::scene::limits::{
-    placement_problem, representable, representable_box, representable_intensity, separated, short,
-    INTENSITY_LIMIT, MAGNITUDE_LIMIT, SMALLEST_SEPARATION,
+    placement_problem, representable, representable_box, representable_intensity,
+    representable_lens, separated, short, INTENSITY_LIMIT, MAGNITUDE_LIMIT, SMALLEST_SEPARATION,
 };
 use crate::scene::model::{
-    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Light, LightKind, Material, Primitive,
+    Ambient, Camera, Color, CsgNode, CsgOperator, Fog, Lens, Light, LightKind, Material, Primitive,
     Shape, Transparency,
 };
 
@@ -174,7 +174,32 @@ impl Checker<'_> {
             position,
             target,
             focal_length,
+            lens: None,
         })
+    }
+
+    /// `K`: the thin lens of `camera`, f-number and focus x y z.
+    pub fn lens(&self, camera: &Camera, values: &[f64; 4]) -> Result<Lens, CsdError> {
+        self.finite(values)?;
+        self.bounded(values)?;
+        let f_number = self.positive(values[0], "f-number")?;
+        if !representable_lens(camera.focal_length, f_number) {
+            return Err(self.error(format!(
+                "the f-number {} with the focal length {} gives a lens of radius {} (focal length / (2 N)), beyond the {MAGNITUDE_LIMIT:e} that the tracer can represent; expected an f-number of at least {}",
+                short(f_number),
+                short(camera.focal_length),
+                short(camera.focal_length / (2.0 * f_number)),
+                short(camera.focal_length / (2.0 * MAGNITUDE_LIMIT))
+            )));
+        }
+        let focus = Vector3::new(values[1], values[2], values[3]);
+        // The plane of focus is parallel to the image plane, at the
+        // focus point's distance along the view axis.
+        let axis = camera.target - camera.position;
+        if (focus - camera.position).dot(axis) <= 0.0 {
+            return Err(self.error("the focus point must lie in front of the camera"));
+        }
+        Ok(Lens { f_number, focus })
     }
 
     /// `A`: intensity, red green blue.
@@ -199,14 +224,16 @@ impl Checker<'_> {
         })
     }
 
-    /// `L`: a light of `kind` (`point`, `beam` or `spot`) whose numbers
-    /// after the fill flag are `values` (7, 10 or 12 of them).
+    /// `L`: a light of `kind` whose numbers after the fill flag are
+    /// `values` (as many as `kind.numbers()`).
     pub fn light(&self, kind: LightWord, fill: bool, values: &[f64]) -> Result<Light, CsdError> {
         debug_assert_eq!(values.len(), kind.numbers());
         self.finite(values)?;
         // Colour, position and toward point: the intensity has its own
-        // limit, a spot's concentration and angle need none.
-        self.bounded(&values[1..values.len().min(10)])?;
+        // limit, a spot's concentration and angle need none, and sizes
+        // have theirs.
+        let placed = if kind == LightWord::Sphere { 7 } else { 10 };
+        self.bounded(&values[1..values.len().min(placed)])?;
         let position = Vector3::new(values[4], values[5], values[6]);
         let toward = || {
             let toward = Vector3::new(values[7], values[8], values[9]);
@@ -221,6 +248,14 @@ impl Checker<'_> {
         let kind = match kind {
             LightWord::Point => LightKind::Point,
             LightWord::Beam => LightKind::Beam { toward: toward()? },
+            LightWord::Sphere => LightKind::Sphere {
+                radius: self.size(values[7], "sphere light's radius")?,
+            },
+            LightWord::Rectangle => LightKind::Rectangle {
+                toward: toward()?,
+                width: self.size(values[10], "rectangle light's width")?,
+                height: self.size(values[11], "rectangle light's height")?,
+            },
             LightWord::Spot => {
                 let angle = values[11];
                 if !(1.0..=89.0).contains(&angle) {
@@ -245,6 +280,20 @@ impl Checker<'_> {
         })
     }
 
+    /// A length the tracer can represent: from the smallest separation to
+    /// the magnitude limit.
+    fn size(&self, value: f64, what: &str) -> Result<f64, CsdError> {
+        let value = self.positive(value, what)?;
+        self.bounded(&[value])?;
+        if value < SMALLEST_SEPARATION {
+            return Err(self.error(format!(
+                "found {} for the {what}, below the {SMALLEST_SEPARATION:e} that the tracer can represent; expected a number from {SMALLEST_SEPARATION:e} to {MAGNITUDE_LIMIT:e}",
+                short(value)
+            )));
+        }
+        Ok(value)
+    }
+
     /// `M`: `head` is KS KD m, `tail` the colour and, for a transparent
     /// material, the half-distance and refractive index.
     pub fn material(
@@ -253,6 +302,7 @@ impl Checker<'_> {
         head: &[f64; 3],
         pure: bool,
         tail: &[f64],
+        glossy: bool,
     ) -> Result<Material, CsdError> {
         debug_assert_eq!(tail.len(), if transparent { 5 } else { 3 });
         self.finite(head)?;
@@ -282,6 +332,7 @@ impl Checker<'_> {
             pure,
             color: self.color(&tail[0..3])?,
             transparency,
+            glossy,
         })
     }
 
@@ -425,6 +476,8 @@ pub enum LightWord {
     Point,
     Beam,
     Spot,
+    Sphere,
+    Rectangle,
 }
 
 impl LightWord {
@@ -433,6 +486,8 @@ impl LightWord {
             LightWord::Point => "point",
             LightWord::Beam => "beam",
             LightWord::Spot => "spot",
+            LightWord::Sphere => "sphere",
+            LightWord::Rectangle => "rectangle",
         }
     }
 
@@ -442,6 +497,8 @@ impl LightWord {
             LightWord::Point => 7,
             LightWord::Beam => 10,
             LightWord::Spot => 12,
+            LightWord::Sphere => 8,
+            LightWord::Rectangle => 12,
         }
     }
 }

@@ -9,9 +9,7 @@ mod number;
 mod read;
 mod write;
 
-pub use binary::{
-    is_binary, read_binary_csd, write_binary_csd, write_binary_csd_to, BINARY_MAGIC,
-};
+pub use binary::{is_binary, read_binary_csd, write_binary_csd, write_binary_csd_to, BINARY_MAGIC};
 pub use check::CsdError;
 pub use read::{read_csd, read_csd_file, CsdFileError};
 pub use write::{write_csd, write_csd_to};

@@ -1,6 +1,6 @@
 use std::fs::File;
-use std::os::unix::fs::FileExt;
 use std::io::{BufRead, BufReader};
+use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
 
 use super::binary::{is_binary, read_binary_csd_file, BINARY_MAGIC};
@@ -208,6 +208,22 @@ impl<'a> Reader<'a> {
                 let v = self.numbers::<7>(rest, "camera x y z, target x y z, focal length")?;
                 self.camera = Some(self.check().camera(&v)?);
             }
+            'K' => {
+                let Some(camera) = self.camera else {
+                    return Err(self.error(
+                        "a 'K' line before the 'C' line; the lens comes after the camera it belongs to",
+                    ));
+                };
+                if camera.lens.is_some() {
+                    return Err(self.error("a second 'K' line, expected at most one"));
+                }
+                let v = self.numbers::<4>(rest, "f-number, focus x y z")?;
+                let lens = self.check().lens(&camera, &v)?;
+                self.camera = Some(Camera {
+                    lens: Some(lens),
+                    ..camera
+                });
+            }
             'A' => {
                 once(self, self.ambient.is_some(), 'A')?;
                 let v = self.numbers::<4>(rest, "intensity, red green blue")?;
@@ -262,7 +278,7 @@ impl<'a> Reader<'a> {
             }
             other => {
                 return Err(self.error(format!(
-                "found a line of unknown type '{}', expected one of V # S I C A B F L M P + & - O",
+                "found a line of unknown type '{}', expected one of V # S I C K A B F L M P + & - O",
                 other.escape_default()
             )))
             }
@@ -371,9 +387,11 @@ impl<'a> Reader<'a> {
             "point" => LightWord::Point,
             "beam" => LightWord::Beam,
             "spot" => LightWord::Spot,
+            "sphere" => LightWord::Sphere,
+            "rectangle" => LightWord::Rectangle,
             other => {
                 return Err(self.error(format!(
-                    "found the light type '{other}', expected point, beam or spot"
+                    "found the light type '{other}', expected point, beam or spot, or a light with a size: sphere or rectangle"
                 )))
             }
         };
@@ -392,7 +410,7 @@ impl<'a> Reader<'a> {
     }
 
     fn material(&self, rest: &str) -> Result<Material, CsdError> {
-        let (fields, found) = split_fields::<10>(rest);
+        let (fields, found) = split_fields::<11>(rest);
         let transparent = match fields[0] {
             "opaque" => false,
             "transparent" => true,
@@ -403,12 +421,15 @@ impl<'a> Reader<'a> {
             }
         };
         let count = if transparent { 10 } else { 8 };
-        if found != count {
+        // The GLOSSY flag may follow (the writer writes it only when 1).
+        if found != count && found != count + 1 {
             return Err(self.error(format!(
-                "an {} material has {count} fields after 'M', found {found}",
-                fields[0]
+                "an {} material has {count} fields after 'M' ({} with the GLOSSY flag), found {found}",
+                fields[0],
+                count + 1
             )));
         }
+        let glossy = found > count && self.flag(fields[count])?;
         let mut head = [0.0; 3];
         self.read_finite(&fields[1..4], &mut head)?;
         self.check().bounded(&head)?;
@@ -416,7 +437,8 @@ impl<'a> Reader<'a> {
         let mut tail = [0.0; 5];
         let tail = &mut tail[..count - 5];
         self.read_finite(&fields[5..count], tail)?;
-        self.check().material(transparent, &head, pure, tail)
+        self.check()
+            .material(transparent, &head, pure, tail, glossy)
     }
 
     fn primitive(&self, rest: &str, material_count: usize) -> Result<CsgNode, CsdError> {
