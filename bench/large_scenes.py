@@ -18,10 +18,16 @@ on a shared machine the wall time alone says little.
 the same run, as ``--tree before=/tmp/base --tree after=.``; without it,
 the installed package.
 
+``--format text|binary`` has the compile step write that form of ``.csd``
+(trees from before the binary form know only the default, text);
+by default each tree's compiler chooses (text up to 100,000 primitives,
+binary above, where the tree has the binary form).
+
 Usage::
 
     python bench/large_scenes.py [--counts 10000,100000,1000000] [--tree NAME=PATH ...]
                                  [--steps compile,load,plan,render] [--size 512]
+                                 [--format default|text|binary]
 """
 
 from __future__ import annotations
@@ -41,10 +47,12 @@ from machine import describe_machine  # bench/ is on sys.path when run as a scri
 STEP = """
 import sys, time
 from portray.compiler import compile_scene, compiled_scene
-step, scene = sys.argv[1], sys.argv[2]
+step, scene, form = sys.argv[1], sys.argv[2], sys.argv[3]
 started = time.perf_counter()
-if step == "compile":
+if step == "compile" and form == "default":
     compile_scene(scene, force=True)
+elif step == "compile":
+    compile_scene(scene, force=True, form=form)
 else:
     compiled_scene(scene)
 print(time.perf_counter() - started)
@@ -104,6 +112,7 @@ def main() -> None:
     options.add_argument("--steps", default="compile,load,plan,render")
     options.add_argument("--size", type=int, default=512)
     options.add_argument("--tree", action="append", default=[], metavar="NAME=PATH")
+    options.add_argument("--format", default="default", choices=("default", "text", "binary"))
     arguments = options.parse_args()
     trees: list[tuple[str, Path | None]] = [
         (name, Path(path).resolve()) for name, _, path in (t.partition("=") for t in arguments.tree)
@@ -119,7 +128,7 @@ def main() -> None:
             for name, tree in trees:
                 if "compile" not in steps:
                     # Loading times a fresh .csd: written first, untimed.
-                    timed([sys.executable, "-c", STEP, "compile", str(scene)], tree)
+                    timed([sys.executable, "-c", STEP, "compile", str(scene), arguments.format], tree)
                 for step in steps:
                     if step == "render":
                         command = [
@@ -130,7 +139,7 @@ def main() -> None:
                     elif step == "plan":
                         command = [sys.executable, "-m", "portray", "plan", str(scene)]
                     else:
-                        command = [sys.executable, "-c", STEP, step, str(scene)]
+                        command = [sys.executable, "-c", STEP, step, str(scene), arguments.format]
                     seconds, cpu, peak, printed = timed(command, tree)
                     own = f"{float(printed):.2f}" if step in ("compile", "load") else "-"
                     size = scene.with_suffix(".csd").stat().st_size / 1e6

@@ -704,19 +704,70 @@ fn read_from<S: Source + ?Sized>(
         material_count: scene_head.materials.len(),
     };
     let mut objects: Vec<CsgNode> = Vec::with_capacity(object_count);
-    let mut primitive_bytes: Vec<u8> = Vec::new();
-    let mut box_bytes: Vec<u8> = Vec::new();
-    let mut spans: Vec<Span> = Vec::new();
-    let mut ends: Vec<usize> = Vec::new();
     let mut sum = head_sum;
-    let (mut node, mut primitive, mut operator) = (0usize, 0usize, 0usize);
-    while node < codes.len() {
-        // A round: whole objects, until it holds enough primitives.
-        spans.clear();
-        ends.clear();
-        let (first_primitive, first_operator) = (primitive, operator);
-        while node < codes.len() && primitive - first_primitive < PRIMITIVES_A_ROUND {
-            spans.push(Span {
+    // Each round's bytes are read while the round before is decoded.
+    let mut round = Round::default();
+    round.plan(&codes, (0, 0, 0));
+    round.read(source, &layout)?;
+    let mut next = Round::default();
+    loop {
+        let more = round.end.0 < codes.len();
+        if more {
+            next.plan(&codes, round.end);
+        }
+        let (read, (round_sum, failure)) = std::thread::scope(|scope| {
+            let reader = more.then(|| scope.spawn(|| next.read(source, &layout)));
+            let decoded = round.decode(&decoder, &codes, &layout, &mut objects);
+            let read = reader.map(|reader| {
+                reader
+                    .join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            });
+            (read, decoded)
+        });
+        sum = sum.wrapping_add(round_sum);
+        if let Some(error) = failure {
+            return Err(refuse(error));
+        }
+        match read {
+            Some(result) => result?,
+            None => break,
+        }
+        std::mem::swap(&mut round, &mut next);
+    }
+    if sum != stored {
+        return Err(damage(display, sum, stored).into());
+    }
+    Ok(Scene {
+        objects,
+        ..scene_head
+    })
+}
+
+/// Whole objects read and decoded together, until they hold enough
+/// primitives: their spans, and their primitives' and boxes' bytes.
+#[derive(Default)]
+struct Round {
+    spans: Vec<Span>,
+    /// The node code after each object's `O`.
+    ends: Vec<usize>,
+    /// The node, primitive and box the round starts at, and those after it.
+    start: (usize, usize, usize),
+    end: (usize, usize, usize),
+    primitive_bytes: Vec<u8>,
+    box_bytes: Vec<u8>,
+}
+
+impl Round {
+    /// The objects from `start` (node, primitive, box), in `codes` whose
+    /// structure has been checked.
+    fn plan(&mut self, codes: &[u8], start: (usize, usize, usize)) {
+        self.spans.clear();
+        self.ends.clear();
+        self.start = start;
+        let (mut node, mut primitive, mut operator) = start;
+        while node < codes.len() && primitive - start.1 < PRIMITIVES_A_ROUND {
+            self.spans.push(Span {
                 node,
                 primitive,
                 operator,
@@ -733,31 +784,57 @@ fn read_from<S: Source + ?Sized>(
                     _ => operator += 1,
                 }
             }
-            ends.push(node);
+            self.ends.push(node);
         }
-        let primitive_offset = layout.primitives + (first_primitive * PRIMITIVE_BYTES) as u64;
-        primitive_bytes.resize((primitive - first_primitive) * PRIMITIVE_BYTES, 0);
-        source.read_at(primitive_offset, &mut primitive_bytes)?;
-        let box_offset = layout.boxes + (first_operator * BOX_BYTES) as u64;
-        box_bytes.resize((operator - first_operator) * BOX_BYTES, 0);
-        source.read_at(box_offset, &mut box_bytes)?;
+        self.end = (node, primitive, operator);
+    }
+
+    fn primitive_offset(&self, layout: &Layout) -> u64 {
+        layout.primitives + (self.start.1 * PRIMITIVE_BYTES) as u64
+    }
+
+    fn box_offset(&self, layout: &Layout) -> u64 {
+        layout.boxes + (self.start.2 * BOX_BYTES) as u64
+    }
+
+    fn read<S: Source + ?Sized>(&mut self, source: &S, layout: &Layout) -> io::Result<()> {
+        let primitives = self.end.1 - self.start.1;
+        self.primitive_bytes.resize(primitives * PRIMITIVE_BYTES, 0);
+        source.read_at(self.primitive_offset(layout), &mut self.primitive_bytes)?;
+        let boxes = self.end.2 - self.start.2;
+        self.box_bytes.resize(boxes * BOX_BYTES, 0);
+        source.read_at(self.box_offset(layout), &mut self.box_bytes)
+    }
+
+    /// Decodes and checks the round's objects onto `objects` on every
+    /// thread; the checksum of its bytes, and the first problem.
+    fn decode(
+        &self,
+        decoder: &Decoder<'_>,
+        codes: &[u8],
+        layout: &Layout,
+        objects: &mut Vec<CsgNode>,
+    ) -> (u64, Option<CsdError>) {
         let round_sum = || {
-            parallel_checksum(primitive_offset / 8, &primitive_bytes)
-                .wrapping_add(parallel_checksum(box_offset / 8, &box_bytes))
+            parallel_checksum(self.primitive_offset(layout) / 8, &self.primitive_bytes)
+                .wrapping_add(parallel_checksum(
+                    self.box_offset(layout) / 8,
+                    &self.box_bytes,
+                ))
         };
         let decode = |index: usize| {
-            let span = spans[index];
+            let span = self.spans[index];
             decoder.object(
                 span,
-                &codes[span.node..ends[index]],
-                &primitive_bytes[(span.primitive - first_primitive) * PRIMITIVE_BYTES..],
-                &box_bytes[(span.operator - first_operator) * BOX_BYTES..],
+                &codes[span.node..self.ends[index]],
+                &self.primitive_bytes[(span.primitive - self.start.1) * PRIMITIVE_BYTES..],
+                &self.box_bytes[(span.operator - self.start.2) * BOX_BYTES..],
             )
         };
-        let (round_sum, failure) = rayon::join(round_sum, || {
+        rayon::join(round_sum, || {
             let failure = std::sync::Mutex::new(None::<(usize, CsdError)>);
             objects.par_extend(
-                (0..spans.len())
+                (0..self.spans.len())
                     .into_par_iter()
                     .with_min_len(OBJECTS_A_TASK)
                     .map(|index| match decode(index) {
@@ -772,20 +849,12 @@ fn read_from<S: Source + ?Sized>(
                         }
                     }),
             );
-            failure.into_inner().unwrap_or_else(|e| e.into_inner())
-        });
-        sum = sum.wrapping_add(round_sum);
-        if let Some((_, error)) = failure {
-            return Err(refuse(error));
-        }
+            failure
+                .into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .map(|(_, error)| error)
+        })
     }
-    if sum != stored {
-        return Err(damage(display, sum, stored).into());
-    }
-    Ok(Scene {
-        objects,
-        ..scene_head
-    })
 }
 
 fn damage(display: &str, sum: u64, stored: u64) -> CsdError {
