@@ -393,6 +393,13 @@ pub fn write_binary_csd_to<W: Write>(
                     part
                 })
                 .collect();
+            if index != 0 {
+                // Records of whole words: each part goes out as it is.
+                for part in &parts {
+                    emit(part, writer)?;
+                }
+                continue;
+            }
             // Words stay whole: the checksum works on eight-byte words
             // at their place in the file.
             for part in parts {
