@@ -128,7 +128,9 @@ def main() -> None:
             for name, tree in trees:
                 if "compile" not in steps:
                     # Loading times a fresh .csd: written first, untimed.
-                    timed([sys.executable, "-c", STEP, "compile", str(scene), arguments.format], tree)
+                    timed(
+                        [sys.executable, "-c", STEP, "compile", str(scene), arguments.format], tree
+                    )
                 for step in steps:
                     if step == "render":
                         command = [

@@ -9,6 +9,7 @@ from portray.settings import RenderSettings
 
 __all__ = [
     "BEAM_BUFFER_MOST_BEAMS",
+    "CSD_BINARY_MAGIC",
     "CSD_FORMAT_VERSION",
     "LIGHT_BUFFER_MOST_LIGHTS",
     "LIGHT_BUFFER_MOST_OBJECTS",
@@ -20,7 +21,6 @@ __all__ = [
     "MIRROR_ROUGHNESS",
     "SCAN_MOST_OBJECTS",
     "SHORTCUTS",
-    "CSD_BINARY_MAGIC",
     "CompiledScene",
     "ErrorDiffusion",
     "__version__",

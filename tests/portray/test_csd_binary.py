@@ -12,8 +12,7 @@ from pathlib import Path
 import pytest
 
 import portray
-from portray import _core
-from portray import compiler
+from portray import _core, compiler
 from portray.cli import run
 from portray.compiler import compile_scene, compiled_scene, csd_form
 
@@ -106,9 +105,7 @@ def random_scene(seed: int) -> str:
     )
     for _ in range(1 + rng.randrange(12)):
         shape = rng.choice([*shapes, "thing"])
-        lines.append(
-            f"object is {rng.choice(surfaces)}{rng.choice(colours)} {shape} {placement()}"
-        )
+        lines.append(f"object is {rng.choice(surfaces)}{rng.choice(colours)} {shape} {placement()}")
     return "\n".join(lines) + "\n"
 
 
