@@ -2,18 +2,19 @@
 before its first exposure, after 10 frames and after 4,000 (issue 23,
 item 4): the journal opened and checked (lines read, seconds), and the
 whole resume up to the moment the next frame's picture is asked for
-(journal, simulated rig, the recorder's status against the journal).
+(journal, simulated rig and its camera's roll, the recorder's status
+against the journal).
 
 The journals are written entry for entry as a shoot writes them (each
 entry checked by the journal's replay as it is added; only the fsync of
 each line is left out, to write 36,000 lines in seconds). The simulated
-camera is put where such a shoot leaves it: a 400 ft magazine of V16 (16,000 frames)
-with the frame counter after the last frame shot. Its frame files are
-not written (4,000 latent images are 12 GB); ``--roll-open`` times
-``Roll.open`` separately with real frame files, which it reads one by
-one.
+camera is put where such a shoot leaves it: a 400 ft magazine of V16
+(16,000 frames) with the frame counter after the last frame shot, every
+frame shot with its record in ``camera.json`` and its frame file as the
+camera writes it (a 512 x 512 grey ramp exposed R, G, B; the same bytes
+in each). ``--roll-open`` times ``Roll.open`` alone on such rolls.
 
-    python bench/sequence_resume.py [--repeat 5] [--roll-open 10,200]
+    python bench/sequence_resume.py [--repeat 5] [--roll-open 10,200,4000]
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from recorder.exposure import Shoot
 from recorder.films import FILMS
 from recorder.journal import FORMAT, Journal
 from recorder.rig import StoppableClock, simulated_rig
+from recorder.sim import physics
 from recorder.sim.roll import Roll
 
 
@@ -70,10 +72,34 @@ def write_journal(folder: Path, done: int) -> None:
             journal.add(event="advanced", frame=frame + 1)
     finally:
         os.fsync = real_fsync
-    roll = Roll(film="V16", length=16000, store=folder / "camera", current=done)
     (folder / "camera").mkdir(parents=True, exist_ok=True)
     (folder / "camera" / "back.json").write_text('{"back": "16mm"}')
+    shot_roll(folder / "camera", 16000, done)
+
+
+def frame_file() -> bytes:
+    """A frame file as the simulated camera writes it: a 512 x 512 grey
+    ramp exposed through the red, green and blue filters."""
+    codes = np.broadcast_to(np.arange(512, dtype=np.float64)[None, :, None] / 2, (512, 512, 3))
+    with tempfile.TemporaryDirectory() as folder:
+        roll = Roll(film="V16", length=1, store=Path(folder))
+        for position, channel in ((1, "red"), (2, "green"), (3, "blue")):
+            seconds = FILMS["V16"].exposure_ms[channel] / 1000
+            roll.expose(physics.film_exposure_of(codes, position, seconds, "V16"), channel[0])
+        return (Path(folder) / "frame-001.npz").read_bytes()
+
+
+def shot_roll(store: Path, length: int, done: int) -> int:
+    """The roll in ``store`` after ``done`` frames shot R, G, B and
+    advanced past: its state and every frame file; the bytes written."""
+    roll = Roll(film="V16", length=length, store=store, current=done)
+    for record in roll.frames[:done]:
+        record.exposures = "RGB"
     roll.save()
+    data = frame_file()
+    for index in range(done):
+        (store / f"frame-{index + 1:03d}.npz").write_bytes(data)
+    return done * len(data)
 
 
 def resume_until_first_picture(folder: Path) -> tuple[float, float, int]:
@@ -103,28 +129,27 @@ def resume_until_first_picture(folder: Path) -> tuple[float, float, int]:
     return opened, time.perf_counter() - started, journal.read
 
 
-def roll_open(frames: int, repeat: int) -> float:
+def roll_open(frames: int, repeat: int) -> tuple[float, float, int]:
+    """The median seconds of ``Roll.open`` on a magazine with ``frames``
+    frames shot, wall and CPU (the wall moves with the machine's load),
+    and the bytes its frame files take."""
     with tempfile.TemporaryDirectory() as folder:
         store = Path(folder)
-        roll = Roll(film="V16", length=4000, store=store, current=frames)
-        roll.save()
-        for index in range(frames):
-            roll.frames[index].exposures = "RGB"
-            roll.latent(index)[...] = 1.0
-            roll.save_frame(index)
-        times = []
+        size = shot_roll(store, 16000, frames)
+        walls, cpus = [], []
         for _ in range(repeat):
-            started = time.perf_counter()
+            started, cpu = time.perf_counter(), time.process_time()
             Roll.open(store)
-            times.append(time.perf_counter() - started)
-        return statistics.median(times)
+            walls.append(time.perf_counter() - started)
+            cpus.append(time.process_time() - cpu)
+        return statistics.median(walls), statistics.median(cpus), size
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--frames", default="10,4000")
-    parser.add_argument("--roll-open", default="10,200")
+    parser.add_argument("--roll-open", default="10,200,4000")
     options = parser.parse_args()
     print(
         "| frames done | journal lines | lines read | open journal (ms) | to first picture (ms) |"
@@ -141,10 +166,11 @@ def main() -> None:
             print(f"| {done:,} | {lines:,} | {runs[0][2]:,} | {opened:.1f} | {first:.0f} |")
     if options.roll_open:
         print()
-        print("| frame files | Roll.open (ms) |")
-        print("| ---: | ---: |")
+        print("| frame files | Roll.open (ms) | its CPU (ms) | frame files on disk (MiB) |")
+        print("| ---: | ---: | ---: | ---: |")
         for frames in map(int, options.roll_open.split(",")):
-            print(f"| {frames:,} | {roll_open(frames, options.repeat) * 1000:.0f} |")
+            wall, cpu, size = roll_open(frames, options.repeat)
+            print(f"| {frames:,} | {wall * 1000:.1f} | {cpu * 1000:.1f} | {size / 2**20:,.1f} |")
 
 
 if __name__ == "__main__":

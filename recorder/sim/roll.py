@@ -1,7 +1,9 @@
 """The film in the simulated camera back: a roll of frames whose latent
 images accumulate every exposure, kept in a folder so that it survives
-the process (a shoot resumed later finds the same film), then developed
-into slides (:func:`write_roll_files`)."""
+the process (a shoot resumed later finds the same film: ``camera.json``,
+the roll's state with every frame's record, and a compressed file a
+frame with its latent image and record), then developed into slides
+(:func:`write_roll_files`)."""
 
 from __future__ import annotations
 
