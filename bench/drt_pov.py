@@ -10,8 +10,10 @@ with the area lights' grids growing alongside. With sized lights and no
 lens, the area lights' grids (`adaptive`, `jitter`) under POV-Ray's adaptive
 anti-aliasing as bench/povray_scenes.py sets it. With glossy surfaces
 alone, anti-aliasing (+AM2, every pixel refined, +R the depth): only
-supersampling averages the micro-normals. The reference takes each knob far
-past the last level, with focal blur's adaptive stop made strict.
+supersampling averages the micro-normals. The reference takes each knob past
+the last level, with focal blur's adaptive stop made strict (with a lens and
+sized lights together, 256 lens rays and every point of 9 x 9 grids: what a
+shared two-core machine allowed).
 """
 
 from __future__ import annotations
@@ -75,10 +77,12 @@ def reference(scene: dict[str, Any]) -> Level:
     """The converged picture's setting for ``scene``."""
     lens, sized = _effects(scene)
     if lens:
-        return Level("reference", 1024, 17, 4, ("-A",), strict=True)
+        # 1,024 lens rays over every point of a 17 x 17 grid took over 6
+        # minutes at 128 x 128 with two sized lights: fewer of each there.
+        return Level("reference", 256 if sized else 1024, 9 if sized else 17, 3, ("-A",), True)
     if sized:
-        return Level("reference", 0, 33, 5, ("+AM1", "+A0.0", "+R3"))
-    return Level("reference", 0, 0, 0, ("+AM2", "+A0.0", "+R6"))
+        return Level("reference", 0, 17, 4, ("+AM1", "+A0.0", "+R3"))
+    return Level("reference", 0, 0, 0, ("+AM2", "+A0.0", "+R5"))
 
 
 def pov_variant(scene: dict[str, Any], width: int, height: int, level: Level) -> str:

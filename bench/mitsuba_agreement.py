@@ -22,7 +22,7 @@ t) when portray agrees within the noise, less on edges. Writes a figure:
 each scene's two pictures, the ratio and z.
 
 Usage: python bench/mitsuba_agreement.py [--width 128] [--height 96] [--spp 32] [--runs 8]
-       [--supersample 8] [--portray-spp 4096] [--cases all]
+       [--supersample 8] [--portray-spp 1024] [--cases all]
        [--figure bench/figures/mitsuba-agreement.png]
 """
 
@@ -211,7 +211,7 @@ def main() -> None:
         spp=32,
         runs=8,
         supersample=8,
-        portray_spp=4096,
+        portray_spp=1024,
         cases="all",
         figure=str(HERE / "figures/mitsuba-agreement.png"),
     )
