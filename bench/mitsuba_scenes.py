@@ -27,8 +27,9 @@ conductor of eta n, k 0, whose Fresnel term is the dielectric one; or
 reflectance 1 for shiniest), smoothest shiniest transparent (a dielectric
 of the body's index; absorption is the integrator's), and glossy shiniest
 opaque (a Beckmann rough conductor of alpha m with F = 1). portray's
-highlight of a point light on a smooth surface has no Mitsuba counterpart:
-the cases keep lights where it falls on edge pixels.
+highlight of a light on a smooth surface (the inside of a glass body's
+faces too) has no Mitsuba counterpart: the cases keep lights where it falls
+on edge pixels, or use spots that do not light the glass.
 """
 
 from __future__ import annotations
