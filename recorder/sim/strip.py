@@ -64,7 +64,7 @@ class StripSheet:
     ...         sheet.add(stream, number, np.full((512, 512, 3), 200, np.uint8))
     ...     sheet.finish(stream)
     >>> sheet.picture, (width, height)
-    ((56, 56), (1146, 741))
+    ((56, 56), (173, 228))
     """
 
     def __init__(self, gauge_mm: int, frames: int, height: int, width: int) -> None:
@@ -72,7 +72,10 @@ class StripSheet:
         self.frames = frames
         g = self.gauge
         self.strip_width = round(g.width * g.pixels_per_mm)
-        self.strip_height = round(FRAMES_PER_STRIP * g.pitch * g.pixels_per_mm)
+        # A short roll's sheet is only as wide and as tall as its strips.
+        self.strips_across = max(1, min(STRIPS_PER_BLOCK, -(-frames // FRAMES_PER_STRIP)))
+        frames_down = max(1, min(FRAMES_PER_STRIP, frames))
+        self.strip_height = round(frames_down * g.pitch * g.pixels_per_mm)
         # Each strip is cut a millimetre beyond its first and last frames,
         # so that perforations on the frame line stay whole.
         self.margin = round(g.pixels_per_mm)
@@ -87,7 +90,7 @@ class StripSheet:
 
     def size(self) -> tuple[int, int]:
         """The sheet's width and height in pixels."""
-        width = STRIPS_PER_BLOCK * (self.strip_width + GAP) + GAP
+        width = self.strips_across * (self.strip_width + GAP) + GAP
         return width, self.blocks * self.block_height + GAP // 2
 
     def add(self, stream: ImageStream, number: int, codes: np.ndarray) -> None:
