@@ -78,14 +78,16 @@ def write_journal(folder: Path, done: int) -> None:
 
 
 def frame_file() -> bytes:
-    """A frame file as the simulated camera writes it: a 512 x 512 grey
-    ramp exposed through the red, green and blue filters."""
+    """A frame file as the simulated camera leaves it: a 512 x 512 grey
+    ramp exposed through the red, green and blue filters, then advanced
+    past (compressed)."""
     codes = np.broadcast_to(np.arange(512, dtype=np.float64)[None, :, None] / 2, (512, 512, 3))
     with tempfile.TemporaryDirectory() as folder:
         roll = Roll(film="V16", length=1, store=Path(folder))
         for position, channel in ((1, "red"), (2, "green"), (3, "blue")):
             seconds = FILMS["V16"].exposure_ms[channel] / 1000
             roll.expose(physics.film_exposure_of(codes, position, seconds, "V16"), channel[0])
+        roll.advance()
         return (Path(folder) / "frame-001.npz").read_bytes()
 
 

@@ -87,9 +87,7 @@ class CameraBack(FilmBack):
         self._loaded().fog()
 
     def advance(self) -> None:
-        roll = self._loaded()
-        roll.current += 1
-        roll.save()
+        self._loaded().advance()
 
 
 def _check_back(store: Path, back: protocol.CameraBack) -> None:

@@ -1,8 +1,9 @@
 """The film in the simulated camera back: a roll of frames whose latent
 images accumulate every exposure, kept in a folder so that it survives
 the process (a shoot resumed later finds the same film: ``camera.json``,
-the roll's state with every frame's record, and a compressed file a
-frame with its latent image and record), then developed into slides
+the roll's state with every frame's record, and a file a frame with
+its latent image and record, compressed once the frame has left the
+gate), then developed into slides
 (:func:`write_roll_files`)."""
 
 from __future__ import annotations
@@ -86,24 +87,36 @@ class Roll:
         self.frames[self.current].fogged = True
         self.save_frame(self.current)
 
-    def save_frame(self, index: int) -> None:
+    def save_frame(self, index: int, compressed: bool = False) -> None:
         """Writes one frame: its latent image and its record in one file,
-        replaced in one step, so that they never disagree after a crash."""
+        replaced in one step, so that they never disagree after a crash;
+        ``compressed`` for a frame that has left the gate."""
         path = self._frame_path(index)
         if path is None:
             return
         record = self.frames[index]
         data = io.BytesIO()
-        # Compressed: a latent image is the sum of a few exposures of 8-bit
-        # codes, few distinct values, so a 512 x 512 frame's 3 MiB keep in
-        # about 90 KiB (a 400 ft magazine: 1.4 GB, not 48 GiB), losslessly.
-        np.savez_compressed(
+        save = np.savez_compressed if compressed else np.savez
+        save(
             data,
             latent=self.latent(index),
             exposures=np.array(record.exposures),
             fogged=np.array(record.fogged),
         )
         self._keep(path, data.getvalue())
+
+    def advance(self) -> None:
+        """Moves the next frame into the gate. The frame leaving it is kept
+        compressed from now on: its latent image, the sum of a few exposures
+        of 8-bit codes, has few distinct values, so a 512 x 512 frame's
+        3 MiB keep in 20 to 100 KiB, losslessly (a 400 ft magazine: about
+        1.5 GB, not 48 GiB). The frame in the gate stays uncompressed, each
+        exposure rewriting it at a third of the cost."""
+        record = self.frames[self.current] if self.current < self.length else None
+        if record is not None and (record.exposures or record.fogged):
+            self.save_frame(self.current, compressed=True)
+        self.current += 1
+        self.save()
 
     def save(self) -> None:
         """Writes the roll's state: film, length, the frame in the gate."""

@@ -44,8 +44,7 @@ def shot(store: Path, frames: int) -> Roll:
     for frame in range(frames):
         for number, letter in enumerate("RGB"):
             roll.expose(np.full((3, 8, 8), frame + number / 4), letter)
-        roll.current += 1
-        roll.save()
+        roll.advance()
     roll.expose(np.ones((3, 8, 8)), "r")
     return roll
 
@@ -68,7 +67,10 @@ def test_opening_reads_the_same_files_however_many_frames_were_shot(tmp_path: Pa
 
 
 def test_frames_that_left_the_gate_keep_their_latent_images(tmp_path: Path) -> None:
+    """Compressed once they left the gate, the same latent images."""
     shot(tmp_path, 5)
+    gate = (tmp_path / "frame-006.npz").stat().st_size
+    assert all((tmp_path / f"frame-00{n}.npz").stat().st_size < gate / 2 for n in range(1, 6))
     roll = Roll.open(tmp_path)
     assert roll is not None
     for frame in range(5):
