@@ -40,7 +40,8 @@ def luminance_of(rgb: np.ndarray, luminance_weights: np.ndarray) -> np.ndarray:
 def desaturate_into_triangle(rgb: np.ndarray, luminance_weights: np.ndarray) -> np.ndarray:
     """Moves colours with a negative component toward the grey of equal
     luminance until none is negative; colours of zero or negative
-    luminance become black. ``luminance_weights`` is the Y row of the
+    luminance become black, and colours with no negative component stay
+    as they are. ``luminance_weights`` is the Y row of the
     device's RGB-to-XYZ matrix (it sums to 1)."""
     rgb = np.asarray(rgb, dtype=float)
     grey = luminance_of(rgb, luminance_weights)[..., None]
@@ -50,7 +51,9 @@ def desaturate_into_triangle(rgb: np.ndarray, luminance_weights: np.ndarray) -> 
         needed = np.where(rgb < 0, -rgb / (grey - rgb), 0.0)
         amount = np.max(needed, axis=-1, keepdims=True)
         moved = rgb + amount * (grey - rgb)
-    result = np.where(grey > 0, moved, 0.0)
+    # A colour with no negative component stays as it is, even where its
+    # luminance underflows to 0 (a component of 5e-324).
+    result = np.where((grey > 0) | (amount == 0), moved, 0.0)
     # Round-off may leave -1e-17 where a component was brought to zero.
     return np.maximum(result, 0.0)
 

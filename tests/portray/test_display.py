@@ -9,7 +9,7 @@ from pathlib import Path
 import colour
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from portray.display import (
@@ -126,6 +126,7 @@ rgb_values = st.tuples(*[st.floats(-0.8, 1.6, allow_nan=False)] * 3)
 
 @settings(max_examples=300, deadline=None)
 @given(rgb=rgb_values, name=st.sampled_from(PROFILES))
+@example(rgb=(0.0, 0.0, 5e-324), name="srgb")  # its luminance underflows to 0
 def test_gamut_mapping_keeps_luminance_and_hue(rgb: tuple[float, float, float], name: str) -> None:
     profile = load_profile(name)
     matrix = profile.rgb_to_xyz_matrix()
