@@ -624,7 +624,13 @@ class Cluster:
             # and Dask then fails the call (KeyError).
             for attempt in range(1, SCATTER_TRIES + 1):
                 try:
-                    scenes[key] = self.client.scatter(scene, broadcast=True, hash=False)
+                    # Bounded, so that a scatter that never completes (seen
+                    # once with a worker just lost) is tried again rather
+                    # than waited on for ever: a minute, and a second a MB.
+                    timeout = SCATTER_TIMEOUT + len(csd) / 1e6
+                    scenes[key] = self.client.scatter(
+                        scene, broadcast=True, hash=False, timeout=timeout
+                    )
                     break
                 except Exception:
                     if attempt == SCATTER_TRIES:
@@ -665,6 +671,7 @@ class Cluster:
 SCATTER_TRIES = 3
 """Tries of sending a scene to every worker, as many as a unit gets."""
 SCATTER_PAUSE = 0.5
+SCATTER_TIMEOUT = 60.0  # seconds, before the scene's size is added
 """Seconds before the second try, twice that before the third: time for
 the scheduler to drop a worker just lost."""
 
