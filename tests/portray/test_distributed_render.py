@@ -248,7 +248,7 @@ def test_render_and_plan_take_spp_and_spp_error(tmp_path: Path) -> None:
     assert (options.spp, options.spp_error) == (8, 0.1)
     # The default the help names is RenderSettings's.
     helped = subprocess.run(
-        [sys.executable, "-m", "portray", "render", "--help"],
+        [sys.executable, "-I", "-m", "portray", "render", "--help"],
         capture_output=True,
         text=True,
         check=True,
@@ -257,6 +257,7 @@ def test_render_and_plan_take_spp_and_spp_error(tmp_path: Path) -> None:
     shown = subprocess.run(
         [
             sys.executable,
+            "-I",
             "-m",
             "portray",
             "render",
@@ -283,6 +284,7 @@ def test_render_and_plan_take_spp_and_spp_error(tmp_path: Path) -> None:
     refused = subprocess.run(
         [
             sys.executable,
+            "-I",
             "-m",
             "portray",
             "render",
