@@ -10,8 +10,7 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
-use super::check::{Checker, CsdError, LightWord, Place};
-use super::read::CsdFileError;
+use super::check::{Checker, CsdError, CsdFileError, LightWord, Place};
 use super::FORMAT_VERSION;
 use crate::geometry::Bounds3;
 use crate::paths::written_path;

@@ -502,3 +502,26 @@ impl LightWord {
         }
     }
 }
+
+/// Why a `.csd` file could not be read.
+#[derive(Debug)]
+pub enum CsdFileError {
+    /// Opening or reading it failed.
+    Io(std::io::Error),
+    /// Its `line` holds `byte`, which starts no UTF-8 character there.
+    NotUtf8 { line: usize, byte: u8 },
+    /// Its text is malformed.
+    Csd(CsdError),
+}
+
+impl From<std::io::Error> for CsdFileError {
+    fn from(error: std::io::Error) -> Self {
+        CsdFileError::Io(error)
+    }
+}
+
+impl From<CsdError> for CsdFileError {
+    fn from(error: CsdError) -> Self {
+        CsdFileError::Csd(error)
+    }
+}

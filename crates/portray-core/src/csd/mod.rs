@@ -10,8 +10,8 @@ mod read;
 mod write;
 
 pub use binary::{is_binary, read_binary_csd, write_binary_csd, write_binary_csd_to, BINARY_MAGIC};
-pub use check::CsdError;
-pub use read::{read_csd, read_csd_file, CsdFileError};
+pub use check::{CsdError, CsdFileError};
+pub use read::{read_csd, read_csd_file};
 pub use write::{write_csd, write_csd_to};
 
 /// The format version, written on the first line as `V portray-csd 1`.

@@ -4,7 +4,7 @@ use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
 
 use super::binary::{is_binary, read_binary_csd_file, BINARY_MAGIC};
-use super::check::{Checker, CsdError, LightWord, Place};
+use super::check::{Checker, CsdError, CsdFileError, LightWord, Place};
 use super::number::parse_number;
 use super::{FORMAT_VERSION, MAGIC};
 use crate::scene::model::{
@@ -88,29 +88,6 @@ pub fn read_csd_file(
     match failure {
         Some(error) => Err(error.into()),
         None => Ok(reader.finish()?),
-    }
-}
-
-/// Why a `.csd` file could not be read.
-#[derive(Debug)]
-pub enum CsdFileError {
-    /// Opening or reading it failed.
-    Io(std::io::Error),
-    /// Its `line` holds `byte`, which starts no UTF-8 character there.
-    NotUtf8 { line: usize, byte: u8 },
-    /// Its text is malformed.
-    Csd(CsdError),
-}
-
-impl From<std::io::Error> for CsdFileError {
-    fn from(error: std::io::Error) -> Self {
-        CsdFileError::Io(error)
-    }
-}
-
-impl From<CsdError> for CsdFileError {
-    fn from(error: CsdError) -> Self {
-        CsdFileError::Csd(error)
     }
 }
 
