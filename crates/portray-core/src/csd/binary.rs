@@ -850,8 +850,8 @@ impl Round {
                             if first.as_ref().is_none_or(|(at, _)| index < *at) {
                                 *first = Some((index, error));
                             }
-                            // A stand-in, dropped with the rest.
-                            CsgNode::Leaf(placeholder())
+                            // Dropped with the rest once the error is returned.
+                            CsgNode::Leaf(stand_in_for_failed_record())
                         }
                     }),
             );
@@ -890,7 +890,10 @@ fn damaged_between<S: Source + ?Sized>(source: &S, start: u64, end: u64) -> io::
     Ok(sum)
 }
 
-fn placeholder() -> Primitive {
+/// What a record that failed to decode yields in the parallel decode, so
+/// that the other records keep their places; the whole load then fails
+/// with the first record's error, and this value is never read.
+fn stand_in_for_failed_record() -> Primitive {
     Primitive {
         shape: Shape::Sphere,
         material: 0,
