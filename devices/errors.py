@@ -39,6 +39,11 @@ class ProtocolError(DeviceError):
     """A reply that breaks the device's documented protocol."""
 
 
+class NoValidReply(DeviceError):
+    """A command was sent as many times as the driver tries and never drew
+    a valid reply: the line or the device is failing."""
+
+
 class LoadFailed(DeviceError):
     """A picture could not be loaded into a frame buffer and verified; the
     message says what the frame buffer now shows."""

@@ -21,13 +21,14 @@ import numpy as np
 from devices.comtal import protocol
 from devices.comtal.protocol import Code, Mode, Status, channel_bits, plane_bits
 from devices.errors import DeviceError, Disconnected, ProtocolError
-from devices.exchange import Resend, exchange_with_retries
+from devices.exchange import Resend, exchange_with_retries, send_in_halves
 from devices.framebuffer import FrameBufferDriver, checked_bytes, grey_lut
 
 log = logging.getLogger("devices.comtal")
 IDENTITY_MAP = np.arange(256, dtype=np.uint8)
 RESYNC_DELAY = 0.08  # seconds before a message is sent again after a line problem
 RECONNECT_TIMEOUT = 2.0  # seconds to wait for a device that went away to come back
+SMALLEST_PART = 4096  # pixels: a PIXELS message that fails whole is halved down to this
 
 
 @dataclass(eq=False)
@@ -42,8 +43,12 @@ class ComtalDriver(FrameBufferDriver):
     resync_delay: float = RESYNC_DELAY
     reconnect_timeout: float = RECONNECT_TIMEOUT
 
-    def exchange(self, code: int, mode: int, data: bytes = b"", what: str = "") -> bytes:
-        """Sends one message and returns its reply's data."""
+    def exchange(
+        self, code: int, mode: int, data: bytes = b"", what: str = "", retries: int | None = None
+    ) -> bytes:
+        """Sends one message and returns its reply's data, sent again up to
+        ``retries`` times (the driver's own unless given) while the line
+        loses or damages it."""
         message = protocol.message(code, mode, data)
         name = what or f"code {code} mode 0x{mode:04x}"
 
@@ -64,7 +69,8 @@ class ComtalDriver(FrameBufferDriver):
             return body
 
         who = f"comtal {self.transport.name}"
-        return exchange_with_retries(send, who, name, self.retries, self._resend, log)
+        tries = self.retries if retries is None else retries
+        return exchange_with_retries(send, who, name, tries, self._resend, log)
 
     def _resend(self) -> None:
         self.resent += 1
@@ -133,15 +139,22 @@ class ComtalDriver(FrameBufferDriver):
         )
 
     def write_plane(self, plane: int, pixels: np.ndarray, x: int = 0, y: int = 0) -> None:
+        """Writes a plane's pixels at (x, y) in one PIXELS message, halved
+        where the line damages the whole message every time."""
         pixels = np.ascontiguousarray(pixels, dtype=np.uint8)
         height, width = pixels.shape
-        self.set_rectangle(plane, x, y, width, height)
-        self.exchange(
-            Code.WRITE,
-            Mode.PIXELS | plane_bits(plane),
-            pixels.tobytes(),
-            what=f"PIXELS plane {plane}",
-        )
+        what = f"PIXELS plane {plane}"
+
+        def select(top: int, left: int, rows: int, columns: int) -> None:
+            self.set_rectangle(plane, x + left, y + top, columns, rows)
+
+        def write(top: int, left: int, rows: int, columns: int, tries: int) -> None:
+            part = np.ascontiguousarray(pixels[top : top + rows, left : left + columns])
+            mode = Mode.PIXELS | plane_bits(plane)
+            self.exchange(Code.WRITE, mode, part.tobytes(), what=what, retries=tries - 1)
+
+        who = f"comtal {self.transport.name}"
+        send_in_halves(height, width, select, write, SMALLEST_PART, self.retries, who, what, log)
 
     def read_plane(
         self, plane: int, x: int = 0, y: int = 0, width: int = 512, height: int = 512

@@ -16,12 +16,13 @@ import logging
 import struct
 import time
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from devices.errors import DeviceError, ProtocolError, TransportTimeout
-from devices.exchange import Resend, exchange_with_retries
+from devices.exchange import Resend, exchange_with_retries, send_in_halves
 from devices.fb8 import protocol
 from devices.fb8.protocol import ACK, Opcode, Refusal, Status
 from devices.framebuffer import FrameBufferDriver, checked_bytes, grey_lut
@@ -29,6 +30,7 @@ from devices.packbits import encode_rows
 
 log = logging.getLogger("devices.fb8")
 RESYNC_DELAY = 0.12  # seconds before a command is sent again after a line problem
+SMALLEST_BLOCK = 64  # pixels: a block that fails whole is halved down to this
 
 
 class NotAnFb8(DeviceError):
@@ -63,10 +65,17 @@ class Fb8Driver(FrameBufferDriver):
 
     # The exchange of one packet and its reply, with retries.
 
-    def exchange(self, opcode: Opcode, payload: bytes = b"", reply_size: int = 0) -> bytes:
+    def exchange(
+        self,
+        opcode: Opcode,
+        payload: bytes = b"",
+        reply_size: int = 0,
+        retries: int | None = None,
+    ) -> bytes:
         """Sends one command and returns the payload of its ACK. A damaged,
         missing or foreign reply, or NAK 01, is a line problem: the command
-        goes again after ``resync_delay``, up to ``retries`` times. NAK 05
+        goes again after ``resync_delay``, up to ``retries`` times (the
+        driver's own unless given). NAK 05
         is the device saying it is busy: the command goes again every
         ``busy_wait`` seconds for up to ``busy_limit`` seconds."""
         data = protocol.packet(opcode, payload)
@@ -91,7 +100,8 @@ class Fb8Driver(FrameBufferDriver):
                 time.sleep(self.busy_wait)
 
         who = f"fb8 {self.transport.name}"
-        return exchange_with_retries(send, who, opcode.name, self.retries, self._resynchronise, log)
+        tries = self.retries if retries is None else retries
+        return exchange_with_retries(send, who, opcode.name, tries, self._resynchronise, log)
 
     def _try(self, opcode: Opcode, data: bytes, timeout: float) -> protocol.Reply:
         """One sending: the reply (an ACK or NAK 05), or :class:`Resend`
@@ -202,37 +212,73 @@ class Fb8Driver(FrameBufferDriver):
         return value
 
     def read_back(self, x: int = 0, y: int = 0, rows: int = 512, columns: int = 512) -> np.ndarray:
-        """The memory of a rectangle, read in blocks of at most 4096 pixels."""
+        """The memory of a rectangle, read in blocks of at most 4096 pixels
+        (halved where the line damages a whole block's reply every time)."""
         _check_region(x, y, rows, columns)
         out = np.empty((rows, columns), dtype=np.uint8)
-        step = max(1, protocol.BLOCK_PIXELS // columns)
-        for top in range(0, rows, step):
-            count = min(step, rows - top)
-            data = self.exchange(
-                Opcode.READ, protocol.region(x, y + top, count, columns), reply_size=count * columns
-            )
-            if len(data) != count * columns:
+
+        def read(top: int, left: int, count: int, width: int, tries: int) -> None:
+            region = protocol.region(x + left, y + top, count, width)
+            data = self.exchange(Opcode.READ, region, count * width, tries - 1)
+            if len(data) != count * width:
                 raise ProtocolError(f"fb8 {self.transport.name}: READ gave {len(data)} bytes")
-            out[top : top + count] = np.frombuffer(data, dtype=np.uint8).reshape(count, columns)
+            block = np.frombuffer(data, dtype=np.uint8).reshape(count, width)
+            out[top : top + count, left : left + width] = block
+
+        for top, count in self._blocks(rows, columns):
+            self._in_halves(top, count, columns, None, read, "READ")
         return out
 
     def write_rectangle(self, plane: np.ndarray, x: int = 0, y: int = 0) -> None:
         """Writes a plane at (x, y) in blocks of whole rows, each as RUNS or
-        PIXELS, whichever is shorter."""
+        PIXELS, whichever is shorter (halved where the line damages a whole
+        block every time)."""
         plane = np.ascontiguousarray(plane, dtype=np.uint8)
         rows, columns = plane.shape
         _check_region(x, y, rows, columns)
-        step = max(1, protocol.BLOCK_PIXELS // columns)
-        for top in range(0, rows, step):
-            block = plane[top : top + step]
+
+        def move(top: int, left: int, count: int, width: int) -> None:
+            self.move(x + left, y + top)
+
+        def write(top: int, left: int, count: int, width: int, tries: int) -> None:
+            block = np.ascontiguousarray(plane[top : top + count, left : left + width])
             raw = block.tobytes()
-            coded = encode_rows(raw, columns)
-            self.move(x, y + top)
-            size = struct.pack(">HH", block.shape[0], columns)
+            coded = encode_rows(raw, width)
+            size = struct.pack(">HH", count, width)
             if len(coded) < len(raw):
-                self.exchange(Opcode.RUNS, size + coded)
+                self.exchange(Opcode.RUNS, size + coded, retries=tries - 1)
             else:
-                self.exchange(Opcode.PIXELS, size + raw)
+                self.exchange(Opcode.PIXELS, size + raw, retries=tries - 1)
+
+        for top, count in self._blocks(rows, columns):
+            self._in_halves(top, count, columns, move, write, "PIXELS")
+
+    @staticmethod
+    def _blocks(rows: int, columns: int) -> list[tuple[int, int]]:
+        """(first row, rows) of each block of whole rows of at most 4096 pixels."""
+        step = max(1, protocol.BLOCK_PIXELS // columns)
+        return [(top, min(step, rows - top)) for top in range(0, rows, step)]
+
+    def _in_halves(
+        self,
+        first: int,
+        rows: int,
+        columns: int,
+        position: Callable[[int, int, int, int], None] | None,
+        transfer: Callable[[int, int, int, int, int], None],
+        what: str,
+    ) -> None:
+        """One block of rows from ``first`` on, through :func:`send_in_halves`."""
+
+        def at(top: int, left: int, count: int, width: int) -> None:
+            if position is not None:
+                position(first + top, left, count, width)
+
+        def moved(top: int, left: int, count: int, width: int, tries: int) -> None:
+            transfer(first + top, left, count, width, tries)
+
+        who = f"fb8 {self.transport.name}"
+        send_in_halves(rows, columns, at, moved, SMALLEST_BLOCK, self.retries, who, what, log)
 
     # Whole pictures, verified.
 

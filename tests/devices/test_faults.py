@@ -167,3 +167,49 @@ def test_comtal_comes_back_after_a_disconnect() -> None:
         device.absent_until = 0.0
         driver.show_grey(plane)
         assert np.array_equal(device.video()[..., 1], plane)
+
+
+@pytest.mark.parametrize("kind", ["drop_byte", "corrupt_byte"])
+def test_a_noisy_line_loads_in_smaller_blocks(
+    kind: str, fb8_line: tuple[Fb8Driver, PtyServer]
+) -> None:
+    """Per-byte noise at rates where a whole 4096-pixel block almost never
+    arrives intact (1 - (1 - p)^4100 is 0.6 to 0.998): every load still
+    completes, verified, because a block that keeps failing is halved."""
+    driver, server = fb8_line
+    chooser = np.random.default_rng(2026 + len(kind))
+    for trial in range(6):
+        rate = float(chooser.uniform(2e-4, 1.5e-3))
+        rows, columns = (int(n) for n in chooser.integers(20, 80, 2))
+        plane = chooser.integers(0, 256, (rows, columns)).astype(np.uint8)
+        table = chooser.integers(0, 256, (256, 3)).astype(np.uint8)
+        server.device.faults = Faults(seed=trial, **{kind: rate})
+        try:
+            driver.load_indexed(plane, table, 3, 5)
+        finally:
+            server.device.faults = Faults()
+        assert np.array_equal(server.device.memory[5 : 5 + rows, 3 : 3 + columns], plane), (
+            f"trial {trial}, {kind} = {rate:.2g}"
+        )
+        assert np.array_equal(server.device.lut, table)
+
+
+def test_a_noisy_usb_line_loads_in_smaller_messages() -> None:
+    """The Comtal's 262,144-byte PIXELS messages under per-byte noise at
+    which a whole one almost never arrives intact (e^-2.6 to e^-10): each
+    load completes, verified, in halved messages."""
+    device = ComtalSimulator()
+    backend = SimulatedUsbBackend(device)
+    chooser = np.random.default_rng(1985)
+    with UsbTransport(VENDOR_ID, PRODUCT_ID, backend=backend, timeout=0.1) as usb:
+        driver = ComtalDriver(usb, resync_delay=0.01)
+        for trial in range(3):
+            plane = chooser.integers(0, 256, (512, 512)).astype(np.uint8)
+            kind = ("drop_byte", "corrupt_byte")[trial % 2]
+            device.faults = Faults(seed=trial, **{kind: float(chooser.uniform(1e-5, 4e-5))})
+            try:
+                driver.show_grey(plane)
+            finally:
+                device.faults = Faults()
+            video = device.video()
+            assert all(np.array_equal(video[..., gun], plane) for gun in range(3)), trial
