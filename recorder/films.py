@@ -21,6 +21,8 @@ class FilmType:
     stock: str = "kodachrome25"  # whose data recorder.sim.physics uses
     gauge_mm: int = 35
     motion_picture: bool = False
+    # The display profile a shoot on this film maps its pictures with.
+    profile: str = "film-recorder"
 
 
 FILMS = {
@@ -37,6 +39,7 @@ FILMS = {
         stock="vision3-50d",
         gauge_mm=16,
         motion_picture=True,
+        profile="film-recorder-vision3",
     ),
     "V35": FilmType(
         "V35",
@@ -46,6 +49,7 @@ FILMS = {
         stock="vision3-50d",
         gauge_mm=35,
         motion_picture=True,
+        profile="film-recorder-vision3",
     ),
 }
 DEFAULT_FILM = "K25"

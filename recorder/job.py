@@ -51,7 +51,8 @@ def shoot(
     Every scene is rendered at the frame buffer's 512 x 512 (a ``.scn``
     compiled first when its ``.csd`` is stale) before anything is
     exposed, and mapped to the recorder's code values by ``profile`` (a
-    profile name or file; by default ``film-recorder``). A journal in the
+    profile name or file; by default the film's: ``film-recorder`` for
+    Kodachrome 25, ``film-recorder-vision3`` for the camera backs' VISION3). A journal in the
     roll folder records every step, so that a shoot cut short (a device
     fault, Ctrl-C) is finished with ``resume=True`` and the same
     ``scenes``, exposing nothing twice; a resumed shoot keeps the frames,
@@ -238,7 +239,7 @@ def _shoot_scenes(
     from recorder.roll_folder import shoot_pictures
 
     pictures = len(named) * frames
-    device = load_profile(profile_name or "film-recorder")
+    device = load_profile(profile_name or shot_on.film.profile)
     results = _render_all(named, scheduler, tls, on_progress, on_scheduler)
     # Frame buffers hold 8 bits per channel, whatever the profile's depth;
     # one picture per scene, shown on each of its frames.
@@ -282,7 +283,7 @@ def _shoot_sequence(
 
     first, last = sequence
     pictures = last - first + 1
-    device = load_profile(profile_name or "film-recorder")
+    device = load_profile(profile_name or shot_on.film.profile)
     compiled = compiled_scene(scene)
 
     def codes(result: RenderResult) -> Any:

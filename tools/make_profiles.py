@@ -1,6 +1,7 @@
 """Writes the display profiles shipped in portray/data/profiles.
 
-The film-recorder profile comes from the simulated recorder's model.
+The film-recorder profiles come from the simulated recorder's model: the
+slide film's, and the motion-picture negative's with its print.
 
 Usage: python tools/make_profiles.py  (needs colour-science, for the
 Comtal-class monitor's primary spectra; the shipped files are the output).
@@ -68,6 +69,7 @@ def main() -> None:
         },
     )
     write("film-recorder", film_recorder())
+    write("film-recorder-vision3", film_recorder_negative())
 
 
 def film_recorder() -> dict[str, object]:
@@ -112,6 +114,74 @@ def film_recorder() -> dict[str, object]:
         "primaries": {"red": xy([255, 0, 0]), "green": xy([0, 255, 0]), "blue": xy([0, 0, 255])},
         "white": xy([255, 255, 255]),
         "black_level": round(black, 6),
+        "bits": 8,
+        "transfer": tables,
+    }
+
+
+def film_recorder_negative() -> dict[str, object]:
+    """The simulated recorder's channel space on VISION3 50D printed on 2383
+    (the animation camera backs' film) at the film's default exposures.
+
+    A negative printed to a positive is far from a sum of three primaries
+    (each print layer sees all three negative dyes, and the print's curves
+    bend them), so the matrix is the print's response near the grey axis:
+    each primary the change of the projected XYZ for a small step of its
+    channel about mid greys, and the white the print's at full drive. Each
+    channel's table is its share, through that matrix, of the projected
+    grey of equal codes. Neutrals then print neutral (about 0.5 ΔE00 on the
+    ColorChecker's greys, where the slide profile gives 15); saturated
+    colours, which a matrix cannot follow on this film, are off by about 17
+    ΔE00 on average (the slide profile: 23). tests/recorder/test_cine_profile.py
+    measures both through recorder.sim.lab.
+    """
+    import numpy as np
+
+    from portray.display.colorimetry import rgb_to_xyz_matrix
+    from recorder.sim.lab import flat_patch_xyz
+
+    def chromaticity(xyz: np.ndarray) -> tuple[float, float]:
+        return round(float(xyz[0] / xyz.sum()), 5), round(float(xyz[1] / xyz.sum()), 5)
+
+    full = flat_patch_xyz(np.array([[255.0, 255.0, 255.0]]), "V16")[0]
+
+    def shown(codes: np.ndarray) -> np.ndarray:
+        result: np.ndarray = flat_patch_xyz(codes, "V16") / full[1]
+        return result
+
+    black = shown(np.zeros((1, 3)))[0]
+    # The response to a step of 8 codes in each channel about four greys.
+    steps_about = np.zeros((3, 3))
+    for grey in (96.0, 128.0, 160.0, 192.0):
+        about = shown(np.full((1, 3), grey))[0]
+        stepped = shown(np.full((3, 3), grey) + 8.0 * np.eye(3))
+        steps_about += stepped - about
+    primaries = [chromaticity(steps_about[channel]) for channel in range(3)]
+    white_xy = chromaticity(full)
+    matrix = rgb_to_xyz_matrix(primaries, white_xy)
+    steps = np.arange(33) * 255 / 32
+    greys = shown(np.repeat(steps[:, None], 3, axis=1))
+    shares = np.linalg.solve(matrix, ((greys - black) / (1.0 - black[1])).T).T
+    tables = {}
+    for channel, name in enumerate(CHANNELS):
+        # The print's toe gives near-equal light for the lowest codes; a
+        # tiny ramp keeps the table invertible there.
+        relative = np.maximum.accumulate(shares[:, channel] + np.arange(33) * 1e-6)
+        relative = (relative - relative[0]) / (relative[-1] - relative[0])
+        tables[name] = {"kind": "table", "table": [round(float(v), 7) for v in relative]}
+    return {
+        "description": (
+            "The channel space of the simulated Matrix 3000 with an animation camera back on "
+            "Kodak VISION3 50D, printed on 2383 and projected with a Kinoton 75P lamp, at the "
+            "film's default exposures: primaries the print's response about its grey axis, "
+            "white the print's at full drive, tables fitted to its grey axis. PLACEHOLDER "
+            "computed from the simulator's model until calibration measures a recorder."
+        ),
+        "source": "tools/make_profiles.py from recorder.sim.lab (docs/film-simulation.md)",
+        "placeholder": True,
+        "primaries": {name: list(primaries[channel]) for channel, name in enumerate(CHANNELS)},
+        "white": list(white_xy),
+        "black_level": round(float(black[1]), 6),
         "bits": 8,
         "transfer": tables,
     }

@@ -296,3 +296,42 @@ def projected_frame(prints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     clearest = clearest_print()
     xyz = np.moveaxis(projected(prints), 0, -1) / clearest[1]
     return xyz, clearest / clearest[1]
+
+
+def flat_patch_latent(codes: np.ndarray, film: str) -> np.ndarray:
+    """The latent image ``(3, ...)`` of flat patches of code values ``(..., 3)``
+    exposed as a shoot exposes them: each channel shown as grey on the CRT at
+    its default settings, through its filter for ``film``'s time.
+
+    Examples
+    --------
+    >>> flat_patch_latent(np.zeros((1, 3)), "V16").ravel().tolist()
+    [0.0, 0.0, 0.0]
+    """
+    exposure_ms = FILMS[film].exposure_ms
+    light = np.power(np.asarray(codes, dtype=float) / 255.0, physics.CRT_GAMMA)
+    latent = np.zeros((3, *light.shape[:-1]))
+    for position, channel in ((1, "red"), (2, "green"), (3, "blue")):
+        seconds = exposure_ms[channel] / 1000
+        rates = physics.film_layer_response(position, film) * seconds
+        rates = rates * physics.film_reciprocity_factor(seconds, film)
+        latent += rates.reshape((3,) + (1,) * (light.ndim - 1)) * light[..., position - 1]
+    return latent
+
+
+def flat_patch_xyz(codes: np.ndarray, film: str) -> np.ndarray:
+    """XYZ ``(..., 3)`` on the screen of flat patches of code values
+    ``(..., 3)`` shot on ``film``, developed without grain, printed and
+    projected (the clearest print at Y = 1): the recorder's response with the
+    laboratory, for its display profile.
+
+    Examples
+    --------
+    >>> white, grey = flat_patch_xyz(np.array([[255.0] * 3, [160.0] * 3]), "V16")
+    >>> round(float(white[1]), 3), bool(0.2 < grey[1] < 0.3)
+    (0.6, True)
+    """
+    negative = negative_densities(flat_patch_latent(codes, film), film)
+    xyz, _ = projected_frame(print_densities(negative).reshape(3, 1, -1))
+    result: np.ndarray = xyz.reshape(*np.shape(codes)[:-1], 3)
+    return result
