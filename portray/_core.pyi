@@ -36,6 +36,7 @@ __all__ = [
     "render",
     "rle_decode",
     "rle_encode",
+    "table_inverse",
 ]
 
 __version__: str
@@ -94,6 +95,7 @@ def render(
     settings: RenderSettings,
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[bytearray, dict[str, int]]: ...
+def table_inverse(size: int, table: bytes, targets: bytes, starts: bytes) -> bytes: ...
 def device_codes(
     xyz: bytes,
     value_bytes: int,

@@ -17,13 +17,26 @@ import colour
 from devices.framebuffer import CHANNELS
 from portray.display.profile import FORMAT, FORMAT_VERSION
 
+TABLE_SIZE = 17  # grid points a side of the motion-picture film's table
 FOLDER = Path(__file__).resolve().parent.parent / "portray" / "data" / "profiles"
 
 
 def write(name: str, document: dict[str, object]) -> None:
     document = {"format": FORMAT, "version": FORMAT_VERSION, "name": name, **document}
     path = FOLDER / f"{name}.json"
-    path.write_text(json.dumps(document, indent=2) + "\n")
+    text = json.dumps(document, indent=2) + "\n"
+    table = document.get("table")
+    if isinstance(table, dict):
+        # A table's numbers one grid row (its blue axis) a line, not one a line.
+        row = 3 * int(table["size"])
+        numbers = table["xyz"]
+        rows = ",\n      ".join(
+            ", ".join(json.dumps(value) for value in numbers[start : start + row])
+            for start in range(0, len(numbers), row)
+        )
+        spread = json.dumps(numbers, indent=2).replace("\n", "\n    ")
+        text = text.replace(f'"xyz": {spread}', f'"xyz": [\n      {rows}\n    ]')
+    path.write_text(text)
     print(f"wrote {path}")
 
 
@@ -125,15 +138,14 @@ def film_recorder_negative() -> dict[str, object]:
 
     A negative printed to a positive is far from a sum of three primaries
     (each print layer sees all three negative dyes, and the print's curves
-    bend them), so the matrix is the print's response near the grey axis:
-    each primary the change of the projected XYZ for a small step of its
-    channel about mid greys, and the white the print's at full drive. Each
-    channel's table is its share, through that matrix, of the projected
-    grey of equal codes. Neutrals then print neutral (about 0.5 ΔE00 on the
-    ColorChecker's greys, where the slide profile gives 15); saturated
-    colours, which a matrix cannot follow on this film, are off by about 17
-    ΔE00 on average (the slide profile: 23). tests/recorder/test_cine_profile.py
-    measures both through recorder.sim.lab.
+    bend them), so the profile is a 3-D table: the projected print's XYZ
+    over a 17^3 grid of codes, inverted by search. Its shaper-and-matrix
+    approximation, the search's first guess, is the print's response near
+    the grey axis: each primary the change of the projected XYZ for a small
+    step of its channel about mid greys, the white the print's at full
+    drive, and each channel's table its share, through that matrix, of the
+    projected grey of equal codes. tests/recorder/test_cine_profile.py
+    measures the result through recorder.sim.lab.
     """
     import numpy as np
 
@@ -169,12 +181,17 @@ def film_recorder_negative() -> dict[str, object]:
         relative = np.maximum.accumulate(shares[:, channel] + np.arange(33) * 1e-6)
         relative = (relative - relative[0]) / (relative[-1] - relative[0])
         tables[name] = {"kind": "table", "table": [round(float(v), 7) for v in relative]}
+    # The table the profile inverts: the print's XYZ over a 17^3 grid of codes.
+    grid = np.linspace(0.0, 255.0, TABLE_SIZE)
+    codes = np.stack(np.meshgrid(grid, grid, grid, indexing="ij"), -1).reshape(-1, 3)
+    table = [round(float(value), 7) for value in shown(codes).ravel()]
     return {
         "description": (
             "The channel space of the simulated Matrix 3000 with an animation camera back on "
             "Kodak VISION3 50D, printed on 2383 and projected with a Kinoton 75P lamp, at the "
             "film's default exposures: primaries the print's response about its grey axis, "
-            "white the print's at full drive, tables fitted to its grey axis. PLACEHOLDER "
+            "white the print's at full drive, tables fitted to its grey axis; a 17^3 table "
+            "of the print's XYZ, which the profile inverts. PLACEHOLDER "
             "computed from the simulator's model until calibration measures a recorder."
         ),
         "source": "tools/make_profiles.py from recorder.sim.lab (docs/film-simulation.md)",
@@ -184,6 +201,7 @@ def film_recorder_negative() -> dict[str, object]:
         "black_level": round(float(black[1]), 6),
         "bits": 8,
         "transfer": tables,
+        "table": {"size": TABLE_SIZE, "xyz": table},
     }
 
 

@@ -2,8 +2,10 @@
 code values, for devices no shaper-and-matrix model describes (film, whose
 dyes are subtractive and whose layers cross-talk; see
 bench/calibration_model_forms.py). Forward by trilinear interpolation;
-inverse by Newton's method on the interpolated table in cube-root XYZ,
-started from the profile's approximate shaper-and-matrix answer."""
+inverse by damped Gauss-Newton steps on the interpolated table in cube-root
+XYZ (``portray_core::images::table_inverse``), started from the profile's
+approximate shaper-and-matrix answer and, where that does not end on the
+colour, from the nearest colour of a fine grid of the table as well."""
 
 from __future__ import annotations
 
@@ -16,9 +18,6 @@ from portray.display.gamut import DisplayOptions
 from portray.display.profile import DeviceProfile
 from portray.display.shaper_matrix import ShaperMatrixProfile
 from portray.display.transfer import encode_channels, quantize
-
-ITERATIONS = 12
-STEP = 1e-3
 
 
 def table_values(size: int, flat: tuple[float, ...]) -> np.ndarray:
@@ -65,9 +64,13 @@ def _search_grid(values: np.ndarray) -> tuple[np.ndarray, Any]:
 _SEARCH: dict[bytes, tuple[np.ndarray, Any]] = {}
 
 
+# A squared cube-root XYZ residual below this is the colour itself.
+EXACT = 1e-12
+
+
 def inverse(xyz: np.ndarray, values: np.ndarray, start: np.ndarray) -> np.ndarray:
     """Code values in [0, 1] whose XYZ is nearest ``xyz`` (``(..., 3)``),
-    refined from ``start`` by damped Newton steps; colours outside the
+    refined from ``start`` by damped Gauss-Newton steps; colours outside the
     table's gamut end on its boundary."""
     shape = np.shape(xyz)
     target = np.cbrt(np.maximum(np.asarray(xyz, dtype=float).reshape(-1, 3), 0.0))
@@ -76,41 +79,37 @@ def inverse(xyz: np.ndarray, values: np.ndarray, start: np.ndarray) -> np.ndarra
         result: np.ndarray = np.cbrt(np.maximum(forward(candidate, values), 0.0)) - target
         return result
 
-    codes = np.clip(np.asarray(start, dtype=float).reshape(-1, 3), 0.0, 1.0)
-    residual = residual_of(codes)
-    # Start from the nearest of a fine grid of the table's colours where it
-    # is nearer than the given start: Newton's method on a folded surface
-    # needs a start in the right fold.
-    fine_codes, tree = _search_grid(values)
-    distance, nearest = tree.query(target)
-    closer = distance**2 < (residual**2).sum(axis=1)
-    codes = np.where(closer[:, None], fine_codes[nearest], codes)
-    residual = residual_of(codes)
-    for _ in range(ITERATIONS):
-        jacobian = np.empty((len(codes), 3, 3))
-        for axis in range(3):
-            # One-sided steps, away from the end of the range.
-            step = np.where(codes[:, axis] > 1.0 - STEP, -STEP, STEP)
-            moved = codes.copy()
-            moved[:, axis] += step
-            jacobian[:, :, axis] = (residual_of(moved) - residual) / step[:, None]
-        # Damping keeps flat regions (film's toe) from throwing the step far.
-        normal = np.einsum("nki,nkj->nij", jacobian, jacobian) + 1e-4 * np.eye(3)
-        gradient = np.einsum("nki,nk->ni", jacobian, residual)
-        delta = np.linalg.solve(normal, gradient[..., None])[..., 0]
-        # Backtracking: a step is taken only where it reduces the error.
-        size = np.ones(len(codes))
-        error = (residual**2).sum(axis=1)
-        for _ in range(6):
-            trial = np.clip(codes - size[:, None] * delta, 0.0, 1.0)
-            trial_residual = residual_of(trial)
-            better = (trial_residual**2).sum(axis=1) < error
-            codes = np.where(better[:, None], trial, codes)
-            residual = np.where(better[:, None], trial_residual, residual)
-            error = np.where(better, (trial_residual**2).sum(axis=1), error)
-            size = np.where(better, 0.0, size / 2)
-            if not size.any():
-                break
+    def searched(starts: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+        from portray import _core
+
+        found = _core.table_inverse(
+            values.shape[0],
+            np.ascontiguousarray(values, dtype=float).tobytes(),
+            np.ascontiguousarray(wanted, dtype=float).tobytes(),
+            np.ascontiguousarray(starts, dtype=float).tobytes(),
+        )
+        result: np.ndarray = np.frombuffer(found, dtype=float).reshape(-1, 3).copy()
+        return result
+
+    codes = searched(np.clip(np.asarray(start, dtype=float).reshape(-1, 3), 0.0, 1.0), target)
+    error = (residual_of(codes) ** 2).sum(axis=1)
+    # Where that search did not end on the colour (outside the gamut, or
+    # in the wrong fold of a folded surface), search again from the nearest
+    # of a fine grid of the table's colours if that is nearer, and keep the
+    # better end.
+    again = np.flatnonzero(error > EXACT)
+    if len(again):
+        fine_codes, tree = _search_grid(values)
+        distance, nearest = tree.query(target[again])
+        nearer = distance**2 < error[again]
+        again, nearest = again[nearer], nearest[nearer]
+        if len(again):
+            other = searched(fine_codes[nearest], target[again])
+            other_error = (
+                (np.cbrt(np.maximum(forward(other, values), 0.0)) - target[again]) ** 2
+            ).sum(axis=1)
+            better = other_error < error[again]
+            codes[again[better]] = other[better]
     result: np.ndarray = codes.reshape(shape)
     return result
 

@@ -48,20 +48,19 @@ def test_greys_print_neutral_on_the_camera_backs_film(film: str) -> None:
     assert printed_delta_e("film-recorder", film)[18:].mean() > 10
 
 
-def test_colours_print_nearer_than_with_the_slide_profile() -> None:
+def test_colours_print_near_the_scene() -> None:
+    """The chart's colours within the print's gamut (all but the most
+    saturated) come out about 1 ΔE00 off; Kodachrome's profile: 23."""
     colours = printed_delta_e("film-recorder-vision3")[:18]
-    before = printed_delta_e("film-recorder")[:18]
-    assert colours.mean() < 18 and colours.mean() < before.mean() - 4, (
-        colours.mean(),
-        before.mean(),
-    )
+    assert colours.mean() < 2.0 and colours.max() < 4.0, colours.round(2)
+    assert printed_delta_e("film-recorder")[:18].mean() > 15
 
 
-def test_equal_codes_print_the_tables_greys() -> None:
-    """The tables are fitted to the grey axis: the profile says what equal
-    codes show, within a hundredth of the white."""
+def test_the_table_follows_the_film_between_its_grid_points() -> None:
+    """Trilinear interpolation of the 17^3 table against the laboratory at
+    random codes: within 1.5% of the white."""
     profile = load_profile("film-recorder-vision3")
-    codes = np.repeat(np.linspace(0, 255, 9)[:, None], 3, axis=1)
+    codes = np.random.default_rng(23).uniform(0, 255, (500, 3))
     white = flat_patch_xyz(np.full((1, 3), 255.0), "V16")[0]
     shown = flat_patch_xyz(codes, "V16") / white[1]
-    assert np.abs(profile.shown_xyz(codes / 255.0) - shown).max() < 0.01
+    assert np.abs(profile.shown_xyz(codes / 255.0) - shown).max() < 0.015

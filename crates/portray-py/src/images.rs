@@ -2,6 +2,7 @@
 //! out, the interpreter lock released while they run.
 
 use portray_core::images::device_codes::{CodeSearch, DeviceCodes, GamutMethod, HighlightMethod};
+use portray_core::images::table_inverse::Table;
 use portray_core::images::{palette, rle};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -257,6 +258,47 @@ pub fn device_codes<'py>(
         } else {
             bytemuck::cast_slice::<u16, u8>(&codes).to_vec()
         }
+    });
+    Ok(PyBytes::new(py, &codes))
+}
+
+/// For each wanted colour (native-order float64 cube-root XYZ triples in
+/// `targets`), the code values in [0, 1] nearest it in a device's 3-D table
+/// (`size`³ XYZ triples, red slowest, in `table`), searched from the
+/// matching triple of `starts`: float64 triples, native order.
+#[pyfunction]
+pub fn table_inverse<'py>(
+    py: Python<'py>,
+    size: usize,
+    table: &[u8],
+    targets: &[u8],
+    starts: &[u8],
+) -> PyResult<Bound<'py, PyBytes>> {
+    let values = float64s(table, "table")?;
+    let table = Table::new(size, &values).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "a table of side {size} needs {} values, not {}",
+            3 * size.pow(3),
+            values.len()
+        ))
+    })?;
+    let targets = float64s(targets, "targets")?;
+    let starts = float64s(starts, "starts")?;
+    if targets.len() % 3 != 0 || starts.len() != targets.len() {
+        return Err(PyValueError::new_err(format!(
+            "{} target and {} start values are not matching triples",
+            targets.len(),
+            starts.len()
+        )));
+    }
+    let codes = py.allow_threads(|| {
+        let triple = |values: &[f64]| [values[0], values[1], values[2]];
+        targets
+            .chunks_exact(3)
+            .zip(starts.chunks_exact(3))
+            .flat_map(|(target, start)| table.inverse(triple(target), triple(start)))
+            .flat_map(f64::to_ne_bytes)
+            .collect::<Vec<u8>>()
     });
     Ok(PyBytes::new(py, &codes))
 }

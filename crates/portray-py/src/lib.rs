@@ -257,6 +257,7 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(images::rle_decode, module)?)?;
     module.add_function(wrap_pyfunction!(images::nearest_entries, module)?)?;
     module.add_function(wrap_pyfunction!(images::error_diffusion, module)?)?;
+    module.add_function(wrap_pyfunction!(images::table_inverse, module)?)?;
     module.add(
         "MIRROR_ROUGHNESS",
         portray_core::scene::model::SMOOTHEST_ROUGHNESS,
