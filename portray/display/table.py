@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from portray.display.gamut import DisplayOptions
+from portray.display.gamut import DisplayOptions, check_methods
 from portray.display.profile import DeviceProfile
 from portray.display.shaper_matrix import ShaperMatrixProfile
 from portray.display.transfer import encode_channels, quantize
@@ -114,6 +114,46 @@ def inverse(xyz: np.ndarray, values: np.ndarray, start: np.ndarray) -> np.ndarra
     return result
 
 
+# Halvings of the saturation a colour outside the table keeps (1/256 of it).
+DESATURATION_STEPS = 8
+
+
+def _error(codes: np.ndarray, xyz: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The squared cube-root XYZ distance from the table's colour at
+    ``codes`` to ``xyz``, per colour (``(n, 3)`` both)."""
+    shown = np.cbrt(np.maximum(forward(codes, values), 0.0))
+    result: np.ndarray = ((shown - np.cbrt(np.maximum(xyz, 0.0))) ** 2).sum(axis=1)
+    return result
+
+
+def _desaturated(
+    wanted: np.ndarray, grey: np.ndarray, codes: np.ndarray, values: np.ndarray
+) -> np.ndarray:
+    """``codes`` where the table shows ``wanted``; elsewhere the codes of
+    the most saturated mix of ``grey`` and ``wanted`` it shows (found by
+    halving the saturation), or ``codes`` where it cannot show even the grey."""
+    shape = np.shape(codes)
+    codes = np.array(codes, dtype=float).reshape(-1, 3)
+    grey = np.broadcast_to(grey, np.shape(wanted)).reshape(-1, 3)
+    wanted = np.asarray(wanted, dtype=float).reshape(-1, 3)
+    outside = np.flatnonzero(_error(codes, wanted, values) > EXACT)
+    if len(outside):
+        found = inverse(grey[outside], values, codes[outside])
+        shown = _error(found, grey[outside], values) <= EXACT
+        outside, found = outside[shown], found[shown]
+        low, high = np.zeros(len(outside)), np.ones(len(outside))
+        for _ in range(DESATURATION_STEPS):
+            middle = (low + high) / 2
+            mix = grey[outside] + middle[:, None] * (wanted[outside] - grey[outside])
+            trial = inverse(mix, values, found)
+            inside = _error(trial, mix, values) <= EXACT
+            found = np.where(inside[:, None], trial, found)
+            low, high = np.where(inside, middle, low), np.where(inside, high, middle)
+        codes[outside] = found
+    result: np.ndarray = codes.reshape(shape)
+    return result
+
+
 @dataclass(frozen=True, kw_only=True)
 class TableProfile(DeviceProfile):
     """A device described by a 3-D table of the XYZ it shows (white Y = 1)
@@ -167,10 +207,15 @@ class TableProfile(DeviceProfile):
     ) -> np.ndarray:
         """The codes whose table XYZ is the colour adapted to the device
         white, with black-point compensation onto the table's own black.
-        The table is its own gamut (``options`` do not apply): colours it
-        cannot show end on its boundary; colours brighter than white are
-        scaled down to white's luminance first (their chromaticity kept)."""
+        The table is its own gamut. Colours brighter than white are scaled
+        down to white's luminance first (their chromaticity kept); colours
+        it cannot show are, with the ``desaturate`` gamut method, moved
+        toward the grey of their own luminance just far enough to be shown
+        (so their hue stays), and with ``clip`` end on its boundary at the
+        nearest colour in cube-root XYZ."""
         from portray.display.colorimetry import bradford_adaptation
+
+        check_methods(options.gamut, options.highlights)
 
         values = self.values()
         black = values[0, 0, 0]
@@ -182,7 +227,12 @@ class TableProfile(DeviceProfile):
             np.clip(adapted @ np.linalg.inv(self.rgb_to_xyz_matrix()).T, 0.0, 1.0),
             self.transfers,
         )
-        return quantize(inverse(wanted, values, start), bits)
+        codes = inverse(wanted, values, start)
+        if options.gamut == "desaturate":
+            shown_luminance = np.maximum(adapted[..., 1:2], 0.0)
+            grey = black + (1.0 - black[1]) * shown_luminance * self.white_xyz
+            codes = _desaturated(wanted, grey, codes, values)
+        return quantize(codes, bits)
 
     def shown_xyz(self, codes: np.ndarray) -> np.ndarray:
         """Trilinear in the table."""

@@ -81,3 +81,43 @@ def test_codes_survive_the_table_both_ways(film_profile) -> None:  # type: ignor
         method="CIE 2000",
     )
     assert np.percentile(delta, 95) < 0.6 and delta.max() < 2.5, (delta.mean(), delta.max())
+
+
+@pytest.mark.parametrize("name", ["film-table", "film-recorder-vision3"])
+def test_colours_outside_the_table_keep_their_hue(film_profile, name: str) -> None:  # type: ignore[no-untyped-def]
+    """Seeded saturated colours, most outside the film's gamut: with the
+    default gamut method each is shown as a less saturated colour of its
+    own hue and lightness (the grey of its luminance mixed back in), and
+    every code is a code; ``clip`` ends on the nearest boundary colour,
+    whose hue may be far off."""
+    from portray.display import DisplayOptions, xyz_to_device_codes
+
+    profile = film_profile if name == "film-table" else load_profile(name)
+    random = np.random.default_rng(11)
+    lightness = random.uniform(35, 85, 400)
+    hue = random.uniform(0, 2 * np.pi, 400)
+    chroma = random.uniform(40, 110, 400)
+    white = profile.white_xyz
+    white_xy = white[:2] / white.sum()
+    lab = np.stack([lightness, chroma * np.cos(hue), chroma * np.sin(hue)], -1)
+    xyz = np.maximum(colour.Lab_to_XYZ(lab, illuminant=white_xy), 0.0)
+    codes = xyz_to_device_codes(xyz, profile, white)
+    assert codes.dtype == np.uint8 and codes.shape == xyz.shape
+    black = np.asarray(profile.values()[0, 0, 0])
+    shown = (profile.shown_xyz(codes / 255.0) - black) / (1.0 - black[1])
+    shown_lab = colour.XYZ_to_Lab(shown, illuminant=white_xy)
+    outside = (
+        np.cbrt(np.maximum(profile.shown_xyz(codes / 255.0), 0))
+        - np.cbrt(black + (1 - black[1]) * xyz)
+    ) ** 2
+    moved = outside.sum(axis=1) > 1e-5
+    assert moved.mean() > 0.3, "most colours lie outside the gamut"
+    kept = shown_lab[moved]
+    turned = np.angle(np.exp(1j * (np.arctan2(kept[:, 2], kept[:, 1]) - hue[moved])))
+    saturated = np.hypot(kept[:, 1], kept[:, 2]) > 8
+    assert np.percentile(np.abs(turned[saturated]), 90) < np.radians(12), np.degrees(
+        np.abs(turned[saturated])
+    ).max()
+    assert np.percentile(np.abs(kept[:, 0] - lightness[moved]), 90) < 6
+    clipped = xyz_to_device_codes(xyz, profile, white, DisplayOptions(gamut="clip"))
+    assert not np.array_equal(clipped, codes)
