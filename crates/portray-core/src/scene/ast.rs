@@ -213,4 +213,9 @@ pub enum Statement {
         solid: Solid,
         span: Span,
     },
+    /// `sequence frames F rate R [shutter S]`.
+    Sequence {
+        sequence: super::time::Sequence,
+        span: Span,
+    },
 }

@@ -21,6 +21,19 @@ pub enum LexErrorKind {
     UnclosedComment,
     UnclosedString,
     TokenTooLong,
+    /// `expr(...)` calls a function that is not one of [`crate::scene::time::FUNCTIONS`],
+    /// or with the wrong number of arguments.
+    UnknownFunction,
+    /// `expr(...)` names something other than `t` or `pi`.
+    UnknownName,
+    /// A time function's value at the time of the parse is not finite.
+    NonFiniteValue,
+    /// A spline's key times do not increase strictly.
+    KeysOutOfOrder,
+    /// A `sequence` statement's word is not the one expected there.
+    SequenceWord(&'static str),
+    /// A `sequence` statement's number is out of its range.
+    SequenceValue(&'static str),
 }
 
 /// A lexical error and where it is.
@@ -129,6 +142,12 @@ pub enum Token<'source> {
     Black,
     #[token("white", ignore(ascii_case))]
     White,
+    #[token("spline", ignore(ascii_case))]
+    Spline,
+    #[token("expr", ignore(ascii_case))]
+    Expr,
+    #[token("sequence", ignore(ascii_case))]
+    Sequence,
     #[token("shiniest", |_| ShininessWord("shiniest"), ignore(ascii_case))]
     #[token("shinier", |_| ShininessWord("shinier"), ignore(ascii_case))]
     #[token("shiny", |_| ShininessWord("shiny"), ignore(ascii_case))]
@@ -155,6 +174,14 @@ pub enum Token<'source> {
     Minus,
     #[token("&")]
     Ampersand,
+    #[token("*")]
+    Star,
+    #[token("/")]
+    Slash,
+    #[token("^")]
+    Caret,
+    #[token(":")]
+    Colon,
     #[regex(r"([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?", parse_number)]
     Number(f64),
     #[regex(r#""[^"]*""#, |lex| { let s = lex.slice(); &s[1..s.len() - 1] })]
@@ -218,6 +245,10 @@ impl Token<'_> {
             Token::Plus => "'+'".into(),
             Token::Minus => "'-'".into(),
             Token::Ampersand => "'&'".into(),
+            Token::Star => "'*'".into(),
+            Token::Slash => "'/'".into(),
+            Token::Caret => "'^'".into(),
+            Token::Colon => "':'".into(),
             keyword => format!("the keyword '{}'", keyword.keyword().unwrap_or("?")),
         }
     }
@@ -238,7 +269,7 @@ impl Token<'_> {
 
 /// The keywords that are a token each, with their spelling: the spelling
 /// is written once, here, for messages and suggestions alike.
-const PLAIN_KEYWORDS: [(Token<'static>, &str); 45] = [
+const PLAIN_KEYWORDS: [(Token<'static>, &str); 48] = [
     (Token::Include, "include"),
     (Token::Background, "background"),
     (Token::Target, "target"),
@@ -284,6 +315,9 @@ const PLAIN_KEYWORDS: [(Token<'static>, &str); 45] = [
     (Token::Gray, "gray"),
     (Token::Black, "black"),
     (Token::White, "white"),
+    (Token::Spline, "spline"),
+    (Token::Expr, "expr"),
+    (Token::Sequence, "sequence"),
 ];
 
 /// Every keyword of the language, for "did you mean" suggestions.
@@ -378,6 +412,6 @@ mod tests {
                 assert!(lexer.next().is_none(), "{text} is one token");
             }
         }
-        assert_eq!(keywords().count(), 57);
+        assert_eq!(keywords().count(), 60);
     }
 }

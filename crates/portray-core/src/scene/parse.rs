@@ -12,6 +12,7 @@ use super::lexer::{
     MAX_TOKEN_BYTES,
 };
 use super::source::SourceFile;
+use super::time::TimeContext;
 
 lalrpop_util::lalrpop_mod!(
     #[allow(
@@ -51,7 +52,7 @@ impl StatementSink for Discard {
 /// The statements of `source`, all of them.
 pub fn parse_statements(source: &SourceFile) -> Result<Vec<Statement>, SceneError> {
     let mut statements = Vec::new();
-    parse_statements_into(source, &mut statements)?;
+    parse_statements_into(source, &mut statements, &TimeContext::default())?;
     Ok(statements)
 }
 
@@ -74,13 +75,16 @@ const PARTS_A_ROUND: usize = 8;
 /// from its start to the end of the file is parsed again as one, so that
 /// the error is exactly the whole file's (a part's end of text, where the
 /// file goes on, would be reported otherwise).
+///
+/// Time functions are evaluated at `time`, which notes whether there were any.
 pub fn parse_statements_into(
     source: &SourceFile,
     sink: &mut dyn StatementSink,
+    time: &TimeContext,
 ) -> Result<(), SceneError> {
     let cuts = check_nesting(source)?;
     if cuts.is_empty() {
-        return parse_part(source, 0..source.text.len(), sink);
+        return parse_part(source, 0..source.text.len(), sink, time);
     }
     let starts: Vec<usize> = std::iter::once(0).chain(cuts).collect();
     let parts: Vec<std::ops::Range<usize>> = starts
@@ -93,7 +97,7 @@ pub fn parse_statements_into(
             .par_iter()
             .map(|part| {
                 let mut statements = Vec::new();
-                parse_part(source, part.clone(), &mut statements)
+                parse_part(source, part.clone(), &mut statements, time)
                     .ok()
                     .map(|()| statements)
             })
@@ -121,10 +125,10 @@ pub fn parse_statements_into(
         );
         if let Some(part) = failed {
             let rest = parts[part].start..source.text.len();
-            return match parse_part(source, rest, &mut Discard) {
+            return match parse_part(source, rest, &mut Discard, time) {
                 Err(error) => Err(error),
                 // Cannot be: the part alone fails, so does it followed by more.
-                Ok(()) => parse_part(source, parts[part].clone(), &mut Discard),
+                Ok(()) => parse_part(source, parts[part].clone(), &mut Discard, time),
             };
         }
         first += count;
@@ -138,9 +142,10 @@ fn parse_part(
     source: &SourceFile,
     range: std::ops::Range<usize>,
     sink: &mut dyn StatementSink,
+    time: &TimeContext,
 ) -> Result<(), SceneError> {
     grammar::StatementsParser::new()
-        .parse(sink, spanned_tokens_in(&source.text, range))
+        .parse(sink, time, spanned_tokens_in(&source.text, range))
         .map_err(|error| describe_parse_error(source, error))
 }
 
@@ -251,6 +256,30 @@ fn describe_lex_error(source: &SourceFile, error: LexError) -> SceneError {
                 super::lexer::abbreviate(text)
             )
         }
+        LexErrorKind::UnknownFunction => format!(
+            "found the function '{}', expected one of {} (with {})",
+            super::lexer::abbreviate(text),
+            super::time::FUNCTIONS.map(|(name, _)| name).join(", "),
+            "one argument each, two for min and max"
+        ),
+        LexErrorKind::UnknownName => format!(
+            "found '{}' in an expression, expected t (the time in seconds), pi, a number or a function",
+            super::lexer::abbreviate(text)
+        ),
+        LexErrorKind::NonFiniteValue => format!(
+            "found {} whose value is not a finite number; expected a finite number",
+            super::lexer::abbreviate(text)
+        ),
+        LexErrorKind::KeysOutOfOrder => format!(
+            "found the key time {text}, not later than the key before it; expected key times that increase"
+        ),
+        LexErrorKind::SequenceWord(expected) => format!(
+            "found '{}' in a sequence statement, expected '{expected}' (sequence frames F rate R [shutter S])",
+            super::lexer::abbreviate(text)
+        ),
+        LexErrorKind::SequenceValue(expected) => {
+            format!("found {text} in a sequence statement, expected {expected}")
+        }
     };
     SceneError::new(location, message)
 }
@@ -307,6 +336,15 @@ const VALUES: [&str; 4] = ["very", "light", "medium", "dark"];
 /// words reads as "a hue name (...)", and so on.
 fn describe_expected(expected: &[String]) -> String {
     let mut remaining: Vec<&str> = expected.iter().map(|name| terminal(name)).collect();
+    // The forms of time (a number or point as `spline(...)` or `expr(...)`,
+    // the `sequence` statement) go unnamed beside the rest, so that the
+    // messages of scenes without time read as they did before time.
+    if remaining
+        .iter()
+        .any(|name| !matches!(*name, "spline" | "expr" | "sequence"))
+    {
+        remaining.retain(|name| !matches!(*name, "spline" | "expr" | "sequence"));
+    }
     let mut phrases: Vec<String> = Vec::new();
     let colour: Vec<&str> = ["hsv"]
         .into_iter()
@@ -533,9 +571,14 @@ mod tests {
         let whole = |text: &str| {
             let source = SourceFile::from_text("t.scn", Path::new("."), text.to_string());
             let mut statements = Vec::new();
-            parse_part(&source, 0..source.text.len(), &mut statements)
-                .map(|()| statements)
-                .map_err(|error| error.to_string())
+            parse_part(
+                &source,
+                0..source.text.len(),
+                &mut statements,
+                &TimeContext::default(),
+            )
+            .map(|()| statements)
+            .map_err(|error| error.to_string())
         };
         let parted = |text: &str| {
             let source = SourceFile::from_text("t.scn", Path::new("."), text.to_string());

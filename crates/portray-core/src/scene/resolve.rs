@@ -21,6 +21,7 @@ use super::model::{
 };
 use super::parse::{parse_statements_into, StatementSink};
 use super::source::{ReadProblem, SourceFile};
+use super::time::{Sequence, TimeContext};
 use crate::geometry::{Affine3, Vector3};
 
 /// Includes may nest four deep below the main file (report 5.3.1).
@@ -34,23 +35,127 @@ pub const DEFAULT_FOCAL_LENGTH: f64 = 50.0;
 pub const DEFAULT_AMBIENT_INTENSITY: f64 = 0.30;
 
 /// Compiles the scene file at `path`; `display` is how messages name it.
+/// Time functions are evaluated at 0 s, the time of frame 1.
 pub fn compile_file(path: &Path, display: &str) -> Result<Scene, SceneError> {
+    compile_file_at(path, display, 0.0).map(|compiled| compiled.scene)
+}
+
+/// Compiles scene text held in memory; includes resolve from `directory`.
+/// Time functions are evaluated at 0 s, the time of frame 1.
+pub fn compile_text(text: &str, display: &str, directory: &Path) -> Result<Scene, SceneError> {
+    compile_text_at(text, display, directory, 0.0).map(|compiled| compiled.scene)
+}
+
+/// A scene resolved at one time, with what it says of time.
+#[derive(Clone, Debug)]
+pub struct Compiled {
+    /// The scene, its time functions evaluated at the time asked for.
+    pub scene: Scene,
+    /// The `sequence` statement's frames, rate and shutter, if it has one.
+    pub sequence: Option<Sequence>,
+    /// Whether any number or point of it is a function of time.
+    pub animated: bool,
+}
+
+/// [`compile_file`] at `seconds` from the start of the sequence.
+pub fn compile_file_at(path: &Path, display: &str, seconds: f64) -> Result<Compiled, SceneError> {
     let source = SourceFile::read(path, display)
         .map_err(|problem| read_error(display, &problem, "scene file"))?;
     let mut resolver = Resolver {
         main_source: source.canonical.clone(),
+        time: std::sync::Arc::new(TimeContext::at(seconds)),
         ..Resolver::default()
     };
     resolver.resolve_file(&source, &mut Vec::new())?;
-    resolver.finish(&source)
+    resolver.finish_compiled(&source)
 }
 
-/// Compiles scene text held in memory; includes resolve from `directory`.
-pub fn compile_text(text: &str, display: &str, directory: &Path) -> Result<Scene, SceneError> {
+/// [`compile_text`] at `seconds` from the start of the sequence.
+pub fn compile_text_at(
+    text: &str,
+    display: &str,
+    directory: &Path,
+    seconds: f64,
+) -> Result<Compiled, SceneError> {
     let source = SourceFile::from_text(display, directory, text.to_string());
-    let mut resolver = Resolver::default();
+    let mut resolver = Resolver {
+        time: std::sync::Arc::new(TimeContext::at(seconds)),
+        ..Resolver::default()
+    };
     resolver.resolve_file(&source, &mut Vec::new())?;
-    resolver.finish(&source)
+    resolver.finish_compiled(&source)
+}
+
+/// Compiles frame `frame` (from 1) of the scene file at `path`: at the
+/// frame's time under `sequence`, or under the scene's own `sequence`
+/// statement when `sequence` is `None` (a scene without one is a single
+/// frame at 24 frames a second). An error is the one compiling at that
+/// time gives, its message naming the frame and time.
+pub fn compile_file_frame(
+    path: &Path,
+    display: &str,
+    frame: u32,
+    sequence: Option<Sequence>,
+) -> Result<Compiled, SceneError> {
+    let first = compile_file_at(path, display, 0.0)?;
+    let sequence = sequence.or(first.sequence).unwrap_or(SINGLE_FRAME);
+    if frame < 1 || frame > sequence.frames {
+        return Err(SceneError::new(
+            SourceLocation {
+                file: display.to_string(),
+                line: 0,
+                column: 0,
+            },
+            format!(
+                "found frame {frame}, expected a frame from 1 to {} (the sequence's length)",
+                sequence.frames
+            ),
+        ));
+    }
+    if frame == 1 || !first.animated {
+        return Ok(first);
+    }
+    let seconds = sequence.frame_time(frame);
+    compile_file_at(path, display, seconds).map_err(|error| at_frame(error, frame, seconds))
+}
+
+/// Compiles every frame of the scene file at `path` (under `sequence`,
+/// or the scene's own), so that a value out of range at any frame is
+/// found before rendering; gives frame 1's compilation.
+pub fn check_file_frames(
+    path: &Path,
+    display: &str,
+    sequence: Option<Sequence>,
+) -> Result<Compiled, SceneError> {
+    let first = compile_file_at(path, display, 0.0)?;
+    let sequence = sequence.or(first.sequence).unwrap_or(SINGLE_FRAME);
+    if first.animated {
+        for frame in 2..=sequence.frames {
+            let seconds = sequence.frame_time(frame);
+            compile_file_at(path, display, seconds)
+                .map_err(|error| at_frame(error, frame, seconds))?;
+        }
+    }
+    Ok(first)
+}
+
+/// The sequence of a scene with no `sequence` statement: one frame.
+pub const SINGLE_FRAME: Sequence = Sequence {
+    frames: 1,
+    rate: 24.0,
+    shutter_degrees: super::time::DEFAULT_SHUTTER_DEGREES,
+};
+
+/// `error`, its message saying at which frame it arose.
+fn at_frame(error: SceneError, frame: u32, seconds: f64) -> SceneError {
+    SceneError {
+        message: format!(
+            "{} (at frame {frame}, t = {} s)",
+            error.message,
+            short(seconds)
+        ),
+        ..error
+    }
 }
 
 /// The error for a file that cannot be read: located at the bad byte when
@@ -255,6 +360,9 @@ struct Resolver {
     objects: Vec<CsgNode>,
     primitive_count: usize,
     includes: Vec<PathBuf>,
+    /// The time functions are evaluated at; shared with the parser.
+    time: std::sync::Arc<TimeContext>,
+    sequence: Given<Sequence>,
 }
 
 /// One open file of the include chain: the file and the include statement
@@ -307,12 +415,14 @@ impl Resolver {
         source: &SourceFile,
         chain: &mut Vec<(OpenFile, SourceLocation)>,
     ) -> Result<(), SceneError> {
+        let time = std::sync::Arc::clone(&self.time);
         let mut sink = ResolvingSink {
             resolver: self,
             source,
             state: SinkState::Resolving,
         };
-        parse_statements_into(source, &mut sink).map_err(|error| with_chain(error, chain))?;
+        parse_statements_into(source, &mut sink, &time)
+            .map_err(|error| with_chain(error, chain))?;
         let statements = match sink.state {
             SinkState::Resolving => return Ok(()),
             SinkState::Failed(error) => return Err(with_chain(error, chain)),
@@ -510,6 +620,12 @@ impl Resolver {
                 self.objects.push(object);
                 Ok(())
             }
+            Statement::Sequence { sequence, span } => set_once(
+                &mut self.sequence,
+                sequence,
+                source.location_of(span),
+                "sequence",
+            ),
             Statement::Class { name, solid, .. } => {
                 let location = source.location_of(name.span);
                 let key = class_key(&name.text);
@@ -952,6 +1068,17 @@ impl Resolver {
         *self.material_index.entry(key).or_insert_with(|| {
             self.materials.push(material);
             self.materials.len() - 1
+        })
+    }
+
+    fn finish_compiled(mut self, main: &SourceFile) -> Result<Compiled, SceneError> {
+        let sequence = self.sequence.take().map(|(sequence, _)| sequence);
+        let animated = self.time.used();
+        let scene = self.finish(main)?;
+        Ok(Compiled {
+            scene,
+            sequence,
+            animated,
         })
     }
 
