@@ -24,8 +24,10 @@ __all__ = [
     "CompiledScene",
     "ErrorDiffusion",
     "__version__",
+    "check_file_frames",
     "check_settings",
     "compile_file",
+    "compile_file_frame",
     "compile_text",
     "device_codes",
     "error_diffusion",
@@ -66,6 +68,12 @@ class CompiledScene:
 
 def compile_file(path: str, display: str) -> CompiledScene: ...
 def compile_text(text: str, display: str, directory: str) -> CompiledScene: ...
+def compile_file_frame(
+    path: str, display: str, frame: int, sequence: tuple[int, float, float] | None = None
+) -> tuple[CompiledScene, tuple[int, float, float] | None, bool]: ...
+def check_file_frames(
+    path: str, display: str, sequence: tuple[int, float, float] | None = None
+) -> tuple[CompiledScene, tuple[int, float, float] | None, bool]: ...
 def read_csd_text(text: str, display: str, directory: str | None = None) -> CompiledScene: ...
 def read_csd_file(path: str, display: str) -> CompiledScene: ...
 def read_csd_binary(data: bytes, display: str, directory: str | None = None) -> CompiledScene: ...

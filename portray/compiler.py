@@ -21,7 +21,13 @@ from typing import Literal
 from portray import _core
 from portray.atomic import atomic_group
 from portray.errors import PortrayError
-from portray.scene.loader import checked_scene_path, compile_file, read_csd_file
+from portray.scene.loader import (
+    Sequence,
+    checked_scene_path,
+    compile_file,
+    compile_frame,
+    read_csd_file,
+)
 
 CSD_MAGIC = "portray-csd"
 
@@ -100,6 +106,8 @@ def compile_scene(
     *,
     force: bool = False,
     form: CsdForm | None = None,
+    frame: int | None = None,
+    sequence: Sequence | None = None,
 ) -> CompileResult:
     """Compiles ``scene`` to ``output`` (default ``scene`` with ``.csd``) if stale.
 
@@ -138,7 +146,14 @@ def compile_scene(
     ('binary', '... is text, the binary form was asked')
     >>> csd_form(result.csd)
     'binary'
+    >>> _ = (folder / "roll.scn").write_text(
+    ...     "sequence frames 24 rate 24\\nobject is sphere at (expr(100 * t), 0, 0)"
+    ... )
+    >>> compile_scene(folder / "roll.scn", frame=13).csd.name
+    'roll.0013.csd'
     """
+    if frame is not None:
+        return _compile_frame(scene, output, frame=frame, sequence=sequence, form=form)
     scene = checked_scene_path(scene)
     csd = Path(output) if output is not None else csd_path_for(scene)
     target = _writable_csd_path(csd, scene)
@@ -152,6 +167,34 @@ def compile_scene(
         form = "text" if compiled.primitive_count <= TEXT_MOST_PRIMITIVES else "binary"
     _write_csd(compiled, target, binary=form == "binary")
     return CompileResult(csd, compiled=True, reason=reason, scene=compiled, form=form)
+
+
+def csd_path_for_frame(scene: str | os.PathLike[str], frame: int) -> Path:
+    """The ``.csd`` of frame ``frame`` of ``scene``, beside it: ``ball.scn``'s
+    frame 5 is ``ball.0005.csd``."""
+    return Path(scene).with_suffix(f".{frame:04d}.csd")
+
+
+def _compile_frame(
+    scene: str | os.PathLike[str],
+    output: str | os.PathLike[str] | None,
+    *,
+    frame: int,
+    sequence: Sequence | None,
+    form: CsdForm | None,
+) -> CompileResult:
+    """:func:`compile_scene` of one frame: always compiled (the sequence may
+    be the command line's, which no file's time records)."""
+    path = checked_scene_path(scene)
+    csd = Path(output) if output is not None else csd_path_for_frame(path, frame)
+    target = _writable_csd_path(csd, path)
+    compiled = compile_frame(path, frame, sequence=sequence).scene
+    if form is None:
+        form = "text" if compiled.primitive_count <= TEXT_MOST_PRIMITIVES else "binary"
+    _write_csd(compiled, target, binary=form == "binary")
+    return CompileResult(
+        csd, compiled=True, reason=f"frame {frame} was asked", scene=compiled, form=form
+    )
 
 
 def csd_form(csd: str | os.PathLike[str]) -> CsdForm:

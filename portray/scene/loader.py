@@ -10,6 +10,7 @@ renderer takes; :func:`load` and :func:`loads`, here, give the Python model
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -44,6 +45,111 @@ def compile_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
     step and :func:`load`'s)."""
     scene = checked_scene_path(path)
     return _core.compile_file(os.fspath(scene), os.fspath(scene))
+
+
+@dataclass(frozen=True)
+class Sequence:
+    """A scene's sequence (its ``sequence`` statement, docs/scene-language.md
+    "Time"): ``frames`` frames, ``rate`` a second, a shutter open ``shutter``
+    degrees of each frame's 360."""
+
+    frames: int
+    rate: float
+    shutter: float = 180.0
+
+
+@dataclass(frozen=True)
+class FrameCompilation:
+    """One frame of a scene, compiled."""
+
+    scene: _core.CompiledScene
+    """The scene at the frame's time."""
+    sequence: Sequence | None
+    """The scene's own ``sequence`` statement, if it has one."""
+    animated: bool
+    """Whether any of its numbers is a function of time."""
+
+
+def _frame_compilation(
+    result: tuple[_core.CompiledScene, tuple[int, float, float] | None, bool],
+) -> FrameCompilation:
+    scene, sequence, animated = result
+    return FrameCompilation(
+        scene, None if sequence is None else Sequence(*sequence), animated=animated
+    )
+
+
+def _sequence_tuple(sequence: Sequence | None) -> tuple[int, float, float] | None:
+    return None if sequence is None else (sequence.frames, sequence.rate, sequence.shutter)
+
+
+def compile_frame(
+    path: str | os.PathLike[str], frame: int, *, sequence: Sequence | None = None
+) -> FrameCompilation:
+    """Compiles frame ``frame`` (from 1) of a ``.scn`` file, writing nothing.
+
+    Frame ``k`` is the scene at ``t = (k - 1) / rate`` seconds, under
+    ``sequence`` (the command line's) or else the scene's own ``sequence``
+    statement; a scene without one is one frame.
+
+    Raises
+    ------
+    SceneError
+        The description is malformed, or out of range at that frame (the
+        message then ends ``(at frame k, t = ... s)``), or there is no such
+        frame.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "fall.scn").write_text(
+    ...     "sequence frames 3 rate 2\\nobject is sphere at (0, expr(10 - t), 0)"
+    ... )
+    >>> result = compile_frame(folder / "fall.scn", 3)
+    >>> result.sequence, result.animated
+    (Sequence(frames=3, rate=2.0, shutter=180.0), True)
+    >>> result.scene.primitive_count
+    1
+    """
+    scene = checked_scene_path(path)
+    return _frame_compilation(
+        _core.compile_file_frame(
+            os.fspath(scene), os.fspath(scene), frame, _sequence_tuple(sequence)
+        )
+    )
+
+
+def check_frames(
+    path: str | os.PathLike[str], *, sequence: Sequence | None = None
+) -> FrameCompilation:
+    """Compiles every frame of a ``.scn`` file (under ``sequence`` or the
+    scene's own), so that a value out of range at any frame is found before
+    rendering; gives frame 1.
+
+    Raises
+    ------
+    SceneError
+        At the first frame that does not compile, which the message names.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "fade.scn").write_text("sequence frames 5 rate 2\\nfog expr(2 - t)")
+    >>> from portray.errors import SceneError
+    >>> try:
+    ...     check_frames(folder / "fade.scn")
+    ... except SceneError as error:
+    ...     print(str(error).split(": ", 1)[1])
+    found expr(2 - t) for the fog distance, expected a number greater than 0 (at frame 5, t = 2 s)
+    >>> check_frames(folder / "fade.scn", sequence=Sequence(4, 2.0)).animated
+    True
+    """
+    scene = checked_scene_path(path)
+    return _frame_compilation(
+        _core.check_file_frames(os.fspath(scene), os.fspath(scene), _sequence_tuple(sequence))
+    )
 
 
 def read_csd_file(path: str | os.PathLike[str]) -> _core.CompiledScene:

@@ -161,6 +161,66 @@ fn compile_file(py: Python<'_>, path: PathBuf, display: String) -> PyResult<Comp
         .map_err(|error| errors::scene_error(py, &error))
 }
 
+/// A sequence as Python passes and takes it: (frames, rate, shutter degrees).
+type SequenceTuple = (u32, f64, f64);
+
+/// A frame's compiled scene with the scene's sequence (or `None`) and
+/// whether it is animated.
+type FrameResult = (CompiledScene, Option<SequenceTuple>, bool);
+
+fn sequence_of(tuple: Option<SequenceTuple>) -> Option<scene::Sequence> {
+    tuple.map(|(frames, rate, shutter_degrees)| scene::Sequence {
+        frames,
+        rate,
+        shutter_degrees,
+    })
+}
+
+fn frame_result(compiled: scene::Compiled) -> FrameResult {
+    let sequence = compiled
+        .sequence
+        .map(|sequence| (sequence.frames, sequence.rate, sequence.shutter_degrees));
+    (
+        CompiledScene::new(compiled.scene),
+        sequence,
+        compiled.animated,
+    )
+}
+
+/// Compiles frame `frame` (from 1) of the scene file at `path`, under
+/// `sequence` or, if `None`, the scene's own `sequence` statement.
+#[pyfunction]
+#[pyo3(signature = (path, display, frame, sequence=None))]
+fn compile_file_frame(
+    py: Python<'_>,
+    path: PathBuf,
+    display: String,
+    frame: u32,
+    sequence: Option<SequenceTuple>,
+) -> PyResult<FrameResult> {
+    let result = py
+        .allow_threads(|| scene::compile_file_frame(&path, &display, frame, sequence_of(sequence)));
+    result
+        .map(frame_result)
+        .map_err(|error| errors::scene_error(py, &error))
+}
+
+/// Compiles every frame of the scene file at `path`, giving frame 1's.
+#[pyfunction]
+#[pyo3(signature = (path, display, sequence=None))]
+fn check_file_frames(
+    py: Python<'_>,
+    path: PathBuf,
+    display: String,
+    sequence: Option<SequenceTuple>,
+) -> PyResult<FrameResult> {
+    let result =
+        py.allow_threads(|| scene::check_file_frames(&path, &display, sequence_of(sequence)));
+    result
+        .map(frame_result)
+        .map_err(|error| errors::scene_error(py, &error))
+}
+
 /// Compiles scene text; relative includes start from `directory`.
 #[pyfunction]
 fn compile_text(
@@ -243,6 +303,8 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_class::<images::ErrorDiffusion>()?;
     module.add_function(wrap_pyfunction!(compile_file, module)?)?;
     module.add_function(wrap_pyfunction!(compile_text, module)?)?;
+    module.add_function(wrap_pyfunction!(compile_file_frame, module)?)?;
+    module.add_function(wrap_pyfunction!(check_file_frames, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd_text, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd_file, module)?)?;
     module.add_function(wrap_pyfunction!(read_csd_binary, module)?)?;
