@@ -181,7 +181,9 @@ def read_csd_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
         raise PortrayError(f"{path}: cannot read the {what}: {error.strerror}") from None
 
 
-def load(path: str | os.PathLike[str]) -> Scene:
+def load(
+    path: str | os.PathLike[str], *, frame: int | None = None, sequence: Sequence | None = None
+) -> Scene:
     """Loads a scene from a ``.scn`` description or a compiled ``.csd``.
 
     Parameters
@@ -189,6 +191,13 @@ def load(path: str | os.PathLike[str]) -> Scene:
     path
         A scene description (compiled afresh, nothing is written) or a
         ``.csd`` file (read as it is).
+    frame
+        For a description: the frame (from 1) to load, at its time under
+        ``sequence`` or the scene's own ``sequence`` statement (see
+        :func:`compile_frame`); by default frame 1. A ``.csd`` holds one
+        time only, so it takes no frame.
+    sequence
+        With ``frame``: the frames, rate and shutter in place of the scene's own.
 
     Raises
     ------
@@ -202,11 +211,24 @@ def load(path: str | os.PathLike[str]) -> Scene:
     >>> scene = load("scenes/glass8.scn")  # doctest: +SKIP
     >>> scene.camera.position  # doctest: +SKIP
     (0.0, 1500.0, 4000.0)
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "pan.scn").write_text(
+    ...     "sequence frames 3 rate 1\\ncamera at spline(0: (0, 0, 1000), 2: (200, 0, 1000))"
+    ... )
+    >>> [load(folder / "pan.scn", frame=frame).camera.position[0] for frame in (1, 2, 3)]
+    [0.0, 100.0, 200.0]
     """
     from portray.scene.model import Scene
 
-    read = read_csd_file if Path(path).suffix.lower() == ".csd" else compile_file
-    return Scene.from_dict(read(path).to_dict())
+    is_csd = Path(path).suffix.lower() == ".csd"
+    if frame is None and sequence is None:
+        read = read_csd_file if is_csd else compile_file
+        return Scene.from_dict(read(path).to_dict())
+    if is_csd:
+        raise PortrayError(f"{path}: a .csd holds one time only; load the .scn to choose a frame")
+    compiled = compile_frame(path, 1 if frame is None else frame, sequence=sequence)
+    return Scene.from_dict(compiled.scene.to_dict())
 
 
 def loads(text: str, *, name: str = "<string>", directory: str | os.PathLike[str] = ".") -> Scene:

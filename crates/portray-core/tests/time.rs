@@ -172,3 +172,29 @@ fn frames_are_compiled_at_their_times_and_errors_name_the_frame() {
     );
     std::fs::remove_dir_all(&directory).expect("removed");
 }
+
+/// An included file's time functions are evaluated at the same time, and
+/// an error in one is located in it, with the include chain.
+#[test]
+fn included_files_are_evaluated_at_the_same_time() {
+    let directory =
+        std::env::temp_dir().join(format!("portray-time-include-{}", std::process::id()));
+    std::fs::create_dir_all(&directory).expect("a directory");
+    std::fs::write(directory.join("part.inc"), "fog expr(10 - 4 * t)\n").expect("written");
+    let text = "include \"part.inc\"\nobject is sphere at (0, 0, 0)\n";
+    let compiled = compile_text_at(text, "main.scn", &directory, 2.0).expect("compiles");
+    assert!(compiled.animated);
+    assert_eq!(compiled.scene.fog.map(|fog| fog.distance), Some(2.0));
+    let error = compile_text_at(text, "main.scn", &directory, 3.0)
+        .expect_err("no fog at 3 s")
+        .to_string();
+    assert!(
+        error.contains("part.inc:1:5: found expr(10 - 4 * t) for the fog distance"),
+        "{error}"
+    );
+    assert!(
+        error.contains("in the file included from main.scn:1:1"),
+        "{error}"
+    );
+    std::fs::remove_dir_all(&directory).expect("removed");
+}
