@@ -198,3 +198,21 @@ fn included_files_are_evaluated_at_the_same_time() {
     );
     std::fs::remove_dir_all(&directory).expect("removed");
 }
+
+/// A large file parses in parts on several threads: a time function in a
+/// late part is still evaluated at the time asked and noted.
+#[test]
+fn a_large_file_parsed_in_parts_notes_its_time_functions() {
+    let mut text = String::new();
+    while text.len() < 3 * portray_core::scene::parse::PART_BYTES {
+        text.push_str("object is sphere at (0, 0, 0)\n");
+    }
+    let plain = at(&text, 1.0);
+    assert!(!plain.animated);
+    text.push_str("object is sphere at (expr(100 * t), 0, 0)\n");
+    let moving = at(&text, 1.0);
+    assert!(moving.animated);
+    assert_eq!(moving.scene.objects.len(), plain.scene.objects.len() + 1);
+    let last = format!("{:?}", moving.scene.objects.last().expect("an object"));
+    assert!(last.contains("100.0"), "{last}");
+}
