@@ -18,6 +18,7 @@ __all__ = [
     "MAX_BANDS",
     "MAX_DEPTH",
     "MAX_THREADS",
+    "MAX_TIME_SAMPLES",
     "MIRROR_ROUGHNESS",
     "SCAN_MOST_OBJECTS",
     "SHORTCUTS",
@@ -28,6 +29,7 @@ __all__ = [
     "check_settings",
     "compile_file",
     "compile_file_frame",
+    "compile_frame_slices",
     "compile_text",
     "device_codes",
     "error_diffusion",
@@ -36,6 +38,7 @@ __all__ = [
     "read_csd_file",
     "read_csd_text",
     "render",
+    "render_slices",
     "rle_decode",
     "rle_encode",
 ]
@@ -89,6 +92,7 @@ LIGHT_BUFFER_MOST_LIGHTS: int
 MAX_DEPTH: int
 MAX_AA_DEPTH: int
 MAX_THREADS: int
+MAX_TIME_SAMPLES: int
 
 def check_settings(settings: RenderSettings) -> None: ...
 def render(
@@ -102,6 +106,32 @@ def render(
     settings: RenderSettings,
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[bytearray, dict[str, int]]: ...
+def render_slices(
+    scenes: list[CompiledScene],
+    *,
+    xyz_weights: list[list[float]],
+    materials: list[list[list[float]]],
+    lights: list[list[list[float]]],
+    ambient: list[list[float]],
+    background: list[list[float]],
+    settings: RenderSettings,
+    progress: Callable[[int, int], object] | None = None,
+) -> tuple[bytearray, dict[str, int]]: ...
+def compile_frame_slices(
+    path: str,
+    display: str,
+    frame: int,
+    count: int,
+    sequence: tuple[int, float, float] | None = None,
+) -> tuple[
+    list[CompiledScene],
+    list[float],
+    tuple[int, float, float],
+    float,
+    float,
+    bool,
+    str | None,
+]: ...
 def device_codes(
     xyz: bytes,
     value_bytes: int,

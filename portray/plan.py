@@ -53,6 +53,57 @@ class Item:
 
 
 @dataclass(frozen=True)
+class MotionBlur:
+    """A frame's motion blur, as :func:`portray.motion.frame_slices` cut its
+    shutter interval: the plan's line for it (:func:`plan_for`'s
+    ``motion``)."""
+
+    slices: int
+    """Time slices: the models the frame is rendered from (1: sharp)."""
+    opening: float
+    """When the frame's shutter opens, in seconds from the sequence's start."""
+    exposure: float
+    """How long it is open, in seconds."""
+    shutter: float
+    """The shutter angle, in degrees of each frame's 360."""
+    still: str | None = None
+    """Why the frame has one slice (``None``: it is blurred): ``"static"``,
+    ``"closed shutter"``, ``"one time sample"`` or ``"still"``."""
+
+    @property
+    def on(self) -> bool:
+        """Whether the frame is blurred (more than one slice)."""
+        return self.slices > 1
+
+    def why(self) -> str:
+        """The plan's reason for the line.
+
+        Examples
+        --------
+        >>> print(MotionBlur(1, 0.5, 0.0, 0.0, "closed shutter").why())
+        off: a shutter angle of 0, so a sharp frame at t = 0.5 s
+        >>> print(MotionBlur(16, 0.0, 1 / 48, 180.0).why())  # doctest: +NORMALIZE_WHITESPACE
+        16 time slices of the 180° shutter (20.8333 ms from t = 0 s): each ray of a pixel
+        is traced at its own time, in the slice it falls in (--time-samples)
+        """
+        at = f"t = {self.opening:g} s"
+        reasons = {
+            "static": f"off: the scene has no function of time (the frame at {at})",
+            "closed shutter": f"off: a shutter angle of 0, so a sharp frame at {at}",
+            "one time sample": f"off: one time sample (--time-samples 1), the sharp frame at {at}",
+            "still": f"off: nothing moves during the shutter (every time slice is the model at "
+            f"{at})",
+        }
+        if self.still is not None:
+            return reasons[self.still]
+        return (
+            f"{self.slices} time slices of the {self.shutter:g}° shutter "
+            f"({self.exposure * 1000:g} ms from {at}): each ray of a pixel is traced at its own "
+            "time, in the slice it falls in (--time-samples)"
+        )
+
+
+@dataclass(frozen=True)
 class RenderPlan:
     """What a render of one scene needs and skips (:func:`plan_for`)."""
 
@@ -101,8 +152,15 @@ class RenderPlan:
         return "\n".join(lines)
 
 
-def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderPlan:
-    """The plan for rendering ``compiled`` with ``settings``."""
+def plan_for(
+    compiled: _core.CompiledScene,
+    settings: RenderSettings,
+    *,
+    motion: MotionBlur | None = None,
+) -> RenderPlan:
+    """The plan for rendering ``compiled`` with ``settings``; for a frame
+    of a sequence, ``motion`` is its motion blur (then ``compiled`` is the
+    frame's first time slice), which the plan gives a line of its own."""
     # Not to_dict(): the objects would be Python values for every primitive.
     scene = compiled.summary()
     colours = compiled.colors()
@@ -121,7 +179,7 @@ def plan_for(compiled: _core.CompiledScene, settings: RenderSettings) -> RenderP
         if settings.plan
         else (settings.bands, None)
     )
-    effects = distributed_effects(scene, settings)
+    effects = distributed_effects(scene, settings, motion=motion)
     aa = settings.aa_threshold is not None
     reach = f"for light meeting up to {BOUND_DEPTH} surfaces"
     if grey:
@@ -238,9 +296,12 @@ class Effects:
     items: tuple[Item, ...]
 
 
-def distributed_effects(scene: dict[str, Any], settings: RenderSettings) -> Effects:
+def distributed_effects(
+    scene: dict[str, Any], settings: RenderSettings, *, motion: MotionBlur | None = None
+) -> Effects:
     """Which distributed effects a scene (``compiled.summary()``) turns on,
-    what turns each on, and how its pixels are sampled.
+    what turns each on, and how its pixels are sampled; with ``motion`` (a
+    frame of a sequence), motion blur too.
 
     Examples
     --------
@@ -257,7 +318,8 @@ def distributed_effects(scene: dict[str, Any], settings: RenderSettings) -> Effe
     glossy = [
         m for m in scene["materials"] if m.get("glossy") and m["roughness"] > MIRROR_ROUGHNESS
     ]
-    on = lens is not None or bool(sized) or bool(glossy)
+    blurred = motion is not None and motion.on
+    on = lens is not None or bool(sized) or bool(glossy) or blurred
     focal = scene["camera"]["focal_length"]
     if lens is not None:
         fx, fy, fz = lens["focus"]
@@ -308,12 +370,14 @@ def distributed_effects(scene: dict[str, Any], settings: RenderSettings) -> Effe
             f"every 16, at most {settings.spp}), from an Owen-scrambled Sobol sequence per "
             "pixel and effect: the same image for any threads, tiles or cluster split"
         )
+    blur = () if motion is None else (Item("motion blur", blurred, motion.why()),)
     return Effects(
         on,
         (
             Item("depth of field", lens is not None, depth),
             Item("soft shadows", bool(sized), shadows),
             Item("glossy rays", bool(glossy), gloss),
+            *blur,
             Item("distributed sampling", on, sampler),
         ),
     )

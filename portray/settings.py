@@ -38,6 +38,11 @@ MAX_AA_DEPTH = _core.MAX_AA_DEPTH
 sub-pixels a pixel at most)."""
 DEFAULT_SPP = 64
 """Rays per pixel for the distributed effects, unless asked otherwise."""
+MOST_DEFAULT_TIME_SAMPLES = 64
+"""The most time slices a motion-blurred frame is cut into unless asked
+otherwise (:attr:`RenderSettings.time_slices`)."""
+MAX_TIME_SAMPLES = _core.MAX_TIME_SAMPLES
+"""The most time slices a frame takes (the core's limit)."""
 
 
 @dataclass(frozen=True)
@@ -81,6 +86,29 @@ class RenderSettings:
     estimated standard error of its luminance, relative to its mean, is
     below this, after at least 16 samples and checked every 16; ``None``:
     every pixel takes ``spp`` rays."""
+    time_samples: int | None = None
+    """Motion blur (:mod:`portray.motion`): the time slices a frame whose
+    scene moves while the shutter is open is cut into, 1 (a sharp frame) to
+    ``MAX_TIME_SAMPLES``; ``None``: :attr:`time_slices` chooses. No effect
+    on a render of one compiled scene."""
+
+    @property
+    def time_slices(self) -> int:
+        """The time slices of a blurred frame: ``time_samples``, or the
+        samples per pixel up to ``MOST_DEFAULT_TIME_SAMPLES`` (then every
+        slice takes a pixel's samples in equal shares, one each at 64 or
+        fewer, and each slice costs a compilation and a world).
+
+        Examples
+        --------
+        >>> RenderSettings().time_slices, RenderSettings(spp=16).time_slices
+        (64, 16)
+        >>> RenderSettings(spp=1024).time_slices, RenderSettings(time_samples=8).time_slices
+        (64, 8)
+        """
+        if self.time_samples is not None:
+            return self.time_samples
+        return min(self.spp, MOST_DEFAULT_TIME_SAMPLES)
 
     def __post_init__(self) -> None:
         _check_types(self)
@@ -116,6 +144,7 @@ _TYPES: dict[str, tuple[tuple[type, ...], str]] = {
     "without": ((tuple, list), "a tuple of shortcut names"),
     "spp": _WHOLE,
     "spp_error": ((*_NUMBER, type(None)), "a number or None"),
+    "time_samples": ((numbers.Integral, type(None)), "a whole number or None"),
 }
 
 
@@ -134,6 +163,8 @@ def _check_types(settings: RenderSettings) -> None:
             raise TypeError(f"RenderSettings.{name} must be {words}, not {type(value).__name__}")
         if types is _WHOLE[0] and not _fits(value):
             raise SettingsError(f"RenderSettings.{name} is {value}: beyond 64 bits")
+    if settings.time_samples is not None and not _fits(settings.time_samples):
+        raise SettingsError(f"RenderSettings.time_samples is {settings.time_samples}: beyond 64 bits")
     region = settings.region
     if region is not None and not (len(region) == 4 and all(_fits(v) for v in region)):
         raise TypeError(
@@ -143,4 +174,11 @@ def _check_types(settings: RenderSettings) -> None:
         raise TypeError("RenderSettings.without must hold shortcut names (str)")
 
 
-__all__ = ["DEFAULT_AA_THRESHOLD", "DEFAULT_SPP", "MAX_AA_DEPTH", "RenderSettings"]
+__all__ = [
+    "DEFAULT_AA_THRESHOLD",
+    "DEFAULT_SPP",
+    "MAX_AA_DEPTH",
+    "MAX_TIME_SAMPLES",
+    "MOST_DEFAULT_TIME_SAMPLES",
+    "RenderSettings",
+]

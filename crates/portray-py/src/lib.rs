@@ -314,6 +314,8 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     module.add_function(wrap_pyfunction!(rendering::check_settings, module)?)?;
     module.add_function(wrap_pyfunction!(rendering::render, module)?)?;
+    module.add_function(wrap_pyfunction!(rendering::render_slices, module)?)?;
+    module.add_function(wrap_pyfunction!(rendering::compile_frame_slices, module)?)?;
     module.add_function(wrap_pyfunction!(images::device_codes, module)?)?;
     module.add_function(wrap_pyfunction!(images::rle_encode, module)?)?;
     module.add_function(wrap_pyfunction!(images::rle_decode, module)?)?;
@@ -339,6 +341,7 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
             render::LIGHT_BUFFER_MOST_OBJECTS,
         ),
         ("LIGHT_BUFFER_MOST_LIGHTS", render::LIGHT_BUFFER_MOST_LIGHTS),
+        ("MAX_TIME_SAMPLES", render::MAX_TIME_SAMPLES as usize),
     ] {
         module.add(name, value)?;
     }

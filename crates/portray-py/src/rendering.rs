@@ -7,9 +7,10 @@ use std::sync::{Condvar, Mutex};
 use std::time::Duration;
 
 use portray_core::render::{
-    self as core_render, Counters, RenderControl, RenderError, RenderSettings, SettingsRequest,
-    SpectralInput,
+    self as core_render, Blur, Counters, RenderControl, RenderError, RenderSettings,
+    SettingsRequest, SpectralInput, Stillness, TimeSlice,
 };
+use portray_core::scene::Sequence;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyDict};
@@ -46,6 +47,8 @@ pub struct Settings {
     spp: i64,
     #[pyo3(attribute)]
     spp_error: Option<f64>,
+    #[pyo3(attribute)]
+    time_samples: Option<i64>,
 }
 
 fn band_count(layout: &Bound<'_, PyAny>) -> PyResult<usize> {
@@ -70,6 +73,7 @@ impl Settings {
             without: self.without,
             spp: self.spp,
             spp_error: self.spp_error,
+            time_samples: self.time_samples,
         };
         request
             .check()
@@ -122,21 +126,16 @@ pub fn render<'py>(
     // image of the core's own to allocate and copy. Nothing else holds the
     // bytearray while it is filled without the interpreter lock.
     let buffer = PyByteArray::new_with(py, values * 4, |bytes| {
-        counters = match bytemuck::try_cast_slice_mut::<u8, f32>(bytes) {
-            Ok(xyz) => render_watched(py, compiled, &input, &settings, &control, &progress, xyz)?,
-            // A bytearray is allocated with an alignment for any value, but
-            // if not: render apart and copy.
-            Err(_) => {
-                let mut xyz = vec![0.0f32; values];
-                let counters = render_watched(
-                    py, compiled, &input, &settings, &control, &progress, &mut xyz,
-                )?;
-                for (chunk, value) in bytes.chunks_exact_mut(4).zip(&xyz) {
-                    chunk.copy_from_slice(&value.to_ne_bytes());
-                }
-                counters
-            }
-        };
+        counters = render_into_bytes(py, bytes, &control, &progress, |xyz| {
+            core_render::render_into(
+                || compiled.world(),
+                &compiled.scene,
+                &input,
+                &settings,
+                &control,
+                xyz,
+            )
+        })?;
         Ok(())
     })?;
     if let Some(callback) = &progress {
@@ -145,7 +144,175 @@ pub fn render<'py>(
             .load(std::sync::atomic::Ordering::Relaxed);
         callback.call1(py, (total, total))?;
     }
-    let c = counters;
+    Ok((buffer, counters_dict(py, counters)?))
+}
+
+/// Renders `xyz` (float32 in the machine's byte order, as a byte slice)
+/// with `render`, watched by [`render_watched`]: straight into the bytes
+/// when they are aligned for float32, as a bytearray's are.
+fn render_into_bytes(
+    py: Python<'_>,
+    bytes: &mut [u8],
+    control: &RenderControl,
+    progress: &Option<PyObject>,
+    render: impl FnOnce(&mut [f32]) -> Result<Counters, RenderError> + Send,
+) -> PyResult<Counters> {
+    match bytemuck::try_cast_slice_mut::<u8, f32>(bytes) {
+        Ok(xyz) => render_watched(py, control, progress, || render(xyz)),
+        // A bytearray is allocated with an alignment for any value, but
+        // if not: render apart and copy.
+        Err(_) => {
+            let mut xyz = vec![0.0f32; bytes.len() / 4];
+            let counters = render_watched(py, control, progress, || render(&mut xyz))?;
+            for (chunk, value) in bytes.chunks_exact_mut(4).zip(&xyz) {
+                chunk.copy_from_slice(&value.to_ne_bytes());
+            }
+            Ok(counters)
+        }
+    }
+}
+
+/// Renders a frame from its time slices (`portray.motion`): `scenes` in
+/// time order, and for each its spectra (`materials[k]`, `lights[k]`,
+/// `ambient[k]`, `background[k]` the slice's); the same as [`render`] of
+/// the one scene when there is one. Returns what [`render`] returns.
+#[pyfunction]
+#[pyo3(signature = (
+    scenes, *, xyz_weights, materials, lights, ambient, background, settings, progress=None,
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn render_slices<'py>(
+    py: Python<'py>,
+    scenes: Vec<Bound<'py, CompiledScene>>,
+    xyz_weights: [Vec<f64>; 3],
+    materials: Vec<Vec<Vec<f64>>>,
+    lights: Vec<Vec<Vec<f64>>>,
+    ambient: Vec<Vec<f64>>,
+    background: Vec<Vec<f64>>,
+    settings: Settings,
+    progress: Option<PyObject>,
+) -> PyResult<(Bound<'py, PyByteArray>, Bound<'py, PyDict>)> {
+    let count = scenes.len();
+    if [
+        materials.len(),
+        lights.len(),
+        ambient.len(),
+        background.len(),
+    ] != [count; 4]
+    {
+        return Err(PyValueError::new_err(
+            "each time slice needs its materials, lights, ambient and background spectra",
+        ));
+    }
+    let inputs: Vec<SpectralInput> = materials
+        .into_iter()
+        .zip(lights)
+        .zip(ambient)
+        .zip(background)
+        .map(
+            |(((materials, lights), ambient), background)| SpectralInput {
+                xyz_weights: xyz_weights.clone(),
+                materials,
+                lights,
+                ambient,
+                background,
+            },
+        )
+        .collect();
+    let settings = settings.check(py)?;
+    let compiled: Vec<&CompiledScene> = scenes.iter().map(|scene| scene.get()).collect();
+    for (scene, input) in compiled.iter().zip(&inputs) {
+        core_render::validate(&scene.scene, input, &settings)
+            .map_err(|error| PyValueError::new_err(error.to_string()))?;
+    }
+    let slices: Vec<TimeSlice<'_>> = compiled
+        .iter()
+        .zip(&inputs)
+        .map(|(scene, input)| TimeSlice {
+            scene: &scene.scene,
+            input,
+        })
+        .collect();
+    let region = settings.region();
+    let values = region.width as usize * region.height as usize * 3;
+    let control = RenderControl::default();
+    let mut counters = Counters::default();
+    let buffer = PyByteArray::new_with(py, values * 4, |bytes| {
+        counters = render_into_bytes(py, bytes, &control, &progress, |xyz| {
+            core_render::render_slices_into(
+                |slice| compiled[slice].world(),
+                &slices,
+                &settings,
+                &control,
+                xyz,
+            )
+        })?;
+        Ok(())
+    })?;
+    if let Some(callback) = &progress {
+        let total = control
+            .tiles_total
+            .load(std::sync::atomic::Ordering::Relaxed);
+        callback.call1(py, (total, total))?;
+    }
+    Ok((buffer, counters_dict(py, counters)?))
+}
+
+/// A sequence as Python passes and takes it: (frames, rate, shutter degrees).
+type SequenceTuple = (u32, f64, f64);
+
+/// Frame `frame` of the scene file at `path` as `count` time slices
+/// (`portray.motion.frame_slices`): the compiled scenes, their times, the
+/// sequence, when the shutter opens and for how long, whether the scene is
+/// animated, and why there is one slice (`None`: it is blurred).
+#[pyfunction]
+#[pyo3(signature = (path, display, frame, count, sequence=None))]
+#[allow(clippy::type_complexity)]
+pub fn compile_frame_slices(
+    py: Python<'_>,
+    path: std::path::PathBuf,
+    display: String,
+    frame: u32,
+    count: u32,
+    sequence: Option<SequenceTuple>,
+) -> PyResult<(
+    Vec<CompiledScene>,
+    Vec<f64>,
+    SequenceTuple,
+    f64,
+    f64,
+    bool,
+    Option<&'static str>,
+)> {
+    let sequence = sequence.map(|(frames, rate, shutter_degrees)| Sequence {
+        frames,
+        rate,
+        shutter_degrees,
+    });
+    let result =
+        py.allow_threads(|| core_render::frame_slices(&path, &display, frame, sequence, count));
+    let slices = result.map_err(|error| errors::scene_error(py, &error))?;
+    let why = match slices.blur {
+        Blur::On => None,
+        Blur::Off(Stillness::Static) => Some("static"),
+        Blur::Off(Stillness::ClosedShutter) => Some("closed shutter"),
+        Blur::Off(Stillness::OneSample) => Some("one time sample"),
+        Blur::Off(Stillness::Still) => Some("still"),
+    };
+    let sequence = slices.sequence;
+    Ok((
+        slices.scenes.into_iter().map(CompiledScene::new).collect(),
+        slices.times,
+        (sequence.frames, sequence.rate, sequence.shutter_degrees),
+        slices.opening,
+        slices.exposure,
+        slices.animated,
+        why,
+    ))
+}
+
+/// A render's work counters as a dict.
+fn counters_dict(py: Python<'_>, c: Counters) -> PyResult<Bound<'_, PyDict>> {
     let counters = PyDict::new(py);
     for (name, value) in [
         ("primary_rays", c.primary_rays),
@@ -173,7 +340,7 @@ pub fn render<'py>(
     ] {
         counters.set_item(name, value)?;
     }
-    Ok((buffer, counters))
+    Ok(counters)
 }
 
 /// Runs the render on a worker thread while this one, holding the
@@ -181,12 +348,9 @@ pub fn render<'py>(
 /// which cancels the render within a tile's time.
 fn render_watched(
     py: Python<'_>,
-    compiled: &CompiledScene,
-    input: &SpectralInput,
-    settings: &RenderSettings,
     control: &RenderControl,
     progress: &Option<PyObject>,
-    xyz: &mut [f32],
+    render: impl FnOnce() -> Result<Counters, RenderError> + Send,
 ) -> PyResult<Counters> {
     // The worker says when it is done, so that the end of a render is seen
     // at once without this thread waking to poll meanwhile (on two cores, a
@@ -196,14 +360,7 @@ fn render_watched(
         let worker = scope.spawn(|| {
             // Said on the way out, a panic included.
             let _finished = finished.on_drop();
-            core_render::render_into(
-                || compiled.world(),
-                &compiled.scene,
-                input,
-                settings,
-                control,
-                xyz,
-            )
+            render()
         });
         let stop = |error: PyErr| {
             control

@@ -30,6 +30,7 @@ mod spectrum;
 mod statistics;
 #[cfg(test)]
 pub(crate) mod test_random;
+mod time_slices;
 mod world;
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -56,12 +57,15 @@ pub use ray::Ray;
 pub use sampler::{sample_1d, sample_2d};
 pub use settings::{
     AntiAliasing, Region, RenderSettings, SettingsRequest, DEFAULT_SPP, MAX_AA_DEPTH, MAX_BANDS,
-    MAX_DEPTH, MAX_SPP, MAX_THREADS,
+    MAX_DEPTH, MAX_SPP, MAX_THREADS, MAX_TIME_SAMPLES,
 };
 pub use shapes::{outward_normal, shape_spans};
 pub use shortcuts::Shortcuts;
 pub use sized_lights::{sample_sphere, LightSample, Rectangle};
 pub use statistics::Counters;
+pub use time_slices::{
+    frame_slices, render_slices, render_slices_into, Blur, FrameSlices, Stillness, TimeSlice,
+};
 pub use world::{World, SCAN_MOST_OBJECTS};
 
 use integrator::{Integrator, Media, SamplePoint, TraceState};
@@ -501,37 +505,13 @@ impl<const N: usize> Sampler<'_, N> {
         trace: &mut TraceState,
     ) -> Xyz {
         trace.counters.distributed_pixels += 1;
-        let mut sum = [0.0; 3];
-        let (mut mean, mut squares) = (0.0, 0.0);
-        let mut count = 0;
-        loop {
-            let end = match distributed.error {
-                Some(_) => (count + BATCH).min(distributed.spp),
-                None => distributed.spp,
-            };
-            while count < end {
-                let xyz = self.distributed_sample(pixel, count, trace);
-                count += 1;
-                for k in 0..3 {
-                    sum[k] += xyz[k];
-                }
-                let delta = xyz[1] - mean;
-                mean += delta / f64::from(count);
-                squares += delta * (xyz[1] - mean);
-            }
-            if count >= distributed.spp {
-                break;
-            }
-            if let Some(target) = distributed.error {
-                // The standard error squared, var / n, against (E mean)^2.
-                let variance = squares / f64::from(count - 1);
-                if variance / f64::from(count) <= (target * mean) * (target * mean) {
-                    trace.counters.stopped_early += 1;
-                    break;
-                }
-            }
+        let (xyz, stopped_early) = estimate_pixel(distributed, |index| {
+            self.distributed_sample(pixel, index, trace)
+        });
+        if stopped_early {
+            trace.counters.stopped_early += 1;
         }
-        sum.map(|value| value / f64::from(count))
+        xyz
     }
 
     fn tile(&self, tile: &Tile, borders: Option<&TileBorders>) -> (Vec<f32>, Counters) {
@@ -727,6 +707,46 @@ impl<const N: usize> Sampler<'_, N> {
         });
         average(&quarters)
     }
+}
+
+/// A pixel's value by the distributed sampler from its samples (`sample`
+/// gives sample `index`): the mean of `spp` of them, or, adaptive, of as
+/// many batches as its luminance's standard error (Welford's running
+/// variance, relative to the mean) needs to fall below the target; and
+/// whether it stopped before `spp`.
+fn estimate_pixel(distributed: Distributed, mut sample: impl FnMut(u32) -> Xyz) -> (Xyz, bool) {
+    let mut sum = [0.0; 3];
+    let (mut mean, mut squares) = (0.0, 0.0);
+    let mut count = 0;
+    let mut stopped_early = false;
+    loop {
+        let end = match distributed.error {
+            Some(_) => (count + BATCH).min(distributed.spp),
+            None => distributed.spp,
+        };
+        while count < end {
+            let xyz = sample(count);
+            count += 1;
+            for k in 0..3 {
+                sum[k] += xyz[k];
+            }
+            let delta = xyz[1] - mean;
+            mean += delta / f64::from(count);
+            squares += delta * (xyz[1] - mean);
+        }
+        if count >= distributed.spp {
+            break;
+        }
+        if let Some(target) = distributed.error {
+            // The standard error squared, var / n, against (E mean)^2.
+            let variance = squares / f64::from(count - 1);
+            if variance / f64::from(count) <= (target * mean) * (target * mean) {
+                stopped_early = true;
+                break;
+            }
+        }
+    }
+    (sum.map(|value| value / f64::from(count)), stopped_early)
 }
 
 /// The samples at the pixel corners on the tiles' borders: the rows of

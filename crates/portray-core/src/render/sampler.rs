@@ -172,6 +172,22 @@ fn hash_combine(seed: u32, value: u32) -> u32 {
 /// The render's global seed (the design fixes it at 0).
 pub const SEED: u32 = 0;
 
+/// The seed of motion blur's time (`time_slices.rs`): a one-dimensional
+/// pattern of its own, dimension 0 under this seed, so that no dimension of
+/// the pixel, the lens or the bounces, whatever their number, is the same
+/// pattern (and a frame with one time slice draws exactly what it drew
+/// before time was sampled).
+pub const TIME_SEED: u32 = 1;
+
+/// The time of sample `index` of `pixel` within the frame's shutter
+/// interval, as a fraction of it in [0, 1): stratified across the pixel's
+/// samples as every one-dimensional pattern is (the first 2^k of them one
+/// in each 2^-k of the interval), independent of the other dimensions.
+#[inline]
+pub fn sample_time(pixel: (u32, u32), index: u32) -> f64 {
+    sample_1d(pixel, index, 0, TIME_SEED)
+}
+
 /// Where each effect's numbers come from: the pixel filter and the lens
 /// first, then for each bounce (ray depth) the sized lights' points, one
 /// pair each, the lobe's microfacet normal (a pair) and its choice between

@@ -17,6 +17,9 @@ pub const MAX_THREADS: usize = 1024;
 pub const MAX_SPP: u32 = 1 << 20;
 /// The rays per pixel for the distributed effects unless asked otherwise.
 pub const DEFAULT_SPP: u32 = 64;
+/// The most time slices a motion-blurred frame is cut into (each is a
+/// compilation of the scene and a world of its own).
+pub const MAX_TIME_SAMPLES: u32 = 1024;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AntiAliasing {
@@ -51,6 +54,11 @@ pub struct RenderSettings {
     /// luminance, relative to its mean, is below this (at least 16 rays,
     /// checked every 16).
     pub spp_error: Option<f64>,
+    /// Motion blur's time slices for a frame whose scene moves while the
+    /// shutter is open (`time_slices.rs`); `None`: the samples per pixel,
+    /// at most 64 (Python's `RenderSettings.time_slices`). Only the frame's
+    /// compilation reads it: the renderer takes the slices it is given.
+    pub time_samples: Option<u32>,
 }
 
 /// A rectangle of pixels: left column, top row, width and height.
@@ -91,6 +99,7 @@ impl Default for RenderSettings {
             shortcuts: Shortcuts::ALL,
             spp: DEFAULT_SPP,
             spp_error: None,
+            time_samples: None,
         }
     }
 }
@@ -118,6 +127,7 @@ pub struct SettingsRequest {
     pub without: Vec<String>,
     pub spp: i64,
     pub spp_error: Option<f64>,
+    pub time_samples: Option<i64>,
 }
 
 impl SettingsRequest {
@@ -188,6 +198,17 @@ impl SettingsRequest {
                 ));
             }
         }
+        let time_samples = match self.time_samples {
+            None => None,
+            Some(count) => match whole(count, MAX_TIME_SAMPLES.into()).filter(|&v| v >= 1) {
+                Some(count) => Some(count),
+                None => {
+                    return invalid(format!(
+                        "the time samples must be 1 to {MAX_TIME_SAMPLES}, not {count}"
+                    ))
+                }
+            },
+        };
         let region = match self.region {
             None => None,
             Some((x, y, region_width, region_height)) => {
@@ -231,6 +252,7 @@ impl SettingsRequest {
             shortcuts,
             spp,
             spp_error: self.spp_error,
+            time_samples,
         })
     }
 
@@ -274,6 +296,7 @@ impl RenderSettings {
             without: Vec::new(),
             spp: self.spp.into(),
             spp_error: self.spp_error,
+            time_samples: self.time_samples.map(i64::from),
         }
     }
 }
@@ -396,6 +419,16 @@ mod tests {
             spp.check().unwrap_err().to_string(),
             "the samples per pixel must be 1 to 1048576, not 0"
         );
+        for count in [0, -1, 1025] {
+            let time = SettingsRequest {
+                time_samples: Some(count),
+                ..request.clone()
+            };
+            assert_eq!(
+                time.check().unwrap_err().to_string(),
+                format!("the time samples must be 1 to 1024, not {count}")
+            );
+        }
         for error in [0.0, -0.5, f64::NAN, f64::INFINITY] {
             let adaptive = SettingsRequest {
                 spp_error: Some(error),
