@@ -164,7 +164,9 @@ def _check_types(settings: RenderSettings) -> None:
         if types is _WHOLE[0] and not _fits(value):
             raise SettingsError(f"RenderSettings.{name} is {value}: beyond 64 bits")
     if settings.time_samples is not None and not _fits(settings.time_samples):
-        raise SettingsError(f"RenderSettings.time_samples is {settings.time_samples}: beyond 64 bits")
+        raise SettingsError(
+            f"RenderSettings.time_samples is {settings.time_samples}: beyond 64 bits"
+        )
     region = settings.region
     if region is not None and not (len(region) == 4 and all(_fits(v) for v in region)):
         raise TypeError(

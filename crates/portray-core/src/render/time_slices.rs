@@ -127,7 +127,7 @@ fn slices_of(
     if !animated {
         return Ok(one(sharp.scene, Stillness::Static));
     }
-    if !(exposure > 0.0) {
+    if exposure.is_nan() || exposure <= 0.0 {
         return Ok(one(sharp.scene, Stillness::ClosedShutter));
     }
     if count <= 1 {
