@@ -234,3 +234,33 @@ def test_the_demo_scene_blurs_its_fast_ball_only() -> None:
     assert slices.blurred and slices.sequence == Sequence(12, 24.0, 180.0)
     blurred = render_slices(slices, settings).xyz
     assert np.isfinite(blurred).all()
+
+
+def test_every_slice_takes_its_own_light_and_camera(tmp_path: Path) -> None:
+    # The ambient light rises from 0 to 1 while the shutter is open: inside
+    # the ball every ray sees one slice's light, and the 64 rays of a pixel
+    # fall one in each of the 64 slices, so the pixel has the mean, 1/2.
+    text = (
+        "sequence frames 2 rate 24\ncamera at (0, 0, 1000)\nbackground black\n"
+        "object is white sphere at (0, 0, 0) scale (300, 300, 300)\n"
+    )
+    rising = scene(tmp_path, text + "ambient intensity expr(48 * t) white\n", "rising.scn")
+    steady = scene(tmp_path, text + "ambient intensity 0.5 white\n", "steady.scn")
+    settings = RenderSettings(width=32, height=32, spp=64)
+    blurred = render_frame(rising, 1, settings=settings).xyz
+    half = render_compiled(compile_frame(steady, 1).scene, settings).xyz
+    inside = (slice(12, 20), slice(12, 20))
+    assert blurred[inside] == pytest.approx(half[inside], rel=1e-5)
+    # A camera that pans blurs what stands still.
+    panning = scene(
+        tmp_path,
+        "sequence frames 2 rate 24\ncamera at (expr(-200 + 19200 * t), 0, 1000)\n"
+        "target at (expr(-200 + 19200 * t), 0, 0)\nambient intensity 1 white\n"
+        "background black\nobject is white sphere at (0, 0, 0) scale (60, 60, 60)\n",
+        "panning.scn",
+    )
+    slices = frame_slices(panning, 1, settings=settings)
+    assert slices.blurred
+    streak = render_slices(slices, settings).xyz[16, :, 1]
+    sharp = render_compiled(slices.scenes[0], replace(settings, aa_threshold=None)).xyz[16, :, 1]
+    assert np.count_nonzero(streak > 0.01) > 1.5 * np.count_nonzero(sharp > 0.01)
