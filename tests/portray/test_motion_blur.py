@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from portray import _core
+from portray.distributed import units_of
 from portray.errors import SceneError, SettingsError
 from portray.motion import FrameBands, frame_slices, render_frame, render_slices
 from portray.plan import plan_for
@@ -160,6 +162,31 @@ def test_a_blurred_frame_is_the_same_for_any_thread_count_tile_band_and_region(
     # Compiled again, the same picture.
     again = render_frame(path, 2, settings=base)
     assert np.array_equal(again.xyz, reference.xyz)
+
+
+def test_a_blurred_frame_split_as_a_cluster_splits_it_is_the_same(tmp_path: Path) -> None:
+    # What a cluster's worker does with a unit (portray.distributed): the
+    # scenes rebuilt from their .csd text, one region rendered; the units
+    # put together are the frame.
+    path = scene(tmp_path, MOVING)
+    settings = RenderSettings(width=40, height=30, spp=4)
+    slices = frame_slices(path, 2, settings=settings)
+    whole = render_slices(slices, settings)
+    shipped = replace(
+        slices,
+        scenes=tuple(
+            _core.read_csd_text(each.to_csd(), f"slice{index}.csd", ".")
+            for index, each in enumerate(slices.scenes)
+        ),
+    )
+    split = np.zeros_like(whole.xyz)
+    rays = 0
+    for x, y, width, height in units_of(40, 30, 12):
+        unit = render_slices(shipped, replace(settings, region=(x, y, width, height)))
+        split[y : y + height, x : x + width] = unit.xyz
+        rays += unit.counters["primary_rays"]
+    assert np.array_equal(split, whole.xyz)
+    assert rays == whole.counters["primary_rays"] == 40 * 30 * 4
 
 
 def test_sharp_frame_bands_are_the_sharp_render(tmp_path: Path) -> None:
