@@ -54,7 +54,7 @@ pub use optics::{
     fresnel_from_normal_reflectance, geometric_attenuation,
 };
 pub use ray::Ray;
-pub use sampler::{sample_1d, sample_2d};
+pub use sampler::{sample_1d, sample_2d, sample_time, TimePattern};
 pub use settings::{
     AntiAliasing, Region, RenderSettings, SettingsRequest, DEFAULT_SPP, MAX_AA_DEPTH, MAX_BANDS,
     MAX_DEPTH, MAX_SPP, MAX_THREADS, MAX_TIME_SAMPLES,

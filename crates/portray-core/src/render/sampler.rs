@@ -188,6 +188,31 @@ pub fn sample_time(pixel: (u32, u32), index: u32) -> f64 {
     sample_1d(pixel, index, 0, TIME_SEED)
 }
 
+/// [`sample_time`] for the samples of one pixel, its pattern's seeds
+/// hashed once rather than at every sample (the same numbers).
+#[derive(Clone, Copy, Debug)]
+pub struct TimePattern {
+    pattern: u32,
+    coordinate: u32,
+}
+
+impl TimePattern {
+    pub fn new(pixel: (u32, u32)) -> Self {
+        let pattern = pattern_seed(pixel, 0, TIME_SEED);
+        TimePattern {
+            pattern,
+            coordinate: hash_combine(pattern, 0),
+        }
+    }
+
+    /// The time of the pixel's sample `index`: `sample_time(pixel, index)`.
+    #[inline]
+    pub fn time(self, index: u32) -> f64 {
+        let shuffled = owen_scramble(index, self.pattern);
+        fraction(owen_scramble(sobol_fast(shuffled, 0), self.coordinate))
+    }
+}
+
 /// Where each effect's numbers come from: the pixel filter and the lens
 /// first, then for each bounce (ray depth) the sized lights' points, one
 /// pair each, the lobe's microfacet normal (a pair) and its choice between
@@ -301,6 +326,16 @@ mod tests {
                     cells.sort_unstable();
                     assert_eq!(cells, (0..1 << k).collect::<Vec<_>>());
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn a_pixel_s_time_pattern_is_sample_time() {
+        for pixel in [(0, 0), (17, 3), (4095, 2047)] {
+            let pattern = TimePattern::new(pixel);
+            for index in (0..4096).chain([u32::MAX]) {
+                assert_eq!(pattern.time(index), sample_time(pixel, index));
             }
         }
     }

@@ -27,7 +27,7 @@ use rayon::prelude::*;
 use super::camera::PinholeCamera;
 use super::integrator::{self, Integrator, Media, TraceState};
 use super::materials::{Lighting, SpectralInput};
-use super::sampler::{sample_time, Dimensions};
+use super::sampler::{Dimensions, TimePattern};
 use super::statistics::Counters;
 use super::world::World;
 use super::{
@@ -394,11 +394,11 @@ fn render_slices_with<const N: usize>(
     Ok(counters)
 }
 
-/// The slice sample `index` of `pixel` is traced in: the one its time
-/// falls in, of `count` equal slices.
+/// The slice a pixel's sample `index` is traced in (the pixel's time
+/// pattern `pattern`): the one its time falls in, of `count` equal slices.
 #[inline]
-fn slice_of(pixel: (u32, u32), index: u32, count: usize) -> usize {
-    ((sample_time(pixel, index) * count as f64) as usize).min(count - 1)
+fn slice_of(pattern: TimePattern, index: u32, count: usize) -> usize {
+    ((pattern.time(index) * count as f64) as usize).min(count - 1)
 }
 
 /// A tile's pixels, each sample traced in its time's slice. Each slice has
@@ -417,9 +417,10 @@ fn blurred_tile<const N: usize>(
     for row in 0..tile.height {
         for column in 0..tile.width {
             let pixel = (tile.x + column, tile.y + row);
+            let pattern = TimePattern::new(pixel);
             counters.distributed_pixels += 1;
             let (xyz, stopped_early) = estimate_pixel(distributed, |index| {
-                let slice = slice_of(pixel, index, samplers.len());
+                let slice = slice_of(pattern, index, samplers.len());
                 samplers[slice].distributed_sample(pixel, index, &mut traces[slice])
             });
             if stopped_early {
@@ -446,7 +447,7 @@ mod tests {
             for (count, each) in [(64usize, 1usize), (16, 4), (2, 32)] {
                 let mut taken = vec![0; count];
                 for index in 0..64 {
-                    taken[slice_of(pixel, index, count)] += 1;
+                    taken[slice_of(TimePattern::new(pixel), index, count)] += 1;
                 }
                 assert!(
                     taken.iter().all(|&n| n == each),
@@ -462,7 +463,7 @@ mod tests {
         let count = 1 << 14;
         let mut sum = 0.0;
         for index in 0..count {
-            let time = sample_time((3, 4), index);
+            let time = super::super::sampler::sample_time((3, 4), index);
             let [x, _] = super::super::sample_2d((3, 4), index, Dimensions::PIXEL, 0);
             sum += (time - 0.5) * (x - 0.5);
         }
