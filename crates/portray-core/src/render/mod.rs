@@ -6,7 +6,9 @@
 //! A scene with a lens, sized lights or glossy surfaces is sampled instead
 //! by the distributed sampler (`sampler.rs`): many rays a pixel, each a
 //! pure function of the pixel and its index, so again the same image for
-//! any split of the work.
+//! any split of the work. A motion-blurred frame is rendered from time
+//! slices of its shutter interval, each sample traced in one
+//! (`time_slices.rs`).
 
 mod beam_buffer;
 mod bvh;
