@@ -11,7 +11,7 @@ use portray_core::render::{
 use portray_core::scene::{compile_file_frame, compile_text_at, Scene, Sequence};
 
 mod common;
-use common::flat_input;
+use common::{flat_input, Random};
 
 /// A ball moving across the view fast (its x from -300 to 300 while frame
 /// 1's 180° shutter at 24 fps is open), a still one behind, and a sized light
@@ -233,4 +233,93 @@ fn slices_of_other_band_counts_are_refused() {
             .to_string(),
         "a frame needs at least one time slice"
     );
+}
+
+/// A seeded scene whose camera, objects, lights and fog move at random
+/// speeds (some far faster than anything sensible).
+fn random_moving_scene(random: &mut Random) -> String {
+    let speed = |random: &mut Random| {
+        let magnitude = random.log_range(1.0, 1e7);
+        if random.next() % 2 == 0 {
+            magnitude
+        } else {
+            -magnitude
+        }
+    };
+    let mut text = format!(
+        "camera at (expr({:.3} * t), 200, 3000)\ntarget at (0, 0, 0)\n",
+        speed(random) * 1e-3
+    );
+    if random.next() % 2 == 0 {
+        text.push_str("aperture 2\n");
+    }
+    if random.next() % 3 == 0 {
+        text.push_str(&format!(
+            "fog expr(5000 + {:.3} * t)\n",
+            speed(random).abs()
+        ));
+    }
+    let light = random.pick(&["point", "sphere(50)", "fill point", "rectangle(80, 40)"]);
+    text.push_str(&format!(
+        "light {light} intensity expr(4e6 + {:.1} * t) white at (expr(400 + {:.3} * t), 900, 900){}\n",
+        speed(random).abs(),
+        speed(random),
+        if light.starts_with("rectangle") {
+            " toward (0, 0, 0)"
+        } else {
+            ""
+        }
+    ));
+    for _ in 0..1 + random.next() % 4 {
+        let shape = random.pick(&["sphere", "block", "cylinder", "cone"]);
+        let finish = random.pick(&[
+            "shiny smooth",
+            "dull",
+            "glossy shiny rough",
+            "smoothest shiny",
+        ]);
+        text.push_str(&format!(
+            "object is {finish} white {shape} at (expr({:.2} + {:.3} * t), expr({:.3} * t), {:.2}) \
+             scale (100, 100, 100)\n",
+            random.range(-500.0, 500.0),
+            speed(random),
+            speed(random) * 1e-2,
+            random.range(-500.0, 500.0),
+        ));
+    }
+    text
+}
+
+#[test]
+fn random_moving_scenes_blur_to_finite_pictures() {
+    let mut random = Random(0x0b1e_7713);
+    let directory = std::env::temp_dir();
+    for case in 0..40 {
+        let text = random_moving_scene(&mut random);
+        let exposure = random.log_range(1e-4, 0.5);
+        let count = 1 + (random.next() % 16) as u32;
+        let scenes: Vec<Scene> = (0..count)
+            .map(|slice| {
+                let seconds = exposure * (f64::from(slice) + 0.5) / f64::from(count);
+                compile_text_at(&text, "random.scn", &directory, seconds)
+                    .unwrap_or_else(|error| panic!("{case}: {error}\n{text}"))
+                    .scene
+            })
+            .collect();
+        let settings = RenderSettings {
+            width: 24,
+            height: 16,
+            spp: 16,
+            ..RenderSettings::default()
+        };
+        let image = rendered(&scenes, &settings);
+        assert!(
+            image
+                .xyz
+                .iter()
+                .all(|value| value.is_finite() && *value >= 0.0),
+            "{case}\n{text}"
+        );
+        assert_eq!(image.counters.non_finite_samples, 0, "{case}\n{text}");
+    }
 }
