@@ -41,6 +41,7 @@ __all__ = [
     "render_slices",
     "rle_decode",
     "rle_encode",
+    "table_inverse",
 ]
 
 __version__: str
@@ -132,6 +133,7 @@ def compile_frame_slices(
     bool,
     str | None,
 ]: ...
+def table_inverse(size: int, table: bytes, targets: bytes, starts: bytes) -> bytes: ...
 def device_codes(
     xyz: bytes,
     value_bytes: int,
