@@ -18,14 +18,18 @@ __all__ = [
     "MAX_BANDS",
     "MAX_DEPTH",
     "MAX_THREADS",
+    "MAX_TIME_SAMPLES",
     "MIRROR_ROUGHNESS",
     "SCAN_MOST_OBJECTS",
     "SHORTCUTS",
     "CompiledScene",
     "ErrorDiffusion",
     "__version__",
+    "check_file_frames",
     "check_settings",
     "compile_file",
+    "compile_file_frame",
+    "compile_frame_slices",
     "compile_text",
     "device_codes",
     "error_diffusion",
@@ -34,6 +38,7 @@ __all__ = [
     "read_csd_file",
     "read_csd_text",
     "render",
+    "render_slices",
     "rle_decode",
     "rle_encode",
     "table_inverse",
@@ -67,6 +72,12 @@ class CompiledScene:
 
 def compile_file(path: str, display: str) -> CompiledScene: ...
 def compile_text(text: str, display: str, directory: str) -> CompiledScene: ...
+def compile_file_frame(
+    path: str, display: str, frame: int, sequence: tuple[int, float, float] | None = None
+) -> tuple[CompiledScene, tuple[int, float, float] | None, bool]: ...
+def check_file_frames(
+    path: str, display: str, sequence: tuple[int, float, float] | None = None
+) -> tuple[CompiledScene, tuple[int, float, float] | None, bool]: ...
 def read_csd_text(text: str, display: str, directory: str | None = None) -> CompiledScene: ...
 def read_csd_file(path: str, display: str) -> CompiledScene: ...
 def read_csd_binary(data: bytes, display: str, directory: str | None = None) -> CompiledScene: ...
@@ -82,6 +93,7 @@ LIGHT_BUFFER_MOST_LIGHTS: int
 MAX_DEPTH: int
 MAX_AA_DEPTH: int
 MAX_THREADS: int
+MAX_TIME_SAMPLES: int
 
 def check_settings(settings: RenderSettings) -> None: ...
 def render(
@@ -95,6 +107,32 @@ def render(
     settings: RenderSettings,
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[bytearray, dict[str, int]]: ...
+def render_slices(
+    scenes: list[CompiledScene],
+    *,
+    xyz_weights: list[list[float]],
+    materials: list[list[list[float]]],
+    lights: list[list[list[float]]],
+    ambient: list[list[float]],
+    background: list[list[float]],
+    settings: RenderSettings,
+    progress: Callable[[int, int], object] | None = None,
+) -> tuple[bytearray, dict[str, int]]: ...
+def compile_frame_slices(
+    path: str,
+    display: str,
+    frame: int,
+    count: int,
+    sequence: tuple[int, float, float] | None = None,
+) -> tuple[
+    list[CompiledScene],
+    list[float],
+    tuple[int, float, float],
+    float,
+    float,
+    bool,
+    str | None,
+]: ...
 def table_inverse(size: int, table: bytes, targets: bytes, starts: bytes) -> bytes: ...
 def device_codes(
     xyz: bytes,

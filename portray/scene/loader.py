@@ -10,6 +10,7 @@ renderer takes; :func:`load` and :func:`loads`, here, give the Python model
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -46,6 +47,111 @@ def compile_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
     return _core.compile_file(os.fspath(scene), os.fspath(scene))
 
 
+@dataclass(frozen=True)
+class Sequence:
+    """A scene's sequence (its ``sequence`` statement, docs/scene-language.md
+    "Time"): ``frames`` frames, ``rate`` a second, a shutter open ``shutter``
+    degrees of each frame's 360."""
+
+    frames: int
+    rate: float
+    shutter: float = 180.0
+
+
+@dataclass(frozen=True)
+class FrameCompilation:
+    """One frame of a scene, compiled."""
+
+    scene: _core.CompiledScene
+    """The scene at the frame's time."""
+    sequence: Sequence | None
+    """The scene's own ``sequence`` statement, if it has one."""
+    animated: bool
+    """Whether any of its numbers is a function of time."""
+
+
+def _frame_compilation(
+    result: tuple[_core.CompiledScene, tuple[int, float, float] | None, bool],
+) -> FrameCompilation:
+    scene, sequence, animated = result
+    return FrameCompilation(
+        scene, None if sequence is None else Sequence(*sequence), animated=animated
+    )
+
+
+def _sequence_tuple(sequence: Sequence | None) -> tuple[int, float, float] | None:
+    return None if sequence is None else (sequence.frames, sequence.rate, sequence.shutter)
+
+
+def compile_frame(
+    path: str | os.PathLike[str], frame: int, *, sequence: Sequence | None = None
+) -> FrameCompilation:
+    """Compiles frame ``frame`` (from 1) of a ``.scn`` file, writing nothing.
+
+    Frame ``k`` is the scene at ``t = (k - 1) / rate`` seconds, under
+    ``sequence`` (the command line's) or else the scene's own ``sequence``
+    statement; a scene without one is one frame.
+
+    Raises
+    ------
+    SceneError
+        The description is malformed, or out of range at that frame (the
+        message then ends ``(at frame k, t = ... s)``), or there is no such
+        frame.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "fall.scn").write_text(
+    ...     "sequence frames 3 rate 2\\nobject is sphere at (0, expr(10 - t), 0)"
+    ... )
+    >>> result = compile_frame(folder / "fall.scn", 3)
+    >>> result.sequence, result.animated
+    (Sequence(frames=3, rate=2.0, shutter=180.0), True)
+    >>> result.scene.primitive_count
+    1
+    """
+    scene = checked_scene_path(path)
+    return _frame_compilation(
+        _core.compile_file_frame(
+            os.fspath(scene), os.fspath(scene), frame, _sequence_tuple(sequence)
+        )
+    )
+
+
+def check_frames(
+    path: str | os.PathLike[str], *, sequence: Sequence | None = None
+) -> FrameCompilation:
+    """Compiles every frame of a ``.scn`` file (under ``sequence`` or the
+    scene's own), so that a value out of range at any frame is found before
+    rendering; gives frame 1.
+
+    Raises
+    ------
+    SceneError
+        At the first frame that does not compile, which the message names.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "fade.scn").write_text("sequence frames 5 rate 2\\nfog expr(2 - t)")
+    >>> from portray.errors import SceneError
+    >>> try:
+    ...     check_frames(folder / "fade.scn")
+    ... except SceneError as error:
+    ...     print(str(error).split(": ", 1)[1])
+    found expr(2 - t) for the fog distance, expected a number greater than 0 (at frame 5, t = 2 s)
+    >>> check_frames(folder / "fade.scn", sequence=Sequence(4, 2.0)).animated
+    True
+    """
+    scene = checked_scene_path(path)
+    return _frame_compilation(
+        _core.check_file_frames(os.fspath(scene), os.fspath(scene), _sequence_tuple(sequence))
+    )
+
+
 def read_csd_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
     """Reads a ``.csd`` file in the core (line by line: a large scene's file
     is never in memory whole)."""
@@ -75,7 +181,9 @@ def read_csd_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
         raise PortrayError(f"{path}: cannot read the {what}: {error.strerror}") from None
 
 
-def load(path: str | os.PathLike[str]) -> Scene:
+def load(
+    path: str | os.PathLike[str], *, frame: int | None = None, sequence: Sequence | None = None
+) -> Scene:
     """Loads a scene from a ``.scn`` description or a compiled ``.csd``.
 
     Parameters
@@ -83,6 +191,13 @@ def load(path: str | os.PathLike[str]) -> Scene:
     path
         A scene description (compiled afresh, nothing is written) or a
         ``.csd`` file (read as it is).
+    frame
+        For a description: the frame (from 1) to load, at its time under
+        ``sequence`` or the scene's own ``sequence`` statement (see
+        :func:`compile_frame`); by default frame 1. A ``.csd`` holds one
+        time only, so it takes no frame.
+    sequence
+        With ``frame``: the frames, rate and shutter in place of the scene's own.
 
     Raises
     ------
@@ -96,11 +211,24 @@ def load(path: str | os.PathLike[str]) -> Scene:
     >>> scene = load("scenes/glass8.scn")  # doctest: +SKIP
     >>> scene.camera.position  # doctest: +SKIP
     (0.0, 1500.0, 4000.0)
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "pan.scn").write_text(
+    ...     "sequence frames 3 rate 1\\ncamera at spline(0: (0, 0, 1000), 2: (200, 0, 1000))"
+    ... )
+    >>> [load(folder / "pan.scn", frame=frame).camera.position[0] for frame in (1, 2, 3)]
+    [0.0, 100.0, 200.0]
     """
     from portray.scene.model import Scene
 
-    read = read_csd_file if Path(path).suffix.lower() == ".csd" else compile_file
-    return Scene.from_dict(read(path).to_dict())
+    is_csd = Path(path).suffix.lower() == ".csd"
+    if frame is None and sequence is None:
+        read = read_csd_file if is_csd else compile_file
+        return Scene.from_dict(read(path).to_dict())
+    if is_csd:
+        raise PortrayError(f"{path}: a .csd holds one time only; load the .scn to choose a frame")
+    compiled = compile_frame(path, 1 if frame is None else frame, sequence=sequence)
+    return Scene.from_dict(compiled.scene.to_dict())
 
 
 def loads(text: str, *, name: str = "<string>", directory: str | os.PathLike[str] = ".") -> Scene:
