@@ -6,6 +6,7 @@ use smallvec::SmallVec;
 use super::beam_buffer::BeamBuffer;
 use super::camera::PinholeCamera;
 use super::camera_buffer::CameraBuffer;
+use super::coherence::Recorder;
 use super::csg::{Crossing, Span};
 use super::direct::{light_at, LightGeometry, SurfacePoint};
 use super::light_buffer::{Candidate, LightBuffer};
@@ -39,6 +40,10 @@ pub struct TraceState {
     /// The pixel sample being traced, whose numbers the distributed
     /// effects draw (by ray depth, `sampler::Dimensions`).
     pub sample: SamplePoint,
+    /// With a [`Recorder`]: the first later frame in which the sample
+    /// being traced may differ (`u32::MAX`: none), narrowed by each of its
+    /// rays (coherence.rs).
+    pub valid_until: u32,
 }
 
 /// Which pixel, and which of its samples, a ray tree belongs to.
@@ -69,6 +74,7 @@ impl TraceState {
             last_blockers: vec![u32::MAX; light_count],
             lights_at_point: LightGeometry::default(),
             sample: SamplePoint::default(),
+            valid_until: u32::MAX,
         }
     }
 }
@@ -89,6 +95,9 @@ pub struct Integrator<'a, const N: usize> {
     pub camera_buffer: Option<CameraBuffer>,
     /// Where the distributed effects' numbers come from.
     pub dimensions: Dimensions,
+    /// A sequence's recording of what each ray met (coherence.rs); `None`
+    /// for a plain render.
+    pub recorder: Option<&'a Recorder<'a>>,
 }
 
 /// The camera buffer of a render's primary rays. Scenes of few objects take
@@ -332,6 +341,13 @@ impl<const N: usize> Integrator<'_, N> {
             objects,
             &mut trace.counters,
         );
+        if let Some(recorder) = self.recorder {
+            let end = hits.first().map_or(f64::INFINITY, |hit| hit.crossing.t);
+            trace.valid_until =
+                trace
+                    .valid_until
+                    .min(recorder.ray_valid_until(ray, end, !hits.is_empty()));
+        }
         let lighting = self.lighting;
         let Some(first) = hits.first() else {
             return lighting.background;
@@ -605,6 +621,11 @@ impl<const N: usize> Integrator<'_, N> {
                 trace.counters.shadow_rays += 1;
                 let shadow = Ray::new(point, to_light);
                 let end = self.shadow_end(light.position, distance);
+                if let Some(recorder) = self.recorder {
+                    trace.valid_until = trace
+                        .valid_until
+                        .min(recorder.segment_valid_until(&shadow, end));
+                }
                 let skipped = convex
                     .filter(|(_, outward)| outward.dot(to_light) > 0.0)
                     .map(|(object, _)| object);
@@ -648,7 +669,17 @@ impl<const N: usize> Integrator<'_, N> {
                     None => self.transmittance(&shadow, spawn, end, skipped, &mut trace.counters),
                 };
                 match outcome {
-                    Ok(transmittance) => transmitted = transmittance,
+                    Ok(transmittance) => {
+                        if let Some(recorder) = self.recorder {
+                            // Through transparent bodies: their factors are
+                            // multiplied in the order the hierarchy visits them.
+                            if transmittance != Spectrum::splat(1.0) {
+                                trace.valid_until =
+                                    trace.valid_until.min(recorder.order_valid_until());
+                            }
+                        }
+                        transmitted = transmittance
+                    }
                     Err(blocker) => {
                         trace.last_blockers[light_index] = blocker;
                         continue;

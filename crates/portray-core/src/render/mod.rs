@@ -13,6 +13,7 @@ mod bvh;
 mod camera;
 mod camera_buffer;
 mod cell_grid;
+mod coherence;
 mod csg;
 mod direct;
 mod integrator;
@@ -39,6 +40,7 @@ use rustc_hash::FxHashMap;
 
 pub use beam_buffer::MOST_BEAMS as BEAM_BUFFER_MOST_BEAMS;
 pub use camera::{concentric_disk, PinholeCamera};
+pub use coherence::{Frame, FrameReport, SequenceRenderer};
 pub use csg::{combine, Crossing, Face, Span, Spans};
 pub use light_buffer::{
     MOST_LIGHTS as LIGHT_BUFFER_MOST_LIGHTS, MOST_OBJECTS as LIGHT_BUFFER_MOST_OBJECTS,
@@ -168,6 +170,21 @@ pub fn render_into<W: std::borrow::Borrow<World>>(
     control: &RenderControl,
     xyz: &mut [f32],
 ) -> Result<Counters, RenderError> {
+    render_pass(world, scene, input, settings, control, xyz, None)
+}
+
+/// As [`render_into`], as one frame of a sequence when `pass` says so
+/// (coherence.rs): recording what each pixel's rays met, and tracing only
+/// the tiles it asks for (the others keep what `xyz` holds).
+fn render_pass<W: std::borrow::Borrow<World>>(
+    world: impl FnOnce() -> W + Send,
+    scene: &Scene,
+    input: &SpectralInput,
+    settings: &RenderSettings,
+    control: &RenderControl,
+    xyz: &mut [f32],
+    pass: Option<&coherence::Pass<'_>>,
+) -> Result<Counters, RenderError> {
     validate(scene, input, settings)?;
     let region = settings.region();
     let expected = region.width as usize * region.height as usize * 3;
@@ -185,6 +202,7 @@ pub fn render_into<W: std::borrow::Borrow<World>>(
         input,
         settings,
         control,
+        pass,
     };
     macro_rules! dispatch {
         ($($capacity:literal),*) => {
@@ -207,6 +225,8 @@ struct Job<'a> {
     input: &'a SpectralInput,
     settings: &'a RenderSettings,
     control: &'a RenderControl,
+    /// One frame of a sequence (coherence.rs), or `None`.
+    pass: Option<&'a coherence::Pass<'a>>,
 }
 
 /// Starts the render's threads and renders with spectra of `N` bands on
@@ -286,6 +306,7 @@ fn render_with<const N: usize>(
         input,
         settings,
         control,
+        pass,
     } = job;
     let lighting = Lighting::<N>::new(scene, input);
     let camera = PinholeCamera::new(&scene.camera, settings.width, settings.height);
@@ -305,6 +326,7 @@ fn render_with<const N: usize>(
         dimensions: Dimensions {
             sized_lights: lighting.sized_lights,
         },
+        recorder: pass.map(|pass| pass.recorder),
     };
     // The hierarchy takes milliseconds to build for big scenes: only when
     // some ray will walk it, and on both threads before the tiles.
@@ -325,6 +347,10 @@ fn render_with<const N: usize>(
                 height: size.min(region.y + region.height - y),
             });
         }
+    }
+    let mask = pass.and_then(|pass| pass.mask);
+    if let Some(mask) = mask {
+        tiles.retain(|tile| coherence::tile_is_asked(mask, region, tile));
     }
     control.tiles_total.store(tiles.len(), Ordering::Relaxed);
     control.tiles_done.store(0, Ordering::Relaxed);
@@ -347,7 +373,9 @@ fn render_with<const N: usize>(
     let image = std::sync::Mutex::new((xyz, Counters::default()));
     // The pixel corners on tiles' borders, traced once before the tiles
     // (each tile traced its own: 6% of the corner rays twice at 32 x 32).
-    let borders = sampler.antialiasing.map(|_| {
+    // A sequence's frame that traces some tiles only: each its own corners
+    // (the same values, a ray depending only on where it is).
+    let borders = sampler.antialiasing.filter(|_| mask.is_none()).map(|_| {
         let (borders, counters) = TileBorders::trace(&sampler, region, size, control);
         image
             .lock()
@@ -438,6 +466,9 @@ impl<const N: usize> Sampler<'_, N> {
         let spectrum: Spectrum<N> =
             self.integrator
                 .camera_radiance(&ray, (x, y), self.media, trace);
+        if let Some(recorder) = self.integrator.recorder {
+            recorder.attribute_point(x, y, std::mem::replace(&mut trace.valid_until, u32::MAX));
+        }
         self.finished(&spectrum, trace)
     }
 
@@ -487,6 +518,10 @@ impl<const N: usize> Sampler<'_, N> {
             self.integrator
                 .camera_radiance(&ray, (x, y), self.media, trace)
         };
+        if let Some(recorder) = self.integrator.recorder {
+            let valid_until = std::mem::replace(&mut trace.valid_until, u32::MAX);
+            recorder.attribute_pixel(column, row, valid_until);
+        }
         self.finished(&spectrum, trace)
     }
 
@@ -563,12 +598,13 @@ impl<const N: usize> Sampler<'_, N> {
             Some(antialiasing) => {
                 // The corner rays, shared between neighbouring pixels; those
                 // on the tile's border, with the tiles beside it too.
-                let borders = borders.expect("anti-aliased tiles have their borders traced");
                 let corners_wide = (tile.width + 1) as usize;
                 let mut corners = Vec::with_capacity(corners_wide * (tile.height + 1) as usize);
                 for row in 0..=tile.height {
                     for column in 0..=tile.width {
-                        corners.push(match borders.corner(tile, column, row) {
+                        let bordered =
+                            borders.and_then(|borders| borders.corner(tile, column, row));
+                        corners.push(match bordered {
                             Some(xyz) => xyz,
                             None => self.sample(
                                 f64::from(tile.x + column),
