@@ -102,6 +102,29 @@ def render(
     settings: RenderSettings,
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[bytearray, dict[str, int]]: ...
+class SequenceRenderer:
+    """Renders a sequence's frames in order, each bit for bit as ``render``
+    renders it alone, tracing again only what may have changed."""
+
+    def __init__(
+        self,
+        frames: list[
+            tuple[
+                CompiledScene,
+                list[list[float]],
+                list[list[float]],
+                list[list[float]],
+                list[float],
+                list[float],
+                RenderSettings,
+            ]
+        ],
+    ) -> None: ...
+    def __len__(self) -> int: ...
+    @property
+    def next_frame(self) -> int: ...
+    def render_next(self) -> tuple[bytearray, dict[str, int], dict[str, int | bool]]: ...
+
 def device_codes(
     xyz: bytes,
     value_bytes: int,

@@ -4,6 +4,7 @@
 //! computing itself stays in `portray-core`.
 #![forbid(unsafe_code)]
 
+mod coherence;
 mod convert;
 mod errors;
 mod images;
@@ -300,6 +301,7 @@ fn _core(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add("__version__", portray_core::VERSION)?;
     module.add("CSD_FORMAT_VERSION", csd::FORMAT_VERSION)?;
     module.add_class::<CompiledScene>()?;
+    module.add_class::<coherence::SequenceRenderer>()?;
     module.add_class::<images::ErrorDiffusion>()?;
     module.add_function(wrap_pyfunction!(compile_file, module)?)?;
     module.add_function(wrap_pyfunction!(compile_text, module)?)?;

@@ -55,7 +55,7 @@ fn band_count(layout: &Bound<'_, PyAny>) -> PyResult<usize> {
 impl Settings {
     /// The core's settings, or `SettingsError` (the one check of them:
     /// `SettingsRequest::check`).
-    fn check(self, py: Python<'_>) -> PyResult<RenderSettings> {
+    pub(crate) fn check(self, py: Python<'_>) -> PyResult<RenderSettings> {
         let request = SettingsRequest {
             width: self.width,
             height: self.height,
@@ -145,7 +145,11 @@ pub fn render<'py>(
             .load(std::sync::atomic::Ordering::Relaxed);
         callback.call1(py, (total, total))?;
     }
-    let c = counters;
+    Ok((buffer, counters_dict(py, &counters)?))
+}
+
+/// The render's work counters as a dict, by name.
+pub(crate) fn counters_dict<'py>(py: Python<'py>, c: &Counters) -> PyResult<Bound<'py, PyDict>> {
     let counters = PyDict::new(py);
     for (name, value) in [
         ("primary_rays", c.primary_rays),
@@ -173,7 +177,7 @@ pub fn render<'py>(
     ] {
         counters.set_item(name, value)?;
     }
-    Ok((buffer, counters))
+    Ok(counters)
 }
 
 /// Runs the render on a worker thread while this one, holding the
