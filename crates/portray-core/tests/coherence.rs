@@ -89,7 +89,9 @@ fn settings(random: &mut Random) -> RenderSettings {
             depth: 1 + (random.next() % 2) as u32,
         }),
         threads: 2,
-        tile_size: 4,
+        // Tiles of the whole render, and finer ones for frames that keep
+        // some pixels (RETRACED_TILE): the same picture either way.
+        tile_size: [4, 16, 32][(random.next() % 3) as usize],
         ..RenderSettings::default()
     }
 }

@@ -61,6 +61,12 @@ pub struct FrameReport {
 /// that the object's surface would join.
 const PADDING: f64 = 1e-6;
 
+/// The side of the tiles a frame that keeps some pixels traces again: finer
+/// than a whole render's (a render's picture does not depend on its tiling),
+/// so that a change traces few pixels beside the ones it may reach. A tile
+/// traces its own corners, (8 + 1)^2 rays for 64 pixels.
+const RETRACED_TILE: u32 = 8;
+
 /// What changes from a frame to the next.
 #[derive(Debug, Default)]
 struct Change {
@@ -80,6 +86,9 @@ pub struct Future {
     changes: Vec<Change>,
     /// For each frame, the next one whose lights change (`u32::MAX`: none).
     next_lights: Vec<u32>,
+    /// For each frame, the next one that traces every pixel (`u32::MAX`:
+    /// none): no answer beyond it matters.
+    next_global: Vec<u32>,
     /// For each frame, the next one whose objects change in a scene whose
     /// rays walk a hierarchy (transmittance through several transparent
     /// bodies is a product in the order the hierarchy visits them).
@@ -206,10 +215,16 @@ impl Future {
             frame.settings.shortcuts.hierarchy && frame.scene.objects.len() > SCAN_MOST_OBJECTS
         };
         let mut next_lights = vec![u32::MAX; count];
+        let mut next_global = vec![u32::MAX; count];
         let mut next_order = vec![u32::MAX; count];
         for index in (0..count.saturating_sub(1)).rev() {
             let later = &changes[index + 1];
             let at = (index + 1) as u32;
+            next_global[index] = if later.global {
+                at
+            } else {
+                next_global[index + 1]
+            };
             next_lights[index] = if later.lights {
                 at
             } else {
@@ -235,28 +250,32 @@ impl Future {
         Future {
             changes,
             next_lights,
+            next_global,
             next_order,
             nodes,
             leaves,
         }
     }
 
-    /// The first frame after `frame` in which a changed box meets the
-    /// segment `[0, end]` of `ray`, or `u32::MAX`.
+    /// The first frame after `frame`, before the next that traces every
+    /// pixel, in which a changed box meets the segment `[0, end]` of `ray`,
+    /// or `u32::MAX`.
     fn first_meeting(&self, ray: &Ray, end: f64, frame: usize) -> u32 {
-        self.descend(1, 0, self.leaves, ray, end, frame + 1)
+        let until = (self.next_global[frame] as usize).min(self.changes.len());
+        self.descend(1, (0, self.leaves), ray, end, (frame + 1, until))
     }
 
+    /// [`Future::first_meeting`] among the frames `[low, high)` of `node`,
+    /// of those in `[from, until)`.
     fn descend(
         &self,
         node: usize,
-        low: usize,
-        high: usize,
+        (low, high): (usize, usize),
         ray: &Ray,
         end: f64,
-        from: usize,
+        (from, until): (usize, usize),
     ) -> u32 {
-        if high <= from || !meets(ray, &self.nodes[node], end) {
+        if high <= from || low >= until || !meets(ray, &self.nodes[node], end) {
             return u32::MAX;
         }
         if high - low == 1 {
@@ -267,11 +286,11 @@ impl Future {
             return if hit { low as u32 } else { u32::MAX };
         }
         let middle = (low + high) / 2;
-        let first = self.descend(2 * node, low, middle, ray, end, from);
+        let first = self.descend(2 * node, (low, middle), ray, end, (from, until));
         if first != u32::MAX {
             return first;
         }
-        self.descend(2 * node + 1, middle, high, ray, end, from)
+        self.descend(2 * node + 1, (middle, high), ray, end, (from, until))
     }
 }
 
@@ -347,9 +366,20 @@ impl Recorder<'_> {
 /// One frame's render as a sequence asks for it.
 pub struct Pass<'a> {
     pub recorder: &'a Recorder<'a>,
-    /// The region's pixels to trace (by tiles: a tile with one is traced
-    /// whole), or `None` for all.
+    /// The region's pixels to trace (by tiles of [`RETRACED_TILE`]: a tile
+    /// with one is traced whole), or `None` for all.
     pub mask: Option<&'a [bool]>,
+}
+
+impl Pass<'_> {
+    /// The side of the tiles a render traces for this pass.
+    pub fn tile_size(&self, settings: &RenderSettings) -> u32 {
+        if self.mask.is_some() {
+            RETRACED_TILE.min(settings.tile_size)
+        } else {
+            settings.tile_size
+        }
+    }
 }
 
 /// Whether `mask` asks for a pixel of `tile`.
@@ -440,7 +470,7 @@ impl SequenceRenderer {
                 .iter()
                 .map(|valid| valid.load(Ordering::Relaxed) as usize <= index)
                 .collect();
-            widen_to_tiles(&mut mask, region, settings.tile_size);
+            widen_to_tiles(&mut mask, region, RETRACED_TILE.min(settings.tile_size));
         }
         let traced_pixels = if whole {
             self.valid_until.len()
@@ -475,6 +505,10 @@ impl SequenceRenderer {
                 recorder: &recorder,
                 mask: (!whole).then_some(mask.as_slice()),
             };
+            // Nothing to record for when the next frame traces every pixel.
+            let next_whole = self.future.next_global[index] as usize == index + 1
+                || index + 1 == self.frames.len();
+            let pass = (!(whole && next_whole)).then_some(&pass);
             let shared = Arc::clone(&world);
             let rendered = render_pass(
                 move || shared,
@@ -483,7 +517,7 @@ impl SequenceRenderer {
                 settings,
                 control,
                 &mut self.image,
-                Some(&pass),
+                pass,
             );
             match rendered {
                 Ok(counters) => report.counters = counters,

@@ -335,7 +335,7 @@ fn render_with<const N: usize>(
     }
     let media = integrator.media_at(camera.position());
 
-    let size = settings.tile_size;
+    let size = pass.map_or(settings.tile_size, |pass| pass.tile_size(settings));
     let region = settings.region();
     let mut tiles = Vec::new();
     for y in (region.y..region.y + region.height).step_by(size as usize) {
