@@ -12,8 +12,8 @@ and moves for 161-240 (every pixel changes there). Renders frames
   coherent one so that both see the same load, and every frame compared
   with the coherent one bit for bit (float bits of the XYZ);
 - POV-Ray 3.7 as an animation (+KFI first +KFF last; the scene written by
-  bench/pov_scene.py from each frame's compiled scene, a ``#switch
-  (frame_number)`` of them), with comparable adaptive anti-aliasing
+  bench/pov_scene.py from each frame's compiled scene, one include file a
+  frame, taken by ``frame_number``), with comparable adaptive anti-aliasing
   (+AM1 +A0.1 +R3) and depth, as bench/povray_scenes.py does.
 
 Prints whole-sequence wall times (and the still and moving parts) and
@@ -40,8 +40,7 @@ SCENE = HERE / "scenes" / "coherence.scn"
 STILL_UNTIL = 160
 """The camera stands still up to this frame."""
 
-# CIE XYZ to linear sRGB (D65 primaries; the frames' white is E, close enough
-# for a contact sheet).
+# CIE XYZ to linear sRGB (the D65 primaries).
 XYZ_TO_SRGB = np.array(
     [
         [3.2404542, -1.5371385, -0.4985314],
@@ -53,22 +52,26 @@ XYZ_TO_SRGB = np.array(
 
 def display(xyz: np.ndarray) -> np.ndarray:
     """sRGB codes in [0, 1] of an XYZ picture."""
-    linear = np.clip(xyz.astype(np.float64) @ XYZ_TO_SRGB.T, 0.0, 1.0)
+    # The frames' white is illuminant E (XYZ 1, 1, 1): scaled to sRGB white.
+    white = XYZ_TO_SRGB @ np.ones(3)
+    linear = np.clip(xyz.astype(np.float64) @ XYZ_TO_SRGB.T / white, 0.0, 1.0)
     codes = np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055)
     return np.asarray(codes)
 
 
-def pov_animation(frames: list[int], size: int) -> str:
-    """One POV-Ray file holding every frame's scene, chosen by frame_number."""
+def pov_animation(folder: Path, frames: list[int], size: int) -> Path:
+    """A POV-Ray animation of the frames: each frame's scene, written by
+    bench/pov_scene.py from its compiled scene, in its own include file
+    that the main file takes by ``frame_number`` (so that a frame parses
+    its own scene only). Gives the main file."""
     from portray.scene.loader import compile_frame
 
-    parts = ["#switch (frame_number)\n"]
     for frame in frames:
         scene = compile_frame(SCENE, frame).scene.to_dict()
-        text = pov_text(scene, size, size)
-        parts.append(f"#case ({frame})\n{text}#break\n")
-    parts.append("#end\n")
-    return "".join(parts)
+        (folder / f"frame{frame:04d}.inc").write_text(pov_text(scene, size, size))
+    main = folder / "coherence.pov"
+    main.write_text('#version 3.7;\n#include concat("frame", str(frame_number, -4, 0), ".inc")\n')
+    return main
 
 
 def run_povray_animation(
@@ -80,6 +83,7 @@ def run_povray_animation(
         [
             "povray",
             f"+I{pov}",
+            f"+L{pov.parent}",
             f"+O{output}",
             "+FN",
             f"+W{size}",
@@ -156,9 +160,8 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
-        pov = folder / "coherence.pov"
-        pov.write_text(pov_animation(frames, size))
-        seconds, _ = run_povray_animation(pov, size, folder / "frame.png", first, last)
+        pov = pov_animation(folder, frames, size)
+        seconds, _ = run_povray_animation(pov, size, folder / "pov.png", first, last)
         print(f"POV-Ray 3.7 animation (+KFI{first} +KFF{last}): {seconds:.2f} s")
         print(
             f"portray coherent / POV-Ray: {total_coherent / seconds:.3f}; "
@@ -169,7 +172,7 @@ def main() -> None:
         digits = len(str(last))
         theirs = []
         for frame in shown:
-            path = folder / f"frame{frame:0{digits}d}.png"
+            path = folder / f"pov{frame:0{digits}d}.png"
             theirs.append(read_image(path)[0][..., :3].astype(np.float64))
     step = 2 if size >= 512 else 1
     top = np.concatenate([pictures[frame][::step, ::step] for frame in shown], axis=1)

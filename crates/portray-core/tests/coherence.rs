@@ -27,8 +27,10 @@ fn moving(random: &mut Random, value: f64, moves: bool) -> String {
 }
 
 /// A small random animated scene: a floor, spheres, blocks and cylinders
-/// of mirror, glass and dull materials, some of them moving; point and spot
-/// lights, some moving or changing; a camera still or moving.
+/// of mirror, glass, glossy and dull materials, some of them moving, and
+/// sometimes two blocks face to face; point, spot and sphere lights (the
+/// last makes it a scene of the distributed sampler), some moving or
+/// changing; a camera still or moving.
 fn random_scene(random: &mut Random) -> String {
     let mut text = String::new();
     let camera_moves = random.uniform() < 0.15;
@@ -47,7 +49,12 @@ fn random_scene(random: &mut Random) -> String {
         } else {
             "2e6".to_string()
         };
-        if random.uniform() < 0.3 {
+        let kind = random.uniform();
+        if kind < 0.1 {
+            // A sized light: the distributed sampler renders the scene.
+            text +=
+                &format!("light sphere(200) intensity {intensity} white at ({x}, 2000, 1500)\n");
+        } else if kind < 0.35 {
             text += &format!(
                 "light spot(20, 30) intensity {intensity} white at ({x}, 2000, 1500) toward (0, 0, 0)\n"
             );
@@ -62,9 +69,16 @@ fn random_scene(random: &mut Random) -> String {
         "dull smooth red",
         "shiny smooth light blue",
         "smoothest shiniest trans(500, 1.33) light green",
+        "glossy shiny rough light gray",
     ];
     let shapes = ["sphere", "block", "cylinder"];
     let objects = 2 + random.next() % 6;
+    if random.uniform() < 0.3 {
+        // Coincident surfaces of two objects (glass8's liquid in its glass):
+        // a block of glass on a block of another colour, face to face.
+        text += "object is smoothest shiniest trans(1000, 1.5) white block at (-300, 100, 0) scale (100, 100, 100)\n";
+        text += "object is dull red block at (-300, 300, 0) scale (100, 100, 100)\n";
+    }
     for _ in 0..objects {
         let material = materials[(random.next() % materials.len() as u64) as usize];
         let shape = shapes[(random.next() % shapes.len() as u64) as usize];
@@ -89,6 +103,7 @@ fn settings(random: &mut Random) -> RenderSettings {
             depth: 1 + (random.next() % 2) as u32,
         }),
         threads: 2,
+        spp: 8,
         // Tiles of the whole render, and finer ones for frames that keep
         // some pixels (RETRACED_TILE): the same picture either way.
         tile_size: [4, 16, 32][(random.next() % 3) as usize],

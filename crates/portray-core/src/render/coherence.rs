@@ -19,7 +19,6 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 
 use super::ray::Ray;
-use super::world::SCAN_MOST_OBJECTS;
 use super::{
     render_pass, uses_distributed_effects, validate, Counters, Region, RenderControl, RenderError,
     RenderSettings, SpectralInput, Tile, World,
@@ -89,9 +88,11 @@ pub struct Future {
     /// For each frame, the next one that traces every pixel (`u32::MAX`:
     /// none): no answer beyond it matters.
     next_global: Vec<u32>,
-    /// For each frame, the next one whose objects change in a scene whose
-    /// rays walk a hierarchy (transmittance through several transparent
-    /// bodies is a product in the order the hierarchy visits them).
+    /// For each frame, the next one whose objects change: the order in
+    /// which rays visit objects (the hierarchy's, a camera buffer cell's,
+    /// nearest box first) may change with it, and two things depend on that
+    /// order — transmittance through several transparent bodies (a product)
+    /// and which of coincident surfaces at one distance sets a cluster's reach.
     next_order: Vec<u32>,
     /// The changed boxes as a tree over the frames: node `i`'s box holds
     /// those of its children `2i` and `2i + 1`; leaf `leaves + m` is frame
@@ -211,9 +212,6 @@ impl Future {
         }];
         changes.extend(frames.windows(2).map(|pair| change(&pair[0], &pair[1])));
         let count = changes.len();
-        let walks = |frame: &Frame| {
-            frame.settings.shortcuts.hierarchy && frame.scene.objects.len() > SCAN_MOST_OBJECTS
-        };
         let mut next_lights = vec![u32::MAX; count];
         let mut next_global = vec![u32::MAX; count];
         let mut next_order = vec![u32::MAX; count];
@@ -230,7 +228,7 @@ impl Future {
             } else {
                 next_lights[index + 1]
             };
-            next_order[index] = if later.objects && walks(&frames[index + 1]) {
+            next_order[index] = if later.objects {
                 at
             } else {
                 next_order[index + 1]
@@ -304,15 +302,20 @@ pub struct Recorder<'a> {
 }
 
 impl Recorder<'_> {
-    /// A ray that went `end` along (infinity: to the background); `shaded`
-    /// when it ended on a surface, which every light may light.
-    pub fn ray_valid_until(&self, ray: &Ray, end: f64, shaded: bool) -> u32 {
-        let met = self.future.first_meeting(ray, end, self.frame);
-        if shaded {
-            met.min(self.future.next_lights[self.frame])
-        } else {
-            met
+    /// A ray that went `end` along (infinity: to the background) and ended
+    /// on `hits` crossings: a surface, which every light may light, when
+    /// there are any; coincident surfaces of several objects when there
+    /// are more than one (which of them sets the cluster's reach depends on
+    /// the order the hierarchy visits them in, should their distances tie).
+    pub fn ray_valid_until(&self, ray: &Ray, end: f64, hits: usize) -> u32 {
+        let mut valid_until = self.future.first_meeting(ray, end, self.frame);
+        if hits > 0 {
+            valid_until = valid_until.min(self.future.next_lights[self.frame]);
         }
+        if hits > 1 {
+            valid_until = valid_until.min(self.future.next_order[self.frame]);
+        }
+        valid_until
     }
 
     /// A shadow ray's segment, up to `end`.

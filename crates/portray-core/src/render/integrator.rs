@@ -346,7 +346,7 @@ impl<const N: usize> Integrator<'_, N> {
             trace.valid_until =
                 trace
                     .valid_until
-                    .min(recorder.ray_valid_until(ray, end, !hits.is_empty()));
+                    .min(recorder.ray_valid_until(ray, end, hits.len()));
         }
         let lighting = self.lighting;
         let Some(first) = hits.first() else {
