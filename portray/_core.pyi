@@ -102,6 +102,8 @@ def render(
     settings: RenderSettings,
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[bytearray, dict[str, int]]: ...
+
+@final
 class SequenceRenderer:
     """Renders a sequence's frames in order, each bit for bit as ``render``
     renders it alone, tracing again only what may have changed."""
