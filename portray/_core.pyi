@@ -38,6 +38,7 @@ __all__ = [
     "render",
     "rle_decode",
     "rle_encode",
+    "table_inverse",
 ]
 
 __version__: str
@@ -127,6 +128,7 @@ class SequenceRenderer:
     def next_frame(self) -> int: ...
     def render_next(self) -> tuple[bytearray, dict[str, int], dict[str, int | bool]]: ...
 
+def table_inverse(size: int, table: bytes, targets: bytes, starts: bytes) -> bytes: ...
 def device_codes(
     xyz: bytes,
     value_bytes: int,
