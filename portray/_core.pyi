@@ -24,6 +24,7 @@ __all__ = [
     "SHORTCUTS",
     "CompiledScene",
     "ErrorDiffusion",
+    "SequenceRenderer",
     "__version__",
     "check_file_frames",
     "check_settings",
@@ -133,6 +134,31 @@ def compile_frame_slices(
     bool,
     str | None,
 ]: ...
+
+@final
+class SequenceRenderer:
+    """Renders a sequence's frames in order, each bit for bit as ``render``
+    renders it alone, tracing again only what may have changed."""
+
+    def __init__(
+        self,
+        frames: list[
+            tuple[
+                CompiledScene,
+                list[list[float]],
+                list[list[float]],
+                list[list[float]],
+                list[float],
+                list[float],
+                RenderSettings,
+            ]
+        ],
+    ) -> None: ...
+    def __len__(self) -> int: ...
+    @property
+    def next_frame(self) -> int: ...
+    def render_next(self) -> tuple[bytearray, dict[str, int], dict[str, int | bool]]: ...
+
 def table_inverse(size: int, table: bytes, targets: bytes, starts: bytes) -> bytes: ...
 def device_codes(
     xyz: bytes,

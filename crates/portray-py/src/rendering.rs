@@ -58,7 +58,7 @@ fn band_count(layout: &Bound<'_, PyAny>) -> PyResult<usize> {
 impl Settings {
     /// The core's settings, or `SettingsError` (the one check of them:
     /// `SettingsRequest::check`).
-    fn check(self, py: Python<'_>) -> PyResult<RenderSettings> {
+    pub(crate) fn check(self, py: Python<'_>) -> PyResult<RenderSettings> {
         let request = SettingsRequest {
             width: self.width,
             height: self.height,
@@ -144,7 +144,7 @@ pub fn render<'py>(
             .load(std::sync::atomic::Ordering::Relaxed);
         callback.call1(py, (total, total))?;
     }
-    Ok((buffer, counters_dict(py, counters)?))
+    Ok((buffer, counters_dict(py, &counters)?))
 }
 
 /// Renders `xyz` (float32 in the machine's byte order, as a byte slice)
@@ -255,7 +255,7 @@ pub fn render_slices<'py>(
             .load(std::sync::atomic::Ordering::Relaxed);
         callback.call1(py, (total, total))?;
     }
-    Ok((buffer, counters_dict(py, counters)?))
+    Ok((buffer, counters_dict(py, &counters)?))
 }
 
 /// A sequence as Python passes and takes it: (frames, rate, shutter degrees).
@@ -311,8 +311,8 @@ pub fn compile_frame_slices(
     ))
 }
 
-/// A render's work counters as a dict.
-fn counters_dict(py: Python<'_>, c: Counters) -> PyResult<Bound<'_, PyDict>> {
+/// The render's work counters as a dict, by name.
+pub(crate) fn counters_dict<'py>(py: Python<'py>, c: &Counters) -> PyResult<Bound<'py, PyDict>> {
     let counters = PyDict::new(py);
     for (name, value) in [
         ("primary_rays", c.primary_rays),

@@ -322,6 +322,9 @@ fn render_slices_with<const N: usize>(
                 dimensions: Dimensions {
                     sized_lights: lighting.sized_lights,
                 },
+                // Blurred frames are not rendered coherently (a sequence of
+                // them renders each frame alone).
+                recorder: None,
             };
             if integrator.may_walk_hierarchy() {
                 world.build_hierarchy();
