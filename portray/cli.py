@@ -32,6 +32,7 @@ from portray.command_options import (
     add_scene_argument,
     add_scheduler_option,
     add_size_option,
+    add_time_options,
     non_negative_float,
     non_negative_int,
     positive_int,
@@ -127,6 +128,7 @@ def _add_compile(commands: Any) -> None:
             "shows a binary .csd as text"
         ),
     )
+    add_time_options(compile_parser, sequence=False)
     add_quiet_option(compile_parser)
     compile_parser.set_defaults(handler=_compile)
 
@@ -238,6 +240,7 @@ def _add_render(commands: Any) -> None:
         help="do the work a shortcut of the tracer leaves out, to time what it saves (repeat "
         "for several): " + ", ".join(shortcuts),
     )
+    add_time_options(render_parser, sequence=True)
     add_display_options(render_parser, source=False)
     add_quiet_option(render_parser)
     render_parser.set_defaults(handler=_render)
@@ -257,6 +260,7 @@ def _add_plan(commands: Any) -> None:
     add_size_option(plan_parser)
     plan_parser.add_argument("--no-aa", action="store_true", help="as portray render --no-aa")
     add_sampling_options(plan_parser)
+    add_time_options(plan_parser, sequence=False)
     plan_parser.set_defaults(handler=_plan)
 
 
@@ -446,9 +450,10 @@ def _display_choice(arguments: argparse.Namespace) -> tuple[DeviceProfile, Displ
 
 
 def _render(arguments: argparse.Namespace) -> int:
+    timed = _time_asked(arguments)
     # Before the render: a name or a folder that cannot take the picture
-    # should cost the user nothing.
-    output = _output_named("render", arguments.output)
+    # should cost the user nothing (a sequence's names: each frame's, below).
+    output = Path(arguments.output) if timed else _output_named("render", arguments.output)
     profile, options = _display_choice(arguments)
 
     from portray import _core
@@ -485,11 +490,18 @@ def _render(arguments: argparse.Namespace) -> int:
         without=tuple(arguments.without),
         **_sampling(arguments),
     )
+    if timed:
+        return _render_frames(arguments, settings, profile, options)
     if arguments.explain:
         from portray.compiler import compiled_scene
         from portray.plan import plan_for
+        from portray.sequence import describe_animation
 
-        print(plan_for(compiled_scene(arguments.scene), settings).describe())
+        compiled = compiled_scene(arguments.scene)
+        animation = describe_animation(arguments.scene)
+        if animation is not None:
+            print(f"{animation}; rendering frame 1")
+        print(plan_for(compiled, settings).describe())
     attributes = {
         "Software": f"portray {_version()}",
         "portray:scene": str(arguments.scene),
@@ -521,12 +533,104 @@ def _render(arguments: argparse.Namespace) -> int:
             f"{result.seconds:.3f} s, {counters['primary_rays']} primary rays, "
             f"{counters['refined_pixels']} pixels refined"
         )
+    _warn_of_samples(result.counters)
+    return EXIT_OK
+
+
+def _warn_of_samples(counters: dict[str, int]) -> None:
     for name, fate in [
         ("saturated_samples", "were brighter than 32-bit floats hold and were saturated"),
         ("non_finite_samples", "were not finite (a light on a surface?) and were set to black"),
     ]:
-        if result.counters.get(name, 0):
-            print(f"portray: warning: {result.counters[name]} samples {fate}", file=sys.stderr)
+        if counters.get(name, 0):
+            print(f"portray: warning: {counters[name]} samples {fate}", file=sys.stderr)
+
+
+def _time_asked(arguments: argparse.Namespace) -> bool:
+    """Whether the command names a frame, a sequence or their timing."""
+    return any(
+        getattr(arguments, name, None) is not None
+        for name in ("sequence", "frame", "frames", "rate", "shutter")
+    )
+
+
+def _sequence_given(arguments: argparse.Namespace) -> Any:
+    """The command line's ``--frames``/``--rate``/``--shutter`` made into
+    the scene's sequence (:func:`portray.sequence.sequence_override`)."""
+    from portray.sequence import sequence_override
+
+    return sequence_override(
+        arguments.scene, frames=arguments.frames, rate=arguments.rate, shutter=arguments.shutter
+    )
+
+
+def _render_frames(
+    arguments: argparse.Namespace,
+    settings: RenderSettings,
+    profile: DeviceProfile,
+    options: DisplayOptions,
+) -> int:
+    """``portray render`` of a frame (``--frame``) or a sequence of them
+    (``--sequence``), through :func:`portray.sequence.render_sequence`."""
+    from portray.progress import ProgressBar
+    from portray.sequence import PictureForm, describe_animation, frame_range, render_sequence
+
+    if arguments.scheduler is not None:
+        raise _UsageError(
+            "render",
+            "--scheduler renders a still picture; render --frame or --sequence without it",
+        )
+    if arguments.sequence is not None:
+        first, last = frame_range(arguments.sequence)
+        frames = list(range(first, last + 1))
+    else:
+        frames = [1 if arguments.frame is None else arguments.frame]
+    sequence = _sequence_given(arguments)
+    if arguments.explain:
+        from portray.plan import plan_for
+        from portray.sequence import SceneFrames
+
+        animation = describe_animation(arguments.scene, sequence)
+        if animation is not None:
+            print(animation)
+        scene = SceneFrames(arguments.scene, sequence, check_all=False)
+        print(plan_for(scene.frame(frames[0]), settings).describe())
+    form = PictureForm(
+        profile=profile,
+        explicit_display=arguments.display is not None,
+        options=options,
+        run_length=arguments.rle,
+        attributes={
+            "Software": f"portray {_version()}",
+            "portray:scene": str(arguments.scene),
+            "portray:settings": settings.describe(),
+        },
+    )
+    what = f"frame {frames[0]}" if len(frames) == 1 else f"{len(frames)} frames"
+    bar = ProgressBar(f"rendering {Path(arguments.scene).name}, {what}")
+    try:
+        result = render_sequence(
+            arguments.scene, frames, arguments.output, settings, bar, sequence=sequence, form=form
+        )
+    finally:
+        bar.close()
+    if arguments.explain:
+        from portray.plan import explain_counters
+
+        print(explain_counters(result.counters, result.seconds))
+    if not arguments.quiet:
+        output = Path(arguments.output)
+        files = [path for paths in result.written for path in paths]
+        names = str(files[0]) if len(files) == 1 else f"{files[0]} ... {files[-1]}"
+        if len(result.written) == 1 and len(files) > 1:
+            names = ", ".join(str(path) for path in files)
+        print(
+            f"wrote {names} ({what}, {_output_kind(output, arguments.display)}, "
+            f"{result.width}x{result.height}): "
+            f"{result.seconds:.3f} s, {result.counters['primary_rays']} primary rays, "
+            f"{result.counters['refined_pixels']} pixels refined"
+        )
+    _warn_of_samples(result.counters)
     return EXIT_OK
 
 
@@ -541,7 +645,26 @@ def _plan(arguments: argparse.Namespace) -> int:
         aa_threshold=None if arguments.no_aa else RenderSettings().aa_threshold,
         **_sampling(arguments),
     )
-    print(plan_for(compiled_scene(arguments.scene), settings).describe())
+    if _time_asked(arguments):
+        from portray.sequence import SceneFrames, describe_animation
+
+        sequence = _sequence_given(arguments)
+        animation = describe_animation(arguments.scene, sequence)
+        if animation is not None:
+            print(animation)
+        frame = 1 if arguments.frame is None else arguments.frame
+        frames = SceneFrames(arguments.scene, sequence, check_all=False)
+        frames.check([frame])
+        print(plan_for(frames.frame(frame), settings).describe())
+        return EXIT_OK
+    compiled = compiled_scene(arguments.scene)
+    if Path(arguments.scene).suffix.lower() != ".csd":
+        from portray.sequence import describe_animation
+
+        animation = describe_animation(arguments.scene)
+        if animation is not None:
+            print(animation)
+    print(plan_for(compiled, settings).describe())
     return EXIT_OK
 
 
@@ -696,9 +819,18 @@ def _compile(arguments: argparse.Namespace) -> int:
 
         # As typed: "out/" names a folder, though Path("out/") is "out".
         check_name(arguments.output)
+    if arguments.frame is None and _time_asked(arguments):
+        raise _UsageError(
+            "compile", "--frames, --rate and --shutter time a frame: give --frame N as well"
+        )
     started = time.perf_counter()
     result = compile_scene(
-        arguments.scene, arguments.output, force=arguments.force, form=arguments.format
+        arguments.scene,
+        arguments.output,
+        force=arguments.force,
+        form=arguments.format,
+        frame=arguments.frame,
+        sequence=None if arguments.frame is None else _sequence_given(arguments),
     )
     if not arguments.quiet:
         if result.compiled:

@@ -315,6 +315,61 @@ def add_sampling_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_time_options(parser: argparse.ArgumentParser, *, sequence: bool) -> None:
+    """Adds the ``time`` group: ``--frame N``, one frame of an animated
+    scene (with ``sequence``, also ``--sequence FIRST-LAST``, frames to
+    render, the two exclusive), and ``--frames F``, ``--rate R``,
+    ``--shutter S`` in place of the scene's ``sequence`` statement. The
+    values are checked against the scene by :mod:`portray.sequence`.
+
+    Examples
+    --------
+    >>> parser = argparse.ArgumentParser()
+    >>> add_time_options(parser, sequence=True)
+    >>> options = parser.parse_args(["--sequence", "1-48", "--rate", "12"])
+    >>> options.sequence, options.frame, options.frames, options.rate, options.shutter
+    ('1-48', None, None, 12.0, None)
+    """
+    group = parser.add_argument_group(
+        "time",
+        'for scenes with a sequence statement (docs/scene-language.md, "Time"); frame k is '
+        "the scene at t = (k - 1) / rate seconds",
+    )
+    which = group.add_mutually_exclusive_group() if sequence else group
+    if sequence:
+        which.add_argument(
+            "--sequence",
+            metavar="FIRST-LAST",
+            help="render frames FIRST to LAST, each to its own file: the output name holds a "
+            "printf-style frame number, e.g. -o out/frame-%%04d.exr",
+        )
+    which.add_argument(
+        "--frame",
+        type=integer,
+        metavar="N",
+        help="the scene at frame N (default 1)",
+    )
+    group.add_argument(
+        "--frames", type=integer, metavar="F", help="the sequence's length, in place of the scene's"
+    )
+    group.add_argument(
+        "--rate", type=_number, metavar="R", help="frames a second, in place of the scene's"
+    )
+    group.add_argument(
+        "--shutter",
+        type=_number,
+        metavar="DEGREES",
+        help="the shutter angle, 0 to 360, in place of the scene's (default 180)",
+    )
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, not {text!r}") from None
+
+
 def add_scheduler_option(parser: argparse.ArgumentParser, *, promise: str) -> None:
     """Adds ``--scheduler ADDRESS``, a Dask cluster to render on, and the
     certificate files of a TLS one (``--tls-ca-file``, ``--tls-cert``,

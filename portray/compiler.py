@@ -128,6 +128,13 @@ def compile_scene(
         that is up to date but in the other form than the one asked is
         written again (``portray compile --format text`` shows a binary
         ``.csd`` as text).
+    frame
+        Compile that frame of an animated scene (from 1; docs/scene-language.md,
+        "Time") to ``NAME.NNNN.csd`` beside it (or ``output``), by the same
+        freshness rule.
+    sequence
+        With ``frame``: the frames, rate and shutter in place of the
+        scene's own (the frame is then always compiled).
 
     Raises
     ------
@@ -151,9 +158,11 @@ def compile_scene(
     ... )
     >>> compile_scene(folder / "roll.scn", frame=13).csd.name
     'roll.0013.csd'
+    >>> compile_scene(folder / "roll.scn", frame=13).reason
+    '... is up to date'
     """
     if frame is not None:
-        return _compile_frame(scene, output, frame=frame, sequence=sequence, form=form)
+        return _compile_frame(scene, output, frame=frame, sequence=sequence, form=form, force=force)
     scene = checked_scene_path(scene)
     csd = Path(output) if output is not None else csd_path_for(scene)
     target = _writable_csd_path(csd, scene)
@@ -182,19 +191,40 @@ def _compile_frame(
     frame: int,
     sequence: Sequence | None,
     form: CsdForm | None,
+    force: bool,
 ) -> CompileResult:
-    """:func:`compile_scene` of one frame: always compiled (the sequence may
-    be the command line's, which no file's time records)."""
+    """:func:`compile_scene` of one frame.
+
+    The frame's own ``.csd`` (``NAME.NNNN.csd``, whose name says the frame)
+    follows the freshness rule of the plain ``.csd``: rewritten only when
+    missing or older than the ``.scn`` or a file it includes. Written
+    elsewhere (``output``), or under ``sequence`` (the command line's,
+    which no file records), it is always compiled; a frame ``.csd``
+    written under ``sequence`` is then dated to the epoch, so that the
+    next compile without one rewrites it rather than reuse a frame at
+    another time."""
     path = checked_scene_path(scene)
-    csd = Path(output) if output is not None else csd_path_for_frame(path, frame)
+    default = csd_path_for_frame(path, frame)
+    csd = Path(output) if output is not None else default
     target = _writable_csd_path(csd, path)
+    if output is not None:
+        reason = f"frame {frame} was asked, to {csd}"
+    elif sequence is not None:
+        reason = "the sequence was given"
+    else:
+        stale = "--force was given" if force else staleness(path, target)
+        if stale is None and form is not None and csd_form(target) != form:
+            stale = f"{csd} is {csd_form(target)}, the {form} form was asked"
+        if stale is None:
+            return CompileResult(csd, compiled=False, reason=f"{csd} is up to date")
+        reason = stale
     compiled = compile_frame(path, frame, sequence=sequence).scene
     if form is None:
         form = "text" if compiled.primitive_count <= TEXT_MOST_PRIMITIVES else "binary"
     _write_csd(compiled, target, binary=form == "binary")
-    return CompileResult(
-        csd, compiled=True, reason=f"frame {frame} was asked", scene=compiled, form=form
-    )
+    if sequence is not None and output is None:
+        os.utime(target, ns=(0, 0))
+    return CompileResult(csd, compiled=True, reason=reason, scene=compiled, form=form)
 
 
 def csd_form(csd: str | os.PathLike[str]) -> CsdForm:

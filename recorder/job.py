@@ -277,13 +277,18 @@ def _shoot_sequence(
     from portray.compiler import compiled_scene
     from portray.display import load_profile, xyz_to_device_codes
     from portray.rendering import RenderResult, RenderSettings
+    from portray.sequence import SceneFrames
     from recorder.roll_folder import shoot_pictures
     from recorder.sequence import RenderStopped, SequencePictures, frame_ranges
 
     first, last = sequence
     pictures = last - first + 1
     device = load_profile(profile_name or "film-recorder")
-    compiled = compiled_scene(scene)
+    compiled_scene(scene)  # as a still shoot: a .scn's .csd beside it, fresh
+    # Frame k at its time (frame_picture); every frame checked before any
+    # is exposed.
+    frames_of = SceneFrames(scene, repeat_still=True)
+    frames_of.check(range(first, last + 1))
 
     def codes(result: RenderResult) -> Any:
         return xyz_to_device_codes(result.xyz, device, result.white, bits=8)
@@ -303,7 +308,7 @@ def _shoot_sequence(
                 on_scheduler(cluster.describe())
         settings = RenderSettings(width=512, height=512)
         source = stack.enter_context(
-            SequencePictures(compiled, first, pictures, settings, codes, cluster)
+            SequencePictures(frames_of, first, pictures, settings, codes, cluster)
         )
         try:
             shoot_pictures(

@@ -11,14 +11,15 @@ import logging
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+from portray import _core
 from portray.errors import PortrayError
 
 if TYPE_CHECKING:
     import numpy as np
 
-    from portray import _core
     from portray.distributed import Cluster
     from portray.rendering import RenderResult, RenderSettings
+    from portray.sequence import SceneFrames
 
 log = logging.getLogger("recorder.sequence")
 
@@ -36,28 +37,35 @@ worker just lost can still be on the scheduler's list when the next frame's
 scene is sent to every worker, and Dask then fails that call (KeyError)."""
 
 
-def frame_picture(scene: _core.CompiledScene, frame: int) -> _core.CompiledScene:
+def frame_picture(scene: _core.CompiledScene | SceneFrames, frame: int) -> _core.CompiledScene:
     """The scene as it is at frame ``frame`` of its sequence: the one place
     that gives a frame its picture.
 
-    The scene language has no time yet, so every frame of a scene is the
-    scene itself (a sequence of a still scene shows one picture on every
-    frame).
+    Of a scene's frames (:class:`portray.sequence.SceneFrames`, what a
+    sequence shoot renders), frame ``k`` compiled at its time, ``t = (k - 1)
+    / rate`` (docs/scene-language.md, "Time"); a still scene, and a
+    compiled scene, which holds one time, show one picture on every frame.
 
     Examples
     --------
     >>> import tempfile
     >>> from pathlib import Path
     >>> from portray.compiler import compiled_scene
+    >>> from portray.sequence import SceneFrames
     >>> with tempfile.TemporaryDirectory() as folder:
     ...     path = Path(folder, "ball.scn")
     ...     _ = path.write_text("Camera at (0, 0, 10)\\nObject is red sphere at (0, 0, 0)\\n")
     ...     scene = compiled_scene(path)
-    >>> frame_picture(scene, 12) is scene
-    True
+    ...     roll = Path(folder, "roll.scn")
+    ...     _ = roll.write_text("sequence frames 3 rate 1\\nCamera at (expr(10 * t), 0, 10)\\n")
+    ...     frames = SceneFrames(roll, repeat_still=True)
+    ...     moved = frame_picture(frames, 3).to_dict()["camera"]["position"]
+    >>> frame_picture(scene, 12) is scene, moved
+    (True, (20.0, 0.0, 10.0))
     """
-    del frame  # every frame is the same until the language has time
-    return scene
+    if isinstance(scene, _core.CompiledScene):
+        return scene
+    return scene.frame(frame)
 
 
 def parse_sequence(text: str) -> tuple[int, int]:
@@ -104,9 +112,10 @@ def frame_ranges(frames: list[int]) -> str:
 
 
 class SequencePictures:
-    """Picture ``i`` of the shoot is frame ``first + i`` of ``scene``
-    (:func:`frame_picture`), rendered with ``settings`` and turned into the
-    recorder's code values by ``codes``; call it with a picture's number.
+    """Picture ``i`` of the shoot is frame ``first + i`` of ``scene`` (a
+    compiled scene, or a scene's frames: :func:`frame_picture`), rendered
+    with ``settings`` and turned into the recorder's code values by
+    ``codes``; call it with a picture's number.
     In process a frame is rendered when it is asked for; with ``cluster``,
     the :data:`AHEAD` frames after it are rendered meanwhile, one at a time
     in order on the whole cluster, so that the exposures seldom wait. A
@@ -132,7 +141,7 @@ class SequencePictures:
 
     def __init__(
         self,
-        scene: _core.CompiledScene,
+        scene: _core.CompiledScene | SceneFrames,
         first: int,
         pictures: int,
         settings: RenderSettings,
