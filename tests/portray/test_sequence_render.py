@@ -49,7 +49,8 @@ def portray(capsys: pytest.CaptureFixture[str], *arguments: str | Path) -> tuple
 
 
 def xyz(path: Path) -> np.ndarray:
-    pixels: np.ndarray = oiio.ImageBuf(str(path)).get_pixels(oiio.FLOAT)
+    pixels = oiio.ImageBuf(str(path)).get_pixels(oiio.FLOAT)
+    assert pixels is not None
     return pixels
 
 
@@ -73,7 +74,9 @@ def test_a_three_frame_sequence_lands_one_file_a_frame(
     status, _, _ = portray(capsys, "render", still, "-o", tmp_path / "still.exr", *TINY)
     assert status == cli.EXIT_OK
     assert np.array_equal(frames[1], xyz(tmp_path / "still.exr"))
-    spec = oiio.ImageInput.open(str(names[1])).spec()
+    opened = oiio.ImageInput.open(str(names[1]))
+    assert opened is not None
+    spec = opened.spec()
     assert spec.get_string_attribute("portray:frame") == "2"
     assert spec.get_string_attribute("portray:time") == "0.5 s"
 

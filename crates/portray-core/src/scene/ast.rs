@@ -215,7 +215,29 @@ pub enum Statement {
     },
     /// `sequence frames F rate R [shutter S]`.
     Sequence {
-        sequence: super::time::Sequence,
+        sequence: Sequence,
         span: Span,
     },
+}
+
+/// The `sequence` statement: how many frames, how many a second, and the
+/// shutter angle in degrees (the exposure of a frame is
+/// `shutter / 360 / rate` seconds, from the frame's time on).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sequence {
+    pub frames: u32,
+    pub rate: f64,
+    pub shutter_degrees: f64,
+}
+
+impl Sequence {
+    /// The time, in seconds, at which frame `frame` (from 1) opens.
+    pub fn frame_time(&self, frame: u32) -> f64 {
+        f64::from(frame.saturating_sub(1)) / self.rate
+    }
+
+    /// How long each frame's shutter is open, in seconds.
+    pub fn exposure(&self) -> f64 {
+        self.shutter_degrees / 360.0 / self.rate
+    }
 }

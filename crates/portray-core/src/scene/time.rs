@@ -13,6 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use lalrpop_util::ParseError;
 
+pub use super::ast::Sequence;
 use super::ast::Span;
 use super::lexer::{LexError, LexErrorKind, Token};
 
@@ -46,28 +47,6 @@ impl TimeContext {
     /// Whether any time function was read.
     pub fn used(&self) -> bool {
         self.used.load(Ordering::Relaxed)
-    }
-}
-
-/// The `sequence` statement: how many frames, how many a second, and the
-/// shutter angle in degrees (the exposure of a frame is
-/// `shutter / 360 / rate` seconds, from the frame's time on).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sequence {
-    pub frames: u32,
-    pub rate: f64,
-    pub shutter_degrees: f64,
-}
-
-impl Sequence {
-    /// The time, in seconds, at which frame `frame` (from 1) opens.
-    pub fn frame_time(&self, frame: u32) -> f64 {
-        f64::from(frame.saturating_sub(1)) / self.rate
-    }
-
-    /// How long each frame's shutter is open, in seconds.
-    pub fn exposure(&self) -> f64 {
-        self.shutter_degrees / 360.0 / self.rate
     }
 }
 
