@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 from portray import _core
 from portray.errors import PortrayError
 from portray.scene.loader import (
+    MOST_FRAME_NUMBER,
     FrameCompilation,
     Sequence,
     check_frames,
@@ -52,6 +53,9 @@ STILL = Sequence(frames=1, rate=24.0, shutter=180.0)
 """The sequence of a scene without a ``sequence`` statement: one frame
 (the core's ``SINGLE_FRAME``); ``--frames``, ``--rate`` and ``--shutter``
 given for such a scene replace these."""
+
+MOST_FRAMES = MOST_FRAME_NUMBER
+"""The most frames a sequence may have (the scene language's limit)."""
 
 _FIELD = re.compile(r"%(%|0?[0-9]*d)")
 
@@ -84,6 +88,8 @@ def frame_range(text: str) -> tuple[int, int]:
         )
     if start < 1:
         raise PortrayError(f"--sequence {text}: frames are numbered from 1")
+    if end > MOST_FRAMES:
+        raise PortrayError(f"--sequence {text}: a sequence has at most {MOST_FRAMES} frames")
     return start, end
 
 
@@ -161,8 +167,8 @@ def frame_names(name: str | os.PathLike[str], frames: Iterable[int]) -> list[Pat
 
 
 def checked_sequence(sequence: Sequence) -> Sequence:
-    """``sequence`` if its numbers can be a sequence's: at least one frame,
-    a finite rate above 0, and a shutter of 0 to 360 degrees.
+    """``sequence`` if its numbers can be a sequence's: 1 to
+    :data:`MOST_FRAMES` frames, a finite rate above 0, and a shutter of 0 to 360 degrees.
 
     Examples
     --------
@@ -175,8 +181,8 @@ def checked_sequence(sequence: Sequence) -> Sequence:
     Traceback (most recent call last):
     devices.errors.PortrayError: --shutter 400: expected a shutter angle of 0 to 360 degrees
     """
-    if sequence.frames < 1:
-        raise PortrayError(f"--frames {sequence.frames}: expected 1 frame or more")
+    if not 1 <= sequence.frames <= MOST_FRAMES:
+        raise PortrayError(f"--frames {sequence.frames}: expected 1 to {MOST_FRAMES} frames")
     if not (math.isfinite(sequence.rate) and sequence.rate > 0):
         raise PortrayError(
             f"--rate {_number(sequence.rate)}: expected a number of frames a second above 0"
@@ -566,6 +572,7 @@ def _fraction(seconds: float) -> str:
 
 
 __all__ = [
+    "MOST_FRAMES",
     "STILL",
     "PictureForm",
     "SceneFrames",

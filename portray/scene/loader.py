@@ -47,6 +47,10 @@ def compile_file(path: str | os.PathLike[str]) -> _core.CompiledScene:
     return _core.compile_file(os.fspath(scene), os.fspath(scene))
 
 
+MOST_FRAME_NUMBER = 1_000_000
+"""The highest frame number a sequence can have (the language's most frames)."""
+
+
 @dataclass(frozen=True)
 class Sequence:
     """A scene's sequence (its ``sequence`` statement, docs/scene-language.md
@@ -98,6 +102,8 @@ def compile_frame(
         The description is malformed, or out of range at that frame (the
         message then ends ``(at frame k, t = ... s)``), or there is no such
         frame.
+    PortrayError
+        ``frame`` is below 1 or above :data:`MOST_FRAME_NUMBER`.
 
     Examples
     --------
@@ -113,6 +119,10 @@ def compile_frame(
     1
     """
     scene = checked_scene_path(path)
+    if not 1 <= frame <= MOST_FRAME_NUMBER:
+        raise PortrayError(
+            f"{scene}: found frame {frame}, expected a frame from 1 to the sequence's length"
+        )
     return _frame_compilation(
         _core.compile_file_frame(
             os.fspath(scene), os.fspath(scene), frame, _sequence_tuple(sequence)
