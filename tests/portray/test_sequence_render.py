@@ -11,6 +11,7 @@ the checkout's own code is what is tested."""
 
 from __future__ import annotations
 
+import itertools
 import os
 import re
 from pathlib import Path
@@ -244,3 +245,22 @@ def test_an_override_keeps_what_it_does_not_name(roll: Path) -> None:
     still = roll.with_name("still.scn")
     still.write_text("object is sphere at (0, 0, 0)")
     assert sequence_override(still, frames=4) == Sequence(4, 24.0, 180.0)
+
+
+def test_the_shipped_animation_moves_and_is_exposed_sanely(
+    scenes: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    scene = scenes / "animation.scn"
+    _, out, _ = portray(capsys, "plan", scene, *TINY)
+    assert out.startswith("animated: 48 frames at 24 frames a second (2 s), shutter 180")
+    pattern = tmp_path / "a-%02d.exr"
+    status, _, err = portray(
+        capsys, "render", scene, "--sequence", "1-48", "-o", pattern, "--size", "32x24"
+    )
+    assert status == cli.EXIT_OK, err
+    frames = [xyz(tmp_path / f"a-{k:02d}.exr") for k in (1, 24, 48)]
+    for earlier, later in itertools.pairwise(frames):
+        assert np.abs(earlier - later).mean() > 0.01
+    for picture in frames:
+        assert (picture[..., 1] > 1).mean() < 0.02  # few pixels above white
+        assert 0.1 < picture[..., 1].mean() < 0.9
