@@ -14,6 +14,7 @@ that adds its subcommands to the ``argparse`` subparsers.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
 import re
@@ -575,11 +576,6 @@ def _render_frames(
     from portray.progress import ProgressBar
     from portray.sequence import PictureForm, describe_animation, frame_range, render_sequence
 
-    if arguments.scheduler is not None:
-        raise _UsageError(
-            "render",
-            "--scheduler renders a still picture; render --frame or --sequence without it",
-        )
     if arguments.sequence is not None:
         first, last = frame_range(arguments.sequence)
         frames = list(range(first, last + 1))
@@ -608,12 +604,32 @@ def _render_frames(
     )
     what = f"frame {frames[0]}" if len(frames) == 1 else f"{len(frames)} frames"
     bar = ProgressBar(f"rendering {Path(arguments.scene).name}, {what}")
-    try:
-        result = render_sequence(
-            arguments.scene, frames, arguments.output, settings, bar, sequence=sequence, form=form
-        )
-    finally:
-        bar.close()
+    with contextlib.ExitStack() as stack:
+        cluster = None
+        if arguments.scheduler is not None:
+            from portray.distributed import Cluster, TlsFiles
+            from portray.sequence import check_sequence
+
+            # The frames and names first: a cluster takes seconds to start.
+            check_sequence(arguments.scene, frames, arguments.output, sequence)
+            tls = TlsFiles(arguments.tls_ca_file, arguments.tls_cert, arguments.tls_key)
+            cluster = stack.enter_context(Cluster(arguments.scheduler, tls=tls))
+            if not arguments.quiet:
+                print(cluster.describe(), file=sys.stderr)
+        try:
+            result = render_sequence(
+                arguments.scene,
+                frames,
+                arguments.output,
+                settings,
+                bar,
+                sequence=sequence,
+                form=form,
+                cluster=cluster,
+                unit=arguments.unit,
+            )
+        finally:
+            bar.close()
     if arguments.explain:
         from portray.plan import explain_counters
 

@@ -47,6 +47,7 @@ if TYPE_CHECKING:
     import numpy as np
 
     from portray.display import DeviceProfile, DisplayOptions
+    from portray.distributed import Cluster
     from portray.settings import RenderSettings
 
 STILL = Sequence(frames=1, rate=24.0, shutter=180.0)
@@ -447,6 +448,8 @@ def render_sequence(
     *,
     sequence: Sequence | None = None,
     form: PictureForm | None = None,
+    cluster: Cluster | None = None,
+    unit: int | None = None,
 ) -> SequenceRender:
     """Renders ``frames`` of ``scene`` to ``output``, a printf-style name
     (``out/frame-%04d.exr``; :func:`frame_names`): the one place a sequence
@@ -476,6 +479,11 @@ def render_sequence(
         Frames, rate and shutter in place of the scene's own.
     form
         How the pictures are written (default: as ``portray render``).
+    cluster
+        Render each frame on this Dask cluster (:class:`~portray.distributed.Cluster`,
+        its bands written as they come back) rather than in this process: the
+        same pictures, bit for bit; ``unit`` is then the side of a square work
+        unit (default: the cluster's strips).
 
     Raises
     ------
@@ -500,7 +508,7 @@ def render_sequence(
     """
     from portray.display import load_profile
     from portray.pictures import DEFAULT_OPTIONS, write_xyz_bands
-    from portray.rendering import BandedRender
+    from portray.rendering import BandedRender, StreamedRender
     from portray.settings import RenderSettings
 
     numbers = list(frames)
@@ -515,7 +523,12 @@ def render_sequence(
     written: list[list[Path]] = []
     for index, (frame, name) in enumerate(zip(numbers, names, strict=True)):
         compiled = scene_frames.frame(frame)
-        render = BandedRender(compiled, settings, _sequence_progress(progress, index, len(numbers)))
+        report = _sequence_progress(progress, index, len(numbers))
+        render: StreamedRender = (
+            BandedRender(compiled, settings, report)
+            if cluster is None
+            else cluster.render_bands(compiled, settings, progress=report, unit=unit)
+        )
         attributes = dict(form.attributes)
         if not scene_frames.still:
             attributes["portray:frame"] = str(frame)

@@ -264,3 +264,18 @@ def test_the_shipped_animation_moves_and_is_exposed_sanely(
     for picture in frames:
         assert (picture[..., 1] > 1).mean() < 0.02  # few pixels above white
         assert 0.1 < picture[..., 1].mean() < 0.9
+
+
+def test_a_sequence_on_a_cluster_is_the_same_pictures(
+    roll: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    here, there = tmp_path / "here-%d.exr", tmp_path / "there-%d.exr"
+    status, _, err = portray(capsys, "render", roll, "--sequence", "2-3", "-o", here, *TINY)
+    assert status == cli.EXIT_OK, err
+    status, _, err = portray(
+        capsys, "render", roll, "--sequence", "2-3", "-o", there, "--scheduler", "local:1", *TINY
+    )
+    assert status == cli.EXIT_OK, err
+    for frame in (2, 3):
+        alone = xyz(tmp_path / f"here-{frame}.exr").view(np.uint32)
+        assert np.array_equal(alone, xyz(tmp_path / f"there-{frame}.exr").view(np.uint32))
