@@ -266,7 +266,7 @@ def describe_animation(
     >>> describe_animation(folder / "ball.scn") is None
     True
     """
-    if _is_csd(scene):
+    if _is_csd(scene) or (sequence is None and not _may_hold_time(Path(scene))):
         return None
     first = compile_frame(scene, 1, sequence=sequence)
     timing = sequence or first.sequence
@@ -565,6 +565,24 @@ def _sequence_progress(
         return None
     report = progress
     return lambda done, total: report(index * total + done, count * total)
+
+
+_TIME_WORDS = (b"sequence", b"spline", b"expr", b"include")
+
+
+def _may_hold_time(scene: Path) -> bool:
+    """``False`` only when the scene cannot hold time: its text names
+    neither ``sequence``, ``spline`` nor ``expr`` (the words time takes,
+    in any case) nor ``include`` (whose files might). A plan of a large
+    still scene then reads its text rather than parse it again (200,000
+    spheres, 12 MB: ``portray plan`` took 0.62 s of CPU with the parse,
+    0.27 s with this, 0.17 s before scenes had time)."""
+    try:
+        text = scene.read_bytes()
+    except OSError:
+        return True  # the parse then says what is wrong
+    lowered = text.lower()
+    return any(word in lowered for word in _TIME_WORDS)
 
 
 def _is_csd(scene: str | os.PathLike[str]) -> bool:

@@ -279,3 +279,17 @@ def test_a_sequence_on_a_cluster_is_the_same_pictures(
     for frame in (2, 3):
         alone = xyz(tmp_path / f"here-{frame}.exr").view(np.uint32)
         assert np.array_equal(alone, xyz(tmp_path / f"there-{frame}.exr").view(np.uint32))
+
+
+def test_time_in_an_included_file_is_named_by_the_plan(tmp_path: Path) -> None:
+    from portray.sequence import describe_animation
+
+    (tmp_path / "moving.inc").write_text("object is sphere at (expr(100 * t), 0, 0)\n")
+    scene = tmp_path / "shot.scn"
+    scene.write_text('Include "moving.inc"\ncamera at (0, 0, 1000)\n')
+    assert describe_animation(scene) == (
+        "animated: 1 frame at 24 frames a second (0.0416667 s), shutter 180 degrees (1/48 s open)"
+    )
+    still = tmp_path / "still.scn"
+    still.write_text("/* no SPLINE here */ object is sphere at (0, 0, 0)\n")
+    assert describe_animation(still) is None
