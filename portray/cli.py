@@ -129,7 +129,11 @@ def _add_compile(commands: Any) -> None:
             "shows a binary .csd as text"
         ),
     )
-    add_time_options(compile_parser, sequence=False)
+    add_time_options(
+        compile_parser,
+        sequence=False,
+        frame_help="compile frame N of an animated scene, to NAME.NNNN.csd (or -o)",
+    )
     add_quiet_option(compile_parser)
     compile_parser.set_defaults(handler=_compile)
 

@@ -315,12 +315,18 @@ def add_sampling_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def add_time_options(parser: argparse.ArgumentParser, *, sequence: bool) -> None:
+def add_time_options(
+    parser: argparse.ArgumentParser,
+    *,
+    sequence: bool,
+    frame_help: str = "the scene at frame N (default 1)",
+) -> None:
     """Adds the ``time`` group: ``--frame N``, one frame of an animated
-    scene (with ``sequence``, also ``--sequence FIRST-LAST``, frames to
-    render, the two exclusive), and ``--frames F``, ``--rate R``,
-    ``--shutter S`` in place of the scene's ``sequence`` statement. The
-    values are checked against the scene by :mod:`portray.sequence`.
+    scene (its help ``frame_help``; with ``sequence``, also ``--sequence
+    FIRST-LAST``, frames to render, the two exclusive), and ``--frames
+    F``, ``--rate R``, ``--shutter S`` in place of the scene's ``sequence``
+    statement. The values are checked against the scene by
+    :mod:`portray.sequence`.
 
     Examples
     --------
@@ -347,7 +353,7 @@ def add_time_options(parser: argparse.ArgumentParser, *, sequence: bool) -> None
         "--frame",
         type=integer,
         metavar="N",
-        help="the scene at frame N (default 1)",
+        help=frame_help,
     )
     group.add_argument(
         "--frames", type=integer, metavar="F", help="the sequence's length, in place of the scene's"
