@@ -495,7 +495,8 @@ def _render(arguments: argparse.Namespace) -> int:
         without=tuple(arguments.without),
         **_sampling(arguments),
     )
-    if timed:
+    if timed or _animated(arguments.scene):
+        # An animated scene's frame is rendered over its shutter interval.
         return _render_frames(arguments, settings, profile, options)
     if arguments.explain:
         from portray.compiler import compiled_scene
@@ -549,6 +550,14 @@ def _warn_of_samples(counters: dict[str, int]) -> None:
     ]:
         if counters.get(name, 0):
             print(f"portray: warning: {counters[name]} samples {fate}", file=sys.stderr)
+
+
+def _animated(scene: str) -> bool:
+    """Whether ``scene`` is a ``.scn`` with time in it (a ``sequence``
+    statement or a function of time)."""
+    from portray.sequence import describe_animation
+
+    return describe_animation(scene) is not None
 
 
 def _time_asked(arguments: argparse.Namespace) -> bool:
@@ -615,7 +624,7 @@ def _render_frames(
             from portray.sequence import check_sequence
 
             # The frames and names first: a cluster takes seconds to start.
-            check_sequence(arguments.scene, frames, arguments.output, sequence)
+            check_sequence(arguments.scene, frames, arguments.output, sequence, on_cluster=True)
             tls = TlsFiles(arguments.tls_ca_file, arguments.tls_cert, arguments.tls_key)
             cluster = stack.enter_context(Cluster(arguments.scheduler, tls=tls))
             if not arguments.quiet:
@@ -690,8 +699,13 @@ def _plan(arguments: argparse.Namespace) -> int:
 
 def _sampling(arguments: argparse.Namespace) -> dict[str, Any]:
     """The distributed effects' settings asked for (``--spp``,
-    ``--spp-error``): RenderSettings's defaults for what is not given."""
-    given = {"spp": arguments.spp, "spp_error": arguments.spp_error}
+    ``--spp-error``, ``--time-samples``): RenderSettings's defaults for what
+    is not given."""
+    given = {
+        "spp": arguments.spp,
+        "spp_error": arguments.spp_error,
+        "time_samples": getattr(arguments, "time_samples", None),
+    }
     return {name: value for name, value in given.items() if value is not None}
 
 

@@ -325,7 +325,8 @@ def add_time_options(
     scene (its help ``frame_help``; with ``sequence``, also ``--sequence
     FIRST-LAST``, frames to render, the two exclusive), and ``--frames
     F``, ``--rate R``, ``--shutter S`` in place of the scene's ``sequence``
-    statement. The values are checked against the scene by
+    statement, and with ``sequence`` ``--time-samples K``, the time slices
+    of motion blur. The values are checked against the scene by
     :mod:`portray.sequence`.
 
     Examples
@@ -335,6 +336,8 @@ def add_time_options(
     >>> options = parser.parse_args(["--sequence", "1-48", "--rate", "12"])
     >>> options.sequence, options.frame, options.frames, options.rate, options.shutter
     ('1-48', None, None, 12.0, None)
+    >>> parser.parse_args(["--frame", "3", "--time-samples", "16"]).time_samples
+    16
     """
     group = parser.add_argument_group(
         "time",
@@ -365,8 +368,17 @@ def add_time_options(
         "--shutter",
         type=_number,
         metavar="DEGREES",
-        help="the shutter angle, 0 to 360, in place of the scene's (default 180)",
+        help="the shutter angle, 0 to 360, in place of the scene's (default 180): what moves "
+        "while it is open blurs; 0 gives sharp frames",
     )
+    if sequence:
+        group.add_argument(
+            "--time-samples",
+            type=positive_int,
+            metavar="K",
+            help="motion blur: the shutter interval cut into K time slices, the scene compiled "
+            "at each (default --spp, at most 64)",
+        )
 
 
 def _number(text: str) -> float:

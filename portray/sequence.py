@@ -348,6 +348,13 @@ class SceneFrames:
         self.sequence = sequence or checked.sequence
 
     @property
+    def sharp(self) -> bool:
+        """Whether every frame is the scene at one time: nothing in it is a
+        function of time, or the shutter angle is 0 (else what moves while
+        the shutter is open blurs: :mod:`portray.motion`)."""
+        return not self.animated or (self.sequence or STILL).shutter == 0
+
+    @property
     def still(self) -> bool:
         """Whether every frame is the one picture, whatever its number."""
         return not self.animated and self.sequence is None
@@ -407,11 +414,15 @@ def check_sequence(
     frames: Iterable[int],
     output: str | os.PathLike[str],
     sequence: Sequence | None = None,
+    *,
+    on_cluster: bool = False,
 ) -> tuple[SceneFrames, list[Path]]:
     """The checks :func:`render_sequence` makes before any work: every
-    frame of the scene compiles, ``frames`` are the sequence's, and every
+    frame of the scene compiles, ``frames`` are the sequence's, every
     frame's output (:func:`frame_names`) is a name portray can write and
-    its folder takes it. Gives the scene's frames and the output names.
+    its folder takes it, and ``on_cluster`` the frames are sharp (motion
+    blur does not render on a cluster yet). Gives the scene's frames and
+    the output names.
 
     Examples
     --------
@@ -434,6 +445,11 @@ def check_sequence(
     # every frame is compiled first.
     scene_frames = SceneFrames(scene, sequence, check_all=len(numbers) > 1)
     scene_frames.check(numbers)
+    if on_cluster and not scene_frames.sharp:
+        raise PortrayError(
+            f"{scene}: motion blur does not render on a cluster yet; give --shutter 0 for "
+            "sharp frames, or render without --scheduler"
+        )
     for name in names:
         check_output(name)
     return scene_frames, names
@@ -508,11 +524,12 @@ def render_sequence(
     """
     from portray.display import load_profile
     from portray.pictures import DEFAULT_OPTIONS, write_xyz_bands
-    from portray.rendering import BandedRender, StreamedRender
     from portray.settings import RenderSettings
 
     numbers = list(frames)
-    scene_frames, names = check_sequence(scene, numbers, output, sequence)
+    scene_frames, names = check_sequence(
+        scene, numbers, output, sequence, on_cluster=cluster is not None
+    )
     settings = settings or RenderSettings()
     form = form or PictureForm()
     profile = form.profile or load_profile("srgb")
@@ -521,21 +538,16 @@ def render_sequence(
     seconds = 0.0
     width, height = settings.width, settings.height
     written: list[list[Path]] = []
-    for index, (frame, name) in enumerate(zip(numbers, names, strict=True)):
-        compiled = scene_frames.frame(frame)
-        report = _sequence_progress(progress, index, len(numbers))
-        render: StreamedRender = (
-            BandedRender(compiled, settings, report)
-            if cluster is None
-            else cluster.render_bands(compiled, settings, progress=report, unit=unit)
-        )
+    for frame, index, render in _frame_renders(
+        scene_frames, numbers, settings, progress, cluster, unit
+    ):
         attributes = dict(form.attributes)
         if not scene_frames.still:
             attributes["portray:frame"] = str(frame)
             attributes["portray:time"] = f"{(frame - 1) / timing.rate:.6g} s"
         written.append(
             write_xyz_bands(
-                name,
+                names[index],
                 _bands(render),
                 (render.width, render.height),
                 render.white,
@@ -555,6 +567,80 @@ def render_sequence(
 
 def _bands(render: Any) -> Iterator[np.ndarray]:
     yield from render
+
+
+@dataclass
+class _CoherentFrame:
+    """A frame of a :class:`~portray.coherence.SequenceRenderer` as a
+    streamed render of one band."""
+
+    xyz: np.ndarray
+    white: np.ndarray
+    counters: dict[str, int]
+    seconds: float
+
+    @property
+    def width(self) -> int:
+        return int(self.xyz.shape[1])
+
+    @property
+    def height(self) -> int:
+        return int(self.xyz.shape[0])
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        yield self.xyz
+
+
+def _frame_renders(
+    scene_frames: SceneFrames,
+    numbers: list[int],
+    settings: RenderSettings,
+    progress: Callable[[int, int], object] | None,
+    cluster: Cluster | None,
+    unit: int | None,
+) -> Iterator[tuple[int, int, Any]]:
+    """Each frame's render, in order, as a streamed render: on ``cluster``
+    frame by frame; a sequence whose frames are all sharp (a shutter angle
+    of 0, or nothing in the scene a function of time) with frame-to-frame
+    coherence (:class:`portray.coherence.SequenceRenderer`, each frame bit
+    for bit the frame alone); otherwise each frame over its shutter
+    interval, blurred where something moves (:mod:`portray.motion`)."""
+    from portray.rendering import BandedRender
+
+    count = len(numbers)
+    scene = scene_frames.path
+    if cluster is not None or _is_csd(scene):
+        for index, frame in enumerate(numbers):
+            report = _sequence_progress(progress, index, count)
+            compiled = scene_frames.frame(frame)
+            yield (
+                frame,
+                index,
+                BandedRender(compiled, settings, report)
+                if cluster is None
+                else cluster.render_bands(compiled, settings, progress=report, unit=unit),
+            )
+        return
+    if scene_frames.sharp and count > 1:
+        from portray.coherence import SequenceRenderer
+
+        renderer = SequenceRenderer(scene, numbers, settings, sequence=scene_frames.given)
+        for index, result in enumerate(renderer):
+            report = _sequence_progress(progress, index, count)
+            if report is not None:
+                report(1, 1)
+            yield (
+                result.frame,
+                index,
+                _CoherentFrame(result.xyz, result.white, result.counters, result.seconds),
+            )
+        return
+    from portray.motion import FrameBands, frame_slices
+
+    for index, frame in enumerate(numbers):
+        report = _sequence_progress(progress, index, count)
+        slices = frame_slices(scene, frame, sequence=scene_frames.given, settings=settings)
+        yield frame, index, FrameBands(slices, settings, report)
 
 
 def _sequence_progress(

@@ -290,6 +290,11 @@ def _shoot_sequence(
     # is exposed.
     frames_of = SceneFrames(scene, repeat_still=True)
     frames_of.check(range(first, last + 1))
+    if scheduler is not None and not frames_of.sharp:
+        raise PortrayError(
+            f"{scene}: motion blur does not render on a cluster yet; shoot without --scheduler "
+            "(or give the scene's sequence a shutter of 0 for sharp frames)"
+        )
 
     def codes(result: RenderResult) -> Any:
         return xyz_to_device_codes(result.xyz, device, result.white, bits=8)

@@ -68,6 +68,12 @@ def frame_picture(scene: _core.CompiledScene | SceneFrames, frame: int) -> _core
     return scene.frame(frame)
 
 
+def _blurred(scene: _core.CompiledScene | SceneFrames) -> bool:
+    """Whether a sequence's frames are rendered over their shutter interval
+    (something in the scene moves and the shutter is open)."""
+    return not isinstance(scene, _core.CompiledScene) and not scene.sharp
+
+
 def parse_sequence(text: str) -> tuple[int, int]:
     """``FIRST-LAST`` (frame numbers, ``FIRST <= LAST``), or one frame ``N``.
 
@@ -184,7 +190,14 @@ class SequencePictures:
         scene = frame_picture(self.scene, frame)
         log.info("rendering frame %d (picture %d)", frame, picture + 1)
         try:
-            if self.cluster is None:
+            if self.cluster is None and _blurred(self.scene):
+                from portray.motion import render_frame
+
+                assert not isinstance(self.scene, _core.CompiledScene)
+                result = render_frame(
+                    self.scene.path, frame, sequence=self.scene.given, settings=self.settings
+                )
+            elif self.cluster is None:
                 result = render_compiled(scene, self.settings)
             else:
                 result = self._render_on_cluster(self.cluster, scene, frame)

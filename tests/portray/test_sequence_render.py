@@ -60,7 +60,9 @@ def test_a_three_frame_sequence_lands_one_file_a_frame(
 ) -> None:
     pattern = tmp_path / "out" / "frame-%04d.exr"
     pattern.parent.mkdir()
-    status, out, err = portray(capsys, "render", roll, "--sequence", "1-3", "-o", pattern, *TINY)
+    status, out, err = portray(
+        capsys, "render", roll, "--sequence", "1-3", "--shutter", "0", "-o", pattern, *TINY
+    )
     assert status == cli.EXIT_OK, err
     names = [tmp_path / "out" / f"frame-{k:04d}.exr" for k in (1, 2, 3)]
     assert sorted(pattern.parent.iterdir()) == names
@@ -68,13 +70,19 @@ def test_a_three_frame_sequence_lands_one_file_a_frame(
     assert err == ""
     frames = [xyz(name) for name in names]
     assert not np.array_equal(frames[0], frames[1]) and not np.array_equal(frames[1], frames[2])
-    # Frame 2 is the scene at t = 0.5 s: the same picture as the still
-    # scene with the sphere where it is then, rendered as ever.
+    # Frame 2 with a closed shutter is the scene at t = 0.5 s: the same
+    # picture as the still scene with the sphere where it is then, rendered
+    # as ever; with the scene's shutter of 180 degrees it is blurred.
     still = tmp_path / "still.scn"
     still.write_text(SCENE.replace("expr(200 * t)", "100").replace("sequence frames 3 rate 2", ""))
     status, _, _ = portray(capsys, "render", still, "-o", tmp_path / "still.exr", *TINY)
     assert status == cli.EXIT_OK
     assert np.array_equal(frames[1], xyz(tmp_path / "still.exr"))
+    status, _, err = portray(
+        capsys, "render", roll, "--frame", "2", "-o", tmp_path / "blurred.exr", *TINY
+    )
+    assert status == cli.EXIT_OK, err
+    assert not np.array_equal(frames[1], xyz(tmp_path / "blurred.exr"))
     opened = oiio.ImageInput.open(str(names[1]))
     assert opened is not None
     spec = opened.spec()
@@ -95,13 +103,15 @@ def test_one_frame_is_that_frame(
     )
     assert status == cli.EXIT_OK
     assert np.array_equal(xyz(tmp_path / "f3.exr"), xyz(tmp_path / "s.exr"))
-    # --rate 4: frame 3 is at t = 0.5 s, which is frame 2 at the scene's rate of 2.
+    # --rate 4: frame 3 is at t = 0.5 s, which is frame 2 at the scene's rate
+    # of 2 (sharp: the shutter's interval is a rate's).
+    sharp = ["--shutter", "0", *TINY]
     status, _, _ = portray(
-        capsys, "render", roll, "--frame", "3", "--rate", "4", "-o", tmp_path / "r.exr", *TINY
+        capsys, "render", roll, "--frame", "3", "--rate", "4", "-o", tmp_path / "r.exr", *sharp
     )
     assert status == cli.EXIT_OK
     status, _, _ = portray(
-        capsys, "render", roll, "--frame", "2", "-o", tmp_path / "two.exr", *TINY
+        capsys, "render", roll, "--frame", "2", "-o", tmp_path / "two.exr", *sharp
     )
     assert np.array_equal(xyz(tmp_path / "r.exr"), xyz(tmp_path / "two.exr"))
 
@@ -270,15 +280,22 @@ def test_a_sequence_on_a_cluster_is_the_same_pictures(
     roll: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     here, there = tmp_path / "here-%d.exr", tmp_path / "there-%d.exr"
-    status, _, err = portray(capsys, "render", roll, "--sequence", "2-3", "-o", here, *TINY)
+    sharp = ["--shutter", "0", *TINY]
+    status, _, err = portray(capsys, "render", roll, "--sequence", "2-3", "-o", here, *sharp)
     assert status == cli.EXIT_OK, err
     status, _, err = portray(
-        capsys, "render", roll, "--sequence", "2-3", "-o", there, "--scheduler", "local:1", *TINY
+        capsys, "render", roll, "--sequence", "2-3", "-o", there, "--scheduler", "local:1", *sharp
     )
     assert status == cli.EXIT_OK, err
     for frame in (2, 3):
         alone = xyz(tmp_path / f"here-{frame}.exr").view(np.uint32)
         assert np.array_equal(alone, xyz(tmp_path / f"there-{frame}.exr").view(np.uint32))
+    # Blurred frames are not rendered on a cluster yet: refused before any work.
+    status, _, err = portray(
+        capsys, "render", roll, "--frame", "2", "-o", tmp_path / "b.exr", "--scheduler", "local:1"
+    )
+    assert status != cli.EXIT_OK and not (tmp_path / "b.exr").exists()
+    assert err.startswith("portray: error: ") and "--shutter 0" in err, err
 
 
 def test_time_in_an_included_file_is_named_by_the_plan(tmp_path: Path) -> None:
