@@ -119,7 +119,8 @@ def add_shoot_command(commands: Any) -> None:
         help="render a scene and expose it onto film with a film recorder (real or simulated)",
         description=(
             "Render a scene, map it to the recorder's channel space (--profile, default the "
-            "film's: film-recorder for slides, film-recorder-vision3 on a camera back), and for each frame show the red, green and blue channels "
+            "film's: film-recorder for slides, film-recorder-vision3 on a camera back), and "
+            "for each frame show the red, green and blue channels "
             "as grey on the frame buffer and expose each through the matching filter, then "
             "advance. A journal in the roll folder records every step, so that a shoot cut "
             "short is finished with --resume without exposing anything twice. Without "

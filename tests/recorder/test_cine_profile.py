@@ -20,9 +20,7 @@ def chart_xyz() -> np.ndarray:
     """The ColorChecker's 24 patches (greys last), adapted to D65."""
     chart = colour.CCS_COLOURCHECKERS["ColorChecker24 - After November 2014"]
     xyz = colour.xyY_to_XYZ(np.array(list(chart.data.values())))
-    adapted: np.ndarray = colour.chromatic_adaptation(
-        xyz, colour.xy_to_XYZ(chart.illuminant), D65
-    )
+    adapted: np.ndarray = colour.chromatic_adaptation(xyz, colour.xy_to_XYZ(chart.illuminant), D65)
     return adapted
 
 
