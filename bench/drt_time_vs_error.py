@@ -3,7 +3,9 @@ of the scenes with depth of field, sized lights and glossy surfaces, a
 converged reference (--reference-spp rays per pixel; its convergence
 checked against the render of half as many), then portray at 1, 2, 4, ...
 --max-spp rays per pixel and in its adaptive mode (--spp-error at a few
-targets, at most twice --max-spp rays), and POV-Ray 3.7 on the same scene
+targets, at most twice --max-spp rays), each with --light-samples points
+drawn on every sized light at every hit (light-sample splitting; the
+reference takes --reference-light-samples), and POV-Ray 3.7 on the same scene
 (bench/pov_scene.py's focal_blur, area_light and micro-normals, sampled at
 the levels of bench/drt_pov.py) against its own converged picture, since
 the two renderers' optics differ. Each render is timed (portray's own
@@ -17,6 +19,7 @@ plots time against error and writes a contact sheet.
 
 Usage: python bench/drt_time_vs_error.py [--size 128] [--reference-spp 2048]
        [--max-spp 256] [--runs 2] [--scenes dof,soft-shadows,glossy,distributed]
+       [--light-samples 1] [--reference-light-samples 1]
        [--plot bench/figures/drt-time-vs-error.png] [--sheet bench/figures/drt-pictures.png]
 """
 
@@ -147,6 +150,8 @@ def main() -> None:
         size=128,
         reference_spp=2048,
         max_spp=256,
+        light_samples=1,
+        reference_light_samples=1,
         runs=2,
         scenes="dof,soft-shadows,glossy,distributed",
         plot=str(HERE / "figures/drt-time-vs-error.png"),
@@ -160,12 +165,17 @@ def main() -> None:
         folder = Path(name)
         for scene in arguments.scenes.split(","):
             compiled = compiled_scene(SCENES / f"{scene}.scn")
-            base = RenderSettings(width=width, height=height)
-            reference_result = render_compiled(compiled, replace(base, spp=arguments.reference_spp))
+            converging = RenderSettings(
+                width=width, height=height, light_samples=arguments.reference_light_samples
+            )
+            reference_result = render_compiled(
+                compiled, replace(converging, spp=arguments.reference_spp)
+            )
             reference = portray_srgb(reference_result)
             half = portray_srgb(
-                render_compiled(compiled, replace(base, spp=arguments.reference_spp // 2))
+                render_compiled(compiled, replace(converging, spp=arguments.reference_spp // 2))
             )
+            base = RenderSettings(width=width, height=height, light_samples=arguments.light_samples)
             half_error = errors(reference, half)
             print(
                 f"{scene}: reference {arguments.reference_spp} spp in "

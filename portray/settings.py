@@ -19,6 +19,8 @@ portray.errors.SettingsError: the depth limit must be 0 to 256, not 300
 Traceback (most recent call last):
 ...
 portray.errors.SettingsError: the adaptive sampling error must be a finite number above 0, not 0.0
+>>> RenderSettings(spp=8, light_samples=16).light_samples
+16
 """
 
 from __future__ import annotations
@@ -81,6 +83,13 @@ class RenderSettings:
     estimated standard error of its luminance, relative to its mean, is
     below this, after at least 16 samples and checked every 16; ``None``:
     every pixel takes ``spp`` rays."""
+    light_samples: int = 1
+    """Light-sample splitting: the points drawn on each light with a size
+    (and their shadow rays) at every surface a ray meets, each worth its
+    share of the light, 1 to 256; 1 (the default) is one a ray. More of them
+    smooth soft shadows at the cost of shadow rays alone, so that a scene
+    whose noise is in its penumbrae takes fewer ``spp``. No effect on a
+    scene without such lights."""
 
     def __post_init__(self) -> None:
         _check_types(self)
@@ -116,6 +125,7 @@ _TYPES: dict[str, tuple[tuple[type, ...], str]] = {
     "without": ((tuple, list), "a tuple of shortcut names"),
     "spp": _WHOLE,
     "spp_error": ((*_NUMBER, type(None)), "a number or None"),
+    "light_samples": _WHOLE,
 }
 
 

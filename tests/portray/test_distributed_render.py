@@ -18,6 +18,7 @@ from portray import _core
 from portray.cli import build_parser
 from portray.compiler import compiled_scene
 from portray.distributed import Cluster
+from portray.errors import SettingsError
 from portray.plan import plan_for
 from portray.rendering import BandedRender, RenderSettings, render_compiled
 from portray.settings import DEFAULT_SPP
@@ -179,6 +180,63 @@ def test_a_sized_light_softens_its_shadow() -> None:
         return int(((share > 0.05) & (share < 0.95)).sum())
 
     assert partly_lit(soft) > 1.5 * partly_lit(hard)
+
+
+def test_split_light_samples_are_the_same_for_any_thread_count_and_region() -> None:
+    compiled = compiled_text(EVERY_EFFECT)
+    base = RenderSettings(width=40, height=30, spp=4, threads=1, tile_size=16, light_samples=4)
+    reference = render_compiled(compiled, base)
+    for threads, tile in [(2, 16), (2, 5), (3, 1)]:
+        other = render_compiled(compiled, replace(base, threads=threads, tile_size=tile))
+        assert np.array_equal(reference.xyz, other.xyz), (threads, tile)
+        for name in RAYS:
+            assert other.counters[name] == reference.counters[name], name
+    corner = render_compiled(compiled, replace(base, region=(13, 5, 20, 17)))
+    assert np.array_equal(corner.xyz, reference.xyz[5:22, 13:33])
+    bands = np.concatenate(list(BandedRender(compiled, base, rows=7)))
+    assert np.array_equal(bands, reference.xyz)
+    # Four points on each sized light at every hit, and the same ray paths.
+    one = render_compiled(compiled, replace(base, light_samples=1))
+    assert reference.counters["light_samples"] == 4 * one.counters["light_samples"]
+    for name in ("primary_rays", "reflection_rays", "refraction_rays", "lobe_samples"):
+        assert reference.counters[name] == one.counters[name], name
+    # One a hit is the default.
+    default = render_compiled(compiled, RenderSettings(width=40, height=30, spp=4))
+    assert np.array_equal(default.xyz, one.xyz)
+
+
+def test_split_light_samples_smooth_the_penumbra_alone() -> None:
+    settings = RenderSettings(width=48, height=36, aa_threshold=None)
+    text = lit_floor(
+        "light rectangle(300, 200) intensity 4e5 white at (500, 500, 0) toward (0, 0, 0)"
+    )
+    converged = luminance(replace(settings, spp=256, light_samples=4), text)
+    few = luminance(replace(settings, spp=4), text)
+    split = luminance(replace(settings, spp=4, light_samples=64), text)
+    more_rays = luminance(replace(settings, spp=64), text)
+    floor = slice(12, None)
+
+    def error(image: np.ndarray) -> float:
+        """The 90th percentile of the floor's error, relative to the mean:
+        the shadow's noise, above the few pixels on the edges of objects
+        (there 4 points of the pixel's area are 4 whatever the split)."""
+        relative = np.abs(image[floor] - converged[floor]) / converged.mean()
+        return float(np.percentile(relative, 90))
+
+    # The same picture, and at 4 rays a pixel with 64 points on the light
+    # as smooth as 64 rays a pixel.
+    assert abs(split[floor].mean() / converged[floor].mean() - 1) < 3e-3
+    assert error(split) < 0.25 * error(few)
+    assert error(split) < 1.5 * error(more_rays)
+
+
+def test_light_samples_are_checked() -> None:
+    with pytest.raises(
+        SettingsError, match="the light samples per sized light must be 1 to 256, not 0"
+    ):
+        RenderSettings(light_samples=0)
+    with pytest.raises(TypeError, match=r"RenderSettings\.light_samples must be a whole number"):
+        RenderSettings(light_samples=2.0)  # type: ignore[arg-type]
 
 
 def test_the_lens_is_sharp_on_its_plane_of_focus() -> None:

@@ -46,6 +46,8 @@ pub struct Settings {
     spp: i64,
     #[pyo3(attribute)]
     spp_error: Option<f64>,
+    #[pyo3(attribute)]
+    light_samples: i64,
 }
 
 fn band_count(layout: &Bound<'_, PyAny>) -> PyResult<usize> {
@@ -70,6 +72,7 @@ impl Settings {
             without: self.without,
             spp: self.spp,
             spp_error: self.spp_error,
+            light_samples: self.light_samples,
         };
         request
             .check()

@@ -89,6 +89,9 @@ pub struct Integrator<'a, const N: usize> {
     pub camera_buffer: Option<CameraBuffer>,
     /// Where the distributed effects' numbers come from.
     pub dimensions: Dimensions,
+    /// Points drawn on each sized light at every hit (light-sample
+    /// splitting, `RenderSettings::light_samples`); 1 for one a path.
+    pub light_samples: u32,
 }
 
 /// The camera buffer of a render's primary rays. Scenes of few objects take
@@ -511,151 +514,164 @@ impl<const N: usize> Integrator<'_, N> {
                     &mut trace.counters,
                 );
             };
-            let at = match &vectorised {
-                Some((geometry, count)) if light_index < *count && light.sized.is_none() => {
-                    geometry.light(light_index)
-                }
-                _ => match light.shape {
-                    LightShape::Beam => light_at(true, -light.axis, light.axis, -2.0, &surface),
-                    LightShape::Point => {
-                        light_at(false, light.position, light.axis, -2.0, &surface)
+            // A sized light gives `light_samples` points here, each worth
+            // its share of the light (light-sample splitting); every other
+            // light one, worth all of it (a factor of exactly 1).
+            let splits = if light.sized.is_some() {
+                self.light_samples
+            } else {
+                1
+            };
+            let share = 1.0 / f64::from(splits);
+            for split in 0..splits {
+                let at = match &vectorised {
+                    Some((geometry, count)) if light_index < *count && light.sized.is_none() => {
+                        geometry.light(light_index)
                     }
-                    LightShape::Spot { cos_cutoff, .. } => {
-                        light_at(false, light.position, light.axis, cos_cutoff, &surface)
-                    }
-                    LightShape::Sphere { .. } | LightShape::Rectangle(_) => {
-                        match self.sized_light_at(light, &surface, depth, trace) {
-                            Some(at) => at,
-                            None => {
-                                // Behind a rectangle, inside a sphere.
-                                trace.counters.lights_behind += 1;
-                                continue;
+                    _ => match light.shape {
+                        LightShape::Beam => light_at(true, -light.axis, light.axis, -2.0, &surface),
+                        LightShape::Point => {
+                            light_at(false, light.position, light.axis, -2.0, &surface)
+                        }
+                        LightShape::Spot { cos_cutoff, .. } => {
+                            light_at(false, light.position, light.axis, cos_cutoff, &surface)
+                        }
+                        LightShape::Sphere { .. } | LightShape::Rectangle(_) => {
+                            match self.sized_light_at(light, &surface, depth, split, trace) {
+                                Some(at) => at,
+                                None => {
+                                    // Behind a rectangle, inside a sphere.
+                                    trace.counters.lights_behind += 1;
+                                    continue;
+                                }
                             }
                         }
+                    },
+                };
+                let distance = at.distance;
+                if distance == 0.0 {
+                    continue;
+                }
+                let to_light = at.direction;
+                let mut irradiance = light.emission * at.falloff;
+                if let LightShape::Spot {
+                    cos_cutoff,
+                    concentration,
+                } = light.shape
+                {
+                    let cos_axis = at.cos_axis;
+                    if cos_axis < cos_cutoff {
+                        trace.counters.lights_outside_cone += 1;
+                        if !shortcuts.spot_cones && !light.fill {
+                            trace_anyway(to_light, distance, trace);
+                        }
+                        continue;
                     }
-                },
-            };
-            let distance = at.distance;
-            if distance == 0.0 {
-                continue;
-            }
-            let to_light = at.direction;
-            let mut irradiance = light.emission * at.falloff;
-            if let LightShape::Spot {
-                cos_cutoff,
-                concentration,
-            } = light.shape
-            {
-                let cos_axis = at.cos_axis;
-                if cos_axis < cos_cutoff {
-                    trace.counters.lights_outside_cone += 1;
-                    if !shortcuts.spot_cones && !light.fill {
+                    irradiance *= concentration.of(cos_axis);
+                }
+                let cos_light = at.cos_light;
+                if cos_light <= 0.0 {
+                    trace.counters.lights_behind += 1;
+                    if !shortcuts.lights_behind && !light.fill {
                         trace_anyway(to_light, distance, trace);
                     }
                     continue;
                 }
-                irradiance *= concentration.of(cos_axis);
-            }
-            let cos_light = at.cos_light;
-            if cos_light <= 0.0 {
-                trace.counters.lights_behind += 1;
-                if !shortcuts.lights_behind && !light.fill {
-                    trace_anyway(to_light, distance, trace);
-                }
-                continue;
-            }
-            // What the light would give, unshadowed: diffuse and highlight.
-            let diffuse = irradiance * (cos_light * material.diffuse);
-            let mut highlight = Spectrum::ZERO;
-            let highlight_factor = at.highlight;
-            if material.glossy {
-                // The same BRDF as the lobe's reflected rays (microfacet.rs).
-                if material.specular > 0.0 {
-                    let (factor, cos_half) =
-                        glossy_highlight(view, to_light, normal, material.roughness);
-                    if factor > 0.0 {
-                        highlight = irradiance * reflectance(cos_half) * factor;
-                    }
-                }
-            } else if material.specular > 0.0 && highlight_factor > 0.0 {
-                let fresnel = match surface.fresnel_index {
-                    Some(_) => Spectrum::splat(at.fresnel),
-                    None => reflectance(at.cos_half),
-                };
-                highlight = irradiance * fresnel * highlight_factor;
-            }
-            let unshadowed = diffuse * material.color + highlight;
-            // Adaptive depth control for shadow rays too: lights that could
-            // add less than the threshold to the pixel, all of them together,
-            // are not tested (one dim light may be left out, thirty-two are
-            // not: their sum would show).
-            let could_add = weight * unshadowed.max_value();
-            if shortcuts.faint_lights && culled + could_add < self.depth_threshold {
-                culled += could_add;
-                trace.counters.shadows_culled += 1;
-                continue;
-            }
-            let mut transmitted = Spectrum::splat(1.0);
-            if light.fill {
-                trace.counters.fill_unshadowed += 1;
-                if !shortcuts.fill_lights {
-                    trace_anyway(to_light, distance, trace);
-                }
-            } else {
-                trace.counters.shadow_rays += 1;
-                let shadow = Ray::new(point, to_light);
-                let end = self.shadow_end(light.position, distance);
-                let skipped = convex
-                    .filter(|(_, outward)| outward.dot(to_light) > 0.0)
-                    .map(|(object, _)| object);
-                if skipped.is_some() {
-                    trace.counters.convex_skipped += 1;
-                }
-                let cached = trace.last_blockers[light_index];
-                if shortcuts.shadow_cache
-                    && cached != u32::MAX
-                    && Some(cached) != skipped
-                    && self.blocks(cached, &shadow, spawn, end)
-                {
-                    continue;
-                }
-                // The candidates, and how far from the light they may begin.
-                let buffered =
-                    self.light_buffers[light_index]
-                        .as_ref()
-                        .and_then(|buffer| match buffer {
-                            ShadowBuffer::Point(buffer) => {
-                                let listed = match at.cell {
-                                    Some(cell) => buffer.candidates_in(cell)?,
-                                    None => buffer.candidates(-to_light)?,
-                                };
-                                Some((listed, distance + buffer.margin))
-                            }
-                            ShadowBuffer::Beam(buffer) => {
-                                let (listed, depth) = buffer.candidates(point)?;
-                                Some((listed, depth + buffer.margin))
-                            }
-                        });
-                let outcome = match buffered {
-                    Some((listed, reach)) => {
-                        trace.counters.light_buffered += 1;
-                        let within = (spawn, end, reach);
-                        match self.first_blocker(listed, &shadow, within, skipped, trace) {
-                            Some(blocker) => Err(blocker),
-                            None => Ok(Spectrum::splat(1.0)),
+                // What the light would give, unshadowed: diffuse and highlight.
+                let diffuse = irradiance * (cos_light * material.diffuse);
+                let mut highlight = Spectrum::ZERO;
+                let highlight_factor = at.highlight;
+                if material.glossy {
+                    // The same BRDF as the lobe's reflected rays (microfacet.rs).
+                    if material.specular > 0.0 {
+                        let (factor, cos_half) =
+                            glossy_highlight(view, to_light, normal, material.roughness);
+                        if factor > 0.0 {
+                            highlight = irradiance * reflectance(cos_half) * factor;
                         }
                     }
-                    None => self.transmittance(&shadow, spawn, end, skipped, &mut trace.counters),
-                };
-                match outcome {
-                    Ok(transmittance) => transmitted = transmittance,
-                    Err(blocker) => {
-                        trace.last_blockers[light_index] = blocker;
+                } else if material.specular > 0.0 && highlight_factor > 0.0 {
+                    let fresnel = match surface.fresnel_index {
+                        Some(_) => Spectrum::splat(at.fresnel),
+                        None => reflectance(at.cos_half),
+                    };
+                    highlight = irradiance * fresnel * highlight_factor;
+                }
+                let unshadowed = (diffuse * material.color + highlight) * share;
+                // Adaptive depth control for shadow rays too: lights that could
+                // add less than the threshold to the pixel, all of them together,
+                // are not tested (one dim light may be left out, thirty-two are
+                // not: their sum would show).
+                let could_add = weight * unshadowed.max_value();
+                if shortcuts.faint_lights && culled + could_add < self.depth_threshold {
+                    culled += could_add;
+                    trace.counters.shadows_culled += 1;
+                    continue;
+                }
+                let mut transmitted = Spectrum::splat(1.0);
+                if light.fill {
+                    trace.counters.fill_unshadowed += 1;
+                    if !shortcuts.fill_lights {
+                        trace_anyway(to_light, distance, trace);
+                    }
+                } else {
+                    trace.counters.shadow_rays += 1;
+                    let shadow = Ray::new(point, to_light);
+                    let end = self.shadow_end(light.position, distance);
+                    let skipped = convex
+                        .filter(|(_, outward)| outward.dot(to_light) > 0.0)
+                        .map(|(object, _)| object);
+                    if skipped.is_some() {
+                        trace.counters.convex_skipped += 1;
+                    }
+                    let cached = trace.last_blockers[light_index];
+                    if shortcuts.shadow_cache
+                        && cached != u32::MAX
+                        && Some(cached) != skipped
+                        && self.blocks(cached, &shadow, spawn, end)
+                    {
                         continue;
                     }
+                    // The candidates, and how far from the light they may begin.
+                    let buffered =
+                        self.light_buffers[light_index]
+                            .as_ref()
+                            .and_then(|buffer| match buffer {
+                                ShadowBuffer::Point(buffer) => {
+                                    let listed = match at.cell {
+                                        Some(cell) => buffer.candidates_in(cell)?,
+                                        None => buffer.candidates(-to_light)?,
+                                    };
+                                    Some((listed, distance + buffer.margin))
+                                }
+                                ShadowBuffer::Beam(buffer) => {
+                                    let (listed, depth) = buffer.candidates(point)?;
+                                    Some((listed, depth + buffer.margin))
+                                }
+                            });
+                    let outcome = match buffered {
+                        Some((listed, reach)) => {
+                            trace.counters.light_buffered += 1;
+                            let within = (spawn, end, reach);
+                            match self.first_blocker(listed, &shadow, within, skipped, trace) {
+                                Some(blocker) => Err(blocker),
+                                None => Ok(Spectrum::splat(1.0)),
+                            }
+                        }
+                        None => {
+                            self.transmittance(&shadow, spawn, end, skipped, &mut trace.counters)
+                        }
+                    };
+                    match outcome {
+                        Ok(transmittance) => transmitted = transmittance,
+                        Err(blocker) => {
+                            trace.last_blockers[light_index] = blocker;
+                            continue;
+                        }
+                    }
                 }
+                result += unshadowed * transmitted;
             }
-            result += unshadowed * transmitted;
         }
         if let Some((geometry, _)) = vectorised {
             trace.lights_at_point = geometry;
@@ -729,7 +745,7 @@ impl<const N: usize> Integrator<'_, N> {
         result
     }
 
-    /// A point drawn on a sized light for the current pixel sample, as
+    /// Point `split` drawn on a sized light for the current pixel sample, as
     /// [`light_at`] gives a point light's geometry (its fall-off the
     /// draw's, `sized_lights::LightSample::falloff`); `None` when the draw
     /// gives no light (behind a rectangle, inside a sphere).
@@ -738,10 +754,16 @@ impl<const N: usize> Integrator<'_, N> {
         light: &RenderLight<N>,
         surface: &SurfacePoint,
         depth: u32,
+        split: u32,
         trace: &mut TraceState,
     ) -> Option<super::direct::OneLight> {
         let dimension = self.dimensions.light(depth, light.sized?);
-        let u = trace.sample.pair(dimension);
+        // The light's pattern at `light_samples` points a pixel sample:
+        // sample `index`'s are the aligned run from `index * light_samples`,
+        // itself stratified (a (0, 2)-sequence's); with one a sample, the
+        // sample's own point.
+        let index = trace.sample.index * self.light_samples + split;
+        let u = sample_2d(trace.sample.pixel, index, dimension, SEED);
         trace.counters.light_samples += 1;
         let drawn = match light.shape {
             LightShape::Sphere { radius } => {

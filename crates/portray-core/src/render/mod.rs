@@ -305,6 +305,7 @@ fn render_with<const N: usize>(
         dimensions: Dimensions {
             sized_lights: lighting.sized_lights,
         },
+        light_samples: settings.light_samples,
     };
     // The hierarchy takes milliseconds to build for big scenes: only when
     // some ray will walk it, and on both threads before the tiles.

@@ -17,6 +17,9 @@ pub const MAX_THREADS: usize = 1024;
 pub const MAX_SPP: u32 = 1 << 20;
 /// The rays per pixel for the distributed effects unless asked otherwise.
 pub const DEFAULT_SPP: u32 = 64;
+/// The most shadow samples per sized light at each hit (light-sample
+/// splitting).
+pub const MAX_LIGHT_SAMPLES: u32 = 256;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AntiAliasing {
@@ -51,6 +54,13 @@ pub struct RenderSettings {
     /// luminance, relative to its mean, is below this (at least 16 rays,
     /// checked every 16).
     pub spp_error: Option<f64>,
+    /// Light-sample splitting: the points drawn on each sized light (and
+    /// their shadow rays) at every surface a ray path meets, each worth
+    /// `1 / light_samples` of the light; 1 (the default) is one a path.
+    /// More of them smooth penumbrae at the cost of shadow rays only, so
+    /// that a scene whose noise is in its soft shadows needs fewer rays
+    /// per pixel.
+    pub light_samples: u32,
 }
 
 /// A rectangle of pixels: left column, top row, width and height.
@@ -91,6 +101,7 @@ impl Default for RenderSettings {
             shortcuts: Shortcuts::ALL,
             spp: DEFAULT_SPP,
             spp_error: None,
+            light_samples: 1,
         }
     }
 }
@@ -118,6 +129,7 @@ pub struct SettingsRequest {
     pub without: Vec<String>,
     pub spp: i64,
     pub spp_error: Option<f64>,
+    pub light_samples: i64,
 }
 
 impl SettingsRequest {
@@ -188,6 +200,14 @@ impl SettingsRequest {
                 ));
             }
         }
+        let Some(light_samples) =
+            whole(self.light_samples, MAX_LIGHT_SAMPLES.into()).filter(|&v| v >= 1)
+        else {
+            return invalid(format!(
+                "the light samples per sized light must be 1 to {MAX_LIGHT_SAMPLES}, not {}",
+                self.light_samples
+            ));
+        };
         let region = match self.region {
             None => None,
             Some((x, y, region_width, region_height)) => {
@@ -231,6 +251,7 @@ impl SettingsRequest {
             shortcuts,
             spp,
             spp_error: self.spp_error,
+            light_samples,
         })
     }
 
@@ -274,6 +295,7 @@ impl RenderSettings {
             without: Vec::new(),
             spp: self.spp.into(),
             spp_error: self.spp_error,
+            light_samples: self.light_samples.into(),
         }
     }
 }
@@ -396,6 +418,16 @@ mod tests {
             spp.check().unwrap_err().to_string(),
             "the samples per pixel must be 1 to 1048576, not 0"
         );
+        for count in [0, -2, 257] {
+            let splits = SettingsRequest {
+                light_samples: count,
+                ..request.clone()
+            };
+            assert_eq!(
+                splits.check().unwrap_err().to_string(),
+                format!("the light samples per sized light must be 1 to 256, not {count}")
+            );
+        }
         for error in [0.0, -0.5, f64::NAN, f64::INFINITY] {
             let adaptive = SettingsRequest {
                 spp_error: Some(error),
