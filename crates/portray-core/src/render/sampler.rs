@@ -33,9 +33,54 @@ const fn directions() -> [[u32; 32]; 2] {
     table
 }
 
+/// Sobol′'s second dimension by bytes: being linear over XOR in the
+/// index's bits, its point is the XOR of one entry per byte of the index
+/// (entry `b` of table `k` the point of `b << 8k`).
+const SECOND_BY_BYTE: [[u32; 256]; 4] = second_by_byte();
+
+const fn second_by_byte() -> [[u32; 256]; 4] {
+    let mut table = [[0u32; 256]; 4];
+    let mut byte = 0;
+    while byte < 4 {
+        let mut value = 0;
+        while value < 256 {
+            let mut point = 0;
+            let mut bit = 0;
+            while bit < 8 {
+                if value & (1 << bit) != 0 {
+                    point ^= DIRECTIONS[1][8 * byte + bit];
+                }
+                bit += 1;
+            }
+            table[byte][value] = point;
+            value += 1;
+        }
+        byte += 1;
+    }
+    table
+}
+
 /// Sobol′ point `index` in dimension `dimension` (0 or 1), as 32 bits of
-/// a fraction.
+/// a fraction: the same bits as [`sobol`], without a step per bit (the
+/// first dimension is the index's bits reversed, the second four table
+/// entries).
 #[inline]
+fn sobol_fast(index: u32, dimension: usize) -> u32 {
+    if dimension == 0 {
+        index.reverse_bits()
+    } else {
+        let [a, b, c, d] = index.to_le_bytes();
+        SECOND_BY_BYTE[0][a as usize]
+            ^ SECOND_BY_BYTE[1][b as usize]
+            ^ SECOND_BY_BYTE[2][c as usize]
+            ^ SECOND_BY_BYTE[3][d as usize]
+    }
+}
+
+/// Sobol′ point `index` in dimension `dimension` (0 or 1), as 32 bits of
+/// a fraction, by its definition (the XOR of the direction numbers of the
+/// index's set bits).
+#[cfg_attr(not(test), allow(dead_code))]
 fn sobol(index: u32, dimension: usize) -> u32 {
     let mut value = 0;
     let mut rest = index;
@@ -98,8 +143,8 @@ fn fraction(bits: u32) -> f64 {
 pub fn sample_2d(pixel: (u32, u32), index: u32, dimension: u32, seed: u32) -> [f64; 2] {
     let pattern = pattern_seed(pixel, dimension, seed);
     let shuffled = owen_scramble(index, pattern);
-    let x = owen_scramble(sobol(shuffled, 0), hash_combine(pattern, 0));
-    let y = owen_scramble(sobol(shuffled, 1), hash_combine(pattern, 1));
+    let x = owen_scramble(sobol_fast(shuffled, 0), hash_combine(pattern, 0));
+    let y = owen_scramble(sobol_fast(shuffled, 1), hash_combine(pattern, 1));
     [fraction(x), fraction(y)]
 }
 
@@ -109,7 +154,10 @@ pub fn sample_2d(pixel: (u32, u32), index: u32, dimension: u32, seed: u32) -> [f
 pub fn sample_1d(pixel: (u32, u32), index: u32, dimension: u32, seed: u32) -> f64 {
     let pattern = pattern_seed(pixel, dimension, seed);
     let shuffled = owen_scramble(index, pattern);
-    fraction(owen_scramble(sobol(shuffled, 0), hash_combine(pattern, 0)))
+    fraction(owen_scramble(
+        sobol_fast(shuffled, 0),
+        hash_combine(pattern, 0),
+    ))
 }
 
 /// Burley's `hash_combine`: one seed per coordinate of a pattern.
@@ -180,6 +228,27 @@ mod tests {
                 !std::mem::replace(&mut seen[cell], true)
             })
         })
+    }
+
+    #[test]
+    fn the_fast_points_are_the_definition_s() {
+        let mut state = 0x2545_f491_u32;
+        let indices = (0..1 << 16).chain((0..1 << 16).map(|_| {
+            // A xorshift's whole 32-bit indices, as the shuffle makes them.
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        }));
+        for index in indices.chain([u32::MAX, 1 << 31]) {
+            for dimension in 0..2 {
+                assert_eq!(
+                    sobol_fast(index, dimension),
+                    sobol(index, dimension),
+                    "{index}"
+                );
+            }
+        }
     }
 
     #[test]
