@@ -138,6 +138,12 @@ def plot(path: Path, table: dict[str, tuple[list[Point], list[Point]]], size: st
     save_figure(figure, path, dpi=100)
 
 
+def splitting(light_samples: int) -> dict[str, int]:
+    """The settings' light-sample splitting, named only when not the
+    default (so that the script also runs on a build without it)."""
+    return {} if light_samples == 1 else {"light_samples": light_samples}
+
+
 def main() -> None:
     from portray.compiler import compiled_scene
     from portray.imageio import read_image
@@ -166,7 +172,7 @@ def main() -> None:
         for scene in arguments.scenes.split(","):
             compiled = compiled_scene(SCENES / f"{scene}.scn")
             converging = RenderSettings(
-                width=width, height=height, light_samples=arguments.reference_light_samples
+                width=width, height=height, **splitting(arguments.reference_light_samples)
             )
             reference_result = render_compiled(
                 compiled, replace(converging, spp=arguments.reference_spp)
@@ -175,7 +181,7 @@ def main() -> None:
             half = portray_srgb(
                 render_compiled(compiled, replace(converging, spp=arguments.reference_spp // 2))
             )
-            base = RenderSettings(width=width, height=height, light_samples=arguments.light_samples)
+            base = RenderSettings(width=width, height=height, **splitting(arguments.light_samples))
             half_error = errors(reference, half)
             print(
                 f"{scene}: reference {arguments.reference_spp} spp in "
