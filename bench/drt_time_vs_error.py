@@ -138,10 +138,10 @@ def plot(path: Path, table: dict[str, tuple[list[Point], list[Point]]], size: st
     save_figure(figure, path, dpi=100)
 
 
-def splitting(light_samples: int) -> dict[str, int]:
-    """The settings' light-sample splitting, named only when not the
-    default (so that the script also runs on a build without it)."""
-    return {} if light_samples == 1 else {"light_samples": light_samples}
+def splitting(settings: Any, light_samples: int) -> Any:
+    """``settings`` (a RenderSettings) with ``light_samples``, named only when
+    not the default (so that the script also runs on a build without it)."""
+    return settings if light_samples == 1 else replace(settings, light_samples=light_samples)
 
 
 def main() -> None:
@@ -171,8 +171,8 @@ def main() -> None:
         folder = Path(name)
         for scene in arguments.scenes.split(","):
             compiled = compiled_scene(SCENES / f"{scene}.scn")
-            converging = RenderSettings(
-                width=width, height=height, **splitting(arguments.reference_light_samples)
+            converging = splitting(
+                RenderSettings(width=width, height=height), arguments.reference_light_samples
             )
             reference_result = render_compiled(
                 compiled, replace(converging, spp=arguments.reference_spp)
@@ -181,7 +181,7 @@ def main() -> None:
             half = portray_srgb(
                 render_compiled(compiled, replace(converging, spp=arguments.reference_spp // 2))
             )
-            base = RenderSettings(width=width, height=height, **splitting(arguments.light_samples))
+            base = splitting(RenderSettings(width=width, height=height), arguments.light_samples)
             half_error = errors(reference, half)
             print(
                 f"{scene}: reference {arguments.reference_spp} spp in "
