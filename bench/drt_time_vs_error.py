@@ -17,15 +17,26 @@ setting reaches and portray's at the same time, and the time portray takes
 for POV-Ray's error (both read off portray's curve, log-log interpolated);
 plots time against error and writes a contact sheet.
 
-Usage: python bench/drt_time_vs_error.py [--size 128] [--reference-spp 2048]
-       [--max-spp 256] [--runs 2] [--scenes dof,soft-shadows,glossy,distributed]
-       [--light-samples 1] [--reference-light-samples 1]
+The references (portray's and its half, POV-Ray's) are computed once and
+kept in --cache (a folder; the key is the scene's text, the size and the
+reference's settings, or POV-Ray's scene text and flags), so that reruns do
+not pay them; an empty --cache keeps nothing. portray's adaptive targets are
+--spp-errors; "portray for that error" is read off each of its two curves,
+--spp and --spp-error, and the better of the two is named.
+
+Usage: python bench/drt_time_vs_error.py [--size 128] [--reference-spp 4096]
+       [--max-spp 512] [--runs 2] [--scenes dof,soft-shadows,glossy,distributed]
+       [--spp-errors 0.2,0.1,0.05,0.02,0.01] [--light-samples 1]
+       [--reference-light-samples 1] [--cache /tmp/drt-references]
        [--plot bench/figures/drt-time-vs-error.png] [--sheet bench/figures/drt-pictures.png]
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import itertools
+import json
 import math
 import tempfile
 import warnings
@@ -40,7 +51,6 @@ from povray_scenes import run_povray
 
 HERE = Path(__file__).resolve().parent
 SCENES = HERE.parent / "scenes"
-ADAPTIVE = (0.1, 0.05, 0.02)
 WHITE_D65 = (0.3127, 0.3290)
 
 
@@ -89,10 +99,10 @@ def portray_srgb(result: Any) -> np.ndarray:
     return picture
 
 
-def at_time(points: list[Point], seconds: float) -> float | None:
-    """portray's mean ΔE00 at ``seconds`` on its fixed-spp curve (log-log
-    interpolation; None outside the curve)."""
-    curve = sorted((p.seconds, p.delta_e) for p in points if p.label.startswith("spp "))
+def at_time(points: list[Point], seconds: float, curve_name: str = "spp ") -> float | None:
+    """portray's mean ΔE00 at ``seconds`` on its curve whose labels start
+    with ``curve_name`` (log-log interpolation; None outside the curve)."""
+    curve = sorted((p.seconds, p.delta_e) for p in points if p.label.startswith(curve_name))
     for (t0, e0), (t1, e1) in itertools.pairwise(curve):
         if t0 <= seconds <= t1 and min(e0, e1) > 0:
             share = math.log(seconds / t0) / math.log(t1 / t0) if t1 > t0 else 0.0
@@ -100,9 +110,10 @@ def at_time(points: list[Point], seconds: float) -> float | None:
     return None
 
 
-def for_error(points: list[Point], error: float) -> float | None:
-    """The seconds portray's fixed-spp curve takes to reach ``error``."""
-    curve = sorted((p.delta_e, p.seconds) for p in points if p.label.startswith("spp "))
+def for_error(points: list[Point], error: float, curve_name: str = "spp ") -> float | None:
+    """The seconds portray's curve (labels starting with ``curve_name``)
+    takes to reach ``error``."""
+    curve = sorted((p.delta_e, p.seconds) for p in points if p.label.startswith(curve_name))
     for (e0, t0), (e1, t1) in itertools.pairwise(curve):
         if e0 <= error <= e1 and e0 > 0:
             share = math.log(error / e0) / math.log(e1 / e0) if e1 > e0 else 0.0
@@ -144,6 +155,54 @@ def splitting(settings: Any, light_samples: int) -> Any:
     return settings if light_samples == 1 else replace(settings, light_samples=light_samples)
 
 
+def cached(folder: str, key: str, make: Any) -> Any:
+    """``make()``'s value (a dictionary of arrays and numbers, kept as an
+    .npz) under ``key`` in ``folder``: made once, then read (no folder: made
+    every time)."""
+    if not folder:
+        return make()
+    digest = hashlib.sha256(key.encode()).hexdigest()[:24]
+    path = Path(folder) / f"{digest}.npz"
+    if path.exists():
+        with np.load(path) as stored:
+            return {name: stored[name] for name in stored.files}
+    value = make()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(path.with_suffix(".part.npz"), **value)
+    path.with_suffix(".part.npz").replace(path)
+    return value
+
+
+def portray_references(compiled: Any, settings: Any, spp: int) -> dict[str, Any]:
+    """portray's reference of ``compiled`` at ``spp`` rays per pixel and its
+    half (16-bit sRGB pictures), and the reference's seconds."""
+    from portray.rendering import render_compiled
+
+    full = render_compiled(compiled, replace(settings, spp=spp))
+    halved = render_compiled(compiled, replace(settings, spp=spp // 2))
+    return {
+        "reference": portray_srgb(full),
+        "half": portray_srgb(halved),
+        "seconds": np.float64(full.seconds),
+    }
+
+
+def pov_reference(pov: Path, width: int, folder: Path, flags: tuple[str, ...]) -> dict[str, Any]:
+    """POV-Ray's converged picture of the scene in ``pov``, and its seconds."""
+    from portray.imageio import read_image
+
+    seconds = run_povray(pov, width, folder / "reference.png", (*flags, "+FN16"))[0]
+    return {
+        "reference": read_image(folder / "reference.png")[0][..., :3],
+        "seconds": np.float64(seconds),
+    }
+
+
+def portray_key(scene_path: Path, size: str, spp: int, light_samples: int) -> str:
+    """The cache key of portray's reference of a scene."""
+    return json.dumps(["portray", scene_path.read_text(), size, spp, light_samples])
+
+
 def main() -> None:
     from portray.compiler import compiled_scene
     from portray.imageio import read_image
@@ -154,8 +213,10 @@ def main() -> None:
         __doc__,
         needs_povray=True,
         size=128,
-        reference_spp=2048,
-        max_spp=256,
+        reference_spp=4096,
+        max_spp=512,
+        spp_errors="0.2,0.1,0.05,0.02,0.01",
+        cache="/tmp/drt-references",
         light_samples=1,
         reference_light_samples=1,
         runs=2,
@@ -174,18 +235,25 @@ def main() -> None:
             converging = splitting(
                 RenderSettings(width=width, height=height), arguments.reference_light_samples
             )
-            reference_result = render_compiled(
-                compiled, replace(converging, spp=arguments.reference_spp)
+
+            stored = cached(
+                arguments.cache,
+                portray_key(
+                    SCENES / f"{scene}.scn",
+                    size,
+                    arguments.reference_spp,
+                    arguments.reference_light_samples,
+                ),
+                functools.partial(
+                    portray_references, compiled, converging, arguments.reference_spp
+                ),
             )
-            reference = portray_srgb(reference_result)
-            half = portray_srgb(
-                render_compiled(compiled, replace(converging, spp=arguments.reference_spp // 2))
-            )
+            reference = stored["reference"]
             base = splitting(RenderSettings(width=width, height=height), arguments.light_samples)
-            half_error = errors(reference, half)
+            half_error = errors(reference, stored["half"])
             print(
                 f"{scene}: reference {arguments.reference_spp} spp in "
-                f"{reference_result.seconds:.1f} s; {arguments.reference_spp // 2} spp against it: "
+                f"{float(stored['seconds']):.1f} s; {arguments.reference_spp // 2} spp against it: "
                 f"ΔE00 {half_error[0]:.4f}, FLIP {half_error[1]:.4f}",
                 flush=True,
             )
@@ -194,7 +262,7 @@ def main() -> None:
             while spp <= arguments.max_spp:
                 settings[f"spp {spp}"] = replace(base, spp=spp)
                 spp *= 2
-            for target in ADAPTIVE:
+            for target in (float(value) for value in arguments.spp_errors.split(",")):
                 settings[f"spp-error {target:g}"] = replace(
                     base, spp=arguments.max_spp * 2, spp_error=target
                 )
@@ -218,10 +286,15 @@ def main() -> None:
             scene_dict = compiled.to_dict()
             converged = drt_pov.reference(scene_dict)
             pov.write_text(drt_pov.pov_variant(scene_dict, width, height, converged))
-            pov_seconds = run_povray(
-                pov, width, folder / "reference.png", (*converged.flags, "+FN16")
-            )[0]
-            pov_reference_picture = read_image(folder / "reference.png")[0][..., :3]
+            pov_text_converged = pov.read_text()
+
+            pov_stored = cached(
+                arguments.cache,
+                json.dumps(["povray", pov_text_converged, width, list(converged.flags)]),
+                functools.partial(pov_reference, pov, width, folder, converged.flags),
+            )
+            pov_reference_picture = pov_stored["reference"]
+            pov_seconds = float(pov_stored["seconds"])
             print(f"  POV-Ray reference: {pov_seconds:.1f} s", flush=True)
             theirs = []
             pov_shown = None
@@ -237,12 +310,31 @@ def main() -> None:
                 pov_shown = pov_shown if pov_shown is not None else picture
                 same_time = at_time(mine, point.seconds)
                 same_error = for_error(mine, point.delta_e)
+                adaptive_time = at_time(mine, point.seconds, "spp-error ")
+                adaptive_error = for_error(mine, point.delta_e, "spp-error ")
+                reached = [
+                    (seconds, name)
+                    for seconds, name in ((same_error, "--spp"), (adaptive_error, "--spp-error"))
+                    if seconds is not None
+                ]
+                best = (
+                    f"best {min(reached)[1]} {min(reached)[0] / point.seconds:.2f}x POV-Ray's time"
+                    if reached
+                    else "off both curves"
+                )
+
+                def shown_error(value: float | None) -> str:
+                    return f"ΔE00 {value:.4f}" if value is not None else "off"
+
+                def shown_seconds(value: float | None) -> str:
+                    return f"{value:.3f} s" if value is not None else "off"
+
                 print(
                     f"  POV-Ray {level.label:>26}: {point.seconds:8.3f} s  ΔE00 "
-                    f"{point.delta_e:.4f}  FLIP {point.flip:.4f}; portray at that time: "
-                    + (f"ΔE00 {same_time:.4f}" if same_time is not None else "off its curve")
-                    + "; portray for that error: "
-                    + (f"{same_error:.3f} s" if same_error is not None else "off its curve"),
+                    f"{point.delta_e:.4f}  FLIP {point.flip:.4f}; portray at that time "
+                    f"(--spp, --spp-error): {shown_error(same_time)}, "
+                    f"{shown_error(adaptive_time)}; for that error: "
+                    f"{shown_seconds(same_error)}, {shown_seconds(adaptive_error)}; {best}",
                     flush=True,
                 )
             table[scene] = (mine, theirs)

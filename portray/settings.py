@@ -21,6 +21,8 @@ Traceback (most recent call last):
 portray.errors.SettingsError: the adaptive sampling error must be a finite number above 0, not 0.0
 >>> RenderSettings(spp=8, light_samples=16).light_samples
 16
+>>> RenderSettings(spp=256, spp_lab_error=1.0).spp_lab_error
+1.0
 """
 
 from __future__ import annotations
@@ -83,6 +85,14 @@ class RenderSettings:
     estimated standard error of its luminance, relative to its mean, is
     below this, after at least 16 samples and checked every 16; ``None``:
     every pixel takes ``spp`` rays."""
+    spp_lab_error: float | None = None
+    """Adaptive sampling by colour: each pixel stops once the estimated
+    standard error of its CIELAB colour (against the scene white, which the
+    display shows as white; linearised at its mean) is below this many
+    ΔE*ab, and its luminance's below ``spp_error`` when that is given too,
+    after at least 16 samples and checked every 16, at most ``spp``. It asks
+    what the picture shows: less of dark pixels than a relative rule, and
+    colour noise too; ``None``: not this rule."""
     light_samples: int = 1
     """Light-sample splitting: the points drawn on each light with a size
     (and their shadow rays) at every surface a ray meets, each worth its
@@ -125,6 +135,7 @@ _TYPES: dict[str, tuple[tuple[type, ...], str]] = {
     "without": ((tuple, list), "a tuple of shortcut names"),
     "spp": _WHOLE,
     "spp_error": ((*_NUMBER, type(None)), "a number or None"),
+    "spp_lab_error": ((*_NUMBER, type(None)), "a number or None"),
     "light_samples": _WHOLE,
 }
 

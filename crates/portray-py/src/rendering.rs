@@ -47,6 +47,8 @@ pub struct Settings {
     #[pyo3(attribute)]
     spp_error: Option<f64>,
     #[pyo3(attribute)]
+    spp_lab_error: Option<f64>,
+    #[pyo3(attribute)]
     light_samples: i64,
 }
 
@@ -72,6 +74,7 @@ impl Settings {
             without: self.without,
             spp: self.spp,
             spp_error: self.spp_error,
+            spp_lab_error: self.spp_lab_error,
             light_samples: self.light_samples,
         };
         request

@@ -8,6 +8,7 @@
 //! pure function of the pixel and its index, so again the same image for
 //! any split of the work.
 
+mod adaptive;
 mod beam_buffer;
 mod bvh;
 mod camera;
@@ -332,6 +333,8 @@ fn render_with<const N: usize>(
     let distributed = uses_distributed_effects(scene).then_some(Distributed {
         spp: settings.spp,
         error: settings.spp_error,
+        lab_error: settings.spp_lab_error,
+        white: lighting.to_xyz(&Spectrum([1.0; N])),
     });
     let sampler = Sampler {
         integrator: &integrator,
@@ -425,6 +428,12 @@ struct Distributed {
     /// The adaptive target: the standard error of the pixel's luminance
     /// relative to its mean.
     error: Option<f64>,
+    /// The adaptive target in colour: the standard error of the pixel's
+    /// CIELAB colour against `white`, in ΔE*ab (`adaptive::ColourMoments`).
+    lab_error: Option<f64>,
+    /// The XYZ of the scene white (a flat spectrum of 1), which the display
+    /// shows as white.
+    white: Xyz,
 }
 
 /// The adaptive sampler's batch: the least a pixel takes, and how often it
@@ -501,6 +510,9 @@ impl<const N: usize> Sampler<'_, N> {
         distributed: Distributed,
         trace: &mut TraceState,
     ) -> Xyz {
+        if distributed.lab_error.is_some() {
+            return self.distributed_pixel_by_colour(pixel, distributed, trace);
+        }
         trace.counters.distributed_pixels += 1;
         let mut sum = [0.0; 3];
         let (mut mean, mut squares) = (0.0, 0.0);
@@ -530,6 +542,47 @@ impl<const N: usize> Sampler<'_, N> {
                     trace.counters.stopped_early += 1;
                     break;
                 }
+            }
+        }
+        sum.map(|value| value / f64::from(count))
+    }
+
+    /// A pixel's value by the adaptive sampler with a colour target: the
+    /// mean of as many batches as the standard error of its CIELAB colour
+    /// needs to fall below `lab_error` (and its luminance's below `error`,
+    /// when that is given too), at least one batch and at most `spp` rays.
+    fn distributed_pixel_by_colour(
+        &self,
+        pixel: (u32, u32),
+        distributed: Distributed,
+        trace: &mut TraceState,
+    ) -> Xyz {
+        trace.counters.distributed_pixels += 1;
+        let mut sum = [0.0; 3];
+        let mut moments = adaptive::ColourMoments::default();
+        let mut count = 0;
+        while count < distributed.spp {
+            let end = (count + BATCH).min(distributed.spp);
+            while count < end {
+                let xyz = self.distributed_sample(pixel, count, trace);
+                count += 1;
+                for k in 0..3 {
+                    sum[k] += xyz[k];
+                }
+                moments.add(xyz);
+            }
+            if count >= distributed.spp {
+                break;
+            }
+            let colour_known = distributed.lab_error.is_none_or(|target| {
+                moments.lab_error_squared(distributed.white) <= target * target
+            });
+            let luminance_known = distributed
+                .error
+                .is_none_or(|target| moments.relative_luminance_error_squared() <= target * target);
+            if colour_known && luminance_known {
+                trace.counters.stopped_early += 1;
+                break;
             }
         }
         sum.map(|value| value / f64::from(count))

@@ -54,6 +54,12 @@ pub struct RenderSettings {
     /// luminance, relative to its mean, is below this (at least 16 rays,
     /// checked every 16).
     pub spp_error: Option<f64>,
+    /// Adaptive sampling by colour: a pixel stops once the standard error
+    /// of its CIELAB colour (against the scene white, which the display
+    /// shows as white) is below this many ΔE*ab, and its luminance's below
+    /// `spp_error` when that is given too (at least 16 rays, checked every
+    /// 16, at most `spp`).
+    pub spp_lab_error: Option<f64>,
     /// Light-sample splitting: the points drawn on each sized light (and
     /// their shadow rays) at every surface a ray path meets, each worth
     /// `1 / light_samples` of the light; 1 (the default) is one a path.
@@ -101,6 +107,7 @@ impl Default for RenderSettings {
             shortcuts: Shortcuts::ALL,
             spp: DEFAULT_SPP,
             spp_error: None,
+            spp_lab_error: None,
             light_samples: 1,
         }
     }
@@ -129,6 +136,7 @@ pub struct SettingsRequest {
     pub without: Vec<String>,
     pub spp: i64,
     pub spp_error: Option<f64>,
+    pub spp_lab_error: Option<f64>,
     pub light_samples: i64,
 }
 
@@ -200,6 +208,14 @@ impl SettingsRequest {
                 ));
             }
         }
+        if let Some(error) = self.spp_lab_error {
+            if !(error > 0.0 && error.is_finite()) {
+                return invalid(format!(
+                    "the adaptive colour error must be a finite number above 0, not {}",
+                    python_float(error)
+                ));
+            }
+        }
         let Some(light_samples) =
             whole(self.light_samples, MAX_LIGHT_SAMPLES.into()).filter(|&v| v >= 1)
         else {
@@ -251,6 +267,7 @@ impl SettingsRequest {
             shortcuts,
             spp,
             spp_error: self.spp_error,
+            spp_lab_error: self.spp_lab_error,
             light_samples,
         })
     }
@@ -295,6 +312,7 @@ impl RenderSettings {
             without: Vec::new(),
             spp: self.spp.into(),
             spp_error: self.spp_error,
+            spp_lab_error: self.spp_lab_error,
             light_samples: self.light_samples.into(),
         }
     }
@@ -438,6 +456,15 @@ mod tests {
                 .unwrap_err()
                 .to_string()
                 .starts_with("the adaptive sampling error must be a finite number above 0, not "));
+            let by_colour = SettingsRequest {
+                spp_lab_error: Some(error),
+                ..request.clone()
+            };
+            assert!(by_colour
+                .check()
+                .unwrap_err()
+                .to_string()
+                .starts_with("the adaptive colour error must be a finite number above 0, not "));
         }
     }
 }
