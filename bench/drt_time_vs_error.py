@@ -21,12 +21,15 @@ The references (portray's and its half, POV-Ray's) are computed once and
 kept in --cache (a folder; the key is the scene's text, the size and the
 reference's settings, or POV-Ray's scene text and flags), so that reruns do
 not pay them; an empty --cache keeps nothing. portray's adaptive targets are
---spp-errors; "portray for that error" is read off each of its two curves,
---spp and --spp-error, and the better of the two is named.
+--spp-errors (its luminance rule, `--spp-error`) and --spp-lab-errors (its
+colour rule, RenderSettings.spp_lab_error, in ΔE*ab; an empty list skips
+either); "portray for that error" is read off each of its curves (--spp,
+--spp-error, spp_lab_error), and the best of them is named.
 
 Usage: python bench/drt_time_vs_error.py [--size 128] [--reference-spp 4096]
        [--max-spp 512] [--runs 2] [--scenes dof,soft-shadows,glossy,distributed]
-       [--spp-errors 0.2,0.1,0.05,0.02,0.01] [--light-samples 1]
+       [--spp-errors 0.2,0.1,0.05,0.02,0.01] [--spp-lab-errors 4,2,1,0.5,0.25]
+       [--light-samples 1]
        [--reference-light-samples 1] [--cache /tmp/drt-references]
        [--plot bench/figures/drt-time-vs-error.png] [--sheet bench/figures/drt-pictures.png]
 """
@@ -52,6 +55,8 @@ from povray_scenes import run_povray
 HERE = Path(__file__).resolve().parent
 SCENES = HERE.parent / "scenes"
 WHITE_D65 = (0.3127, 0.3290)
+# portray's curves: the label's start and the name the table gives it.
+CURVES = (("spp ", "--spp"), ("spp-error ", "--spp-error"), ("spp-lab-error ", "spp_lab_error"))
 
 
 @dataclass(frozen=True)
@@ -131,13 +136,11 @@ def plot(path: Path, table: dict[str, tuple[list[Point], list[Point]]], size: st
     for column, (name, (mine, theirs)) in enumerate(table.items()):
         for row, (metric, label) in enumerate((("delta_e", "mean ΔE00"), ("flip", "mean FLIP"))):
             axis = axes[row][column]
-            fixed = [p for p in mine if p.label.startswith("spp ")]
-            adaptive = [p for p in mine if not p.label.startswith("spp ")]
-            for points, style, legend in (
-                (fixed, "o-", "portray, --spp"),
-                (adaptive, "s--", "portray, --spp-error"),
-                (theirs, "^-", "POV-Ray 3.7"),
-            ):
+            curves = [
+                ([p for p in mine if p.label.startswith(start)], style, f"portray, {name}")
+                for (start, name), style in zip(CURVES, ("o-", "s--", "d:"), strict=True)
+            ]
+            for points, style, legend in (*curves, (theirs, "^-", "POV-Ray 3.7")):
                 if points:
                     axis.loglog(
                         [p.seconds for p in points],
@@ -216,6 +219,7 @@ def main() -> None:
         reference_spp=4096,
         max_spp=512,
         spp_errors="0.2,0.1,0.05,0.02,0.01",
+        spp_lab_errors="4,2,1,0.5,0.25",
         cache="/tmp/drt-references",
         light_samples=1,
         reference_light_samples=1,
@@ -262,9 +266,13 @@ def main() -> None:
             while spp <= arguments.max_spp:
                 settings[f"spp {spp}"] = replace(base, spp=spp)
                 spp *= 2
-            for target in (float(value) for value in arguments.spp_errors.split(",")):
+            for target in (float(value) for value in arguments.spp_errors.split(",") if value):
                 settings[f"spp-error {target:g}"] = replace(
                     base, spp=arguments.max_spp * 2, spp_error=target
+                )
+            for target in (float(value) for value in arguments.spp_lab_errors.split(",") if value):
+                settings[f"spp-lab-error {target:g}"] = replace(
+                    base, spp=arguments.max_spp * 2, spp_lab_error=target
                 )
             mine = []
             shown = {}
@@ -308,19 +316,17 @@ def main() -> None:
                 point = Point(level.label, min(times), *errors(pov_reference_picture, picture))
                 theirs.append(point)
                 pov_shown = pov_shown if pov_shown is not None else picture
-                same_time = at_time(mine, point.seconds)
-                same_error = for_error(mine, point.delta_e)
-                adaptive_time = at_time(mine, point.seconds, "spp-error ")
-                adaptive_error = for_error(mine, point.delta_e, "spp-error ")
+                same_time = [at_time(mine, point.seconds, start) for start, _ in CURVES]
+                same_error = [for_error(mine, point.delta_e, start) for start, _ in CURVES]
                 reached = [
                     (seconds, name)
-                    for seconds, name in ((same_error, "--spp"), (adaptive_error, "--spp-error"))
+                    for seconds, (_, name) in zip(same_error, CURVES, strict=True)
                     if seconds is not None
                 ]
                 best = (
                     f"best {min(reached)[1]} {min(reached)[0] / point.seconds:.2f}x POV-Ray's time"
                     if reached
-                    else "off both curves"
+                    else "off every curve"
                 )
 
                 def shown_error(value: float | None) -> str:
@@ -332,9 +338,9 @@ def main() -> None:
                 print(
                     f"  POV-Ray {level.label:>26}: {point.seconds:8.3f} s  ΔE00 "
                     f"{point.delta_e:.4f}  FLIP {point.flip:.4f}; portray at that time "
-                    f"(--spp, --spp-error): {shown_error(same_time)}, "
-                    f"{shown_error(adaptive_time)}; for that error: "
-                    f"{shown_seconds(same_error)}, {shown_seconds(adaptive_error)}; {best}",
+                    f"({', '.join(name for _, name in CURVES)}): "
+                    f"{', '.join(shown_error(value) for value in same_time)}; for that error: "
+                    f"{', '.join(shown_seconds(value) for value in same_error)}; {best}",
                     flush=True,
                 )
             table[scene] = (mine, theirs)
