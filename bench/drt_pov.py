@@ -18,7 +18,10 @@ shared two-core machine allowed).
 
 from __future__ import annotations
 
+import re
+import subprocess
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from pov_scene import pov_text  # bench/ is on sys.path when run as a script
@@ -99,3 +102,49 @@ def pov_variant(scene: dict[str, Any], width: int, height: int, level: Level) ->
         line = f"  blur_samples {level.blur_samples}\n"
         text = text.replace(line, line + "  confidence 0.9999\n  variance 1e-7\n", 1)
     return text
+
+
+def trace_seconds(stderr: str) -> tuple[float, float]:
+    r"""POV-Ray 3.7's trace time from its statistics: wall seconds and the
+    CPU seconds of all its threads.
+
+    Examples
+    --------
+    >>> trace_seconds(
+    ...     "  Trace Time:       0 hours  0 minutes  0 seconds (0.013 seconds)\n"
+    ...     "              using 2 thread(s) with 0.025 CPU-seconds total"
+    ... )
+    (0.013, 0.025)
+    """
+    found = re.search(
+        r"Trace Time:.*\(([0-9.]+) seconds\)\s*using \d+ thread\(s\) with ([0-9.]+) CPU-seconds",
+        stderr,
+    )
+    if found is None:
+        raise ValueError("POV-Ray printed no trace time")
+    return float(found.group(1)), float(found.group(2))
+
+
+def run_povray_timed(
+    scene: Path, size: int, output: Path, flags: tuple[str, ...]
+) -> tuple[float, float]:
+    """Renders ``scene`` (``size`` pixels square) to ``output`` with
+    ``flags``, as bench/povray_scenes.py's ``run_povray`` does; its trace
+    time, wall and CPU seconds."""
+    result = subprocess.run(
+        [
+            "povray",
+            f"+I{scene}",
+            f"+O{output}",
+            "+FN",
+            f"+W{size}",
+            f"+H{size}",
+            "-D",
+            "-V",
+            *flags,
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return trace_seconds(result.stderr)

@@ -8,9 +8,11 @@ drawn on every sized light at every hit (light-sample splitting; the
 reference takes --reference-light-samples), and POV-Ray 3.7 on the same scene
 (bench/pov_scene.py's focal_blur, area_light and micro-normals, sampled at
 the levels of bench/drt_pov.py) against its own converged picture, since
-the two renderers' optics differ. Each render is timed (portray's own
-render timer, POV-Ray's "Trace Time"; both use every core; the fastest of
---runs, the machine being shared) and compared with its reference on
+the two renderers' optics differ. Each render is timed (--clock wall:
+portray's own render timer, POV-Ray's "Trace Time"; --clock cpu: the CPU
+seconds of all threads, portray's process around its render call,
+POV-Ray's trace's; both use every core; the fastest of --runs, the machine
+being shared; the other clock is printed too) and compared with its reference on
 16-bit sRGB pictures: mean CIEDE2000 over pixels (CIE Lab, D65) and mean
 FLIP (flip-evaluator, LDR). Prints the curves, the error each POV-Ray
 setting reaches and portray's at the same time, and the time portray takes
@@ -29,7 +31,7 @@ either); "portray for that error" is read off each of its curves (--spp,
 Usage: python bench/drt_time_vs_error.py [--size 128] [--reference-spp 4096]
        [--max-spp 512] [--runs 2] [--scenes dof,soft-shadows,glossy,distributed]
        [--spp-errors 0.2,0.1,0.05,0.02,0.01] [--spp-lab-errors 4,2,1,0.5,0.25]
-       [--light-samples 1]
+       [--light-samples 1] [--clock cpu]
        [--reference-light-samples 1] [--cache /tmp/drt-references]
        [--plot bench/figures/drt-time-vs-error.png] [--sheet bench/figures/drt-pictures.png]
 """
@@ -42,6 +44,7 @@ import itertools
 import json
 import math
 import tempfile
+import time
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -50,7 +53,6 @@ from typing import Any
 import drt_pov
 import numpy as np
 from common import bench_arguments, finish_axes, save_figure, write_sheet
-from povray_scenes import run_povray
 
 HERE = Path(__file__).resolve().parent
 SCENES = HERE.parent / "scenes"
@@ -126,7 +128,9 @@ def for_error(points: list[Point], error: float, curve_name: str = "spp ") -> fl
     return None
 
 
-def plot(path: Path, table: dict[str, tuple[list[Point], list[Point]]], size: str) -> None:
+def plot(
+    path: Path, table: dict[str, tuple[list[Point], list[Point]]], size: str, clock: str
+) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -148,7 +152,9 @@ def plot(path: Path, table: dict[str, tuple[list[Point], list[Point]]], size: st
                         style,
                         label=legend,
                     )
-            finish_axes(axis, f"{name}, {size}", "render time (s)", f"{label} against reference")
+            finish_axes(
+                axis, f"{name}, {size}", f"render time ({clock} s)", f"{label} against reference"
+            )
     save_figure(figure, path, dpi=100)
 
 
@@ -194,7 +200,7 @@ def pov_reference(pov: Path, width: int, folder: Path, flags: tuple[str, ...]) -
     """POV-Ray's converged picture of the scene in ``pov``, and its seconds."""
     from portray.imageio import read_image
 
-    seconds = run_povray(pov, width, folder / "reference.png", (*flags, "+FN16"))[0]
+    seconds = drt_pov.run_povray_timed(pov, width, folder / "reference.png", (*flags, "+FN16"))[0]
     return {
         "reference": read_image(folder / "reference.png")[0][..., :3],
         "seconds": np.float64(seconds),
@@ -221,6 +227,7 @@ def main() -> None:
         spp_errors="0.2,0.1,0.05,0.02,0.01",
         spp_lab_errors="4,2,1,0.5,0.25",
         cache="/tmp/drt-references",
+        clock="cpu",
         light_samples=1,
         reference_light_samples=1,
         runs=2,
@@ -277,17 +284,22 @@ def main() -> None:
             mine = []
             shown = {}
             for label, chosen in settings.items():
-                times = []
+                walls, cpus = [], []
                 for _ in range(arguments.runs):
+                    started = time.process_time()
                     result = render_compiled(compiled, chosen)
-                    times.append(result.seconds)
+                    cpus.append(time.process_time() - started)
+                    walls.append(result.seconds)
                 picture = portray_srgb(result)
                 shown[label] = picture
-                point = Point(label, min(times), *errors(reference, picture))
+                clocks = {"wall": min(walls), "cpu": min(cpus)}
+                point = Point(label, clocks[arguments.clock], *errors(reference, picture))
                 mine.append(point)
                 print(
-                    f"  portray {label:>16}: {point.seconds:8.3f} s  ΔE00 {point.delta_e:.4f}  "
-                    f"FLIP {point.flip:.4f}",
+                    f"  portray {label:>18}: {point.seconds:8.3f} s  ΔE00 {point.delta_e:.4f}  "
+                    f"FLIP {point.flip:.4f}  (wall {clocks['wall']:.3f} s, "
+                    f"CPU {clocks['cpu']:.3f} s; "
+                    f"{result.counters['primary_rays'] / (width * height):.1f} rays a pixel)",
                     flush=True,
                 )
             pov = folder / f"{scene}.pov"
@@ -308,12 +320,17 @@ def main() -> None:
             pov_shown = None
             for level in drt_pov.levels(scene_dict):
                 pov.write_text(drt_pov.pov_variant(scene_dict, width, height, level))
-                times = [
-                    run_povray(pov, width, folder / "test.png", (*level.flags, "+FN16"))[0]
+                timed = [
+                    drt_pov.run_povray_timed(
+                        pov, width, folder / "test.png", (*level.flags, "+FN16")
+                    )
                     for _ in range(arguments.runs)
                 ]
+                clocks = {"wall": min(t[0] for t in timed), "cpu": min(t[1] for t in timed)}
                 picture = read_image(folder / "test.png")[0][..., :3]
-                point = Point(level.label, min(times), *errors(pov_reference_picture, picture))
+                point = Point(
+                    level.label, clocks[arguments.clock], *errors(pov_reference_picture, picture)
+                )
                 theirs.append(point)
                 pov_shown = pov_shown if pov_shown is not None else picture
                 same_time = [at_time(mine, point.seconds, start) for start, _ in CURVES]
@@ -337,7 +354,8 @@ def main() -> None:
 
                 print(
                     f"  POV-Ray {level.label:>26}: {point.seconds:8.3f} s  ΔE00 "
-                    f"{point.delta_e:.4f}  FLIP {point.flip:.4f}; portray at that time "
+                    f"{point.delta_e:.4f}  FLIP {point.flip:.4f}  (wall {clocks['wall']:.3f} s, "
+                    f"CPU {clocks['cpu']:.3f} s); portray at that time "
                     f"({', '.join(name for _, name in CURVES)}): "
                     f"{', '.join(shown_error(value) for value in same_time)}; for that error: "
                     f"{', '.join(shown_seconds(value) for value in same_error)}; {best}",
@@ -356,7 +374,7 @@ def main() -> None:
                     axis=1,
                 )
             )
-    plot(Path(arguments.plot), table, size)
+    plot(Path(arguments.plot), table, size, arguments.clock)
     print(f"plot: {arguments.plot}")
     write_sheet(
         arguments.sheet,

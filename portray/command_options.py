@@ -277,7 +277,8 @@ def add_sampling_options(parser: argparse.ArgumentParser) -> None:
     """Adds the ``distributed effects`` group: ``--spp N``, the rays per
     pixel for depth of field, sized lights and glossy surfaces (``None``
     when not given: :data:`portray.settings.DEFAULT_SPP`, which the help
-    names), and ``--spp-error E``, adaptive sampling up to ``--spp``.
+    names), ``--spp-error E``, adaptive sampling up to ``--spp``, and
+    ``--spp-lab-error D``, adaptive sampling by the pixel's colour.
 
     Examples
     --------
@@ -287,8 +288,10 @@ def add_sampling_options(parser: argparse.ArgumentParser) -> None:
     >>> options.spp, options.spp_error
     (256, 0.01)
     >>> options = parser.parse_args([])
-    >>> options.spp, options.spp_error
-    (None, None)
+    >>> options.spp, options.spp_error, options.spp_lab_error
+    (None, None, None)
+    >>> parser.parse_args(["--spp-lab-error", "0.5"]).spp_lab_error
+    0.5
     """
     # The default is RenderSettings's (portray.settings imports the core and
     # numpy, which parsing does not): tests/portray/test_distributed_render.py
@@ -312,6 +315,15 @@ def add_sampling_options(parser: argparse.ArgumentParser) -> None:
         metavar="E",
         help="adaptive sampling: a pixel stops once the standard error of its luminance, "
         "relative to its mean, is below E (at least 16 rays, checked every 16)",
+    )
+    group.add_argument(
+        "--spp-lab-error",
+        type=positive_float,
+        default=None,
+        metavar="D",
+        help="adaptive sampling by colour: a pixel stops once the standard error of its "
+        "CIELAB colour against the scene white is below D ΔE*ab, and its luminance's below "
+        "--spp-error when that is given too (at least 16 rays, checked every 16)",
     )
 
 

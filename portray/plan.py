@@ -296,6 +296,19 @@ def distributed_effects(scene: dict[str, Any], settings: RenderSettings) -> Effe
             f"supersampler and the Whitted tracer render it as before (--spp {settings.spp} "
             "has no effect)"
         )
+    elif settings.spp_lab_error is not None:
+        luminance = (
+            f" and its luminance's below {settings.spp_error:g} of its mean"
+            if settings.spp_error is not None
+            else ""
+        )
+        sampler = (
+            "adaptive by colour: a pixel stops once the standard error of its CIELAB colour "
+            f"is below {settings.spp_lab_error:g} ΔE*ab{luminance} (at least "
+            f"{min(16, settings.spp)} rays, checked every 16, at most {settings.spp}), from an "
+            "Owen-scrambled Sobol sequence per pixel and effect: the same image for any "
+            "threads, tiles or cluster split"
+        )
     elif settings.spp_error is None:
         sampler = (
             f"{settings.spp} rays per pixel (--spp), from an Owen-scrambled Sobol sequence "
@@ -390,7 +403,8 @@ def _primary_rays(settings: RenderSettings, *, distributed: bool = False) -> tup
     x, y, width, height = settings.region or (0, 0, settings.width, settings.height)
     if distributed:
         pixels = width * height
-        least = min(16, settings.spp) if settings.spp_error is not None else settings.spp
+        adaptive = settings.spp_error is not None or settings.spp_lab_error is not None
+        least = min(16, settings.spp) if adaptive else settings.spp
         return pixels * least, pixels * settings.spp
     if settings.aa_threshold is None:
         return width * height, width * height

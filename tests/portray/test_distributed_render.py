@@ -282,6 +282,34 @@ def test_adaptive_sampling_stops_where_the_pixel_is_known() -> None:
     assert np.array_equal(again.xyz, adaptive.xyz)
 
 
+def test_adaptive_sampling_by_colour_stops_where_the_colour_is_known() -> None:
+    compiled = compiled_text(EVERY_EFFECT)
+    settings = RenderSettings(width=40, height=30, spp=256)
+    full = render_compiled(compiled, settings)
+    adaptive = render_compiled(compiled, replace(settings, spp_lab_error=0.5))
+    pixels = 40 * 30
+    assert 0 < adaptive.counters["stopped_early"] <= pixels
+    assert 16 * pixels <= adaptive.counters["primary_rays"] < full.counters["primary_rays"]
+    # The luminance rule at the same rays asks more of the dark pixels: the
+    # colour rule's rays go to the bright ones' edges and penumbrae.
+    y, y_full = adaptive.xyz[..., 1], full.xyz[..., 1]
+    relative = np.abs(y - y_full) / np.maximum(y_full, 1e-3)
+    assert np.median(relative) < 0.02
+    # Both rules together: each must hold, so no fewer rays than either.
+    both = render_compiled(compiled, replace(settings, spp_lab_error=0.5, spp_error=0.01))
+    by_luminance = render_compiled(compiled, replace(settings, spp_error=0.01))
+    assert both.counters["primary_rays"] >= max(
+        adaptive.counters["primary_rays"], by_luminance.counters["primary_rays"]
+    )
+    # The same picture for any threads and tiles.
+    again = render_compiled(compiled, replace(settings, spp_lab_error=0.5, threads=1, tile_size=7))
+    assert np.array_equal(again.xyz, adaptive.xyz)
+    with pytest.raises(SettingsError, match="the adaptive colour error must be a finite number"):
+        RenderSettings(spp_lab_error=0.0)
+    text = plan_for(compiled, replace(settings, spp_lab_error=0.5)).describe()
+    assert "adaptive by colour: a pixel stops once the standard error of its CIELAB" in text
+
+
 def test_the_plan_names_each_effect_and_why() -> None:
     plan = plan_for(compiled_text(EVERY_EFFECT), RenderSettings(width=40, height=30, spp=32))
     text = plan.describe()
