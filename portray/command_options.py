@@ -277,8 +277,10 @@ def add_sampling_options(parser: argparse.ArgumentParser) -> None:
     """Adds the ``distributed effects`` group: ``--spp N``, the rays per
     pixel for depth of field, sized lights and glossy surfaces (``None``
     when not given: :data:`portray.settings.DEFAULT_SPP`, which the help
-    names), ``--spp-error E``, adaptive sampling up to ``--spp``, and
-    ``--spp-lab-error D``, adaptive sampling by the pixel's colour.
+    names), ``--spp-error E``, adaptive sampling up to ``--spp``,
+    ``--spp-lab-error D``, adaptive sampling by the pixel's colour, and
+    ``--light-samples K``, light-sample splitting (``None`` when not given:
+    one point a ray).
 
     Examples
     --------
@@ -292,6 +294,8 @@ def add_sampling_options(parser: argparse.ArgumentParser) -> None:
     (None, None, None)
     >>> parser.parse_args(["--spp-lab-error", "0.5"]).spp_lab_error
     0.5
+    >>> parser.parse_args(["--light-samples", "4"]).light_samples
+    4
     """
     # The default is RenderSettings's (portray.settings imports the core and
     # numpy, which parsing does not): tests/portray/test_distributed_render.py
@@ -324,6 +328,16 @@ def add_sampling_options(parser: argparse.ArgumentParser) -> None:
         help="adaptive sampling by colour: a pixel stops once the standard error of its "
         "CIELAB colour against the scene white is below D ΔE*ab, and its luminance's below "
         "--spp-error when that is given too (at least 16 rays, checked every 16)",
+    )
+    group.add_argument(
+        "--light-samples",
+        # At most the core's limit, which RenderSettings's check names.
+        type=positive_int,
+        default=None,
+        metavar="K",
+        help="light-sample splitting: K points (and shadow rays) on each sized light at every "
+        "hit, each worth 1/K (default 1); pays with --spp-lab-error, whose rays then go to "
+        "edges rather than penumbrae",
     )
 
 

@@ -89,6 +89,11 @@ class RenderPlan:
             lines.append(
                 f"  estimated primary rays: {rays}; shadow rays at most one per surface hit and "
                 f"shadowing light ({self.shadowing_lights})"
+                + (
+                    f", {self.settings.light_samples} for a sized one (--light-samples)"
+                    if self.settings.light_samples > 1
+                    else ""
+                )
             )
             return "\n".join(lines)
         lines.append(
@@ -277,6 +282,13 @@ def distributed_effects(scene: dict[str, Any], settings: RenderSettings) -> Effe
             + ("; ..." if len(sized) > 4 else "")
             + "): each ray of a pixel takes a point on each, so shadows have penumbrae"
             + (f" ({fills} of them fill lights, which cast none)" if fills else "")
+            + (
+                f"; light-sample splitting (--light-samples {settings.light_samples}): "
+                f"{settings.light_samples} points and shadow rays on each at every hit, each "
+                f"worth 1/{settings.light_samples}"
+                if settings.light_samples > 1
+                else ""
+            )
         )
     else:
         shadows = "no sphere or rectangle lights"

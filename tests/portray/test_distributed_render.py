@@ -310,6 +310,21 @@ def test_adaptive_sampling_by_colour_stops_where_the_colour_is_known() -> None:
     assert "adaptive by colour: a pixel stops once the standard error of its CIELAB" in text
 
 
+def test_light_samples_on_the_command_line_and_in_the_plan(tmp_path: Path) -> None:
+    scene = tmp_path / "every.scn"
+    scene.write_text(EVERY_EFFECT)
+    options = build_parser().parse_args(
+        ["render", str(scene), "-o", "x.exr", "--light-samples", "4", "--spp-lab-error", "1"]
+    )
+    assert (options.light_samples, options.spp_lab_error) == (4, 1.0)
+    settings = RenderSettings(width=40, height=30, spp=32, light_samples=4)
+    text = plan_for(compiled_text(EVERY_EFFECT), settings).describe()
+    assert "light-sample splitting (--light-samples 4): 4 points and shadow rays" in text
+    assert ", 4 for a sized one (--light-samples)" in text
+    plain = plan_for(compiled_text(EVERY_EFFECT), replace(settings, light_samples=1)).describe()
+    assert "light-sample splitting" not in plain
+
+
 def test_the_plan_names_each_effect_and_why() -> None:
     plan = plan_for(compiled_text(EVERY_EFFECT), RenderSettings(width=40, height=30, spp=32))
     text = plan.describe()
