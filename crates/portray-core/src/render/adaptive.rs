@@ -41,14 +41,16 @@ impl ColourMoments {
         }
     }
 
-    /// The squared standard error of the mean's luminance (Y) relative to
-    /// the mean (`spp_error`'s measure); infinite below two samples.
-    pub fn relative_luminance_error_squared(&self) -> f64 {
+    /// Whether the standard error of the mean's luminance (Y) is within
+    /// `relative` of the mean (`spp_error`'s rule, in its form `s² / n <=
+    /// (relative Ȳ)²`, so that a pixel black in every sample meets it);
+    /// never below two samples.
+    pub fn luminance_within(&self, relative: f64) -> bool {
         if self.count < 2 {
-            return f64::INFINITY;
+            return false;
         }
         let variance = self.products[1][1] / f64::from(self.count - 1);
-        variance / f64::from(self.count) / (self.mean[1] * self.mean[1])
+        variance / f64::from(self.count) <= (relative * self.mean[1]) * (relative * self.mean[1])
     }
 
     /// The variance of ΔE*ab of the samples' mean against the true colour
@@ -87,6 +89,27 @@ mod tests {
     use super::*;
 
     const WHITE: [f64; 3] = [0.9505, 1.0, 1.089];
+
+    #[test]
+    fn black_pixels_meet_both_rules() {
+        let mut moments = ColourMoments::default();
+        for _ in 0..16 {
+            moments.add([0.0; 3]);
+        }
+        assert!(moments.luminance_within(0.01));
+        assert!(moments.lab_error_squared(WHITE) <= 1e-20);
+    }
+
+    #[test]
+    fn luminance_rule_is_relative() {
+        let mut moments = ColourMoments::default();
+        for y in [0.9, 1.1, 0.95, 1.05] {
+            moments.add([y, y, y]);
+        }
+        // s = 0.0913, s / sqrt(4) = 0.0456 against a mean of 1.
+        assert!(moments.luminance_within(0.05));
+        assert!(!moments.luminance_within(0.04));
+    }
 
     #[test]
     fn identical_samples_have_no_error() {

@@ -579,7 +579,7 @@ impl<const N: usize> Sampler<'_, N> {
             });
             let luminance_known = distributed
                 .error
-                .is_none_or(|target| moments.relative_luminance_error_squared() <= target * target);
+                .is_none_or(|target| moments.luminance_within(target));
             if colour_known && luminance_known {
                 trace.counters.stopped_early += 1;
                 break;
