@@ -699,11 +699,13 @@ def _plan(arguments: argparse.Namespace) -> int:
 
 def _sampling(arguments: argparse.Namespace) -> dict[str, Any]:
     """The distributed effects' settings asked for (``--spp``,
-    ``--spp-error``, ``--time-samples``): RenderSettings's defaults for what
-    is not given."""
+    ``--spp-error``, ``--spp-lab-error``, ``--light-samples``,
+    ``--time-samples``): RenderSettings's defaults for what is not given."""
     given = {
         "spp": arguments.spp,
         "spp_error": arguments.spp_error,
+        "spp_lab_error": arguments.spp_lab_error,
+        "light_samples": arguments.light_samples,
         "time_samples": getattr(arguments, "time_samples", None),
     }
     return {name: value for name, value in given.items() if value is not None}

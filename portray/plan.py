@@ -140,6 +140,11 @@ class RenderPlan:
             lines.append(
                 f"  estimated primary rays: {rays}; shadow rays at most one per surface hit and "
                 f"shadowing light ({self.shadowing_lights})"
+                + (
+                    f", {self.settings.light_samples} for a sized one (--light-samples)"
+                    if self.settings.light_samples > 1
+                    else ""
+                )
             )
             return "\n".join(lines)
         lines.append(
@@ -339,6 +344,13 @@ def distributed_effects(
             + ("; ..." if len(sized) > 4 else "")
             + "): each ray of a pixel takes a point on each, so shadows have penumbrae"
             + (f" ({fills} of them fill lights, which cast none)" if fills else "")
+            + (
+                f"; light-sample splitting (--light-samples {settings.light_samples}): "
+                f"{settings.light_samples} points and shadow rays on each at every hit, each "
+                f"worth 1/{settings.light_samples}"
+                if settings.light_samples > 1
+                else ""
+            )
         )
     else:
         shadows = "no sphere or rectangle lights"
@@ -357,6 +369,19 @@ def distributed_effects(
             "off: no aperture, sized light or glossy surface, so the report's adaptive "
             f"supersampler and the Whitted tracer render it as before (--spp {settings.spp} "
             "has no effect)"
+        )
+    elif settings.spp_lab_error is not None:
+        luminance = (
+            f" and its luminance's below {settings.spp_error:g} of its mean"
+            if settings.spp_error is not None
+            else ""
+        )
+        sampler = (
+            "adaptive by colour: a pixel stops once the standard error of its CIELAB colour "
+            f"is below {settings.spp_lab_error:g} ΔE*ab{luminance} (at least "
+            f"{min(16, settings.spp)} rays, checked every 16, at most {settings.spp}), from an "
+            "Owen-scrambled Sobol sequence per pixel and effect: the same image for any "
+            "threads, tiles or cluster split"
         )
     elif settings.spp_error is None:
         sampler = (
@@ -454,7 +479,8 @@ def _primary_rays(settings: RenderSettings, *, distributed: bool = False) -> tup
     x, y, width, height = settings.region or (0, 0, settings.width, settings.height)
     if distributed:
         pixels = width * height
-        least = min(16, settings.spp) if settings.spp_error is not None else settings.spp
+        adaptive = settings.spp_error is not None or settings.spp_lab_error is not None
+        least = min(16, settings.spp) if adaptive else settings.spp
         return pixels * least, pixels * settings.spp
     if settings.aa_threshold is None:
         return width * height, width * height

@@ -19,6 +19,10 @@ portray.errors.SettingsError: the depth limit must be 0 to 256, not 300
 Traceback (most recent call last):
 ...
 portray.errors.SettingsError: the adaptive sampling error must be a finite number above 0, not 0.0
+>>> RenderSettings(spp=8, light_samples=16).light_samples
+16
+>>> RenderSettings(spp=256, spp_lab_error=1.0).spp_lab_error
+1.0
 """
 
 from __future__ import annotations
@@ -110,6 +114,22 @@ class RenderSettings:
             return self.time_samples
         return min(self.spp, MOST_DEFAULT_TIME_SAMPLES)
 
+    spp_lab_error: float | None = None
+    """Adaptive sampling by colour: each pixel stops once the estimated
+    standard error of its CIELAB colour (against the scene white, which the
+    display shows as white; linearised at its mean) is below this many
+    ΔE*ab, and its luminance's below ``spp_error`` when that is given too,
+    after at least 16 samples and checked every 16, at most ``spp``. It asks
+    what the picture shows: less of dark pixels than a relative rule, and
+    colour noise too; ``None``: not this rule."""
+    light_samples: int = 1
+    """Light-sample splitting: the points drawn on each light with a size
+    (and their shadow rays) at every surface a ray meets, each worth its
+    share of the light, 1 to 256; 1 (the default) is one a ray. More of them
+    smooth soft shadows at the cost of shadow rays alone, so that a scene
+    whose noise is in its penumbrae takes fewer ``spp``. No effect on a
+    scene without such lights."""
+
     def __post_init__(self) -> None:
         _check_types(self)
         _core.check_settings(self)
@@ -145,6 +165,8 @@ _TYPES: dict[str, tuple[tuple[type, ...], str]] = {
     "spp": _WHOLE,
     "spp_error": ((*_NUMBER, type(None)), "a number or None"),
     "time_samples": ((numbers.Integral, type(None)), "a whole number or None"),
+    "spp_lab_error": ((*_NUMBER, type(None)), "a number or None"),
+    "light_samples": _WHOLE,
 }
 
 

@@ -49,6 +49,9 @@ pub struct Settings {
     spp_error: Option<f64>,
     #[pyo3(attribute)]
     time_samples: Option<i64>,
+    spp_lab_error: Option<f64>,
+    #[pyo3(attribute)]
+    light_samples: i64,
 }
 
 fn band_count(layout: &Bound<'_, PyAny>) -> PyResult<usize> {
@@ -74,6 +77,8 @@ impl Settings {
             spp: self.spp,
             spp_error: self.spp_error,
             time_samples: self.time_samples,
+            spp_lab_error: self.spp_lab_error,
+            light_samples: self.light_samples,
         };
         request
             .check()

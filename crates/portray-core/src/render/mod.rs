@@ -10,6 +10,7 @@
 //! slices of its shutter interval, each sample traced in one
 //! (`time_slices.rs`).
 
+mod adaptive;
 mod beam_buffer;
 mod bvh;
 mod camera;
@@ -333,6 +334,7 @@ fn render_with<const N: usize>(
             sized_lights: lighting.sized_lights,
         },
         recorder: pass.map(|pass| pass.recorder),
+        light_samples: settings.light_samples,
     };
     // The hierarchy takes milliseconds to build for big scenes: only when
     // some ray will walk it, and on both threads before the tiles.
@@ -363,6 +365,8 @@ fn render_with<const N: usize>(
     let distributed = uses_distributed_effects(scene).then_some(Distributed {
         spp: settings.spp,
         error: settings.spp_error,
+        lab_error: settings.spp_lab_error,
+        white: lighting.to_xyz(&Spectrum([1.0; N])),
     });
     let sampler = Sampler {
         integrator: &integrator,
@@ -458,6 +462,12 @@ struct Distributed {
     /// The adaptive target: the standard error of the pixel's luminance
     /// relative to its mean.
     error: Option<f64>,
+    /// The adaptive target in colour: the standard error of the pixel's
+    /// CIELAB colour against `white`, in ΔE*ab (`adaptive::ColourMoments`).
+    lab_error: Option<f64>,
+    /// The XYZ of the scene white (a flat spectrum of 1), which the display
+    /// shows as white.
+    white: Xyz,
 }
 
 /// The adaptive sampler's batch: the least a pixel takes, and how often it
@@ -753,6 +763,9 @@ impl<const N: usize> Sampler<'_, N> {
 /// variance, relative to the mean) needs to fall below the target; and
 /// whether it stopped before `spp`.
 fn estimate_pixel(distributed: Distributed, mut sample: impl FnMut(u32) -> Xyz) -> (Xyz, bool) {
+    if distributed.lab_error.is_some() {
+        return estimate_pixel_by_colour(distributed, sample);
+    }
     let mut sum = [0.0; 3];
     let (mut mean, mut squares) = (0.0, 0.0);
     let mut count = 0;
@@ -782,6 +795,46 @@ fn estimate_pixel(distributed: Distributed, mut sample: impl FnMut(u32) -> Xyz) 
                 stopped_early = true;
                 break;
             }
+        }
+    }
+    (sum.map(|value| value / f64::from(count)), stopped_early)
+}
+
+/// A pixel's value by the adaptive sampler with a colour target: the mean
+/// of as many batches as the standard error of its CIELAB colour needs to
+/// fall below `lab_error` (and its luminance's below `error`, when that is
+/// given too), at least one batch and at most `spp` rays; and whether it
+/// stopped before `spp`.
+fn estimate_pixel_by_colour(
+    distributed: Distributed,
+    mut sample: impl FnMut(u32) -> Xyz,
+) -> (Xyz, bool) {
+    let mut sum = [0.0; 3];
+    let mut moments = adaptive::ColourMoments::default();
+    let mut count = 0;
+    let mut stopped_early = false;
+    while count < distributed.spp {
+        let end = (count + BATCH).min(distributed.spp);
+        while count < end {
+            let xyz = sample(count);
+            count += 1;
+            for k in 0..3 {
+                sum[k] += xyz[k];
+            }
+            moments.add(xyz);
+        }
+        if count >= distributed.spp {
+            break;
+        }
+        let colour_known = distributed
+            .lab_error
+            .is_none_or(|target| moments.lab_error_squared(distributed.white) <= target * target);
+        let luminance_known = distributed
+            .error
+            .is_none_or(|target| moments.luminance_within(target));
+        if colour_known && luminance_known {
+            stopped_early = true;
+            break;
         }
     }
     (sum.map(|value| value / f64::from(count)), stopped_early)

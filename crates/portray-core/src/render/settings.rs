@@ -20,6 +20,9 @@ pub const DEFAULT_SPP: u32 = 64;
 /// The most time slices a motion-blurred frame is cut into (each is a
 /// compilation of the scene and a world of its own).
 pub const MAX_TIME_SAMPLES: u32 = 1024;
+/// The most shadow samples per sized light at each hit (light-sample
+/// splitting).
+pub const MAX_LIGHT_SAMPLES: u32 = 256;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AntiAliasing {
@@ -59,6 +62,19 @@ pub struct RenderSettings {
     /// at most 64 (Python's `RenderSettings.time_slices`). Only the frame's
     /// compilation reads it: the renderer takes the slices it is given.
     pub time_samples: Option<u32>,
+    /// Adaptive sampling by colour: a pixel stops once the standard error
+    /// of its CIELAB colour (against the scene white, which the display
+    /// shows as white) is below this many ΔE*ab, and its luminance's below
+    /// `spp_error` when that is given too (at least 16 rays, checked every
+    /// 16, at most `spp`).
+    pub spp_lab_error: Option<f64>,
+    /// Light-sample splitting: the points drawn on each sized light (and
+    /// their shadow rays) at every surface a ray path meets, each worth
+    /// `1 / light_samples` of the light; 1 (the default) is one a path.
+    /// More of them smooth penumbrae at the cost of shadow rays only, so
+    /// that a scene whose noise is in its soft shadows needs fewer rays
+    /// per pixel.
+    pub light_samples: u32,
 }
 
 /// A rectangle of pixels: left column, top row, width and height.
@@ -100,6 +116,8 @@ impl Default for RenderSettings {
             spp: DEFAULT_SPP,
             spp_error: None,
             time_samples: None,
+            spp_lab_error: None,
+            light_samples: 1,
         }
     }
 }
@@ -128,6 +146,8 @@ pub struct SettingsRequest {
     pub spp: i64,
     pub spp_error: Option<f64>,
     pub time_samples: Option<i64>,
+    pub spp_lab_error: Option<f64>,
+    pub light_samples: i64,
 }
 
 impl SettingsRequest {
@@ -209,6 +229,22 @@ impl SettingsRequest {
                 }
             },
         };
+        if let Some(error) = self.spp_lab_error {
+            if !(error > 0.0 && error.is_finite()) {
+                return invalid(format!(
+                    "the adaptive colour error must be a finite number above 0, not {}",
+                    python_float(error)
+                ));
+            }
+        }
+        let Some(light_samples) =
+            whole(self.light_samples, MAX_LIGHT_SAMPLES.into()).filter(|&v| v >= 1)
+        else {
+            return invalid(format!(
+                "the light samples per sized light must be 1 to {MAX_LIGHT_SAMPLES}, not {}",
+                self.light_samples
+            ));
+        };
         let region = match self.region {
             None => None,
             Some((x, y, region_width, region_height)) => {
@@ -253,6 +289,8 @@ impl SettingsRequest {
             spp,
             spp_error: self.spp_error,
             time_samples,
+            spp_lab_error: self.spp_lab_error,
+            light_samples,
         })
     }
 
@@ -297,6 +335,8 @@ impl RenderSettings {
             spp: self.spp.into(),
             spp_error: self.spp_error,
             time_samples: self.time_samples.map(i64::from),
+            spp_lab_error: self.spp_lab_error,
+            light_samples: self.light_samples.into(),
         }
     }
 }
@@ -429,6 +469,16 @@ mod tests {
                 format!("the time samples must be 1 to 1024, not {count}")
             );
         }
+        for count in [0, -2, 257] {
+            let splits = SettingsRequest {
+                light_samples: count,
+                ..request.clone()
+            };
+            assert_eq!(
+                splits.check().unwrap_err().to_string(),
+                format!("the light samples per sized light must be 1 to 256, not {count}")
+            );
+        }
         for error in [0.0, -0.5, f64::NAN, f64::INFINITY] {
             let adaptive = SettingsRequest {
                 spp_error: Some(error),
@@ -439,6 +489,15 @@ mod tests {
                 .unwrap_err()
                 .to_string()
                 .starts_with("the adaptive sampling error must be a finite number above 0, not "));
+            let by_colour = SettingsRequest {
+                spp_lab_error: Some(error),
+                ..request.clone()
+            };
+            assert!(by_colour
+                .check()
+                .unwrap_err()
+                .to_string()
+                .starts_with("the adaptive colour error must be a finite number above 0, not "));
         }
     }
 }

@@ -28,6 +28,7 @@ use super::camera::PinholeCamera;
 use super::integrator::{self, Integrator, Media, TraceState};
 use super::materials::{Lighting, SpectralInput};
 use super::sampler::{Dimensions, TimePattern};
+use super::spectrum::Spectrum;
 use super::statistics::Counters;
 use super::world::World;
 use super::{
@@ -322,6 +323,7 @@ fn render_slices_with<const N: usize>(
                 dimensions: Dimensions {
                     sized_lights: lighting.sized_lights,
                 },
+                light_samples: settings.light_samples,
                 // Blurred frames are not rendered coherently (a sequence of
                 // them renders each frame alone).
                 recorder: None,
@@ -337,9 +339,12 @@ fn render_slices_with<const N: usize>(
         .zip(&cameras)
         .map(|(integrator, camera)| integrator.media_at(camera.position()))
         .collect();
+    // The slices share the spectral layout, so one slice's white is every one's.
     let distributed = Distributed {
         spp: settings.spp,
         error: settings.spp_error,
+        lab_error: settings.spp_lab_error,
+        white: lightings[0].to_xyz(&Spectrum([1.0; N])),
     };
     let samplers: Vec<Sampler<'_, N>> = (0..slices.len())
         .map(|slice| Sampler {
