@@ -140,8 +140,8 @@ class SequenceRenderer:
     """Renders a sequence's frames in order, each bit for bit as ``render``
     renders it alone, tracing again only what may have changed."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         frames: list[
             tuple[
                 CompiledScene,
@@ -153,7 +153,7 @@ class SequenceRenderer:
                 RenderSettings,
             ]
         ],
-    ) -> None: ...
+    ) -> SequenceRenderer: ...
     def __len__(self) -> int: ...
     @property
     def next_frame(self) -> int: ...
