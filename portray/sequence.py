@@ -664,6 +664,10 @@ def _may_hold_time(scene: Path) -> bool:
     spheres, 12 MB: ``portray plan`` took 0.62 s of CPU with the parse,
     0.27 s with this, 0.17 s before scenes had time)."""
     try:
+        # Only a regular file: a device or a pipe (/dev/full, /dev/zero)
+        # may never end, and the parse refuses it with a message.
+        if not scene.is_file():
+            return True
         text = scene.read_bytes()
     except OSError:
         return True  # the parse then says what is wrong

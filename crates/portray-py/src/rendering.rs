@@ -143,13 +143,23 @@ pub fn render<'py>(
         })?;
         Ok(())
     })?;
-    if let Some(callback) = &progress {
+    report_done(py, &control, &progress)?;
+    Ok((buffer, counters_dict(py, &counters)?))
+}
+
+/// Tells `progress` that every tile is done.
+fn report_done(
+    py: Python<'_>,
+    control: &RenderControl,
+    progress: &Option<PyObject>,
+) -> PyResult<()> {
+    if let Some(callback) = progress {
         let total = control
             .tiles_total
             .load(std::sync::atomic::Ordering::Relaxed);
         callback.call1(py, (total, total))?;
     }
-    Ok((buffer, counters_dict(py, &counters)?))
+    Ok(())
 }
 
 /// Renders `xyz` (float32 in the machine's byte order, as a byte slice)
@@ -254,12 +264,7 @@ pub fn render_slices<'py>(
         })?;
         Ok(())
     })?;
-    if let Some(callback) = &progress {
-        let total = control
-            .tiles_total
-            .load(std::sync::atomic::Ordering::Relaxed);
-        callback.call1(py, (total, total))?;
-    }
+    report_done(py, &control, &progress)?;
     Ok((buffer, counters_dict(py, &counters)?))
 }
 

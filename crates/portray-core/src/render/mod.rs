@@ -407,13 +407,7 @@ fn render_with<const N: usize>(
                 .unwrap_or_else(|poisoned| poisoned.into_inner());
             let (xyz, total) = &mut *guard;
             *total += counters;
-            for row in 0..tile.height {
-                let start =
-                    (((tile.y - region.y + row) * region.width + tile.x - region.x) * 3) as usize;
-                let source = (row * tile.width * 3) as usize;
-                xyz[start..start + (tile.width * 3) as usize]
-                    .copy_from_slice(&pixels[source..source + (tile.width * 3) as usize]);
-            }
+            place_tile(xyz, region, tile, &pixels);
             drop(guard);
             control.tiles_done.fetch_add(1, Ordering::Relaxed);
         })
@@ -798,6 +792,17 @@ fn estimate_pixel(distributed: Distributed, mut sample: impl FnMut(u32) -> Xyz) 
         }
     }
     (sum.map(|value| value / f64::from(count)), stopped_early)
+}
+
+/// Copies a tile's pixels (XYZ, `tile.width` a row, rows from the top)
+/// into `xyz`, the image of `region`.
+fn place_tile(xyz: &mut [f32], region: Region, tile: &Tile, pixels: &[f32]) {
+    let width = (tile.width * 3) as usize;
+    for row in 0..tile.height {
+        let start = (((tile.y - region.y + row) * region.width + tile.x - region.x) * 3) as usize;
+        let source = (row * tile.width * 3) as usize;
+        xyz[start..start + width].copy_from_slice(&pixels[source..source + width]);
+    }
 }
 
 /// A pixel's value by the adaptive sampler with a colour target: the mean

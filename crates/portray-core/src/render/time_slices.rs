@@ -32,8 +32,8 @@ use super::spectrum::Spectrum;
 use super::statistics::Counters;
 use super::world::World;
 use super::{
-    estimate_pixel, image_value, render_into, validate, Distributed, RenderControl, RenderError,
-    RenderSettings, Sampler, Tile, MAX_BANDS,
+    estimate_pixel, image_value, place_tile, render_into, validate, Distributed, RenderControl,
+    RenderError, RenderSettings, Sampler, Tile, MAX_BANDS,
 };
 use crate::scene::resolve::SINGLE_FRAME;
 use crate::scene::{compile_file_at, compile_file_frame, Compiled, Scene, SceneError, Sequence};
@@ -383,13 +383,7 @@ fn render_slices_with<const N: usize>(
             .unwrap_or_else(|poisoned| poisoned.into_inner());
         let (xyz, total) = &mut *guard;
         *total += counters;
-        for row in 0..tile.height {
-            let start =
-                (((tile.y - region.y + row) * region.width + tile.x - region.x) * 3) as usize;
-            let source = (row * tile.width * 3) as usize;
-            xyz[start..start + (tile.width * 3) as usize]
-                .copy_from_slice(&pixels[source..source + (tile.width * 3) as usize]);
-        }
+        place_tile(xyz, region, tile, &pixels);
         drop(guard);
         control.tiles_done.fetch_add(1, Ordering::Relaxed);
     });
